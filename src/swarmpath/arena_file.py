@@ -1,0 +1,269 @@
+"""Arena files: one schema, in TOML, JSON or YAML, validated with pydantic.
+
+The schema (JSON Schema in ``schema/arena.schema.json``, regenerate with
+``swarmpath schema``)::
+
+    name = "figure 1"          # optional label
+    width = 60                 # units, > 0
+    height = 40                # units, > 0
+    resolution = 1             # cells per unit, > 0 (default 1)
+    min_gap = 2                # units between separate obstacles, >= 0 (default 2)
+
+    [start]                    # a zone: circle or rectangle
+    type = "rectangle"
+    x = 2                      # top-left corner, units (y grows downwards)
+    y = 2
+    width = 6
+    height = 6
+
+    [goal]
+    type = "circle"
+    cx = 55
+    cy = 35
+    radius = 2
+
+    [[obstacles]]              # circle, rectangle, triangle, polygon or raster
+    type = "triangle"
+    vertices = [[20, 5], [30, 5], [25, 15]]
+
+Any error names the file, the field path (``obstacles[2].radius``) and what is
+allowed, as an :class:`~swarmpath.errors.InputError`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .arena import Arena
+from .errors import InputError
+from .shapes import Circle, Polygon, Raster, Rectangle, Triangle, shape_from_dict, shape_to_dict
+
+FORMATS = {".toml": "toml", ".json": "json", ".yaml": "yaml", ".yml": "yaml"}
+Number = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Point = Annotated[list[Number], Field(min_length=2, max_length=2)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False)
+
+
+class CircleModel(_Strict):
+    type: Literal["circle"]
+    cx: Number
+    cy: Number
+    radius: Positive
+
+
+class RectangleModel(_Strict):
+    type: Literal["rectangle"]
+    x: Number
+    y: Number
+    width: Positive
+    height: Positive
+    rotation: Number = 0.0
+
+
+class TriangleModel(_Strict):
+    type: Literal["triangle"]
+    vertices: Annotated[list[Point], Field(min_length=3, max_length=3)]
+
+
+class PolygonModel(_Strict):
+    type: Literal["polygon"]
+    vertices: Annotated[list[Point], Field(min_length=3)]
+
+
+class RasterModel(_Strict):
+    type: Literal["raster"]
+    rows: Annotated[list[Annotated[str, Field(pattern=r"^[@.]+$")]], Field(min_length=1)]
+
+
+class ZoneRectangle(_Strict):
+    type: Literal["rectangle"]
+    x: Number
+    y: Number
+    width: Positive
+    height: Positive
+
+
+Obstacle = Annotated[
+    Union[CircleModel, RectangleModel, TriangleModel, PolygonModel, RasterModel], Field(discriminator="type")
+]
+ZoneModel = Annotated[Union[CircleModel, ZoneRectangle], Field(discriminator="type")]
+
+
+class ArenaModel(_Strict):
+    """The arena file schema."""
+
+    model_config = ConfigDict(extra="forbid", title="swarmpath arena")
+    version: Literal[1] = 1
+    name: str = ""
+    width: Positive
+    height: Positive
+    resolution: Positive = 1.0
+    min_gap: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 2.0
+    start: ZoneModel
+    goal: ZoneModel
+    obstacles: list[Obstacle] = []
+
+
+def json_schema() -> dict:
+    """The JSON Schema of arena files."""
+    return ArenaModel.model_json_schema()
+
+
+def _loc_to_path(loc: tuple) -> str:
+    out = ""
+    skip_tags = {"circle", "rectangle", "triangle", "polygon", "raster"}
+    for i, part in enumerate(loc):
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in skip_tags and i > 0 and (isinstance(loc[i - 1], int) or loc[i - 1] in ("start", "goal")):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _explain(err: dict) -> str:
+    kind = err["type"]
+    loc = err["loc"]
+    if kind == "extra_forbidden":
+        return "unknown field; see the arena schema for the allowed fields"
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "union_tag_invalid":
+        allowed = "circle, rectangle" if loc and loc[-1] in ("start", "goal") else "circle, rectangle, triangle, polygon, raster"
+        return f"unknown type {err.get('input', {}).get('type')!r}; allowed: {allowed}" if isinstance(err.get("input"), dict) else f"allowed types: {allowed}"
+    if kind == "union_tag_not_found":
+        return "needs a 'type' field"
+    return f"{err['msg']} (got {err.get('input')!r})"
+
+
+def _arena_from_model(m: ArenaModel) -> Arena:
+    def zone(z):
+        d = z.model_dump()
+        return shape_from_dict(d)
+
+    try:
+        start = _with_field("start", zone, m.start)
+        goal = _with_field("goal", zone, m.goal)
+        obstacles = tuple(
+            _with_field(f"obstacles[{i}]", lambda o: shape_from_dict(o.model_dump()), o) for i, o in enumerate(m.obstacles)
+        )
+        return Arena(
+            width=m.width, height=m.height, resolution=m.resolution, min_gap=m.min_gap,
+            name=m.name, start=start, goal=goal, obstacles=obstacles,
+        )
+    except InputError:
+        raise
+
+
+def _with_field(prefix: str, fn, value):
+    try:
+        return fn(value)
+    except InputError as e:
+        raise InputError(e.message, field=f"{prefix}.{e.field}" if e.field else prefix) from None
+
+
+def arena_from_dict(data: Any, *, source: str = "arena") -> Arena:
+    """Validate a parsed arena document and build the :class:`Arena`."""
+    if not isinstance(data, dict):
+        raise InputError(f"the document must be a table/object, got {type(data).__name__}", source=source)
+    try:
+        model = ArenaModel.model_validate(data)
+    except ValidationError as e:
+        err = e.errors()[0]
+        raise InputError(_explain(err), source=source, field=_loc_to_path(err["loc"])) from None
+    try:
+        return _arena_from_model(model)
+    except InputError as e:
+        raise e.with_source(source) from None
+
+
+def arena_to_dict(arena: Arena) -> dict:
+    """The arena as a document of the schema (JSON/TOML/YAML ready)."""
+    def zone(z):
+        d = shape_to_dict(z)
+        d.pop("rotation", None) if d.get("rotation", 0) == 0 else None
+        return d
+
+    return {
+        "version": 1,
+        "name": arena.name,
+        "width": arena.width,
+        "height": arena.height,
+        "resolution": arena.resolution,
+        "min_gap": arena.min_gap,
+        "start": zone(arena.start),
+        "goal": zone(arena.goal),
+        "obstacles": [shape_to_dict(o) for o in arena.obstacles],
+    }
+
+
+def _format_of(path: Path) -> str:
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError(f"unknown arena file extension {path.suffix!r}; allowed: {', '.join(FORMATS)}", source=str(path))
+    return fmt
+
+
+def parse_arena_text(text: str, fmt: str, *, source: str = "arena") -> Arena:
+    """Parse arena text in format ``fmt`` (``toml``, ``json`` or ``yaml``)."""
+    try:
+        if fmt == "toml":
+            data = tomllib.loads(text)
+        elif fmt == "json":
+            data = json.loads(text)
+        else:
+            data = yaml.safe_load(text)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"malformed TOML: {e}", source=source) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"malformed JSON: {e.msg} at line {e.lineno} column {e.colno}", source=source) from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        raise InputError(f"malformed YAML{where}: {getattr(e, 'problem', e)}", source=source) from None
+    return arena_from_dict(data, source=source)
+
+
+def load_arena(path: str | os.PathLike) -> Arena:
+    """Read and validate an arena file (``.toml``, ``.json``, ``.yaml``/``.yml``)."""
+    p = Path(path)
+    fmt = _format_of(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("no such file", source=str(p)) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read the file: {e}", source=str(p)) from None
+    return parse_arena_text(text, fmt, source=str(p))
+
+
+def dump_arena_text(arena: Arena, fmt: str) -> str:
+    """The arena as text in ``fmt`` (``toml``, ``json`` or ``yaml``)."""
+    data = arena_to_dict(arena)
+    if fmt == "json":
+        return json.dumps(data, indent=2) + "\n"
+    if fmt == "yaml":
+        return yaml.safe_dump(data, sort_keys=False)
+    import tomli_w
+
+    return tomli_w.dumps(data)
+
+
+def save_arena(arena: Arena, path: str | os.PathLike) -> Path:
+    """Write the arena file atomically; the format follows the extension."""
+    from .outputs import atomic_write_text
+
+    p = Path(path)
+    return atomic_write_text(p, dump_arena_text(arena, _format_of(p)))

@@ -1,0 +1,103 @@
+"""The one coordinate convention of swarmpath, and the only world <-> cell conversion.
+
+* A **cell** is ``(x, y) = (column, row)`` of the occupancy grid, row 0 first
+  (drawn at the top). Arrays over the grid have shape ``(H, W)`` and are indexed
+  ``[y, x]``.
+* **World** coordinates are in arena units, with the same orientation: ``x`` grows
+  to the right, ``y`` grows downwards (towards higher rows). An arena of
+  ``width x height`` units at ``resolution`` cells per unit has
+  ``W = round(width * resolution)`` columns and ``H = round(height * resolution)`` rows.
+* Cell ``(x, y)`` covers the world square ``[x, x+1) / r  x  [y, y+1) / r`` and its
+  centre is at ``((x + 0.5) / r, (y + 0.5) / r)``.
+
+The eight neighbour offsets are listed clockwise on screen starting from north
+(the paper's "first surrounding coordinate"), see :data:`NEIGHBOURS`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Offsets ``(dx, dy)`` of the eight neighbours, clockwise on screen from north.
+NEIGHBOURS = np.array(
+    [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)], dtype=np.int64
+)
+#: ``STAY`` followed by the eight neighbours: the nine moves a robot may make.
+MOVES = np.vstack([np.zeros((1, 2), dtype=np.int64), NEIGHBOURS])
+SQRT2 = float(np.sqrt(2.0))
+
+
+def grid_shape(width: float, height: float, resolution: float) -> tuple[int, int]:
+    """``(H, W)`` of the grid for an arena of ``width x height`` units.
+
+    >>> grid_shape(10, 4, 2)
+    (8, 20)
+    """
+    return int(round(height * resolution)), int(round(width * resolution))
+
+
+def world_to_cell(points: np.ndarray, resolution: float) -> np.ndarray:
+    """Cells ``(n, 2)`` int containing world points ``(n, 2)`` (units).
+
+    >>> world_to_cell(np.array([[0.2, 1.7], [3.0, 0.0]]), 1.0).tolist()
+    [[0, 1], [3, 0]]
+    """
+    pts = np.asarray(points, dtype=float)
+    return np.floor(pts * resolution).astype(np.int64)
+
+
+def cell_centres(cells: np.ndarray, resolution: float) -> np.ndarray:
+    """World coordinates ``(n, 2)`` of the centres of cells ``(n, 2)``.
+
+    >>> cell_centres(np.array([[0, 0], [2, 1]]), 2.0).tolist()
+    [[0.25, 0.25], [1.25, 0.75]]
+    """
+    return (np.asarray(cells, dtype=float) + 0.5) / resolution
+
+
+def centre_grid(shape: tuple[int, int], resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """World ``(X, Y)`` of every cell centre, each of shape ``(H, W)``."""
+    h, w = shape
+    xs = (np.arange(w) + 0.5) / resolution
+    ys = (np.arange(h) + 0.5) / resolution
+    return np.meshgrid(xs, ys)
+
+
+def octile_length(cells: np.ndarray) -> float:
+    """Length of a path of cells ``(k, 2)``: 1 per straight move, sqrt 2 per diagonal.
+
+    >>> octile_length(np.array([[0, 0], [1, 0], [2, 1]]))
+    2.414213562373095
+    """
+    c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    if len(c) < 2:
+        return 0.0
+    d = np.abs(np.diff(c, axis=0))
+    diag = int(np.count_nonzero((d[:, 0] == 1) & (d[:, 1] == 1)))
+    straight = int(np.count_nonzero(d.sum(axis=1) == 1))
+    return straight + diag * SQRT2
+
+
+def octile_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Octile distance between cells ``a`` and ``b`` (broadcast over leading axes)."""
+    d = np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
+    lo = np.minimum(d[..., 0], d[..., 1])
+    hi = np.maximum(d[..., 0], d[..., 1])
+    return hi - lo + SQRT2 * lo
+
+
+def parse_cell(text: str, *, source: str = "cell") -> tuple[int, int]:
+    """Parse ``"X,Y"`` into a cell; raise :class:`~swarmpath.errors.InputError` if malformed.
+
+    >>> parse_cell("3,4")
+    (3, 4)
+    """
+    from .errors import InputError
+
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0]), int(parts[1])
+    except ValueError:
+        raise InputError(f"expected two integers X,Y, got {text!r}", source=source) from None

@@ -1,0 +1,131 @@
+"""The ``swarmpath`` command line: a thin shell over :mod:`swarmpath.run` and friends.
+
+Bad input prints one line naming the file, the field and what is allowed, and
+exits with status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+
+from .cells import parse_cell
+from .errors import InputError, SwarmpathError
+from .field import DEFAULT_FIELD, FieldParams
+from .grid import MatrixValues
+from .swarm import SwarmParams
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Path planning for robot swarms with PSO on potential fields.")
+err = Console(stderr=True)
+out = Console()
+
+
+def _cell(value: Optional[str], name: str) -> Optional[tuple[int, int]]:
+    return None if value is None else parse_cell(value, source=name)
+
+
+@app.command()
+def run(
+    input: Path = typer.Argument(..., help="Arena file (.toml/.json/.yaml) or map (.map, ROS .yaml, .png/.bmp)."),
+    out_dir: Path = typer.Option(Path("out"), "--out", "-o", help="Folder for result.json, trajectory.npz and figures."),
+    planner: str = typer.Option("pso", help="Planner name."),
+    robots: int = typer.Option(SwarmParams.robots, help="Number of robots."),
+    seed: int = typer.Option(0, help="Random seed; the same seed gives the same result."),
+    steps: Optional[int] = typer.Option(None, help="Step limit (default scales with the map)."),
+    field: str = typer.Option(DEFAULT_FIELD, help="Power field: geodesic or ring (the paper's)."),
+    goal_tolerance: Optional[float] = typer.Option(None, help="Cells from the goal point that count as arrived; 0 = the exact cell (default 5% of the diagonal)."),
+    start: Optional[str] = typer.Option(None, help="Start cell X,Y replacing the start zone."),
+    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y replacing the goal zone."),
+    inertia: float = typer.Option(SwarmParams.inertia, help="PSO inertia weight w, 0..1."),
+    c1: float = typer.Option(SwarmParams.c1, help="PSO cognitive factor C1, 1..4."),
+    c2: float = typer.Option(SwarmParams.c2, help="PSO social factor C2, 1..4."),
+    v_max: float = typer.Option(SwarmParams.v_max, help="Largest PSO speed, cells/step."),
+    sensor_range: int = typer.Option(MatrixValues.sensor_range, help="Vicinity depth around obstacles, cells."),
+    source_power: float = typer.Option(FieldParams.source_power, help="Power P0 of the goal source."),
+    ring_spacing: float = typer.Option(FieldParams.ring_spacing, help="Ring spacing of the ring field, cells."),
+    vicinity_cost: float = typer.Option(FieldParams.vicinity_cost, help="Extra cost of vicinity cells (geodesic field)."),
+    record: str = typer.Option("all", help="Positions to record: all, leader, none or every:K."),
+    figures: bool = typer.Option(True, help="Write the PNG figures."),
+    animate: bool = typer.Option(False, "--animate", help="Also write swarm.gif."),
+    animate_obstacles: bool = typer.Option(True, help="Draw obstacles in the animation (--no-animate-obstacles is faster)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run the swarm on an arena or a map and write the results into --out."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .run import run as run_job
+
+    kwargs = dict(
+        out=out_dir, planner=planner, robots=robots, seed=seed, steps=steps, field=field,
+        goal_tolerance=goal_tolerance, start=_cell(start, "--start"), goal=_cell(goal, "--goal"),
+        inertia=inertia, c1=c1, c2=c2, v_max=v_max, sensor_range=sensor_range, source_power=source_power,
+        ring_spacing=ring_spacing, vicinity_cost=vicinity_cost, record=record, figures=figures,
+        animate=animate, animate_obstacles=animate_obstacles,
+    )
+    if quiet or not err.is_terminal:
+        res = run_job(input, **kwargs)
+    else:
+        with Progress(TextColumn("[bold]steps"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=err, transient=True) as bar:
+            task = bar.add_task("run", total=None)
+
+            def progress(k: int, limit: int) -> None:
+                bar.update(task, completed=k, total=limit)
+
+            res = run_job(input, progress=progress, **kwargs)
+    r = res.result
+    out.print(
+        f"{'reached the goal' if r.success else 'stopped: ' + r.reason} in {r.steps} steps; "
+        f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.robots} robots, field {kwargs['field']}, "
+        f"seed {seed}; {res.wall_time_s:.2f} s; wrote {out_dir}/",
+        highlight=False, soft_wrap=True,
+    )
+
+
+@app.command()
+def schema(output: Optional[Path] = typer.Argument(None, help="Write the arena JSON Schema here (default: print).")) -> None:
+    """Print or write the JSON Schema of arena files."""
+    import json
+
+    from .arena_file import json_schema
+    from .outputs import atomic_write_text
+
+    text = json.dumps(json_schema(), indent=2) + "\n"
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        atomic_write_text(output, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the CLI, turning swarmpath errors into one line and exit status 2."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except InputError as e:
+        err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True)
+        return 2
+    except SwarmpathError as e:
+        err.print(f"error: {e}", highlight=False, soft_wrap=True)
+        return 2
+    except SystemExit as e:  # typer/click exits (e.g. --help)
+        return int(e.code or 0)
+    except Exception as e:  # click usage errors
+        import click
+
+        if isinstance(e, click.exceptions.ClickException):
+            e.show()
+            return e.exit_code
+        if isinstance(e, click.exceptions.Abort):
+            err.print("aborted")
+            return 130
+        raise
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

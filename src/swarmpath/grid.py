@@ -1,0 +1,231 @@
+"""The obstacle matrix (paper section 4.1, figure 2): the arena as an occupancy grid.
+
+Each cell gets one value of :class:`MatrixValues`:
+
+==========  =========================  ==========================================
+layer       default value              meaning
+==========  =========================  ==========================================
+obstacle    ``-1e6`` (very low)        blocked: no robot may be there
+vicinity    ``-1.0`` (low negative)    passable, within ``sensor_range`` cells of
+                                       an obstacle (Chebyshev distance)
+free        ``0``                      passable, later given power by the field
+start       ``1e-3`` (low positive)    the start zone
+goal        ``1e6`` (very high)        the goal zone
+==========  =========================  ==========================================
+
+The boundary of the grid is a wall: moves off the grid are never allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from .arena import Arena
+from .errors import InputError
+
+EIGHT = np.ones((3, 3), dtype=bool)
+
+
+@dataclass(frozen=True)
+class MatrixValues:
+    """Values of the obstacle matrix layers and the vicinity depth.
+
+    Parameters
+    ----------
+    obstacle, vicinity, start, goal : float
+        Cell values; they must satisfy ``obstacle < vicinity <= 0 < start < goal``.
+    sensor_range : int
+        Depth of the vicinity layers around obstacles, in cells (>= 0).
+    """
+
+    obstacle: float = -1e6
+    vicinity: float = -1.0
+    start: float = 1e-3
+    goal: float = 1e6
+    sensor_range: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("obstacle", "vicinity", "start", "goal"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise InputError(f"must be a finite number, got {v!r}", field=name)
+        if not (self.obstacle < self.vicinity <= 0 < self.start < self.goal):
+            raise InputError(
+                "values must satisfy obstacle < vicinity <= 0 < start < goal, got "
+                f"{self.obstacle:g}, {self.vicinity:g}, {self.start:g}, {self.goal:g}",
+                field="matrix values",
+            )
+        if not (isinstance(self.sensor_range, int) and 0 <= self.sensor_range <= 64):
+            raise InputError(f"must be an integer 0..64, got {self.sensor_range!r}", field="sensor_range")
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """The rasterised configuration space. All arrays have shape ``(H, W)``.
+
+    Attributes
+    ----------
+    blocked : bool array
+        True on obstacle cells (no robot may be there).
+    vicinity : bool array
+        True on passable cells within ``values.sensor_range`` of an obstacle.
+    start, goal : bool array
+        The start and goal zone cells (never blocked).
+    goal_cell : tuple of int
+        ``(x, y)``, the goal point: the goal cell nearest the zone centre.
+    matrix : float array
+        The obstacle matrix values.
+    resolution : float
+        Cells per unit of the arena it came from.
+    """
+
+    blocked: np.ndarray
+    vicinity: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    goal_cell: tuple[int, int]
+    matrix: np.ndarray
+    values: MatrixValues
+    resolution: float = 1.0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.blocked.shape
+
+    @property
+    def free(self) -> np.ndarray:
+        return ~self.blocked
+
+    @property
+    def diagonal(self) -> float:
+        """Length of the grid diagonal, in cells."""
+        h, w = self.shape
+        return math.hypot(w, h)
+
+
+def vicinity_mask(blocked: np.ndarray, sensor_range: int) -> np.ndarray:
+    """Passable cells within ``sensor_range`` cells (Chebyshev) of a blocked cell.
+
+    >>> b = np.zeros((5, 5), bool); b[2, 2] = True
+    >>> vicinity_mask(b, 1).astype(int)[1:4, 1:4].tolist()
+    [[1, 1, 1], [1, 0, 1], [1, 1, 1]]
+    """
+    if sensor_range <= 0 or not blocked.any():
+        return np.zeros_like(blocked, dtype=bool)
+    size = 2 * sensor_range + 1
+    near = ndimage.maximum_filter(blocked.astype(np.uint8), size=size, mode="constant", cval=0).astype(bool)
+    return near & ~blocked
+
+
+def zone_cell_nearest(mask: np.ndarray, point: tuple[float, float]) -> tuple[int, int]:
+    """The cell ``(x, y)`` of ``mask`` whose centre is nearest ``point`` (cells)."""
+    ys, xs = np.nonzero(mask)
+    d = (xs + 0.5 - point[0]) ** 2 + (ys + 0.5 - point[1]) ** 2
+    i = int(np.argmin(d))
+    return int(xs[i]), int(ys[i])
+
+
+def make_grid(
+    blocked: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    goal_cell: tuple[int, int] | None = None,
+    values: MatrixValues = MatrixValues(),
+    resolution: float = 1.0,
+) -> Grid:
+    """Assemble a :class:`Grid` from boolean layers ``(H, W)``.
+
+    ``goal_cell`` defaults to the goal cell nearest the centroid of the goal layer.
+    """
+    blocked = np.ascontiguousarray(blocked, dtype=bool)
+    start = np.asarray(start, dtype=bool) & ~blocked
+    goal = np.asarray(goal, dtype=bool) & ~blocked
+    if not goal.any():
+        raise InputError("the goal zone covers no free cell", field="goal")
+    if goal_cell is None:
+        ys, xs = np.nonzero(goal)
+        goal_cell = zone_cell_nearest(goal, (xs.mean() + 0.5, ys.mean() + 0.5))
+    vic = vicinity_mask(blocked, values.sensor_range)
+    matrix = np.zeros(blocked.shape, dtype=np.float64)
+    matrix[vic] = values.vicinity
+    matrix[start] = values.start
+    matrix[goal] = values.goal
+    matrix[blocked] = values.obstacle
+    for a in (blocked, vic, start, goal, matrix):
+        a.setflags(write=False)
+    return Grid(blocked, vic, start, goal, (int(goal_cell[0]), int(goal_cell[1])), matrix, values, resolution)
+
+
+def rasterise(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(blocked, start, goal)`` boolean ``(H, W)`` masks of an arena."""
+    shape = arena.grid_shape
+    blocked = np.zeros(shape, dtype=bool)
+    for ob in arena.obstacles:
+        blocked |= ob.mask(shape, arena.resolution)
+    return blocked, arena.start.mask(shape, arena.resolution), arena.goal.mask(shape, arena.resolution)
+
+
+def build_grid(arena: Arena, values: MatrixValues = MatrixValues(), *, robots: int | None = None) -> Grid:
+    """Rasterise and check an arena into its obstacle matrix.
+
+    Raises :class:`~swarmpath.errors.InputError` when a zone covers no cell or
+    overlaps an obstacle, when the start zone has fewer free cells than
+    ``robots``, or when two separate obstacles are closer than ``arena.min_gap``.
+    """
+    blocked, start, goal = rasterise(arena)
+    for name, zone in (("start", start), ("goal", goal)):
+        if not zone.any():
+            raise InputError("the zone covers no cell centre; make it larger or raise the resolution", field=name)
+        overlap = int(np.count_nonzero(zone & blocked))
+        if overlap:
+            raise InputError(f"the zone overlaps an obstacle on {overlap} cells; zones must lie in free space", field=name)
+    if robots is not None and int(start.sum()) < robots:
+        raise InputError(
+            f"the start zone has {int(start.sum())} free cells, fewer than the {robots} robots; "
+            "enlarge the zone or use fewer robots",
+            field="start",
+        )
+    check_min_gap(arena, blocked)
+    gx, gy = arena.goal.centre()
+    goal_cell = zone_cell_nearest(goal, (gx * arena.resolution, gy * arena.resolution))
+    return make_grid(blocked, start, goal, goal_cell=goal_cell, values=values, resolution=arena.resolution)
+
+
+def check_min_gap(arena: Arena, blocked: np.ndarray) -> None:
+    """Raise if two separate obstacles are closer than ``arena.min_gap``.
+
+    Overlapping or touching shapes form one (irregular) obstacle. The gap between
+    two obstacles is the distance between their nearest cell centres less one
+    cell, in units.
+    """
+    need = arena.min_gap * arena.resolution  # cells
+    if need <= 0:
+        return
+    labels, n = ndimage.label(blocked, structure=EIGHT)
+    if n < 2:
+        return
+    h, w = blocked.shape
+    pad = int(math.ceil(need)) + 1
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        y0, y1 = max(sl[0].start - pad, 0), min(sl[0].stop + pad, h)
+        x0, x1 = max(sl[1].start - pad, 0), min(sl[1].stop + pad, w)
+        win = labels[y0:y1, x0:x1]
+        others = (win != 0) & (win != k)
+        if not others.any():
+            continue
+        dist = ndimage.distance_transform_edt(win != k)
+        gap = dist[others].min() - 1.0
+        if gap < need - 1e-9:
+            j = int(np.argmin(np.where(others, dist, np.inf)))
+            oy, ox = divmod(j, x1 - x0)
+            raise InputError(
+                f"two obstacles are {gap / arena.resolution:g} units apart near cell "
+                f"({ox + x0}, {oy + y0}); min_gap requires at least {arena.min_gap:g} "
+                "(overlap them to make one obstacle, move them apart, or lower min_gap)",
+                field="obstacles",
+            )

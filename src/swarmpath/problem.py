@@ -1,0 +1,171 @@
+"""A planning problem: a grid, where the robots start, the goal and when to stop.
+
+Kept apart from the planner and the result (as in OMPL). Build one from an
+arena with :func:`problem_from_arena` or from any obstacle grid with
+:func:`problem_from_blocked`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .arena import Arena
+from .errors import InputError, UnreachableGoalError
+from .geodesic import geodesic_distance
+from .grid import Grid, MatrixValues, build_grid, make_grid
+
+#: The paper's "5% vicinity of the endpoint" (5.4 Step 7), as a fraction of the grid diagonal.
+GOAL_VICINITY = 0.05
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """Start, goal and stopping rule over a grid.
+
+    Attributes
+    ----------
+    grid : Grid
+        The obstacle matrix.
+    start_cell : tuple of int or None
+        ``(x, y)`` when the start is a single cell (robots on the free cells
+        nearest it); ``None`` when robots fill the start zone ``grid.start``.
+    goal_tolerance : float
+        The run succeeds when the leader is within this Euclidean distance, in
+        cells, of ``grid.goal_cell``; 0 means the exact goal cell.
+    step_limit : int
+        Largest number of steps.
+    goal_distance : float array
+        ``(H, W)`` shortest path length to the goal (inf where unreachable).
+    source : str
+        Where the problem came from, for messages.
+    """
+
+    grid: Grid
+    start_cell: tuple[int, int] | None
+    goal_tolerance: float
+    step_limit: int
+    goal_distance: np.ndarray
+    source: str = ""
+
+    @property
+    def goal_cell(self) -> tuple[int, int]:
+        return self.grid.goal_cell
+
+    def at_goal(self, cell) -> bool:
+        gx, gy = self.grid.goal_cell
+        dx, dy = float(cell[0]) - gx, float(cell[1]) - gy
+        return dx * dx + dy * dy <= self.goal_tolerance**2 + 1e-9
+
+
+def default_goal_tolerance(grid: Grid) -> float:
+    """5% of the grid diagonal, in cells."""
+    return GOAL_VICINITY * grid.diagonal
+
+
+def default_step_limit(grid: Grid, start_distance: float) -> int:
+    """A step limit that scales with the map: at least 1000, 4 (W + H), and three
+    times the shortest path length from the start."""
+    h, w = grid.shape
+    limit = max(1000, 4 * (w + h))
+    if math.isfinite(start_distance):
+        limit = max(limit, int(math.ceil(3 * start_distance)) + 100)
+    return limit
+
+
+def _finish(grid: Grid, start_cell, goal_tolerance, step_limit, source) -> Problem:
+    dist = geodesic_distance(grid.blocked, grid.goal_cell)
+    if start_cell is not None:
+        d_start = float(dist[start_cell[1], start_cell[0]])
+        where = f"start cell {start_cell}"
+    else:
+        d_zone = dist[grid.start]
+        d_start = float(d_zone.min()) if d_zone.size else math.inf
+        where = "the start zone"
+    if not math.isfinite(d_start):
+        raise UnreachableGoalError(
+            f"the goal cell {grid.goal_cell} cannot be reached from {where}: obstacles separate them",
+            source=source or None, field="goal",
+        )
+    if goal_tolerance is None:
+        goal_tolerance = default_goal_tolerance(grid)
+    if not (math.isfinite(goal_tolerance) and goal_tolerance >= 0):
+        raise InputError(f"must be a number of cells >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    if step_limit is None:
+        step_limit = default_step_limit(grid, d_start)
+    if not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
+        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
+    dist.setflags(write=False)
+    return Problem(grid, start_cell, float(goal_tolerance), int(step_limit), dist, source)
+
+
+def _check_cell(cell, blocked: np.ndarray, name: str, source: str) -> tuple[int, int]:
+    h, w = blocked.shape
+    x, y = int(cell[0]), int(cell[1])
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"cell ({x}, {y}) is outside the grid; allowed x 0..{w - 1}, y 0..{h - 1}", source=source or None, field=name)
+    if blocked[y, x]:
+        raise InputError(f"cell ({x}, {y}) is blocked; choose a free cell", source=source or None, field=name)
+    return x, y
+
+
+def problem_from_blocked(
+    blocked: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    *,
+    values: MatrixValues = MatrixValues(),
+    goal_tolerance: float | None = None,
+    step_limit: int | None = None,
+    resolution: float = 1.0,
+    source: str = "",
+) -> Problem:
+    """A problem on an obstacle grid ``(H, W)`` bool with single start and goal cells ``(x, y)``."""
+    blocked = np.asarray(blocked, dtype=bool)
+    s = _check_cell(start, blocked, "start", source)
+    g = _check_cell(goal, blocked, "goal", source)
+    smask = np.zeros(blocked.shape, dtype=bool)
+    smask[s[1], s[0]] = True
+    gmask = np.zeros(blocked.shape, dtype=bool)
+    gmask[g[1], g[0]] = True
+    grid = make_grid(blocked, smask, gmask, goal_cell=g, values=values, resolution=resolution)
+    return _finish(grid, s, goal_tolerance, step_limit, source)
+
+
+def problem_from_arena(
+    arena: Arena,
+    *,
+    robots: int | None = None,
+    values: MatrixValues = MatrixValues(),
+    start: tuple[int, int] | None = None,
+    goal: tuple[int, int] | None = None,
+    goal_tolerance: float | None = None,
+    step_limit: int | None = None,
+    source: str = "",
+) -> Problem:
+    """A problem from an arena; ``start``/``goal`` cells replace the zones when given."""
+    if start is None and goal is None:
+        try:
+            grid = build_grid(arena, values, robots=robots)
+        except InputError as e:
+            raise e.with_source(source) if source else e from None
+        return _finish(grid, None, goal_tolerance, step_limit, source)
+    from .grid import rasterise
+
+    blocked, szone, gzone = rasterise(arena)
+    if start is None:
+        from .grid import zone_cell_nearest
+
+        cx, cy = arena.start.centre()
+        start = zone_cell_nearest(szone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
+    if goal is None:
+        from .grid import zone_cell_nearest
+
+        cx, cy = arena.goal.centre()
+        goal = zone_cell_nearest(gzone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
+    return problem_from_blocked(
+        blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
+        step_limit=step_limit, resolution=arena.resolution, source=source,
+    )

@@ -1,0 +1,260 @@
+"""Obstacle and zone shapes: small frozen values in world units, and their rasterisation.
+
+A cell belongs to a shape when its centre lies inside the shape (on the border
+counts as inside). Coordinates follow :mod:`swarmpath.cells`: ``x`` right, ``y``
+down, in arena units.
+
+>>> Circle(2, 2, 1).mask((4, 4), 1.0).astype(int).tolist()
+[[0, 0, 0, 0], [0, 1, 1, 0], [0, 1, 1, 0], [0, 0, 0, 0]]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import ClassVar, Union
+
+import numpy as np
+
+from .cells import centre_grid
+from .errors import InputError
+
+_EPS = 1e-9
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise InputError(f"must be a positive number, got {value!r}", field=name)
+
+
+def _check_finite(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise InputError(f"must be a finite number, got {value!r}", field=name)
+
+
+def _points_in_polygon(px: np.ndarray, py: np.ndarray, verts: np.ndarray) -> np.ndarray:
+    """Even-odd test of points against a simple polygon, borders included."""
+    inside = np.zeros(px.shape, dtype=bool)
+    on_edge = np.zeros(px.shape, dtype=bool)
+    n = len(verts)
+    for i in range(n):
+        x1, y1 = verts[i]
+        x2, y2 = verts[(i + 1) % n]
+        # crossing test
+        cond = (y1 > py) != (y2 > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xcross = (x2 - x1) * (py - y1) / (y2 - y1) + x1
+        inside ^= cond & (px < xcross)
+        # border test: distance from the segment below epsilon
+        dx, dy = x2 - x1, y2 - y1
+        seg2 = dx * dx + dy * dy
+        t = np.clip(((px - x1) * dx + (py - y1) * dy) / seg2, 0.0, 1.0) if seg2 > 0 else 0.0
+        ex, ey = x1 + t * dx - px, y1 + t * dy - py
+        on_edge |= ex * ex + ey * ey <= _EPS
+    return inside | on_edge
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A disc of centre ``(cx, cy)`` and ``radius``, in units."""
+
+    cx: float
+    cy: float
+    radius: float
+    kind: ClassVar[str] = "circle"
+
+    def __post_init__(self) -> None:
+        _check_finite("cx", self.cx)
+        _check_finite("cy", self.cy)
+        _check_positive("radius", self.radius)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` in units."""
+        return (self.cx - self.radius, self.cy - self.radius, self.cx + self.radius, self.cy + self.radius)
+
+    def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return (x - self.cx) ** 2 + (y - self.cy) ** 2 <= self.radius**2 + _EPS
+
+    def mask(self, shape: tuple[int, int], resolution: float) -> np.ndarray:
+        """Boolean ``(H, W)`` mask of the cells whose centre is inside."""
+        X, Y = centre_grid(shape, resolution)
+        return self.contains(X, Y)
+
+    def centre(self) -> tuple[float, float]:
+        return (self.cx, self.cy)
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A simple polygon given by its vertices ``((x, y), ...)`` in units."""
+
+    vertices: tuple[tuple[float, float], ...]
+    kind: ClassVar[str] = "polygon"
+    min_vertices: ClassVar[int] = 3
+
+    def __post_init__(self) -> None:
+        verts = tuple(tuple(float(c) for c in v) for v in self.vertices)
+        object.__setattr__(self, "vertices", verts)
+        if len(verts) < self.min_vertices or any(len(v) != 2 for v in verts):
+            raise InputError(
+                f"needs at least {self.min_vertices} vertices [x, y], got {len(verts)}", field="vertices"
+            )
+        for i, (x, y) in enumerate(verts):
+            _check_finite(f"vertices[{i}][0]", x)
+            _check_finite(f"vertices[{i}][1]", y)
+        a = np.asarray(verts)
+        area = 0.5 * abs(np.dot(a[:, 0], np.roll(a[:, 1], -1)) - np.dot(a[:, 1], np.roll(a[:, 0], -1)))
+        if area <= _EPS:
+            raise InputError("vertices enclose no area (they are collinear or repeated)", field="vertices")
+
+    def polygon(self) -> np.ndarray:
+        return np.asarray(self.vertices, dtype=float)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        a = self.polygon()
+        return (a[:, 0].min(), a[:, 1].min(), a[:, 0].max(), a[:, 1].max())
+
+    def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return _points_in_polygon(x, y, self.polygon())
+
+    def mask(self, shape: tuple[int, int], resolution: float) -> np.ndarray:
+        """Boolean ``(H, W)`` mask of the cells whose centre is inside."""
+        X, Y = centre_grid(shape, resolution)
+        xmin, ymin, xmax, ymax = self.bounds()
+        box = (X >= xmin - _EPS) & (X <= xmax + _EPS) & (Y >= ymin - _EPS) & (Y <= ymax + _EPS)
+        out = np.zeros(shape, dtype=bool)
+        out[box] = self.contains(X[box], Y[box])
+        return out
+
+    def centre(self) -> tuple[float, float]:
+        a = self.polygon()
+        return (float(a[:, 0].mean()), float(a[:, 1].mean()))
+
+
+@dataclass(frozen=True)
+class Triangle(Polygon):
+    """A triangle given by its three vertices in units."""
+
+    kind: ClassVar[str] = "triangle"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if len(self.vertices) != 3:
+            raise InputError(f"a triangle has exactly 3 vertices, got {len(self.vertices)}", field="vertices")
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """An axis-aligned rectangle with top-left corner ``(x, y)``, rotated by
+    ``rotation`` degrees (clockwise on screen) about its centre. Units."""
+
+    x: float
+    y: float
+    width: float
+    height: float
+    rotation: float = 0.0
+    kind: ClassVar[str] = "rectangle"
+
+    def __post_init__(self) -> None:
+        _check_finite("x", self.x)
+        _check_finite("y", self.y)
+        _check_positive("width", self.width)
+        _check_positive("height", self.height)
+        _check_finite("rotation", self.rotation)
+
+    def polygon(self) -> np.ndarray:
+        """The four corners ``(4, 2)`` after rotation."""
+        cx, cy = self.x + self.width / 2, self.y + self.height / 2
+        hw, hh = self.width / 2, self.height / 2
+        corners = np.array([[-hw, -hh], [hw, -hh], [hw, hh], [-hw, hh]])
+        t = math.radians(self.rotation)
+        rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+        return corners @ rot.T + [cx, cy]
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        a = self.polygon()
+        return (a[:, 0].min(), a[:, 1].min(), a[:, 0].max(), a[:, 1].max())
+
+    def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        if self.rotation % 360 == 0:
+            return (x >= self.x - _EPS) & (x <= self.x + self.width + _EPS) & (
+                y >= self.y - _EPS
+            ) & (y <= self.y + self.height + _EPS)
+        return _points_in_polygon(x, y, self.polygon())
+
+    def mask(self, shape: tuple[int, int], resolution: float) -> np.ndarray:
+        """Boolean ``(H, W)`` mask of the cells whose centre is inside."""
+        X, Y = centre_grid(shape, resolution)
+        return self.contains(X, Y)
+
+    def centre(self) -> tuple[float, float]:
+        return (self.x + self.width / 2, self.y + self.height / 2)
+
+
+@dataclass(frozen=True)
+class Raster:
+    """An obstacle layer given cell by cell, as read from a map or an image.
+
+    ``rows`` holds one string per grid row (row 0 first), ``'@'`` for a blocked
+    cell and ``'.'`` for a free one, at the arena's resolution.
+    """
+
+    rows: tuple[str, ...]
+    kind: ClassVar[str] = "raster"
+
+    def __post_init__(self) -> None:
+        rows = tuple(self.rows)
+        object.__setattr__(self, "rows", rows)
+        if not rows or len({len(r) for r in rows}) != 1 or not rows[0]:
+            raise InputError("rows must be non-empty strings of equal length", field="rows")
+        bad = set("".join(rows)) - {"@", "."}
+        if bad:
+            raise InputError(f"rows may hold only '@' and '.', found {sorted(bad)}", field="rows")
+
+    @classmethod
+    def from_mask(cls, blocked: np.ndarray) -> "Raster":
+        """The raster of a boolean ``(H, W)`` array, True where blocked."""
+        b = np.asarray(blocked, dtype=bool)
+        table = np.array([ord("."), ord("@")], dtype=np.uint8)
+        return cls(tuple(table[row.astype(np.uint8)].tobytes().decode() for row in b))
+
+    def to_mask(self) -> np.ndarray:
+        return np.frombuffer("".join(self.rows).encode(), dtype=np.uint8).reshape(len(self.rows), -1) == ord("@")
+
+    def mask(self, shape: tuple[int, int], resolution: float) -> np.ndarray:
+        m = self.to_mask()
+        if m.shape != tuple(shape):
+            raise InputError(f"raster is {m.shape[1]} x {m.shape[0]} cells, the grid {shape[1]} x {shape[0]}", field="rows")
+        return m
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        return (0.0, 0.0, 0.0, 0.0)
+
+
+Shape = Union[Circle, Rectangle, Triangle, Polygon, Raster]
+SHAPE_KINDS: dict[str, type] = {c.kind: c for c in (Circle, Rectangle, Triangle, Polygon, Raster)}
+ZONE_KINDS = ("circle", "rectangle")
+
+
+def shape_to_dict(shape: Shape) -> dict:
+    """A JSON-ready dict with a ``type`` key naming the shape kind."""
+    d = asdict(shape)
+    if "vertices" in d:
+        d["vertices"] = [list(v) for v in d["vertices"]]
+    if "rows" in d:
+        d["rows"] = list(d["rows"])
+    return {"type": shape.kind, **d}
+
+
+def shape_from_dict(d: dict) -> Shape:
+    """Inverse of :func:`shape_to_dict`."""
+    d = dict(d)
+    kind = d.pop("type", None)
+    cls = SHAPE_KINDS.get(kind)
+    if cls is None:
+        raise InputError(f"unknown shape type {kind!r}; allowed: {', '.join(SHAPE_KINDS)}", field="type")
+    if "vertices" in d:
+        d["vertices"] = tuple(tuple(v) for v in d["vertices"])
+    if "rows" in d:
+        d["rows"] = tuple(d["rows"])
+    return cls(**d)
