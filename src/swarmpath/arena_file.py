@@ -133,11 +133,29 @@ def _loc_to_path(loc: tuple) -> str:
     return out or "(top level)"
 
 
+_SHAPE_MODELS = {"circle": CircleModel, "rectangle": RectangleModel, "triangle": TriangleModel,
+                 "polygon": PolygonModel, "raster": RasterModel}
+
+
+def _allowed_fields(loc: tuple) -> list[str]:
+    """The field names allowed beside the last element of ``loc``."""
+    parent = loc[:-1]
+    if not parent:
+        return list(ArenaModel.model_fields)
+    tag = parent[-1]
+    if tag in ("start", "goal") or (len(parent) >= 2 and parent[-2] in ("start", "goal")):
+        model = ZoneRectangle if tag == "rectangle" else CircleModel
+    else:
+        model = _SHAPE_MODELS.get(tag) if isinstance(tag, str) else None
+    return list(model.model_fields) if model else []
+
+
 def _explain(err: dict) -> str:
     kind = err["type"]
     loc = err["loc"]
     if kind == "extra_forbidden":
-        return "unknown field; see the arena schema for the allowed fields"
+        allowed = _allowed_fields(tuple(loc))
+        return "unknown field" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
     if kind == "missing":
         return "required field is missing"
     if kind == "union_tag_invalid":

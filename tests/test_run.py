@@ -1,0 +1,152 @@
+"""The main job end to end: the output contract, determinism, and the shipped examples."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import swarmpath
+from swarmpath.cli import main
+from swarmpath.motion import check_transition
+from swarmpath.path import is_valid_path
+
+ROOT = Path(__file__).parent.parent
+EXAMPLES = sorted((ROOT / "examples" / "arenas").glob("*.toml"))
+FIGURES = ("arena.png", "obstacle_matrix.png", "power_matrix.png", "path.png")
+
+
+def run_cli(*args) -> int:
+    return main(["run", *map(str, args), "--quiet"])
+
+
+def test_outputs_contract(tmp_path):
+    out = tmp_path / "o"
+    assert run_cli(ROOT / "examples/arenas/open_field.toml", "--out", out, "--animate", "--seed", "3") == 0
+    r = json.loads((out / "result.json").read_text())
+    for key in ("success", "reason", "steps", "path", "path_length", "leader_trail", "robots", "seed",
+                "field", "start", "goal", "wall_time_s", "parameters"):
+        assert key in r
+    assert r["success"] is True and r["reason"] == "goal" and r["seed"] == 3 and r["robots"] == 30
+    assert len(r["leader_trail"]) == r["steps"] + 1
+    assert r["path"][0] == r["start"]
+    for p in ("inertia", "c1", "c2", "v_max", "field", "source_power", "ring_spacing", "record"):
+        assert p in r["parameters"]
+    t = np.load(out / "trajectory.npz")
+    assert t["positions"].shape == (r["steps"] + 1, 30, 2) and t["positions"].dtype.kind == "i"
+    assert t["blocked"].dtype == bool and t["blocked"].shape == (50, 50)
+    assert t["leader"].shape == (r["steps"] + 1,)
+    assert (t["positions"][np.arange(r["steps"] + 1), t["leader"]] == np.array(r["leader_trail"])).all()
+    for f in FIGURES + ("swarm.gif",):
+        assert (out / f).stat().st_size > 1000, f
+    assert not list(out.glob(".*tmp*"))  # no temporary files left behind
+
+
+def test_same_seed_identical_outputs(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    ex = ROOT / "examples/arenas/paper_figure1.toml"
+    assert run_cli(ex, "--out", a, "--seed", "11", "--field", "ring", "--no-figures") == 0
+    assert run_cli(ex, "--out", b, "--seed", "11", "--field", "ring", "--no-figures") == 0
+    ra, rb = (json.loads((d / "result.json").read_text()) for d in (a, b))
+    ra.pop("wall_time_s"), rb.pop("wall_time_s")
+    assert ra == rb
+    ta, tb = np.load(a / "trajectory.npz"), np.load(b / "trajectory.npz")
+    for k in ta.files:
+        assert (ta[k] == tb[k]).all()
+    c = tmp_path / "c"
+    assert run_cli(ex, "--out", c, "--seed", "12", "--field", "ring", "--no-figures") == 0
+    assert not (np.load(c / "trajectory.npz")["positions"].shape == ta["positions"].shape
+                and (np.load(c / "trajectory.npz")["positions"] == ta["positions"]).all())
+
+
+def test_start_and_goal_cells_replace_the_zones(tmp_path):
+    out = tmp_path / "o"
+    assert run_cli(ROOT / "examples/arenas/open_field.toml", "--out", out, "--start", "10,40",
+                   "--goal", "40,5", "--goal-tolerance", "0", "--robots", "12", "--no-figures") == 0
+    r = json.loads((out / "result.json").read_text())
+    assert r["start"] == [10, 40] and r["goal"] == [40, 5] and r["path"][0] == [10, 40]
+    assert r["path"][-1] == [40, 5] and r["success"]
+    pos0 = np.load(out / "trajectory.npz")["positions"][0]
+    assert [10, 40] in pos0.tolist()
+    # robots start on the free cells nearest the start cell
+    assert np.abs(pos0 - [10, 40]).max() <= 2
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("field", ["ring", "geodesic"])
+def test_every_example(path, field):
+    res = swarmpath.run(path, field=field, seed=0)
+    r = res.result
+    blocked = res.problem.grid.blocked
+    for k in range(1, len(r.frames)):
+        assert check_transition(blocked, r.frames[k - 1], r.frames[k]) == []
+    assert is_valid_path(r.path, blocked)
+    if path.stem in ("open_field", "cluttered") or field == "geodesic":
+        assert r.success, f"{path.stem} / {field}: {r.reason}"
+    if path.stem == "cavity" and field == "ring":
+        assert r.reason == "step_limit"  # the paper's known failure, fixed by the geodesic field
+
+
+def test_unreachable_goal_is_reported_before_simulating(tmp_path, capsys):
+    p = tmp_path / "walled.toml"
+    p.write_text("""width = 20
+height = 10
+min_gap = 0
+[start]
+type = "rectangle"
+x = 0
+y = 0
+width = 4
+height = 4
+[goal]
+type = "rectangle"
+x = 16
+y = 6
+width = 3
+height = 3
+[[obstacles]]
+type = "rectangle"
+x = 9
+y = 0
+width = 2
+height = 10
+""")
+    assert run_cli(p, "--out", tmp_path / "o") == 2
+    err = capsys.readouterr().err
+    assert "cannot be reached" in err and str(p) in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--robots", "0"], "robots"),
+    (["--c1", "5"], "c1"),
+    (["--inertia", "2"], "inertia"),
+    (["--start", "3"], "--start"),
+    (["--start", "999,1", "--goal", "1,1"], "outside the grid"),
+    (["--field", "magnetic"], "unknown field"),
+    (["--planner", "ants"], "unknown planner"),
+    (["--record", "sometimes"], "record"),
+    (["--goal-tolerance", "-1"], "goal_tolerance"),
+    (["--steps", "0"], "steps"),
+])
+def test_bad_options(tmp_path, capsys, args, words):
+    assert run_cli(ROOT / "examples/arenas/open_field.toml", "--out", tmp_path / "o", *args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0] and "Traceback" not in err[0]
+
+
+def test_interrupted_write_keeps_the_good_file(tmp_path, monkeypatch):
+    from swarmpath import outputs
+
+    target = tmp_path / "result.json"
+    outputs.write_json(target, {"good": True})
+
+    def boom(self, data):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Path, "write_bytes", boom)
+    with pytest.raises(KeyboardInterrupt):
+        outputs.write_json(target, {"good": False})
+    monkeypatch.undo()
+    assert json.loads(target.read_text()) == {"good": True}
+    assert list(tmp_path.iterdir()) == [target]
