@@ -157,3 +157,64 @@ def test_scen_optimal_lengths_of_fixture():
     blocked = maps.read_movingai(DATA / "tiny.map")
     for s in maps.read_scen(DATA / "tiny.map.scen"):
         assert octile_length(geodesic.shortest_path(~blocked, s.start, s.goal)) == pytest.approx(s.optimal)
+
+
+# ----------------------------------------------------------------------------- detection and sources
+
+
+def test_detect_kind(tmp_path):
+    ros = write(tmp_path, "ros.yaml", "image: m.pgm\nresolution: 0.05\n")
+    arena = write(tmp_path, "arena.yml", "width: 3\n")
+    broken = write(tmp_path, "broken.yaml", "a: [1,\n")
+    assert maps.detect_kind(ros) == "ros"
+    assert maps.detect_kind(arena) == "arena"
+    assert maps.detect_kind(broken) == "arena"  # the arena reader reports the YAML error
+    assert maps.detect_kind(tmp_path / "x.toml") == "arena"
+    assert maps.detect_kind(tmp_path / "x.JSON") == "arena"
+    assert maps.detect_kind(DATA / "tiny.map") == "movingai"
+    for ext in (".png", ".bmp", ".pgm"):
+        assert maps.detect_kind(tmp_path / f"x{ext}") == "image"
+    e = error_of(maps.detect_kind, tmp_path / "x.txt")
+    assert ".txt" in e.message and ".map" in e.message and e.source == str(tmp_path / "x.txt")
+    assert set(maps.MAP_EXTENSIONS.values()) == {"movingai", "ros", "image"}
+
+
+def test_load_source_reads_maps():
+    from swarmpath.sources import load_source
+
+    src = load_source(DATA / "tiny.map")
+    assert (src.kind, src.arena, src.resolution) == ("movingai", None, 1.0)
+    assert np.array_equal(src.blocked, maps.read_movingai(DATA / "tiny.map"))
+    with pytest.raises(InputError, match="unknown map kind"):
+        maps.load_map_source(DATA / "tiny.map", "svg")
+
+
+def test_run_on_a_map_through_the_cli(tmp_path, capsys):
+    import json
+
+    from swarmpath.cli import main
+
+    out = tmp_path / "out"
+    code = main(["run", str(DATA / "tiny.map"), "--start", "1,1", "--goal", "3,3", "--out", str(out),
+                 "--robots", "3", "--no-figures", "-q"])
+    assert code == 0, capsys.readouterr().err
+    record = json.loads((out / "result.json").read_text())
+    assert record["input_kind"] == "movingai" and record["goal"] == [3, 3]
+    assert record["grid"] == {"width": 5, "height": 4, "resolution": 1.0}
+
+
+def test_run_on_a_map_needs_start_and_goal(tmp_path, capsys):
+    from swarmpath.cli import main
+
+    assert main(["run", str(DATA / "tiny.map"), "--out", str(tmp_path), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--start" in err and "tiny.map" in err
+
+
+@needs_shared
+def test_run_on_rmtst01(tmp_path):
+    from swarmpath.run import run
+
+    res = run(RMTST, out=None, start=(1, 23), goal=(3, 22), seed=1, figures=False, robots=5)
+    assert res.source.kind == "movingai" and res.problem.grid.shape == (50, 182)
+    assert res.result.success
