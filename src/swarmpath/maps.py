@@ -497,7 +497,7 @@ def _luminance(samples: np.ndarray) -> np.ndarray:
     """Luminance ``(H, W)`` on 0..255 of ``(H, W, C)`` samples, transparency over white."""
     c = samples.shape[2]
     colour = samples[:, :, :3] if c >= 3 else samples[:, :, :1]
-    lum = colour[:, :, 0] if colour.shape[2] == 1 else colour @ np.array([0.299, 0.587, 0.114])
+    lum = colour[:, :, 0] if colour.shape[2] == 1 else colour @ np.array([299.0, 587.0, 114.0]) / 1000.0
     if c in (2, 4):
         alpha = samples[:, :, -1] / 255.0
         lum = lum * alpha + 255.0 * (1.0 - alpha)

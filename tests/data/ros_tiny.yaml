@@ -1,0 +1,7 @@
+# A ROS map_server map: the same grid as tiny.map, unknown cell at (4, 1).
+image: ros_tiny.pgm
+resolution: 0.05
+origin: [-1.0, 2.5, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
