@@ -413,3 +413,172 @@ def test_image_source():
 
     src = load_source(DATA / "ros_tiny.pgm")
     assert src.kind == "image" and src.blocked.sum() == 11  # 205 (unknown grey) is light: free
+
+
+# ----------------------------------------------------------------------------- malformed files
+
+GOOD_YAML = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+GOOD_PGM = b"P5\n3 2\n255\n" + bytes([0, 254, 254, 254, 254, 0])
+
+
+def png_bytes(pixels: np.ndarray) -> bytes:
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(pixels).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+PNG_BYTES = png_bytes(np.random.default_rng(1).integers(0, 256, size=(32, 32), dtype=np.uint8))
+
+
+def ros_case(**changes) -> dict:
+    text = GOOD_YAML
+    for key, value in changes.items():
+        if key == "drop":
+            text = "\n".join(ln for ln in text.splitlines() if not ln.startswith(value + ":")) + "\n"
+        elif key == "pgm":
+            continue
+        else:
+            text = "\n".join(f"{key}: {value}" if ln.startswith(key + ":") else ln for ln in text.splitlines())
+            text += "\n" if f"{key}:" in text else f"\n{key}: {value}\n"
+    return {"m.yaml": text, "m.pgm": changes.get("pgm", GOOD_PGM)}
+
+
+MAP_HEAD = "type octile\nheight 2\nwidth 3\nmap\n"
+# (case id, files, the input file, the file the error names, words of the message, the field)
+MALFORMED = [
+    ("map-empty", {"m.map": ""}, "m.map", "m.map", ["empty", "type octile"], None),
+    ("map-bad-type", {"m.map": "type tile\nheight 2\n"}, "m.map", "m.map", ["type octile", "type tile"], "line 1"),
+    ("map-binary", {"m.map": PNG_BYTES}, "m.map", "m.map", ["type octile"], "line 1"),
+    ("map-no-height", {"m.map": "type octile\nwidth 3\nmap\n...\n"}, "m.map", "m.map", ["height"], "line 3"),
+    ("map-bad-height", {"m.map": "type octile\nheight two\nwidth 3\nmap\n"}, "m.map", "m.map",
+     ["height", "positive integer", "two"], "line 2"),
+    ("map-zero-width", {"m.map": "type octile\nheight 2\nwidth 0\nmap\n"}, "m.map", "m.map", ["width", "positive"],
+     "line 3"),
+    ("map-header-cut", {"m.map": "type octile\nheight 2\n"}, "m.map", "m.map", ["header ends", "width"], "line 3"),
+    ("map-junk-header", {"m.map": "type octile\nheight 2\nsize 3\nmap\n"}, "m.map", "m.map", ["width", "size 3"],
+     "line 3"),
+    ("map-too-big", {"m.map": "type octile\nheight 100000\nwidth 100000\nmap\n"}, "m.map", "m.map",
+     ["cells", "at most"], "height"),
+    ("map-truncated", {"m.map": MAP_HEAD + "...\n"}, "m.map", "m.map", ["expected 2 map rows", "got 1", "truncated"],
+     "line 6"),
+    ("map-short-row", {"m.map": MAP_HEAD + "...\n..\n"}, "m.map", "m.map", ["row 1", "2 characters", "expected 3"],
+     "line 6"),
+    ("map-bad-char", {"m.map": MAP_HEAD + "...\n.x.\n"}, "m.map", "m.map", ["'x'", "allowed", "@ O T W"],
+     "line 6, column 2"),
+    ("map-extra-rows", {"m.map": MAP_HEAD + "...\n...\n...\n"}, "m.map", "m.map", ["more than 2 map rows"], "line 7"),
+    ("ros-malformed-yaml", {"m.yaml": "image: m.pgm\nresolution: [0.05\n"}, "m.yaml", "m.yaml", ["malformed YAML"],
+     None),
+    ("ros-missing-key", ros_case(drop="resolution"), "m.yaml", "m.yaml", ["required", "resolution, origin"],
+     "resolution"),
+    ("ros-missing-thresh", ros_case(drop="free_thresh"), "m.yaml", "m.yaml", ["required"], "free_thresh"),
+    ("ros-bad-resolution", ros_case(resolution="-1"), "m.yaml", "m.yaml", ["> 0", "-1"], "resolution"),
+    ("ros-text-resolution", ros_case(resolution="fine"), "m.yaml", "m.yaml", ["> 0", "fine"], "resolution"),
+    ("ros-bad-origin", ros_case(origin="[1, 2]"), "m.yaml", "m.yaml", ["[x, y, yaw]"], "origin"),
+    ("ros-bad-negate", ros_case(negate="2"), "m.yaml", "m.yaml", ["0 or 1"], "negate"),
+    ("ros-bad-occupied", ros_case(occupied_thresh="1.5"), "m.yaml", "m.yaml", ["0..1", "1.5"], "occupied_thresh"),
+    ("ros-thresh-order", ros_case(free_thresh="0.7"), "m.yaml", "m.yaml", ["below occupied_thresh"], "free_thresh"),
+    ("ros-bad-mode", ros_case(mode="fancy"), "m.yaml", "m.yaml", ["fancy", "trinary, scale, raw"], "mode"),
+    ("ros-bad-image-field", ros_case(image="3"), "m.yaml", "m.yaml", ["image file name"], "image"),
+    ("ros-image-missing", {"m.yaml": GOOD_YAML}, "m.yaml", "m.yaml", ["m.pgm", "does not exist"], "image"),
+    ("ros-image-not-pgm", ros_case(pgm=b"hello world"), "m.yaml", "m.pgm", ["not a PGM", "P2 or P5"], None),
+    ("ros-pgm-truncated", ros_case(pgm=GOOD_PGM[:-2]), "m.yaml", "m.pgm", ["4 of 6 pixels", "truncated"], None),
+    ("ros-pgm-header-cut", ros_case(pgm=b"P5\n3"), "m.yaml", "m.pgm", ["height", "truncated"], None),
+    ("ros-pgm-bad-size", ros_case(pgm=b"P5\n3 x\n255\n"), "m.yaml", "m.pgm", ["height", "positive integer", "'x'"],
+     None),
+    ("ros-pgm-bad-maxval", ros_case(pgm=b"P2 1 1 70000 5\n"), "m.yaml", "m.pgm", ["maxval", "65535"], None),
+    ("ros-p2-bad-pixel", ros_case(pgm=b"P2 2 1 255 7 q\n"), "m.yaml", "m.pgm", ["integer", "'q'"], None),
+    ("ros-p2-above-maxval", ros_case(pgm=b"P2 2 1 100 7 101\n"), "m.yaml", "m.pgm", ["(1, 0)", "above maxval"], None),
+    ("image-not-image", {"m.png": b"this is text"}, "m.png", "m.png", ["not an image", "PNG, BMP or PGM"], None),
+    ("image-truncated", {"m.png": PNG_BYTES[: len(PNG_BYTES) // 2]}, "m.png", "m.png", ["cannot decode", "truncated"], None),
+    ("image-bmp-garbage", {"m.bmp": b"BM" + b"\x00" * 10}, "m.bmp", "m.bmp", ["image"], None),
+    ("image-empty-pgm", {"m.pgm": b""}, "m.pgm", "m.pgm", ["not a PGM"], None),
+]
+
+
+def make_files(tmp_path: Path, files: dict) -> None:
+    for name, content in files.items():
+        write(tmp_path, name, content)
+
+
+def check_error(e: InputError, tmp_path: Path, named: str, words: list[str], field: str | None) -> None:
+    assert e.source == str(tmp_path / named), e.describe()
+    for w in words:
+        assert w in e.message, (w, e.describe())
+    assert e.field == field, e.describe()
+
+
+@pytest.mark.parametrize("case, files, target, named, words, field", MALFORMED, ids=[c[0] for c in MALFORMED])
+def test_malformed_map_gives_one_clear_error(tmp_path, case, files, target, named, words, field):
+    from swarmpath.sources import load_source
+
+    make_files(tmp_path, files)
+    if case == "ros-malformed-yaml":  # not recognisably ROS: the arena reader reports it
+        e = error_of(maps.read_ros, tmp_path / target)
+        assert e.field == "line 2, column 20" or e.field.startswith("line ")
+        e = error_of(load_source, tmp_path / target)
+        assert e.source == str(tmp_path / target) and "malformed YAML" in e.message
+        return
+    check_error(error_of(load_source, tmp_path / target), tmp_path, named, words, field)
+
+
+@pytest.mark.parametrize("case, files, target, named, words, field", MALFORMED, ids=[c[0] for c in MALFORMED])
+def test_malformed_map_through_the_cli(tmp_path, capsys, case, files, target, named, words, field):
+    from swarmpath.cli import main
+
+    make_files(tmp_path, files)
+    code = main(["run", str(tmp_path / target), "--start", "1,0", "--goal", "2,0", "--out", str(tmp_path / "o"),
+                 "-q", "--no-figures"])
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), captured.err
+    assert str(tmp_path / named) in lines[0] and "Traceback" not in captured.err
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_image_threshold():
+    e = error_of(maps.read_image, DATA / "ros_tiny.pgm", threshold=-1)
+    assert e.field == "threshold" and "0..256" in e.message
+    assert error_of(maps.read_image, DATA / "ros_tiny.pgm", threshold="dark").field == "threshold"
+
+
+SCEN_ROW = "0\tm.map\t3\t2\t0\t0\t2\t1\t2.41421"
+SCEN_CASES = [
+    ("empty", "", ["empty", "version 1"], None),
+    ("no-version", SCEN_ROW + "\n", ["expected 'version 1'"], "line 1"),
+    ("version-2", "version 2\n", ["expected 'version 1'", "version 2"], "line 1"),
+    ("columns", "version 1\n0\tm.map\t3\t2\t0\t0\t2\t1\n", ["9 tab-separated columns", "got 8", "goal y"], "line 2"),
+    ("spaces", "version 1\n0 m.map 3 2 0 0 2 1 2.4\n", ["9 tab-separated columns", "got 1"], "line 2"),
+    ("bucket", "version 1\nb\tm.map\t3\t2\t0\t0\t2\t1\t2\n", ["bucket", "integer", "'b'"], "line 2"),
+    ("start-x", "version 1\n" + SCEN_ROW + "\n0\tm.map\t3\t2\tone\t0\t2\t1\t2\n", ["start x", "integer", "'one'"],
+     "line 3"),
+    ("width", "version 1\n0\tm.map\t0\t2\t0\t0\t2\t1\t2\n", ["map width", ">= 1"], "line 2"),
+    ("outside", "version 1\n0\tm.map\t3\t2\t0\t0\t3\t1\t2\n", ["goal x", "outside", "0..2"], "line 2"),
+    ("negative", "version 1\n0\tm.map\t3\t2\t0\t-1\t2\t1\t2\n", ["start y", ">= 0"], "line 2"),
+    ("optimal", "version 1\n0\tm.map\t3\t2\t0\t0\t2\t1\tlong\n", ["optimal length", "number", "'long'"], "line 2"),
+    ("optimal-nan", "version 1\n0\tm.map\t3\t2\t0\t0\t2\t1\tnan\n", ["optimal length"], "line 2"),
+    ("map-empty", "version 1\n0\t\t3\t2\t0\t0\t2\t1\t2\n", ["map", "empty"], "line 2"),
+    ("binary", b"version 1\n\xff\xfe\x00", ["not a text file"], None),
+]
+
+
+@pytest.mark.parametrize("case, text, words, field", SCEN_CASES, ids=[c[0] for c in SCEN_CASES])
+def test_malformed_scen(tmp_path, case, text, words, field):
+    p = write(tmp_path, "m.map.scen", text)
+    check_error(error_of(maps.read_scen, p), tmp_path, "m.map.scen", words, field)
+
+
+def test_scen_blank_lines_and_crlf(tmp_path):
+    p = write(tmp_path, "m.scen", "version 1\r\n" + SCEN_ROW + "\r\n\r\n" + SCEN_ROW.replace("\t0\t0\t", "\t1\t1\t") + "\n")
+    scen = maps.read_scen(p)
+    assert [(s.row, s.start) for s in scen] == [(0, (0, 0)), (1, (1, 1))]
+
+
+def test_missing_files():
+    for fn in (maps.read_movingai, maps.read_scen, maps.read_ros, maps.read_image):
+        e = error_of(fn, "/nonexistent/x.map")
+        assert e.message == "no such file" and e.source == "/nonexistent/x.map"
