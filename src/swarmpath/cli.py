@@ -102,6 +102,53 @@ def schema(output: Optional[Path] = typer.Argument(None, help="Write the arena J
         atomic_write_text(output, text)
 
 
+@app.command()
+def convert(
+    input: Path = typer.Argument(..., help="Arena file (.toml/.json/.yaml) or map (.map, ROS .yaml, .png/.bmp/.pgm)."),
+    output: Path = typer.Argument(..., help="File to write; its extension picks the format unless --to is given."),
+    start: Optional[str] = typer.Option(None, help="Start cell X,Y: a one-cell start zone (needed for map -> arena)."),
+    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y: a one-cell goal zone (needed for map -> arena)."),
+    to: Optional[str] = typer.Option(None, help="arena, movingai, ros or image (default from the extension: .map movingai, .pgm ros, .png/.bmp image, .toml/.json/.yaml arena)."),
+    resolution: Optional[float] = typer.Option(None, help="Cells per unit of the output (default: the input's)."),
+    threshold: float = typer.Option(128, help="Image input: pixels with luminance below this (0..255) are blocked."),
+) -> None:
+    """Convert between arena files, MovingAI maps, ROS map YAML + PGM and images."""
+    from .convert import convert as convert_file
+
+    files = convert_file(input, output, start=_cell(start, "--start"), goal=_cell(goal, "--goal"),
+                         resolution=resolution, threshold=threshold, to=to)
+    out.print(f"wrote {', '.join(str(f) for f in files)}", highlight=False, soft_wrap=True)
+
+
+@app.command()
+def bench(
+    scen: list[Path] = typer.Argument(..., help="MovingAI .scen files; each map is found beside its .scen file."),
+    out_csv: Path = typer.Option(..., "--out", "-o", help="CSV file of results, one row appended per problem."),
+    sample: Optional[int] = typer.Option(None, help="Run K rows of each file, spread over its buckets (default all)."),
+    seed: int = typer.Option(0, help="Bench seed; each row derives its own from (seed, map, row)."),
+    field: str = typer.Option(DEFAULT_FIELD, help="Power field: geodesic or ring (the paper's)."),
+    robots: int = typer.Option(SwarmParams.robots, help="Number of robots."),
+    jobs: Optional[int] = typer.Option(None, help="Parallel processes (default: all cores)."),
+    scheduler: Optional[str] = typer.Option(None, help="Run on the Dask cluster with this scheduler address."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted --out file, skipping rows in it."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run the planner on benchmark scenarios (goal tolerance 0) and compare with the optimal lengths."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from .bench import bench as run_bench
+
+    kwargs = dict(sample=sample, seed=seed, field=field, robots=robots, jobs=jobs, scheduler=scheduler, resume=resume)
+    if quiet or not err.is_terminal:
+        summary = run_bench(scen, out_csv, **kwargs)
+    else:
+        with Progress(TextColumn("[bold]rows"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      TimeRemainingColumn(), console=err, transient=True) as bar:
+            task = bar.add_task("bench", total=None)
+            summary = run_bench(scen, out_csv, progress=lambda k, n: bar.update(task, completed=k, total=n), **kwargs)
+    out.print(summary.line(), highlight=False, soft_wrap=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning swarmpath errors into one line and exit status 2."""
     try:
