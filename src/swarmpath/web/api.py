@@ -1,0 +1,420 @@
+"""The web app: a FastAPI shell over the library, and the page that draws arenas.
+
+Arenas travel as documents of the arena file schema
+(:func:`~swarmpath.arena_file.arena_from_dict` / :func:`~swarmpath.arena_file.arena_to_dict`).
+Endpoints (all JSON unless said otherwise):
+
+=======================================  =====================================================
+``GET  /``                                the page (``static/index.html``)
+``GET  /api/info``                        version, limits, fields, planners, default parameters
+``GET  /api/schema``                      the JSON Schema of arena documents
+``POST /api/arena/check``                 validate ``{arena, params}``: grid size, zone cells, step limit
+``POST /api/arena/export?format=toml``    the arena as an arena file (toml, json or yaml) to download
+``POST /api/import``                      multipart ``files``: an arena file, or a map as obstacle layer
+``POST /api/overlays/obstacle``           PNG of the obstacle matrix (vicinity cyan, free transparent)
+``POST /api/overlays/power``              PNG of the power matrix of the chosen field
+``POST /api/runs``                        start a run of ``{arena, params}``; 201 with its state
+``GET  /api/runs`` / ``/api/runs/{id}``   the runs / one run's state, result and files
+``GET  /api/runs/{id}/events``            server-sent events: ``hello``, ``step`` ..., ``done``
+``POST /api/runs/{id}/pause|resume|cancel``  control a run (409 when it does not apply)
+``GET  /api/runs/{id}/files/{name}``      a result file, ``name`` one of ``RUN_FILES``
+=======================================  =====================================================
+
+Errors are JSON ``{"detail", "field", "message"}``: invalid input 422 (with the
+field path, such as ``arena.obstacles[0].radius`` or ``params.robots``), a body
+over the cap 413, no such run or file 404, an action that does not apply 409,
+every run slot taken 429.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import io
+import json
+import math
+import re
+import shutil
+import tempfile
+import time
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from fastapi import FastAPI, File, Query, Request, UploadFile
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse, Response, StreamingResponse
+from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel, ConfigDict, Field
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from .. import __version__
+from ..arena import Arena
+from ..arena_file import arena_from_dict, arena_to_dict, dump_arena_text, json_schema
+from ..errors import InputError
+from ..field import DEFAULT_FIELD, FIELDS, FieldParams, build_field
+from ..grid import MatrixValues, Grid, make_grid, rasterise, zone_cell_nearest
+from ..planners import DEFAULT_PLANNER, PLANNERS
+from ..run import make_problem
+from ..swarm import SwarmParams
+from .runs import FINISHED, RUN_FILES, Run, RunManager, RunSpec, RunStateError, TooManyRunsError
+from .settings import WebSettings
+from .uploads import read_upload, upload_extensions
+
+STATIC = Path(__file__).parent / "static"
+_PROBLEM_FIELDS = ("steps", "goal_tolerance")  # make_problem fields that are run parameters
+_MEDIA = {".json": "application/json", ".npz": "application/octet-stream", ".gif": "image/gif",
+          ".png": "image/png", ".toml": "application/toml"}
+
+
+# --------------------------------------------------------------------------- request documents
+class RunParams(BaseModel):
+    """Run parameters, as the options of ``swarmpath run``; ranges are checked by the library."""
+
+    model_config = ConfigDict(extra="forbid")
+    planner: str = DEFAULT_PLANNER
+    field: str = DEFAULT_FIELD
+    robots: int = SwarmParams.robots
+    seed: int = Field(0, ge=0)
+    steps: int | None = Field(None, ge=1, description="step limit; default scales with the map")
+    goal_tolerance: float | None = Field(None, ge=0, allow_inf_nan=False,
+                                         description="cells from the goal point that count as arrived")
+    inertia: float = Field(SwarmParams.inertia, allow_inf_nan=False)
+    c1: float = Field(SwarmParams.c1, allow_inf_nan=False)
+    c2: float = Field(SwarmParams.c2, allow_inf_nan=False)
+    v_max: float = Field(SwarmParams.v_max, allow_inf_nan=False)
+    sensor_range: int = MatrixValues.sensor_range
+    source_power: float = Field(FieldParams.source_power, allow_inf_nan=False)
+    ring_spacing: float = Field(FieldParams.ring_spacing, allow_inf_nan=False)
+    vicinity_cost: float = Field(FieldParams.vicinity_cost, allow_inf_nan=False)
+    delay_ms: float = Field(25.0, ge=0, allow_inf_nan=False, description="viewing delay per step, ms")
+
+
+class Job(BaseModel):
+    """An arena document and the parameters to run it with."""
+
+    model_config = ConfigDict(extra="forbid")
+    arena: dict[str, Any]
+    params: RunParams = Field(default_factory=RunParams)
+
+
+# --------------------------------------------------------------------------- validation
+def _error(status: int, message: str, field: str | None = None, source: str | None = None) -> JSONResponse:
+    detail = ": ".join(p for p in (source, field, message) if p)
+    return JSONResponse({"detail": detail, "field": field, "message": message, "source": source}, status)
+
+
+def _prefixed(prefix: str, e: InputError) -> InputError:
+    return InputError(e.message, field=f"{prefix}.{e.field}" if e.field else prefix)
+
+
+def _loc_path(loc: tuple | list) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def parse_arena(doc: dict[str, Any], settings: WebSettings) -> Arena:
+    """The :class:`Arena` of a document; errors name ``arena.<field path>``."""
+    try:
+        arena = arena_from_dict(doc, source="arena")
+    except InputError as e:
+        raise _prefixed("arena", e) from None
+    h, w = arena.grid_shape
+    if w * h > settings.max_cells:
+        raise InputError(f"the grid would have {w} x {h} = {w * h} cells; this server allows at most "
+                         f"{settings.max_cells}: lower the size or the resolution", field="arena.resolution")
+    return arena
+
+
+def _params(p: RunParams, settings: WebSettings) -> tuple[SwarmParams, FieldParams, MatrixValues]:
+    if p.field not in FIELDS:
+        raise InputError(f"unknown field {p.field!r}; allowed: {', '.join(FIELDS)}", field="params.field")
+    if p.planner not in PLANNERS:
+        raise InputError(f"unknown planner {p.planner!r}; allowed: {', '.join(PLANNERS)}", field="params.planner")
+    if p.robots > settings.max_robots:
+        raise InputError(f"at most {settings.max_robots} robots on this server, got {p.robots}", field="params.robots")
+    if p.steps is not None and p.steps > settings.max_steps:
+        raise InputError(f"at most {settings.max_steps} steps on this server, got {p.steps}", field="params.steps")
+    if p.delay_ms > settings.max_delay_ms:
+        raise InputError(f"at most {settings.max_delay_ms:g} ms on this server, got {p.delay_ms:g}",
+                         field="params.delay_ms")
+    try:
+        return (SwarmParams(robots=p.robots, inertia=p.inertia, c1=p.c1, c2=p.c2, v_max=p.v_max),
+                FieldParams(source_power=p.source_power, ring_spacing=p.ring_spacing, vicinity_cost=p.vicinity_cost),
+                MatrixValues(sensor_range=p.sensor_range))
+    except InputError as e:
+        raise _prefixed("params", e) from None
+
+
+def prepare(job: Job, settings: WebSettings) -> RunSpec:
+    """Validate a job into a :class:`RunSpec`, as ``swarmpath run`` would build its problem."""
+    arena = parse_arena(job.arena, settings)
+    swarm, fparams, values = _params(job.params, settings)
+    p = job.params
+    try:
+        problem = make_problem(arena, robots=p.robots, values=values, start=None, goal=None,
+                               goal_tolerance=p.goal_tolerance, steps=p.steps)
+    except InputError as e:
+        root = re.split(r"[.\[]", e.field or "")[0]
+        raise _prefixed("params" if root in _PROBLEM_FIELDS else "arena", e) from None
+    if problem.step_limit > settings.max_steps:
+        raise InputError(f"the default step limit of this map is {problem.step_limit}, over this server's cap of "
+                         f"{settings.max_steps}; set a lower step limit", field="params.steps")
+    return RunSpec(arena, problem, swarm, fparams, p.field, p.planner, int(p.seed), p.delay_ms / 1000.0)
+
+
+def overlay_grid(arena: Arena, values: MatrixValues) -> Grid:
+    """The obstacle matrix of an arena without the run checks (zones may overlap obstacles)."""
+    blocked, start, goal = rasterise(arena)
+    free_goal = goal & ~blocked
+    if not free_goal.any():
+        raise InputError("the zone covers no free cell", field="arena.goal")
+    gx, gy = arena.goal.centre()
+    cell = zone_cell_nearest(free_goal, (gx * arena.resolution, gy * arena.resolution))
+    return make_grid(blocked, start, goal, goal_cell=cell, values=values, resolution=arena.resolution)
+
+
+def png_bytes(img: np.ndarray) -> bytes:
+    """PNG of an RGB ``(H, W, 3)`` or RGBA ``(H, W, 4)`` uint8 image."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+# --------------------------------------------------------------------------- body cap
+class BodyLimit:
+    """ASGI middleware: answer 413 to a request body over ``max_bytes`` (declared or streamed)."""
+
+    def __init__(self, app, max_bytes: int):
+        self.app = app
+        self.max_bytes = max_bytes
+
+    def _too_large(self) -> StarletteHTTPException:
+        return StarletteHTTPException(413, f"the request body is over this server's cap of {self.max_bytes} bytes")
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        declared = dict(scope.get("headers") or []).get(b"content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
+            return await _error(413, self._too_large().detail)(scope, receive, send)
+        seen = 0
+        started = False
+
+        async def limited_receive():
+            nonlocal seen
+            message = await receive()
+            if message["type"] == "http.request":
+                seen += len(message.get("body", b""))
+                if seen > self.max_bytes:
+                    raise self._too_large()
+            return message
+
+        async def tracked_send(message):
+            nonlocal started
+            if message["type"] == "http.response.start":
+                started = True
+            await send(message)
+
+        try:
+            await self.app(scope, limited_receive, tracked_send)
+        except StarletteHTTPException as e:
+            if e.status_code != 413 or started:
+                raise
+            await _error(413, e.detail)(scope, receive, send)
+
+
+# --------------------------------------------------------------------------- the app
+def _sse(event: str, data: Any) -> str:
+    return f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n"
+
+
+def create_app(settings: WebSettings | None = None) -> FastAPI:
+    """The web app with its own run manager and data area.
+
+    Parameters
+    ----------
+    settings : WebSettings, optional
+        Limits and the data directory (default: the defaults of
+        :class:`~swarmpath.web.settings.WebSettings`, a temporary data directory).
+    """
+    settings = settings or WebSettings()
+    owned_tmp = settings.data_dir is None
+    root = Path(tempfile.mkdtemp(prefix="swarmpath-web-")) if owned_tmp else settings.data_dir
+    root.mkdir(parents=True, exist_ok=True)
+    manager = RunManager(settings, root / "runs")
+    uploads = root / "uploads"
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        yield
+        manager.shutdown()
+        if owned_tmp:
+            shutil.rmtree(root, ignore_errors=True)
+
+    app = FastAPI(title="swarmpath", version=__version__, lifespan=lifespan,
+                  description="Draw an arena, run the swarm, watch it live.")
+    app.state.settings = settings
+    app.state.manager = manager
+    app.state.data_dir = root
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+
+    @app.exception_handler(InputError)
+    async def input_error(request: Request, e: InputError):
+        return _error(422, e.message, e.field, e.source)
+
+    @app.exception_handler(RequestValidationError)
+    async def validation_error(request: Request, e: RequestValidationError):
+        err = e.errors()[0]
+        loc = [p for p in err.get("loc", ()) if p not in ("body",)]
+        msg = err.get("msg", "invalid value")
+        if err.get("type") == "json_invalid":
+            return _error(422, f"malformed JSON: {err.get('ctx', {}).get('error', msg)}", "(body)")
+        got = err.get("input")
+        if err.get("type") not in ("missing", "extra_forbidden") and got is not None and len(repr(got)) <= 80:
+            msg = f"{msg} (got {got!r})"
+        if err.get("type") == "extra_forbidden":
+            msg = "unknown field"
+        return _error(422, msg, _loc_path(loc) or "(body)")
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, e: StarletteHTTPException):
+        return _error(e.status_code, str(e.detail))
+
+    @app.exception_handler(TooManyRunsError)
+    async def too_many(request: Request, e: TooManyRunsError):
+        return _error(429, str(e))
+
+    @app.exception_handler(RunStateError)
+    async def wrong_state(request: Request, e: RunStateError):
+        return _error(409, str(e))
+
+    def get_run(run_id: str) -> Run:
+        run = manager.get(run_id)
+        if run is None:
+            raise StarletteHTTPException(404, f"no run {run_id!r} on this server")
+        return run
+
+    # ------------------------------------------------------------------ page
+    @app.get("/", include_in_schema=False)
+    def index() -> FileResponse:
+        return FileResponse(STATIC / "index.html", media_type="text/html")
+
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+
+    # ------------------------------------------------------------------ arena
+    @app.get("/api/info")
+    def info() -> dict:
+        return {
+            "name": "swarmpath", "version": __version__, "limits": settings.limits(),
+            "fields": list(FIELDS), "planners": list(PLANNERS), "defaults": RunParams().model_dump(),
+            "formats": ["toml", "json", "yaml"], "upload_extensions": list(upload_extensions()),
+            "run_files": list(RUN_FILES),
+        }
+
+    @app.get("/api/schema")
+    def schema() -> dict:
+        return json_schema()
+
+    @app.post("/api/arena/check")
+    def check(job: Job) -> dict:
+        spec = prepare(job, settings)
+        grid = spec.problem.grid
+        return {
+            "ok": True, "arena": arena_to_dict(spec.arena),
+            "grid": {"width": grid.shape[1], "height": grid.shape[0], "resolution": grid.resolution},
+            "blocked_cells": int(grid.blocked.sum()), "start_cells": int(grid.start.sum()),
+            "goal_cells": int(grid.goal.sum()), "goal_cell": list(grid.goal_cell),
+            "goal_tolerance": spec.problem.goal_tolerance, "step_limit": spec.problem.step_limit,
+        }
+
+    @app.post("/api/arena/export")
+    def export(job: Job, format: Literal["toml", "json", "yaml"] = Query("toml")) -> Response:
+        arena = parse_arena(job.arena, settings)
+        stem = re.sub(r"[^A-Za-z0-9_-]+", "_", arena.name).strip("_") or "arena"
+        return Response(dump_arena_text(arena, format), media_type="application/json" if format == "json" else "text/plain",
+                        headers={"Content-Disposition": f'attachment; filename="{stem}.{format}"'})
+
+    @app.post("/api/import")
+    def import_file(files: list[UploadFile] = File(...)) -> dict:
+        if len(files) > settings.max_upload_files:
+            raise InputError(f"at most {settings.max_upload_files} files at once, got {len(files)}", field="files")
+        pairs = [(f.filename or f"upload{i}", f.file.read()) for i, f in enumerate(files)]
+        return read_upload(pairs, uploads, max_cells=settings.max_cells)
+
+    @app.post("/api/overlays/{layer}", responses={200: {"content": {"image/png": {}}}})
+    def overlay(layer: Literal["obstacle", "power"], job: Job) -> Response:
+        from ..viz import COLOURS, layer_image, power_image
+
+        arena = parse_arena(job.arena, settings)
+        _, fparams, values = _params(job.params, settings)
+        grid = overlay_grid(arena, values)
+        if layer == "obstacle":
+            rgb = layer_image(grid)
+            alpha = np.where((rgb == COLOURS["free"]).all(axis=2), 0, 255).astype(np.uint8)
+            img = np.dstack([rgb, alpha])
+        else:
+            img = power_image(build_field(grid, job.params.field, fparams), grid)
+        return Response(png_bytes(img), media_type="image/png")
+
+    # ------------------------------------------------------------------ runs
+    @app.post("/api/runs", status_code=201)
+    def start_run(job: Job) -> dict:
+        return manager.start(prepare(job, settings)).info()
+
+    @app.get("/api/runs")
+    def list_runs() -> list[dict]:
+        return [{k: v for k, v in r.info().items() if k != "path"} for r in manager.all()]
+
+    @app.get("/api/runs/{run_id}")
+    def run_info(run_id: str) -> dict:
+        return get_run(run_id).info()
+
+    @app.post("/api/runs/{run_id}/{action}")
+    def control(run_id: str, action: Literal["pause", "resume", "cancel"]) -> dict:
+        run = get_run(run_id)
+        getattr(run, action)()
+        return run.info()
+
+    @app.get("/api/runs/{run_id}/events")
+    async def events(run_id: str) -> StreamingResponse:
+        run = get_run(run_id)
+
+        async def stream():
+            info = run.info()
+            yield _sse("hello", {k: info[k] for k in ("id", "state", "step_limit", "robots", "grid", "goal_cell",
+                                                       "goal_tolerance", "seed", "field")})
+            sent_version, trail_sent, last = -1, 0, time.monotonic()
+            while True:
+                snap = run.snapshot(trail_sent)
+                if snap["version"] != sent_version:
+                    sent_version, trail_sent, last = snap["version"], snap["trail_len"], time.monotonic()
+                    snap["result"] = run.summary
+                    yield _sse("step", snap)
+                if snap["state"] in FINISHED:
+                    yield _sse("done", run.info())
+                    return
+                if time.monotonic() - last > 15:
+                    last = time.monotonic()
+                    yield ": keep-alive\n\n"
+                await asyncio.sleep(0.03)
+
+        return StreamingResponse(stream(), media_type="text/event-stream",
+                                 headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
+
+    @app.get("/api/runs/{run_id}/files/{name}")
+    def run_file(run_id: str, name: str) -> FileResponse:
+        path = manager.file(run_id, name)
+        if path is None:
+            allowed = ", ".join(RUN_FILES)
+            raise StarletteHTTPException(404, f"no file {name!r} for run {run_id!r}; files are named {allowed}")
+        return FileResponse(path, media_type=_MEDIA.get(path.suffix, "application/octet-stream"), filename=name)
+
+    return app

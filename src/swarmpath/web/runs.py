@@ -1,0 +1,343 @@
+"""Runs of the web app: one worker thread per run, a live snapshot, pause, resume and cancel.
+
+A run is planned exactly as ``swarmpath run`` plans it (the same problem, the
+same planner, the same seed, so the same path), through the library's lower
+pieces so that every step can be watched: the planner's ``on_step`` hook
+publishes the robots' cells and the leader into the run's snapshot, waits
+while the run is paused, sleeps the viewing delay, and raises a private
+exception to stop the simulation when the run is cancelled or out of time.
+The stream of :mod:`swarmpath.web.api` reads the snapshot; it never blocks the
+worker, so a slow viewer cannot slow a run down.
+
+A finished run writes ``result.json``, ``trajectory.npz``, the figures,
+``swarm.gif`` and its ``arena.toml`` into its own folder below the server's
+data directory; files are served only by run id and a name of
+:data:`RUN_FILES`.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import shutil
+import threading
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..arena import Arena
+from ..arena_file import save_arena
+from ..errors import SwarmpathError
+from ..field import FieldParams, build_field
+from ..planners import get_planner
+from ..problem import Problem
+from ..run import RunOutput, result_record, write_outputs
+from ..simulate import Recording
+from ..sources import Source
+from ..swarm import SwarmParams, SwarmState, leader_of
+from .settings import WebSettings
+
+log = logging.getLogger("swarmpath.web")
+
+#: The only files a run folder may serve, in the order the page lists them.
+RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "arena.png", "obstacle_matrix.png",
+             "power_matrix.png", "arena.toml")
+#: States of a run that still hold a slot of ``max_concurrent_runs``.
+ACTIVE = ("running", "paused", "writing")
+#: States of a finished run.
+FINISHED = ("done", "cancelled", "failed")
+_RUN_ID = re.compile(r"^[0-9a-f]{32}$")
+# matplotlib figures and GIF frames are written one run at a time
+_WRITE_LOCK = threading.Lock()
+
+
+class TooManyRunsError(SwarmpathError):
+    """Every run slot is taken."""
+
+
+class RunStateError(SwarmpathError):
+    """The action does not apply to the run in its present state (pause a finished run, ...)."""
+
+
+class _Cancelled(Exception):
+    """Raised from ``on_step`` to stop a cancelled run."""
+
+
+class _OutOfTime(Exception):
+    """Raised from ``on_step`` to stop a run past ``max_run_seconds``."""
+
+
+@dataclass(frozen=True, eq=False)
+class RunSpec:
+    """Everything a run needs, validated before the run starts.
+
+    Attributes
+    ----------
+    arena : Arena
+        The arena as drawn (saved as the run's ``arena.toml``).
+    problem : Problem
+        Its planning problem (grid, zones, goal tolerance, step limit).
+    swarm, field_params : SwarmParams, FieldParams
+        PSO and field parameters.
+    field, planner : str
+        Registered names of the power field and the planner.
+    seed : int
+        The seed of the run's ``np.random.Generator``.
+    delay_s : float
+        Viewing delay after every step, seconds (0 runs at full speed).
+    """
+
+    arena: Arena
+    problem: Problem
+    swarm: SwarmParams
+    field_params: FieldParams
+    field: str
+    planner: str
+    seed: int
+    delay_s: float = 0.0
+
+
+class Run:
+    """One run: its spec, folder, state and the live snapshot of the swarm.
+
+    Attributes read by other threads are guarded by a lock; :meth:`snapshot`
+    and :meth:`info` return plain JSON-ready copies.
+    """
+
+    def __init__(self, run_id: str, folder: Path, spec: RunSpec, settings: WebSettings):
+        self.id = run_id
+        self.folder = folder
+        self.spec = spec
+        self.settings = settings
+        self.created = time.time()
+        self._lock = threading.Lock()
+        self.state = "running"
+        self.step = 0
+        self.positions: np.ndarray | None = None  # (n, 2) cells at self.step
+        self.leader = 0
+        self.trail: list[list[int]] = []  # leader cell at each step
+        self.version = 0  # bumped on every change a viewer should see
+        self.summary: dict[str, Any] | None = None
+        self.path: list[list[int]] = []
+        self.files: list[str] = []
+        self.error: str | None = None
+        self._cancel = threading.Event()
+        self._resume = threading.Event()
+        self._resume.set()
+        self._t0 = 0.0
+        self._paused_s = 0.0
+        self._power: np.ndarray | None = None
+        self.thread: threading.Thread | None = None
+
+    # ------------------------------------------------------------------ control
+    def pause(self) -> None:
+        with self._lock:
+            if self.state != "running":
+                raise RunStateError(f"only a running run can be paused; this one is {self.state}")
+            self._resume.clear()
+            self.state = "paused"
+            self.version += 1
+
+    def resume(self) -> None:
+        with self._lock:
+            if self.state != "paused":
+                raise RunStateError(f"only a paused run can be resumed; this one is {self.state}")
+            self.state = "running"
+            self.version += 1
+            self._resume.set()
+
+    def cancel(self) -> None:
+        with self._lock:
+            if self.state not in ("running", "paused"):
+                raise RunStateError(f"only a running or paused run can be cancelled; this one is {self.state}")
+            self._cancel.set()
+
+    # ------------------------------------------------------------------ views
+    @property
+    def step_limit(self) -> int:
+        return self.spec.problem.step_limit
+
+    def snapshot(self, trail_from: int = 0) -> dict[str, Any]:
+        """The swarm now: step, robot cells ``[[x, y], ...]``, leader index, and the
+        leader trail from index ``trail_from`` on."""
+        with self._lock:
+            return {
+                "version": self.version, "state": self.state, "step": self.step,
+                "positions": self.positions.tolist() if self.positions is not None else [],
+                "leader": self.leader, "trail_from": trail_from, "trail": self.trail[trail_from:],
+                "trail_len": len(self.trail),
+            }
+
+    def info(self) -> dict[str, Any]:
+        """The run's state, parameters, result summary and downloadable files."""
+        with self._lock:
+            grid = self.spec.problem.grid
+            return {
+                "id": self.id, "state": self.state, "step": self.step, "step_limit": self.step_limit,
+                "robots": self.spec.swarm.robots, "seed": self.spec.seed, "field": self.spec.field,
+                "planner": self.spec.planner, "created": self.created, "error": self.error,
+                "grid": {"width": grid.shape[1], "height": grid.shape[0], "resolution": grid.resolution},
+                "goal_cell": list(self.spec.problem.goal_cell), "goal_tolerance": self.spec.problem.goal_tolerance,
+                "result": dict(self.summary) if self.summary else None,
+                "path": list(self.path),
+                "files": list(self.files),
+            }
+
+    # ------------------------------------------------------------------ worker side
+    def _publish(self, step: int, positions: np.ndarray, leader: int) -> None:
+        with self._lock:
+            self.step = step
+            self.positions = positions.copy()
+            self.leader = int(leader)
+            self.trail.append([int(positions[leader, 0]), int(positions[leader, 1])])
+            self.version += 1
+
+    def _set(self, **changes) -> None:
+        with self._lock:
+            for k, v in changes.items():
+                setattr(self, k, v)
+            self.version += 1
+
+    def _running_time(self) -> float:
+        return time.perf_counter() - self._t0 - self._paused_s
+
+    def on_step(self, state: SwarmState) -> None:
+        """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
+        pos = state.positions
+        gx, gy = self.spec.problem.goal_cell
+        lead = leader_of(self._power[pos[:, 1], pos[:, 0]], pos, (gx, gy))
+        self._publish(int(state.step), pos, lead)
+        if self._cancel.is_set():
+            raise _Cancelled
+        if self._running_time() > self.settings.max_run_seconds:
+            raise _OutOfTime
+        if not self._resume.is_set():
+            t = time.perf_counter()
+            while not self._resume.wait(0.05):
+                if self._cancel.is_set():
+                    raise _Cancelled
+                if time.perf_counter() - t > self.settings.max_pause_seconds:
+                    self._set(error=f"paused longer than {self.settings.max_pause_seconds:g} s")
+                    raise _Cancelled
+            self._paused_s += time.perf_counter() - t
+            if self._cancel.is_set():
+                raise _Cancelled
+        if self.spec.delay_s > 0 and self._cancel.wait(self.spec.delay_s):
+            raise _Cancelled
+
+    def work(self) -> None:
+        """Plan, stream, and write the outputs (runs in the run's own thread)."""
+        spec, problem = self.spec, self.spec.problem
+        self._t0 = time.perf_counter()
+        try:
+            self._power = build_field(problem.grid, spec.field, spec.field_params)
+            planner = get_planner(spec.planner, swarm=spec.swarm, field=spec.field, field_params=spec.field_params,
+                                  recording=Recording("all"), on_step=self.on_step)
+            initial = getattr(planner, "initial_cells", None)
+            if initial is not None:
+                cells = np.asarray(initial(problem))
+                gx, gy = problem.goal_cell
+                self._publish(0, cells, leader_of(self._power[cells[:, 1], cells[:, 0]], cells, (gx, gy)))
+            result = planner.plan(problem, np.random.default_rng(spec.seed))
+            wall = time.perf_counter() - self._t0 - self._paused_s
+            source = Source("web arena", "arena", problem.grid.blocked, spec.arena, spec.arena.resolution)
+            output = RunOutput(problem, result, spec.seed, wall, source, {})
+            output.record.update(result_record(output))
+            summary = {k: output.record[k] for k in ("success", "status", "reason", "steps", "path_length",
+                                                    "start", "end", "goal", "robots", "seed", "field",
+                                                    "wall_time_s")}
+            with self._lock:  # the planner's trail is the record; it matches what was streamed
+                self.trail = result.trail.tolist()
+                self.step = int(result.steps)
+                self.summary = summary
+                self.path = result.path.tolist()
+                self.state = "writing"
+                self.version += 1
+            with _WRITE_LOCK:
+                write_outputs(self.folder, output, figures=True, animate=True)
+                save_arena(spec.arena, self.folder / "arena.toml")
+            files = [n for n in RUN_FILES if (self.folder / n).is_file()]
+            self._set(state="done", files=files)
+        except _Cancelled:
+            self._set(state="cancelled")
+        except _OutOfTime:
+            self._set(state="failed", error=(
+                f"stopped at step {self.step}: the run time cap of {self.settings.max_run_seconds:g} s was "
+                "reached; lower the step limit, the delay or the grid size"))
+        except SwarmpathError as e:
+            self._set(state="failed", error=str(e))
+        except Exception as e:  # a bug: report it on the page, keep the server up
+            log.exception("run %s failed", self.id)
+            self._set(state="failed", error=f"internal error: {type(e).__name__}: {e}")
+
+
+class RunManager:
+    """All runs of one app, below ``root`` (one folder per run id)."""
+
+    def __init__(self, settings: WebSettings, root: Path):
+        self.settings = settings
+        self.root = Path(root)
+        self.root.mkdir(parents=True, exist_ok=True)
+        self._runs: dict[str, Run] = {}
+        self._lock = threading.Lock()
+
+    def start(self, spec: RunSpec) -> Run:
+        """Start a run in its own thread; raise :class:`TooManyRunsError` when every slot is taken."""
+        with self._lock:
+            active = sum(1 for r in self._runs.values() if r.state in ACTIVE)
+            if active >= self.settings.max_concurrent_runs:
+                raise TooManyRunsError(
+                    f"{active} runs are in progress, the most this server allows at once "
+                    f"(max_concurrent_runs = {self.settings.max_concurrent_runs}); wait for one to finish or cancel it")
+            self._prune()
+            run_id = uuid.uuid4().hex
+            folder = self.root / run_id
+            folder.mkdir()
+            run = Run(run_id, folder, spec, self.settings)
+            self._runs[run_id] = run
+        run.thread = threading.Thread(target=run.work, name=f"swarmpath-run-{run_id[:8]}", daemon=True)
+        run.thread.start()
+        return run
+
+    def _prune(self) -> None:
+        done = sorted((r for r in self._runs.values() if r.state in FINISHED), key=lambda r: r.created)
+        while done and len(self._runs) >= self.settings.max_kept_runs:
+            old = done.pop(0)
+            del self._runs[old.id]
+            if old.folder.parent == self.root:
+                shutil.rmtree(old.folder, ignore_errors=True)
+
+    def get(self, run_id: str) -> Run | None:
+        if not _RUN_ID.match(run_id):
+            return None
+        with self._lock:
+            return self._runs.get(run_id)
+
+    def all(self) -> list[Run]:
+        with self._lock:
+            return sorted(self._runs.values(), key=lambda r: r.created)
+
+    def file(self, run_id: str, name: str) -> Path | None:
+        """The path of file ``name`` of run ``run_id`` if it is one of :data:`RUN_FILES` and exists."""
+        run = self.get(run_id)
+        if run is None or name not in RUN_FILES or name not in run.files:
+            return None
+        path = run.folder / name
+        return path if path.is_file() else None
+
+    def shutdown(self, timeout: float = 5.0) -> None:
+        """Cancel every active run and wait up to ``timeout`` seconds for the threads."""
+        for run in self.all():
+            try:
+                run.cancel()
+            except RunStateError:
+                pass
+            run._resume.set()
+        deadline = time.monotonic() + timeout
+        for run in self.all():
+            if run.thread is not None:
+                run.thread.join(max(0.0, deadline - time.monotonic()))

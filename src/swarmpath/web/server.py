@@ -1,0 +1,55 @@
+"""Starting the web app with uvicorn: what ``swarmpath serve`` runs."""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+from pathlib import Path
+
+from ..errors import InputError, SwarmpathError
+from .settings import WebSettings
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` only accepts connections from this machine."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def serve(host: str = "127.0.0.1", port: int = 8000, *, data_dir: str | os.PathLike | None = None,
+          settings: WebSettings | None = None, log_level: str = "warning", echo=print) -> None:
+    """Serve the web app until interrupted.
+
+    Parameters
+    ----------
+    host : str
+        Address to bind; the default ``127.0.0.1`` accepts only local connections.
+    port : int
+        TCP port, 1..65535 (0 picks a free one).
+    data_dir : path, optional
+        The server's output area (default: a temporary directory removed on exit).
+    settings : WebSettings, optional
+        Limits; ``data_dir`` replaces its data directory when given.
+    """
+    try:
+        import uvicorn
+
+        from .api import create_app
+    except ImportError as e:
+        raise SwarmpathError(f"the web app needs the 'web' extra ({e.name} is missing): "
+                             "pip install 'swarmpath[web]'") from None
+    if not (isinstance(port, int) and 0 <= port <= 65535):
+        raise InputError(f"must be an integer 0..65535, got {port!r}", source="--port")
+    settings = settings or WebSettings()
+    if data_dir is not None:
+        settings = WebSettings(**{**settings.__dict__, "data_dir": Path(data_dir)})
+    app = create_app(settings)
+    if not is_loopback(host):
+        echo(f"warning: serving on {host}: other machines can reach this server; it has no login")
+    shown = f"[{host}]" if ":" in host else host
+    echo(f"swarmpath web app on http://{shown}:{port}/  (Ctrl+C stops it; outputs in {app.state.data_dir})")
+    uvicorn.run(app, host=host, port=port, log_level=log_level)
