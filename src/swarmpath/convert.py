@@ -1,0 +1,224 @@
+"""Converting between arena files and maps: ``swarmpath convert IN OUT``.
+
+Four kinds of file (see :mod:`swarmpath.maps` for the map formats):
+
+========  ==============================  ===================================
+kind      extensions                      holds
+========  ==============================  ===================================
+arena     ``.toml`` ``.json`` ``.yaml``   shapes and start/goal zones, units
+movingai  ``.map``                        a grid of cells
+ros       ``.yaml`` + ``.pgm``            a grid, metres per cell, an origin
+image     ``.png`` ``.bmp`` ``.pgm``      a grid, dark pixels blocked
+========  ==============================  ===================================
+
+**Input kind**: :func:`swarmpath.maps.detect_kind` (a ``.yaml`` whose top level
+has an ``image`` key is a ROS map, any other one an arena file).
+
+**Output kind**: ``to`` when given, otherwise the output extension: ``.map``
+movingai, ``.png``/``.bmp`` image, ``.pgm`` ros (the ``.yaml`` is written
+beside it with the same name), ``.toml``/``.json``/``.yaml``/``.yml`` arena.
+A ``.yaml`` output is a ROS map only with ``to="ros"`` (``--to ros``), which
+writes ``NAME.yaml`` and ``NAME.pgm``; a plain PGM image needs ``to="image"``.
+The output kind never depends on the input kind.
+
+**Arena -> map** rasterises the arena (:func:`swarmpath.grid.rasterise`);
+zones are dropped. **Map -> arena** makes an arena of one
+:class:`~swarmpath.shapes.Raster` obstacle with ``min_gap = 0``. A map has no
+zones, so ``start`` and ``goal`` cells are required; each becomes a one-cell
+rectangle zone at that cell (corner ``cell / resolution``, side ``1 /
+resolution`` units). Given for an arena input they replace its zones the same
+way; for a map output they are refused (a map cannot hold them).
+
+**Resolution** is in cells per unit throughout (the arena convention). It
+defaults to the input's: the arena's ``resolution``, ``1 / resolution`` (cells
+per metre) for a ROS map, 1 for MovingAI maps and images. Given for an arena
+input, the arena is rasterised at that resolution; for a map input it sets the
+units of the written arena (or the metres per cell, ``1 / resolution``, of a
+written ROS map); a cell grid stays the same grid. A ROS map written from a
+ROS map keeps its origin; otherwise the origin is ``(0, 0, 0)``.
+``threshold`` applies to image inputs only (luminance below it is blocked).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import maps
+from .arena import Arena
+from .arena_file import FORMATS, load_arena, save_arena
+from .errors import InputError
+from .grid import rasterise
+from .shapes import Raster, Rectangle
+
+#: Output kinds and their allowed extensions.
+OUTPUT_EXTENSIONS = {
+    "arena": tuple(FORMATS),
+    "movingai": (".map",),
+    "ros": (".yaml", ".yml", ".pgm"),
+    "image": (".png", ".bmp", ".pgm"),
+}
+_DEFAULT_KIND = {".map": "movingai", ".png": "image", ".bmp": "image", ".pgm": "ros",
+                 **{ext: "arena" for ext in FORMATS}}
+
+
+def output_kind(out_path: str | os.PathLike, to: str | None = None) -> str:
+    """The kind written to ``out_path``: ``to``, or the default of the extension (module notes)."""
+    p = Path(out_path)
+    ext = p.suffix.lower()
+    if to is not None:
+        if to not in OUTPUT_EXTENSIONS:
+            raise InputError(f"unknown output kind {to!r}; allowed: {', '.join(OUTPUT_EXTENSIONS)}", field="to")
+        if ext not in OUTPUT_EXTENSIONS[to]:
+            raise InputError(f"a {to} output needs the extension {' or '.join(OUTPUT_EXTENSIONS[to])}, "
+                             f"got {p.suffix!r}", source=str(p), field="to")
+        return to
+    if ext not in _DEFAULT_KIND:
+        raise InputError(f"unknown output extension {p.suffix!r}; allowed: {', '.join(_DEFAULT_KIND)}",
+                         source=str(p))
+    return _DEFAULT_KIND[ext]
+
+
+def _check_resolution(resolution: float | None) -> float | None:
+    if resolution is None:
+        return None
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float)) or not (
+        math.isfinite(resolution) and resolution > 0
+    ):
+        raise InputError(f"must be a number > 0 (cells per unit), got {resolution!r}", field="resolution")
+    return float(resolution)
+
+
+def _check_cell(cell, blocked: np.ndarray, name: str, source: str) -> tuple[int, int]:
+    h, w = blocked.shape
+    try:
+        x, y = (int(v) for v in cell)
+    except (TypeError, ValueError):
+        raise InputError(f"expected a cell (x, y) of two integers, got {cell!r}", source=source, field=name) from None
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"cell ({x}, {y}) is outside the map; allowed x 0..{w - 1}, y 0..{h - 1}",
+                         source=source, field=name)
+    if blocked[y, x]:
+        raise InputError(f"cell ({x}, {y}) is blocked; a zone must lie on a free cell", source=source, field=name)
+    return x, y
+
+
+def cell_zone(cell: tuple[int, int], resolution: float) -> Rectangle:
+    """The one-cell rectangle zone of ``cell`` ``(x, y)`` at ``resolution`` cells per unit (units)."""
+    x, y = cell
+    return Rectangle(x / resolution, y / resolution, 1 / resolution, 1 / resolution)
+
+
+def arena_from_blocked(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], *,
+                       resolution: float = 1.0, name: str = "", source: str = "map") -> Arena:
+    """An arena of one raster obstacle over ``blocked`` ``(H, W)`` with one-cell start and goal zones.
+
+    Parameters
+    ----------
+    blocked : numpy.ndarray
+        ``(H, W)`` bool, True where blocked.
+    start, goal : tuple of int
+        Free cells ``(x, y)``.
+    resolution : float
+        Cells per unit of the arena; its size is ``W / resolution`` by ``H / resolution`` units.
+    """
+    b = np.asarray(blocked, dtype=bool)
+    s = _check_cell(start, b, "start", source)
+    g = _check_cell(goal, b, "goal", source)
+    h, w = b.shape
+    return Arena(width=w / resolution, height=h / resolution, start=cell_zone(s, resolution),
+                 goal=cell_zone(g, resolution), obstacles=(Raster.from_mask(b),), resolution=resolution,
+                 min_gap=0.0, name=name)
+
+
+def convert(
+    in_path: str | os.PathLike,
+    out_path: str | os.PathLike,
+    *,
+    start: tuple[int, int] | None = None,
+    goal: tuple[int, int] | None = None,
+    resolution: float | None = None,
+    threshold: float = 128,
+    to: str | None = None,
+) -> list[Path]:
+    """Convert an arena file or a map into another format (rules in the module notes).
+
+    Parameters
+    ----------
+    in_path, out_path : path-like
+        The input and the output; the output kind follows ``to`` or the output extension.
+    start, goal : tuple of int, optional
+        Cells ``(x, y)`` of one-cell start and goal zones; required to write an arena from a map.
+    resolution : float, optional
+        Cells per unit of the output (default: the input's).
+    threshold : float
+        Image inputs: pixels with luminance (0..255) below it are blocked.
+    to : str, optional
+        ``arena``, ``movingai``, ``ros`` or ``image``.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (two for a ROS map: the YAML and its PGM).
+    """
+    src = Path(in_path)
+    dst = Path(out_path)
+    if not src.exists():
+        raise InputError("no such file", source=str(src))
+    kind_out = output_kind(dst, to)
+    res = _check_resolution(resolution)
+    if (start is None) != (goal is None):
+        missing = "goal" if goal is None else "start"
+        raise InputError(f"give both --start X,Y and --goal X,Y (the {missing} is missing)", field=missing)
+    if start is not None and kind_out != "arena":
+        raise InputError(f"a {kind_out} map has no zones; --start and --goal apply only when writing an arena file",
+                         source=str(dst), field="start")
+    kind_in = maps.detect_kind(src)
+    origin = (0.0, 0.0, 0.0)
+    arena: Arena | None = None
+    if kind_in == "arena":
+        arena = load_arena(src)
+        if res is not None:
+            try:
+                arena = arena.with_changes(resolution=res)
+            except InputError as e:
+                raise e.with_source(str(src)) from None
+        blocked = rasterise(arena)[0]
+        res_in = arena.resolution
+    elif kind_in == "image":
+        blocked = maps.read_image(src, threshold)
+        res_in = 1.0
+    elif kind_in == "ros":
+        ros = maps.read_ros(src)
+        blocked, res_in, origin = ros.blocked, 1.0 / ros.resolution, ros.origin
+    else:
+        blocked, res_in = maps.read_movingai(src), 1.0
+    res_out = res if res is not None else res_in
+
+    if kind_out == "arena":
+        if arena is None:
+            if start is None:
+                raise InputError(
+                    f"a {kind_in} map has no start or goal zone; give both --start X,Y and --goal X,Y "
+                    "(cells) to write an arena file", source=str(src), field="start",
+                )
+            try:
+                arena = arena_from_blocked(blocked, start, goal, resolution=res_out, name=src.stem, source=str(src))
+            except InputError as e:
+                raise e.with_source(str(src)) from None
+        elif start is not None:
+            s = _check_cell(start, blocked, "start", str(src))
+            g = _check_cell(goal, blocked, "goal", str(src))
+            arena = arena.with_changes(start=cell_zone(s, arena.resolution), goal=cell_zone(g, arena.resolution))
+        return [save_arena(arena, dst)]
+    if kind_out == "movingai":
+        return [maps.write_movingai(dst, blocked)]
+    if kind_out == "image":
+        return [maps.write_image(dst, blocked)]
+    yaml_path = dst.with_suffix(".yaml") if dst.suffix.lower() == ".pgm" else dst
+    metres = ros.resolution if kind_in == "ros" and res is None else 1.0 / res_out
+    written = maps.write_ros(yaml_path, blocked, resolution=metres, origin=origin)
+    return [written, written.with_suffix(".pgm")]
