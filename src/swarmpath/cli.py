@@ -149,6 +149,18 @@ def bench(
     out.print(summary.line(), highlight=False, soft_wrap=True)
 
 
+@app.command()
+def serve(
+    host: str = typer.Option("127.0.0.1", help="Address to bind; the default accepts only local connections."),
+    port: int = typer.Option(8000, help="TCP port."),
+    data_dir: Optional[Path] = typer.Option(None, help="Folder for run outputs (default: a temporary one, removed on exit)."),
+) -> None:
+    """Start the web app: draw an arena, run the swarm and watch it live in the browser."""
+    from .web.server import serve as serve_app
+
+    serve_app(host, port, data_dir=data_dir, echo=lambda s: out.print(s, highlight=False, soft_wrap=True))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning swarmpath errors into one line and exit status 2."""
     try:
