@@ -111,7 +111,7 @@ y = 0
 width = 2
 height = 10
 """)
-    assert run_cli(p, "--out", tmp_path / "o") == 2
+    assert run_cli(p, "--out", tmp_path / "o", "--robots", "10") == 2
     err = capsys.readouterr().err
     assert "cannot be reached" in err and str(p) in err
     assert not (tmp_path / "o").exists()

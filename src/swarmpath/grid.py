@@ -187,7 +187,7 @@ def build_grid(arena: Arena, values: MatrixValues = MatrixValues(), *, robots: i
     if robots is not None and int(start.sum()) < robots:
         raise InputError(
             f"the start zone has {int(start.sum())} free cells, fewer than the {robots} robots; "
-            "enlarge the zone or use fewer robots",
+            "enlarge the zone, use fewer robots, or give a start cell (--start X,Y) to place them around",
             field="start",
         )
     check_min_gap(arena, blocked)

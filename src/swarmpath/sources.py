@@ -31,24 +31,16 @@ class Source:
 
 def load_source(path: str | os.PathLike) -> Source:
     """Read an arena file or a map, chosen by extension (and content for YAML)."""
-    from .arena_file import FORMATS, load_arena
+    from . import maps
+    from .arena_file import load_arena
     from .grid import rasterise
 
     p = Path(path)
     if not p.exists():
         raise InputError("no such file", source=str(p))
-    ext = p.suffix.lower()
-    try:
-        from . import maps
-    except ImportError:  # pragma: no cover - maps is part of the package
-        maps = None
-    if maps is not None:
-        kind = maps.detect_kind(p)
-        if kind != "arena":
-            return maps.load_map_source(p, kind)
-    if ext not in FORMATS:
-        raise InputError(f"unknown input extension {ext!r}; allowed: arena files {', '.join(FORMATS)}"
-                         + (f", maps {', '.join(maps.MAP_EXTENSIONS)}" if maps else ""), source=str(p))
+    kind = maps.detect_kind(p)
+    if kind != "arena":
+        return maps.load_map_source(p, kind)
     arena = load_arena(p)
     blocked, _, _ = rasterise(arena)
     return Source(str(p), "arena", blocked, arena, arena.resolution)
