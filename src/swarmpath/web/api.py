@@ -31,7 +31,6 @@ from __future__ import annotations
 import asyncio
 import io
 import json
-import math
 import re
 import shutil
 import tempfile
@@ -273,7 +272,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     @app.exception_handler(RequestValidationError)
     async def validation_error(request: Request, e: RequestValidationError):
         err = e.errors()[0]
-        loc = [p for p in err.get("loc", ()) if p not in ("body",)]
+        loc = [p for p in err.get("loc", ()) if p not in ("body", "query", "path")]
         msg = err.get("msg", "invalid value")
         if err.get("type") == "json_invalid":
             return _error(422, f"malformed JSON: {err.get('ctx', {}).get('error', msg)}", "(body)")
@@ -282,6 +281,8 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
             msg = f"{msg} (got {got!r})"
         if err.get("type") == "extra_forbidden":
             msg = "unknown field"
+        if err.get("type") == "missing":
+            msg = "required field is missing"
         return _error(422, msg, _loc_path(loc) or "(body)")
 
     @app.exception_handler(StarletteHTTPException)

@@ -258,7 +258,7 @@ class Run:
                 self.state = "writing"
                 self.version += 1
             with _WRITE_LOCK:
-                write_outputs(self.folder, output, figures=True, animate=True)
+                write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures)
                 save_arena(spec.arena, self.folder / "arena.toml")
             files = [n for n in RUN_FILES if (self.folder / n).is_file()]
             self._set(state="done", files=files)

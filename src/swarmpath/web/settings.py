@@ -46,6 +46,9 @@ class WebSettings:
         Finished runs kept on disk; the oldest are deleted beyond this.
     max_upload_files : int
         Files in one map upload (a ROS map is a YAML and an image).
+    figures : bool
+        Write the PNG figures and ``swarm.gif`` of every run (``result.json``,
+        ``trajectory.npz`` and ``arena.toml`` are always written).
     """
 
     data_dir: Path | None = None
@@ -59,6 +62,7 @@ class WebSettings:
     max_concurrent_runs: int = 2
     max_kept_runs: int = 50
     max_upload_files: int = 4
+    figures: bool = True
 
     def __post_init__(self) -> None:
         if self.data_dir is not None:

@@ -29,18 +29,19 @@ from ..outputs import atomic_write_bytes
 from ..shapes import Raster
 
 #: Image extensions a map may come as (alone, or as the image of a ROS YAML).
-IMAGE_EXTENSIONS = (".png", ".pgm", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff")
+#: Image extensions of maps when :mod:`swarmpath.maps` does not list its own.
+IMAGE_EXTENSIONS = (".png", ".pgm", ".bmp")
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._ -]{0,99}$")
 
 
 def map_extensions() -> tuple[str, ...]:
-    """Extensions of maps, from :mod:`swarmpath.maps` when it lists them."""
+    """Extensions of maps: those :mod:`swarmpath.maps` reads (``.map``, ROS YAML, images)."""
     try:
         from .. import maps
     except ImportError:  # pragma: no cover - maps is part of the package
-        return (".map", *IMAGE_EXTENSIONS)
-    listed = tuple(getattr(maps, "MAP_EXTENSIONS", ()))
-    return tuple(dict.fromkeys((".map", *listed, *IMAGE_EXTENSIONS)))
+        maps = None
+    listed = tuple(getattr(maps, "MAP_EXTENSIONS", ())) or (".map", *IMAGE_EXTENSIONS)
+    return tuple(dict.fromkeys((".map", *listed)))
 
 
 def upload_extensions() -> tuple[str, ...]:
@@ -142,9 +143,9 @@ def _read_map(data: dict[str, bytes], primary: str, folder: Path, max_cells: int
         try:
             source = load_source(where / primary)
         except InputError as e:
-            raise InputError(e.message, source=primary, field=e.field) from None
+            raise InputError(e.message.replace(f"{where}/", ""), source=primary, field=e.field) from None
         except Exception as e:  # a reader that chokes on a malformed file
-            raise InputError(f"cannot read this map: {type(e).__name__}: {e}".replace(str(where) + "/", ""),
+            raise InputError(f"cannot read this map: {type(e).__name__}: {e}".replace(f"{where}/", ""),
                              source=primary) from None
     finally:
         shutil.rmtree(where, ignore_errors=True)
