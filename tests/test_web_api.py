@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given
+from hypothesis import strategies as st
 
 pytest.importorskip("fastapi")
 from fastapi.testclient import TestClient  # noqa: E402
@@ -155,6 +157,31 @@ def test_invalid_arena_names_the_field(client, change, field, words):
         assert_422(client.post("/api/runs", json=job(doc)), field, words)
 
 
+JSON = st.recursive(st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=True)
+                    | st.text(max_size=8), lambda inner: st.lists(inner, max_size=4)
+                    | st.dictionaries(st.text(max_size=6), inner, max_size=4), max_leaves=12)
+KEYS = st.sampled_from(["width", "height", "resolution", "min_gap", "start", "goal", "obstacles", "name", "version",
+                        "type", "cx", "radius", "vertices", "rows", "x"])
+
+
+@pytest.fixture(scope="module")
+def shared_client(tmp_path_factory):
+    with TestClient(create_app(WebSettings(data_dir=tmp_path_factory.mktemp("web"), figures=False))) as c:
+        yield c
+
+
+@given(key=KEYS, value=JSON, where=st.sampled_from(["top", "start", "obstacle"]))
+def test_any_mangled_arena_is_a_422_or_fine_never_a_500(shared_client, key, value, where):
+    doc = small_arena()
+    target = {"top": doc, "start": doc["start"], "obstacle": doc["obstacles"][0]}[where]
+    target[key] = value
+    for url in ("/api/arena/check", "/api/arena/export", "/api/overlays/obstacle"):
+        r = shared_client.post(url, json={"arena": doc, "params": {"robots": 4}})
+        assert r.status_code in (200, 422), (url, r.status_code, r.text)
+        if r.status_code == 422:
+            assert r.json()["field"].startswith("arena"), r.json()
+
+
 @pytest.mark.parametrize("params, field, words", [
     ({"robots": "many"}, "params.robots", "integer"),
     ({"robots": 0}, "params.robots", "1..1000000"),
@@ -235,6 +262,23 @@ def test_import_ros_yaml_reads_only_its_uploaded_image(client):
            b"occupied_thresh: 0.65\nfree_thresh: 0.196\n"
     assert_422(upload(client, ("map.yaml", evil)), "image", "upload that image")
     assert_422(upload(client, ("map.yaml", evil.replace(b"../../../../etc/passwd", b"map.pgm"))), "image", "upload")
+
+
+def test_import_ros_map_yaml_and_image(client):
+    img = np.full((10, 16), 254, dtype=np.uint8)
+    img[2:8, 6:9] = 0
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    meta = (b"image: room.png\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+            b"occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    r = upload(client, ("room.yaml", meta), ("room.png", buf.getvalue()))
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["kind"] == "ros" and body["name"] == "room.yaml"
+    layer = body["layer"]
+    assert layer["cells"] == [16, 10] and layer["resolution"] == 2.0 and layer["width"] == 8.0
+    blocked = np.array([[c == "@" for c in row] for row in layer["raster"]["rows"]])
+    assert (blocked == (img == 0)).all()
 
 
 def test_import_movingai_map_as_obstacle_layer(client):
@@ -498,3 +542,16 @@ def test_serve_command_and_host_check(capsys):
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.2") and not is_loopback("example.org")
     with pytest.raises(swarmpath.InputError, match="0..65535"):
         serve(port=70000)
+
+
+def test_a_bug_is_a_json_500_not_a_crash(settings, monkeypatch):
+    import swarmpath.web.api as api
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(api, "make_problem", broken)
+    with TestClient(create_app(settings), raise_server_exceptions=False) as client:
+        r = client.post("/api/arena/check", json=job())
+        assert r.status_code == 500 and "internal error: RuntimeError" in r.json()["message"]
+        assert client.get("/api/info").status_code == 200

@@ -31,6 +31,7 @@ from __future__ import annotations
 import asyncio
 import io
 import json
+import logging
 import re
 import shutil
 import tempfile
@@ -61,6 +62,7 @@ from .settings import WebSettings
 from .uploads import read_upload, upload_extensions
 
 STATIC = Path(__file__).parent / "static"
+log = logging.getLogger("swarmpath.web")
 _PROBLEM_FIELDS = ("steps", "goal_tolerance")  # make_problem fields that are run parameters
 _MEDIA = {".json": "application/json", ".npz": "application/octet-stream", ".gif": "image/gif",
           ".png": "image/png", ".toml": "application/toml"}
@@ -288,6 +290,11 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     @app.exception_handler(StarletteHTTPException)
     async def http_error(request: Request, e: StarletteHTTPException):
         return _error(e.status_code, str(e.detail))
+
+    @app.exception_handler(Exception)
+    async def internal_error(request: Request, e: Exception):  # a bug: say so in JSON, log the traceback
+        log.error("internal error on %s %s", request.method, request.url.path, exc_info=e)
+        return _error(500, f"internal error: {type(e).__name__}; please report it with the input that caused it")
 
     @app.exception_handler(TooManyRunsError)
     async def too_many(request: Request, e: TooManyRunsError):

@@ -16,9 +16,9 @@
   const STORAGE_KEY = "swarmpath.arena.v1";
   const HANDLE = 5; // half size of a resize handle, px
   const FILE_LABELS = {
-    "result.json": "Result (JSON)", "trajectory.npz": "Trajectory (NumPy .npz)", "swarm.gif": "Animation (GIF)",
-    "path.png": "Path figure", "arena.png": "Arena figure", "obstacle_matrix.png": "Obstacle matrix figure",
-    "power_matrix.png": "Power matrix figure", "arena.toml": "Arena file of this run",
+    "result.json": "Result", "trajectory.npz": "Trajectory", "swarm.gif": "Animation",
+    "path.png": "Path figure", "arena.png": "Arena figure", "obstacle_matrix.png": "Obstacle matrix",
+    "power_matrix.png": "Power matrix", "arena.toml": "Arena file",
   };
   const TOOL_HINTS = {
     select: "Click a shape to select it; drag it to move, drag a corner handle to resize. Delete removes it.",
@@ -343,7 +343,11 @@
     changed(keepRun);
   }
   function changed(keepRun = false) {
-    if (!keepRun && S.run && !isActive(S.run)) clearRun();
+    if (!keepRun && S.run && !isActive(S.run)) {
+      clearRun();
+      setStatus("run-status", "The arena changed since the last run; press Run to run it again.");
+      $("downloads-title").textContent = "Files of the last run";
+    }
     if (S.selected && !selectedShape()) S.selected = null;
     syncInputs();
     try { localStorage.setItem(STORAGE_KEY, JSON.stringify(S.arena)); } catch (e) { /* private mode */ }
@@ -893,6 +897,7 @@
       ul.appendChild(li);
     }
     $("downloads-section").hidden = !info.files.length;
+    $("downloads-title").textContent = "Result files";
   }
 
   // ------------------------------------------------------------------ wiring

@@ -1,0 +1,280 @@
+"""The web app end to end in a real headless browser (Playwright driving Debian's chromium).
+
+Draw an obstacle by dragging, place the start and goal zones, run, see the
+swarm reach the goal on the page, save the arena, load it back and get the
+same arena. Screenshots go to ``test-artifacts/``.
+
+Needs ``bash scripts/install-browser.sh`` (chromium at /usr/bin/chromium, or
+$CHROMIUM). Without a browser the test is skipped, or fails when ``CI`` is set.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from swarmpath.arena_file import arena_from_dict, load_arena
+
+ROOT = Path(__file__).parent.parent
+ARTIFACTS = ROOT / "test-artifacts"
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def _missing(what: str) -> None:
+    message = f"{what}; run `bash scripts/install-browser.sh` and `pip install -e '.[test]'`"
+    if os.environ.get("CI"):
+        pytest.fail(message, pytrace=False)
+    pytest.skip(message)
+
+
+@pytest.fixture(scope="module")
+def base_url(tmp_path_factory):
+    """The web app served by uvicorn on a free loopback port, in a thread."""
+    try:
+        import uvicorn
+
+        from swarmpath.web import WebSettings, create_app
+    except ImportError as e:
+        _missing(f"the web extra is not installed ({e.name} is missing)")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    app = create_app(WebSettings(data_dir=tmp_path_factory.mktemp("web-data")))
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not server.started:
+        if time.monotonic() > deadline or not thread.is_alive():
+            pytest.fail("the web app did not start", pytrace=False)
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}"
+    server.should_exit = True
+    thread.join(10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        _missing("playwright is not installed")
+    if not Path(CHROMIUM).is_file():
+        _missing(f"chromium is not installed at {CHROMIUM}")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def drag(page, a: tuple[float, float], b: tuple[float, float]) -> None:
+    """Drag on the canvas from arena point ``a`` to ``b`` (units), as a user would with the mouse."""
+    x0, y0 = page.evaluate("([x, y]) => window.swarmpath.unitsToClient(x, y)", list(a))
+    x1, y1 = page.evaluate("([x, y]) => window.swarmpath.unitsToClient(x, y)", list(b))
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    page.mouse.move((x0 + x1) / 2, (y0 + y1) / 2, steps=4)
+    page.mouse.move(x1, y1, steps=4)
+    page.mouse.up()
+
+
+def arena_on_page(page) -> dict:
+    return page.evaluate("window.swarmpath.arena()")
+
+
+def set_number(page, testid: str, value) -> None:
+    box = page.get_by_test_id(testid)
+    box.fill(str(value))
+    box.press("Tab")  # the change event fires when the field loses focus
+
+
+def test_draw_run_save_reload(browser, base_url, tmp_path):
+    from playwright.sync_api import expect
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    page = browser.new_page(viewport={"width": 1440, "height": 900}, accept_downloads=True)
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(base_url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    expect(page.get_by_test_id("help")).to_contain_text("drag on the canvas")
+
+    # a 40 x 24 arena: the default goal now lies outside, and the page says so
+    set_number(page, "arena-width", 40)
+    set_number(page, "arena-height", 24)
+    expect(page.get_by_test_id("arena-status")).to_contain_text("outside the arena", timeout=10_000)
+
+    # draw a wall by dragging, then place the zones
+    page.get_by_test_id("tool-rectangle").click()
+    drag(page, (16.2, 0.2), (19.8, 14.2))
+    page.get_by_test_id("tool-start").click()
+    drag(page, (1.2, 15.2), (6.8, 21.8))
+    page.get_by_test_id("tool-goal").click()
+    drag(page, (33.2, 2.2), (37.8, 6.8))
+    want = {
+        "width": 40, "height": 24,
+        "obstacles": [{"type": "rectangle", "x": 16, "y": 0, "width": 4, "height": 14}],
+        "start": {"type": "rectangle", "x": 1, "y": 15, "width": 6, "height": 7},
+        "goal": {"type": "rectangle", "x": 33, "y": 2, "width": 5, "height": 5},
+    }
+    drawn = arena_on_page(page)
+    assert {k: drawn[k] for k in want} == want
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
+
+    # undo and redo the goal zone
+    page.get_by_test_id("undo").click()
+    assert arena_on_page(page)["goal"]["type"] == "circle"
+    page.get_by_test_id("redo").click()
+    assert arena_on_page(page) == drawn
+
+    # the obstacle matrix overlay comes from the server without an error
+    page.get_by_test_id("overlay-obstacle").check()
+    page.wait_for_timeout(500)
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run")
+
+    # run and watch the swarm reach the goal
+    set_number(page, "param-delay", 10)
+    page.get_by_test_id("run-button").click()
+    expect(page.get_by_test_id("run-status")).to_contain_text("Goal reached", timeout=60_000)
+    link = page.get_by_test_id("download-result.json")
+    expect(link).to_be_visible(timeout=60_000)
+    result = json.loads(page.request.get(base_url + link.get_attribute("href")).body())
+    assert result["success"] is True and result["robots"] == 30
+    expect(page.get_by_test_id("download-swarm.gif")).to_be_visible()
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-run.png"))
+
+    # save the arena file, start a new arena, load the file back: the same arena
+    with page.expect_download() as download:
+        page.get_by_test_id("save-arena").click()
+    saved = tmp_path / download.value.suggested_filename
+    download.value.save_as(saved)
+    assert saved.suffix == ".toml"
+    arena = load_arena(saved)
+    assert arena == arena_from_dict(drawn)
+    page.get_by_test_id("new-arena").click()
+    assert arena_on_page(page)["width"] == 60
+    page.get_by_test_id("file-input").set_input_files(str(saved))
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Loaded the arena", timeout=10_000)
+    assert arena_from_dict(arena_on_page(page)) == arena
+    assert arena_from_dict(json.loads(page.get_by_test_id("arena-json").text_content())) == arena
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-reloaded.png"))
+    assert errors == []
+    page.close()
+
+
+def test_shape_tools_select_move_resize_delete(browser, base_url):
+    from playwright.sync_api import expect
+
+    page = browser.new_page(viewport={"width": 1440, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(base_url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.get_by_test_id("new-arena").click()
+
+    page.get_by_test_id("tool-circle").click()
+    drag(page, (30.2, 20.2), (34.2, 20.2))
+    page.get_by_test_id("tool-triangle").click()
+    drag(page, (40.2, 25.2), (45.8, 31.8))
+    page.get_by_test_id("tool-polygon").click()
+    set_number(page, "polygon-sides", 5)
+    drag(page, (10.2, 10.2), (13.2, 10.2))
+    for point in ((20, 30), (24, 30), (22, 34)):  # a polygon clicked vertex by vertex
+        page.mouse.click(*page.evaluate("([x, y]) => window.swarmpath.unitsToClient(x, y)", list(point)))
+    page.keyboard.press("Enter")
+    obstacles = arena_on_page(page)["obstacles"]
+    assert obstacles[0] == {"type": "circle", "cx": 30, "cy": 20, "radius": 4}
+    assert obstacles[1] == {"type": "triangle", "vertices": [[40, 32], [46, 32], [43, 25]]}
+    assert obstacles[2]["type"] == "polygon" and len(obstacles[2]["vertices"]) == 5
+    assert obstacles[2]["vertices"][0] == [10, 7]
+    assert obstacles[3] == {"type": "polygon", "vertices": [[20, 30], [24, 30], [22, 34]]}
+
+    # select the circle, move it, resize it by its corner handle, edit its radius
+    page.get_by_test_id("tool-select").click()
+    drag(page, (30, 20), (36, 22))
+    assert arena_on_page(page)["obstacles"][0] == {"type": "circle", "cx": 36, "cy": 22, "radius": 4}
+    expect(page.get_by_test_id("selection-panel")).to_contain_text("circle, obstacle 0")
+    drag(page, (40, 26), (42, 28))
+    assert arena_on_page(page)["obstacles"][0] == {"type": "circle", "cx": 37, "cy": 23, "radius": 5}
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-editing.png"))
+    set_number(page, "sel-radius", 3)
+    assert arena_on_page(page)["obstacles"][0]["radius"] == 3
+
+    # delete with the button and with the Delete key; undo and redo
+    page.get_by_test_id("delete-shape").click()
+    assert len(arena_on_page(page)["obstacles"]) == 3
+    page.mouse.click(*page.evaluate("() => window.swarmpath.unitsToClient(43, 30)"))
+    page.keyboard.press("Delete")
+    assert [o["type"] for o in arena_on_page(page)["obstacles"]] == ["polygon", "polygon"]
+    page.keyboard.press("Control+z")
+    page.get_by_test_id("undo").click()
+    assert len(arena_on_page(page)["obstacles"]) == 4
+    page.get_by_test_id("redo").click()
+    assert len(arena_on_page(page)["obstacles"]) == 3
+
+    # a circular goal zone; a finer grid
+    page.get_by_test_id("zone-shape").select_option("circle")
+    page.get_by_test_id("tool-goal").click()
+    drag(page, (54.2, 6.2), (57.2, 6.2))
+    assert arena_on_page(page)["goal"] == {"type": "circle", "cx": 54, "cy": 6, "radius": 3}
+    set_number(page, "arena-resolution", 2)
+    expect(page.get_by_test_id("grid-size")).to_contain_text("Grid 120 × 80 cells")
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
+    assert errors == []
+    page.close()
+
+
+def test_map_upload_overlays_pause_resume_cancel(browser, base_url, tmp_path):
+    import numpy as np
+    from playwright.sync_api import expect
+
+    from swarmpath.maps import write_movingai
+
+    blocked = np.zeros((32, 48), dtype=bool)
+    blocked[0, :] = blocked[-1, :] = blocked[:, 0] = blocked[:, -1] = True
+    blocked[:22, 16:19] = True
+    blocked[10:, 31:34] = True
+    path = write_movingai(tmp_path / "maze.map", blocked)
+
+    page = browser.new_page(viewport={"width": 1440, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(base_url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.get_by_test_id("file-input").set_input_files(str(path))
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Loaded the movingai map maze.map", timeout=10_000)
+    expect(page.get_by_test_id("map-layer")).to_contain_text("48 × 32 cells")
+    expect(page.get_by_test_id("arena-width")).to_be_disabled()
+    arena = arena_on_page(page)
+    assert arena["obstacles"][0]["type"] == "raster" and arena["width"] == 48
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
+    page.get_by_test_id("overlay-power").check()
+    page.wait_for_timeout(500)
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run")
+
+    set_number(page, "param-delay", 150)
+    page.get_by_test_id("run-button").click()
+    expect(page.get_by_test_id("run-status")).to_contain_text("Running", timeout=10_000)
+    page.get_by_test_id("pause-button").click()
+    expect(page.get_by_test_id("run-status")).to_contain_text("Paused", timeout=10_000)
+    expect(page.get_by_test_id("pause-button")).to_contain_text("Resume")
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-map-paused.png"))
+    page.get_by_test_id("pause-button").click()
+    expect(page.get_by_test_id("run-status")).to_contain_text("Running", timeout=10_000)
+    page.get_by_test_id("cancel-button").click()
+    expect(page.get_by_test_id("run-status")).to_contain_text("Cancelled", timeout=10_000)
+    expect(page.get_by_test_id("run-button")).to_be_enabled()
+    page.get_by_test_id("remove-map").click()
+    expect(page.get_by_test_id("arena-width")).to_be_enabled()
+    assert arena_on_page(page)["obstacles"] == []
+    assert errors == []
+    page.close()
