@@ -113,12 +113,15 @@ class BenchSettings:
     check_motion : bool
         Record every frame and count the motion-rule violations of each run with
         :func:`swarmpath.motion.check_transition` (slow; for the report).
+    steps : int, optional
+        Step limit of every run (default: the problem's, which scales with the map).
     """
 
     seed: int = 0
     field: str = DEFAULT_FIELD
     robots: int = SwarmParams.robots
     check_motion: bool = False
+    steps: int | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, (int, np.integer)) or isinstance(self.seed, bool) or self.seed < 0:
@@ -126,6 +129,9 @@ class BenchSettings:
         if self.field not in FIELDS:
             raise InputError(f"unknown field {self.field!r}; allowed: {', '.join(FIELDS)}", field="field")
         SwarmParams(robots=self.robots)  # validates the robot count
+        if self.steps is not None and (not isinstance(self.steps, (int, np.integer)) or isinstance(self.steps, bool)
+                                       or self.steps < 1):
+            raise InputError(f"must be an integer >= 1, got {self.steps!r}", field="steps")
 
 
 @dataclass(frozen=True)
@@ -236,7 +242,7 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
     t0 = time.perf_counter()
     try:
         out = run(source, out=None, robots=settings.robots, seed=row_seed(settings.seed, row.map, row.row),
-                  field=settings.field, goal_tolerance=0.0, start=row.start, goal=row.goal,
+                  steps=settings.steps, field=settings.field, goal_tolerance=0.0, start=row.start, goal=row.goal,
                   record="all" if settings.check_motion else "none", figures=False)
     except UnreachableGoalError:
         return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
@@ -679,6 +685,7 @@ def bench(
     seed: int = 0,
     field: str = DEFAULT_FIELD,
     robots: int = SwarmParams.robots,
+    steps: int | None = None,
     jobs: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
@@ -690,6 +697,6 @@ def bench(
     :func:`sample_rows`), or all; the other parameters as in
     :class:`BenchSettings` and :func:`bench_maps`.
     """
-    settings = BenchSettings(seed=seed, field=field, robots=robots)
+    settings = BenchSettings(seed=seed, field=field, robots=robots, steps=steps)
     maps = load_scenarios(scen_paths, sample)
     return bench_maps(maps, out, settings, jobs=jobs, scheduler=scheduler, resume=resume, progress=progress)

@@ -128,6 +128,7 @@ def bench(
     seed: int = typer.Option(0, help="Bench seed; each row derives its own from (seed, map, row)."),
     field: str = typer.Option(DEFAULT_FIELD, help="Power field: geodesic or ring (the paper's)."),
     robots: int = typer.Option(SwarmParams.robots, help="Number of robots."),
+    steps: Optional[int] = typer.Option(None, help="Step limit of every run (default scales with the map)."),
     jobs: Optional[int] = typer.Option(None, help="Parallel processes (default: all cores)."),
     scheduler: Optional[str] = typer.Option(None, help="Run on the Dask cluster with this scheduler address."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted --out file, skipping rows in it."),
@@ -138,7 +139,8 @@ def bench(
 
     from .bench import bench as run_bench
 
-    kwargs = dict(sample=sample, seed=seed, field=field, robots=robots, jobs=jobs, scheduler=scheduler, resume=resume)
+    kwargs = dict(sample=sample, seed=seed, field=field, robots=robots, steps=steps, jobs=jobs, scheduler=scheduler,
+                  resume=resume)
     if quiet or not err.is_terminal:
         summary = run_bench(scen, out_csv, **kwargs)
     else:
