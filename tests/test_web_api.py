@@ -540,8 +540,16 @@ def test_serve_command_and_host_check(capsys):
     assert "127.0.0.1" in capsys.readouterr().out
     assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
     assert not is_loopback("0.0.0.0") and not is_loopback("192.168.1.2") and not is_loopback("example.org")
-    with pytest.raises(swarmpath.InputError, match="0..65535"):
+    with pytest.raises(swarmpath.InputError, match="1..65535"):
         serve(port=70000)
+
+
+def test_allowed_hosts_refuse_other_host_names(tmp_path):
+    s = WebSettings(data_dir=tmp_path, allowed_hosts=("127.0.0.1", "localhost"))
+    with TestClient(create_app(s), base_url="http://127.0.0.1:8000") as client:
+        assert client.get("/api/info").status_code == 200
+        assert client.get("/api/info", headers={"host": "localhost:8000"}).status_code == 200
+        assert client.get("/api/info", headers={"host": "evil.example"}).status_code == 400
 
 
 def test_a_bug_is_a_json_500_not_a_crash(settings, monkeypatch):

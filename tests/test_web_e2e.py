@@ -164,6 +164,7 @@ def test_draw_run_save_reload(browser, base_url, tmp_path):
     page.get_by_test_id("file-input").set_input_files(str(saved))
     expect(page.get_by_test_id("arena-status")).to_contain_text("Loaded the arena", timeout=10_000)
     assert arena_from_dict(arena_on_page(page)) == arena
+    page.get_by_test_id("arena-doc").locator("summary").click()
     assert arena_from_dict(json.loads(page.get_by_test_id("arena-json").text_content())) == arena
     expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
     page.screenshot(path=str(ARTIFACTS / "web-e2e-reloaded.png"))

@@ -266,6 +266,10 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     app.state.manager = manager
     app.state.data_dir = root
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    if settings.allowed_hosts is not None:
+        from starlette.middleware.trustedhost import TrustedHostMiddleware
+
+        app.add_middleware(TrustedHostMiddleware, allowed_hosts=list(settings.allowed_hosts))
 
     @app.exception_handler(InputError)
     async def input_error(request: Request, e: InputError):

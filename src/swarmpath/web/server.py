@@ -9,6 +9,9 @@ from pathlib import Path
 from ..errors import InputError, SwarmpathError
 from .settings import WebSettings
 
+#: Host names a loopback server answers to.
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1", "[::1]")
+
 
 def is_loopback(host: str) -> bool:
     """Whether ``host`` only accepts connections from this machine."""
@@ -29,7 +32,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, *, data_dir: str | os.PathL
     host : str
         Address to bind; the default ``127.0.0.1`` accepts only local connections.
     port : int
-        TCP port, 1..65535 (0 picks a free one).
+        TCP port, 1..65535.
     data_dir : path, optional
         The server's output area (default: a temporary directory removed on exit).
     settings : WebSettings, optional
@@ -42,11 +45,13 @@ def serve(host: str = "127.0.0.1", port: int = 8000, *, data_dir: str | os.PathL
     except ImportError as e:
         raise SwarmpathError(f"the web app needs the 'web' extra ({e.name} is missing): "
                              "pip install 'swarmpath[web]'") from None
-    if not (isinstance(port, int) and 0 <= port <= 65535):
-        raise InputError(f"must be an integer 0..65535, got {port!r}", source="--port")
+    if not (isinstance(port, int) and 1 <= port <= 65535):
+        raise InputError(f"must be an integer 1..65535, got {port!r}", source="--port")
     settings = settings or WebSettings()
     if data_dir is not None:
-        settings = WebSettings(**{**settings.__dict__, "data_dir": Path(data_dir)})
+        settings = settings.with_changes(data_dir=Path(data_dir))
+    if is_loopback(host) and settings.allowed_hosts is None:
+        settings = settings.with_changes(allowed_hosts=LOOPBACK_NAMES + (host.strip("[]"),))
     app = create_app(settings)
     if not is_loopback(host):
         echo(f"warning: serving on {host}: other machines can reach this server; it has no login")

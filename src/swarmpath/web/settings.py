@@ -10,7 +10,7 @@ excluded) is stopped and reported as failed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import InputError
@@ -49,6 +49,11 @@ class WebSettings:
     figures : bool
         Write the PNG figures and ``swarm.gif`` of every run (``result.json``,
         ``trajectory.npz`` and ``arena.toml`` are always written).
+    allowed_hosts : tuple of str or None
+        Host names the ``Host`` header may carry (400 otherwise), which keeps a
+        web page elsewhere from reaching a loopback server through DNS
+        rebinding; ``None`` accepts any. ``swarmpath serve`` sets the loopback
+        names when it binds a loopback address.
     """
 
     data_dir: Path | None = None
@@ -63,10 +68,13 @@ class WebSettings:
     max_kept_runs: int = 50
     max_upload_files: int = 4
     figures: bool = True
+    allowed_hosts: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.data_dir is not None:
             object.__setattr__(self, "data_dir", Path(self.data_dir))
+        if self.allowed_hosts is not None:
+            object.__setattr__(self, "allowed_hosts", tuple(self.allowed_hosts))
         for name in ("max_body_bytes", "max_cells", "max_robots", "max_steps", "max_concurrent_runs",
                      "max_kept_runs", "max_upload_files"):
             v = getattr(self, name)
@@ -84,3 +92,7 @@ class WebSettings:
             "max_steps": self.max_steps, "max_run_seconds": self.max_run_seconds,
             "max_delay_ms": self.max_delay_ms, "max_concurrent_runs": self.max_concurrent_runs,
         }
+
+    def with_changes(self, **changes) -> "WebSettings":
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)

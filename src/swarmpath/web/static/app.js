@@ -338,7 +338,7 @@
     const now = JSON.stringify(S.arena);
     if (before === now) return;
     S.undo.push(before);
-    if (S.undo.length > 200) S.undo.shift();
+    if (S.undo.length > 100) S.undo.shift();
     S.redo = [];
     changed(keepRun);
   }
@@ -406,7 +406,7 @@
     if (raster) $("map-layer-text").textContent = `Map layer: ${raster.rows[0].length} × ${raster.rows.length} cells.`;
     const w = Math.round(A.width * A.resolution), h = Math.round(A.height * A.resolution);
     $("grid-size").textContent = `Grid ${w} × ${h} cells · ${A.obstacles.length} obstacle${A.obstacles.length === 1 ? "" : "s"}`;
-    $("arena-json").textContent = JSON.stringify(A, null, 2);
+    if ($("arena-doc").open) $("arena-json").textContent = JSON.stringify(A, null, 2);
     $("undo").disabled = !S.undo.length;
     $("redo").disabled = !S.redo.length;
     syncSelection();
@@ -955,6 +955,7 @@
     $("overlay-obstacle").addEventListener("change", refreshOverlays);
     $("overlay-power").addEventListener("change", refreshOverlays);
     $("snap").addEventListener("change", draw);
+    $("arena-doc").addEventListener("toggle", syncInputs);
     for (const el of document.querySelectorAll(".panel.right input, .panel.right select")) el.addEventListener("change", scheduleCheck);
     canvas.addEventListener("pointerdown", onPointerDown);
     window.addEventListener("pointermove", onPointerMove);
