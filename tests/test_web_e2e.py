@@ -162,9 +162,10 @@ def test_draw_run_save_reload(browser, base_url, tmp_path):
     page.get_by_test_id("new-arena").click()
     assert arena_on_page(page)["width"] == 60
     page.get_by_test_id("file-input").set_input_files(str(saved))
-    expect(page.get_by_test_id("arena-status")).to_contain_text("Loaded the arena", timeout=10_000)
+    expect(page.get_by_test_id("notice")).to_contain_text("Loaded the arena", timeout=10_000)
     assert arena_from_dict(arena_on_page(page)) == arena
     page.get_by_test_id("arena-doc").locator("summary").click()
+    expect(page.get_by_test_id("arena-json")).to_contain_text('"obstacles"')  # filled when the panel opens
     assert arena_from_dict(json.loads(page.get_by_test_id("arena-json").text_content())) == arena
     expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
     page.screenshot(path=str(ARTIFACTS / "web-e2e-reloaded.png"))
@@ -252,7 +253,7 @@ def test_map_upload_overlays_pause_resume_cancel(browser, base_url, tmp_path):
     page.goto(base_url + "/")
     page.wait_for_selector("body[data-ready=true]")
     page.get_by_test_id("file-input").set_input_files(str(path))
-    expect(page.get_by_test_id("arena-status")).to_contain_text("Loaded the movingai map maze.map", timeout=10_000)
+    expect(page.get_by_test_id("notice")).to_contain_text("Loaded the movingai map maze.map", timeout=10_000)
     expect(page.get_by_test_id("map-layer")).to_contain_text("48 × 32 cells")
     expect(page.get_by_test_id("arena-width")).to_be_disabled()
     arena = arena_on_page(page)

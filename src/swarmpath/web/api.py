@@ -4,21 +4,20 @@ Arenas travel as documents of the arena file schema
 (:func:`~swarmpath.arena_file.arena_from_dict` / :func:`~swarmpath.arena_file.arena_to_dict`).
 Endpoints (all JSON unless said otherwise):
 
-=======================================  =====================================================
-``GET  /``                                the page (``static/index.html``)
-``GET  /api/info``                        version, limits, fields, planners, default parameters
-``GET  /api/schema``                      the JSON Schema of arena documents
-``POST /api/arena/check``                 validate ``{arena, params}``: grid size, zone cells, step limit
-``POST /api/arena/export?format=toml``    the arena as an arena file (toml, json or yaml) to download
-``POST /api/import``                      multipart ``files``: an arena file, or a map as obstacle layer
-``POST /api/overlays/obstacle``           PNG of the obstacle matrix (vicinity cyan, free transparent)
-``POST /api/overlays/power``              PNG of the power matrix of the chosen field
-``POST /api/runs``                        start a run of ``{arena, params}``; 201 with its state
-``GET  /api/runs`` / ``/api/runs/{id}``   the runs / one run's state, result and files
-``GET  /api/runs/{id}/events``            server-sent events: ``hello``, ``step`` ..., ``done``
-``POST /api/runs/{id}/pause|resume|cancel``  control a run (409 when it does not apply)
-``GET  /api/runs/{id}/files/{name}``      a result file, ``name`` one of ``RUN_FILES``
-=======================================  =====================================================
+* ``GET /``: the page (``static/index.html``; its files under ``/static``);
+* ``GET /api/info``: version, limits, fields, planners, default parameters;
+* ``GET /api/schema``: the JSON Schema of arena documents;
+* ``POST /api/arena/check``: validate ``{arena, params}`` as a run would; grid size, zone cells, step limit;
+* ``POST /api/arena/export?format=toml|json|yaml``: the arena as an arena file to download;
+* ``POST /api/import``: multipart ``files``: an arena file, or a map as the obstacle layer;
+* ``POST /api/overlays/obstacle``: PNG ``(H, W)`` of the obstacle matrix (vicinity cyan, free transparent);
+* ``POST /api/overlays/power``: PNG ``(H, W)`` of the power matrix of the chosen field;
+* ``POST /api/runs``: start a run of ``{arena, params}``; 201 with its state;
+* ``GET /api/runs``, ``GET /api/runs/{id}``: the runs; one run's state, result and files;
+* ``GET /api/runs/{id}/events``: server-sent events ``hello``, ``step`` (robot cells, leader
+  index, new trail cells), ..., ``done``;
+* ``POST /api/runs/{id}/pause``, ``.../resume``, ``.../cancel``: control a run;
+* ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`.
 
 Errors are JSON ``{"detail", "field", "message"}``: invalid input 422 (with the
 field path, such as ``arena.obstacles[0].radius`` or ``params.robots``), a body

@@ -664,6 +664,7 @@
     const el = $(id);
     el.textContent = text;
     el.className = "status" + (kind ? " " + kind : "");
+    el.hidden = !text;
   }
 
   function params() {
@@ -728,9 +729,9 @@
       a.download = m ? m[1] : `arena.${fmt}`;
       document.body.appendChild(a); a.click(); a.remove();
       setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-      setStatus("arena-status", `Saved ${a.download}. Run it with: swarmpath run ${a.download}`, "ok");
+      setStatus("notice", `Saved ${a.download}. Run it with: swarmpath run ${a.download}`, "ok");
     } catch (e) {
-      setStatus("arena-status", `Cannot save: ${e.message}`, "bad");
+      setStatus("notice", `Cannot save: ${e.message}`, "bad");
     }
   }
 
@@ -738,13 +739,12 @@
     if (!files.length) return;
     const fd = new FormData();
     for (const f of files) fd.append("files", f, f.name);
-    setStatus("arena-status", `Reading ${[...files].map((f) => f.name).join(", ")}…`, "busy");
+    setStatus("notice", `Reading ${[...files].map((f) => f.name).join(", ")}…`, "busy");
     try {
       const j = await (await api("/api/import", fd)).json();
       if (j.arena) {
         replaceArena(j.arena);
-        setStatus("arena-status", `Loaded the arena ${j.name}.`, "ok");
-        scheduleCheck();
+        setStatus("notice", `Loaded the arena ${j.name}.`, "ok");
       } else {
         const L = j.layer, A = S.arena;
         const doc = {
@@ -753,11 +753,10 @@
           start: L.start || A.start, goal: L.goal || A.goal, obstacles: [L.raster],
         };
         replaceArena(doc);
-        setStatus("arena-status", `Loaded the ${j.kind} map ${j.name} as the obstacle layer (${L.cells[0]} × ${L.cells[1]} cells); the zones were placed in free space: move them as you like.`, "ok");
-        setTimeout(scheduleCheck, 1500);
+        setStatus("notice", `Loaded the ${j.kind} map ${j.name} as the obstacle layer (${L.cells[0]} × ${L.cells[1]} cells); the zones were placed in free space: move them as you like.`, "ok");
       }
     } catch (e) {
-      setStatus("arena-status", `Cannot load the file: ${e.message}`, "bad");
+      setStatus("notice", `Cannot load the file: ${e.message}`, "bad");
     }
   }
 
@@ -872,9 +871,11 @@
     if (action === "toggle") action = R.state === "paused" ? "resume" : "pause";
     try {
       const info = await (await api(`/api/runs/${R.id}/${action}`, {})).json();
-      if (["running", "paused"].includes(info.state)) R.state = info.state;
-      if (info.state === "paused") setStatus("run-status", `Paused at step ${info.step} of at most ${R.limit}.`, "busy");
-      runControls();
+      if (action !== "cancel" && S.run === R && ["running", "paused"].includes(R.state)) {
+        R.state = info.state;
+        if (info.state === "paused") setStatus("run-status", `Paused at step ${info.step} of at most ${R.limit}.`, "busy");
+        runControls();
+      }
     } catch (e) {
       if (e.status !== 409) setStatus("run-status", e.message, "bad");
     }
