@@ -29,7 +29,7 @@ import numpy as np
 
 from swarmpath import __version__
 from swarmpath.bench import (BenchMap, BenchRow, BenchSettings, RowResult, bench_maps, load_scenarios, read_results,
-                             summarise)
+                             row_seed, summarise)
 from swarmpath.errors import InputError
 from swarmpath.generate import GENERATORS, suite
 from swarmpath.outputs import atomic_write_text
@@ -79,10 +79,15 @@ def table_row(c: Cell) -> str:
     target = ""
     if c.field == "geodesic":
         ok = (s.reachable and s.success_rate >= TARGET_SUCCESS and s.ratio_median <= TARGET_MEDIAN
-              and s.ratio_p95 <= TARGET_P95 and c.violations == 0)
-        target = "met" if ok else "**missed**"
+              and s.ratio_p95 <= TARGET_P95 and not c.violations)
+        runs = sum(r.reachable for r in c.results)
+        target = ("**missed**" if not ok else "met" if c.checked >= runs
+                  else "met (motion not checked)" if not c.checked else "met (motion partly checked)")
     rows = f"{s.rows}" + (f" ({s.unreachable} unreachable)" if s.unreachable else "")
+    ratios = [r.ratio for r in c.results if r.success]
+    worst = max(ratios) if ratios else math.nan
     return (f"| {c.suite} | {c.field} | {rows} | {rate} | {fmt(s.ratio_median, 4)} | {fmt(s.ratio_p95, 4)} | "
+            f"{fmt(worst, 4)} | "
             f"{fmt(s.steps_median, 0)} | {fmt(s.time_median)} | {viol} | {target} |")
 
 
@@ -117,7 +122,8 @@ def family_lines(instances: int, seed: int) -> list[str]:
 
 def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> str:
     cmd = "python benchmarks/report.py --jobs 2"
-    header = ("| map / family | field | rows | success | median ratio | p95 ratio | median steps | median time (s) "
+    header = ("| map / family | field | rows | success | median ratio | p95 ratio | max ratio | median steps "
+              "| median time (s) "
               "| motion-rule violations | geodesic targets |")
     out = [
         "# Benchmarks: the swarm against optimal paths",
@@ -147,9 +153,18 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> st
         "no violations.",
         "",
         header,
-        "|" + "---|" * 10,
+        "|" + "---|" * 11,
     ]
     out += [table_row(c) for c in cells]
+    above = [(c, r) for c in cells if c.field == "geodesic" for r in c.results if r.success and r.ratio > 1 + 1e-4]
+    if above:
+        out += ["", "Geodesic rows more than 1e-4 above the optimal length (replay each with the command given):", ""]
+        for c, r in above:
+            where = f"`{Path(args.map_dir(r.map))}`" if c.kind == "map" else f"generated arena `{r.map}`"
+            out.append(f"- {r.map} row {r.row}: ratio {r.ratio:.4f} (path {r.path_length:.4f}, optimal "
+                       f"{r.optimal:g}); `swarmpath run {args.map_dir(r.map) if c.kind == 'map' else r.map + '.toml'} "
+                       f"--start {r.start_x},{r.start_y} --goal {r.goal_x},{r.goal_y} --goal-tolerance 0 "
+                       f"--seed {row_seed(args.seed, r.map, r.row)} --robots {args.robots}`")
     maps = [c for c in cells if c.kind == "map"]
     if maps:
         out += ["", "### The real map by path length", ""]
@@ -171,10 +186,10 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> st
         f"- The generated suite, {args.instances} arenas of each family (`swarmpath.generate.suite("
         f"{args.instances}, seed={args.seed})`), optimal lengths from `swarmpath.geodesic.geodesic_distance`:",
         *family_lines(args.instances, args.seed),
-        "- Each row runs `PSOPlanner` (30 robots; default PSO parameters w 0.5, C1 1.5, C2 2.0, v_max 2) with a seed of "
-        "its own, `swarmpath.bench.row_seed(seed, map, row)` (NumPy `SeedSequence`), so every row can be "
+        f"- Each row runs `PSOPlanner` ({args.robots} robots; default PSO parameters w 0.5, C1 1.5, C2 2.0, "
+        "v_max 2) with a seed of its own, `swarmpath.bench.row_seed(seed, map, row)` (NumPy `SeedSequence`), so every row can be "
         "replayed alone: `swarmpath run MAP --start X,Y --goal X,Y --goal-tolerance 0 --seed <row_seed>` "
-        "(for a generated arena, save `arena.to_arena()` with `swarmpath.save_arena` first).",
+        "(for a generated arena, save `arena.to_arena()` with `swarmpath.save_arena` as `NAME.toml` first).",
         "",
         "## Reading it",
         "",
@@ -191,11 +206,18 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> st
             "generated arenas are built so that it is not.")
     out += [
         "- `geodesic` gives each cell the power `P0 / (1 + g)^2` of its shortest path length `g` to the goal "
-        "around obstacles: no local minima, so the leader's climb is a shortest path and the retraced path "
-        "keeps its length. Ratios above 1 by less than 1e-5 on the real map come from the optimal lengths "
-        "printed with 6 significant digits in the `.scen` file.",
-        "",
+        "around obstacles: no local minima, so the leader always reaches the goal, and the retraced path keeps "
+        "the length of its climb. Ratios above 1 by less than 1e-5 on the real map come from the optimal "
+        "lengths printed with 6 significant digits in the `.scen` file.",
     ]
+    if above:
+        out.append(
+            "- The leader takes the neighbour of highest power, that is the one nearest the goal, which is not "
+            "always a neighbour on a shortest path: beside a corner a diagonal neighbour can be nearer the goal "
+            "than the straight one by less than the extra sqrt 2 - 1 its move costs. The rows listed under the "
+            "table took such a step. Choosing, among the neighbours of higher power, the one of least "
+            "move cost + distance to the goal makes every climb a shortest path.")
+    out.append("")
     return "\n".join(out)
 
 
@@ -232,6 +254,14 @@ def run_suite(name_maps: list[BenchMap], kind: str, field: str, csv: Path, args,
     return [cells[g] for g in sorted(cells, key=lambda g: (list(GENERATORS).index(g) if g in GENERATORS else -1, g))]
 
 
+def _relative(path: Path) -> str:
+    """``path`` relative to the repository when it can be (``../shared/...``), else absolute."""
+    import os
+
+    rel = os.path.relpath(path.resolve(), ROOT)
+    return rel if not rel.startswith("../../") else str(path.resolve())
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scen", action="append", type=Path, help=f"MovingAI .scen file (repeatable; default {DEFAULT_SCEN}, "
@@ -260,6 +290,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.resume and args.results is None:
             raise InputError("needs --results DIR, the folder of the CSV files to continue", field="--resume")
         real = load_scenarios(scens)
+        sources = {m.name: m.source for m in real}
+        args.map_dir = lambda name: _relative(Path(sources[name]))
         gen = generated_maps(args.instances, args.seed)
         total = len(fields) * (sum(len(m.rows) for m in real) + len(gen))
         t0 = time.perf_counter()

@@ -177,10 +177,11 @@ def test_resume_a_sample_with_all_rows(suite, tmp_path):
 
 def test_resume_refuses_a_foreign_file(suite, tmp_path):
     out = tmp_path / "r.csv"
-    out.write_text("a,b,c\n1,2,3\n")
+    out.write_text("a,b,c\n1,2,3")
     with pytest.raises(InputError, match="not a bench file") as info:
         B.bench(scens(suite), out, robots=ROBOTS, jobs=1, resume=True)
     assert info.value.field == "line 1"
+    assert out.read_text() == "a,b,c\n1,2,3"  # a foreign file is left as it was
     out.write_text(B.HEADER + "pocket.map,0,1\n")
     with pytest.raises(InputError, match="expected 14 fields") as info:
         B.bench(scens(suite), out, robots=ROBOTS, jobs=1, resume=True)

@@ -10,7 +10,8 @@ its own, :func:`row_seed`, derived from the bench seed, the map name and the
 row with :class:`numpy.random.SeedSequence`: the result of a row does not
 depend on which process or machine ran it, nor in which order. A row can be
 replayed alone with ``swarmpath run MAP --start X,Y --goal X,Y
---goal-tolerance 0 --seed <row_seed>``.
+--goal-tolerance 0 --seed <row_seed>`` (plus the bench's ``--field``,
+``--robots`` and ``--steps``).
 
 The output (:data:`COLUMNS`) is a CSV file. Rows are appended as they finish,
 each whole line with one ``write`` call on an unbuffered file, so a killed
@@ -18,8 +19,10 @@ bench leaves at most one partial last line. (The atomic writers of
 :mod:`swarmpath.outputs` replace whole files; a file that grows row by row
 cannot go through them.) With ``resume=True`` a partial last line is cut off
 and the rows already present, by ``(map, row)``, are skipped: an interrupted
-bench continues without losing or repeating a row. Without ``resume`` an
-existing output is refused.
+bench (Ctrl-C, a killed process or machine) continues without losing or
+repeating a row. The file does not record the options: resume with the same
+seed, field, robots and steps. Without ``resume`` an existing output is
+refused, so that no result is mixed into another by mistake.
 
 Rows run in parallel processes on this machine (``jobs``,
 :class:`concurrent.futures.ProcessPoolExecutor`) or on a Dask distributed
@@ -501,20 +504,21 @@ def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[RowRe
     except OSError as e:
         raise InputError(f"cannot read the file: {e.strerror or e}", source=str(p)) from None
     end = data.rfind(b"\n") + 1  # bytes of complete lines
-    if repair and end < len(data):
-        os.truncate(p, end)
     complete = data[:end].decode("utf-8", errors="replace")
+    out: list[RowResult] = []
     if not complete:
         if data and not HEADER.encode().startswith(data):
-            raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}", source=str(p), field="line 1")
-        return []
-    lines = complete.splitlines(keepends=True)
-    if lines[0] != HEADER:
-        raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}, got {lines[0].strip()[:80]!r}",
-                         source=str(p), field="line 1")
-    out = []
-    for i, fields in enumerate(csv.reader(lines[1:]), start=2):
-        out.append(RowResult.from_csv(fields, source=str(p), where=f"line {i}"))
+            raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}", source=str(p),
+                             field="line 1")
+    else:
+        lines = complete[:-1].split("\n")
+        if lines[0] != HEADER[:-1]:
+            raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}, got "
+                             f"{lines[0].strip()[:80]!r}", source=str(p), field="line 1")
+        for i, fields in enumerate(csv.reader(lines[1:]), start=2):
+            out.append(RowResult.from_csv(fields, source=str(p), where=f"line {i}"))
+    if repair and end < len(data):  # only once the file is known to be a bench file
+        os.truncate(p, end)
     return out
 
 
