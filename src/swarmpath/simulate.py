@@ -4,7 +4,17 @@ Every swarm planner runs through :func:`simulate`. What is recorded is bounded
 and chosen by :class:`Recording`: every frame (``all``), none (``none``), every
 K-th (``every:K``) or only the leader (``leader``). The leaders' trail, the
 leader index and the mask of visited cells are always kept: they are what the
-path retrace needs.
+path retrace needs. Memory is ``O(H W + n + steps)`` plus the recorded frames.
+
+Two engines run the same loop. ``reference`` calls :func:`swarmpath.swarm.step`
+(vectorised numpy, written to be obviously correct) once per step.
+``fast`` (the default) runs blocks of steps in the compiled kernel of
+:mod:`swarmpath.engine`, which gives the same trajectories bit for bit; it calls
+back into Python only at block ends: for ``progress`` (every 64 steps), for
+``on_step`` (every step, so a block is one step), when the frame buffer is
+full, and when the leader stands on a cell whose ``at_goal`` is not known yet
+(``at_goal`` is asked once per cell; pass ``goal_mask`` to answer for every cell
+at once).
 """
 
 from __future__ import annotations
@@ -17,6 +27,13 @@ import numpy as np
 
 from .errors import InputError
 from .swarm import Arena2D, SwarmParams, SwarmState, leader_of, step
+
+ENGINES = ("fast", "reference")
+DEFAULT_ENGINE = "fast"
+#: Largest number of steps the fast engine runs between two returns to Python.
+BLOCK_STEPS = 4096
+#: Bytes of frames the fast engine buffers between two returns to Python.
+FRAME_BUFFER_BYTES = 64 << 20
 
 
 @dataclass(frozen=True)
@@ -64,6 +81,23 @@ class Simulation:
 StepFn = Callable[[SwarmState, Arena2D, SwarmParams, np.random.Generator, np.ndarray], SwarmState]
 
 
+def check_engine(engine: str) -> str:
+    """``engine`` if it names an engine, else :class:`~swarmpath.errors.InputError`."""
+    if engine not in ENGINES:
+        raise InputError(f"must be one of {', '.join(ENGINES)}, got {engine!r}", field="engine")
+    return engine
+
+
+def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> np.ndarray:
+    """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
+    evaluated as :meth:`swarmpath.problem.Problem.at_goal` does (a ``goal_mask`` for it)."""
+    h, w = shape
+    cx, cy = centre
+    dx = np.arange(w, dtype=np.float64) - cx
+    dy = np.arange(h, dtype=np.float64) - cy
+    return (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+
+
 def simulate(
     world: Arena2D,
     state: SwarmState,
@@ -75,12 +109,41 @@ def simulate(
     recording: Recording = Recording(),
     progress: Callable[[int], None] | None = None,
     on_step: Callable[[SwarmState], None] | None = None,
-    step_fn: StepFn = step,
+    step_fn: StepFn | None = None,
+    engine: str = DEFAULT_ENGINE,
+    goal_mask: np.ndarray | None = None,
 ) -> Simulation:
     """Step the swarm until the leader satisfies ``at_goal(cell)`` or ``step_limit`` steps.
 
-    ``progress(k)`` is called every few steps; ``on_step(state)`` after every step.
+    Parameters
+    ----------
+    world, state, params, rng
+        The arena, the start state, the PSO parameters and the random stream.
+    step_limit : int
+        Largest number of steps.
+    at_goal : callable
+        ``at_goal(cell)`` for a cell ``(x, y)``: True stops the run.
+    recording : Recording
+        Which frames of positions to keep.
+    progress : callable, optional
+        ``progress(k)`` every 64 steps and at the goal.
+    on_step : callable, optional
+        ``on_step(state)`` after every step.
+    step_fn : callable, optional
+        A step function with the signature of :func:`swarmpath.swarm.step`; when
+        given, the plain Python loop calls it (``engine`` is then ignored).
+    engine : {"fast", "reference"}
+        The compiled engine or :func:`swarmpath.swarm.step`; the same results.
+    goal_mask : bool (H, W), optional
+        ``at_goal`` evaluated on every cell, if the caller has it (see
+        :func:`disc_mask`); it must agree with ``at_goal``.
     """
+    check_engine(engine)
+    if step_fn is None and engine == "fast":
+        return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
+                              recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask)
+    if step_fn is None:
+        step_fn = step
     h, w = world.shape
     n = len(state.positions)
     occupancy = np.full((h, w), -1, dtype=np.int32)
@@ -124,4 +187,79 @@ def simulate(
         frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, 2) if frames else None,
         frame_steps=np.asarray(frame_steps, dtype=np.int64),
         final=state,
+    )
+
+
+def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording, progress, on_step, goal_mask):
+    """:func:`simulate` with :class:`swarmpath.engine.FastSwarm` (the same loop, in blocks)."""
+    from . import engine as eng
+
+    h, w = world.shape
+    n = len(state.positions)
+    pos0 = np.asarray(state.positions)
+    visited = np.zeros((h, w), dtype=bool)
+    visited[pos0[:, 1], pos0[:, 0]] = True
+    if goal_mask is not None:
+        goal_status = np.ascontiguousarray(goal_mask, dtype=np.int8)
+    else:
+        goal_status = np.full((h, w), -1, dtype=np.int8)
+    trails = [np.asarray(pos0[state.leader], dtype=np.int64).reshape(1, 2)]
+    leaders = [np.array([state.leader], dtype=np.int64)]
+    frames, frame_steps = [], []
+    every = {"all": 1, "every": recording.every}.get(recording.mode, 0)
+    if recording.keeps(0, False):
+        frames.append(np.asarray(pos0, dtype=np.int32).copy())
+        frame_steps.append(np.zeros(1, dtype=np.int64))
+    reason = "goal" if at_goal(trails[0][0]) else "step_limit"
+    fast = eng.FastSwarm(world, state, params)
+    block_cap = 64 if progress is not None else BLOCK_STEPS
+    trail_buf = np.zeros((block_cap, 2), dtype=np.int64)
+    leader_buf = np.zeros(block_cap, dtype=np.int64)
+    frame_cap = 0
+    if every:
+        frame_cap = max(1, min(block_cap // every + 1, FRAME_BUFFER_BYTES // max(8 * n, 1)))
+    frame_buf = np.zeros((frame_cap, n, 2), dtype=np.int32) if every else None
+    k = 0
+    while reason != "goal" and k < step_limit:
+        block = min(step_limit - k, block_cap)
+        if on_step is not None:
+            block = 1
+        if progress is not None:
+            block = min(block, 64 - k % 64)
+        steps, status, nf = fast.advance(rng, block, trail=trail_buf, leaders=leader_buf,
+                                         goal_status=goal_status, visited=visited,
+                                         frames=frame_buf, frame_every=every)
+        start = k
+        k += steps
+        trails.append(trail_buf[:steps].copy())
+        leaders.append(leader_buf[:steps].copy())
+        if nf:
+            frames.extend(frame_buf[:nf].copy())
+            first = (start // every + 1) * every
+            frame_steps.append(np.arange(first, first + every * nf, every, dtype=np.int64))
+        if status == eng.GOAL:
+            reason = "goal"
+        elif status == eng.ASK_GOAL:
+            x, y = (int(v) for v in trail_buf[steps - 1])
+            hit = bool(at_goal(trail_buf[steps - 1].copy()))
+            goal_status[y, x] = 1 if hit else 0
+            if hit:
+                reason = "goal"
+        if on_step is not None:
+            on_step(fast.state())
+        if progress is not None and (k % 64 == 0 or reason == "goal"):
+            progress(k)
+    if every and k > 0 and k % every != 0:  # the last step is always kept
+        frames.append(fast.pos.astype(np.int32))
+        frame_steps.append(np.array([k], dtype=np.int64))
+    final = fast.state() if k > 0 else state
+    return Simulation(
+        reason=reason,
+        steps=k,
+        trail=np.concatenate(trails).reshape(-1, 2),
+        leader=np.concatenate(leaders),
+        visited=visited,
+        frames=np.stack(frames).reshape(-1, n, 2) if frames else None,
+        frame_steps=np.concatenate(frame_steps) if frame_steps else np.zeros(0, dtype=np.int64),
+        final=final,
     )

@@ -121,12 +121,14 @@ def formation(candidates: np.ndarray, first: tuple[int, int], n: int, blocked: n
     """The pre-aligned formation: ``n`` cells ``(n, 2)`` of ``candidates`` (bool ``(H, W)``)
     nearest ``first`` by path length inside ``candidates``, ``first`` itself first.
 
-    Being a ball of path distance, the formation is connected.
+    Being a ball of path distance, the formation is connected. Ties in path
+    length (exact: lengths are counted moves) go to the lower row, then column.
+    Only the cells up to the ``n``-th nearest are searched.
     """
-    from .geodesic import geodesic_distance
+    from .geodesic import geodesic_ball
 
     allowed = candidates & ~blocked
-    d = geodesic_distance(~allowed, first)
+    d = geodesic_ball(~allowed, first, n)
     ys, xs = np.nonzero(np.isfinite(d))
     if len(xs) < n:
         raise InputError(

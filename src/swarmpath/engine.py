@@ -1,0 +1,1135 @@
+"""Compiled kernels (numba, cached on disk): the fast swarm engine, the grid search and the fields.
+
+Nothing here decides anything new: every kernel computes exactly what a plain
+numpy function elsewhere in swarmpath computes, and a test says so.
+
+* :class:`FastSwarm` steps the swarm as :func:`swarmpath.swarm.step` does,
+  bit for bit: the same random draws in the same order (``u`` for the leader,
+  then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)``), the same floating point
+  operations in the same order, the same tie-breaking and the same rounds of
+  conflict resolution. A step is one pass over the robots: round 1 of the
+  conflict resolution is fused with the velocity update, and each round claims
+  target cells in the occupancy grid itself (``-2 - i`` marks a cell claimed by
+  robot ``i`` in this round; it is read as empty, as the round's snapshot
+  says), so the lowest index wins a cell and a diagonal winner loses to a
+  lower-index winner on the other diagonal of its 2 x 2 block, as in
+  :func:`swarmpath.swarm._resolve`.
+* Random numbers come from the caller's ``np.random.Generator``. For the
+  default bit generator (PCG64) the generator is stepped inline (128-bit LCG,
+  XSL-RR output, ``(x >> 11) * 2**-53``: numpy's own ``next_double``), and its
+  state is written back; any other bit generator is called through numba's
+  Generator support. Either way the stream and the generator's state after a
+  run are those of the numpy reference.
+* :func:`octile_search` and :func:`weighted_search` are Dijkstra's algorithm
+  with a bucket queue of bucket width 1. Every edge costs at least 1, so a
+  cell in the lowest non-empty bucket already has its final distance: no cell
+  of the same bucket can improve it, and the bucket is settled in any order.
+  Unweighted (octile) distances are kept exactly as counts ``(a, b)`` of
+  straight and diagonal moves, ``d = a + b * sqrt 2`` rounded once: equal path
+  lengths are equal floats, whatever the search order.
+* :func:`ring_field` and :func:`geodesic_field` fuse the numpy field formulas
+  of :mod:`swarmpath.field` into one pass (same values, bit for bit).
+
+The kernels are single-threaded, so their results cannot depend on
+threading; large elementwise passes are split over rows between a small pool
+of Python threads (the kernels release the GIL), which is fork-safe.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic, overload
+
+from .cells import MOVES, SQRT2
+
+# --- random numbers: numpy's PCG64, inline ------------------------------------
+
+_PCG_MULT = (2549297995355413924 << 64) + 4865540595714422341
+_MASK64 = (1 << 64) - 1
+
+
+@intrinsic
+def _pcg64_next(typingctx, sh, sl, ih, il):
+    """One PCG64 step: ``state = state * MULT + inc`` (mod 2**128), then numpy's
+    ``next_double`` of the new state; returns ``(state_hi, state_lo, double)``."""
+    sig = types.Tuple((types.uint64, types.uint64, types.float64))(types.uint64, types.uint64, types.uint64,
+                                                                   types.uint64)
+
+    def codegen(context, builder, signature, args):
+        i64, i128 = ir.IntType(64), ir.IntType(128)
+        a_sh, a_sl, a_ih, a_il = args
+        c64 = ir.Constant(i128, 64)
+
+        def join(h, lo):
+            return builder.or_(builder.shl(builder.zext(h, i128), c64), builder.zext(lo, i128))
+
+        state = builder.add(builder.mul(join(a_sh, a_sl), ir.Constant(i128, _PCG_MULT)), join(a_ih, a_il))
+        lo = builder.trunc(state, i64)
+        hi = builder.trunc(builder.lshr(state, c64), i64)
+        x = builder.xor(hi, lo)
+        rot = builder.lshr(hi, ir.Constant(i64, 58))
+        back = builder.and_(builder.sub(ir.Constant(i64, 0), rot), ir.Constant(i64, 63))
+        out = builder.or_(builder.lshr(x, rot), builder.shl(x, back))
+        dbl = builder.fmul(builder.uitofp(builder.lshr(out, ir.Constant(i64, 11)), ir.DoubleType()),
+                           ir.Constant(ir.DoubleType(), 1.0 / 9007199254740992.0))
+        return context.make_tuple(builder, signature.return_type, [hi, lo, dbl])
+
+    return sig, codegen
+
+
+def next_double(rs):  # pragma: no cover - replaced by the overload in compiled code
+    """A uniform double in [0, 1) from ``rs`` (PCG64 state array or a Generator)."""
+    raise NotImplementedError
+
+
+@overload(next_double, inline="always")
+def _next_double_impl(rs):
+    if isinstance(rs, types.Array):
+        def impl(rs):
+            h, lo, d = _pcg64_next(rs[0], rs[1], rs[2], rs[3])
+            rs[0] = h
+            rs[1] = lo
+            return d
+    else:
+        def impl(rs):
+            return rs.random()
+    return impl
+
+
+class RngLink:
+    """The caller's generator as the kernels see it, and its state written back.
+
+    ``load()`` gives a ``uint64[4]`` PCG64 state (hi, lo, inc hi, inc lo) when
+    the bit generator is exactly ``PCG64``, otherwise the Generator itself;
+    ``store(rs)`` writes a PCG64 state back into the generator.
+    """
+
+    def __init__(self, rng: np.random.Generator):
+        self.rng = rng
+        self.pcg = type(rng.bit_generator) is np.random.PCG64
+
+    def load(self):
+        if not self.pcg:
+            return self.rng
+        st = self.rng.bit_generator.state
+        s, inc = st["state"]["state"], st["state"]["inc"]
+        self._extra = (st["has_uint32"], st["uinteger"])
+        return np.array([s >> 64, s & _MASK64, inc >> 64, inc & _MASK64], dtype=np.uint64)
+
+    def store(self, rs) -> None:
+        if not self.pcg:
+            return
+        s = (int(rs[0]) << 64) | int(rs[1])
+        inc = (int(rs[2]) << 64) | int(rs[3])
+        self.rng.bit_generator.state = {"bit_generator": "PCG64", "state": {"state": s, "inc": inc},
+                                        "has_uint32": self._extra[0], "uinteger": self._extra[1]}
+
+
+@njit(cache=True)
+def draw_doubles(rs, out):
+    """Fill ``out`` (1-d float64) with draws from ``rs``, in order (a test hook)."""
+    for i in range(out.shape[0]):
+        out[i] = next_double(rs)
+
+
+# --- a few row-parallel helpers -------------------------------------------------
+
+_POOL: ThreadPoolExecutor | None = None
+_POOL_PID = -1
+#: Elementwise passes over at least this many cells are split between threads.
+PARALLEL_CELLS = 1 << 20
+
+
+def _threads() -> int:
+    return max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1))
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL, _POOL_PID
+    if _POOL is None or _POOL_PID != os.getpid():  # a forked child gets its own pool
+        _POOL = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="swarmpath")
+        _POOL_PID = os.getpid()
+    return _POOL
+
+
+def by_rows(kernel, h: int, cells: int, *args) -> None:
+    """Run ``kernel(y0, y1, *args)`` over row ranges covering ``0..h``, in threads
+    when ``cells`` is large (each row is written by exactly one call)."""
+    t = _threads()
+    if cells < PARALLEL_CELLS or t == 1 or h < 2 * t:
+        kernel(0, h, *args)
+        return
+    cuts = np.linspace(0, h, t + 1).round().astype(int)
+    futures = [_pool().submit(kernel, int(cuts[i]), int(cuts[i + 1]), *args) for i in range(t)]
+    for f in futures:
+        f.result()
+
+
+# --- fields ---------------------------------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _ring_rows(y0, y1, matrix, gx, gy, p0, spacing, out):
+    w = matrix.shape[1]
+    for y in range(y0, y1):
+        dy = (float(y) - gy) ** 2
+        for x in range(w):
+            m = matrix[y, x]
+            if m == 0:
+                d = math.sqrt(dy + (float(x) - gx) ** 2)
+                k = math.floor(d / spacing)
+                if k >= 1:
+                    r = k * spacing
+                    out[y, x] = m + p0 / (r * r)
+                else:
+                    out[y, x] = m + p0
+            else:
+                out[y, x] = m
+
+
+def ring_field(matrix: np.ndarray, goal_cell: tuple[int, int], source_power: float, spacing: float) -> np.ndarray:
+    """The ``ring`` power matrix ``(H, W)`` of :func:`swarmpath.field.ring_field` in one pass.
+
+    ``matrix`` is the obstacle matrix, ``goal_cell`` ``(x, y)``, ``spacing`` in cells.
+    """
+    matrix = np.ascontiguousarray(matrix, dtype=np.float64)
+    h, w = matrix.shape
+    out = np.empty((h, w), dtype=np.float64)
+    by_rows(_ring_rows, h, h * w, matrix, float(goal_cell[0]), float(goal_cell[1]), float(source_power),
+            float(spacing), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _geodesic_rows(y0, y1, dist, goal, blocked, p0, goal_value, obstacle_value, out):
+    w = dist.shape[1]
+    for y in range(y0, y1):
+        for x in range(w):
+            if blocked[y, x]:
+                out[y, x] = obstacle_value
+            elif goal[y, x]:
+                out[y, x] = goal_value
+            else:
+                g = dist[y, x]
+                if math.isfinite(g):
+                    out[y, x] = p0 / (1.0 + g) ** 2
+                else:
+                    out[y, x] = 0.0
+
+
+def geodesic_field(dist: np.ndarray, goal: np.ndarray, blocked: np.ndarray, source_power: float,
+                   goal_value: float, obstacle_value: float) -> np.ndarray:
+    """The ``geodesic`` power matrix ``(H, W)`` of :func:`swarmpath.field.geodesic_field` from
+    the distances ``dist`` (cells) in one pass: ``P0 / (1 + g)**2``, 0 where unreachable,
+    ``goal_value`` on ``goal`` cells, ``obstacle_value`` on ``blocked`` cells."""
+    h, w = dist.shape
+    out = np.empty((h, w), dtype=np.float64)
+    by_rows(_geodesic_rows, h, h * w, np.ascontiguousarray(dist, dtype=np.float64),
+            np.ascontiguousarray(goal, dtype=bool), np.ascontiguousarray(blocked, dtype=bool),
+            float(source_power), float(goal_value), float(obstacle_value), out)
+    return out
+
+
+# --- grid search ------------------------------------------------------------------
+
+QUEUED, SETTLED, WALL = 1, 2, 3
+#: ``dist`` value of a wall cell in :func:`octile_search` (settled cells hold <= -1).
+WALL_MARK = -0.5
+_LOW32 = (1 << 32) - 1
+
+
+@njit(cache=True, nogil=True)
+def _pad_rows(y0, y1, mask, out):
+    w = mask.shape[1]
+    for y in range(y0, y1):
+        for x in range(w):
+            out[y + 1, x + 1] = 1 if mask[y, x] else 0
+
+
+def padded(mask: np.ndarray) -> np.ndarray:
+    """``uint8`` ``(H + 2, W + 2)``: 1 on ``mask`` cells, a border of 0 around it."""
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    h, w = mask.shape
+    out = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    by_rows(_pad_rows, h, h * w, mask, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _grow(buckets, row, cnt):
+    nb, cap = buckets.shape
+    if cnt < cap:
+        return buckets
+    bigger = np.empty((nb, 2 * cap), dtype=buckets.dtype)
+    bigger[:, :cap] = buckets
+    return bigger
+
+
+@njit(cache=True, nogil=True)
+def _init_rows(y0, y1, mask, w2, dist):
+    w = mask.shape[1]
+    if y0 == 0:
+        for x in range(w2):
+            dist[x] = WALL_MARK
+    if y1 == mask.shape[0]:
+        for x in range(w2):
+            dist[(y1 + 1) * w2 + x] = WALL_MARK
+    for y in range(y0, y1):
+        base = (y + 1) * w2
+        dist[base] = WALL_MARK
+        dist[base + w2 - 1] = WALL_MARK
+        for x in range(w):
+            dist[base + x + 1] = np.inf if mask[y, x] else WALL_MARK
+
+
+def search_grid(passable: np.ndarray) -> np.ndarray:
+    """float64 ``((H + 2) * (W + 2),)``: the flattened padded grid :func:`octile_search`
+    starts from: ``inf`` on passable cells, ``WALL_MARK`` elsewhere and on the border."""
+    passable = np.ascontiguousarray(passable, dtype=bool)
+    h, w = passable.shape
+    dist = np.empty((h + 2) * (w + 2), dtype=np.float64)
+    by_rows(_init_rows, h, h * w, passable, w + 2, dist)
+    return dist
+
+
+@njit(cache=True, nogil=True)
+def octile_search(dist, corners, w2, src, target, min_count, diag, cap):
+    """Bucket-queue Dijkstra over a padded grid, move costs 1 and sqrt 2, exact.
+
+    Cells are flat indices ``y * w2 + x`` of the grid padded by one cell of
+    wall. A cell of distance ``d`` sits in bucket ``floor(d)``; a straight move
+    from bucket ``k`` lands in bucket ``k + 1``, a diagonal one in ``k + 1`` or
+    ``k + 2``, so three rotating buckets of ``cap`` cells each suffice.
+
+    Parameters
+    ----------
+    dist : float64 (N,)
+        ``inf`` on passable cells, ``WALL_MARK`` (< 0) elsewhere (see
+        :func:`search_grid`). On return a settled cell holds ``-(d + 1)`` (<= -1),
+        a reached but unsettled one its tentative ``d``.
+    corners : uint8 (N,)
+        1 where a diagonal move may pass beside the cell (no corner cutting).
+    w2 : int
+        Padded width ``W + 2``.
+    src, target : int
+        Flat cells; the search stops once ``target`` is settled (-1: never).
+    min_count : int
+        Stop at the end of a bucket once this many cells are settled (0: never):
+        then every cell nearer than the next bucket is settled.
+    diag : int32 (N,)
+        On return the number ``b`` of diagonal moves of every settled cell; with
+        ``a = round(d - b * sqrt 2)`` straight moves its distance is exactly
+        ``a + b * sqrt 2``, rounded once.
+    cap : int
+        Capacity of a bucket.
+
+    Returns
+    -------
+    int
+        Number of settled cells, or -1 when a bucket overflowed (search again
+        with a larger ``cap``).
+    """
+    W = np.uint64(w2)
+    inc = np.uint64(1)
+    buf = np.empty(3 * cap, dtype=np.uint64)
+    o0 = np.uint64(0)
+    o1 = np.uint64(cap)
+    o2 = np.uint64(2 * cap)
+    lim = np.uint64(cap - 8)
+    s = np.uint64(src)
+    tgt = np.uint64(src if target < 0 else target)
+    has_target = target >= 0
+    dist[s] = 0.0
+    diag[s] = 0
+    buf[o0] = s
+    c0 = np.uint64(1)
+    c1 = np.uint64(0)
+    c2 = np.uint64(0)
+    settled = 0
+    k = 0
+    while c0 + c1 > 0:
+        i = np.uint64(0)
+        while i < c0:
+            u = buf[o0 + i]
+            i += inc
+            du = dist[u]
+            if du < 0:  # settled already: a stale entry
+                continue
+            dist[u] = -(du + 1.0)
+            settled += 1
+            if has_target and u == tgt:
+                return settled
+            bs = diag[u]
+            bd = bs + 1
+            a = int(du - bs * SQRT2 + 0.5)
+            ds = float(a + 1) + float(bs) * SQRT2
+            dd = float(a) + float(bd) * SQRT2
+            un = u - W
+            us = u + W
+            cn = corners[un] != 0
+            ce = corners[u + inc] != 0
+            cs = corners[us] != 0
+            cw = corners[u - inc] != 0
+            # straight moves: bucket k + 1
+            v = un
+            if ds < dist[v]:
+                dist[v] = ds
+                diag[v] = bs
+                buf[o1 + c1] = v
+                c1 += inc
+            v = u + inc
+            if ds < dist[v]:
+                dist[v] = ds
+                diag[v] = bs
+                buf[o1 + c1] = v
+                c1 += inc
+            v = us
+            if ds < dist[v]:
+                dist[v] = ds
+                diag[v] = bs
+                buf[o1 + c1] = v
+                c1 += inc
+            v = u - inc
+            if ds < dist[v]:
+                dist[v] = ds
+                diag[v] = bs
+                buf[o1 + c1] = v
+                c1 += inc
+            # diagonal moves: bucket k + 1 or k + 2, both orthogonal cells free
+            near = int(dd) == k + 1
+            od = o1 if near else o2
+            cd = c1 if near else c2
+            if cn and ce:
+                v = un + inc
+                if dd < dist[v]:
+                    dist[v] = dd
+                    diag[v] = bd
+                    buf[od + cd] = v
+                    cd += inc
+            if cs and ce:
+                v = us + inc
+                if dd < dist[v]:
+                    dist[v] = dd
+                    diag[v] = bd
+                    buf[od + cd] = v
+                    cd += inc
+            if cs and cw:
+                v = us - inc
+                if dd < dist[v]:
+                    dist[v] = dd
+                    diag[v] = bd
+                    buf[od + cd] = v
+                    cd += inc
+            if cn and cw:
+                v = un - inc
+                if dd < dist[v]:
+                    dist[v] = dd
+                    diag[v] = bd
+                    buf[od + cd] = v
+                    cd += inc
+            if near:
+                c1 = cd
+            else:
+                c2 = cd
+            if c1 >= lim or c2 >= lim:
+                return -1
+        if min_count > 0 and settled >= min_count:
+            break
+        o0, o1, o2 = o1, o2, o0
+        c0 = c1
+        c1 = c2
+        c2 = np.uint64(0)
+        k += 1
+    return settled
+
+
+@njit(cache=True, inline="always")
+def settled_moves(dist, diag, j):
+    """``(a, b)``: straight and diagonal moves of the settled cell ``j``."""
+    b = diag[j]
+    return int(-dist[j] - 1.0 - b * SQRT2 + 0.5), b
+
+
+@njit(cache=True, nogil=True)
+def _octile_rows(y0, y1, dist, diag, w2):
+    """Settled cells of rows ``y0..y1`` to their distance, every other cell to inf, in place."""
+    for y in range(y0 + 1, y1 + 1):
+        for j in range(y * w2 + 1, y * w2 + w2 - 1):
+            if dist[j] <= -1.0:
+                a, b = settled_moves(dist, diag, j)
+                dist[j] = float(a) + float(b) * SQRT2
+            else:
+                dist[j] = np.inf
+
+
+@njit(cache=True, nogil=True)
+def _heap_push(hd, hv, n, d, v):
+    i = n
+    hd[i] = d
+    hv[i] = v
+    while i > 0:
+        p = (i - 1) >> 1
+        if hd[p] <= hd[i]:
+            break
+        hd[p], hd[i] = hd[i], hd[p]
+        hv[p], hv[i] = hv[i], hv[p]
+        i = p
+    return n + 1
+
+
+@njit(cache=True, nogil=True)
+def _heap_pop(hd, hv, n):
+    v = hv[0]
+    n -= 1
+    hd[0] = hd[n]
+    hv[0] = hv[n]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            break
+        if c + 1 < n and hd[c + 1] < hd[c]:
+            c += 1
+        if hd[i] <= hd[c]:
+            break
+        hd[c], hd[i] = hd[i], hd[c]
+        hv[c], hv[i] = hv[i], hv[c]
+        i = c
+    return v, n
+
+
+@njit(cache=True, nogil=True)
+def weighted_search(state, vic, w2, src, vcost, dist):
+    """Dijkstra with vicinity costs over a padded grid (``state`` as in :func:`octile_search`,
+    corners = passable cells). A move costs ``base + vcost * (v_u + v_v) / 2``
+    (``base`` 1 or sqrt 2, ``v`` 1 on vicinity cells), summed in path order.
+
+    A bucket queue of width 1 when the largest move cost is small, a binary
+    heap otherwise; ``dist`` (float64 (N,)) holds the distances on return.
+    """
+    offs = np.array([-w2, -w2 + 1, 1, w2 + 1, w2, w2 - 1, -1, -w2 - 1], dtype=np.int64)
+    nbk = int(SQRT2 + vcost) + 2
+    dist[src] = 0.0
+    state[src] = QUEUED
+    use_heap = nbk > 16
+    if use_heap:
+        hd = np.empty(1024, dtype=np.float64)
+        hv = np.empty(1024, dtype=np.int64)
+        hn = _heap_push(hd, hv, 0, 0.0, src)
+        buckets = np.empty((1, 1), dtype=np.int64)
+        cnt = np.zeros(1, dtype=np.int64)
+    else:
+        buckets = np.empty((nbk, 1024), dtype=np.int64)
+        cnt = np.zeros(nbk, dtype=np.int64)
+        buckets[0, 0] = src
+        cnt[0] = 1
+        hd = np.empty(1, dtype=np.float64)
+        hv = np.empty(1, dtype=np.int64)
+        hn = 0
+    live = 1
+    k = 0
+    while live > 0:
+        b = k % nbk
+        i = 0
+        while True:
+            if use_heap:
+                if hn == 0:
+                    break
+                u, hn = _heap_pop(hd, hv, hn)
+                live -= 1
+            else:
+                if i >= cnt[b]:
+                    break
+                u = buckets[b, i]
+                i += 1
+            if state[u] == SETTLED:
+                continue
+            state[u] = SETTLED
+            du = dist[u]
+            vu = float(vic[u])
+            pn = state[u - w2] != WALL
+            pe = state[u + 1] != WALL
+            ps = state[u + w2] != WALL
+            pw = state[u - 1] != WALL
+            for m in range(8):
+                v = u + offs[m]
+                sv = state[v]
+                if sv >= SETTLED:
+                    continue
+                if m & 1:
+                    if m == 1:
+                        ok = pn and pe
+                    elif m == 3:
+                        ok = ps and pe
+                    elif m == 5:
+                        ok = ps and pw
+                    else:
+                        ok = pn and pw
+                    if not ok:
+                        continue
+                    c = SQRT2
+                else:
+                    c = 1.0
+                c = c + vcost * (vu + float(vic[v])) / 2
+                nd = du + c
+                if sv == QUEUED and not nd < dist[v]:
+                    continue
+                dist[v] = nd
+                state[v] = QUEUED
+                if use_heap:
+                    if hn == hd.shape[0]:
+                        hd2 = np.empty(2 * hn, dtype=np.float64)
+                        hv2 = np.empty(2 * hn, dtype=np.int64)
+                        hd2[:hn] = hd
+                        hv2[:hn] = hv
+                        hd, hv = hd2, hv2
+                    hn = _heap_push(hd, hv, hn, nd, v)
+                else:
+                    nb = int(nd) % nbk
+                    if cnt[nb] == buckets.shape[1]:
+                        buckets = _grow(buckets, nb, cnt[nb])
+                    buckets[nb, cnt[nb]] = v
+                    cnt[nb] += 1
+                live += 1
+        if use_heap:
+            break
+        live -= cnt[b]
+        cnt[b] = 0
+        k += 1
+
+
+@njit(cache=True, nogil=True)
+def _weighted_rows(y0, y1, state, dist, w2, out):
+    w = out.shape[1]
+    for y in range(y0, y1):
+        base = (y + 1) * w2 + 1
+        for x in range(w):
+            j = base + x
+            out[y, x] = dist[j] if state[j] == SETTLED else np.inf
+
+
+@njit(cache=True, nogil=True)
+def octile_walk_back(dist, corners, diag, w2, src, dst):
+    """The cells (flat padded indices, ``src`` first) of a shortest path found by
+    :func:`octile_search` from ``src`` to the settled ``dst``: from each cell the
+    first neighbour (clockwise from north) that is settled exactly one move nearer."""
+    offs = np.array([-w2, -w2 + 1, 1, w2 + 1, w2, w2 - 1, -1, -w2 - 1], dtype=np.int64)
+    a, b = settled_moves(dist, diag, dst)
+    out = np.empty(a + b + 1, dtype=np.int64)
+    n = 0
+    u = dst
+    out[n] = u
+    n += 1
+    while u != src:
+        au, bu = settled_moves(dist, diag, u)
+        nxt = -1
+        for m in range(8):
+            v = u + offs[m]
+            if not dist[v] <= -1.0:
+                continue
+            av, bv = settled_moves(dist, diag, v)
+            if m & 1:
+                if corners[u + offs[(m + 7) % 8]] == 0 or corners[u + offs[(m + 1) % 8]] == 0:
+                    continue
+                if av != au or bv + 1 != bu:
+                    continue
+            elif av + 1 != au or bv != bu:
+                continue
+            nxt = v
+            break
+        u = nxt
+        out[n] = u
+        n += 1
+    return out[:n][::-1].copy()
+
+
+def run_octile_search(passable: np.ndarray, src: int, target: int = -1, min_count: int = 0,
+                      corners: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`octile_search` from flat padded cell ``src`` over ``passable`` ``(H, W)``;
+    returns ``(dist, diag, corners)`` (flat padded), growing the buckets until they fit."""
+    h, w = passable.shape
+    cor = padded(passable if corners is None else corners).reshape(-1)
+    cap = 8 * (h + w) + 4096
+    while True:
+        dist = search_grid(passable)
+        diag = np.empty(dist.shape, dtype=np.int32)
+        if octile_search(dist, cor, w + 2, src, target, min_count, diag, cap) >= 0:
+            return dist, diag, cor
+        cap *= 4
+
+
+def octile_distances(dist: np.ndarray, diag: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The distances ``(H, W)`` of the settled cells of an :func:`octile_search`, inf
+    elsewhere: converted in place, returned as a view into the padded ``dist``."""
+    h, w = shape
+    by_rows(_octile_rows, h, h * w, dist, diag, w + 2)
+    return dist.reshape(h + 2, w + 2)[1:-1, 1:-1]
+
+
+def weighted_distances(state: np.ndarray, dist: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """``(H, W)`` float distances of the settled cells of a :func:`weighted_search`, inf elsewhere."""
+    h, w = shape
+    out = np.empty((h, w), dtype=np.float64)
+    by_rows(_weighted_rows, h, h * w, state, dist, w + 2, out)
+    return out
+
+
+# --- the swarm ----------------------------------------------------------------------
+
+_DX = np.ascontiguousarray(MOVES[:, 0])
+_DY = np.ascontiguousarray(MOVES[:, 1])
+
+# status codes of swarm_steps
+RAN, GOAL, ASK_GOAL, FRAMES_FULL = 0, 1, 2, 3
+# fields of the int64 ``ivars`` array
+I_GX, I_GY, I_LEADER, I_USED, I_STEP, I_STAMP, I_ROUND_STAMP, I_ROUNDS, I_CHECK_GOAL, I_VISITED, I_FRAMES = range(11)
+
+
+@njit(cache=True)
+def _choose(i, px, py, wx, wy, bits, occ, moved, src, stamp):
+    """Round decision of robot ``i`` at ``(px, py)`` heading for ``(wx, wy)``:
+    ``(move, waiting)`` as in :func:`swarmpath.swarm._resolve`."""
+    ddx = float(px) - wx
+    ddy = float(py) - wy
+    s_stay = ddx * ddx + ddy * ddy
+    best = s_stay
+    choice = 0
+    low_held = np.inf
+    for m in range(1, 9):
+        if (bits >> m) & 1 == 0:
+            continue
+        cx = px + _DX[m]
+        cy = py + _DY[m]
+        ex = float(cx) - wx
+        ey = float(cy) - wy
+        s = ex * ex + ey * ey
+        held = occ[cy, cx] >= 0
+        if not held and (m & 1) == 0:  # diagonals: NE(2), SE(4), SW(6), NW(8)
+            j = occ[py, cx]
+            if j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy:
+                held = True
+            else:
+                j = occ[cy, px]
+                if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
+                    held = True
+        if held:
+            if s < low_held:
+                low_held = s
+        elif s < best:
+            best = s
+            choice = m
+    return choice, choice == 0 and low_held < s_stay
+
+
+@njit(cache=True)
+def _seen_change(px, py, bits, changed, since):
+    """True when a cell robot ``(px, py)`` may move to (``bits``) was vacated in round ``since`` or later."""
+    for m in range(1, 9):
+        if (bits >> m) & 1 and changed[py + _DY[m], px + _DX[m]] >= since:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
+    """Claim the target of robot ``i``; returns 0 lost the cell, 1 won, 2 won
+    but crosses a lower-index winner on the other diagonal of its block."""
+    tx = px + _DX[choice]
+    ty = py + _DY[choice]
+    if occ[ty, tx] != -1:
+        return 0
+    occ[ty, tx] = -2 - i
+    rwin[i] = rstamp
+    tgt[i, 0] = tx
+    tgt[i, 1] = ty
+    if (choice & 1) == 0:
+        j = occ[py, tx]
+        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty:
+            return 2
+        j = occ[ty, px]
+        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py:
+            return 2
+    return 1
+
+
+@njit(cache=True)
+def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, pbest, pbp, pnow, src, moved, rwin,
+                tgt, clash, lost, evr, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames, frame_every,
+                max_steps):
+    """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
+
+    ``status`` is ``RAN`` (all steps done), ``GOAL`` (the leader reached a cell
+    with ``goal_status`` 1), ``ASK_GOAL`` (the leader is on a cell whose status
+    is unknown, -1: the caller decides) or ``FRAMES_FULL``. ``pnow`` holds the
+    power at the positions and ``ivars[I_LEADER]`` the leader of the next step.
+    Step ``s`` of the call writes the leader's cell to ``trail[s]`` and its index
+    to ``leaders[s]``; every ``frame_every``-th global step (0: none) the
+    positions go to ``frames[ivars[I_FRAMES]]``.
+
+    A robot that waited in a round (every cell nearer its heading than its own
+    is held or crossed) decides the same way in the next round unless one of
+    its neighbour cells was vacated: a cell that becomes held or crossed only
+    adds to what blocks it, and a crossing lasts the whole step. ``changed``
+    holds the round stamp of the last move out of each cell, ``evr`` the round
+    a robot last decided in, so the later rounds re-decide only the robots
+    beside a vacated cell and those that lost a claim (``lost``).
+    """
+    n = pos.shape[0]
+    gx = ivars[I_GX]
+    gy = ivars[I_GY]
+    rounds = ivars[I_ROUNDS]
+    check_goal = ivars[I_CHECK_GOAL] != 0
+    track = ivars[I_VISITED] != 0
+    inertia, c1, c2, vmax = fpar[0], fpar[1], fpar[2], fpar[3]
+    lead = ivars[I_LEADER]
+    k = ivars[I_STEP]
+    stamp = ivars[I_STAMP]
+    rstamp = ivars[I_ROUND_STAMP]
+    nf = ivars[I_FRAMES]
+    free = np.empty(8, dtype=np.int64)
+    status = RAN
+    done = 0
+    for _ in range(max_steps):
+        k += 1
+        stamp += 1
+        L = lead
+        lx = pos[L, 0]
+        ly = pos[L, 1]
+        # the draws: u for the leader, then r1 (n, 2); r2 is drawn robot by robot below
+        u = next_double(rs)
+        for i in range(n):
+            r0[i, 0] = next_double(rs)
+            r0[i, 1] = next_double(rs)
+        # the leader (5.3 STEP 1-6)
+        bits = np.int64(legal[ly, lx])
+        pmax = 0.0
+        best = 0
+        nfree = 0
+        for m in range(1, 9):
+            if (bits >> m) & 1 == 0:
+                continue
+            cx = lx + _DX[m]
+            cy = ly + _DY[m]
+            if occ[cy, cx] >= 0:
+                continue
+            free[nfree] = m
+            nfree += 1
+            p = power[cy, cx]
+            if p > pmax:
+                pmax = p
+                best = m
+        if not (best != 0 and pmax > power[ly, lx]):
+            if nfree == 0:
+                best = 0
+            else:
+                j = int(u * nfree)
+                if j > nfree - 1:
+                    j = nfree - 1
+                best = free[j]
+        gbx = lx
+        gby = ly
+        if best != 0:
+            gbx = lx + _DX[best]
+            gby = ly + _DY[best]
+            occ[ly, lx] = -1
+            occ[gby, gbx] = L
+            pos[L, 0] = gbx
+            pos[L, 1] = gby
+            src[L, 0] = lx
+            src[L, 1] = ly
+            moved[L] = stamp
+            if track:
+                visited[gby, gbx] = True
+        # round 1, fused with personal bests and velocities (5.4 Steps 2, 4, 5)
+        rstamp += 1
+        na = 0
+        nw = 0
+        for i in range(n):
+            r1x = next_double(rs)
+            r1y = next_double(rs)
+            if i == L:
+                if pnow[i] > pbp[i]:
+                    pbp[i] = pnow[i]
+                    pbest[i, 0] = lx
+                    pbest[i, 1] = ly
+                vel[i, 0] = float(gbx - lx)
+                vel[i, 1] = float(gby - ly)
+                continue
+            px = pos[i, 0]
+            py = pos[i, 1]
+            if pnow[i] > pbp[i]:
+                pbp[i] = pnow[i]
+                pbest[i, 0] = px
+                pbest[i, 1] = py
+            vx = inertia * vel[i, 0] + c1 * r0[i, 0] * (pbest[i, 0] - px) + c2 * r1x * (gbx - px)
+            vy = inertia * vel[i, 1] + c1 * r0[i, 1] * (pbest[i, 1] - py) + c2 * r1y * (gby - py)
+            sp = math.sqrt(vx * vx + vy * vy)
+            if sp > vmax:
+                f = vmax / sp
+                vx = vx * f
+                vy = vy * f
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            choice, waiting = _choose(i, px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
+            evr[i] = rstamp
+            if choice == 0:
+                if waiting:
+                    lost[i] = False
+                    nxt[na] = i
+                    na += 1
+                continue
+            res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+            if res == 0:
+                lost[i] = True
+                nxt[na] = i
+                na += 1
+                continue
+            winners[nw] = i
+            nw += 1
+            clash[i] = res == 2
+            if res == 2:
+                lost[i] = True
+                nxt[na] = i
+                na += 1
+        # later rounds over the robots still waiting for a cell
+        r = 1
+        while True:
+            for t in range(nw):
+                i = winners[t]
+                tx = tgt[i, 0]
+                ty = tgt[i, 1]
+                if clash[i]:
+                    occ[ty, tx] = -1
+                    continue
+                px = pos[i, 0]
+                py = pos[i, 1]
+                occ[py, px] = -1
+                occ[ty, tx] = i
+                changed[py, px] = rstamp
+                src[i, 0] = px
+                src[i, 1] = py
+                pos[i, 0] = tx
+                pos[i, 1] = ty
+                moved[i] = stamp
+                if track:
+                    visited[ty, tx] = True
+            if r >= rounds or na == 0 or nw == 0:
+                break
+            r += 1
+            rstamp += 1
+            act, nxt = nxt, act
+            count = na
+            na = 0
+            nw = 0
+            for t in range(count):
+                i = act[t]
+                px = pos[i, 0]
+                py = pos[i, 1]
+                bits = np.int64(legal[py, px])
+                if not lost[i] and not _seen_change(px, py, bits, changed, evr[i]):
+                    nxt[na] = i  # still waiting: nothing it looks at has changed
+                    na += 1
+                    continue
+                choice, waiting = _choose(i, px, py, px + vel[i, 0], py + vel[i, 1], bits, occ, moved, src, stamp)
+                evr[i] = rstamp
+                if choice == 0:
+                    if waiting:
+                        lost[i] = False
+                        nxt[na] = i
+                        na += 1
+                    continue
+                res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+                if res == 0:
+                    lost[i] = True
+                    nxt[na] = i
+                    na += 1
+                    continue
+                winners[nw] = i
+                nw += 1
+                clash[i] = res == 2
+                if res == 2:
+                    lost[i] = True
+                    nxt[na] = i
+                    na += 1
+        # power at the new cells and the next leader (ties: nearest the goal, then lowest index)
+        bestp = 0.0
+        bd = -1
+        for i in range(n):
+            p = power[pos[i, 1], pos[i, 0]]
+            pnow[i] = p
+            if i == 0 or p > bestp:
+                bestp = p
+                lead = i
+                bd = -1
+            elif p == bestp:
+                if bd < 0:
+                    ex = pos[lead, 0] - gx
+                    ey = pos[lead, 1] - gy
+                    bd = ex * ex + ey * ey
+                ex = pos[i, 0] - gx
+                ey = pos[i, 1] - gy
+                d2 = ex * ex + ey * ey
+                if d2 < bd:
+                    lead = i
+                    bd = d2
+        tx = pos[lead, 0]
+        ty = pos[lead, 1]
+        trail[done, 0] = tx
+        trail[done, 1] = ty
+        leaders[done] = lead
+        done += 1
+        if frame_every > 0 and k % frame_every == 0:
+            for i in range(n):
+                frames[nf, i, 0] = pos[i, 0]
+                frames[nf, i, 1] = pos[i, 1]
+            nf += 1
+        ivars[I_USED] = L
+        if check_goal:
+            g = goal_status[ty, tx]
+            if g == 1:
+                status = GOAL
+                break
+            if g < 0:
+                status = ASK_GOAL
+                break
+        if frame_every > 0 and nf == frames.shape[0]:
+            status = FRAMES_FULL
+            break
+    ivars[I_LEADER] = lead
+    ivars[I_STEP] = k
+    ivars[I_STAMP] = stamp
+    ivars[I_ROUND_STAMP] = rstamp
+    ivars[I_FRAMES] = nf
+    return done, status
+
+
+def leader_index(power_at: np.ndarray, positions: np.ndarray, goal_cell: tuple[int, int]) -> int:
+    """:func:`swarmpath.swarm.leader_of` (the same rule, the kernel's loop)."""
+    from .swarm import leader_of
+
+    return leader_of(power_at, positions, goal_cell)
+
+
+class FastSwarm:
+    """The swarm's arrays for the compiled step; advances in place.
+
+    Parameters
+    ----------
+    world : Arena2D
+        Power, legal move bits, goal cell.
+    state : SwarmState
+        The start state (copied, never changed).
+    params : SwarmParams
+        PSO parameters.
+    occupancy : int32 (H, W) or None
+        Robot index per cell (-1 empty), matching ``state.positions``; used and
+        updated in place when given.
+    """
+
+    def __init__(self, world, state, params, occupancy: np.ndarray | None = None):
+        self.world = world
+        self.params = params
+        self.power = np.ascontiguousarray(world.power, dtype=np.float64)
+        self.legal = np.ascontiguousarray(world.legal, dtype=np.uint16)
+        pos = np.array(state.positions, dtype=np.int64, order="C", copy=True)
+        n = len(pos)
+        h, w = self.power.shape
+        if occupancy is None:
+            occupancy = np.full((h, w), -1, dtype=np.int32)
+            occupancy[pos[:, 1], pos[:, 0]] = np.arange(n, dtype=np.int32)
+        self.occupancy = occupancy
+        self.changed = np.zeros((h, w), dtype=np.int32)
+        self.pos = pos
+        self.vel = np.array(state.velocities, dtype=np.float64, order="C", copy=True)
+        self.pbest = np.array(state.pbest, dtype=np.int64, order="C", copy=True)
+        self.pbp = np.array(state.pbest_power, dtype=np.float64, order="C", copy=True)
+        self.pnow = self.power[pos[:, 1], pos[:, 0]].copy()
+        self.src = np.zeros((n, 2), dtype=np.int64)
+        self.moved = np.zeros(n, dtype=np.int64)
+        self.rwin = np.zeros(n, dtype=np.int64)
+        self.tgt = np.zeros((n, 2), dtype=np.int64)
+        self.clash = np.zeros(n, dtype=np.bool_)
+        self.lost = np.zeros(n, dtype=np.bool_)
+        self.evr = np.zeros(n, dtype=np.int64)
+        self.act = np.zeros(n, dtype=np.int64)
+        self.nxt = np.zeros(n, dtype=np.int64)
+        self.winners = np.zeros(n, dtype=np.int64)
+        self.r0 = np.zeros((n, 2), dtype=np.float64)
+        self.ivars = np.zeros(11, dtype=np.int64)
+        self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
+        self.ivars[I_LEADER] = leader_index(self.pnow, pos, world.goal_cell)
+        self.ivars[I_USED] = state.leader
+        self.step0 = int(state.step)
+        self.ivars[I_ROUNDS] = params.rounds
+        self.fpar = np.array([params.inertia, params.c1, params.c2, params.v_max], dtype=np.float64)
+        self._none2 = np.zeros((1, 1), dtype=np.bool_)
+        self._none_goal = np.zeros((1, 1), dtype=np.int8)
+        self._no_frames = np.zeros((1, n, 2), dtype=np.int32)
+
+    @property
+    def steps(self) -> int:
+        """Steps run so far by this engine."""
+        return int(self.ivars[I_STEP])
+
+    @property
+    def leader(self) -> int:
+        """The leader of the next step (the robot of highest power now)."""
+        return int(self.ivars[I_LEADER])
+
+    def advance(self, rng: np.random.Generator, max_steps: int, *, trail: np.ndarray, leaders: np.ndarray,
+                goal_status: np.ndarray | None = None, visited: np.ndarray | None = None,
+                frames: np.ndarray | None = None, frame_every: int = 0) -> tuple[int, int, int]:
+        """Run up to ``max_steps`` steps; returns ``(steps, status, frames written)``.
+
+        ``trail`` ``(>= max_steps, 2)`` and ``leaders`` receive the leader after
+        each step; ``goal_status`` int8 ``(H, W)`` (1 goal, 0 not, -1 unknown) stops
+        the run; ``visited`` bool ``(H, W)`` is marked with every cell entered;
+        ``frames`` int32 ``(F, n, 2)`` receives the positions every
+        ``frame_every``-th step.
+        """
+        iv = self.ivars
+        if iv[I_ROUND_STAMP] + 17 * max_steps >= 2**31 - 1:  # keep the int32 round stamps of ``changed`` valid
+            self.changed.fill(0)
+            self.evr.fill(0)
+            self.rwin.fill(0)
+            iv[I_ROUND_STAMP] = 0
+        iv[I_CHECK_GOAL] = goal_status is not None
+        iv[I_VISITED] = visited is not None
+        iv[I_FRAMES] = 0
+        link = RngLink(rng)
+        rs = link.load()
+        steps, status = swarm_steps(
+            rs, self.power, self.legal, self._none_goal if goal_status is None else goal_status,
+            self._none2 if visited is None else visited, self.occupancy, self.changed, self.pos, self.vel,
+            self.pbest, self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.lost,
+            self.evr, self.act, self.nxt, self.winners, self.r0, iv, self.fpar, trail, leaders,
+            self._no_frames if frames is None else frames, frame_every if frames is not None else 0, max_steps)
+        link.store(rs)
+        return int(steps), int(status), int(iv[I_FRAMES])
+
+    def state(self):
+        """The current :class:`~swarmpath.swarm.SwarmState` (copies), as
+        :func:`swarmpath.swarm.step` returns it: ``leader`` is the leader of the last step."""
+        from .swarm import SwarmState
+
+        return SwarmState(self.pos.copy(), self.vel.copy(), self.pbest.copy(), self.pbp.copy(),
+                          int(self.ivars[I_USED]), self.step0 + int(self.ivars[I_STEP]))
+
+
+def fast_step(state, world, params, rng: np.random.Generator, occupancy: np.ndarray | None = None):
+    """One step with the compiled engine; the drop-in twin of :func:`swarmpath.swarm.step`
+    (same arguments, same result bit for bit, ``occupancy`` updated in place)."""
+    own = occupancy is None or occupancy.dtype != np.int32 or not occupancy.flags.c_contiguous
+    occ = None if occupancy is None else (np.ascontiguousarray(occupancy, dtype=np.int32) if own else occupancy)
+    eng = FastSwarm(world, state, params, occ)
+    trail = np.zeros((1, 2), dtype=np.int64)
+    leaders = np.zeros(1, dtype=np.int64)
+    eng.advance(rng, 1, trail=trail, leaders=leaders)
+    if occupancy is not None and own:
+        occupancy[...] = eng.occupancy
+    return eng.state()
