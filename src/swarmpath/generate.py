@@ -240,10 +240,10 @@ def comb(seed: int = 0, *, width: int = 60, height: int = 40) -> GeneratedArena:
     top = int(rng.integers(5, max(6, back // 2)))  # row where the teeth end
     pitch = int(rng.integers(3, 6))  # columns between teeth
     gap = 3
-    blocked[back, : w - gap - 1] = True
-    for x in range(0, w - gap - 2, pitch):
+    last = w - gap - 2  # column of the last tooth, which closes the last pocket
+    blocked[back, : last + 1] = True
+    for x in [*range(0, last - 1, pitch), last]:  # no two teeth side by side
         blocked[top : back + 1, x] = True
-    blocked[top : back + 1, w - gap - 2] = True  # the last tooth closes the last pocket
     start = (int(rng.integers(1, w // 4)), int(rng.integers(0, top - 1)))
     goal = (int(rng.integers(1, w // 3)), int(rng.integers(back + 2, h)))
     return _finish("comb", seed, blocked, start, goal)
