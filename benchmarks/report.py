@@ -22,7 +22,7 @@ import platform
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,7 @@ from swarmpath import __version__
 from swarmpath.bench import (BenchMap, BenchRow, BenchSettings, RowResult, bench_maps, load_scenarios, read_results,
                              row_seed, summarise)
 from swarmpath.errors import InputError
-from swarmpath.generate import GENERATORS, suite
+from swarmpath.generate import GENERATORS, GeneratedArena, suite
 from swarmpath.outputs import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -55,10 +55,35 @@ class Cell:
     checked: int = 0
 
 
-def generated_maps(instances: int, seed: int) -> list[BenchMap]:
-    """The generated suite as bench maps: one row (row 0) per arena, bucket = optimal // 4."""
+#: What each family is, for the page.
+NOTES = {
+    "cavity": "U-shaped cavity around the start, opening away from the goal",
+    "wall_gap": "wall across the arena, one gap of 2-3 cells 1-2 cells from one end",
+    "rings": "concentric rings (spacing 5) around the goal, openings on alternating sides",
+    "comb": "comb of dead-end pockets open towards the start, the way round at the far end",
+    "rooms": "rooms of 9 x 9 cells (15 x 15 when large), doors 2 wide on a random spanning tree plus 15% extra",
+    "maze": "perfect maze, corridors 2 wide",
+}
+#: Generator keyword arguments of the large tier.
+LARGE = {"cavity": {"size": 256}, "wall_gap": {"size": 256}, "rings": {"size": 201},
+         "comb": {"width": 240, "height": 160}, "rooms": {"rooms_x": 12, "rooms_y": 10, "room": 15},
+         "maze": {"cells": 40}}
+
+
+def generated_arenas(instances: int, large: int, seed: int) -> list[GeneratedArena]:
+    """``instances`` arenas of every family at the default size, named ``family-NN``, and ``large`` at
+    the sizes of :data:`LARGE`, named ``family-large-NN``."""
+    arenas = suite(instances, seed)
+    if large:
+        arenas += [replace(a, name=f"{a.family}-large-{a.name.rsplit('-', 1)[1]}")
+                   for a in suite(large, seed, sizes=LARGE)]
+    return arenas
+
+
+def generated_maps(arenas: list[GeneratedArena]) -> list[BenchMap]:
+    """The generated arenas as bench maps: one row (row 0) per arena, bucket = optimal // 4."""
     maps = []
-    for a in suite(instances, seed):
+    for a in arenas:
         row = BenchRow(a.name, 0, int(a.optimal // 4), a.start, a.goal, a.optimal)
         maps.append(BenchMap(a.name, a.blocked, (row,), a.name))
     return maps
@@ -66,6 +91,11 @@ def generated_maps(instances: int, seed: int) -> list[BenchMap]:
 
 def family_of(name: str) -> str:
     return name.rsplit("-", 1)[0]
+
+
+def suite_order(name: str) -> tuple:
+    base = name.split("-")[0]
+    return (list(GENERATORS).index(base) if base in GENERATORS else -1, name)
 
 
 def fmt(v: float, digits: int = 3) -> str:
@@ -108,19 +138,22 @@ def bucket_table(cells: list[Cell]) -> list[str]:
     return lines
 
 
-def family_lines(instances: int, seed: int) -> list[str]:
-    notes = {
-        "cavity": "U-shaped cavity around the start, opening away from the goal (48 x 48)",
-        "wall_gap": "wall across the arena, one gap of 2-3 cells 1-2 cells from one end (48 x 48)",
-        "rings": "concentric rings (spacing 5) around the goal, openings on alternating sides (49 x 49)",
-        "comb": "comb of dead-end pockets open towards the start, the way round at the far end (60 x 40)",
-        "rooms": "5 x 4 rooms of 9 x 9 cells, doors 2 wide on a random spanning tree plus 15% extra (49 x 39)",
-        "maze": "perfect maze, 8 x 8 cells, corridors 2 wide (25 x 25)",
-    }
-    return [f"  - `{f}`: {notes.get(f, '')}; seeds {seed * 1000}..{seed * 1000 + instances - 1}." for f in GENERATORS]
+def family_lines(arenas: list[GeneratedArena]) -> list[str]:
+    groups: dict[str, list[GeneratedArena]] = {}
+    for a in arenas:
+        groups.setdefault(family_of(a.name), []).append(a)
+    lines = []
+    for g in sorted(groups, key=suite_order):
+        arr = groups[g]
+        shapes = sorted({f"{a.shape[1]} x {a.shape[0]}" for a in arr})
+        opt = [a.optimal for a in arr]
+        seeds = sorted(a.seed for a in arr)
+        lines.append(f"  - `{g}` ({len(arr)}): {NOTES.get(arr[0].family, '')}; {', '.join(shapes)} cells; "
+                     f"optimal length {min(opt):.0f}-{max(opt):.0f}; seeds {seeds[0]}..{seeds[-1]}.")
+    return lines
 
 
-def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> str:
+def render(cells: list[Cell], args, elapsed: float, scen_names: list[str], arenas: list[GeneratedArena]) -> str:
     cmd = "python benchmarks/report.py --jobs 2"
     header = ("| map / family | field | rows | success | median ratio | p95 ratio | max ratio | median steps "
               "| median time (s) "
@@ -183,13 +216,15 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str]) -> st
             "and `geodesic_distance` agrees) are reported as `unreachable` and left out of the success rate "
             "and ratios: " + ", ".join(f"{m} row {r}" for m, r in unreachable) + ".")
     out += [
-        f"- The generated suite, {args.instances} arenas of each family (`swarmpath.generate.suite("
-        f"{args.instances}, seed={args.seed})`), optimal lengths from `swarmpath.geodesic.geodesic_distance`:",
-        *family_lines(args.instances, args.seed),
+        f"- The generated suite: {args.instances} arenas of each family at the default size "
+        f"(`swarmpath.generate.suite({args.instances}, seed={args.seed})`) and {args.large} large ones "
+        f"(`suite({args.large}, seed={args.seed}, sizes=LARGE)`, `LARGE` in `benchmarks/report.py`), "
+        "optimal lengths from `swarmpath.geodesic.geodesic_distance`:",
+        *family_lines(arenas),
         f"- Each row runs `PSOPlanner` ({args.robots} robots; default PSO parameters w 0.5, C1 1.5, C2 2.0, "
-        "v_max 2) with a seed of its own, `swarmpath.bench.row_seed(seed, map, row)` (NumPy `SeedSequence`), so every row can be "
-        "replayed alone: `swarmpath run MAP --start X,Y --goal X,Y --goal-tolerance 0 --seed <row_seed>` "
-        "(for a generated arena, save `arena.to_arena()` with `swarmpath.save_arena` as `NAME.toml` first).",
+        "v_max 2) with a seed of its own, `swarmpath.bench.row_seed(seed, map, row)` (NumPy `SeedSequence`), "
+        "so every row can be replayed alone: "
+        "`swarmpath run MAP --start X,Y --goal X,Y --goal-tolerance 0 --seed <row_seed>` (for a generated arena, save `arena.to_arena()` with `swarmpath.save_arena` as `NAME.toml` first).",
         "",
         "## Reading it",
         "",
@@ -251,22 +286,25 @@ def run_suite(name_maps: list[BenchMap], kind: str, field: str, csv: Path, args,
     for g, c in cells.items():
         c.checked = checked.get(g, 0)
         c.violations = violations.get(g)  # rows resumed from the file were not checked in this run
-    return [cells[g] for g in sorted(cells, key=lambda g: (list(GENERATORS).index(g) if g in GENERATORS else -1, g))]
+    return [cells[g] for g in sorted(cells, key=suite_order)]
 
 
 def _relative(path: Path) -> str:
     """``path`` relative to the repository when it can be (``../shared/...``), else absolute."""
     import os
 
-    rel = os.path.relpath(path.resolve(), ROOT)
-    return rel if not rel.startswith("../../") else str(path.resolve())
+    full = os.path.abspath(path)  # keeps symbolic links, as the user named the path
+    rel = os.path.relpath(full, ROOT)
+    return rel if not rel.startswith("../../") else full
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scen", action="append", type=Path, help=f"MovingAI .scen file (repeatable; default {DEFAULT_SCEN}, "
-                   "relative to the repository)")
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scen", action="append", type=Path,
+                   help=f"MovingAI .scen file (repeatable; default {DEFAULT_SCEN}, relative to the repository)")
     p.add_argument("--instances", type=int, default=10, help="generated arenas per family (default 10)")
+    p.add_argument("--large", type=int, default=3, help="large generated arenas per family (default 3)")
     p.add_argument("--seed", type=int, default=0, help="bench seed and generator base seed (default 0)")
     p.add_argument("--robots", type=int, default=30, help="robots per run (default 30)")
     p.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
@@ -281,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     scens = [s if s.is_absolute() else (ROOT / s) for s in scens]
     fields = [f.strip() for f in args.fields.split(",") if f.strip()]
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
 
     err = Console(stderr=True)
     try:
@@ -292,7 +331,10 @@ def main(argv: list[str] | None = None) -> int:
         real = load_scenarios(scens)
         sources = {m.name: m.source for m in real}
         args.map_dir = lambda name: _relative(Path(sources[name]))
-        gen = generated_maps(args.instances, args.seed)
+        if args.large < 0:
+            raise InputError(f"must be an integer >= 0, got {args.large}", field="--large")
+        arenas = generated_arenas(args.instances, args.large, args.seed)
+        gen = generated_maps(arenas)
         total = len(fields) * (sum(len(m.rows) for m in real) + len(gen))
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="swarmpath-bench-") as tmp:
@@ -309,9 +351,8 @@ def main(argv: list[str] | None = None) -> int:
                     cells += run_suite(gen, "family", field, folder / f"generated-{field}.csv", args, bar, task)
         elapsed = time.perf_counter() - t0
         order = {f: i for i, f in enumerate(fields)}
-        cells.sort(key=lambda c: (c.kind != "map", list(GENERATORS).index(c.suite) if c.suite in GENERATORS else -1,
-                                  c.suite, order[c.field]))
-        text = render(cells, args, elapsed, sorted({m.name for m in real}))
+        cells.sort(key=lambda c: (c.kind != "map", suite_order(c.suite), order[c.field]))
+        text = render(cells, args, elapsed, sorted({m.name for m in real}), arenas)
         atomic_write_text(args.out, text)
     except InputError as e:
         err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True)
