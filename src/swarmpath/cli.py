@@ -166,7 +166,7 @@ def serve(
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning swarmpath errors into one line and exit status 2."""
     try:
-        app(args=argv, standalone_mode=False)
+        rc = app(args=argv, standalone_mode=False)
     except InputError as e:
         err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True)
         return 2
@@ -185,7 +185,9 @@ def main(argv: list[str] | None = None) -> int:
             err.print("aborted")
             return 130
         raise
-    return 0
+    if rc == 130:  # Ctrl-C: typer returns the status instead of raising
+        err.print("interrupted; files already written are complete")
+    return rc if isinstance(rc, int) else 0
 
 
 if __name__ == "__main__":
