@@ -83,25 +83,6 @@ def _pcg64_next(typingctx, sh, sl, ih, il):
     return sig, codegen
 
 
-def next_double(rs):  # pragma: no cover - replaced by the overload in compiled code
-    """A uniform double in [0, 1) from ``rs`` (PCG64 state array or a Generator)."""
-    raise NotImplementedError
-
-
-@overload(next_double, inline="always")
-def _next_double_impl(rs):
-    if isinstance(rs, types.Array):
-        def impl(rs):
-            h, lo, d = _pcg64_next(rs[0], rs[1], rs[2], rs[3])
-            rs[0] = h
-            rs[1] = lo
-            return d
-    else:
-        def impl(rs):
-            return rs.random()
-    return impl
-
-
 class RngLink:
     """The caller's generator as the kernels see it, and its state written back.
 
@@ -131,11 +112,137 @@ class RngLink:
                                         "has_uint32": self._extra[0], "uinteger": self._extra[1]}
 
 
+@intrinsic
+def _mul_add128(typingctx, ah, al, bh, bl, ch, cl):
+    """``(a * b + c) mod 2**128`` of 128-bit numbers given as (hi, lo) uint64 halves."""
+    sig = types.UniTuple(types.uint64, 2)(*([types.uint64] * 6))
+
+    def codegen(context, builder, signature, args):
+        i64, i128 = ir.IntType(64), ir.IntType(128)
+        c64 = ir.Constant(i128, 64)
+
+        def join(h, lo):
+            return builder.or_(builder.shl(builder.zext(h, i128), c64), builder.zext(lo, i128))
+
+        r = builder.add(builder.mul(join(args[0], args[1]), join(args[2], args[3])), join(args[4], args[5]))
+        return context.make_tuple(builder, signature.return_type,
+                                  [builder.trunc(builder.lshr(r, c64), i64), builder.trunc(r, i64)])
+
+    return sig, codegen
+
+
+_MULT_HI = np.uint64(_PCG_MULT >> 64)
+_MULT_LO = np.uint64(_PCG_MULT & _MASK64)
+
+
+@njit(cache=True)
+def pcg_advance(sh, sl, ih, il, delta):
+    """The PCG64 state ``delta`` (>= 0) steps after ``(sh, sl)`` (increment ``(ih, il)``),
+    by the LCG jump-ahead of ``pcg_advance_lcg_128``: ``O(log delta)`` multiplications."""
+    z = np.uint64(0)
+    o = np.uint64(1)
+    amh, aml = z, o  # accumulated multiplier
+    aph, apl = z, z  # accumulated increment
+    cmh, cml = _MULT_HI, _MULT_LO
+    cph, cpl = ih, il
+    d = delta
+    while d > 0:
+        if d & 1:
+            amh, aml = _mul_add128(amh, aml, cmh, cml, z, z)
+            aph, apl = _mul_add128(aph, apl, cmh, cml, cph, cpl)
+        th, tl = _mul_add128(cmh, cml, z, o, z, o)  # cur_mult + 1
+        cph, cpl = _mul_add128(th, tl, cph, cpl, z, z)
+        cmh, cml = _mul_add128(cmh, cml, cmh, cml, z, z)
+        d >>= 1
+    return _mul_add128(amh, aml, sh, sl, aph, apl)
+
+
+def rng_load(rs):  # pragma: no cover - compiled overloads below
+    """The generator state a kernel carries: a ``(hi, lo, inc hi, inc lo)`` tuple for a
+    PCG64 state array, the Generator itself otherwise."""
+    raise NotImplementedError
+
+
+def rng_draw(st):  # pragma: no cover
+    """``(state, u)``: the next uniform double in [0, 1) and the state after it."""
+    raise NotImplementedError
+
+
+def rng_skip(st, delta):  # pragma: no cover
+    """A second stream starting ``delta`` draws later (PCG64 only)."""
+    raise NotImplementedError
+
+
+def rng_save(st, rs):  # pragma: no cover
+    """Write a carried PCG64 state back into the state array ``rs``."""
+    raise NotImplementedError
+
+
+def rng_can_skip(st):  # pragma: no cover
+    """True when :func:`rng_skip` works for ``st``."""
+    raise NotImplementedError
+
+
+@overload(rng_load, inline="always")
+def _rng_load(rs):
+    if isinstance(rs, types.Array):
+        return lambda rs: (rs[0], rs[1], rs[2], rs[3])
+    return lambda rs: rs
+
+
+@overload(rng_draw, inline="always")
+def _rng_draw(st):
+    if isinstance(st, types.UniTuple):
+        def impl(st):
+            h, lo, d = _pcg64_next(st[0], st[1], st[2], st[3])
+            return (h, lo, st[2], st[3]), d
+        return impl
+    return lambda st: (st, st.random())
+
+
+@overload(rng_skip, inline="always")
+def _rng_skip(st, delta):
+    if isinstance(st, types.UniTuple):
+        def impl(st, delta):
+            h, lo = pcg_advance(st[0], st[1], st[2], st[3], delta)
+            return (h, lo, st[2], st[3])
+        return impl
+    return lambda st, delta: st
+
+
+@overload(rng_save, inline="always")
+def _rng_save(st, rs):
+    if isinstance(st, types.UniTuple):
+        def impl(st, rs):
+            rs[0] = st[0]
+            rs[1] = st[1]
+        return impl
+    return lambda st, rs: None
+
+
+@overload(rng_can_skip, inline="always")
+def _rng_can_skip(st):
+    if isinstance(st, types.UniTuple):
+        return lambda st: True
+    return lambda st: False
+
+
 @njit(cache=True)
 def draw_doubles(rs, out):
-    """Fill ``out`` (1-d float64) with draws from ``rs``, in order (a test hook)."""
+    """Fill ``out`` (1-d float64) with draws from ``rs`` (a PCG64 state array or a
+    Generator), in order, as :meth:`numpy.random.Generator.random` does (a test hook)."""
+    st = rng_load(rs)
     for i in range(out.shape[0]):
-        out[i] = next_double(rs)
+        st, out[i] = rng_draw(st)
+    rng_save(st, rs)
+
+
+@njit(cache=True)
+def skip_and_draw(rs, delta, out):
+    """Fill ``out`` with the draws that follow ``delta`` skipped ones (PCG64; a test hook)."""
+    st = rng_skip(rng_load(rs), delta)
+    for i in range(out.shape[0]):
+        st, out[i] = rng_draw(st)
 
 
 # --- a few row-parallel helpers -------------------------------------------------
@@ -683,23 +790,42 @@ def weighted_distances(state: np.ndarray, dist: np.ndarray, shape: tuple[int, in
 
 _DX = np.ascontiguousarray(MOVES[:, 0])
 _DY = np.ascontiguousarray(MOVES[:, 1])
+#: ``_OPP[m]``: the move back from ``MOVES[m]`` (N <-> S, NE <-> SW, ...).
+_OPP = np.array([0, 5, 6, 7, 8, 1, 2, 3, 4], dtype=np.int64)
 
 # status codes of swarm_steps
 RAN, GOAL, ASK_GOAL, FRAMES_FULL = 0, 1, 2, 3
 # fields of the int64 ``ivars`` array
-I_GX, I_GY, I_LEADER, I_USED, I_STEP, I_STAMP, I_ROUND_STAMP, I_ROUNDS, I_CHECK_GOAL, I_VISITED, I_FRAMES = range(11)
+(I_GX, I_GY, I_LEADER, I_USED, I_STEP, I_STAMP, I_ROUND_STAMP, I_ROUNDS, I_CHECK_GOAL, I_VISITED, I_FRAMES,
+ I_SIZE) = range(12)
 
 
 @njit(cache=True)
-def _choose(i, px, py, wx, wy, bits, occ, moved, src, stamp):
-    """Round decision of robot ``i`` at ``(px, py)`` heading for ``(wx, wy)``:
-    ``(move, waiting)`` as in :func:`swarmpath.swarm._resolve`."""
+def _try(m, s, best, choice, mask, px, py, cx, cy, diagonal, occ, moved, src, stamp):
+    """One candidate ``m`` (cell ``(cx, cy)``, score ``s``) of :func:`_choose`."""
+    mask |= 1 << m
+    if not s < best:
+        return best, choice, mask
+    if occ[cy, cx] >= 0:  # held (a claim of this round, <= -2, reads as empty)
+        return best, choice, mask
+    if diagonal:  # crossing a diagonal move already made in this 2 x 2 block
+        j = occ[py, cx]
+        if j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy:
+            return best, choice, mask
+        j = occ[cy, px]
+        if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
+            return best, choice, mask
+    return s, m, mask
+
+
+@njit(cache=True)
+def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
     ddx = float(px) - wx
     ddy = float(py) - wy
     s_stay = ddx * ddx + ddy * ddy
     best = s_stay
     choice = 0
-    low_held = np.inf
+    mask = 0
     for m in range(1, 9):
         if (bits >> m) & 1 == 0:
             continue
@@ -708,37 +834,30 @@ def _choose(i, px, py, wx, wy, bits, occ, moved, src, stamp):
         ex = float(cx) - wx
         ey = float(cy) - wy
         s = ex * ex + ey * ey
-        held = occ[cy, cx] >= 0
-        if not held and (m & 1) == 0:  # diagonals: NE(2), SE(4), SW(6), NW(8)
+        if not s < s_stay:
+            continue
+        mask |= 1 << m
+        if not s < best:
+            continue
+        if occ[cy, cx] >= 0:
+            continue
+        if (m & 1) == 0:
             j = occ[py, cx]
             if j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy:
-                held = True
-            else:
-                j = occ[cy, px]
-                if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
-                    held = True
-        if held:
-            if s < low_held:
-                low_held = s
-        elif s < best:
-            best = s
-            choice = m
-    return choice, choice == 0 and low_held < s_stay
-
-
-@njit(cache=True)
-def _seen_change(px, py, bits, changed, since):
-    """True when a cell robot ``(px, py)`` may move to (``bits``) was vacated in round ``since`` or later."""
-    for m in range(1, 9):
-        if (bits >> m) & 1 and changed[py + _DY[m], px + _DX[m]] >= since:
-            return True
-    return False
+                continue
+            j = occ[cy, px]
+            if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
+                continue
+        best = s
+        choice = m
+    return choice, mask
 
 
 @njit(cache=True)
 def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
-    """Claim the target of robot ``i``; returns 0 lost the cell, 1 won, 2 won
-    but crosses a lower-index winner on the other diagonal of its block."""
+    """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
+    lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
+    other diagonal of its 2 x 2 block (so it does not move)."""
     tx = px + _DX[choice]
     ty = py + _DY[choice]
     if occ[ty, tx] != -1:
@@ -758,28 +877,36 @@ def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
 
 
 @njit(cache=True)
-def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, pbest, pbp, pnow, src, moved, rwin,
-                tgt, clash, lost, evr, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames, frame_every,
-                max_steps):
+def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
+                clash, better, waitst, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
+                frame_every, max_steps):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
 
-    ``status`` is ``RAN`` (all steps done), ``GOAL`` (the leader reached a cell
-    with ``goal_status`` 1), ``ASK_GOAL`` (the leader is on a cell whose status
-    is unknown, -1: the caller decides) or ``FRAMES_FULL``. ``pnow`` holds the
-    power at the positions and ``ivars[I_LEADER]`` the leader of the next step.
-    Step ``s`` of the call writes the leader's cell to ``trail[s]`` and its index
-    to ``leaders[s]``; every ``frame_every``-th global step (0: none) the
-    positions go to ``frames[ivars[I_FRAMES]]``.
+    Each step is :func:`swarmpath.swarm.step`, bit for bit:
 
-    A robot that waited in a round (every cell nearer its heading than its own
-    is held or crossed) decides the same way in the next round unless one of
-    its neighbour cells was vacated: a cell that becomes held or crossed only
-    adds to what blocks it, and a crossing lasts the whole step. ``changed``
-    holds the round stamp of the last move out of each cell, ``evr`` the round
-    a robot last decided in, so the later rounds re-decide only the robots
-    beside a vacated cell and those that lost a claim (``lost``).
+    1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 the
+       ``r2`` stream is jumped to and drawn beside ``r1``, robot by robot);
+    2. the leader scans its neighbours and moves (5.3 STEP 1-6);
+    3. one pass over the robots: personal best, velocity (Eq. 5.4, clipped) and
+       the round 1 decision, claiming target cells in ascending index order
+       (see :func:`_claim`);
+    4. later rounds re-decide only the robots that lost a claim and the waiting
+       robots beside a cell vacated in the round before, and only through a
+       move they rated better than staying: a cell that became held or crossed
+       only adds to what blocks a waiting robot, and a crossing lasts the step;
+    5. the power at the new cells and the next leader (highest power; ties: the
+       nearest the goal, then the lowest index).
+
+    ``status`` is ``RAN`` (all steps done), ``GOAL`` (the leader reached a cell
+    with ``goal_status`` 1), ``ASK_GOAL`` (the leader is on a cell of unknown
+    status, -1: the caller decides) or ``FRAMES_FULL``. Step ``s`` of the call
+    writes the leader's cell to ``trail[s]`` and its index to ``leaders[s]``;
+    every ``frame_every``-th step (0: none) the positions go to ``frames``.
+    ``pnow`` holds the power at the positions, ``ivars[I_LEADER]`` the leader
+    of the next step; the per-robot and per-round stamps live in ``ivars``.
     """
     n = pos.shape[0]
+    h, w = occ.shape
     gx = ivars[I_GX]
     gy = ivars[I_GY]
     rounds = ivars[I_ROUNDS]
@@ -792,6 +919,8 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
     rstamp = ivars[I_ROUND_STAMP]
     nf = ivars[I_FRAMES]
     free = np.empty(8, dtype=np.int64)
+    st = rng_load(rs)
+    skips = rng_can_skip(st)
     status = RAN
     done = 0
     for _ in range(max_steps):
@@ -800,11 +929,15 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
         L = lead
         lx = pos[L, 0]
         ly = pos[L, 1]
-        # the draws: u for the leader, then r1 (n, 2); r2 is drawn robot by robot below
-        u = next_double(rs)
-        for i in range(n):
-            r0[i, 0] = next_double(rs)
-            r0[i, 1] = next_double(rs)
+        # the draws: u for the leader, then r1 (n, 2), then r2 (n, 2)
+        st, u = rng_draw(st)
+        sa = st
+        if skips:
+            st = rng_skip(st, 2 * n)
+        else:
+            for i in range(n):
+                st, r0[i, 0] = rng_draw(st)
+                st, r0[i, 1] = rng_draw(st)
         # the leader (5.3 STEP 1-6)
         bits = np.int64(legal[ly, lx])
         pmax = 0.0
@@ -843,15 +976,24 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
             src[L, 0] = lx
             src[L, 1] = ly
             moved[L] = stamp
+            pnow_l = power[gby, gbx]
             if track:
                 visited[gby, gbx] = True
+        else:
+            pnow_l = pnow[L]
         # round 1, fused with personal bests and velocities (5.4 Steps 2, 4, 5)
         rstamp += 1
         na = 0
         nw = 0
         for i in range(n):
-            r1x = next_double(rs)
-            r1y = next_double(rs)
+            if skips:
+                sa, a0 = rng_draw(sa)
+                sa, a1 = rng_draw(sa)
+            else:
+                a0 = r0[i, 0]
+                a1 = r0[i, 1]
+            st, b0 = rng_draw(st)
+            st, b1 = rng_draw(st)
             if i == L:
                 if pnow[i] > pbp[i]:
                     pbp[i] = pnow[i]
@@ -866,8 +1008,8 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
                 pbp[i] = pnow[i]
                 pbest[i, 0] = px
                 pbest[i, 1] = py
-            vx = inertia * vel[i, 0] + c1 * r0[i, 0] * (pbest[i, 0] - px) + c2 * r1x * (gbx - px)
-            vy = inertia * vel[i, 1] + c1 * r0[i, 1] * (pbest[i, 1] - py) + c2 * r1y * (gby - py)
+            vx = inertia * vel[i, 0] + c1 * a0 * (pbest[i, 0] - px) + c2 * b0 * (gbx - px)
+            vy = inertia * vel[i, 1] + c1 * a1 * (pbest[i, 1] - py) + c2 * b1 * (gby - py)
             sp = math.sqrt(vx * vx + vy * vy)
             if sp > vmax:
                 f = vmax / sp
@@ -875,28 +1017,22 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
                 vy = vy * f
             vel[i, 0] = vx
             vel[i, 1] = vy
-            choice, waiting = _choose(i, px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
-            evr[i] = rstamp
+            choice, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
             if choice == 0:
-                if waiting:
-                    lost[i] = False
-                    nxt[na] = i
-                    na += 1
+                if mask != 0:  # waiting for a better cell
+                    better[i] = mask
+                    waitst[i] = stamp
                 continue
             res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-            if res == 0:
-                lost[i] = True
+            if res != 0:
+                winners[nw] = i
+                nw += 1
+                clash[i] = res == 2
+            if res != 1:
                 nxt[na] = i
                 na += 1
-                continue
-            winners[nw] = i
-            nw += 1
-            clash[i] = res == 2
-            if res == 2:
-                lost[i] = True
-                nxt[na] = i
-                na += 1
-        # later rounds over the robots still waiting for a cell
+        pnow[L] = pnow_l
+        # apply each round's winners; later rounds
         r = 1
         while True:
             for t in range(nw):
@@ -910,16 +1046,37 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
                 py = pos[i, 1]
                 occ[py, px] = -1
                 occ[ty, tx] = i
-                changed[py, px] = rstamp
                 src[i, 0] = px
                 src[i, 1] = py
                 pos[i, 0] = tx
                 pos[i, 1] = ty
                 moved[i] = stamp
+                pnow[i] = power[ty, tx]
                 if track:
                     visited[ty, tx] = True
-            if r >= rounds or na == 0 or nw == 0:
+            if r >= rounds:
                 break
+            # the waiting robots beside a vacated cell that they rated better than staying
+            qstamp = rstamp + 1
+            for t in range(nw):
+                i = winners[t]
+                if clash[i]:
+                    continue
+                vx0 = src[i, 0]
+                vy0 = src[i, 1]
+                for m in range(1, 9):
+                    qx = vx0 + _DX[m]
+                    qy = vy0 + _DY[m]
+                    if qx < 0 or qy < 0 or qx >= w or qy >= h:
+                        continue
+                    j = occ[qy, qx]
+                    if j >= 0 and waitst[j] == stamp and queued[j] != qstamp and (better[j] >> _OPP[m]) & 1:
+                        queued[j] = qstamp
+                        nxt[na] = j
+                        na += 1
+            if na == 0:
+                break
+            nxt[:na].sort()
             r += 1
             rstamp += 1
             act, nxt = nxt, act
@@ -930,39 +1087,31 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
                 i = act[t]
                 px = pos[i, 0]
                 py = pos[i, 1]
-                bits = np.int64(legal[py, px])
-                if not lost[i] and not _seen_change(px, py, bits, changed, evr[i]):
-                    nxt[na] = i  # still waiting: nothing it looks at has changed
-                    na += 1
-                    continue
-                choice, waiting = _choose(i, px, py, px + vel[i, 0], py + vel[i, 1], bits, occ, moved, src, stamp)
-                evr[i] = rstamp
+                choice, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
+                                       moved, src, stamp)
                 if choice == 0:
-                    if waiting:
-                        lost[i] = False
-                        nxt[na] = i
-                        na += 1
+                    if mask != 0:
+                        better[i] = mask
+                        waitst[i] = stamp
+                    else:
+                        waitst[i] = 0
                     continue
+                waitst[i] = 0
                 res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-                if res == 0:
-                    lost[i] = True
+                if res != 0:
+                    winners[nw] = i
+                    nw += 1
+                    clash[i] = res == 2
+                if res != 1:
                     nxt[na] = i
                     na += 1
-                    continue
-                winners[nw] = i
-                nw += 1
-                clash[i] = res == 2
-                if res == 2:
-                    lost[i] = True
-                    nxt[na] = i
-                    na += 1
-        # power at the new cells and the next leader (ties: nearest the goal, then lowest index)
-        bestp = 0.0
+        # the next leader: highest power; ties: nearest the goal, then lowest index
+        bestp = pnow[0]
+        lead = 0
         bd = -1
-        for i in range(n):
-            p = power[pos[i, 1], pos[i, 0]]
-            pnow[i] = p
-            if i == 0 or p > bestp:
+        for i in range(1, n):
+            p = pnow[i]
+            if p > bestp:
                 bestp = p
                 lead = i
                 bd = -1
@@ -1000,6 +1149,7 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, changed, pos, vel, 
         if frame_every > 0 and nf == frames.shape[0]:
             status = FRAMES_FULL
             break
+    rng_save(st, rs)
     ivars[I_LEADER] = lead
     ivars[I_STEP] = k
     ivars[I_STAMP] = stamp
@@ -1043,7 +1193,6 @@ class FastSwarm:
             occupancy = np.full((h, w), -1, dtype=np.int32)
             occupancy[pos[:, 1], pos[:, 0]] = np.arange(n, dtype=np.int32)
         self.occupancy = occupancy
-        self.changed = np.zeros((h, w), dtype=np.int32)
         self.pos = pos
         self.vel = np.array(state.velocities, dtype=np.float64, order="C", copy=True)
         self.pbest = np.array(state.pbest, dtype=np.int64, order="C", copy=True)
@@ -1054,13 +1203,14 @@ class FastSwarm:
         self.rwin = np.zeros(n, dtype=np.int64)
         self.tgt = np.zeros((n, 2), dtype=np.int64)
         self.clash = np.zeros(n, dtype=np.bool_)
-        self.lost = np.zeros(n, dtype=np.bool_)
-        self.evr = np.zeros(n, dtype=np.int64)
+        self.better = np.zeros(n, dtype=np.int64)
+        self.waitst = np.zeros(n, dtype=np.int64)
+        self.queued = np.zeros(n, dtype=np.int64)
         self.act = np.zeros(n, dtype=np.int64)
         self.nxt = np.zeros(n, dtype=np.int64)
         self.winners = np.zeros(n, dtype=np.int64)
         self.r0 = np.zeros((n, 2), dtype=np.float64)
-        self.ivars = np.zeros(11, dtype=np.int64)
+        self.ivars = np.zeros(I_SIZE, dtype=np.int64)
         self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
         self.ivars[I_LEADER] = leader_index(self.pnow, pos, world.goal_cell)
         self.ivars[I_USED] = state.leader
@@ -1093,11 +1243,6 @@ class FastSwarm:
         ``frame_every``-th step.
         """
         iv = self.ivars
-        if iv[I_ROUND_STAMP] + 17 * max_steps >= 2**31 - 1:  # keep the int32 round stamps of ``changed`` valid
-            self.changed.fill(0)
-            self.evr.fill(0)
-            self.rwin.fill(0)
-            iv[I_ROUND_STAMP] = 0
         iv[I_CHECK_GOAL] = goal_status is not None
         iv[I_VISITED] = visited is not None
         iv[I_FRAMES] = 0
@@ -1105,9 +1250,9 @@ class FastSwarm:
         rs = link.load()
         steps, status = swarm_steps(
             rs, self.power, self.legal, self._none_goal if goal_status is None else goal_status,
-            self._none2 if visited is None else visited, self.occupancy, self.changed, self.pos, self.vel,
-            self.pbest, self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.lost,
-            self.evr, self.act, self.nxt, self.winners, self.r0, iv, self.fpar, trail, leaders,
+            self._none2 if visited is None else visited, self.occupancy, self.pos, self.vel, self.pbest,
+            self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
+            self.queued, self.act, self.nxt, self.winners, self.r0, iv, self.fpar, trail, leaders,
             self._no_frames if frames is None else frames, frame_every if frames is not None else 0, max_steps)
         link.store(rs)
         return int(steps), int(status), int(iv[I_FRAMES])

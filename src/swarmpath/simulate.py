@@ -92,10 +92,18 @@ def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) ->
     """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
     evaluated as :meth:`swarmpath.problem.Problem.at_goal` does (a ``goal_mask`` for it)."""
     h, w = shape
-    cx, cy = centre
-    dx = np.arange(w, dtype=np.float64) - cx
-    dy = np.arange(h, dtype=np.float64) - cy
-    return (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+    cx, cy = int(centre[0]), int(centre[1])
+    out = np.zeros((h, w), dtype=bool)
+    # cells farther than radius + 1 along an axis are outside: only the box is evaluated
+    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
+    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
+    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
+    if x0 >= x1 or y0 >= y1:
+        return out
+    dx = np.arange(x0, x1, dtype=np.float64) - cx
+    dy = np.arange(y0, y1, dtype=np.float64) - cy
+    out[y0:y1, x0:x1] = (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+    return out
 
 
 def simulate(
@@ -200,7 +208,7 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
     visited = np.zeros((h, w), dtype=bool)
     visited[pos0[:, 1], pos0[:, 0]] = True
     if goal_mask is not None:
-        goal_status = np.ascontiguousarray(goal_mask, dtype=np.int8)
+        goal_status = np.ascontiguousarray(goal_mask, dtype=bool).view(np.int8)
     else:
         goal_status = np.full((h, w), -1, dtype=np.int8)
     trails = [np.asarray(pos0[state.leader], dtype=np.int64).reshape(1, 2)]

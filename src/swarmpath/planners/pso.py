@@ -11,7 +11,7 @@ import numpy as np
 from ..field import DEFAULT_FIELD, FieldParams, build_field
 from ..path import retrace
 from ..problem import Problem
-from ..simulate import Recording, simulate
+from ..simulate import DEFAULT_ENGINE, Recording, check_engine, disc_mask, simulate
 from ..swarm import Arena2D, SwarmParams, formation, init_swarm
 from .base import APPROXIMATE, SOLVED, PlanResult
 
@@ -30,6 +30,8 @@ class PSOPlanner:
         Parameters of the field.
     recording : Recording
         Which frames of robot positions to keep.
+    engine : {"fast", "reference"}
+        The compiled swarm engine or the numpy reference step (the same results).
     """
 
     swarm: SwarmParams = dc_field(default_factory=SwarmParams)
@@ -39,6 +41,10 @@ class PSOPlanner:
     progress: Callable[[int], None] | None = None
     on_step: Callable | None = None
     name: str = "pso"
+    engine: str = DEFAULT_ENGINE
+
+    def __post_init__(self) -> None:
+        check_engine(self.engine)
 
     def parameters(self) -> dict:
         return {
@@ -68,7 +74,8 @@ class PSOPlanner:
         sim = simulate(
             world, state, self.swarm, rng,
             step_limit=problem.step_limit, at_goal=problem.at_goal, recording=self.recording,
-            progress=self.progress, on_step=self.on_step,
+            progress=self.progress, on_step=self.on_step, engine=self.engine,
+            goal_mask=disc_mask(grid.shape, problem.goal_cell, problem.goal_tolerance),
         )
         start = tuple(int(v) for v in (problem.start_cell or sim.trail[0]))
         end = tuple(int(v) for v in sim.trail[-1])
