@@ -94,19 +94,19 @@ def write_mp4(path: str | Path, images: np.ndarray, *, fps: float = 20.0) -> Pat
     """Write palette-index frames as an H.264 MP4 (needs ``imageio-ffmpeg``), atomically."""
     import imageio_ffmpeg
 
-    rgb = PALETTE[images]
-    f, h, w, _ = rgb.shape
+    f, h, w = images.shape
     # H.264 wants even sizes
     ph, pw = h + (h % 2), w + (w % 2)
 
     def writer(tmp: Path) -> None:
+        # "veryfast": about half the encoding time of x264's default preset, the same picture
         gen = imageio_ffmpeg.write_frames(str(tmp), (pw, ph), fps=fps, codec="libx264", pix_fmt_out="yuv420p",
-                                          output_params=["-f", "mp4"], macro_block_size=1)
+                                          output_params=["-f", "mp4", "-preset", "veryfast"], macro_block_size=1)
         gen.send(None)
         frame = np.zeros((ph, pw, 3), dtype=np.uint8)
-        for im in rgb:
-            frame[:h, :w] = im
-            gen.send(frame.tobytes())
+        for im in images:
+            frame[:h, :w] = PALETTE[im]
+            gen.send(frame)
         gen.close()
 
     return atomic_write_with(path, writer)

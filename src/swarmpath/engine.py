@@ -1076,7 +1076,16 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                         na += 1
             if na == 0:
                 break
-            nxt[:na].sort()
+            if na * 16 > n:  # many: collect them in index order by one scan
+                for t in range(na):
+                    queued[nxt[t]] = qstamp
+                na = 0
+                for j in range(n):
+                    if queued[j] == qstamp:
+                        nxt[na] = j
+                        na += 1
+            else:
+                nxt[:na].sort()
             r += 1
             rstamp += 1
             act, nxt = nxt, act
