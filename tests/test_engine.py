@@ -1,0 +1,239 @@
+"""The compiled engine against the numpy reference: bit-identical, step by step.
+
+The fast engine (:mod:`swarmpath.engine`) must give the trajectories of
+:func:`swarmpath.swarm.step` + the reference loop of :func:`simulate` exactly:
+the same random draws in the same order, the same tie-breaking, the same rounds.
+Every step of the fast engine is also checked against every motion rule.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
+
+from swarmpath import engine
+from swarmpath.errors import InputError
+from swarmpath.field import FieldParams, build_field, geodesic_field, ring_field
+from swarmpath.geodesic import geodesic_distance
+from swarmpath.grid import MatrixValues, make_grid
+from swarmpath.motion import check_transition
+from swarmpath.planners import get_planner
+from swarmpath.problem import problem_from_blocked
+from swarmpath.simulate import Recording, disc_mask, simulate
+from swarmpath.swarm import Arena2D, SwarmParams, formation, init_swarm, step
+
+# --- random numbers ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [0, 1, 12345, 2**63 + 7])
+def test_inline_pcg64_is_numpys_stream_and_state(seed):
+    rng, ref = np.random.default_rng(seed), np.random.default_rng(seed)
+    link = engine.RngLink(rng)
+    rs = link.load()
+    out = np.empty(1001)
+    engine.draw_doubles(rs, out)
+    link.store(rs)
+    assert (out == ref.random(1001)).all()
+    assert rng.bit_generator.state == ref.bit_generator.state
+    assert rng.random() == ref.random()
+
+
+@pytest.mark.parametrize("delta", [0, 1, 2, 63, 64, 1000, 123_457])
+def test_pcg64_skip_ahead(delta):
+    rs = engine.RngLink(np.random.default_rng(9)).load()
+    out = np.empty(4)
+    engine.skip_and_draw(rs, delta, out)
+    assert (out == np.random.default_rng(9).random(delta + 4)[delta:]).all()
+    bg = np.random.PCG64(9)
+    bg.advance(delta)
+    s = bg.state["state"]["state"]
+    assert engine.pcg_advance(rs[0], rs[1], rs[2], rs[3], delta) == (s >> 64, s & (2**64 - 1))
+
+
+@pytest.mark.parametrize("bitgen", [np.random.MT19937, np.random.Philox, np.random.SFC64, np.random.PCG64DXSM])
+def test_other_bit_generators_go_through_numba(bitgen):
+    rng, ref = np.random.Generator(bitgen(5)), np.random.Generator(bitgen(5))
+    link = engine.RngLink(rng)
+    assert not link.pcg
+    out = np.empty(50)
+    engine.draw_doubles(link.load(), out)
+    assert (out == ref.random(50)).all() and rng.random() == ref.random()
+
+
+# --- the differential test ---------------------------------------------------------
+
+
+@st.composite
+def worlds(draw, max_side=14, max_robots=60):
+    w, h = draw(st.integers(3, max_side)), draw(st.integers(3, max_side))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    blocked = rng.random((h, w)) < draw(st.floats(0.0, 0.4))
+    free = np.flatnonzero(~blocked)
+    assume(len(free) >= 2)
+    s = int(rng.choice(free))
+    start = (s % w, s // w)
+    d = geodesic_distance(blocked, start)
+    reach = np.flatnonzero(np.isfinite(d.ravel()))
+    assume(len(reach) >= 2)
+    g = int(rng.choice(reach[reach != s]))
+    problem = problem_from_blocked(blocked, start, (g % w, g // w),
+                                   goal_tolerance=draw(st.sampled_from([0.0, 1.0, 2.5])),
+                                   step_limit=draw(st.integers(1, 60)),
+                                   values=MatrixValues(sensor_range=draw(st.integers(0, 2))))
+    robots = draw(st.integers(1, min(max_robots, len(reach))))
+    params = SwarmParams(robots=robots, inertia=draw(st.floats(0, 1)), c1=draw(st.floats(1, 4)),
+                         c2=draw(st.floats(1, 4)), v_max=draw(st.floats(0.3, 4)),
+                         init_speed=draw(st.sampled_from([0.0, 1.0, 3.0])), rounds=draw(st.integers(1, 5)))
+    field = draw(st.sampled_from(["ring", "geodesic"]))
+    power = build_field(problem.grid, field)
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell)
+    cells = formation(~blocked, start, robots, blocked)
+    return problem, world, params, cells
+
+
+def same_state(a, b) -> bool:
+    return (np.array_equal(a.positions, b.positions) and np.array_equal(a.velocities, b.velocities)
+            and np.array_equal(a.pbest, b.pbest) and np.array_equal(a.pbest_power, b.pbest_power)
+            and a.leader == b.leader and a.step == b.step and a.positions.dtype == b.positions.dtype)
+
+
+@given(worlds(), st.integers(0, 2**32 - 1))
+def test_fast_step_is_the_reference_step(case, seed):
+    problem, world, params, cells = case
+    blocked = problem.grid.blocked
+    init = init_swarm(cells, world, params, np.random.default_rng(seed))
+    r_ref, r_fast = np.random.default_rng(seed + 1), np.random.default_rng(seed + 1)
+    occ = np.full(blocked.shape, -1, dtype=np.int32)
+    occ[cells[:, 1], cells[:, 0]] = np.arange(len(cells), dtype=np.int32)
+    ref = fast = init
+    for k in range(25):
+        ref = step(ref, world, params, r_ref)
+        before = fast.positions
+        fast = engine.fast_step(fast, world, params, r_fast, occ)
+        assert same_state(ref, fast), f"step {k + 1}"
+        assert check_transition(blocked, before, fast.positions) == [], f"step {k + 1}"
+        # the occupancy scratch grid follows the robots
+        assert (occ[fast.positions[:, 1], fast.positions[:, 0]] == np.arange(len(cells))).all()
+        assert (occ >= 0).sum() == len(cells)
+    assert r_ref.bit_generator.state == r_fast.bit_generator.state
+
+
+def check_same_simulation(a, b) -> None:
+    assert (a.reason, a.steps) == (b.reason, b.steps)
+    assert np.array_equal(a.trail, b.trail) and a.trail.dtype == b.trail.dtype
+    assert np.array_equal(a.leader, b.leader)
+    assert np.array_equal(a.visited, b.visited)
+    assert np.array_equal(a.frame_steps, b.frame_steps) and a.frame_steps.dtype == b.frame_steps.dtype
+    assert (a.frames is None) == (b.frames is None)
+    if a.frames is not None:
+        assert a.frames.dtype == b.frames.dtype and np.array_equal(a.frames, b.frames)
+    assert same_state(a.final, b.final)
+
+
+@given(worlds(), st.integers(0, 2**32 - 1), st.sampled_from(["all", "every:1", "every:4", "leader", "none"]),
+       st.booleans())
+def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask):
+    problem, world, params, cells = case
+    init = init_swarm(cells, world, params, np.random.default_rng(seed))
+    rec = Recording.parse(record)
+    mask = disc_mask(problem.grid.shape, problem.goal_cell, problem.goal_tolerance) if with_mask else None
+    seen = {"reference": [], "fast": []}
+    prog = {"reference": [], "fast": []}
+    sims, rngs = {}, {}
+    for name in ("reference", "fast"):
+        rngs[name] = np.random.default_rng(seed)
+        sims[name] = simulate(world, init, params, rngs[name], step_limit=problem.step_limit,
+                              at_goal=problem.at_goal, recording=rec, engine=name,
+                              goal_mask=mask if name == "fast" else None,
+                              on_step=seen[name].append if seed % 2 else None, progress=prog[name].append)
+    check_same_simulation(sims["reference"], sims["fast"])
+    assert prog["reference"] == prog["fast"]
+    assert len(seen["reference"]) == len(seen["fast"])
+    assert all(same_state(a, b) for a, b in zip(seen["reference"], seen["fast"]))
+    assert rngs["reference"].bit_generator.state == rngs["fast"].bit_generator.state
+    # every step of the fast engine obeys the motion rules
+    frames = sims["fast"].frames
+    if rec.mode == "all":
+        blocked = problem.grid.blocked
+        for k in range(1, len(frames)):
+            assert check_transition(blocked, frames[k - 1], frames[k]) == [], f"step {k}"
+
+
+@pytest.mark.parametrize("robots, rounds", [(150, 3), (200, 8), (90, 1)])
+def test_dense_crowds_with_many_rounds(robots, rounds):
+    # a packed crowd in a narrow room: most robots wait, lose claims and retry in later rounds
+    blocked = np.zeros((18, 40), bool)
+    blocked[:, 20] = True
+    blocked[8:10, 20] = False  # one door
+    problem = problem_from_blocked(blocked, (5, 9), (35, 9), goal_tolerance=0.0, step_limit=150)
+    params = SwarmParams(robots=robots, rounds=rounds, v_max=3.0)
+    for field in ("geodesic", "ring"):
+        a = get_planner("pso", swarm=params, field=field, engine="reference").plan(problem, np.random.default_rng(4))
+        b = get_planner("pso", swarm=params, field=field, engine="fast").plan(problem, np.random.default_rng(4))
+        assert np.array_equal(a.frames, b.frames) and np.array_equal(a.path, b.path) and a.steps == b.steps
+        for k in range(1, len(b.frames)):
+            assert check_transition(blocked, b.frames[k - 1], b.frames[k]) == []
+
+
+def test_other_bit_generator_gives_the_same_run():
+    problem = problem_from_blocked(np.zeros((12, 12), bool), (1, 1), (10, 10), step_limit=40)
+    planner_ref = get_planner("pso", swarm=SwarmParams(robots=25), engine="reference")
+    planner_fast = get_planner("pso", swarm=SwarmParams(robots=25), engine="fast")
+    a = planner_ref.plan(problem, np.random.Generator(np.random.MT19937(3)))
+    b = planner_fast.plan(problem, np.random.Generator(np.random.MT19937(3)))
+    assert np.array_equal(a.frames, b.frames) and a.steps == b.steps
+
+
+def test_small_frame_buffer_and_blocks(monkeypatch):
+    # frames flushed many times and blocks shorter than the run: still the same run
+    import swarmpath.simulate as sim
+
+    monkeypatch.setattr(sim, "FRAME_BUFFER_BYTES", 1)
+    monkeypatch.setattr(sim, "BLOCK_STEPS", 7)
+    problem = problem_from_blocked(np.zeros((16, 16), bool), (1, 1), (14, 14), goal_tolerance=0, step_limit=90)
+    params = SwarmParams(robots=20)
+    a = get_planner("pso", swarm=params, engine="reference").plan(problem, np.random.default_rng(1))
+    b = get_planner("pso", swarm=params, engine="fast").plan(problem, np.random.default_rng(1))
+    assert np.array_equal(a.frames, b.frames) and np.array_equal(a.frame_steps, b.frame_steps)
+
+
+def test_unknown_engine():
+    with pytest.raises(InputError, match="engine"):
+        get_planner("pso", engine="warp")
+    problem = problem_from_blocked(np.zeros((4, 4), bool), (0, 0), (3, 3))
+    world = Arena2D.create(np.zeros((4, 4)), np.zeros((4, 4), bool), (3, 3))
+    init = init_swarm(np.array([[0, 0]]), world, SwarmParams(robots=1), np.random.default_rng(0))
+    with pytest.raises(InputError, match="engine"):
+        simulate(world, init, SwarmParams(robots=1), np.random.default_rng(0), step_limit=3,
+                 at_goal=problem.at_goal, engine="warp")
+
+
+@given(st.integers(1, 30), st.integers(1, 30), st.integers(0, 40), st.integers(0, 40),
+       st.sampled_from([0.0, 0.5, 1.0, 1.5, 2 ** 0.5, 2.0, 3.3, 50.0]))
+def test_disc_mask_is_at_goal_on_every_cell(w, h, x, y, tol):
+    problem = problem_from_blocked(np.zeros((h, w), bool), (0, 0), (min(x, w - 1), min(y, h - 1)),
+                                   goal_tolerance=tol)
+    mask = disc_mask((h, w), problem.goal_cell, problem.goal_tolerance)
+    ref = np.array([[problem.at_goal((i, j)) for i in range(w)] for j in range(h)])
+    assert np.array_equal(mask, ref)
+
+
+# --- fields -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("spacing, power", [(1.0, 1e5), (2.5, 77.0)])
+def test_fused_field_kernels_are_the_numpy_fields(spacing, power, monkeypatch):
+    monkeypatch.setattr(engine, "PARALLEL_CELLS", 64)  # split between threads even here
+    rng = np.random.default_rng(2)
+    blocked = rng.random((41, 57)) < 0.25
+    start = np.zeros_like(blocked)
+    start[1:4, 1:4] = True
+    goal = np.zeros_like(blocked)
+    goal[30:33, 40:44] = True
+    grid = make_grid(blocked, start, goal, values=MatrixValues(sensor_range=1))
+    params = FieldParams(source_power=power, ring_spacing=spacing)
+    ring = engine.ring_field(grid.matrix, grid.goal_cell, power, spacing)
+    assert np.array_equal(ring, ring_field(grid, params))
+    dist = geodesic_distance(grid.blocked, grid.goal_cell)
+    geo = engine.geodesic_field(dist, grid.goal, grid.blocked, power, grid.values.goal, grid.values.obstacle)
+    assert np.array_equal(geo, geodesic_field(grid, params))
