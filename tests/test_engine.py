@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from swarmpath import engine
 from swarmpath.errors import InputError
-from swarmpath.field import FieldParams, build_field, geodesic_field, ring_field
+from swarmpath.field import FieldParams, build_guided_field, geodesic_field, ring_field
 from swarmpath.geodesic import geodesic_distance
 from swarmpath.grid import MatrixValues, make_grid
 from swarmpath.motion import check_transition
@@ -85,8 +85,8 @@ def worlds(draw, max_side=14, max_robots=60):
                          c2=draw(st.floats(1, 4)), v_max=draw(st.floats(0.3, 4)),
                          init_speed=draw(st.sampled_from([0.0, 1.0, 3.0])), rounds=draw(st.integers(1, 5)))
     field = draw(st.sampled_from(["ring", "geodesic"]))
-    power = build_field(problem.grid, field)
-    world = Arena2D.create(power, blocked, problem.grid.goal_cell)
+    power, guide = build_guided_field(problem.grid, field)
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell, guide)
     cells = formation(~blocked, start, robots, blocked)
     return problem, world, params, cells
 

@@ -95,6 +95,46 @@ def test_geodesic_leader_climbs_a_shortest_path():
     assert octile_length(res.trail) == pytest.approx(optimal)
 
 
+@given(problems(), st.integers(0, 2**32 - 1), st.floats(0, 2))
+def test_geodesic_leader_climbs_shortest_paths_on_random_grids(pr, seed, vcost):
+    from swarmpath.field import FieldParams
+
+    problem, robots = pr
+    p = problem_from_blocked(problem.grid.blocked, problem.start_cell, problem.goal_cell, goal_tolerance=0,
+                             values=problem.grid.values)
+    params = FieldParams(vicinity_cost=vcost)
+    alone = get_planner("pso", swarm=SwarmParams(robots=1), field="geodesic", field_params=params)
+    res = alone.plan(p, np.random.default_rng(seed))
+    optimal = geodesic_distance(p.grid.blocked, p.goal_cell, vicinity=p.grid.vicinity,
+                                vicinity_cost=vcost)[p.start_cell[1], p.start_cell[0]]
+    assert res.success
+    # the climb is a shortest path under the field's own costs
+    moves = np.abs(np.diff(res.trail, axis=0))
+    diag = (moves == 1).all(axis=1)
+    ends = p.grid.vicinity[res.trail[:, 1], res.trail[:, 0]].astype(float)
+    cost = np.where(diag, np.sqrt(2), 1.0) + vcost * (ends[:-1] + ends[1:]) / 2
+    assert cost.sum() == pytest.approx(optimal, abs=1e-9)
+    crowd = get_planner("pso", swarm=SwarmParams(robots=robots), field="geodesic")
+    assert crowd.plan(p, np.random.default_rng(seed)).success
+
+
+def test_geodesic_leader_takes_the_shortest_climb_not_the_nearest_cell():
+    # the neighbour nearest the goal is not always on a shortest path (rmtst01 row 371
+    # in small): the climb of highest power costs 3 sqrt 2 + 3 here, the shortest 7
+    rows = ["##...",
+            "....#",
+            "..#..",
+            ".....",
+            "#....",
+            "....."]
+    blocked = np.array([[c == "#" for c in r] for r in rows])
+    p = problem_from_blocked(blocked, (2, 0), (0, 5), goal_tolerance=0)
+    assert p.goal_distance[0, 2] == pytest.approx(7.0)
+    res = get_planner("pso", swarm=SwarmParams(robots=1)).plan(p, np.random.default_rng(0))
+    assert res.success and res.path_length == pytest.approx(7.0)
+    assert octile_length(res.trail) == pytest.approx(7.0)
+
+
 # --- the leader rule against the paper's step list, on hand-made grids -----
 
 def world(power, blocked=None):

@@ -352,7 +352,8 @@ def test_run_streams_steps_and_matches_the_library(client, settings):
     r = client.post("/api/runs", json=job(seed=4))
     assert r.status_code == 201, r.text
     info = r.json()
-    assert info["state"] == "running" and info["robots"] == 8 and info["grid"]["width"] == 24
+    # a small run may have finished already
+    assert info["state"] in ("running", "writing", "done") and info["robots"] == 8 and info["grid"]["width"] == 24
     with client.stream("GET", f"/api/runs/{info['id']}/events") as s:
         assert s.headers["content-type"].startswith("text/event-stream")
         events = sse("".join(s.iter_text()))

@@ -47,6 +47,7 @@ from numba import njit, types
 from numba.extending import intrinsic, overload
 
 from .cells import MOVES, SQRT2
+from .swarm import MOVE_COST
 
 # --- random numbers: numpy's PCG64, inline ------------------------------------
 
@@ -797,7 +798,9 @@ _OPP = np.array([0, 5, 6, 7, 8, 1, 2, 3, 4], dtype=np.int64)
 RAN, GOAL, ASK_GOAL, FRAMES_FULL = 0, 1, 2, 3
 # fields of the int64 ``ivars`` array
 (I_GX, I_GY, I_LEADER, I_USED, I_STEP, I_STAMP, I_ROUND_STAMP, I_ROUNDS, I_CHECK_GOAL, I_VISITED, I_FRAMES,
- I_SIZE) = range(12)
+ I_GUIDED, I_SIZE) = range(13)
+#: ``_COST[m]``: the length of move ``MOVES[m]`` (swarm.MOVE_COST)
+_COST = np.ascontiguousarray(MOVE_COST)
 
 
 @njit(cache=True)
@@ -879,14 +882,16 @@ def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
 @njit(cache=True)
 def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
                 clash, better, waitst, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
-                frame_every, max_steps):
+                frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
 
     Each step is :func:`swarmpath.swarm.step`, bit for bit:
 
     1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 the
        ``r2`` stream is jumped to and drawn beside ``r1``, robot by robot);
-    2. the leader scans its neighbours and moves (5.3 STEP 1-6);
+    2. the leader scans its neighbours and moves (5.3 STEP 1-6; with
+       ``ivars[I_GUIDED]`` the shortest climb of :func:`swarmpath.swarm.leader_move`,
+       ``gdist`` and ``gextra`` being the guide's ``distance`` and ``extra``);
     3. one pass over the robots: personal best, velocity (Eq. 5.4, clipped) and
        the round 1 decision, claiming target cells in ascending index order
        (see :func:`_claim`);
@@ -911,6 +916,7 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
     gy = ivars[I_GY]
     rounds = ivars[I_ROUNDS]
     check_goal = ivars[I_CHECK_GOAL] != 0
+    guided = ivars[I_GUIDED] != 0
     track = ivars[I_VISITED] != 0
     inertia, c1, c2, vmax = fpar[0], fpar[1], fpar[2], fpar[3]
     lead = ivars[I_LEADER]
@@ -940,9 +946,11 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                 st, r0[i, 1] = rng_draw(st)
         # the leader (5.3 STEP 1-6)
         bits = np.int64(legal[ly, lx])
+        own = power[ly, lx]
         pmax = 0.0
         best = 0
         nfree = 0
+        cmin = np.inf
         for m in range(1, 9):
             if (bits >> m) & 1 == 0:
                 continue
@@ -953,10 +961,17 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
             free[nfree] = m
             nfree += 1
             p = power[cy, cx]
-            if p > pmax:
+            if guided:
+                if p > own:
+                    c = _COST[m] + gextra[ly, lx] + gextra[cy, cx] + gdist[cy, cx]
+                    if c < cmin:
+                        cmin = c
+                        pmax = p
+                        best = m
+            elif p > pmax:
                 pmax = p
                 best = m
-        if not (best != 0 and pmax > power[ly, lx]):
+        if not (best != 0 and pmax > own):
             if nfree == 0:
                 best = 0
             else:
@@ -1226,6 +1241,13 @@ class FastSwarm:
         self.step0 = int(state.step)
         self.ivars[I_ROUNDS] = params.rounds
         self.fpar = np.array([params.inertia, params.c1, params.c2, params.v_max], dtype=np.float64)
+        guide = getattr(world, "guide", None)
+        self.ivars[I_GUIDED] = guide is not None
+        if guide is None:
+            self.gdist = self.gextra = np.zeros((1, 1), dtype=np.float64)
+        else:
+            self.gdist = np.ascontiguousarray(guide.distance, dtype=np.float64)
+            self.gextra = np.ascontiguousarray(guide.extra, dtype=np.float64)
         self._none2 = np.zeros((1, 1), dtype=np.bool_)
         self._none_goal = np.zeros((1, 1), dtype=np.int8)
         self._no_frames = np.zeros((1, n, 2), dtype=np.int32)
@@ -1262,7 +1284,8 @@ class FastSwarm:
             self._none2 if visited is None else visited, self.occupancy, self.pos, self.vel, self.pbest,
             self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
             self.queued, self.act, self.nxt, self.winners, self.r0, iv, self.fpar, trail, leaders,
-            self._no_frames if frames is None else frames, frame_every if frames is not None else 0, max_steps)
+            self._no_frames if frames is None else frames, frame_every if frames is not None else 0, max_steps,
+            self.gdist, self.gextra)
         link.store(rs)
         return int(steps), int(status), int(iv[I_FRAMES])
 

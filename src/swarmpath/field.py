@@ -26,8 +26,18 @@ registered by name in :data:`FIELDS`.
     first move is a legal move of positive cost, so ``g(p1) = g(c) - cost(c, p1)
     < g(c)``. ``P0 / (1 + g)**2`` is strictly decreasing in ``g >= 0``, hence
     ``power(p1) > power(c)``: every cell that can reach the goal has a legal
-    neighbour of strictly higher power, and a greedy climb reaches the goal
-    along a shortest path. (``tests/test_field.py`` checks it on random grids.)
+    neighbour of strictly higher power. (``tests/test_field.py`` checks it on
+    random grids.)
+
+    *A shortest climb.* The neighbour of highest power is the one of least
+    ``g``, which beside a corner need not be on a shortest path (a diagonal step
+    to a cell of smaller ``g`` can cost more than a straight one). So the field
+    also hands the leader a :class:`LeaderGuide`: among the neighbours of higher
+    power it takes the one of least ``cost(c, n) + g(n)``. That minimum is
+    ``g(c)``, reached exactly by the next cell of a shortest path, so the
+    leader's climb from any cell is a shortest path. No robot can stand on that
+    cell: its power beats the leader's, and the leader is the robot of highest
+    power.
 """
 
 from __future__ import annotations
@@ -102,13 +112,34 @@ def geodesic_power(distance: np.ndarray, params: FieldParams = FieldParams()) ->
     return np.where(np.isfinite(g), p, 0.0)
 
 
-def geodesic_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
-    """The obstacle-aware power matrix (see the module docstring)."""
+@dataclass(frozen=True, eq=False)
+class LeaderGuide:
+    """How the leader climbs a field that knows its distances to the goal.
+
+    The leader moves to the neighbour ``n`` of higher power with the least
+    ``move_cost + extra[c] + extra[n] + distance[n]``, where ``move_cost`` is 1
+    straight and sqrt 2 diagonal, ``c`` its own cell (see ``geodesic`` in the
+    module docstring). Both arrays are ``(H, W)`` float64, in cells.
+    """
+
+    distance: np.ndarray
+    extra: np.ndarray
+
+
+def geodesic_guided(grid: Grid, params: FieldParams = FieldParams()) -> tuple[np.ndarray, LeaderGuide]:
+    """The geodesic power matrix and the guide of a shortest climb, from one search."""
     dist = geodesic_distance(grid.blocked, grid.goal_cell, vicinity=grid.vicinity, vicinity_cost=params.vicinity_cost)
     power = geodesic_power(dist, params)
     power[grid.goal] = grid.values.goal
     power[grid.blocked] = grid.values.obstacle
-    return power
+    # a move costs vicinity_cost / 2 more for each of its ends in the vicinity (geodesic.grid_graph)
+    extra = np.where(grid.vicinity, params.vicinity_cost / 2, 0.0) if params.vicinity_cost > 0 else np.zeros(grid.shape)
+    return power, LeaderGuide(dist, extra)
+
+
+def geodesic_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
+    """The obstacle-aware power matrix (see the module docstring)."""
+    return geodesic_guided(grid, params)[0]
 
 
 FieldFn = Callable[[Grid, FieldParams], np.ndarray]
@@ -116,12 +147,25 @@ FIELDS: dict[str, FieldFn] = {"ring": ring_field, "geodesic": geodesic_field}
 DEFAULT_FIELD = "geodesic"
 
 
+#: fields that also guide the leader's climb
+GUIDED: dict[str, Callable[[Grid, FieldParams], tuple[np.ndarray, LeaderGuide]]] = {"geodesic": geodesic_guided}
+
+
 def build_field(grid: Grid, name: str = DEFAULT_FIELD, params: FieldParams = FieldParams()) -> np.ndarray:
     """The power matrix of field ``name`` over ``grid``."""
-    try:
-        fn = FIELDS[name]
-    except KeyError:
-        raise PlannerNotFoundError(f"unknown field {name!r}; allowed: {', '.join(FIELDS)}", field="field") from None
-    power = fn(grid, params)
+    return build_guided_field(grid, name, params)[0]
+
+
+def build_guided_field(
+    grid: Grid, name: str = DEFAULT_FIELD, params: FieldParams = FieldParams()
+) -> tuple[np.ndarray, LeaderGuide | None]:
+    """The power matrix of field ``name`` and its :class:`LeaderGuide` (None for
+    fields the leader climbs by the paper's rule, such as ``ring``)."""
+    if name not in FIELDS:
+        raise PlannerNotFoundError(f"unknown field {name!r}; allowed: {', '.join(FIELDS)}", field="field")
+    if name in GUIDED:
+        power, guide = GUIDED[name](grid, params)
+    else:
+        power, guide = FIELDS[name](grid, params), None
     power.setflags(write=False)
-    return power
+    return power, guide

@@ -39,6 +39,9 @@ from .errors import InputError
 from .motion import legal_move_bits
 
 STAY = 0
+#: Length of each move of ``MOVES``, in cells: 0, then 1 straight and sqrt 2 diagonal.
+MOVE_COST = np.where((MOVES[:, 0] != 0) & (MOVES[:, 1] != 0), math.sqrt(2.0), 1.0)
+MOVE_COST[0] = 0.0
 
 
 @dataclass(frozen=True)
@@ -102,15 +105,21 @@ class SwarmState:
 
 @dataclass(frozen=True, eq=False)
 class Arena2D:
-    """What a step needs to know of the world, precomputed once per run."""
+    """What a step needs to know of the world, precomputed once per run.
+
+    ``guide`` (a :class:`~swarmpath.field.LeaderGuide`, or None) makes the
+    leader take the shortest climb of a field that knows its distances.
+    """
 
     power: np.ndarray  # (H, W) float64 power matrix
     legal: np.ndarray  # (H, W) uint16 legal move bits
     goal_cell: tuple[int, int]
+    guide: object | None = None
 
     @classmethod
-    def create(cls, power: np.ndarray, blocked: np.ndarray, goal_cell: tuple[int, int]) -> "Arena2D":
-        return cls(np.asarray(power, dtype=np.float64), legal_move_bits(blocked), tuple(goal_cell))
+    def create(cls, power: np.ndarray, blocked: np.ndarray, goal_cell: tuple[int, int],
+               guide=None) -> "Arena2D":
+        return cls(np.asarray(power, dtype=np.float64), legal_move_bits(blocked), tuple(goal_cell), guide)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -166,12 +175,18 @@ def leader_move(world: Arena2D, pos: np.ndarray, leader: int, occupied: np.ndarr
     """The move index (into :data:`~swarmpath.cells.MOVES`) the leader takes (5.3 STEP 1-6).
 
     ``occupied`` is the ``(H, W)`` bool grid of robot cells; ``u`` a uniform draw
-    in [0, 1) used only for the random move.
+    in [0, 1) used only for the random move. With a ``world.guide`` the leader
+    takes, of the neighbours of higher power than its own cell, the one of least
+    ``MOVE_COST[m] + extra[here] + extra[there] + distance[there]`` (first in
+    scan order on ties): the next cell of a shortest path.
     """
     x, y = pos[leader]
     legal = _legal_matrix(world, pos[leader : leader + 1])[0]
     h, w = world.shape
+    guide = world.guide
+    own = world.power[y, x]
     pow_max, best = 0.0, STAY  # STEP 1: POWmax = 0, (Px, Py) = (0, 0)
+    cost_min = math.inf
     ok = np.zeros(9, dtype=bool)
     for m in range(1, 9):  # STEP 2-4: the eight neighbours clockwise from north
         if not legal[m]:
@@ -181,9 +196,14 @@ def leader_move(world: Arena2D, pos: np.ndarray, leader: int, occupied: np.ndarr
             continue
         ok[m] = True
         p = world.power[cy, cx]
-        if p > pow_max:
+        if guide is not None:
+            if p > own:
+                c = MOVE_COST[m] + guide.extra[y, x] + guide.extra[cy, cx] + guide.distance[cy, cx]
+                if c < cost_min:
+                    cost_min, pow_max, best = c, p, m
+        elif p > pow_max:
             pow_max, best = p, m
-    if best != STAY and pow_max > world.power[y, x]:
+    if best != STAY and pow_max > own:
         return best
     # STEP 5: nothing better: a random direction among the free ones
     free = np.flatnonzero(ok)

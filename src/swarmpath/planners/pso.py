@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..field import DEFAULT_FIELD, FieldParams, build_field
+from ..field import DEFAULT_FIELD, FieldParams, build_guided_field
 from ..path import retrace
 from ..problem import Problem
 from ..simulate import DEFAULT_ENGINE, Recording, check_engine, disc_mask, simulate
@@ -67,8 +67,8 @@ class PSOPlanner:
 
     def plan(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
         grid = problem.grid
-        power = build_field(grid, self.field, self.field_params)
-        world = Arena2D.create(power, grid.blocked, grid.goal_cell)
+        power, guide = build_guided_field(grid, self.field, self.field_params)
+        world = Arena2D.create(power, grid.blocked, grid.goal_cell, guide)
         cells = self.initial_cells(problem)
         state = init_swarm(cells, world, self.swarm, rng)
         sim = simulate(
