@@ -18,7 +18,9 @@ from swarmpath.geodesic import geodesic_distance
 from swarmpath.maps import write_movingai
 from swarmpath.run import run
 
-RMTST_SCEN = Path("/work/shared/maps/rmtst01.map.scen")
+from conftest import SHARED_MAPS  # noqa: E402
+
+RMTST_SCEN = SHARED_MAPS / "rmtst01.map.scen"
 ROBOTS = 8
 #: a short step limit keeps the failing ring runs fast
 STEPS = 150

@@ -19,7 +19,7 @@ from swarmpath.errors import InputError
 from swarmpath.grid import rasterise
 from swarmpath.shapes import Circle, Raster, Rectangle
 
-SHARED = Path("/work/shared/maps")
+from conftest import SHARED_MAPS as SHARED  # noqa: E402
 RMTST = SHARED / "rmtst01.map"
 DATA = Path(__file__).parent / "data"
 EXAMPLES = Path(__file__).parents[1] / "examples" / "arenas"

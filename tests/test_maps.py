@@ -15,7 +15,7 @@ from swarmpath import geodesic, maps
 from swarmpath.cells import octile_length
 from swarmpath.errors import InputError
 
-SHARED = Path("/work/shared/maps")
+from conftest import SHARED_MAPS as SHARED  # noqa: E402
 RMTST = SHARED / "rmtst01.map"
 RMTST_SCEN = SHARED / "rmtst01.map.scen"
 DATA = Path(__file__).parent / "data"

@@ -27,7 +27,9 @@ from swarmpath.web.server import is_loopback, serve  # noqa: E402
 from swarmpath.web.uploads import suggest_zones  # noqa: E402
 
 ROOT = Path(__file__).parent.parent
-MAP = Path("/work/shared/maps/rmtst01.map")
+from conftest import SHARED_MAPS  # noqa: E402
+
+MAP = SHARED_MAPS / "rmtst01.map"
 
 
 def small_arena(**changes) -> dict:
