@@ -177,8 +177,10 @@ def test_any_mangled_arena_is_a_422_or_fine_never_a_500(shared_client, key, valu
     doc = small_arena()
     target = {"top": doc, "start": doc["start"], "obstacle": doc["obstacles"][0]}[where]
     target[key] = value
+    # encoded by hand: a mangled document may hold inf or NaN, which the client's encoder refuses
+    body = json.dumps({"arena": doc, "params": {"robots": 4}})
     for url in ("/api/arena/check", "/api/arena/export", "/api/overlays/obstacle"):
-        r = shared_client.post(url, json={"arena": doc, "params": {"robots": 4}})
+        r = shared_client.post(url, content=body, headers={"content-type": "application/json"})
         assert r.status_code in (200, 422), (url, r.status_code, r.text)
         if r.status_code == 422:
             assert r.json()["field"].startswith("arena"), r.json()
