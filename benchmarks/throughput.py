@@ -1,0 +1,405 @@
+"""Throughput of a run: swarm steps, field builds, a whole 30-robot run, memory, animations.
+
+Run from a checkout (also ``swarmpath bench-sim``)::
+
+    python benchmarks/throughput.py            # one line per figure
+    python benchmarks/throughput.py --json     # the same figures as JSON
+    python benchmarks/throughput.py --quick    # fewer steps and seeds (a smoke run)
+
+Every figure is measured in a fresh child process, so its peak memory (peak
+resident set size of that process, interpreter and compiled code included) is
+its own; the idle line gives that base. Compile time is measured once with an
+empty numba cache (a fresh temporary cache folder) and once with the cache of
+the checkout, each on its own line; every other figure runs after a warm-up
+call. Timings use ``time.perf_counter``; the machine is shared, so compare
+figures of one run, and repeat.
+
+Figures (issue 4):
+
+* ``swarm``: robot-steps per second for 30, 1,000, 10,000 and 100,000 robots on
+  a 1024 x 1024 arena with about 20% obstacles, fields ``ring`` and
+  ``geodesic``, a fixed number of steps, recording ``none`` (the visited mask
+  and the leader trail are kept, as always);
+* ``field``: build time of ``ring`` and ``geodesic`` on 1024 x 1024 and
+  4096 x 4096 (:func:`swarmpath.field.build_field`; the lines marked *fused*
+  time the one-pass kernels of :mod:`swarmpath.engine` that ``field.py`` could call);
+* ``run``: a 30-robot run to the goal on a generated 768 x 768 map, field plus
+  swarm plus path retrace (``PSOPlanner.plan``), median over seeds after a warm-up;
+* ``memory``: 100,000 robots for 10,000 steps, recording ``none`` (``--quick``: 500 steps);
+* ``animation``: 200 frames of 1,000 robots over a 512 x 512 arena to GIF and MP4.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve()
+
+#: (figure, target, unit, higher is better)
+TARGETS = {
+    "swarm geodesic 10000": (20e6, "robot-steps/s", True),
+    "swarm ring 10000": (20e6, "robot-steps/s", True),
+    "swarm geodesic 100000": (10e6, "robot-steps/s", True),
+    "swarm ring 100000": (10e6, "robot-steps/s", True),
+    "field geodesic 1024": (0.05, "s", False),
+    "field geodesic 4096": (1.0, "s", False),
+    "field ring 4096": (0.05, "s", False),
+    "run 30 robots 768": (0.05, "s", False),
+    "memory 100000 robots": (2 * 1024**3, "bytes", False),
+    "animation gif": (3.0, "s", False),
+    "animation mp4": (3.0, "s", False),
+}
+SWARM_STEPS = {30: 40_000, 1000: 4_000, 10_000: 600, 100_000: 100}
+
+
+# --- the arenas -------------------------------------------------------------------
+
+
+def random_blocked(n: int, density: float, seed: int) -> np.ndarray:
+    """``(n, n)`` bool: about ``density`` of the cells blocked, in 1 x 1 .. 4 x 4 blocks."""
+    rng = np.random.default_rng(seed)
+    small = rng.random(((n + 3) // 4, (n + 3) // 4)) < density
+    return np.kron(small, np.ones((4, 4), dtype=bool))[:n, :n]
+
+
+def rooms_map(n: int = 768, seed: int = 768) -> np.ndarray:
+    """A ``(n, n)`` map of rooms and corridors with scattered blocks (about 20% blocked)."""
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((n, n)) < 0.1
+    walls = list(range(24, n, 48))
+    blocked[walls, :] = True
+    blocked[:, walls] = True
+    edges = [0, *walls, n]
+    for c in walls:  # a door of 5 cells into every room along each wall
+        for a, b in zip(edges[:-1], edges[1:]):
+            if b - a > 8:
+                d = int(rng.integers(a + 2, b - 6))
+                blocked[c, d : d + 5] = False
+                d = int(rng.integers(a + 2, b - 6))
+                blocked[d : d + 5, c] = False
+    for _ in range(n // 4):  # scattered rectangles
+        x, y = rng.integers(0, n - 12, 2)
+        w, h = rng.integers(2, 12, 2)
+        blocked[y : y + h, x : x + w] = True
+    blocked[:12, :12] = False
+    blocked[-12:, -12:] = False
+    return blocked
+
+
+def connected_rooms_map(n: int = 768, seed: int = 768) -> np.ndarray:
+    """:func:`rooms_map` of the first seed from ``seed`` on whose corners are connected."""
+    from swarmpath.geodesic import geodesic_distance
+
+    while True:
+        blocked = rooms_map(n, seed)
+        if np.isfinite(geodesic_distance(blocked, (5, 5))[n - 6, n - 6]):
+            return blocked
+        seed += 1
+
+
+def arena_grid(n: int, seed: int = 1):
+    from swarmpath.grid import make_grid
+
+    blocked = random_blocked(n, 0.2, seed)
+    start = np.zeros_like(blocked)
+    goal = np.zeros_like(blocked)
+    blocked[:8, :8] = False
+    blocked[-8:, -8:] = False
+    start[4, 4] = True
+    goal[n - 5, n - 5] = True
+    return make_grid(blocked, start, goal)
+
+
+# --- the figures (each runs in a child process) ------------------------------------
+
+
+def fig_idle(args) -> list[dict]:
+    import swarmpath.engine  # noqa: F401  (numba and the package loaded, nothing run)
+
+    return [{"figure": "idle process", "value": 0.0, "unit": "s"}]
+
+
+def fig_compile(args) -> list[dict]:
+    """First calls of every kernel a run uses (compile or cache load)."""
+    from swarmpath.field import build_field
+    from swarmpath.planners import get_planner
+    from swarmpath.problem import problem_from_blocked
+    from swarmpath.swarm import SwarmParams
+
+    t = time.perf_counter()
+    blocked = np.zeros((16, 16), bool)
+    problem = problem_from_blocked(blocked, (1, 1), (14, 14))
+    build_field(problem.grid, "ring")
+    get_planner("pso", swarm=SwarmParams(robots=5)).plan(problem, np.random.default_rng(0))
+    get_planner("pso", swarm=SwarmParams(robots=5)).plan(problem, np.random.Generator(np.random.MT19937(0)))
+    label = "compile: first calls, empty numba cache" if args.cold else "compile: first calls, cached on disk"
+    return [{"figure": label, "value": time.perf_counter() - t, "unit": "s"}]
+
+
+def fig_swarm(args) -> list[dict]:
+    from swarmpath.field import build_field
+    from swarmpath.simulate import Recording, simulate
+    from swarmpath.swarm import Arena2D, SwarmParams, formation, init_swarm
+
+    grid = arena_grid(1024)
+    power = build_field(grid, args.field)
+    world = Arena2D.create(power, grid.blocked, grid.goal_cell)
+    robots = args.robots
+    steps = SWARM_STEPS[robots] // (10 if args.quick else 1)
+    params = SwarmParams(robots=robots)
+    cells = formation(~grid.blocked, (4, 4), robots, grid.blocked)
+    never = np.zeros(grid.shape, dtype=bool)
+
+    def run(k):
+        state = init_swarm(cells, world, params, np.random.default_rng(7))
+        t = time.perf_counter()
+        sim = simulate(world, state, params, np.random.default_rng(8), step_limit=k, at_goal=lambda c: False,
+                       recording=Recording("none"), goal_mask=never)
+        return time.perf_counter() - t, sim
+
+    run(5)  # warm-up
+    dt, sim = run(steps)
+    assert sim.steps == steps
+    return [{"figure": f"swarm {args.field} {robots}", "value": robots * steps / dt, "unit": "robot-steps/s",
+             "detail": f"{steps} steps in {dt:.3f} s"}]
+
+
+def fig_field(args) -> list[dict]:
+    from swarmpath import engine
+    from swarmpath.field import FieldParams, build_field
+    from swarmpath.geodesic import geodesic_distance
+
+    grid = arena_grid(args.size)
+    build_field(arena_grid(2048), args.field)  # warm-up (compiled code loaded, threads started)
+    best = np.inf
+    for _ in range(1 if args.size > 2048 else 3):
+        t = time.perf_counter()
+        build_field(grid, args.field)
+        best = min(best, time.perf_counter() - t)
+    out = [{"figure": f"field {args.field} {args.size}", "value": best, "unit": "s",
+            "detail": f"build_field, best of {1 if args.size > 2048 else 3}"}]
+    p = FieldParams()
+
+    def fused(g):
+        if args.field == "ring":
+            return engine.ring_field(g.matrix, g.goal_cell, p.source_power, p.ring_spacing)
+        dist = geodesic_distance(g.blocked, g.goal_cell, vicinity=g.vicinity, vicinity_cost=p.vicinity_cost)
+        return engine.geodesic_field(dist, g.goal, g.blocked, p.source_power, g.values.goal, g.values.obstacle)
+
+    fused(arena_grid(2048))  # warm-up, threads started
+    best = np.inf
+    for _ in range(1 if args.size > 2048 else 3):
+        t = time.perf_counter()
+        fused(grid)
+        best = min(best, time.perf_counter() - t)
+    out.append({"figure": f"field {args.field} {args.size} fused", "value": best, "unit": "s",
+                "detail": "one-pass kernels of swarmpath.engine (what field.py could call)"})
+    return out
+
+
+def fig_run(args) -> list[dict]:
+    from swarmpath.field import build_field
+    from swarmpath.planners import get_planner
+    from swarmpath.problem import problem_from_blocked
+    from swarmpath.swarm import SwarmParams
+
+    blocked = connected_rooms_map(768)
+    t = time.perf_counter()
+    problem = problem_from_blocked(blocked, (5, 5), (762, 762))
+    t_problem = time.perf_counter() - t
+    planner = get_planner("pso", swarm=SwarmParams(robots=30), field="geodesic")
+    planner.plan(problem, np.random.default_rng(0))  # warm-up
+    times, fields, steps, ok = [], [], [], 0
+    for seed in range(3 if args.quick else 9):
+        t = time.perf_counter()
+        res = planner.plan(problem, np.random.default_rng(seed))
+        times.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        build_field(problem.grid, "geodesic")
+        fields.append(time.perf_counter() - t)
+        steps.append(res.steps)
+        ok += res.success
+    return [{"figure": "run 30 robots 768", "value": float(np.median(times)), "unit": "s",
+             "detail": (f"field + swarm + retrace, median of {len(times)} seeds; field alone "
+                        f"{np.median(fields):.3f} s; {int(np.median(steps))} steps median; {ok}/{len(times)} "
+                        f"reached the goal; problem set-up (not timed) {t_problem:.3f} s")}]
+
+
+def fig_memory(args) -> list[dict]:
+    from swarmpath.field import build_field
+    from swarmpath.simulate import Recording, simulate
+    from swarmpath.swarm import Arena2D, SwarmParams, formation, init_swarm
+
+    grid = arena_grid(1024)
+    world = Arena2D.create(build_field(grid, "geodesic"), grid.blocked, grid.goal_cell)
+    robots, steps = 100_000, (500 if args.quick else 10_000)
+    params = SwarmParams(robots=robots)
+    state = init_swarm(formation(~grid.blocked, (4, 4), robots, grid.blocked), world, params,
+                       np.random.default_rng(1))
+    t = time.perf_counter()
+    sim = simulate(world, state, params, np.random.default_rng(2), step_limit=steps, at_goal=lambda c: False,
+                   recording=Recording.parse(args.record), goal_mask=np.zeros(grid.shape, bool))
+    dt = time.perf_counter() - t
+    return [{"figure": "memory 100000 robots", "value": float(peak_rss()), "unit": "bytes",
+             "detail": f"{sim.steps} steps, record {args.record}, {dt:.1f} s ({robots * sim.steps / dt / 1e6:.1f} M robot-steps/s)"}]
+
+
+def fig_animation(args) -> list[dict]:
+    from swarmpath.animate import animate
+    from swarmpath.field import build_field
+    from swarmpath.grid import make_grid
+    from swarmpath.simulate import Recording, simulate
+    from swarmpath.swarm import Arena2D, SwarmParams, formation, init_swarm
+
+    n = 512
+    blocked = random_blocked(n, 0.2, 3)
+    blocked[:40, :40] = False
+    start = np.zeros_like(blocked)
+    start[:40, :40] = True
+    goal = np.zeros_like(blocked)
+    goal[n - 3, n - 3] = True
+    blocked[n - 3, n - 3] = False
+    grid = make_grid(blocked, start, goal)
+    world = Arena2D.create(build_field(grid, "geodesic"), grid.blocked, grid.goal_cell)
+    params = SwarmParams(robots=1000)
+    state = init_swarm(formation(start, (20, 20), 1000, blocked), world, params, np.random.default_rng(1))
+    sim = simulate(world, state, params, np.random.default_rng(2), step_limit=199, at_goal=lambda c: False,
+                   recording=Recording("all"))
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for kind in ("gif", "mp4"):
+            t = time.perf_counter()
+            path = animate(Path(tmp) / f"swarm.{kind}", grid, sim.frames, sim.frame_steps, sim.trail, sim.leader,
+                           max_frames=200)
+            dt = time.perf_counter() - t
+            out.append({"figure": f"animation {kind}", "value": dt, "unit": "s",
+                        "detail": f"{len(sim.frames)} frames of 1000 robots, 512 x 512, {path.stat().st_size / 1e6:.1f} MB"})
+    return out
+
+
+FIGURES = {"idle": fig_idle, "compile": fig_compile, "swarm": fig_swarm, "field": fig_field, "run": fig_run,
+           "memory": fig_memory, "animation": fig_animation}
+
+
+def peak_rss() -> int:
+    """Peak resident set size of this process, bytes."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def child(args) -> None:
+    rows = FIGURES[args.child](args)
+    for r in rows:
+        r.setdefault("peak_rss", peak_rss())
+    sys.stdout.write(json.dumps(rows) + "\n")
+
+
+# --- the parent: run every figure in its own process ---------------------------------
+
+
+def machine() -> dict:
+    model = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") if hasattr(os, "sysconf") else 0
+    import numba
+
+    return {"cpus": os.cpu_count(), "cpu": model, "memory_bytes": mem, "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__,
+            "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
+
+
+def run_child(name: str, *extra: str, env: dict | None = None, quick: bool = False) -> list[dict]:
+    cmd = [sys.executable, str(HERE), "--child", name, *extra] + (["--quick"] if quick else [])
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        raise SystemExit(f"figure {name} {' '.join(extra)} failed:\n{proc.stderr}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def plan(quick: bool) -> list[tuple[str, tuple[str, ...], dict | None]]:
+    jobs: list[tuple[str, tuple[str, ...], dict | None]] = [("idle", (), None)]
+    with_cold = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="swarmpath-numba-"))
+    jobs += [("compile", ("--cold",), with_cold), ("compile", (), None)]
+    for field in ("ring", "geodesic"):
+        for robots in SWARM_STEPS:
+            jobs.append(("swarm", ("--field", field, "--robots", str(robots)), None))
+    for field in ("ring", "geodesic"):
+        for size in (1024, 4096):
+            jobs.append(("field", ("--field", field, "--size", str(size)), None))
+    jobs += [("run", (), None), ("memory", ("--record", "none"), None), ("animation", (), None)]
+    return jobs
+
+
+def verdict(row: dict) -> str:
+    key = row["figure"]
+    for name, (target, unit, higher) in TARGETS.items():
+        if key == name:
+            ok = row["value"] >= target if higher else row["value"] <= target
+            row["target"] = target
+            row["met"] = bool(ok)
+            shown = fmt(target, unit)
+            return f"target {'>=' if higher else '<='} {shown}: {'met' if ok else 'NOT MET'}"
+    return ""
+
+
+def fmt(v: float, unit: str) -> str:
+    if unit == "robot-steps/s":
+        return f"{v / 1e6:.1f} M robot-steps/s"
+    if unit == "bytes":
+        return f"{v / 2**20:.0f} MiB"
+    return f"{v * 1e3:.1f} ms" if v < 1 else f"{v:.2f} s"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", action="store_true", help="print the figures as one JSON document")
+    ap.add_argument("--quick", action="store_true", help="fewer steps and seeds: a smoke run, not the figures")
+    ap.add_argument("--only", choices=sorted(FIGURES), action="append", help="run only these figure groups")
+    ap.add_argument("--child", choices=sorted(FIGURES), help=argparse.SUPPRESS)
+    ap.add_argument("--field", default="geodesic", help=argparse.SUPPRESS)
+    ap.add_argument("--robots", type=int, default=30, help=argparse.SUPPRESS)
+    ap.add_argument("--size", type=int, default=1024, help=argparse.SUPPRESS)
+    ap.add_argument("--record", default="none", help=argparse.SUPPRESS)
+    ap.add_argument("--cold", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        child(args)
+        return 0
+    info = machine()
+    rows = []
+    if not args.json:
+        print(f"machine: {info['cpus']} cpus, {info['cpu']}, {info['memory_bytes'] / 2**30:.1f} GiB; python "
+              f"{info['python']}, numpy {info['numpy']}, numba {info['numba']}; load average "
+              f"{', '.join(f'{x:.2f}' for x in info['load_average'] or [])}", flush=True)
+    for name, extra, env in plan(args.quick):
+        if args.only and name not in args.only:
+            continue
+        for row in run_child(name, *extra, env=env, quick=args.quick):
+            note = verdict(row)
+            rows.append(row)
+            if not args.json:
+                print(f"{row['figure']:<42} {fmt(row['value'], row['unit']):>24}   peak {row['peak_rss'] / 2**20:6.0f} MiB"
+                      f"   {row.get('detail', '')}{'   ' + note if note else ''}", flush=True)
+    if args.json:
+        print(json.dumps({"machine": info, "figures": rows}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
