@@ -151,6 +151,23 @@ def bench(
     out.print(summary.line(), highlight=False, soft_wrap=True)
 
 
+@app.command("bench-sim")
+def bench_sim(
+    json_out: bool = typer.Option(False, "--json", help="Print the figures as JSON."),
+    quick: bool = typer.Option(False, "--quick", help="Fewer steps and seeds: a smoke run, not the figures."),
+) -> None:
+    """Measure throughput: swarm steps, field builds, a 30-robot run, memory, animations (benchmarks/throughput.py)."""
+    import runpy
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "throughput.py"
+    if not script.is_file():
+        raise InputError("bench-sim runs benchmarks/throughput.py of a source checkout; it is not installed here",
+                         source=str(script))
+    rc = runpy.run_path(str(script))["main"](["--json"] * json_out + ["--quick"] * quick)
+    if rc:
+        raise typer.Exit(rc)
+
+
 @app.command()
 def serve(
     host: str = typer.Option("127.0.0.1", help="Address to bind; the default accepts only local connections."),
