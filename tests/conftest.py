@@ -25,3 +25,31 @@ def shared_maps():
 
 
 SHARED_MAPS = shared_maps()
+
+
+def _reachable_pair(draw, min_side, max_side, max_density):
+    """A random blocked grid ``(H, W)`` with a start cell, a goal cell reachable from
+    it, and the number of cells reachable from the start (a hypothesis draw)."""
+    import numpy as np
+    from hypothesis import assume
+    from hypothesis import strategies as st
+
+    from swarmpath.geodesic import geodesic_distance
+
+    w, h = draw(st.integers(min_side, max_side)), draw(st.integers(min_side, max_side))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    blocked = rng.random((h, w)) < draw(st.floats(0.0, max_density))
+    free = np.flatnonzero(~blocked)
+    assume(len(free) >= 2)
+    s = int(rng.choice(free))
+    reach = np.flatnonzero(np.isfinite(geodesic_distance(blocked, (s % w, s // w)).ravel()))
+    assume(len(reach) >= 2)
+    g = int(rng.choice(reach[reach != s]))
+    return blocked, (s % w, s // w), (g % w, g // w), len(reach)
+
+
+def reachable_pairs(min_side=4, max_side=16, max_density=0.35):
+    """Strategy of ``(blocked, start, goal, reachable)``, see :func:`_reachable_pair`."""
+    from hypothesis import strategies as st
+
+    return st.composite(lambda draw: _reachable_pair(draw, min_side, max_side, max_density))()

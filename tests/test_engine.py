@@ -8,7 +8,8 @@ Every step of the fast engine is also checked against every motion rule.
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from conftest import reachable_pairs
+from hypothesis import given
 from hypothesis import strategies as st
 
 from swarmpath import engine
@@ -65,22 +66,12 @@ def test_other_bit_generators_go_through_numba(bitgen):
 
 @st.composite
 def worlds(draw, max_side=14, max_robots=60):
-    w, h = draw(st.integers(3, max_side)), draw(st.integers(3, max_side))
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    blocked = rng.random((h, w)) < draw(st.floats(0.0, 0.4))
-    free = np.flatnonzero(~blocked)
-    assume(len(free) >= 2)
-    s = int(rng.choice(free))
-    start = (s % w, s // w)
-    d = geodesic_distance(blocked, start)
-    reach = np.flatnonzero(np.isfinite(d.ravel()))
-    assume(len(reach) >= 2)
-    g = int(rng.choice(reach[reach != s]))
-    problem = problem_from_blocked(blocked, start, (g % w, g // w),
+    blocked, start, goal, reachable = draw(reachable_pairs(3, max_side, 0.4))
+    problem = problem_from_blocked(blocked, start, goal,
                                    goal_tolerance=draw(st.sampled_from([0.0, 1.0, 2.5])),
                                    step_limit=draw(st.integers(1, 60)),
                                    values=MatrixValues(sensor_range=draw(st.integers(0, 2))))
-    robots = draw(st.integers(1, min(max_robots, len(reach))))
+    robots = draw(st.integers(1, min(max_robots, reachable)))
     params = SwarmParams(robots=robots, inertia=draw(st.floats(0, 1)), c1=draw(st.floats(1, 4)),
                          c2=draw(st.floats(1, 4)), v_max=draw(st.floats(0.3, 4)),
                          init_speed=draw(st.sampled_from([0.0, 1.0, 3.0])), rounds=draw(st.integers(1, 5)))

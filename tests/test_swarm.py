@@ -7,37 +7,26 @@ another robot. The leader follows the paper's scan (5.3 STEP 1-6).
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from conftest import reachable_pairs
+from hypothesis import given
 from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES, octile_length
-from swarmpath.field import build_field
 from swarmpath.geodesic import geodesic_distance
-from swarmpath.grid import MatrixValues, make_grid
+from swarmpath.grid import MatrixValues
 from swarmpath.motion import check_transition
 from swarmpath.path import is_valid_path
 from swarmpath.planners import get_planner
 from swarmpath.problem import problem_from_blocked
-from swarmpath.simulate import Recording, simulate
 from swarmpath.swarm import Arena2D, SwarmParams, init_swarm, leader_move, step
 
 
 @st.composite
 def problems(draw, max_side=16):
-    w, h = draw(st.integers(4, max_side)), draw(st.integers(4, max_side))
-    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    blocked = rng.random((h, w)) < draw(st.floats(0.0, 0.35))
-    free = np.flatnonzero(~blocked)
-    assume(len(free) >= 2)
-    s = int(rng.choice(free))
-    start = (s % w, s // w)
-    d = geodesic_distance(blocked, start)
-    reach = np.flatnonzero(np.isfinite(d.ravel()))
-    assume(len(reach) >= 2)
-    g = int(rng.choice(reach[reach != s]))
-    robots = draw(st.integers(1, min(40, len(reach))))
+    blocked, start, goal, reachable = draw(reachable_pairs(4, max_side, 0.35))
+    robots = draw(st.integers(1, min(40, reachable)))
     tol = draw(st.sampled_from([0.0, 1.5, None]))
-    problem = problem_from_blocked(blocked, start, (g % w, g // w), goal_tolerance=tol,
+    problem = problem_from_blocked(blocked, start, goal, goal_tolerance=tol,
                                    step_limit=draw(st.integers(1, 120)),
                                    values=MatrixValues(sensor_range=draw(st.integers(0, 2))))
     return problem, robots
