@@ -821,7 +821,7 @@ def _try(m, s, best, choice, mask, px, py, cx, cy, diagonal, occ, moved, src, st
     return s, m, mask
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
     ddx = float(px) - wx
     ddy = float(py) - wy
@@ -856,7 +856,7 @@ def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
     return choice, mask
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
     """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
     lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
