@@ -295,3 +295,26 @@ def test_dask_cluster_gives_the_same_rows(suite, tmp_path):
         s = B.bench(scens(suite), remote, robots=ROBOTS, field="ring", steps=STEPS, seed=3, scheduler=cluster.scheduler_address)
     assert s.rows == 11 and s.ran == 11
     assert same_rows(by_key(local), by_key(remote))
+
+
+@pytest.mark.skipif(not RMTST_SCEN.exists(), reason="benchmark map not available")
+def test_bench_reads_every_map_kind(tmp_path):
+    # the same scenarios against the real map as MovingAI, ROS yaml + pgm, PNG and arena file
+    from swarmpath.convert import convert
+
+    rows = [ln for ln in RMTST_SCEN.read_text().splitlines()[1:4]]
+    results = {}
+    for ext in (".map", ".pgm", ".png", ".toml"):
+        folder = tmp_path / ext[1:]
+        folder.mkdir()
+        extra = {"start": (1, 23), "goal": (172, 41)} if ext == ".toml" else {}
+        written = convert(RMTST_SCEN.parent / "rmtst01.map", folder / f"rm{ext}", **extra)
+        target = next(p for p in written if p.suffix in (".map", ".yaml", ".png", ".toml"))
+        scen = folder / "rm.scen"
+        scen.write_text("version 1\n" + "".join(
+            "\t".join([c if i != 1 else target.name for i, c in enumerate(r.split("\t"))]) + "\n" for r in rows))
+        out = folder / "r.csv"
+        B.bench([scen], out, jobs=1)
+        results[ext] = [ln.split(",")[1:-1] for ln in out.read_text().splitlines()[1:]]
+    assert len(results[".map"]) == 3
+    assert all(r == results[".map"] for r in results.values())

@@ -328,7 +328,8 @@ def load_scenarios(scen_paths: Sequence[str | os.PathLike], sample: int | None =
         the scenario's size, a start or goal on a blocked cell, or two files giving
         rows of the same map.
     """
-    from .maps import read_movingai, read_scen, scen_map_path
+    from .maps import read_scen, scen_map_path
+    from .sources import load_source
 
     if not scen_paths:
         raise InputError("give at least one .scen file", field="scen")
@@ -353,7 +354,7 @@ def load_scenarios(scen_paths: Sequence[str | os.PathLike], sample: int | None =
                                  "bench them into separate --out files", source=str(sp), field="map")
             owner[name] = str(sp)
             if mp not in grids:
-                grids[mp] = read_movingai(mp)
+                grids[mp] = load_source(mp).blocked  # any kind: .map, ROS yaml, image, arena file
             blocked = grids[mp]
             where = f"problem {s.row}"
             if blocked.shape != (s.height, s.width):
