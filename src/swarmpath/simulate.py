@@ -208,6 +208,8 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
     visited = np.zeros((h, w), dtype=bool)
     visited[pos0[:, 1], pos0[:, 0]] = True
     if goal_mask is not None:
+        if np.shape(goal_mask) != (h, w):
+            raise ValueError(f"goal_mask has shape {np.shape(goal_mask)}, the world {(h, w)}")
         goal_status = np.ascontiguousarray(goal_mask, dtype=bool).view(np.int8)
     else:
         goal_status = np.full((h, w), -1, dtype=np.int8)
