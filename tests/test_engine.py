@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from swarmpath import engine
 from swarmpath.errors import InputError
-from swarmpath.field import FieldParams, build_guided_field, geodesic_field, ring_field
+from swarmpath.field import FieldParams, build_guided_field, geodesic_field_reference, ring_field_reference
 from swarmpath.geodesic import geodesic_distance
 from swarmpath.grid import MatrixValues, make_grid
 from swarmpath.motion import check_transition
@@ -76,7 +76,7 @@ def worlds(draw, max_side=14, max_robots=60):
                          c2=draw(st.floats(1, 4)), v_max=draw(st.floats(0.3, 4)),
                          init_speed=draw(st.sampled_from([0.0, 1.0, 3.0])), rounds=draw(st.integers(1, 5)))
     field = draw(st.sampled_from(["ring", "geodesic"]))
-    power, guide = build_guided_field(problem.grid, field)
+    power, guide = build_guided_field(problem.grid, field, FieldParams(vicinity_cost=draw(st.sampled_from([0.0, 0.7]))))
     world = Arena2D.create(power, blocked, problem.grid.goal_cell, guide)
     cells = formation(~blocked, start, robots, blocked)
     return problem, world, params, cells
@@ -224,7 +224,7 @@ def test_fused_field_kernels_are_the_numpy_fields(spacing, power, monkeypatch):
     grid = make_grid(blocked, start, goal, values=MatrixValues(sensor_range=1))
     params = FieldParams(source_power=power, ring_spacing=spacing)
     ring = engine.ring_field(grid.matrix, grid.goal_cell, power, spacing)
-    assert np.array_equal(ring, ring_field(grid, params))
+    assert np.array_equal(ring, ring_field_reference(grid, params))
     dist = geodesic_distance(grid.blocked, grid.goal_cell)
     geo = engine.geodesic_field(dist, grid.goal, grid.blocked, power, grid.values.goal, grid.values.obstacle)
-    assert np.array_equal(geo, geodesic_field(grid, params))
+    assert np.array_equal(geo, geodesic_field_reference(grid, params))

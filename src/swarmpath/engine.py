@@ -917,6 +917,7 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
     rounds = ivars[I_ROUNDS]
     check_goal = ivars[I_CHECK_GOAL] != 0
     guided = ivars[I_GUIDED] != 0
+    has_extra = gextra.shape[0] == occ.shape[0] and gextra.shape[1] == occ.shape[1]
     track = ivars[I_VISITED] != 0
     inertia, c1, c2, vmax = fpar[0], fpar[1], fpar[2], fpar[3]
     lead = ivars[I_LEADER]
@@ -963,7 +964,10 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
             p = power[cy, cx]
             if guided:
                 if p > own:
-                    c = _COST[m] + gextra[ly, lx] + gextra[cy, cx] + gdist[cy, cx]
+                    c = _COST[m]
+                    if has_extra:
+                        c = c + gextra[ly, lx] + gextra[cy, cx]
+                    c = c + gdist[cy, cx]
                     if c < cmin:
                         cmin = c
                         pmax = p
@@ -1247,7 +1251,8 @@ class FastSwarm:
             self.gdist = self.gextra = np.zeros((1, 1), dtype=np.float64)
         else:
             self.gdist = np.ascontiguousarray(guide.distance, dtype=np.float64)
-            self.gextra = np.ascontiguousarray(guide.extra, dtype=np.float64)
+            self.gextra = (np.zeros((1, 1), dtype=np.float64) if guide.extra is None
+                           else np.ascontiguousarray(guide.extra, dtype=np.float64))
         self._none2 = np.zeros((1, 1), dtype=np.bool_)
         self._none_goal = np.zeros((1, 1), dtype=np.int8)
         self._no_frames = np.zeros((1, n, 2), dtype=np.int32)

@@ -91,8 +91,8 @@ def ring_power(distance: np.ndarray, params: FieldParams = FieldParams()) -> np.
     return np.where(k >= 1, params.source_power / (r * r), params.source_power)
 
 
-def ring_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
-    """The paper's power matrix: ring power added to the free cells of the obstacle matrix."""
+def ring_field_reference(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
+    """:func:`ring_field` in plain numpy: the reference the compiled kernel is tested against."""
     h, w = grid.shape
     gx, gy = grid.goal_cell
     ys = (np.arange(h, dtype=np.float64) - gy) ** 2
@@ -102,6 +102,14 @@ def ring_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
     free = grid.matrix == 0
     power[free] += ring_power(dist[free], params)
     return power
+
+
+def ring_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
+    """The paper's power matrix: ring power added to the free cells of the obstacle matrix
+    (one compiled pass, equal bit for bit to :func:`ring_field_reference`)."""
+    from . import engine
+
+    return engine.ring_field(grid.matrix, grid.goal_cell, params.source_power, params.ring_spacing)
 
 
 def geodesic_power(distance: np.ndarray, params: FieldParams = FieldParams()) -> np.ndarray:
@@ -119,27 +127,38 @@ class LeaderGuide:
     The leader moves to the neighbour ``n`` of higher power with the least
     ``move_cost + extra[c] + extra[n] + distance[n]``, where ``move_cost`` is 1
     straight and sqrt 2 diagonal, ``c`` its own cell (see ``geodesic`` in the
-    module docstring). Both arrays are ``(H, W)`` float64, in cells.
+    module docstring). Both arrays are ``(H, W)`` float64, in cells; ``extra``
+    is None when moves cost nothing extra (``vicinity_cost`` 0).
     """
 
     distance: np.ndarray
-    extra: np.ndarray
+    extra: np.ndarray | None = None
 
 
 def geodesic_guided(grid: Grid, params: FieldParams = FieldParams()) -> tuple[np.ndarray, LeaderGuide]:
     """The geodesic power matrix and the guide of a shortest climb, from one search."""
+    from . import engine
+
     dist = geodesic_distance(grid.blocked, grid.goal_cell, vicinity=grid.vicinity, vicinity_cost=params.vicinity_cost)
-    power = geodesic_power(dist, params)
-    power[grid.goal] = grid.values.goal
-    power[grid.blocked] = grid.values.obstacle
+    power = engine.geodesic_field(dist, grid.goal, grid.blocked, params.source_power, grid.values.goal,
+                                  grid.values.obstacle)
     # a move costs vicinity_cost / 2 more for each of its ends in the vicinity (geodesic.grid_graph)
-    extra = np.where(grid.vicinity, params.vicinity_cost / 2, 0.0) if params.vicinity_cost > 0 else np.zeros(grid.shape)
+    extra = np.where(grid.vicinity, params.vicinity_cost / 2, 0.0) if params.vicinity_cost > 0 else None
     return power, LeaderGuide(dist, extra)
 
 
 def geodesic_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
     """The obstacle-aware power matrix (see the module docstring)."""
     return geodesic_guided(grid, params)[0]
+
+
+def geodesic_field_reference(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
+    """:func:`geodesic_field` in plain numpy: the reference the compiled kernel is tested against."""
+    dist = geodesic_distance(grid.blocked, grid.goal_cell, vicinity=grid.vicinity, vicinity_cost=params.vicinity_cost)
+    power = geodesic_power(dist, params)
+    power[grid.goal] = grid.values.goal
+    power[grid.blocked] = grid.values.obstacle
+    return power
 
 
 FieldFn = Callable[[Grid, FieldParams], np.ndarray]

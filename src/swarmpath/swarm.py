@@ -198,7 +198,10 @@ def leader_move(world: Arena2D, pos: np.ndarray, leader: int, occupied: np.ndarr
         p = world.power[cy, cx]
         if guide is not None:
             if p > own:
-                c = MOVE_COST[m] + guide.extra[y, x] + guide.extra[cy, cx] + guide.distance[cy, cx]
+                c = MOVE_COST[m]
+                if guide.extra is not None:
+                    c = c + guide.extra[y, x] + guide.extra[cy, cx]
+                c = c + guide.distance[cy, cx]
                 if c < cost_min:
                     cost_min, pow_max, best = c, p, m
         elif p > pow_max:
