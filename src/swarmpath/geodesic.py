@@ -87,14 +87,22 @@ def scipy_geodesic_distance(blocked, source, *, vicinity=None, vicinity_cost=0.0
     return _scipy_dijkstra(passable, source, vicinity, vicinity_cost).reshape(h, w)
 
 
+def _trivial_path(passable: np.ndarray, start, end) -> tuple[bool, np.ndarray | None]:
+    """``(True, answer)`` when no search is needed (an end blocked, or start == end)."""
+    if not (passable[start[1], start[0]] and passable[end[1], end[0]]):
+        return True, None
+    if tuple(start) == tuple(end):
+        return True, np.array([start], dtype=np.int64)
+    return False, None
+
+
 def scipy_shortest_path(passable, start, end, *, corners=None) -> np.ndarray | None:
     """:func:`shortest_path` by scipy's general Dijkstra (the test oracle; slow)."""
     passable = np.asarray(passable, dtype=bool)
     h, w = passable.shape
-    if not (passable[start[1], start[0]] and passable[end[1], end[0]]):
-        return None
-    if tuple(start) == tuple(end):
-        return np.array([start], dtype=np.int64)
+    done, path = _trivial_path(passable, start, end)
+    if done:
+        return path
     dist, pred = _scipy_dijkstra(passable, start, predecessors=True, corners=corners)
     target = end[1] * w + end[0]
     if not np.isfinite(dist[target]):
@@ -181,10 +189,9 @@ def shortest_path(
 
     passable = np.asarray(passable, dtype=bool)
     h, w = passable.shape
-    if not (passable[start[1], start[0]] and passable[end[1], end[0]]):
-        return None
-    if tuple(start) == tuple(end):
-        return np.array([start], dtype=np.int64)
+    done, path = _trivial_path(passable, start, end)
+    if done:
+        return path
     w2 = w + 2
     src = (start[1] + 1) * w2 + start[0] + 1
     dst = (end[1] + 1) * w2 + end[0] + 1
