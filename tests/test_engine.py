@@ -20,7 +20,7 @@ from swarmpath.grid import MatrixValues, make_grid
 from swarmpath.motion import check_transition
 from swarmpath.planners import get_planner
 from swarmpath.problem import problem_from_blocked
-from swarmpath.simulate import Recording, disc_mask, simulate
+from swarmpath.simulate import Recording, simulate
 from swarmpath.swarm import Arena2D, SwarmParams, formation, init_swarm, step
 
 # --- random numbers ---------------------------------------------------------------
@@ -127,7 +127,7 @@ def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask):
     problem, world, params, cells = case
     init = init_swarm(cells, world, params, np.random.default_rng(seed))
     rec = Recording.parse(record)
-    mask = disc_mask(problem.grid.shape, problem.goal_cell, problem.goal_tolerance) if with_mask else None
+    mask = problem.goal_mask() if with_mask else None
     seen = {"reference": [], "fast": []}
     prog = {"reference": [], "fast": []}
     sims, rngs = {}, {}
@@ -201,10 +201,10 @@ def test_unknown_engine():
 
 @given(st.integers(1, 30), st.integers(1, 30), st.integers(0, 40), st.integers(0, 40),
        st.sampled_from([0.0, 0.5, 1.0, 1.5, 2 ** 0.5, 2.0, 3.3, 50.0]))
-def test_disc_mask_is_at_goal_on_every_cell(w, h, x, y, tol):
+def test_goal_mask_is_at_goal_on_every_cell(w, h, x, y, tol):
     problem = problem_from_blocked(np.zeros((h, w), bool), (0, 0), (min(x, w - 1), min(y, h - 1)),
                                    goal_tolerance=tol)
-    mask = disc_mask((h, w), problem.goal_cell, problem.goal_tolerance)
+    mask = problem.goal_mask()
     ref = np.array([[problem.at_goal((i, j)) for i in range(w)] for j in range(h)])
     assert np.array_equal(mask, ref)
 

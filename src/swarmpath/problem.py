@@ -59,6 +59,28 @@ class Problem:
         dx, dy = float(cell[0]) - gx, float(cell[1]) - gy
         return dx * dx + dy * dy <= self.goal_tolerance**2 + 1e-9
 
+    def goal_mask(self) -> np.ndarray:
+        """bool ``(H, W)``: the cells where :meth:`at_goal` holds."""
+        return disc_mask(self.grid.shape, self.grid.goal_cell, self.goal_tolerance)
+
+
+def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> np.ndarray:
+    """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
+    evaluated as :meth:`Problem.at_goal` does."""
+    h, w = shape
+    cx, cy = int(centre[0]), int(centre[1])
+    out = np.zeros((h, w), dtype=bool)
+    # cells farther than radius + 1 along an axis are outside: only the box is evaluated
+    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
+    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
+    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
+    if x0 >= x1 or y0 >= y1:
+        return out
+    dx = np.arange(x0, x1, dtype=np.float64) - cx
+    dy = np.arange(y0, y1, dtype=np.float64) - cy
+    out[y0:y1, x0:x1] = (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+    return out
+
 
 def default_goal_tolerance(grid: Grid) -> float:
     """5% of the grid diagonal, in cells."""

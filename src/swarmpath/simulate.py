@@ -88,24 +88,6 @@ def check_engine(engine: str) -> str:
     return engine
 
 
-def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> np.ndarray:
-    """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
-    evaluated as :meth:`swarmpath.problem.Problem.at_goal` does (a ``goal_mask`` for it)."""
-    h, w = shape
-    cx, cy = int(centre[0]), int(centre[1])
-    out = np.zeros((h, w), dtype=bool)
-    # cells farther than radius + 1 along an axis are outside: only the box is evaluated
-    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
-    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
-    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
-    if x0 >= x1 or y0 >= y1:
-        return out
-    dx = np.arange(x0, x1, dtype=np.float64) - cx
-    dy = np.arange(y0, y1, dtype=np.float64) - cy
-    out[y0:y1, x0:x1] = (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
-    return out
-
-
 def simulate(
     world: Arena2D,
     state: SwarmState,
@@ -144,7 +126,7 @@ def simulate(
         The compiled engine or :func:`swarmpath.swarm.step`; the same results.
     goal_mask : bool (H, W), optional
         ``at_goal`` evaluated on every cell, if the caller has it (see
-        :func:`disc_mask`); it must agree with ``at_goal``.
+        :meth:`~swarmpath.problem.Problem.goal_mask`); it must agree with ``at_goal``.
     """
     check_engine(engine)
     if step_fn is None and engine == "fast":

@@ -11,7 +11,7 @@ import numpy as np
 from ..field import DEFAULT_FIELD, FieldParams, build_guided_field
 from ..path import retrace
 from ..problem import Problem
-from ..simulate import DEFAULT_ENGINE, Recording, check_engine, disc_mask, simulate
+from ..simulate import DEFAULT_ENGINE, Recording, check_engine, simulate
 from ..swarm import Arena2D, SwarmParams, formation, init_swarm
 from .base import APPROXIMATE, SOLVED, PlanResult
 
@@ -75,7 +75,7 @@ class PSOPlanner:
             world, state, self.swarm, rng,
             step_limit=problem.step_limit, at_goal=problem.at_goal, recording=self.recording,
             progress=self.progress, on_step=self.on_step, engine=self.engine,
-            goal_mask=disc_mask(grid.shape, problem.goal_cell, problem.goal_tolerance),
+            goal_mask=problem.goal_mask(),
         )
         start = tuple(int(v) for v in (problem.start_cell or sim.trail[0]))
         end = tuple(int(v) for v in sim.trail[-1])
