@@ -43,7 +43,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .arena import Arena
 from .errors import InputError
-from .shapes import Circle, Polygon, Raster, Rectangle, Triangle, shape_from_dict, shape_to_dict
+from .shapes import shape_from_dict, shape_to_dict
 
 FORMATS = {".toml": "toml", ".json": "json", ".yaml": "yaml", ".yml": "yaml"}
 Number = Annotated[float, Field(allow_inf_nan=False)]
@@ -167,22 +167,16 @@ def _explain(err: dict) -> str:
 
 
 def _arena_from_model(m: ArenaModel) -> Arena:
-    def zone(z):
-        d = z.model_dump()
-        return shape_from_dict(d)
+    def shape(model):
+        return shape_from_dict(model.model_dump())
 
-    try:
-        start = _with_field("start", zone, m.start)
-        goal = _with_field("goal", zone, m.goal)
-        obstacles = tuple(
-            _with_field(f"obstacles[{i}]", lambda o: shape_from_dict(o.model_dump()), o) for i, o in enumerate(m.obstacles)
-        )
-        return Arena(
-            width=m.width, height=m.height, resolution=m.resolution, min_gap=m.min_gap,
-            name=m.name, start=start, goal=goal, obstacles=obstacles,
-        )
-    except InputError:
-        raise
+    start = _with_field("start", shape, m.start)
+    goal = _with_field("goal", shape, m.goal)
+    obstacles = tuple(_with_field(f"obstacles[{i}]", shape, o) for i, o in enumerate(m.obstacles))
+    return Arena(
+        width=m.width, height=m.height, resolution=m.resolution, min_gap=m.min_gap,
+        name=m.name, start=start, goal=goal, obstacles=obstacles,
+    )
 
 
 def _with_field(prefix: str, fn, value):
@@ -211,7 +205,8 @@ def arena_to_dict(arena: Arena) -> dict:
     """The arena as a document of the schema (JSON/TOML/YAML ready)."""
     def zone(z):
         d = shape_to_dict(z)
-        d.pop("rotation", None) if d.get("rotation", 0) == 0 else None
+        if d.get("rotation", 0) == 0:
+            d.pop("rotation", None)  # zones are axis-aligned: the schema has no rotation for them
         return d
 
     return {

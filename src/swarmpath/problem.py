@@ -15,7 +15,7 @@ import numpy as np
 from .arena import Arena
 from .errors import InputError, UnreachableGoalError
 from .geodesic import geodesic_distance
-from .grid import Grid, MatrixValues, build_grid, make_grid
+from .grid import Grid, MatrixValues, build_grid, make_grid, rasterise, zone_cell_nearest
 
 #: The paper's "5% vicinity of the endpoint" (5.4 Step 7), as a fraction of the grid diagonal.
 GOAL_VICINITY = 0.05
@@ -174,17 +174,11 @@ def problem_from_arena(
         except InputError as e:
             raise e.with_source(source) if source else e from None
         return _finish(grid, None, goal_tolerance, step_limit, source)
-    from .grid import rasterise
-
     blocked, szone, gzone = rasterise(arena)
     if start is None:
-        from .grid import zone_cell_nearest
-
         cx, cy = arena.start.centre()
         start = zone_cell_nearest(szone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
     if goal is None:
-        from .grid import zone_cell_nearest
-
         cx, cy = arena.goal.centre()
         goal = zone_cell_nearest(gzone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
     return problem_from_blocked(
