@@ -124,3 +124,9 @@ def test_load_errors_name_the_file(tmp_path):
         load_arena(tmp_path / "missing.toml")
     with pytest.raises(InputError, match="extension"):
         load_arena(tmp_path / "arena.txt")
+
+
+def test_rotated_zone_is_refused():
+    with pytest.raises(InputError) as e:
+        Arena(10, 10, Rectangle(0, 0, 2, 2, rotation=30), Circle(8, 8, 1))
+    assert e.value.field == "start.rotation"

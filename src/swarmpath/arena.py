@@ -81,6 +81,8 @@ class Arena:
             z = getattr(self, name)
             if not isinstance(z, (Circle, Rectangle)):
                 raise InputError(f"must be a circle or a rectangle, got {type(z).__name__}", field=name)
+            if isinstance(z, Rectangle) and z.rotation % 360 != 0:
+                raise InputError(f"a zone rectangle is axis-aligned; got rotation {z.rotation:g}", field=f"{name}.rotation")
             self._check_inside(z, name)
         for i, ob in enumerate(self.obstacles):
             if not isinstance(ob, (Circle, Rectangle, Triangle, Polygon, Raster)):

@@ -205,8 +205,7 @@ def arena_to_dict(arena: Arena) -> dict:
     """The arena as a document of the schema (JSON/TOML/YAML ready)."""
     def zone(z):
         d = shape_to_dict(z)
-        if d.get("rotation", 0) == 0:
-            d.pop("rotation", None)  # zones are axis-aligned: the schema has no rotation for them
+        d.pop("rotation", None)  # zones are axis-aligned (Arena checks): the schema has no rotation for them
         return d
 
     return {
