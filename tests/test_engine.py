@@ -6,8 +6,13 @@ the same random draws in the same order, the same tie-breaking, the same rounds.
 Every step of the fast engine is also checked against every motion rule.
 """
 
+import os
+import threading
+from contextlib import contextmanager
+
 import numpy as np
 import pytest
+from numba import njit
 from conftest import reachable_pairs
 from hypothesis import given
 from hypothesis import strategies as st
@@ -88,8 +93,23 @@ def same_state(a, b) -> bool:
             and a.leader == b.leader and a.step == b.step and a.positions.dtype == b.positions.dtype)
 
 
-@given(worlds(), st.integers(0, 2**32 - 1))
-def test_fast_step_is_the_reference_step(case, seed):
+@contextmanager
+def swarm_threads(n: int):
+    """Every FastSwarm of the block steps with ``n`` threads (``SWARMPATH_THREADS``)."""
+    old = os.environ.get("SWARMPATH_THREADS")
+    os.environ["SWARMPATH_THREADS"] = str(n)
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["SWARMPATH_THREADS"]
+        else:
+            os.environ["SWARMPATH_THREADS"] = old
+
+
+@given(worlds(), st.integers(0, 2**32 - 1), st.sampled_from([1, 2, 3]))
+def test_fast_step_is_the_reference_step(case, seed, threads):
+    # any number of threads gives the reference step (the claims are order-free)
     problem, world, params, cells = case
     blocked = problem.grid.blocked
     init = init_swarm(cells, world, params, np.random.default_rng(seed))
@@ -100,7 +120,7 @@ def test_fast_step_is_the_reference_step(case, seed):
     for k in range(25):
         ref = step(ref, world, params, r_ref)
         before = fast.positions
-        fast = engine.fast_step(fast, world, params, r_fast, occ)
+        fast = engine.fast_step(fast, world, params, r_fast, occ, threads)
         assert same_state(ref, fast), f"step {k + 1}"
         assert check_transition(blocked, before, fast.positions) == [], f"step {k + 1}"
         # the occupancy scratch grid follows the robots
@@ -122,8 +142,8 @@ def check_same_simulation(a, b) -> None:
 
 
 @given(worlds(), st.integers(0, 2**32 - 1), st.sampled_from(["all", "every:1", "every:4", "leader", "none"]),
-       st.booleans())
-def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask):
+       st.booleans(), st.sampled_from([1, 2]))
+def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask, threads):
     problem, world, params, cells = case
     init = init_swarm(cells, world, params, np.random.default_rng(seed))
     rec = Recording.parse(record)
@@ -133,10 +153,11 @@ def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask):
     sims, rngs = {}, {}
     for name in ("reference", "fast"):
         rngs[name] = np.random.default_rng(seed)
-        sims[name] = simulate(world, init, params, rngs[name], step_limit=problem.step_limit,
-                              at_goal=problem.at_goal, recording=rec, engine=name,
-                              goal_mask=mask if name == "fast" else None,
-                              on_step=seen[name].append if seed % 2 else None, progress=prog[name].append)
+        with swarm_threads(threads):
+            sims[name] = simulate(world, init, params, rngs[name], step_limit=problem.step_limit,
+                                  at_goal=problem.at_goal, recording=rec, engine=name,
+                                  goal_mask=mask if name == "fast" else None,
+                                  on_step=seen[name].append if seed % 2 else None, progress=prog[name].append)
     check_same_simulation(sims["reference"], sims["fast"])
     assert prog["reference"] == prog["fast"]
     assert len(seen["reference"]) == len(seen["fast"])
@@ -150,8 +171,9 @@ def test_fast_simulate_is_the_reference_simulate(case, seed, record, with_mask):
             assert check_transition(blocked, frames[k - 1], frames[k]) == [], f"step {k}"
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("robots, rounds", [(150, 3), (200, 8), (90, 1)])
-def test_dense_crowds_with_many_rounds(robots, rounds):
+def test_dense_crowds_with_many_rounds(robots, rounds, threads):
     # a packed crowd in a narrow room: most robots wait, lose claims and retry in later rounds
     blocked = np.zeros((18, 40), bool)
     blocked[:, 20] = True
@@ -160,7 +182,8 @@ def test_dense_crowds_with_many_rounds(robots, rounds):
     params = SwarmParams(robots=robots, rounds=rounds, v_max=3.0)
     for field in ("geodesic", "ring"):
         a = get_planner("pso", swarm=params, field=field, engine="reference").plan(problem, np.random.default_rng(4))
-        b = get_planner("pso", swarm=params, field=field, engine="fast").plan(problem, np.random.default_rng(4))
+        with swarm_threads(threads):
+            b = get_planner("pso", swarm=params, field=field, engine="fast").plan(problem, np.random.default_rng(4))
         assert np.array_equal(a.frames, b.frames) and np.array_equal(a.path, b.path) and a.steps == b.steps
         for k in range(1, len(b.frames)):
             assert check_transition(blocked, b.frames[k - 1], b.frames[k]) == []
@@ -228,3 +251,62 @@ def test_fused_field_kernels_are_the_numpy_fields(spacing, power, monkeypatch):
     dist = geodesic_distance(grid.blocked, grid.goal_cell)
     geo = engine.geodesic_field(dist, grid.goal, grid.blocked, power, grid.values.goal, grid.values.obstacle)
     assert np.array_equal(geo, geodesic_field_reference(grid, params))
+
+
+# --- threads ------------------------------------------------------------------------
+
+
+@njit(nogil=True)
+def _count_in_turns(tid, nt, bar, seen, rounds):
+    bad = 0
+    for r in range(rounds):
+        seen[tid] = r
+        engine.barrier(bar, nt)
+        for t in range(nt):  # every thread wrote this round's value before anyone passed
+            if seen[t] != r:
+                bad += 1
+        engine.barrier(bar, nt)
+    return bad
+
+
+@pytest.mark.parametrize("nt", [2, 3])
+def test_barrier_lets_no_thread_pass_early(nt):
+    bar = np.zeros(16, dtype=np.int64)
+    seen = np.full(nt, -1, dtype=np.int64)
+    bad = [0] * nt
+
+    def run(t):
+        bad[t] = _count_in_turns(t, nt, bar, seen, 20_000)
+
+    threads = [threading.Thread(target=run, args=(t,)) for t in range(1, nt)]
+    for t in threads:
+        t.start()
+    run(0)
+    for t in threads:
+        t.join()
+    assert bad == [0] * nt and bar[0] == 0 and bar[8] == 2 * 20_000
+
+
+def test_big_swarm_steps_on_threads_and_gives_the_one_thread_run():
+    # a crowd above PARALLEL_ROBOTS: the default uses the cores; 1, 2 and 3 threads agree
+    n = engine.PARALLEL_ROBOTS + 500
+    blocked = np.zeros((160, 160), bool)
+    blocked[40:120:8, 20:140] = True
+    problem = problem_from_blocked(blocked, (3, 3), (150, 150), step_limit=40)
+    power, guide = build_guided_field(problem.grid, "geodesic")
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell, guide)
+    params = SwarmParams(robots=n)
+    cells = formation(~blocked, (3, 3), n, blocked)
+    runs = []
+    for threads in (1, 2, 3, None):
+        init = init_swarm(cells, world, params, np.random.default_rng(1))
+        fast = engine.FastSwarm(world, init, params, threads=threads)
+        trail = np.zeros((40, 2), dtype=np.int64)
+        leaders = np.zeros(40, dtype=np.int64)
+        fast.advance(np.random.default_rng(2), 40, trail=trail, leaders=leaders)
+        runs.append((fast.state(), trail, leaders))
+    for state, trail, leaders in runs[1:]:
+        assert same_state(state, runs[0][0])
+        assert np.array_equal(trail, runs[0][1]) and np.array_equal(leaders, runs[0][2])
+    assert engine.swarm_threads(n) == min(2, os.cpu_count() or 1) or "SWARMPATH_THREADS" in os.environ
+    assert engine.swarm_threads(30) == 1 or "SWARMPATH_THREADS" in os.environ

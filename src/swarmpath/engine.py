@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -221,6 +222,30 @@ def _rng_save(st, rs):
     return lambda st, rs: None
 
 
+def rng_words(st):  # pragma: no cover
+    """``(hi, lo)`` of a PCG64 state (zeros for a Generator)."""
+    raise NotImplementedError
+
+
+def rng_at(st, hi, lo):  # pragma: no cover
+    """The PCG64 state ``(hi, lo)`` with the increment of ``st`` (a Generator: itself)."""
+    raise NotImplementedError
+
+
+@overload(rng_words, inline="always")
+def _rng_words(st):
+    if isinstance(st, types.UniTuple):
+        return lambda st: (np.int64(st[0]), np.int64(st[1]))
+    return lambda st: (np.int64(0), np.int64(0))
+
+
+@overload(rng_at, inline="always")
+def _rng_at(st, hi, lo):
+    if isinstance(st, types.UniTuple):
+        return lambda st, hi, lo: (np.uint64(hi), np.uint64(lo), st[2], st[3])
+    return lambda st, hi, lo: st
+
+
 @overload(rng_can_skip, inline="always")
 def _rng_can_skip(st):
     if isinstance(st, types.UniTuple):
@@ -244,6 +269,108 @@ def skip_and_draw(rs, delta, out):
     st = rng_skip(rng_load(rs), delta)
     for i in range(out.shape[0]):
         st, out[i] = rng_draw(st)
+
+
+# --- threads inside one kernel: atomics and a spin barrier -----------------------
+
+
+def _item_pointer(context, builder, aryty, ary, idx):
+    from numba.core import cgutils
+
+    return cgutils.get_item_pointer(context, builder, aryty, context.make_array(aryty)(context, builder, ary), [idx])
+
+
+@intrinsic
+def _atomic_add(typingctx, arr, idx):
+    """``arr[idx] += 1`` (int64 array) as one sequentially consistent atomic; returns the old value."""
+    sig = types.int64(arr, types.intp)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.atomic_rmw("add", ptr, ir.Constant(ir.IntType(64), 1), "seq_cst")
+
+    return sig, codegen
+
+
+@intrinsic
+def _atomic_min2(typingctx, arr, y, x, val):
+    """``arr[y, x] = min(arr[y, x], val)`` (int32 2-d array) as one atomic."""
+    sig = types.void(arr, types.intp, types.intp, types.int32)
+
+    def codegen(context, builder, signature, args):
+        from numba.core import cgutils
+
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1], args[2]])
+        builder.atomic_rmw("min", ptr, args[3], "monotonic")
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def _atomic_load(typingctx, arr, idx):
+    """``arr[idx]`` (int64 array) read with acquire ordering."""
+    sig = types.int64(arr, types.intp)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.load_atomic(ptr, "acquire", 8)
+
+    return sig, codegen
+
+
+@intrinsic
+def _atomic_zero(typingctx, arr, idx):
+    """``arr[idx] = 0`` (int64 array) with release ordering."""
+    sig = types.void(arr, types.intp)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        builder.store_atomic(ir.Constant(ir.IntType(64), 0), ptr, "release", 8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def _cpu_pause(typingctx):
+    """The x86 ``pause`` hint of a spin loop."""
+    sig = types.void()
+
+    def codegen(context, builder, signature, args):
+        fn = builder.module.declare_intrinsic("llvm.x86.sse2.pause", fnty=ir.FunctionType(ir.VoidType(), []))
+        builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+_sched_yield = types.ExternalFunction("sched_yield", types.int32())
+#: Spins of a waiting thread before it starts giving its core away (``sched_yield``).
+_SPINS = 4096
+
+
+@njit(cache=True, nogil=True, inline="always")
+def barrier(bar, nt):
+    """Wait until all ``nt`` threads calling with the same ``bar`` (int64, >= 16; zeros
+    at first) got here. Sense-reversing: ``bar[0]`` counts arrivals, ``bar[8]`` (another
+    cache line) is the generation. Writes before the barrier are seen after it."""
+    if nt <= 1:
+        return
+    gen = _atomic_load(bar, 8)
+    if _atomic_add(bar, 0) == nt - 1:
+        _atomic_zero(bar, 0)
+        _atomic_add(bar, 8)
+        return
+    spins = 0
+    while _atomic_load(bar, 8) == gen:
+        if spins < _SPINS:
+            spins += 1
+            _cpu_pause()
+        else:
+            _sched_yield()
 
 
 # --- a few row-parallel helpers -------------------------------------------------
@@ -803,24 +930,6 @@ RAN, GOAL, ASK_GOAL, FRAMES_FULL = 0, 1, 2, 3
 _COST = np.ascontiguousarray(MOVE_COST)
 
 
-@njit(cache=True)
-def _try(m, s, best, choice, mask, px, py, cx, cy, diagonal, occ, moved, src, stamp):
-    """One candidate ``m`` (cell ``(cx, cy)``, score ``s``) of :func:`_choose`."""
-    mask |= 1 << m
-    if not s < best:
-        return best, choice, mask
-    if occ[cy, cx] >= 0:  # held (a claim of this round, <= -2, reads as empty)
-        return best, choice, mask
-    if diagonal:  # crossing a diagonal move already made in this 2 x 2 block
-        j = occ[py, cx]
-        if j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy:
-            return best, choice, mask
-        j = occ[cy, px]
-        if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
-            return best, choice, mask
-    return s, m, mask
-
-
 @njit(cache=True, inline="always")
 def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
     ddx = float(px) - wx
@@ -857,50 +966,104 @@ def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
 
 
 @njit(cache=True, inline="always")
-def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
-    """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
-    lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
-    other diagonal of its 2 x 2 block (so it does not move)."""
+def _stake(i, n, nt, px, py, choice, occ, rwin, tgt, rstamp):
+    """Robot ``i`` claims the target of move ``choice`` for this round: the cell keeps
+    the least claim ``i - n - 2`` (the lowest index; claims are below -2, read as
+    empty), written atomically when threads share the grid."""
     tx = px + _DX[choice]
     ty = py + _DY[choice]
-    if occ[ty, tx] != -1:
-        return 0
-    occ[ty, tx] = -2 - i
-    rwin[i] = rstamp
     tgt[i, 0] = tx
     tgt[i, 1] = ty
+    rwin[i] = rstamp
+    code = np.int32(i - n - 2)
+    if nt == 1:
+        if code < occ[ty, tx]:
+            occ[ty, tx] = code
+    else:
+        _atomic_min2(occ, ty, tx, code)
+
+
+@njit(cache=True, inline="always")
+def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
+    """After every claim of the round: 0 robot ``i`` lost its cell (a lower index
+    claimed it), 1 won, 2 won but crosses a lower-index winner on the other
+    diagonal of its 2 x 2 block (so it does not move; the cell stays its)."""
+    tx = tgt[i, 0]
+    ty = tgt[i, 1]
+    if occ[ty, tx] != i - n - 2:
+        return 0
     if (choice & 1) == 0:
-        j = occ[py, tx]
-        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty:
+        j = occ[py, tx]  # a robot on (tx, py) that won (px, ty)
+        if (j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty
+                and occ[ty, px] == j - n - 2):
             return 2
-        j = occ[ty, px]
-        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py:
+        j = occ[ty, px]  # a robot on (px, ty) that won (tx, py)
+        if (j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py
+                and occ[py, tx] == j - n - 2):
             return 2
     return 1
 
 
-@njit(cache=True)
-def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
-                clash, better, waitst, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
-                frame_every, max_steps, gdist, gextra):
+# rows of the ``lists`` scratch array of swarm_steps (each (n,) robot indices)
+L_ACT, L_LOSE, L_CLAIM = range(3)
+# rows of ``counts`` (per thread) and slots of ``shared`` (int64, written by thread 0)
+C_LOSE, C_WAKE, C_BEST = range(3)
+S_LEADER, S_GBX, S_GBY, S_LX, S_LY, S_ACT, S_STOP, S_RNG_HI, S_RNG_LO = range(9)
+SHARED_SIZE = 16
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _span(t, nt, m):
+    """The part ``[lo, hi)`` of ``range(m)`` that thread ``t`` of ``nt`` takes."""
+    return t * m // nt, (t + 1) * m // nt
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _better_leader(p, i, q, j, pos, gx, gy):
+    """True if robot ``i`` (power ``p``) beats robot ``j`` (power ``q``) as leader, ``j < i``:
+    higher power, then nearer the goal (squared distance), then the lower index."""
+    if p != q:
+        return p > q
+    ex = pos[i, 0] - gx
+    ey = pos[i, 1] - gy
+    fx = pos[j, 0] - gx
+    fy = pos[j, 1] - gy
+    return ex * ex + ey * ey < fx * fx + fy * fy
+
+
+@njit(cache=True, nogil=True)
+def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp,
+                pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, choice, lists, winners, r0, ivars,
+                fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
+
+    Run by ``nt`` threads at once, thread ``tid`` of them (``0 <= tid < nt``; one
+    thread: ``0, 1``), all with the same arrays; ``bar`` (int64 (16,), zeros),
+    ``shared`` (int64 (SHARED_SIZE,)), ``counts`` (int64 (8, nt)) and ``wake`` (int64
+    (nt, n)) are theirs.
+    More than one thread needs a PCG64 ``rs``. The result does not depend on
+    ``nt``: every robot's draws and decisions are its own, and whatever depends
+    on the order of the robots (claims, the lists of robots) is done by thread 0.
 
     Each step is :func:`swarmpath.swarm.step`, bit for bit:
 
-    1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 the
-       ``r2`` stream is jumped to and drawn beside ``r1``, robot by robot);
+    1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 each
+       thread jumps to its robots' draws in both streams; else thread 0 draws
+       them all into ``r0`` first);
     2. the leader scans its neighbours and moves (5.3 STEP 1-6; with
        ``ivars[I_GUIDED]`` the shortest climb of :func:`swarmpath.swarm.leader_move`,
        ``gdist`` and ``gextra`` being the guide's ``distance`` and ``extra``);
-    3. one pass over the robots: personal best, velocity (Eq. 5.4, clipped) and
-       the round 1 decision, claiming target cells in ascending index order
-       (see :func:`_claim`);
-    4. later rounds re-decide only the robots that lost a claim and the waiting
-       robots beside a cell vacated in the round before, and only through a
-       move they rated better than staying: a cell that became held or crossed
-       only adds to what blocks a waiting robot, and a crossing lasts the step;
+    3. round 1: every robot's personal best, velocity (Eq. 5.4, clipped) and
+       decision (its robots split between the threads, each reading the same
+       snapshot), then thread 0 claims the chosen cells in ascending index
+       order (see :func:`_claim`);
+    4. later rounds re-decide only the robots whose decision can change: those
+       that lost a claim, and the waiting robots (a better cell than their own
+       was held or crossed) of which a better cell is empty now (cells only
+       become empty by being vacated; a crossing lasts the step, so a crossed
+       empty cell only costs an idle re-decision);
     5. the power at the new cells and the next leader (highest power; ties: the
-       nearest the goal, then the lowest index).
+       nearest the goal, then the lowest index), each thread over its robots.
 
     ``status`` is ``RAN`` (all steps done), ``GOAL`` (the leader reached a cell
     with ``goal_status`` 1), ``ASK_GOAL`` (the leader is on a cell of unknown
@@ -928,91 +1091,113 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
     free = np.empty(8, dtype=np.int64)
     st = rng_load(rs)
     skips = rng_can_skip(st)
+    lo_i, hi_i = _span(tid, nt, n)  # this thread's robots
     status = RAN
     done = 0
+    pnow_l = 0.0
     for _ in range(max_steps):
         k += 1
         stamp += 1
-        L = lead
-        lx = pos[L, 0]
-        ly = pos[L, 1]
-        # the draws: u for the leader, then r1 (n, 2), then r2 (n, 2)
-        st, u = rng_draw(st)
-        sa = st
-        if skips:
-            st = rng_skip(st, 2 * n)
-        else:
-            for i in range(n):
-                st, r0[i, 0] = rng_draw(st)
-                st, r0[i, 1] = rng_draw(st)
-        # the leader (5.3 STEP 1-6)
-        bits = np.int64(legal[ly, lx])
-        own = power[ly, lx]
-        pmax = 0.0
-        best = 0
-        nfree = 0
-        cmin = np.inf
-        for m in range(1, 9):
-            if (bits >> m) & 1 == 0:
-                continue
-            cx = lx + _DX[m]
-            cy = ly + _DY[m]
-            if occ[cy, cx] >= 0:
-                continue
-            free[nfree] = m
-            nfree += 1
-            p = power[cy, cx]
-            if guided:
-                if p > own:
-                    c = _COST[m]
-                    if has_extra:
-                        c = c + gextra[ly, lx] + gextra[cy, cx]
-                    c = c + gdist[cy, cx]
-                    if c < cmin:
-                        cmin = c
-                        pmax = p
-                        best = m
-            elif p > pmax:
-                pmax = p
-                best = m
-        if not (best != 0 and pmax > own):
-            if nfree == 0:
-                best = 0
+        skey = np.int32((stamp & 0x7FFFFF) << 8)  # a waiting robot's cell: skey | its better moves >> 1
+        if tid == 0:
+            L = lead
+            lx = pos[L, 0]
+            ly = pos[L, 1]
+            # the draws: u for the leader, then r1 (n, 2), then r2 (n, 2)
+            st, u = rng_draw(st)
+            shared[S_RNG_HI], shared[S_RNG_LO] = rng_words(st)
+            if skips:
+                st = rng_skip(st, 4 * n)
             else:
-                j = int(u * nfree)
-                if j > nfree - 1:
-                    j = nfree - 1
-                best = free[j]
-        gbx = lx
-        gby = ly
-        if best != 0:
-            gbx = lx + _DX[best]
-            gby = ly + _DY[best]
-            occ[ly, lx] = -1
-            occ[gby, gbx] = L
-            pos[L, 0] = gbx
-            pos[L, 1] = gby
-            src[L, 0] = lx
-            src[L, 1] = ly
-            moved[L] = stamp
-            pnow_l = power[gby, gbx]
-            if track:
-                visited[gby, gbx] = True
-        else:
-            pnow_l = pnow[L]
+                for c in range(2):
+                    for i in range(n):
+                        st, r0[i, 2 * c] = rng_draw(st)
+                        st, r0[i, 2 * c + 1] = rng_draw(st)
+            # the leader (5.3 STEP 1-6)
+            bits = np.int64(legal[ly, lx])
+            own = power[ly, lx]
+            pmax = 0.0
+            best = 0
+            nfree = 0
+            cmin = np.inf
+            for m in range(1, 9):
+                if (bits >> m) & 1 == 0:
+                    continue
+                cx = lx + _DX[m]
+                cy = ly + _DY[m]
+                if occ[cy, cx] >= 0:
+                    continue
+                free[nfree] = m
+                nfree += 1
+                p = power[cy, cx]
+                if guided:
+                    if p > own:
+                        c = _COST[m]
+                        if has_extra:
+                            c = c + gextra[ly, lx] + gextra[cy, cx]
+                        c = c + gdist[cy, cx]
+                        if c < cmin:
+                            cmin = c
+                            pmax = p
+                            best = m
+                elif p > pmax:
+                    pmax = p
+                    best = m
+            if not (best != 0 and pmax > own):
+                if nfree == 0:
+                    best = 0
+                else:
+                    j = int(u * nfree)
+                    if j > nfree - 1:
+                        j = nfree - 1
+                    best = free[j]
+            gbx = lx
+            gby = ly
+            if best != 0:
+                gbx = lx + _DX[best]
+                gby = ly + _DY[best]
+                occ[ly, lx] = -1
+                wgrid[ly, lx] = 0
+                occ[gby, gbx] = L
+                pos[L, 0] = gbx
+                pos[L, 1] = gby
+                src[L, 0] = lx
+                src[L, 1] = ly
+                moved[L] = stamp
+                pnow_l = power[gby, gbx]
+                if track:
+                    visited[gby, gbx] = True
+            else:
+                pnow_l = pnow[L]
+            shared[S_LEADER] = L
+            shared[S_LX] = lx
+            shared[S_LY] = ly
+            shared[S_GBX] = gbx
+            shared[S_GBY] = gby
+        barrier(bar, nt)
+        L = shared[S_LEADER]
+        lx = shared[S_LX]
+        ly = shared[S_LY]
+        gbx = shared[S_GBX]
+        gby = shared[S_GBY]
         # round 1, fused with personal bests and velocities (5.4 Steps 2, 4, 5)
         rstamp += 1
-        na = 0
-        nw = 0
-        for i in range(n):
+        base = rng_at(st, shared[S_RNG_HI], shared[S_RNG_LO])
+        sa = rng_skip(base, 2 * lo_i)
+        sb = rng_skip(base, 2 * n + 2 * lo_i)
+        ncl = 0
+        na = n  # the deciders of the round: all robots, then lists[L_ACT, :na]
+        for i in range(lo_i, hi_i):
             if skips:
                 sa, a0 = rng_draw(sa)
                 sa, a1 = rng_draw(sa)
+                sb, b0 = rng_draw(sb)
+                sb, b1 = rng_draw(sb)
             else:
                 a0 = r0[i, 0]
                 a1 = r0[i, 1]
-            st, b0 = rng_draw(st)
-            st, b1 = rng_draw(st)
+                b0 = r0[i, 2]
+                b1 = r0[i, 3]
             if i == L:
                 if pnow[i] > pbp[i]:
                     pbp[i] = pnow[i]
@@ -1036,25 +1221,35 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                 vy = vy * f
             vel[i, 0] = vx
             vel[i, 1] = vy
-            choice, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
-            if choice == 0:
+            c, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
+            if c == 0:
                 if mask != 0:  # waiting for a better cell
-                    better[i] = mask
-                    waitst[i] = stamp
+                    wgrid[py, px] = skey | (mask >> 1)
                 continue
-            res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-            if res != 0:
-                winners[nw] = i
-                nw += 1
-                clash[i] = res == 2
-            if res != 1:
-                nxt[na] = i
-                na += 1
-        pnow[L] = pnow_l
-        # apply each round's winners; later rounds
+            choice[i] = c
+            _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
+            lists[L_CLAIM, lo_i + ncl] = i
+            ncl += 1
+        seg = lo_i  # where this thread's claims, winners and losers of the round are
+        barrier(bar, nt)
+        if tid == 0:
+            pnow[L] = pnow_l
         r = 1
         while True:
-            for t in range(nw):
+            # each thread resolves its claims, then applies its winners (distinct cells)
+            nwin = 0
+            nlose = 0
+            for q in range(seg, seg + ncl):
+                i = lists[L_CLAIM, q]
+                res = _resolve(i, n, pos[i, 0], pos[i, 1], choice[i], occ, rwin, tgt, rstamp)
+                winners[seg + nwin] = i  # kept when res != 0
+                lists[L_LOSE, seg + nlose] = i  # kept when res != 1
+                clash[i] = res == 2
+                nwin += res != 0
+                nlose += res != 1
+            counts[C_LOSE, tid] = nlose
+            barrier(bar, nt)
+            for t in range(seg, seg + nwin):
                 i = winners[t]
                 tx = tgt[i, 0]
                 ty = tgt[i, 1]
@@ -1064,6 +1259,7 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                 px = pos[i, 0]
                 py = pos[i, 1]
                 occ[py, px] = -1
+                wgrid[py, px] = 0
                 occ[ty, tx] = i
                 src[i, 0] = px
                 src[i, 1] = py
@@ -1075,9 +1271,11 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                     visited[ty, tx] = True
             if r >= rounds:
                 break
+            barrier(bar, nt)
             # the waiting robots beside a vacated cell that they rated better than staying
             qstamp = rstamp + 1
-            for t in range(nw):
+            nwk = 0
+            for t in range(seg, seg + nwin):
                 i = winners[t]
                 if clash[i]:
                     continue
@@ -1088,102 +1286,127 @@ def swarm_steps(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pb
                     qy = vy0 + _DY[m]
                     if qx < 0 or qy < 0 or qx >= w or qy >= h:
                         continue
+                    e = wgrid[qy, qx]
+                    if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
+                        continue
                     j = occ[qy, qx]
-                    if j >= 0 and waitst[j] == stamp and queued[j] != qstamp and (better[j] >> _OPP[m]) & 1:
+                    if j >= 0 and queued[j] != qstamp:
                         queued[j] = qstamp
-                        nxt[na] = j
-                        na += 1
+                        wake[tid, nwk] = j
+                        nwk += 1
+            counts[C_WAKE, tid] = nwk
+            barrier(bar, nt)
+            if tid == 0:
+                _next_round(nt, n, na, counts, lists, wake, shared, taken, qstamp)
+            barrier(bar, nt)
+            na = shared[S_ACT]
             if na == 0:
                 break
-            if na * 16 > n:  # many: collect them in index order by one scan
-                for t in range(na):
-                    queued[nxt[t]] = qstamp
-                na = 0
-                for j in range(n):
-                    if queued[j] == qstamp:
-                        nxt[na] = j
-                        na += 1
-            else:
-                nxt[:na].sort()
             r += 1
             rstamp += 1
-            act, nxt = nxt, act
-            count = na
-            na = 0
-            nw = 0
-            for t in range(count):
-                i = act[t]
+            q0, q1 = _span(tid, nt, na)
+            ncl = 0
+            for q in range(q0, q1):
+                i = lists[L_ACT, q]
                 px = pos[i, 0]
                 py = pos[i, 1]
-                choice, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
-                                       moved, src, stamp)
-                if choice == 0:
+                c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
+                                  moved, src, stamp)
+                if c == 0:
                     if mask != 0:
-                        better[i] = mask
-                        waitst[i] = stamp
-                    else:
-                        waitst[i] = 0
+                        wgrid[py, px] = skey | (mask >> 1)
                     continue
-                waitst[i] = 0
-                res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-                if res != 0:
-                    winners[nw] = i
-                    nw += 1
-                    clash[i] = res == 2
-                if res != 1:
-                    nxt[na] = i
-                    na += 1
+                choice[i] = c
+                _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
+                lists[L_CLAIM, q0 + ncl] = i
+                ncl += 1
+            seg = q0
+            barrier(bar, nt)
+        barrier(bar, nt)
         # the next leader: highest power; ties: nearest the goal, then lowest index
-        bestp = pnow[0]
-        lead = 0
-        bd = -1
-        for i in range(1, n):
-            p = pnow[i]
-            if p > bestp:
-                bestp = p
-                lead = i
-                bd = -1
-            elif p == bestp:
-                if bd < 0:
-                    ex = pos[lead, 0] - gx
-                    ey = pos[lead, 1] - gy
-                    bd = ex * ex + ey * ey
-                ex = pos[i, 0] - gx
-                ey = pos[i, 1] - gy
-                d2 = ex * ex + ey * ey
-                if d2 < bd:
-                    lead = i
-                    bd = d2
-        tx = pos[lead, 0]
-        ty = pos[lead, 1]
-        trail[done, 0] = tx
-        trail[done, 1] = ty
-        leaders[done] = lead
+        bi = lo_i
+        for i in range(lo_i + 1, hi_i):
+            if _better_leader(pnow[i], i, pnow[bi], bi, pos, gx, gy):
+                bi = i
+        counts[C_BEST, tid] = bi
+        barrier(bar, nt)
+        if tid == 0:
+            lead = counts[C_BEST, 0]
+            for t in range(1, nt):
+                j = counts[C_BEST, t]
+                if j < n and _better_leader(pnow[j], j, pnow[lead], lead, pos, gx, gy):
+                    lead = j
+            tx = pos[lead, 0]
+            ty = pos[lead, 1]
+            trail[done, 0] = tx
+            trail[done, 1] = ty
+            leaders[done] = lead
+            if frame_every > 0 and k % frame_every == 0:
+                for i in range(n):
+                    frames[nf, i, 0] = pos[i, 0]
+                    frames[nf, i, 1] = pos[i, 1]
+                nf += 1
+            ivars[I_USED] = L
+            stop = RAN
+            if check_goal:
+                g = goal_status[ty, tx]
+                if g == 1:
+                    stop = GOAL
+                elif g < 0:
+                    stop = ASK_GOAL
+            if stop == RAN and frame_every > 0 and nf == frames.shape[0]:
+                stop = FRAMES_FULL
+            shared[S_STOP] = stop
         done += 1
-        if frame_every > 0 and k % frame_every == 0:
-            for i in range(n):
-                frames[nf, i, 0] = pos[i, 0]
-                frames[nf, i, 1] = pos[i, 1]
-            nf += 1
-        ivars[I_USED] = L
-        if check_goal:
-            g = goal_status[ty, tx]
-            if g == 1:
-                status = GOAL
-                break
-            if g < 0:
-                status = ASK_GOAL
-                break
-        if frame_every > 0 and nf == frames.shape[0]:
-            status = FRAMES_FULL
+        barrier(bar, nt)
+        if shared[S_STOP] != RAN:
+            status = shared[S_STOP]
             break
-    rng_save(st, rs)
-    ivars[I_LEADER] = lead
-    ivars[I_STEP] = k
-    ivars[I_STAMP] = stamp
-    ivars[I_ROUND_STAMP] = rstamp
-    ivars[I_FRAMES] = nf
+    if tid == 0:
+        rng_save(st, rs)
+        ivars[I_LEADER] = lead
+        ivars[I_STEP] = k
+        ivars[I_STAMP] = stamp
+        ivars[I_ROUND_STAMP] = rstamp
+        ivars[I_FRAMES] = nf
     return done, status
+
+
+@njit(cache=True, nogil=True)
+def _next_round(nt, n, m, counts, lists, wake, shared, taken, qstamp):
+    """Thread 0: the deciders of the next round in index order, each once (``taken``):
+    the losers (each thread's, of its part of the ``m`` deciders of this round, in
+    order) and the woken robots (a robot that waited, woke and lost a claim in this
+    round can be both)."""
+    nl = 0
+    for t in range(nt):
+        s0, _e = _span(t, nt, m)
+        for q in range(counts[C_LOSE, t]):
+            j = lists[L_LOSE, s0 + q]
+            lists[L_LOSE, nl] = j
+            taken[j] = qstamp
+            nl += 1
+    na = 0
+    for t in range(nt):
+        for q in range(counts[C_WAKE, t]):
+            j = wake[t, q]
+            if taken[j] != qstamp:
+                taken[j] = qstamp
+                lists[L_ACT, na] = j
+                na += 1
+    if na == 0:
+        lists[L_ACT, :nl] = lists[L_LOSE, :nl]
+    elif (na + nl) * 16 > n:  # many: in index order by one scan
+        na = 0
+        for j in range(n):
+            if taken[j] == qstamp:
+                lists[L_ACT, na] = j
+                na += 1
+        nl = 0
+    else:
+        lists[L_ACT, na:na + nl] = lists[L_LOSE, :nl]
+        lists[L_ACT, :na + nl].sort()
+    shared[S_ACT] = na + nl
 
 
 def leader_index(power_at: np.ndarray, positions: np.ndarray, goal_cell: tuple[int, int]) -> int:
@@ -1207,9 +1430,13 @@ class FastSwarm:
     occupancy : int32 (H, W) or None
         Robot index per cell (-1 empty), matching ``state.positions``; used and
         updated in place when given.
+    threads : int or None
+        Threads that step the swarm together (None: :func:`swarm_threads`); the
+        results are the same for any count. Other bit generators than PCG64 use one.
     """
 
-    def __init__(self, world, state, params, occupancy: np.ndarray | None = None):
+    def __init__(self, world, state, params, occupancy: np.ndarray | None = None, threads: int | None = None):
+        self.threads = threads
         self.world = world
         self.params = params
         self.power = np.ascontiguousarray(world.power, dtype=np.float64)
@@ -1231,13 +1458,16 @@ class FastSwarm:
         self.rwin = np.zeros(n, dtype=np.int64)
         self.tgt = np.zeros((n, 2), dtype=np.int64)
         self.clash = np.zeros(n, dtype=np.bool_)
-        self.better = np.zeros(n, dtype=np.int64)
-        self.waitst = np.zeros(n, dtype=np.int64)
+        # per cell: (step stamp mod 2**23) << 8 | better moves >> 1 of the robot waiting there
+        self.wgrid = np.zeros((h, w), dtype=np.int32)
         self.queued = np.zeros(n, dtype=np.int64)
-        self.act = np.zeros(n, dtype=np.int64)
-        self.nxt = np.zeros(n, dtype=np.int64)
+        self.taken = np.zeros(n, dtype=np.int64)
+        self.choice = np.zeros(n, dtype=np.int64)
+        self.lists = np.zeros((3, n), dtype=np.int64)
         self.winners = np.zeros(n, dtype=np.int64)
-        self.r0 = np.zeros((n, 2), dtype=np.float64)
+        self.r0 = np.zeros((n, 4), dtype=np.float64)
+        self.shared = np.zeros(SHARED_SIZE, dtype=np.int64)
+        self.wake = np.zeros((0, n), dtype=np.int64)  # (threads, n): robots each thread woke
         self.ivars = np.zeros(I_SIZE, dtype=np.int64)
         self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
         self.ivars[I_LEADER] = leader_index(self.pnow, pos, world.goal_cell)
@@ -1284,13 +1514,27 @@ class FastSwarm:
         iv[I_FRAMES] = 0
         link = RngLink(rng)
         rs = link.load()
-        steps, status = swarm_steps(
-            rs, self.power, self.legal, self._none_goal if goal_status is None else goal_status,
-            self._none2 if visited is None else visited, self.occupancy, self.pos, self.vel, self.pbest,
-            self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
-            self.queued, self.act, self.nxt, self.winners, self.r0, iv, self.fpar, trail, leaders,
-            self._no_frames if frames is None else frames, frame_every if frames is not None else 0, max_steps,
-            self.gdist, self.gextra)
+        args = (rs, self.power, self.legal, self._none_goal if goal_status is None else goal_status,
+                self._none2 if visited is None else visited, self.occupancy, self.pos, self.vel, self.pbest,
+                self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid,
+                self.queued, self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders,
+                self._no_frames if frames is None else frames, frame_every if frames is not None else 0,
+                max_steps, self.gdist, self.gextra)
+        nt = 1 if not link.pcg else (swarm_threads(len(self.pos)) if self.threads is None else int(self.threads))
+        bar = np.zeros(16, dtype=np.int64)
+        counts = np.zeros((8, nt), dtype=np.int64)
+        if self.wake.shape[0] != nt:
+            self.wake = np.zeros((nt, len(self.pos)), dtype=np.int64)
+        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.wake, *args),
+                                    daemon=True,
+                                    name=f"swarmpath-step-{t}") for t in range(1, nt)]
+        for t in helpers:
+            t.start()
+        try:
+            steps, status = swarm_steps(0, nt, bar, self.shared, counts, self.wake, *args)
+        finally:
+            for t in helpers:
+                t.join()
         link.store(rs)
         return int(steps), int(status), int(iv[I_FRAMES])
 
@@ -1303,12 +1547,29 @@ class FastSwarm:
                           int(self.ivars[I_USED]), self.step0 + int(self.ivars[I_STEP]))
 
 
-def fast_step(state, world, params, rng: np.random.Generator, occupancy: np.ndarray | None = None):
+#: Swarms of at least this many robots are stepped by more than one thread.
+PARALLEL_ROBOTS = 4096
+
+
+def swarm_threads(n: int) -> int:
+    """Threads :class:`FastSwarm` steps ``n`` robots with: 1 below :data:`PARALLEL_ROBOTS`,
+    else one per core (at most 2; the results are the same whatever the count).
+    ``SWARMPATH_THREADS`` overrides the count (1 turns the threads off)."""
+    env = os.environ.get("SWARMPATH_THREADS", "").strip()
+    if env.isdigit() and int(env) >= 1:
+        return min(int(env), 8)
+    if n < PARALLEL_ROBOTS:
+        return 1
+    return min(2, _threads())
+
+
+def fast_step(state, world, params, rng: np.random.Generator, occupancy: np.ndarray | None = None,
+              threads: int | None = None):
     """One step with the compiled engine; the drop-in twin of :func:`swarmpath.swarm.step`
     (same arguments, same result bit for bit, ``occupancy`` updated in place)."""
     own = occupancy is None or occupancy.dtype != np.int32 or not occupancy.flags.c_contiguous
     occ = None if occupancy is None else (np.ascontiguousarray(occupancy, dtype=np.int32) if own else occupancy)
-    eng = FastSwarm(world, state, params, occ)
+    eng = FastSwarm(world, state, params, occ, threads)
     trail = np.zeros((1, 2), dtype=np.int64)
     leaders = np.zeros(1, dtype=np.int64)
     eng.advance(rng, 1, trail=trail, leaders=leaders)
