@@ -253,6 +253,20 @@ def test_fused_field_kernels_are_the_numpy_fields(spacing, power, monkeypatch):
     assert np.array_equal(geo, geodesic_field_reference(grid, params))
 
 
+@given(st.integers(1, 40), st.integers(1, 40), st.data(), st.floats(1.0, 12.0), st.floats(0.5, 1e6))
+def test_ring_kernel_is_the_numpy_ring_field(w, h, data, spacing, power):
+    # the ring power table and the d / 1.0 shortcut give the formula's floats exactly
+    gx, gy = data.draw(st.integers(0, w - 1)), data.draw(st.integers(0, h - 1))
+    blocked = np.asarray(data.draw(st.lists(st.booleans(), min_size=w * h, max_size=w * h)), bool).reshape(h, w)
+    blocked[gy, gx] = False
+    goal = np.zeros((h, w), bool)
+    goal[gy, gx] = True
+    grid = make_grid(blocked, np.zeros((h, w), bool), goal)
+    spacing = data.draw(st.sampled_from([1.0, spacing]))
+    ring = engine.ring_field(grid.matrix, grid.goal_cell, power, spacing)
+    assert np.array_equal(ring, ring_field_reference(grid, FieldParams(source_power=power, ring_spacing=spacing)))
+
+
 # --- threads ------------------------------------------------------------------------
 
 

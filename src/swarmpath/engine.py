@@ -409,22 +409,34 @@ def by_rows(kernel, h: int, cells: int, *args) -> None:
 # --- fields ---------------------------------------------------------------------
 
 @njit(cache=True, nogil=True)
-def _ring_rows(y0, y1, matrix, gx, gy, p0, spacing, out):
+def _ring_rows(y0, y1, matrix, gx, gy, spacing, table, out):
+    # the power of ring k, p0 / (k spacing)**2, is table[k] (the same floats), and
+    # d / 1.0 is d: a square root and a floor per free cell (branch-free measured slower)
     w = matrix.shape[1]
+    top = table.shape[0] - 1
+    unit = spacing == 1.0
     for y in range(y0, y1):
         dy = (float(y) - gy) ** 2
         for x in range(w):
             m = matrix[y, x]
             if m == 0:
                 d = math.sqrt(dy + (float(x) - gx) ** 2)
-                k = math.floor(d / spacing)
-                if k >= 1:
-                    r = k * spacing
-                    out[y, x] = m + p0 / (r * r)
-                else:
-                    out[y, x] = m + p0
+                k = math.floor(d) if unit else math.floor(d / spacing)
+                out[y, x] = m + table[min(k, top)]
             else:
                 out[y, x] = m
+
+
+@njit(cache=True)
+def _ring_table(kmax, p0, spacing):
+    """``table[k]``: the ring power of :func:`swarmpath.field.ring_power` for ring ``k``
+    (``p0`` for ring 0, else ``p0 / (k * spacing)**2``), ``k <= kmax``."""
+    table = np.empty(kmax + 1, dtype=np.float64)
+    table[0] = p0
+    for k in range(1, kmax + 1):
+        r = k * spacing
+        table[k] = p0 / (r * r)
+    return table
 
 
 def ring_field(matrix: np.ndarray, goal_cell: tuple[int, int], source_power: float, spacing: float) -> np.ndarray:
@@ -434,9 +446,11 @@ def ring_field(matrix: np.ndarray, goal_cell: tuple[int, int], source_power: flo
     """
     matrix = np.ascontiguousarray(matrix, dtype=np.float64)
     h, w = matrix.shape
+    gx, gy = float(goal_cell[0]), float(goal_cell[1])
+    far = math.sqrt(max(gx, w - 1 - gx) ** 2 + max(gy, h - 1 - gy) ** 2)
+    table = _ring_table(int(far / float(spacing)) + 2, float(source_power), float(spacing))
     out = np.empty((h, w), dtype=np.float64)
-    by_rows(_ring_rows, h, h * w, matrix, float(goal_cell[0]), float(goal_cell[1]), float(source_power),
-            float(spacing), out)
+    by_rows(_ring_rows, h, h * w, matrix, gx, gy, float(spacing), table, out)
     return out
 
 
