@@ -30,9 +30,16 @@ numpy function elsewhere in swarmpath computes, and a test says so.
 * :func:`ring_field` and :func:`geodesic_field` fuse the numpy field formulas
   of :mod:`swarmpath.field` into one pass (same values, bit for bit).
 
-The kernels are single-threaded, so their results cannot depend on
-threading; large elementwise passes are split over rows between a small pool
-of Python threads (the kernels release the GIL), which is fork-safe.
+Threads never change a result. Swarms of :data:`PARALLEL_ROBOTS` robots or
+more are stepped by :func:`swarm_steps` on one thread per core (at most two):
+the robots are split between the threads, every robot's draws and decision are
+its own, claims are an atomic minimum of the robot index on the target cell
+(so the lowest index wins whatever the threads' order), and what depends on
+the robots' order is merged by thread 0; the threads meet at a spin barrier
+(:func:`barrier`). Smaller swarms run :func:`swarm_steps_serial`, the same
+step fused for one thread. Large elementwise passes over grids are split by
+rows between a small pool of Python threads (the kernels release the GIL);
+both kinds of threads are plain Python threads, so forking is safe.
 """
 
 from __future__ import annotations
@@ -330,6 +337,18 @@ def _atomic_zero(typingctx, arr, idx):
         ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
         builder.store_atomic(ir.Constant(ir.IntType(64), 0), ptr, "release", 8)
         return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def _cycles(typingctx):
+    """The CPU's cycle counter (``llvm.readcyclecounter``; 0 where there is none)."""
+    sig = types.int64()
+
+    def codegen(context, builder, signature, args):
+        fn = builder.module.declare_intrinsic("llvm.readcyclecounter", fnty=ir.FunctionType(ir.IntType(64), []))
+        return builder.call(fn, [])
 
     return sig, codegen
 
@@ -998,6 +1017,16 @@ def _stake(i, n, nt, px, py, choice, occ, rwin, tgt, rstamp):
 
 
 @njit(cache=True, inline="always")
+def _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists):
+    """Robot ``i`` chose move ``c``: it stakes its claim, resolved when all have;
+    returns the thread's new count of claims (its part starts at ``seg``)."""
+    choice[i] = c
+    _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
+    lists[L_CLAIM, seg + ncl] = i
+    return ncl + 1
+
+
+@njit(cache=True, inline="always")
 def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
     """After every claim of the round: 0 robot ``i`` lost its cell (a lower index
     claimed it), 1 won, 2 won but crosses a lower-index winner on the other
@@ -1018,10 +1047,56 @@ def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
     return 1
 
 
+@njit(cache=True, inline="always")
+def _leader_move(lx, ly, u, legal, power, occ, free, guided, has_extra, gdist, gextra):
+    """The leader's move from ``(lx, ly)`` (5.3 STEP 1-6: to the free neighbour of
+    highest power, else a random free one by ``u``; ``guided``: of the better
+    neighbours the least move length plus ``gdist`` (and ``gextra``), the shortest
+    climb of :func:`swarmpath.swarm.leader_move`); 0 to stay. ``free``: (8,) scratch."""
+    bits = np.int64(legal[ly, lx])
+    own = power[ly, lx]
+    pmax = 0.0
+    best = 0
+    nfree = 0
+    cmin = np.inf
+    for m in range(1, 9):
+        if (bits >> m) & 1 == 0:
+            continue
+        cx = lx + _DX[m]
+        cy = ly + _DY[m]
+        if occ[cy, cx] >= 0:
+            continue
+        free[nfree] = m
+        nfree += 1
+        p = power[cy, cx]
+        if guided:
+            if p > own:
+                c = _COST[m]
+                if has_extra:
+                    c = c + gextra[ly, lx] + gextra[cy, cx]
+                c = c + gdist[cy, cx]
+                if c < cmin:
+                    cmin = c
+                    pmax = p
+                    best = m
+        elif p > pmax:
+            pmax = p
+            best = m
+    if not (best != 0 and pmax > own):
+        if nfree == 0:
+            best = 0
+        else:
+            j = int(u * nfree)
+            if j > nfree - 1:
+                j = nfree - 1
+            best = free[j]
+    return best
+
+
 # rows of the ``lists`` scratch array of swarm_steps (each (n,) robot indices)
 L_ACT, L_LOSE, L_CLAIM = range(3)
 # rows of ``counts`` (per thread) and slots of ``shared`` (int64, written by thread 0)
-C_LOSE, C_WAKE, C_BEST = range(3)
+C_LOSE, C_WAKE, C_BEST, C_TIME, C_SEG = range(5)
 S_LEADER, S_GBX, S_GBY, S_LX, S_LY, S_ACT, S_STOP, S_RNG_HI, S_RNG_LO = range(9)
 SHARED_SIZE = 16
 
@@ -1046,7 +1121,7 @@ def _better_leader(p, i, q, j, pos, gx, gy):
 
 
 @njit(cache=True, nogil=True)
-def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp,
+def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp,
                 pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, choice, lists, winners, r0, ivars,
                 fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
@@ -1105,7 +1180,6 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
     free = np.empty(8, dtype=np.int64)
     st = rng_load(rs)
     skips = rng_can_skip(st)
-    lo_i, hi_i = _span(tid, nt, n)  # this thread's robots
     status = RAN
     done = 0
     pnow_l = 0.0
@@ -1128,43 +1202,7 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
                         st, r0[i, 2 * c] = rng_draw(st)
                         st, r0[i, 2 * c + 1] = rng_draw(st)
             # the leader (5.3 STEP 1-6)
-            bits = np.int64(legal[ly, lx])
-            own = power[ly, lx]
-            pmax = 0.0
-            best = 0
-            nfree = 0
-            cmin = np.inf
-            for m in range(1, 9):
-                if (bits >> m) & 1 == 0:
-                    continue
-                cx = lx + _DX[m]
-                cy = ly + _DY[m]
-                if occ[cy, cx] >= 0:
-                    continue
-                free[nfree] = m
-                nfree += 1
-                p = power[cy, cx]
-                if guided:
-                    if p > own:
-                        c = _COST[m]
-                        if has_extra:
-                            c = c + gextra[ly, lx] + gextra[cy, cx]
-                        c = c + gdist[cy, cx]
-                        if c < cmin:
-                            cmin = c
-                            pmax = p
-                            best = m
-                elif p > pmax:
-                    pmax = p
-                    best = m
-            if not (best != 0 and pmax > own):
-                if nfree == 0:
-                    best = 0
-                else:
-                    j = int(u * nfree)
-                    if j > nfree - 1:
-                        j = nfree - 1
-                    best = free[j]
+            best = _leader_move(lx, ly, u, legal, power, occ, free, guided, has_extra, gdist, gextra)
             gbx = lx
             gby = ly
             if best != 0:
@@ -1190,6 +1228,8 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
             shared[S_GBY] = gby
         barrier(bar, nt)
         L = shared[S_LEADER]
+        lo_i = cuts[tid]  # this thread's robots in round 1
+        hi_i = cuts[tid + 1]
         lx = shared[S_LX]
         ly = shared[S_LY]
         gbx = shared[S_GBX]
@@ -1199,8 +1239,11 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
         base = rng_at(st, shared[S_RNG_HI], shared[S_RNG_LO])
         sa = rng_skip(base, 2 * lo_i)
         sb = rng_skip(base, 2 * n + 2 * lo_i)
+        seg = lo_i  # where this thread's claims, winners and losers of the round are
+        counts[C_SEG, tid] = seg
         ncl = 0
         na = n  # the deciders of the round: all robots, then lists[L_ACT, :na]
+        t_dec = _cycles()
         for i in range(lo_i, hi_i):
             if skips:
                 sa, a0 = rng_draw(sa)
@@ -1222,7 +1265,7 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
                 continue
             px = pos[i, 0]
             py = pos[i, 1]
-            if pnow[i] > pbp[i]:
+            if pnow[i] > pbp[i]:  # (inline: as an inlined function this step ran 2.6 times slower)
                 pbp[i] = pnow[i]
                 pbest[i, 0] = px
                 pbest[i, 1] = py
@@ -1240,11 +1283,8 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
                 if mask != 0:  # waiting for a better cell
                     wgrid[py, px] = skey | (mask >> 1)
                 continue
-            choice[i] = c
-            _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
-            lists[L_CLAIM, lo_i + ncl] = i
-            ncl += 1
-        seg = lo_i  # where this thread's claims, winners and losers of the round are
+            ncl = _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists)
+        counts[C_TIME, tid] = _cycles() - t_dec
         barrier(bar, nt)
         if tid == 0:
             pnow[L] = pnow_l
@@ -1311,7 +1351,7 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
             counts[C_WAKE, tid] = nwk
             barrier(bar, nt)
             if tid == 0:
-                _next_round(nt, n, na, counts, lists, wake, shared, taken, qstamp)
+                _next_round(nt, n, counts, lists, wake, shared, taken, qstamp)
             barrier(bar, nt)
             na = shared[S_ACT]
             if na == 0:
@@ -1319,6 +1359,8 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
             r += 1
             rstamp += 1
             q0, q1 = _span(tid, nt, na)
+            seg = q0
+            counts[C_SEG, tid] = seg
             ncl = 0
             for q in range(q0, q1):
                 i = lists[L_ACT, q]
@@ -1330,11 +1372,7 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
                     if mask != 0:
                         wgrid[py, px] = skey | (mask >> 1)
                     continue
-                choice[i] = c
-                _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
-                lists[L_CLAIM, q0 + ncl] = i
-                ncl += 1
-            seg = q0
+                ncl = _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists)
             barrier(bar, nt)
         barrier(bar, nt)
         # the next leader: highest power; ties: nearest the goal, then lowest index
@@ -1371,6 +1409,8 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
             if stop == RAN and frame_every > 0 and nf == frames.shape[0]:
                 stop = FRAMES_FULL
             shared[S_STOP] = stop
+            if nt > 1:
+                _rebalance(nt, n, cuts, counts)
         done += 1
         barrier(bar, nt)
         if shared[S_STOP] != RAN:
@@ -1386,15 +1426,339 @@ def swarm_steps(tid, nt, bar, shared, counts, wake, rs, power, legal, goal_statu
     return done, status
 
 
+@njit(cache=True, inline="always")
+def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
+    """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
+    lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
+    other diagonal of its 2 x 2 block (so it does not move)."""
+    tx = px + _DX[choice]
+    ty = py + _DY[choice]
+    if occ[ty, tx] != -1:
+        return 0
+    occ[ty, tx] = -2 - i
+    rwin[i] = rstamp
+    tgt[i, 0] = tx
+    tgt[i, 1] = ty
+    if (choice & 1) == 0:
+        j = occ[py, tx]
+        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty:
+            return 2
+        j = occ[ty, px]
+        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py:
+            return 2
+    return 1
+
+
+@njit(cache=True)
+def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
+                clash, better, waitst, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
+                frame_every, max_steps, gdist, gextra):
+    """Up to ``max_steps`` steps of the swarm on one thread, in place; returns
+    ``(steps, status)``: :func:`swarm_steps` for one thread, fused (each claim made
+    and decided at once, in index order; cells claimed ``-2 - i``), which is the
+    faster one thread.
+
+    Each step is :func:`swarmpath.swarm.step`, bit for bit:
+
+    1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 the
+       ``r2`` stream is jumped to and drawn beside ``r1``, robot by robot);
+    2. the leader scans its neighbours and moves (5.3 STEP 1-6; with
+       ``ivars[I_GUIDED]`` the shortest climb of :func:`swarmpath.swarm.leader_move`,
+       ``gdist`` and ``gextra`` being the guide's ``distance`` and ``extra``);
+    3. one pass over the robots: personal best, velocity (Eq. 5.4, clipped) and
+       the round 1 decision, claiming target cells in ascending index order
+       (see :func:`_claim`);
+    4. later rounds re-decide only the robots that lost a claim and the waiting
+       robots beside a cell vacated in the round before, and only through a
+       move they rated better than staying: a cell that became held or crossed
+       only adds to what blocks a waiting robot, and a crossing lasts the step;
+    5. the power at the new cells and the next leader (highest power; ties: the
+       nearest the goal, then the lowest index).
+
+    ``status`` is ``RAN`` (all steps done), ``GOAL`` (the leader reached a cell
+    with ``goal_status`` 1), ``ASK_GOAL`` (the leader is on a cell of unknown
+    status, -1: the caller decides) or ``FRAMES_FULL``. Step ``s`` of the call
+    writes the leader's cell to ``trail[s]`` and its index to ``leaders[s]``;
+    every ``frame_every``-th step (0: none) the positions go to ``frames``.
+    ``pnow`` holds the power at the positions, ``ivars[I_LEADER]`` the leader
+    of the next step; the per-robot and per-round stamps live in ``ivars``.
+    """
+    n = pos.shape[0]
+    h, w = occ.shape
+    gx = ivars[I_GX]
+    gy = ivars[I_GY]
+    rounds = ivars[I_ROUNDS]
+    check_goal = ivars[I_CHECK_GOAL] != 0
+    guided = ivars[I_GUIDED] != 0
+    has_extra = gextra.shape[0] == occ.shape[0] and gextra.shape[1] == occ.shape[1]
+    track = ivars[I_VISITED] != 0
+    inertia, c1, c2, vmax = fpar[0], fpar[1], fpar[2], fpar[3]
+    lead = ivars[I_LEADER]
+    k = ivars[I_STEP]
+    stamp = ivars[I_STAMP]
+    rstamp = ivars[I_ROUND_STAMP]
+    nf = ivars[I_FRAMES]
+    free = np.empty(8, dtype=np.int64)
+    st = rng_load(rs)
+    skips = rng_can_skip(st)
+    status = RAN
+    done = 0
+    for _ in range(max_steps):
+        k += 1
+        stamp += 1
+        L = lead
+        lx = pos[L, 0]
+        ly = pos[L, 1]
+        # the draws: u for the leader, then r1 (n, 2), then r2 (n, 2)
+        st, u = rng_draw(st)
+        sa = st
+        if skips:
+            st = rng_skip(st, 2 * n)
+        else:
+            for i in range(n):
+                st, r0[i, 0] = rng_draw(st)
+                st, r0[i, 1] = rng_draw(st)
+        # the leader (5.3 STEP 1-6)
+        best = _leader_move(lx, ly, u, legal, power, occ, free, guided, has_extra, gdist, gextra)
+        gbx = lx
+        gby = ly
+        if best != 0:
+            gbx = lx + _DX[best]
+            gby = ly + _DY[best]
+            occ[ly, lx] = -1
+            occ[gby, gbx] = L
+            pos[L, 0] = gbx
+            pos[L, 1] = gby
+            src[L, 0] = lx
+            src[L, 1] = ly
+            moved[L] = stamp
+            pnow_l = power[gby, gbx]
+            if track:
+                visited[gby, gbx] = True
+        else:
+            pnow_l = pnow[L]
+        # round 1, fused with personal bests and velocities (5.4 Steps 2, 4, 5)
+        rstamp += 1
+        na = 0
+        nw = 0
+        for i in range(n):
+            if skips:
+                sa, a0 = rng_draw(sa)
+                sa, a1 = rng_draw(sa)
+            else:
+                a0 = r0[i, 0]
+                a1 = r0[i, 1]
+            st, b0 = rng_draw(st)
+            st, b1 = rng_draw(st)
+            if i == L:
+                if pnow[i] > pbp[i]:
+                    pbp[i] = pnow[i]
+                    pbest[i, 0] = lx
+                    pbest[i, 1] = ly
+                vel[i, 0] = float(gbx - lx)
+                vel[i, 1] = float(gby - ly)
+                continue
+            px = pos[i, 0]
+            py = pos[i, 1]
+            if pnow[i] > pbp[i]:  # (inline: as an inlined function this step ran 2.6 times slower)
+                pbp[i] = pnow[i]
+                pbest[i, 0] = px
+                pbest[i, 1] = py
+            vx = inertia * vel[i, 0] + c1 * a0 * (pbest[i, 0] - px) + c2 * b0 * (gbx - px)
+            vy = inertia * vel[i, 1] + c1 * a1 * (pbest[i, 1] - py) + c2 * b1 * (gby - py)
+            sp = math.sqrt(vx * vx + vy * vy)
+            if sp > vmax:
+                f = vmax / sp
+                vx = vx * f
+                vy = vy * f
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            choice, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
+            if choice == 0:
+                if mask != 0:  # waiting for a better cell
+                    better[i] = mask
+                    waitst[i] = stamp
+                continue
+            res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+            if res != 0:
+                winners[nw] = i
+                nw += 1
+                clash[i] = res == 2
+            if res != 1:
+                nxt[na] = i
+                na += 1
+        pnow[L] = pnow_l
+        # apply each round's winners; later rounds
+        r = 1
+        while True:
+            for t in range(nw):
+                i = winners[t]
+                tx = tgt[i, 0]
+                ty = tgt[i, 1]
+                if clash[i]:
+                    occ[ty, tx] = -1
+                    continue
+                px = pos[i, 0]
+                py = pos[i, 1]
+                occ[py, px] = -1
+                occ[ty, tx] = i
+                src[i, 0] = px
+                src[i, 1] = py
+                pos[i, 0] = tx
+                pos[i, 1] = ty
+                moved[i] = stamp
+                pnow[i] = power[ty, tx]
+                if track:
+                    visited[ty, tx] = True
+            if r >= rounds:
+                break
+            # the waiting robots beside a vacated cell that they rated better than staying
+            qstamp = rstamp + 1
+            for t in range(nw):
+                i = winners[t]
+                if clash[i]:
+                    continue
+                vx0 = src[i, 0]
+                vy0 = src[i, 1]
+                for m in range(1, 9):
+                    qx = vx0 + _DX[m]
+                    qy = vy0 + _DY[m]
+                    if qx < 0 or qy < 0 or qx >= w or qy >= h:
+                        continue
+                    j = occ[qy, qx]
+                    if j >= 0 and waitst[j] == stamp and queued[j] != qstamp and (better[j] >> _OPP[m]) & 1:
+                        queued[j] = qstamp
+                        nxt[na] = j
+                        na += 1
+            if na == 0:
+                break
+            if na * 16 > n:  # many: collect them in index order by one scan
+                for t in range(na):
+                    queued[nxt[t]] = qstamp
+                na = 0
+                for j in range(n):
+                    if queued[j] == qstamp:
+                        nxt[na] = j
+                        na += 1
+            else:
+                nxt[:na].sort()
+            r += 1
+            rstamp += 1
+            act, nxt = nxt, act
+            count = na
+            na = 0
+            nw = 0
+            for t in range(count):
+                i = act[t]
+                px = pos[i, 0]
+                py = pos[i, 1]
+                choice, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
+                                       moved, src, stamp)
+                if choice == 0:
+                    if mask != 0:
+                        better[i] = mask
+                        waitst[i] = stamp
+                    else:
+                        waitst[i] = 0
+                    continue
+                waitst[i] = 0
+                res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+                if res != 0:
+                    winners[nw] = i
+                    nw += 1
+                    clash[i] = res == 2
+                if res != 1:
+                    nxt[na] = i
+                    na += 1
+        # the next leader: highest power; ties: nearest the goal, then lowest index
+        bestp = pnow[0]
+        lead = 0
+        bd = -1
+        for i in range(1, n):
+            p = pnow[i]
+            if p > bestp:
+                bestp = p
+                lead = i
+                bd = -1
+            elif p == bestp:
+                if bd < 0:
+                    ex = pos[lead, 0] - gx
+                    ey = pos[lead, 1] - gy
+                    bd = ex * ex + ey * ey
+                ex = pos[i, 0] - gx
+                ey = pos[i, 1] - gy
+                d2 = ex * ex + ey * ey
+                if d2 < bd:
+                    lead = i
+                    bd = d2
+        tx = pos[lead, 0]
+        ty = pos[lead, 1]
+        trail[done, 0] = tx
+        trail[done, 1] = ty
+        leaders[done] = lead
+        done += 1
+        if frame_every > 0 and k % frame_every == 0:
+            for i in range(n):
+                frames[nf, i, 0] = pos[i, 0]
+                frames[nf, i, 1] = pos[i, 1]
+            nf += 1
+        ivars[I_USED] = L
+        if check_goal:
+            g = goal_status[ty, tx]
+            if g == 1:
+                status = GOAL
+                break
+            if g < 0:
+                status = ASK_GOAL
+                break
+        if frame_every > 0 and nf == frames.shape[0]:
+            status = FRAMES_FULL
+            break
+    rng_save(st, rs)
+    ivars[I_LEADER] = lead
+    ivars[I_STEP] = k
+    ivars[I_STAMP] = stamp
+    ivars[I_ROUND_STAMP] = rstamp
+    ivars[I_FRAMES] = nf
+    return done, status
+
+
+
 @njit(cache=True, nogil=True)
-def _next_round(nt, n, m, counts, lists, wake, shared, taken, qstamp):
+def _rebalance(nt, n, cuts, counts):
+    """Thread 0: move the cuts between the threads' robots of round 1 so that each
+    would have taken the same time in the last step (cost per robot taken constant
+    over each thread's part; half way there, against jitter). Only the work's split
+    changes, never a result."""
+    total = 0.0
+    for t in range(nt):
+        if counts[C_TIME, t] <= 0 or cuts[t + 1] <= cuts[t]:
+            return
+        total += counts[C_TIME, t]
+    new = np.empty(nt + 1, dtype=np.int64)
+    t = 0
+    acc = 0.0  # time of the parts before part t
+    for c in range(1, nt):
+        goal = total * c / nt
+        while acc + counts[C_TIME, t] < goal:
+            acc += counts[C_TIME, t]
+            t += 1
+        rate = counts[C_TIME, t] / (cuts[t + 1] - cuts[t])
+        new[c] = cuts[t] + int((goal - acc) / rate)
+    for c in range(1, nt):
+        cut = (cuts[c] + new[c]) // 2
+        cuts[c] = min(max(cut, cuts[c - 1]), n)
+
+
+@njit(cache=True, nogil=True)
+def _next_round(nt, n, counts, lists, wake, shared, taken, qstamp):
     """Thread 0: the deciders of the next round in index order, each once (``taken``):
-    the losers (each thread's, of its part of the ``m`` deciders of this round, in
+    the losers (each thread's, from its part ``counts[C_SEG]`` of the round, in
     order) and the woken robots (a robot that waited, woke and lost a claim in this
     round can be both)."""
     nl = 0
     for t in range(nt):
-        s0, _e = _span(t, nt, m)
+        s0 = counts[C_SEG, t]
         for q in range(counts[C_LOSE, t]):
             j = lists[L_LOSE, s0 + q]
             lists[L_LOSE, nl] = j
@@ -1474,6 +1838,8 @@ class FastSwarm:
         self.clash = np.zeros(n, dtype=np.bool_)
         # per cell: (step stamp mod 2**23) << 8 | better moves >> 1 of the robot waiting there
         self.wgrid = np.zeros((h, w), dtype=np.int32)
+        self.better = np.zeros(n, dtype=np.int64)  # the same, per robot, for the one-thread kernel
+        self.waitst = np.zeros(n, dtype=np.int64)
         self.queued = np.zeros(n, dtype=np.int64)
         self.taken = np.zeros(n, dtype=np.int64)
         self.choice = np.zeros(n, dtype=np.int64)
@@ -1482,6 +1848,7 @@ class FastSwarm:
         self.r0 = np.zeros((n, 4), dtype=np.float64)
         self.shared = np.zeros(SHARED_SIZE, dtype=np.int64)
         self.wake = np.zeros((0, n), dtype=np.int64)  # (threads, n): robots each thread woke
+        self.cuts = np.array([0, n], dtype=np.int64)  # the threads' robots in round 1
         self.ivars = np.zeros(I_SIZE, dtype=np.int64)
         self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
         self.ivars[I_LEADER] = leader_index(self.pnow, pos, world.goal_cell)
@@ -1528,24 +1895,35 @@ class FastSwarm:
         iv[I_FRAMES] = 0
         link = RngLink(rng)
         rs = link.load()
-        args = (rs, self.power, self.legal, self._none_goal if goal_status is None else goal_status,
-                self._none2 if visited is None else visited, self.occupancy, self.pos, self.vel, self.pbest,
-                self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid,
-                self.queued, self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders,
-                self._no_frames if frames is None else frames, frame_every if frames is not None else 0,
-                max_steps, self.gdist, self.gextra)
+        goal = self._none_goal if goal_status is None else goal_status
+        seen = self._none2 if visited is None else visited
+        fbuf = self._no_frames if frames is None else frames
+        every = frame_every if frames is not None else 0
+        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
+                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
+                self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
+                every, max_steps, self.gdist, self.gextra)
         nt = 1 if not link.pcg else (swarm_threads(len(self.pos)) if self.threads is None else int(self.threads))
+        if nt == 1:
+            steps, status = swarm_steps_serial(
+                rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
+                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
+                self.queued, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
+                leaders, fbuf, every, max_steps, self.gdist, self.gextra)
+            link.store(rs)
+            return int(steps), int(status), int(iv[I_FRAMES])
         bar = np.zeros(16, dtype=np.int64)
         counts = np.zeros((8, nt), dtype=np.int64)
         if self.wake.shape[0] != nt:
             self.wake = np.zeros((nt, len(self.pos)), dtype=np.int64)
-        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.wake, *args),
+            self.cuts = (np.arange(nt + 1, dtype=np.int64) * len(self.pos)) // nt
+        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.cuts, self.wake, *args),
                                     daemon=True,
                                     name=f"swarmpath-step-{t}") for t in range(1, nt)]
         for t in helpers:
             t.start()
         try:
-            steps, status = swarm_steps(0, nt, bar, self.shared, counts, self.wake, *args)
+            steps, status = swarm_steps(0, nt, bar, self.shared, counts, self.cuts, self.wake, *args)
         finally:
             for t in helpers:
                 t.join()
