@@ -324,3 +324,20 @@ def test_big_swarm_steps_on_threads_and_gives_the_one_thread_run():
         assert np.array_equal(trail, runs[0][1]) and np.array_equal(leaders, runs[0][2])
     assert engine.swarm_threads(n) == min(2, os.cpu_count() or 1) or "SWARMPATH_THREADS" in os.environ
     assert engine.swarm_threads(30) == 1 or "SWARMPATH_THREADS" in os.environ
+
+
+def test_runs_sharing_the_cores_step_on_one_thread(monkeypatch):
+    # bench workers and Dask tasks wrap each row so that their swarms do not spin on each other
+    monkeypatch.delenv("SWARMPATH_THREADS", raising=False)
+    big = engine.PARALLEL_ROBOTS
+    outside = engine.swarm_threads(big)
+    with engine.one_thread_per_run():
+        assert engine.swarm_threads(big) == 1
+        seen = []
+        t = threading.Thread(target=lambda: seen.append(engine.swarm_threads(big)))  # per thread
+        t.start()
+        t.join()
+        assert seen == [outside]
+    assert engine.swarm_threads(big) == outside == min(2, engine._threads())
+    monkeypatch.setenv("SWARMPATH_THREADS", "3")
+    assert engine.swarm_threads(10) == 3

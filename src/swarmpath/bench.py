@@ -391,7 +391,15 @@ def _init_worker(grids: dict[str, np.ndarray]) -> None:
 
 
 def _run_in_worker(map_name: str, row: BenchRow, settings: BenchSettings) -> RowResult:
-    return run_row(_WORKER_MAPS[map_name], row, settings)
+    return _run_row_sharing_cores(_WORKER_MAPS[map_name], row, settings)
+
+
+def _run_row_sharing_cores(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowResult:
+    """:func:`run_row` where other rows run at the same time: its swarm steps on one thread."""
+    from .engine import one_thread_per_run
+
+    with one_thread_per_run():
+        return run_row(blocked, row, settings)
 
 
 def check_jobs(jobs: int | None) -> int:
@@ -473,7 +481,7 @@ def _execute_dask(grids: dict[str, np.ndarray], rows: Sequence[BenchRow], settin
     try:
         used = sorted({r.map for r in rows})
         remote = {name: client.scatter(grids[name], broadcast=True, hash=False) for name in used}
-        futures = [client.submit(run_row, remote[r.map], r, settings, pure=False) for r in rows]
+        futures = [client.submit(_run_row_sharing_cores, remote[r.map], r, settings, pure=False) for r in rows]
         for fut in dask_completed(futures, loop=client.loop):
             yield fut.result()
     finally:
