@@ -183,12 +183,12 @@ def fig_field(args) -> list[dict]:
     grid = arena_grid(args.size)
     build_field(arena_grid(2048), args.field)  # warm-up (compiled code loaded, threads started)
     best = np.inf
-    for _ in range(1 if args.size > 2048 else 3):
+    for _ in range(3):
         t = time.perf_counter()
         build_field(grid, args.field)
         best = min(best, time.perf_counter() - t)
     out = [{"figure": f"field {args.field} {args.size}", "value": best, "unit": "s",
-            "detail": f"build_field, best of {1 if args.size > 2048 else 3}"}]
+            "detail": "build_field, best of 3"}]
     p = FieldParams()
 
     def fused(g):
@@ -199,7 +199,7 @@ def fig_field(args) -> list[dict]:
 
     fused(arena_grid(2048))  # warm-up, threads started
     best = np.inf
-    for _ in range(1 if args.size > 2048 else 3):
+    for _ in range(3):
         t = time.perf_counter()
         fused(grid)
         best = min(best, time.perf_counter() - t)
