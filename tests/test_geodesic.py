@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from swarmpath import engine
 from swarmpath.cells import SQRT2, octile_length
-from swarmpath.geodesic import (geodesic_ball, geodesic_distance, scipy_geodesic_distance, scipy_shortest_path,
+from swarmpath.geodesic import (geodesic_ball, geodesic_ball_cells, geodesic_distance, scipy_geodesic_distance, scipy_shortest_path,
                                 shortest_path)
 from swarmpath.path import is_valid_path, retrace
 
@@ -71,6 +71,16 @@ def test_ball_is_exact_on_the_nearest_cells(g, count):
     if f.any() and f.sum() < len(reach):
         # every cell nearer than the farthest one searched was searched
         assert (np.isfinite(ball) | (full > ball[f].max() - 1e-12)).all()
+
+
+@given(grids(), st.integers(1, 80))
+def test_ball_cells_are_the_balls_finite_cells(g, count):
+    blocked, source, _, _ = g
+    ball = geodesic_ball(blocked, source, count)
+    xs, ys, d = geodesic_ball_cells(blocked, source, count)
+    ey, ex = np.nonzero(np.isfinite(ball))
+    assert np.array_equal(xs, ex) and np.array_equal(ys, ey)  # both in row-major order
+    assert np.array_equal(d, ball[ey, ex])
 
 
 def test_equal_lengths_are_equal_floats():

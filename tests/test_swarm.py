@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from swarmpath.cells import MOVES, octile_length
 from swarmpath.geodesic import geodesic_distance
 from swarmpath.grid import MatrixValues
-from swarmpath.motion import check_transition
+from swarmpath.motion import check_transition, legal_move_bits, legal_move_bits_reference
 from swarmpath.path import is_valid_path
 from swarmpath.planners import get_planner
 from swarmpath.problem import problem_from_blocked
@@ -198,3 +198,18 @@ def test_checker_catches_each_rule():
     assert check_transition(np.zeros((2, 2), bool), [[0, 0], [1, 0]], [[1, 1], [0, 1]])  # cross
     assert check_transition(np.zeros((2, 2), bool), [[0, 0], [1, 0]], [[0, 1], [0, 1]])  # share
     assert check_transition(np.zeros((2, 2), bool), [[0, 0], [1, 0]], [[1, 0], [1, 1]]) == []  # a train
+
+
+@given(st.integers(1, 40), st.integers(1, 40), st.floats(0, 1), st.integers(0, 2**32 - 1))
+def test_compiled_legal_move_bits_are_the_numpy_ones(w, h, density, seed):
+    blocked = np.random.default_rng(seed).random((h, w)) < density
+    bits = legal_move_bits(blocked)
+    assert bits.dtype == np.uint16 and np.array_equal(bits, legal_move_bits_reference(blocked))
+    # and what they say: bit m set exactly when the move is on the grid, to a free cell, no corner cut
+    for y, x in zip(*np.nonzero(~blocked)):
+        for m, (dx, dy) in enumerate(MOVES):
+            tx, ty = x + dx, y + dy
+            ok = 0 <= tx < w and 0 <= ty < h and not blocked[ty, tx]
+            if ok and dx and dy:
+                ok = not blocked[y, tx] and not blocked[ty, x]
+            assert bool(bits[y, x] >> m & 1) == ok

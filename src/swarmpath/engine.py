@@ -530,6 +530,35 @@ def padded(mask: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def _legal_rows(y0, y1, free, out):
+    # free: padded (H + 2, W + 2), 1 on free cells; out[y, x] bit m: MOVES[m] legal
+    w = out.shape[1]
+    for y in range(y0, y1):
+        for x in range(w):
+            if free[y + 1, x + 1] == 0:
+                out[y, x] = 0
+                continue
+            bits = 1
+            for m in range(1, 9):
+                dx = _DX[m]
+                dy = _DY[m]
+                if free[y + 1 + dy, x + 1 + dx] != 0 and (
+                        dx == 0 or dy == 0 or (free[y + 1, x + 1 + dx] != 0 and free[y + 1 + dy, x + 1] != 0)):
+                    bits |= 1 << m
+            out[y, x] = bits
+
+
+def legal_bits(blocked: np.ndarray) -> np.ndarray:
+    """:func:`swarmpath.motion.legal_move_bits_reference` in one compiled pass (the same bits)."""
+    blocked = np.asarray(blocked, dtype=bool)
+    h, w = blocked.shape
+    free = padded(~blocked)
+    out = np.empty((h, w), dtype=np.uint16)
+    by_rows(_legal_rows, h, h * w, free, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _grow(buckets, row, cnt):
     nb, cap = buckets.shape
     if cnt < cap:
@@ -1127,31 +1156,29 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
 
-    Run by ``nt`` threads at once, thread ``tid`` of them (``0 <= tid < nt``; one
-    thread: ``0, 1``), all with the same arrays; ``bar`` (int64 (16,), zeros),
-    ``shared`` (int64 (SHARED_SIZE,)), ``counts`` (int64 (8, nt)) and ``wake`` (int64
-    (nt, n)) are theirs.
-    More than one thread needs a PCG64 ``rs``. The result does not depend on
-    ``nt``: every robot's draws and decisions are its own, and whatever depends
-    on the order of the robots (claims, the lists of robots) is done by thread 0.
+    Run by ``nt`` threads at once, thread ``tid`` of them (``0 <= tid < nt``),
+    all with the same arrays (:class:`FastSwarm` starts them); ``bar`` (int64
+    (16,), zeros), ``shared`` (int64 (SHARED_SIZE,)), ``counts`` (int64 (8, nt)),
+    ``cuts`` (int64 (nt + 1,): the threads' robots in round 1) and ``wake``
+    (int64 (nt, n)) are theirs. More than one thread needs a PCG64 ``rs``. The
+    result does not depend on ``nt`` or ``cuts``: every robot's draws and
+    decision are its own, a cell keeps the least claim whatever the order of
+    the claims, and what depends on the robots' order (the next round's
+    deciders, the leader) is merged in index order by thread 0.
 
     Each step is :func:`swarmpath.swarm.step`, bit for bit:
 
     1. draws ``u``, then ``r1`` ``(n, 2)``, then ``r2`` ``(n, 2)`` (with PCG64 each
        thread jumps to its robots' draws in both streams; else thread 0 draws
        them all into ``r0`` first);
-    2. the leader scans its neighbours and moves (5.3 STEP 1-6; with
-       ``ivars[I_GUIDED]`` the shortest climb of :func:`swarmpath.swarm.leader_move`,
-       ``gdist`` and ``gextra`` being the guide's ``distance`` and ``extra``);
+    2. thread 0 moves the leader (:func:`_leader_move`);
     3. round 1: every robot's personal best, velocity (Eq. 5.4, clipped) and
-       decision (its robots split between the threads, each reading the same
-       snapshot), then thread 0 claims the chosen cells in ascending index
-       order (see :func:`_claim`);
+       decision (:func:`_choose`, its robots split between the threads, each
+       reading the same snapshot), each claim staked at once (:func:`_stake`);
+       then each thread resolves and applies its own claims (:func:`_resolve`);
     4. later rounds re-decide only the robots whose decision can change: those
-       that lost a claim, and the waiting robots (a better cell than their own
-       was held or crossed) of which a better cell is empty now (cells only
-       become empty by being vacated; a crossing lasts the step, so a crossed
-       empty cell only costs an idle re-decision);
+       that lost a claim, and the waiting robots beside a cell vacated in the
+       round before that they rated better than staying (``wgrid``);
     5. the power at the new cells and the next leader (highest power; ties: the
        nearest the goal, then the lowest index), each thread over its robots.
 

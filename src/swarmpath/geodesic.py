@@ -174,6 +174,25 @@ def geodesic_ball(blocked: np.ndarray, source: tuple[int, int], count: int) -> n
     return engine.octile_distances(dist, diag, (h, w))
 
 
+def geodesic_ball_cells(blocked: np.ndarray, source: tuple[int, int], count: int) -> tuple[np.ndarray, ...]:
+    """The settled cells of :func:`geodesic_ball` as ``(xs, ys, d)`` (flat order, the same
+    distances), without converting the whole grid: for a small ball on a big map."""
+    from . import engine
+
+    passable = ~np.asarray(blocked, dtype=bool)
+    h, w = passable.shape
+    x, y = _check_source(passable, source)
+    if not passable[y, x]:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, np.zeros(0)
+    dist, diag, _ = engine.run_octile_search(passable, (y + 1) * (w + 2) + x + 1, min_count=max(int(count), 1))
+    idx = np.flatnonzero(dist <= -1.0)  # settled (engine.settled_moves)
+    b = diag[idx].astype(np.int64)
+    a = (-dist[idx] - 1.0 - b * SQRT2 + 0.5).astype(np.int64)
+    ys, xs = np.divmod(idx, w + 2)
+    return xs - 1, ys - 1, a.astype(np.float64) + b.astype(np.float64) * SQRT2
+
+
 def shortest_path(
     passable: np.ndarray, start: tuple[int, int], end: tuple[int, int], *, corners: np.ndarray | None = None
 ) -> np.ndarray | None:

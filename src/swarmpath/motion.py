@@ -20,11 +20,19 @@ from .cells import MOVES
 def legal_move_bits(blocked: np.ndarray) -> np.ndarray:
     """``(H, W)`` uint16: bit ``m`` is set when move ``MOVES[m]`` from the cell is legal
     on the static grid (target on the grid and free, no corner cut). Blocked cells get 0.
+    Computed in one compiled pass, equal to :func:`legal_move_bits_reference`.
 
     >>> b = np.array([[0, 1], [0, 0]], bool)
     >>> int(legal_move_bits(b)[1, 0]) == (1 << 0) | (1 << 1) | (1 << 3)   # stay, N, E
     True
     """
+    from . import engine
+
+    return engine.legal_bits(blocked)
+
+
+def legal_move_bits_reference(blocked: np.ndarray) -> np.ndarray:
+    """:func:`legal_move_bits` in plain numpy, one pass per move (the tests' reference)."""
     blocked = np.asarray(blocked, dtype=bool)
     h, w = blocked.shape
     free = np.zeros((h + 2, w + 2), dtype=bool)

@@ -134,17 +134,16 @@ def formation(candidates: np.ndarray, first: tuple[int, int], n: int, blocked: n
     length (exact: lengths are counted moves) go to the lower row, then column.
     Only the cells up to the ``n``-th nearest are searched.
     """
-    from .geodesic import geodesic_ball
+    from .geodesic import geodesic_ball_cells
 
     allowed = candidates & ~blocked
-    d = geodesic_ball(~allowed, first, n)
-    ys, xs = np.nonzero(np.isfinite(d))
+    xs, ys, d = geodesic_ball_cells(~allowed, first, n)
     if len(xs) < n:
         raise InputError(
             f"only {len(xs)} free cells are connected to the start cell {first}; {n} robots need {n}",
             field="start",
         )
-    order = np.lexsort((xs, ys, d[ys, xs]))[:n]
+    order = np.lexsort((xs, ys, d))[:n]
     return np.stack([xs[order], ys[order]], axis=1).astype(np.int64)
 
 
