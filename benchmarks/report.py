@@ -25,7 +25,6 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 
 from swarmpath import __version__
 from swarmpath.bench import (BenchMap, BenchRow, BenchSettings, RowResult, bench_maps, load_scenarios, read_results,
@@ -193,7 +192,6 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str], arena
     if above:
         out += ["", "Geodesic rows more than 1e-4 above the optimal length (replay each with the command given):", ""]
         for c, r in above:
-            where = f"`{Path(args.map_dir(r.map))}`" if c.kind == "map" else f"generated arena `{r.map}`"
             out.append(f"- {r.map} row {r.row}: ratio {r.ratio:.4f} (path {r.path_length:.4f}, optimal "
                        f"{r.optimal:g}); `swarmpath run {args.map_dir(r.map) if c.kind == 'map' else r.map + '.toml'} "
                        f"--start {r.start_x},{r.start_y} --goal {r.goal_x},{r.goal_y} --goal-tolerance 0 "

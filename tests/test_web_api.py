@@ -19,7 +19,7 @@ from fastapi.testclient import TestClient  # noqa: E402
 from PIL import Image  # noqa: E402
 
 import swarmpath  # noqa: E402
-from swarmpath.arena_file import arena_from_dict, arena_to_dict, load_arena  # noqa: E402
+from swarmpath.arena_file import arena_from_dict, load_arena  # noqa: E402
 from swarmpath.cli import main  # noqa: E402
 from swarmpath.web import WebSettings, create_app  # noqa: E402
 from swarmpath.web.runs import RUN_FILES  # noqa: E402

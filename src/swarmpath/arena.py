@@ -15,7 +15,7 @@ Build one with :class:`ArenaBuilder`, or read one with
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 from .cells import grid_shape
 from .errors import InputError

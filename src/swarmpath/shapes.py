@@ -11,7 +11,7 @@ down, in arena units.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import ClassVar, Union
 
 import numpy as np

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from .arena import Arena
 from .grid import Grid
 from .outputs import atomic_write_with
-from .shapes import Circle, Polygon, Raster, Rectangle
+from .shapes import Circle, Raster
 
 #: RGB colours (0..255) of the layers, as in the paper.
 COLOURS = {
