@@ -135,6 +135,19 @@ def test_bad_options(tmp_path, capsys, args, words):
     assert len(err) == 1 and words in err[0] and "Traceback" not in err[0]
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["run", "x.toml", "--nope"], "No such option: --nope"),
+    (["nosuchcmd"], "No such command"),
+    (["run", "x.toml", "--robots", "abc"], "--robots"),
+    (["bench-sim", "--only", "nope"], "unknown figure group"),
+])
+def test_usage_errors_exit_2_without_traceback(capsys, argv, words):
+    # typer >= 0.2x raises its own copy of click's exceptions (typer._click); both are usage errors
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+
+
 def test_interrupted_write_keeps_the_good_file(tmp_path, monkeypatch):
     from swarmpath import outputs
 

@@ -155,6 +155,8 @@ def bench(
 def bench_sim(
     json_out: bool = typer.Option(False, "--json", help="Print the figures as JSON."),
     quick: bool = typer.Option(False, "--quick", help="Fewer steps and seeds: a smoke run, not the figures."),
+    only: Optional[list[str]] = typer.Option(
+        None, "--only", help="Only these figure groups (repeatable): idle, compile, swarm, field, run, memory, animation."),
 ) -> None:
     """Measure throughput: swarm steps, field builds, a 30-robot run, memory, animations (benchmarks/throughput.py)."""
     import runpy
@@ -163,7 +165,11 @@ def bench_sim(
     if not script.is_file():
         raise InputError("bench-sim runs benchmarks/throughput.py of a source checkout; it is not installed here",
                          source=str(script))
-    rc = runpy.run_path(str(script))["main"](["--json"] * json_out + ["--quick"] * quick)
+    bench = runpy.run_path(str(script))
+    for group in only or []:
+        if group not in bench["FIGURES"]:
+            raise InputError(f"unknown figure group {group!r}; allowed: {', '.join(bench['FIGURES'])}", field="--only")
+    rc = bench["main"](["--json"] * json_out + ["--quick"] * quick + [a for g in only or [] for a in ("--only", g)])
     if rc:
         raise typer.Exit(rc)
 
@@ -180,6 +186,22 @@ def serve(
     serve_app(host, port, data_dir=data_dir, echo=lambda s: out.print(s, highlight=False, soft_wrap=True))
 
 
+def _click_errors() -> tuple[tuple[type, ...], tuple[type, ...]]:
+    """``(ClickException classes, Abort classes)`` of click and of the copy of click
+    that newer typer releases carry (``typer._click``): usage errors come from either."""
+    import importlib
+
+    usage, abort = [], []
+    for name in ("click.exceptions", "typer._click.exceptions"):
+        try:
+            mod = importlib.import_module(name)
+        except ImportError:
+            continue
+        usage += [c for c in (getattr(mod, "ClickException", None),) if c is not None]
+        abort += [c for c in (getattr(mod, "Abort", None),) if c is not None]
+    return tuple(usage), tuple(abort)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning swarmpath errors into one line and exit status 2."""
     try:
@@ -193,12 +215,11 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as e:  # typer/click exits (e.g. --help)
         return int(e.code or 0)
     except Exception as e:  # click usage errors
-        import click
-
-        if isinstance(e, click.exceptions.ClickException):
+        usage, abort = _click_errors()
+        if isinstance(e, usage):
             e.show()
             return e.exit_code
-        if isinstance(e, click.exceptions.Abort):
+        if isinstance(e, abort):
             err.print("aborted")
             return 130
         raise
