@@ -341,3 +341,37 @@ def test_runs_sharing_the_cores_step_on_one_thread(monkeypatch):
     assert engine.swarm_threads(big) == outside == min(2, engine._threads())
     monkeypatch.setenv("SWARMPATH_THREADS", "3")
     assert engine.swarm_threads(10) == 3
+
+
+def test_switching_kernels_between_blocks_gives_the_same_run(monkeypatch):
+    # the default thread count measures threads against one thread in short blocks within a call;
+    # the blocks must join up exactly: trail, leaders, frames, visited cells, the stop at the goal
+    monkeypatch.delenv("SWARMPATH_THREADS", raising=False)
+    monkeypatch.setattr(engine, "swarm_threads", lambda n: 2)
+    monkeypatch.setattr(engine.FastSwarm, "PROBE_STEPS", 2)
+    monkeypatch.setattr(engine.FastSwarm, "PROBE_EVERY", 7)
+    n = 300
+    blocked = np.zeros((60, 60), bool)
+    blocked[20:40, 30] = True
+    problem = problem_from_blocked(blocked, (3, 3), (56, 56), goal_tolerance=0.0, step_limit=200)
+    power, guide = build_guided_field(problem.grid, "geodesic")
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell, guide)
+    params = SwarmParams(robots=n)
+    cells = formation(~blocked, (3, 3), n, blocked)
+    goal = problem.goal_mask().view(np.int8)
+    out = []
+    for threads in (1, None):
+        fast = engine.FastSwarm(world, init_swarm(cells, world, params, np.random.default_rng(3)), params,
+                                threads=threads)
+        trail = np.zeros((200, 2), dtype=np.int64)
+        leaders = np.zeros(200, dtype=np.int64)
+        frames = np.zeros((80, n, 2), dtype=np.int32)
+        visited = np.zeros(blocked.shape, dtype=bool)
+        steps, status, nf = fast.advance(np.random.default_rng(4), 200, trail=trail, leaders=leaders,
+                                         goal_status=goal, visited=visited, frames=frames, frame_every=3)
+        out.append((steps, status, nf, trail[:steps].copy(), leaders[:steps].copy(), frames[:nf].copy(), visited,
+                    fast.state()))
+    (s1, st1, nf1, t1, l1, f1, v1, a), (s2, st2, nf2, t2, l2, f2, v2, b) = out
+    assert (s1, st1, nf1) == (s2, st2, nf2) and st1 == engine.GOAL and s1 > 20
+    assert np.array_equal(t1, t2) and np.array_equal(l1, l2) and np.array_equal(f1, f2) and np.array_equal(v1, v2)
+    assert same_state(a, b)

@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
@@ -1877,6 +1878,8 @@ class FastSwarm:
         self.shared = np.zeros(SHARED_SIZE, dtype=np.int64)
         self.wake = np.zeros((0, n), dtype=np.int64)  # (threads, n): robots each thread woke
         self.cuts = np.array([0, n], dtype=np.int64)  # the threads' robots in round 1
+        self._probe: dict[int, float] = {}  # seconds per step by thread count, measured
+        self._since_probe = 0
         self.ivars = np.zeros(I_SIZE, dtype=np.int64)
         self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
         self.ivars[I_LEADER] = leader_index(self.pnow, pos, world.goal_cell)
@@ -1927,36 +1930,72 @@ class FastSwarm:
         seen = self._none2 if visited is None else visited
         fbuf = self._no_frames if frames is None else frames
         every = frame_every if frames is not None else 0
-        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
-                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
-                self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
-                every, max_steps, self.gdist, self.gextra)
         nt = 1 if not link.pcg else (swarm_threads(len(self.pos)) if self.threads is None else int(self.threads))
+        done, status = 0, RAN
+        while done < max_steps and status == RAN:
+            # both kernels leave the same state after every step, so a call may
+            # switch between them at a step boundary: threads when they pay here
+            use, block = self._plan_threads(nt, max_steps - done)
+            t = time.perf_counter()
+            steps, status = self._run(use, rs, goal, seen, fbuf, every, block, trail[done:], leaders[done:])
+            self._timed(use, steps, time.perf_counter() - t)
+            done += steps
+        link.store(rs)
+        return int(done), int(status), int(iv[I_FRAMES])
+
+    #: Steps each way when the threads are (re)measured, and steps between measurements.
+    PROBE_STEPS, PROBE_EVERY = 16, 1024
+    #: One thread is taken instead only when the threads are this much slower (a busy
+    #: machine makes them several times slower; short probes are noisy).
+    PROBE_MARGIN = 1.3
+
+    def _plan_threads(self, nt: int, left: int) -> tuple[int, int]:
+        """``(threads, steps)`` for the next block: with ``nt > 1`` the threads are
+        compared with one thread now and then on a few steps each (a shared or busy
+        machine can make the threads' barriers cost more than they save)."""
+        if nt == 1 or self.threads is not None or left < 4 * self.PROBE_STEPS:
+            return nt, left
+        if self._since_probe >= self.PROBE_EVERY:
+            self._probe = {}
+            self._since_probe = 0
+        for mode in (nt, 1):
+            if mode not in self._probe:
+                return mode, self.PROBE_STEPS
+        best = 1 if self._probe[nt] > self.PROBE_MARGIN * self._probe[1] else nt
+        return best, min(left, self.PROBE_EVERY - self._since_probe)
+
+    def _timed(self, use: int, steps: int, seconds: float) -> None:
+        self._since_probe += steps
+        if steps and use not in self._probe:
+            self._probe[use] = seconds / steps
+
+    def _run(self, nt, rs, goal, seen, fbuf, every, max_steps, trail, leaders):
+        iv = self.ivars
         if nt == 1:
-            steps, status = swarm_steps_serial(
+            return swarm_steps_serial(
                 rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
                 self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
                 self.queued, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
                 leaders, fbuf, every, max_steps, self.gdist, self.gextra)
-            link.store(rs)
-            return int(steps), int(status), int(iv[I_FRAMES])
+        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
+                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
+                self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
+                every, max_steps, self.gdist, self.gextra)
         bar = np.zeros(16, dtype=np.int64)
         counts = np.zeros((8, nt), dtype=np.int64)
         if self.wake.shape[0] != nt:
             self.wake = np.zeros((nt, len(self.pos)), dtype=np.int64)
             self.cuts = (np.arange(nt + 1, dtype=np.int64) * len(self.pos)) // nt
-        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.cuts, self.wake, *args),
-                                    daemon=True,
-                                    name=f"swarmpath-step-{t}") for t in range(1, nt)]
+        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.cuts, self.wake,
+                                                               *args), daemon=True, name=f"swarmpath-step-{t}")
+                   for t in range(1, nt)]
         for t in helpers:
             t.start()
         try:
-            steps, status = swarm_steps(0, nt, bar, self.shared, counts, self.cuts, self.wake, *args)
+            return swarm_steps(0, nt, bar, self.shared, counts, self.cuts, self.wake, *args)
         finally:
             for t in helpers:
                 t.join()
-        link.store(rs)
-        return int(steps), int(status), int(iv[I_FRAMES])
 
     def state(self):
         """The current :class:`~swarmpath.swarm.SwarmState` (copies), as
