@@ -350,6 +350,7 @@ def test_switching_kernels_between_blocks_gives_the_same_run(monkeypatch):
     monkeypatch.setattr(engine, "swarm_threads", lambda n: 2)
     monkeypatch.setattr(engine.FastSwarm, "PROBE_STEPS", 2)
     monkeypatch.setattr(engine.FastSwarm, "PROBE_EVERY", 7)
+    monkeypatch.setattr(engine.FastSwarm, "PROBE_FIRST", 5)
     n = 300
     blocked = np.zeros((60, 60), bool)
     blocked[20:40, 30] = True

@@ -1878,7 +1878,7 @@ class FastSwarm:
         self.shared = np.zeros(SHARED_SIZE, dtype=np.int64)
         self.wake = np.zeros((0, n), dtype=np.int64)  # (threads, n): robots each thread woke
         self.cuts = np.array([0, n], dtype=np.int64)  # the threads' robots in round 1
-        self._probe: dict[int, float] = {}  # seconds per step by thread count, measured
+        self._probe: dict[int, float] | None = None  # seconds per step by thread count, once measured
         self._since_probe = 0
         self.ivars = np.zeros(I_SIZE, dtype=np.int64)
         self.ivars[I_GX], self.ivars[I_GY] = world.goal_cell
@@ -1943,8 +1943,9 @@ class FastSwarm:
         link.store(rs)
         return int(done), int(status), int(iv[I_FRAMES])
 
-    #: Steps each way when the threads are (re)measured, and steps between measurements.
-    PROBE_STEPS, PROBE_EVERY = 16, 1024
+    #: Steps each way when the threads are (re)measured, steps between measurements,
+    #: and steps before the first (short runs trust the threads and never pay a probe).
+    PROBE_STEPS, PROBE_EVERY, PROBE_FIRST = 16, 1024, 256
     #: One thread is taken instead only when the threads are this much slower (a busy
     #: machine makes them several times slower; short probes are noisy).
     PROBE_MARGIN = 1.3
@@ -1955,6 +1956,10 @@ class FastSwarm:
         machine can make the threads' barriers cost more than they save)."""
         if nt == 1 or self.threads is not None or left < 4 * self.PROBE_STEPS:
             return nt, left
+        if self._probe is None:  # not measured yet: the threads, up to the first measurement
+            if self._since_probe < self.PROBE_FIRST:
+                return nt, min(left, self.PROBE_FIRST - self._since_probe)
+            self._since_probe = self.PROBE_EVERY
         if self._since_probe >= self.PROBE_EVERY:
             self._probe = {}
             self._since_probe = 0
@@ -1966,7 +1971,7 @@ class FastSwarm:
 
     def _timed(self, use: int, steps: int, seconds: float) -> None:
         self._since_probe += steps
-        if steps and use not in self._probe:
+        if steps and self._probe is not None and use not in self._probe:
             self._probe[use] = seconds / steps
 
     def _run(self, nt, rs, goal, seen, fbuf, every, max_steps, trail, leaders):
