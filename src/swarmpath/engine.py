@@ -754,6 +754,17 @@ def settled_moves(dist, diag, j):
     return int(-dist[j] - 1.0 - b * SQRT2 + 0.5), b
 
 
+@njit(cache=True)
+def settled_distances(dist, diag, cells):
+    """The distances of the settled flat cells ``cells`` of an :func:`octile_search`
+    (what :func:`octile_distances` gives them)."""
+    out = np.empty(cells.shape[0], dtype=np.float64)
+    for q in range(cells.shape[0]):
+        a, b = settled_moves(dist, diag, cells[q])
+        out[q] = float(a) + float(b) * SQRT2
+    return out
+
+
 @njit(cache=True, nogil=True)
 def _octile_rows(y0, y1, dist, diag, w2):
     """Settled cells of rows ``y0..y1`` to their distance, every other cell to inf, in place."""

@@ -163,20 +163,15 @@ def geodesic_ball(blocked: np.ndarray, source: tuple[int, int], count: int) -> n
 
     Fewer than ``count`` finite values means fewer cells are connected to ``source``.
     """
-    from . import engine
-
-    passable = ~np.asarray(blocked, dtype=bool)
-    h, w = passable.shape
-    x, y = _check_source(passable, source)
-    if not passable[y, x]:
-        return np.full((h, w), np.inf)
-    dist, diag, _ = engine.run_octile_search(passable, (y + 1) * (w + 2) + x + 1, min_count=max(int(count), 1))
-    return engine.octile_distances(dist, diag, (h, w))
+    xs, ys, d = geodesic_ball_cells(blocked, source, count)
+    out = np.full(np.shape(blocked), np.inf)
+    out[ys, xs] = d
+    return out
 
 
 def geodesic_ball_cells(blocked: np.ndarray, source: tuple[int, int], count: int) -> tuple[np.ndarray, ...]:
-    """The settled cells of :func:`geodesic_ball` as ``(xs, ys, d)`` (flat order, the same
-    distances), without converting the whole grid: for a small ball on a big map."""
+    """The settled cells of :func:`geodesic_ball` as ``(xs, ys, d)`` (row-major order),
+    without converting the whole grid: for a small ball on a big map."""
     from . import engine
 
     passable = ~np.asarray(blocked, dtype=bool)
@@ -186,11 +181,9 @@ def geodesic_ball_cells(blocked: np.ndarray, source: tuple[int, int], count: int
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty, np.zeros(0)
     dist, diag, _ = engine.run_octile_search(passable, (y + 1) * (w + 2) + x + 1, min_count=max(int(count), 1))
-    idx = np.flatnonzero(dist <= -1.0)  # settled (engine.settled_moves)
-    b = diag[idx].astype(np.int64)
-    a = (-dist[idx] - 1.0 - b * SQRT2 + 0.5).astype(np.int64)
+    idx = np.flatnonzero(dist <= -1.0)  # settled cells (engine.settled_moves)
     ys, xs = np.divmod(idx, w + 2)
-    return xs - 1, ys - 1, a.astype(np.float64) + b.astype(np.float64) * SQRT2
+    return xs - 1, ys - 1, engine.settled_distances(dist, diag, idx)
 
 
 def shortest_path(
