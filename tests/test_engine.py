@@ -376,3 +376,20 @@ def test_switching_kernels_between_blocks_gives_the_same_run(monkeypatch):
     assert (s1, st1, nf1) == (s2, st2, nf2) and st1 == engine.GOAL and s1 > 20
     assert np.array_equal(t1, t2) and np.array_equal(l1, l2) and np.array_equal(f1, f2) and np.array_equal(v1, v2)
     assert same_state(a, b)
+
+
+@given(worlds(), st.integers(0, 2**32 - 1), st.sampled_from([1, 2]))
+def test_robot_map_and_wait_grid_follow_the_robots(case, seed, threads):
+    # the decisions read the robots' cells from the padded byte map, the wake-ups the wait grid:
+    # after every block both must describe the robots where they are, whichever kernel ran
+    problem, world, params, cells = case
+    fast = engine.FastSwarm(world, init_swarm(cells, world, params, np.random.default_rng(seed)), params,
+                            threads=threads)
+    h, w = problem.grid.blocked.shape
+    for _ in range(3):
+        trail = np.zeros((7, 2), dtype=np.int64)
+        fast.advance(np.random.default_rng(seed + 1), 7, trail=trail, leaders=np.zeros(7, dtype=np.int64))
+        assert np.array_equal(fast.rmap[1:-1, 1:-1] == 1, fast.occupancy >= 0)
+        assert fast.rmap.sum() == len(cells) and fast.rmap.shape == (h + 2, w + 2)
+        # a wait entry sits only under a robot (robots clear theirs when they leave)
+        assert (fast.occupancy[fast.wgrid != 0] >= 0).all()

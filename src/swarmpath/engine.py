@@ -1006,38 +1006,101 @@ _COST = np.ascontiguousarray(MOVE_COST)
 
 
 @njit(cache=True, inline="always")
-def _choose(px, py, wx, wy, bits, occ, moved, src, stamp):
+def _choose(px, py, wx, wy, bits, rmap, occ, moved, src, stamp):
+    """The decision of the robot on ``(px, py)`` aiming at ``(wx, wy)``: returns
+    ``(choice, better)``. ``better``: the legal moves (of ``bits``) whose cell is
+    nearer the aim than staying; ``choice``: of those, the nearest to the aim
+    (ties: the lowest move index) whose cell holds no robot (``rmap``) and whose
+    diagonal does not cross a robot that moved this step (``moved``, ``src``);
+    0 to stay.
+
+    The nine squared distances are the sums of three squares across and three
+    down, each formed as ``ex * ex + ey * ey`` like the reference; a robot
+    hemmed in (the usual case in a crowd) is decided without a branch per move.
+    """
     ddx = float(px) - wx
     ddy = float(py) - wy
-    s_stay = ddx * ddx + ddy * ddy
-    best = s_stay
-    choice = 0
-    mask = 0
-    for m in range(1, 9):
-        if (bits >> m) & 1 == 0:
-            continue
-        cx = px + _DX[m]
-        cy = py + _DY[m]
-        ex = float(cx) - wx
-        ey = float(cy) - wy
-        s = ex * ex + ey * ey
-        if not s < s_stay:
-            continue
-        mask |= 1 << m
-        if not s < best:
-            continue
-        if occ[cy, cx] >= 0:
-            continue
-        if (m & 1) == 0:
-            j = occ[py, cx]
-            if j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy:
-                continue
+    exm = float(px - 1) - wx
+    exp = float(px + 1) - wx
+    eym = float(py - 1) - wy
+    eyp = float(py + 1) - wy
+    am = exm * exm
+    a0 = ddx * ddx
+    ap = exp * exp
+    bm = eym * eym
+    b0 = ddy * ddy
+    bp = eyp * eyp
+    s0 = a0 + b0
+    s1 = a0 + bm  # MOVES[1] = (0, -1), clockwise from north
+    s2 = ap + bm
+    s3 = ap + b0
+    s4 = ap + bp
+    s5 = a0 + bp
+    s6 = am + bp
+    s7 = am + b0
+    s8 = am + bm
+    better = 0
+    if s1 < s0:
+        better |= 2
+    if s2 < s0:
+        better |= 4
+    if s3 < s0:
+        better |= 8
+    if s4 < s0:
+        better |= 16
+    if s5 < s0:
+        better |= 32
+    if s6 < s0:
+        better |= 64
+    if s7 < s0:
+        better |= 128
+    if s8 < s0:
+        better |= 256
+    better &= bits
+    # rmap is padded by one cell: the robot's 3 x 3 block is rmap[py:py + 3, px:px + 3]
+    held = ((np.int64(rmap[py, px + 1]) << 1) | (np.int64(rmap[py, px + 2]) << 2)
+            | (np.int64(rmap[py + 1, px + 2]) << 3) | (np.int64(rmap[py + 2, px + 2]) << 4)
+            | (np.int64(rmap[py + 2, px + 1]) << 5) | (np.int64(rmap[py + 2, px]) << 6)
+            | (np.int64(rmap[py + 1, px]) << 7) | (np.int64(rmap[py, px]) << 8))
+    cand = better & ~held
+    while cand != 0:
+        best = s0
+        choice = 0
+        if (cand & 2) != 0 and s1 < best:
+            best = s1
+            choice = 1
+        if (cand & 4) != 0 and s2 < best:
+            best = s2
+            choice = 2
+        if (cand & 8) != 0 and s3 < best:
+            best = s3
+            choice = 3
+        if (cand & 16) != 0 and s4 < best:
+            best = s4
+            choice = 4
+        if (cand & 32) != 0 and s5 < best:
+            best = s5
+            choice = 5
+        if (cand & 64) != 0 and s6 < best:
+            best = s6
+            choice = 6
+        if (cand & 128) != 0 and s7 < best:
+            best = s7
+            choice = 7
+        if (cand & 256) != 0 and s8 < best:
+            choice = 8
+        if (choice & 1) == 1:
+            return choice, better
+        # a diagonal: not across a robot that moved this step along the other one
+        cx = px + _DX[choice]
+        cy = py + _DY[choice]
+        j = occ[py, cx]
+        if not (j >= 0 and moved[j] == stamp and src[j, 0] == px and src[j, 1] == cy):
             j = occ[cy, px]
-            if j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py:
-                continue
-        best = s
-        choice = m
-    return choice, mask
+            if not (j >= 0 and moved[j] == stamp and src[j, 0] == cx and src[j, 1] == py):
+                return choice, better
+        cand &= ~(1 << choice)
+    return 0, better
 
 
 @njit(cache=True, inline="always")
@@ -1163,7 +1226,7 @@ def _better_leader(p, i, q, j, pos, gx, gy):
 
 
 @njit(cache=True, nogil=True)
-def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp,
+def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp,
                 pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, choice, lists, winners, r0, ivars,
                 fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
@@ -1251,6 +1314,8 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 occ[ly, lx] = -1
                 wgrid[ly, lx] = 0
                 occ[gby, gbx] = L
+                rmap[ly + 1, lx + 1] = 0
+                rmap[gby + 1, gbx + 1] = 1
                 pos[L, 0] = gbx
                 pos[L, 1] = gby
                 src[L, 0] = lx
@@ -1318,7 +1383,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 vy = vy * f
             vel[i, 0] = vx
             vel[i, 1] = vy
-            c, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
+            c, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), rmap, occ, moved, src, stamp)
             if c == 0:
                 if mask != 0:  # waiting for a better cell
                     wgrid[py, px] = skey | (mask >> 1)
@@ -1355,6 +1420,8 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 occ[py, px] = -1
                 wgrid[py, px] = 0
                 occ[ty, tx] = i
+                rmap[py + 1, px + 1] = 0
+                rmap[ty + 1, tx + 1] = 1
                 src[i, 0] = px
                 src[i, 1] = py
                 pos[i, 0] = tx
@@ -1406,7 +1473,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 i = lists[L_ACT, q]
                 px = pos[i, 0]
                 py = pos[i, 1]
-                c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
+                c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), rmap, occ,
                                   moved, src, stamp)
                 if c == 0:
                     if mask != 0:
@@ -1490,8 +1557,8 @@ def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
 
 
 @njit(cache=True)
-def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
-                clash, better, waitst, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
+def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
+                clash, wgrid, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
                 frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm on one thread, in place; returns
     ``(steps, status)``: :func:`swarm_steps` for one thread, fused (each claim made
@@ -1546,6 +1613,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
     for _ in range(max_steps):
         k += 1
         stamp += 1
+        skey = np.int32((stamp & 0x7FFFFF) << 8)  # a waiting robot's cell: skey | its better moves >> 1
         L = lead
         lx = pos[L, 0]
         ly = pos[L, 1]
@@ -1566,7 +1634,10 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
             gbx = lx + _DX[best]
             gby = ly + _DY[best]
             occ[ly, lx] = -1
+            wgrid[ly, lx] = 0
             occ[gby, gbx] = L
+            rmap[ly + 1, lx + 1] = 0
+            rmap[gby + 1, gbx + 1] = 1
             pos[L, 0] = gbx
             pos[L, 1] = gby
             src[L, 0] = lx
@@ -1613,11 +1684,10 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                 vy = vy * f
             vel[i, 0] = vx
             vel[i, 1] = vy
-            choice, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), occ, moved, src, stamp)
+            choice, mask = _choose(px, py, px + vx, py + vy, np.int64(legal[py, px]), rmap, occ, moved, src, stamp)
             if choice == 0:
                 if mask != 0:  # waiting for a better cell
-                    better[i] = mask
-                    waitst[i] = stamp
+                    wgrid[py, px] = skey | (mask >> 1)
                 continue
             res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
             if res != 0:
@@ -1626,6 +1696,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                 clash[i] = res == 2
             if res != 1:
                 nxt[na] = i
+                queued[i] = rstamp + 1  # (the next round's stamp) not also woken
                 na += 1
         pnow[L] = pnow_l
         # apply each round's winners; later rounds
@@ -1641,7 +1712,10 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                 px = pos[i, 0]
                 py = pos[i, 1]
                 occ[py, px] = -1
+                wgrid[py, px] = 0
                 occ[ty, tx] = i
+                rmap[py + 1, px + 1] = 0
+                rmap[ty + 1, tx + 1] = 1
                 src[i, 0] = px
                 src[i, 1] = py
                 pos[i, 0] = tx
@@ -1665,8 +1739,11 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                     qy = vy0 + _DY[m]
                     if qx < 0 or qy < 0 or qx >= w or qy >= h:
                         continue
+                    e = wgrid[qy, qx]
+                    if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
+                        continue
                     j = occ[qy, qx]
-                    if j >= 0 and waitst[j] == stamp and queued[j] != qstamp and (better[j] >> _OPP[m]) & 1:
+                    if j >= 0 and queued[j] != qstamp:
                         queued[j] = qstamp
                         nxt[na] = j
                         na += 1
@@ -1692,16 +1769,12 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                 i = act[t]
                 px = pos[i, 0]
                 py = pos[i, 1]
-                choice, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), occ,
+                choice, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), rmap, occ,
                                        moved, src, stamp)
                 if choice == 0:
                     if mask != 0:
-                        better[i] = mask
-                        waitst[i] = stamp
-                    else:
-                        waitst[i] = 0
+                        wgrid[py, px] = skey | (mask >> 1)
                     continue
-                waitst[i] = 0
                 res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
                 if res != 0:
                     winners[nw] = i
@@ -1709,6 +1782,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, pos, vel, pb
                     clash[i] = res == 2
                 if res != 1:
                     nxt[na] = i
+                    queued[i] = rstamp + 1
                     na += 1
         # the next leader: highest power; ties: nearest the goal, then lowest index
         bestp = pnow[0]
@@ -1866,6 +1940,9 @@ class FastSwarm:
             occupancy = np.full((h, w), -1, dtype=np.int32)
             occupancy[pos[:, 1], pos[:, 0]] = np.arange(n, dtype=np.int32)
         self.occupancy = occupancy
+        # 1 where a robot is, padded by one cell: rmap[y + 1, x + 1] for (x, y)
+        self.rmap = np.zeros((h + 2, w + 2), dtype=np.uint8)
+        self.rmap[pos[:, 1] + 1, pos[:, 0] + 1] = 1
         self.pos = pos
         self.vel = np.array(state.velocities, dtype=np.float64, order="C", copy=True)
         self.pbest = np.array(state.pbest, dtype=np.int64, order="C", copy=True)
@@ -1878,8 +1955,6 @@ class FastSwarm:
         self.clash = np.zeros(n, dtype=np.bool_)
         # per cell: (step stamp mod 2**23) << 8 | better moves >> 1 of the robot waiting there
         self.wgrid = np.zeros((h, w), dtype=np.int32)
-        self.better = np.zeros(n, dtype=np.int64)  # the same, per robot, for the one-thread kernel
-        self.waitst = np.zeros(n, dtype=np.int64)
         self.queued = np.zeros(n, dtype=np.int64)
         self.taken = np.zeros(n, dtype=np.int64)
         self.choice = np.zeros(n, dtype=np.int64)
@@ -1989,11 +2064,11 @@ class FastSwarm:
         iv = self.ivars
         if nt == 1:
             return swarm_steps_serial(
-                rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
-                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.better, self.waitst,
+                rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
+                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid,
                 self.queued, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
                 leaders, fbuf, every, max_steps, self.gdist, self.gextra)
-        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.pos, self.vel, self.pbest, self.pbp,
+        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
                 self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
                 self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
                 every, max_steps, self.gdist, self.gextra)
