@@ -356,6 +356,46 @@ def _cycles(typingctx):
 
 
 @intrinsic
+def _ctz(typingctx, x):
+    """The number of trailing zero bits of the uint64 ``x`` (``llvm.cttz``; 64 for 0)."""
+    sig = types.int64(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fn = builder.module.declare_intrinsic("llvm.cttz", [i64], ir.FunctionType(i64, [i64, ir.IntType(1)]))
+        return builder.call(fn, [args[0], ir.Constant(ir.IntType(1), 0)])
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _in_order(ids, count, bitmap):
+    """Sort the distinct robot indices ``ids[:count]`` ascending in place, through
+    ``bitmap`` (uint64, a bit per robot; zeros, and left zeros): O(count + span / 64)."""
+    lo = bitmap.shape[0]
+    hi = -1
+    for t in range(count):
+        j = ids[t]
+        wi = j >> 6
+        bitmap[wi] |= np.uint64(1) << np.uint64(j & 63)
+        if wi < lo:
+            lo = wi
+        if wi > hi:
+            hi = wi
+    k = 0
+    for wi in range(lo, hi + 1):
+        wd = bitmap[wi]
+        if wd == 0:
+            continue
+        bitmap[wi] = 0
+        base = wi << 6
+        while wd != 0:
+            ids[k] = base + _ctz(wd)
+            k += 1
+            wd &= wd - np.uint64(1)
+
+
+@intrinsic
 def _cpu_pause(typingctx):
     """The x86 ``pause`` hint of a spin loop."""
     sig = types.void()
@@ -1227,7 +1267,7 @@ def _better_leader(p, i, q, j, pos, gx, gy):
 
 @njit(cache=True, nogil=True)
 def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp,
-                pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, choice, lists, winners, r0, ivars,
+                pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, bitmap, choice, lists, winners, r0, ivars,
                 fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
 
@@ -1458,7 +1498,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
             counts[C_WAKE, tid] = nwk
             barrier(bar, nt)
             if tid == 0:
-                _next_round(nt, n, counts, lists, wake, shared, taken, qstamp)
+                _next_round(nt, n, counts, lists, wake, shared, taken, bitmap, qstamp)
             barrier(bar, nt)
             na = shared[S_ACT]
             if na == 0:
@@ -1558,7 +1598,7 @@ def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
 
 @njit(cache=True)
 def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
-                clash, wgrid, queued, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
+                clash, wgrid, queued, bitmap, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
                 frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm on one thread, in place; returns
     ``(steps, status)``: :func:`swarm_steps` for one thread, fused (each claim made
@@ -1749,16 +1789,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                         na += 1
             if na == 0:
                 break
-            if na * 16 > n:  # many: collect them in index order by one scan
-                for t in range(na):
-                    queued[nxt[t]] = qstamp
-                na = 0
-                for j in range(n):
-                    if queued[j] == qstamp:
-                        nxt[na] = j
-                        na += 1
-            else:
-                nxt[:na].sort()
+            _in_order(nxt, na, bitmap)  # (each once: the losers and the woken are queued)
             r += 1
             rstamp += 1
             act, nxt = nxt, act
@@ -1865,7 +1896,7 @@ def _rebalance(nt, n, cuts, counts):
 
 
 @njit(cache=True, nogil=True)
-def _next_round(nt, n, counts, lists, wake, shared, taken, qstamp):
+def _next_round(nt, n, counts, lists, wake, shared, taken, bitmap, qstamp):
     """Thread 0: the deciders of the next round in index order, each once (``taken``):
     the losers (each thread's, from its part ``counts[C_SEG]`` of the round, in
     order) and the woken robots (a robot that waited, woke and lost a claim in this
@@ -1886,18 +1917,8 @@ def _next_round(nt, n, counts, lists, wake, shared, taken, qstamp):
                 taken[j] = qstamp
                 lists[L_ACT, na] = j
                 na += 1
-    if na == 0:
-        lists[L_ACT, :nl] = lists[L_LOSE, :nl]
-    elif (na + nl) * 16 > n:  # many: in index order by one scan
-        na = 0
-        for j in range(n):
-            if taken[j] == qstamp:
-                lists[L_ACT, na] = j
-                na += 1
-        nl = 0
-    else:
-        lists[L_ACT, na:na + nl] = lists[L_LOSE, :nl]
-        lists[L_ACT, :na + nl].sort()
+    lists[L_ACT, na:na + nl] = lists[L_LOSE, :nl]
+    _in_order(lists[L_ACT], na + nl, bitmap)
     shared[S_ACT] = na + nl
 
 
@@ -1957,6 +1978,7 @@ class FastSwarm:
         self.wgrid = np.zeros((h, w), dtype=np.int32)
         self.queued = np.zeros(n, dtype=np.int64)
         self.taken = np.zeros(n, dtype=np.int64)
+        self.bitmap = np.zeros(n // 64 + 1, dtype=np.uint64)  # a bit per robot, to list robots in order
         self.choice = np.zeros(n, dtype=np.int64)
         self.lists = np.zeros((3, n), dtype=np.int64)
         self.winners = np.zeros(n, dtype=np.int64)
@@ -2066,11 +2088,11 @@ class FastSwarm:
             return swarm_steps_serial(
                 rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
                 self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid,
-                self.queued, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
+                self.queued, self.bitmap, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
                 leaders, fbuf, every, max_steps, self.gdist, self.gextra)
         args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
                 self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
-                self.taken, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
+                self.taken, self.bitmap, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
                 every, max_steps, self.gdist, self.gextra)
         bar = np.zeros(16, dtype=np.int64)
         counts = np.zeros((8, nt), dtype=np.int64)
