@@ -319,6 +319,18 @@ def _atomic_min2(typingctx, arr, y, x, val):
 
 
 @intrinsic
+def _atomic_xchg(typingctx, arr, idx, val):
+    """``old = arr[idx]; arr[idx] = val`` (int64 array) as one atomic; returns ``old``."""
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.atomic_rmw("xchg", ptr, args[2], "monotonic")
+
+    return sig, codegen
+
+
+@intrinsic
 def _atomic_load(typingctx, arr, idx):
     """``arr[idx]`` (int64 array) read with acquire ordering."""
     sig = types.int64(arr, types.intp)
@@ -1162,12 +1174,12 @@ def _stake(i, n, nt, px, py, choice, occ, rwin, tgt, rstamp):
 
 
 @njit(cache=True, inline="always")
-def _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists):
+def _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, claims):
     """Robot ``i`` chose move ``c``: it stakes its claim, resolved when all have;
-    returns the thread's new count of claims (its part starts at ``seg``)."""
+    returns the thread's new count of claims (listed in ``claims``)."""
     choice[i] = c
     _stake(i, n, nt, px, py, c, occ, rwin, tgt, rstamp)
-    lists[L_CLAIM, seg + ncl] = i
+    claims[ncl] = i
     return ncl + 1
 
 
@@ -1238,11 +1250,13 @@ def _leader_move(lx, ly, u, legal, power, occ, free, guided, has_extra, gdist, g
     return best
 
 
-# rows of the ``lists`` scratch array of swarm_steps (each (n,) robot indices)
-L_ACT, L_LOSE, L_CLAIM = range(3)
+# rows of the ``lists`` scratch array (each (n,) robot indices): the one-thread kernel's
+# deciders and next deciders; each thread's deciders, winners and claims of a round
+L_ACT, L_LOSE = range(2)
+T_ACT, T_WIN, T_CLAIM = range(3)
 # rows of ``counts`` (per thread) and slots of ``shared`` (int64, written by thread 0)
-C_LOSE, C_WAKE, C_BEST, C_TIME, C_SEG = range(5)
-S_LEADER, S_GBX, S_GBY, S_LX, S_LY, S_ACT, S_STOP, S_RNG_HI, S_RNG_LO = range(9)
+C_ACT, C_BEST, C_TIME = range(3)
+S_LEADER, S_GBX, S_GBY, S_LX, S_LY, S_STOP, S_RNG_HI, S_RNG_LO = range(8)
 SHARED_SIZE = 16
 
 
@@ -1266,20 +1280,22 @@ def _better_leader(p, i, q, j, pos, gx, gy):
 
 
 @njit(cache=True, nogil=True)
-def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp,
-                pnow, src, moved, rwin, tgt, clash, wgrid, queued, taken, bitmap, choice, lists, winners, r0, ivars,
+def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, legal, goal_status, visited, occ, rmap,
+                pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt, clash, wgrid, taken, choice, r0, ivars,
                 fpar, trail, leaders, frames, frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm, in place; returns ``(steps, status)``.
 
     Run by ``nt`` threads at once, thread ``tid`` of them (``0 <= tid < nt``),
     all with the same arrays (:class:`FastSwarm` starts them); ``bar`` (int64
     (16,), zeros), ``shared`` (int64 (SHARED_SIZE,)), ``counts`` (int64 (8, nt)),
-    ``cuts`` (int64 (nt + 1,): the threads' robots in round 1) and ``wake``
-    (int64 (nt, n)) are theirs. More than one thread needs a PCG64 ``rs``. The
-    result does not depend on ``nt`` or ``cuts``: every robot's draws and
-    decision are its own, a cell keeps the least claim whatever the order of
-    the claims, and what depends on the robots' order (the next round's
-    deciders, the leader) is merged in index order by thread 0.
+    ``cuts`` (int64 (nt + 1,): the threads' robots in round 1), ``lists``
+    (int64 (nt, 3, n)) and ``bitmap`` (uint64 (nt, n // 64 + 1), zeros) are
+    theirs. More than one thread needs a PCG64 ``rs``. The result does not
+    depend on ``nt`` or ``cuts``: every robot's draws and decision are its own
+    and read only what the round started with, a cell keeps the least claim
+    whatever the order of the claims, a robot decides at most once a round
+    (``taken``, claimed atomically), and the leader is merged in index order
+    by thread 0.
 
     Each step is :func:`swarmpath.swarm.step`, bit for bit:
 
@@ -1293,7 +1309,9 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
        then each thread resolves and applies its own claims (:func:`_resolve`);
     4. later rounds re-decide only the robots whose decision can change: those
        that lost a claim, and the waiting robots beside a cell vacated in the
-       round before that they rated better than staying (``wgrid``);
+       round before that they rated better than staying (``wgrid``); each
+       thread takes its own losers and the robots it woke (in index order, for
+       the memory's sake), so a round needs no merge and three barriers;
     5. the power at the new cells and the next leader (highest power; ties: the
        nearest the goal, then the lowest index), each thread over its robots.
 
@@ -1384,10 +1402,8 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
         base = rng_at(st, shared[S_RNG_HI], shared[S_RNG_LO])
         sa = rng_skip(base, 2 * lo_i)
         sb = rng_skip(base, 2 * n + 2 * lo_i)
-        seg = lo_i  # where this thread's claims, winners and losers of the round are
-        counts[C_SEG, tid] = seg
+        mine = lists[tid]  # this thread's deciders, winners and claims of a round
         ncl = 0
-        na = n  # the deciders of the round: all robots, then lists[L_ACT, :na]
         t_dec = _cycles()
         for i in range(lo_i, hi_i):
             if skips:
@@ -1428,28 +1444,31 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                 if mask != 0:  # waiting for a better cell
                     wgrid[py, px] = skey | (mask >> 1)
                 continue
-            ncl = _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists)
+            ncl = _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, mine[T_CLAIM])
         counts[C_TIME, tid] = _cycles() - t_dec
         barrier(bar, nt)
         if tid == 0:
             pnow[L] = pnow_l
         r = 1
         while True:
-            # each thread resolves its claims, then applies its winners (distinct cells)
+            # each thread resolves its claims, then applies its winners (distinct cells);
+            # its losers are the first of its deciders of the next round
+            qstamp = rstamp + 1
             nwin = 0
-            nlose = 0
-            for q in range(seg, seg + ncl):
-                i = lists[L_CLAIM, q]
+            nact = 0
+            for q in range(ncl):
+                i = mine[T_CLAIM, q]
                 res = _resolve(i, n, pos[i, 0], pos[i, 1], choice[i], occ, rwin, tgt, rstamp)
-                winners[seg + nwin] = i  # kept when res != 0
-                lists[L_LOSE, seg + nlose] = i  # kept when res != 1
+                mine[T_WIN, nwin] = i  # kept when res != 0
+                mine[T_ACT, nact] = i  # kept when res != 1
                 clash[i] = res == 2
                 nwin += res != 0
-                nlose += res != 1
-            counts[C_LOSE, tid] = nlose
+                if res != 1:
+                    taken[i] = qstamp  # (seen by the other threads' wake-ups, after the barrier)
+                    nact += 1
             barrier(bar, nt)
-            for t in range(seg, seg + nwin):
-                i = winners[t]
+            for t in range(nwin):
+                i = mine[T_WIN, t]
                 tx = tgt[i, 0]
                 ty = tgt[i, 1]
                 if clash[i]:
@@ -1473,11 +1492,12 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
             if r >= rounds:
                 break
             barrier(bar, nt)
-            # the waiting robots beside a vacated cell that they rated better than staying
-            qstamp = rstamp + 1
-            nwk = 0
-            for t in range(seg, seg + nwin):
-                i = winners[t]
+            # the waiting robots beside a cell this thread's winners vacated, that they
+            # rated better than staying; each taken once, by the first thread to see it.
+            # (The other threads may be deciding already: that writes wait entries only
+            # for robots taken, and claims only on empty cells, which hold no entry.)
+            for t in range(nwin):
+                i = mine[T_WIN, t]
                 if clash[i]:
                     continue
                 vx0 = src[i, 0]
@@ -1491,26 +1511,16 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                     if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
                         continue
                     j = occ[qy, qx]
-                    if j >= 0 and queued[j] != qstamp:
-                        queued[j] = qstamp
-                        wake[tid, nwk] = j
-                        nwk += 1
-            counts[C_WAKE, tid] = nwk
-            barrier(bar, nt)
-            if tid == 0:
-                _next_round(nt, n, counts, lists, wake, shared, taken, bitmap, qstamp)
-            barrier(bar, nt)
-            na = shared[S_ACT]
-            if na == 0:
-                break
+                    if j >= 0 and taken[j] != qstamp and _atomic_xchg(taken, j, qstamp) != qstamp:
+                        mine[T_ACT, nact] = j
+                        nact += 1
+            _in_order(mine[T_ACT], nact, bitmap[tid])
+            counts[C_ACT, tid] = nact
             r += 1
             rstamp += 1
-            q0, q1 = _span(tid, nt, na)
-            seg = q0
-            counts[C_SEG, tid] = seg
             ncl = 0
-            for q in range(q0, q1):
-                i = lists[L_ACT, q]
+            for q in range(nact):
+                i = mine[T_ACT, q]
                 px = pos[i, 0]
                 py = pos[i, 1]
                 c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), rmap, occ,
@@ -1519,8 +1529,13 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, wake, rs, power, legal, goal
                     if mask != 0:
                         wgrid[py, px] = skey | (mask >> 1)
                     continue
-                ncl = _decided(i, n, nt, seg, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, lists)
+                ncl = _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, mine[T_CLAIM])
             barrier(bar, nt)
+            total = 0
+            for t in range(nt):
+                total += counts[C_ACT, t]
+            if total == 0:
+                break
         barrier(bar, nt)
         # the next leader: highest power; ties: nearest the goal, then lowest index
         bi = lo_i
@@ -1895,33 +1910,6 @@ def _rebalance(nt, n, cuts, counts):
         cuts[c] = min(max(cut, cuts[c - 1]), n)
 
 
-@njit(cache=True, nogil=True)
-def _next_round(nt, n, counts, lists, wake, shared, taken, bitmap, qstamp):
-    """Thread 0: the deciders of the next round in index order, each once (``taken``):
-    the losers (each thread's, from its part ``counts[C_SEG]`` of the round, in
-    order) and the woken robots (a robot that waited, woke and lost a claim in this
-    round can be both)."""
-    nl = 0
-    for t in range(nt):
-        s0 = counts[C_SEG, t]
-        for q in range(counts[C_LOSE, t]):
-            j = lists[L_LOSE, s0 + q]
-            lists[L_LOSE, nl] = j
-            taken[j] = qstamp
-            nl += 1
-    na = 0
-    for t in range(nt):
-        for q in range(counts[C_WAKE, t]):
-            j = wake[t, q]
-            if taken[j] != qstamp:
-                taken[j] = qstamp
-                lists[L_ACT, na] = j
-                na += 1
-    lists[L_ACT, na:na + nl] = lists[L_LOSE, :nl]
-    _in_order(lists[L_ACT], na + nl, bitmap)
-    shared[S_ACT] = na + nl
-
-
 def leader_index(power_at: np.ndarray, positions: np.ndarray, goal_cell: tuple[int, int]) -> int:
     """:func:`swarmpath.swarm.leader_of` (the same rule, the kernel's loop)."""
     from .swarm import leader_of
@@ -1978,13 +1966,12 @@ class FastSwarm:
         self.wgrid = np.zeros((h, w), dtype=np.int32)
         self.queued = np.zeros(n, dtype=np.int64)
         self.taken = np.zeros(n, dtype=np.int64)
-        self.bitmap = np.zeros(n // 64 + 1, dtype=np.uint64)  # a bit per robot, to list robots in order
+        self.bitmap = np.zeros((1, n // 64 + 1), dtype=np.uint64)  # a bit per robot, to list robots in order
         self.choice = np.zeros(n, dtype=np.int64)
-        self.lists = np.zeros((3, n), dtype=np.int64)
+        self.lists = np.zeros((1, 3, n), dtype=np.int64)  # per thread: T_ACT, T_WIN, T_CLAIM (L_ACT, L_LOSE)
         self.winners = np.zeros(n, dtype=np.int64)
         self.r0 = np.zeros((n, 4), dtype=np.float64)
         self.shared = np.zeros(SHARED_SIZE, dtype=np.int64)
-        self.wake = np.zeros((0, n), dtype=np.int64)  # (threads, n): robots each thread woke
         self.cuts = np.array([0, n], dtype=np.int64)  # the threads' robots in round 1
         self._probe: dict[int, float] | None = None  # seconds per step by thread count, once measured
         self._since_probe = 0
@@ -2084,28 +2071,31 @@ class FastSwarm:
 
     def _run(self, nt, rs, goal, seen, fbuf, every, max_steps, trail, leaders):
         iv = self.ivars
+        n = len(self.pos)
+        if self.lists.shape[0] < nt:  # per-thread scratch; the one-thread kernel takes row 0
+            self.lists = np.zeros((nt, 3, n), dtype=np.int64)
+            self.bitmap = np.zeros((nt, n // 64 + 1), dtype=np.uint64)
         if nt == 1:
             return swarm_steps_serial(
-                rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
-                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid,
-                self.queued, self.bitmap, self.lists[L_ACT], self.lists[L_LOSE], self.winners, self.r0, iv, self.fpar, trail,
-                leaders, fbuf, every, max_steps, self.gdist, self.gextra)
-        args = (rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest, self.pbp,
-                self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
-                self.taken, self.bitmap, self.choice, self.lists, self.winners, self.r0, iv, self.fpar, trail, leaders, fbuf,
-                every, max_steps, self.gdist, self.gextra)
+                rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest,
+                self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
+                self.bitmap[0], self.lists[0, L_ACT], self.lists[0, L_LOSE], self.winners, self.r0, iv, self.fpar,
+                trail, leaders, fbuf, every, max_steps, self.gdist, self.gextra)
+        if len(self.cuts) != nt + 1:
+            self.cuts = (np.arange(nt + 1, dtype=np.int64) * n) // nt
+        args = (self.lists, self.bitmap, rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos,
+                self.vel, self.pbest, self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash,
+                self.wgrid, self.taken, self.choice, self.r0, iv, self.fpar, trail, leaders, fbuf, every, max_steps,
+                self.gdist, self.gextra)
         bar = np.zeros(16, dtype=np.int64)
         counts = np.zeros((8, nt), dtype=np.int64)
-        if self.wake.shape[0] != nt:
-            self.wake = np.zeros((nt, len(self.pos)), dtype=np.int64)
-            self.cuts = (np.arange(nt + 1, dtype=np.int64) * len(self.pos)) // nt
-        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.cuts, self.wake,
-                                                               *args), daemon=True, name=f"swarmpath-step-{t}")
+        helpers = [threading.Thread(target=swarm_steps, args=(t, nt, bar, self.shared, counts, self.cuts, *args),
+                                    daemon=True, name=f"swarmpath-step-{t}")
                    for t in range(1, nt)]
         for t in helpers:
             t.start()
         try:
-            return swarm_steps(0, nt, bar, self.shared, counts, self.cuts, self.wake, *args)
+            return swarm_steps(0, nt, bar, self.shared, counts, self.cuts, *args)
         finally:
             for t in helpers:
                 t.join()
