@@ -61,6 +61,8 @@ TARGETS = {
     "animation mp4": (3.0, "s", False),
 }
 SWARM_STEPS = {30: 40_000, 1000: 4_000, 10_000: 600, 100_000: 100}
+#: Field builds are timed this many times, the best kept (a shared machine's noise only adds).
+FIELD_REPEATS = 5
 
 
 # --- the arenas -------------------------------------------------------------------
@@ -183,12 +185,12 @@ def fig_field(args) -> list[dict]:
     grid = arena_grid(args.size)
     build_field(arena_grid(2048), args.field)  # warm-up (compiled code loaded, threads started)
     best = np.inf
-    for _ in range(3):
+    for _ in range(FIELD_REPEATS):
         t = time.perf_counter()
         build_field(grid, args.field)
         best = min(best, time.perf_counter() - t)
     out = [{"figure": f"field {args.field} {args.size}", "value": best, "unit": "s",
-            "detail": "build_field, best of 3"}]
+            "detail": f"build_field, best of {FIELD_REPEATS}"}]
     p = FieldParams()
 
     def fused(g):
@@ -199,7 +201,7 @@ def fig_field(args) -> list[dict]:
 
     fused(arena_grid(2048))  # warm-up, threads started
     best = np.inf
-    for _ in range(3):
+    for _ in range(FIELD_REPEATS):
         t = time.perf_counter()
         fused(grid)
         best = min(best, time.perf_counter() - t)
