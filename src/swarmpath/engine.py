@@ -1310,8 +1310,9 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
     4. later rounds re-decide only the robots whose decision can change: those
        that lost a claim, and the waiting robots beside a cell vacated in the
        round before that they rated better than staying (``wgrid``); each
-       thread takes its own losers and the robots it woke (in index order, for
-       the memory's sake), so a round needs no merge and three barriers;
+       thread lists its own losers and the robots it woke (in index order, for
+       the memory's sake), and the threads split the lists evenly: no merge,
+       four barriers a round;
     5. the power at the new cells and the next leader (highest power; ties: the
        nearest the goal, then the lowest index), each thread over its robots.
 
@@ -1493,9 +1494,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
                 break
             barrier(bar, nt)
             # the waiting robots beside a cell this thread's winners vacated, that they
-            # rated better than staying; each taken once, by the first thread to see it.
-            # (The other threads may be deciding already: that writes wait entries only
-            # for robots taken, and claims only on empty cells, which hold no entry.)
+            # rated better than staying; each taken once, by the first thread to see it
             for t in range(nwin):
                 i = mine[T_WIN, t]
                 if clash[i]:
@@ -1516,26 +1515,34 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
                         nact += 1
             _in_order(mine[T_ACT], nact, bitmap[tid])
             counts[C_ACT, tid] = nact
-            r += 1
-            rstamp += 1
-            ncl = 0
-            for q in range(nact):
-                i = mine[T_ACT, q]
-                px = pos[i, 0]
-                py = pos[i, 1]
-                c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), rmap, occ,
-                                  moved, src, stamp)
-                if c == 0:
-                    if mask != 0:
-                        wgrid[py, px] = skey | (mask >> 1)
-                    continue
-                ncl = _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, mine[T_CLAIM])
             barrier(bar, nt)
+            # the threads' lists, one after another, split evenly between them (the
+            # crowd's front, where robots move and lose, is often one thread's)
             total = 0
             for t in range(nt):
                 total += counts[C_ACT, t]
             if total == 0:
                 break
+            r += 1
+            rstamp += 1
+            ncl = 0
+            q0, q1 = _span(tid, nt, total)
+            before = 0  # the deciders listed by the threads before thread t
+            for t in range(nt):
+                cnt = counts[C_ACT, t]
+                for q in range(max(q0 - before, 0), min(q1 - before, cnt)):
+                    i = lists[t, T_ACT, q]
+                    px = pos[i, 0]
+                    py = pos[i, 1]
+                    c, mask = _choose(px, py, px + vel[i, 0], py + vel[i, 1], np.int64(legal[py, px]), rmap, occ,
+                                      moved, src, stamp)
+                    if c == 0:
+                        if mask != 0:
+                            wgrid[py, px] = skey | (mask >> 1)
+                        continue
+                    ncl = _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, mine[T_CLAIM])
+                before += cnt
+            barrier(bar, nt)
         barrier(bar, nt)
         # the next leader: highest power; ties: nearest the goal, then lowest index
         bi = lo_i
