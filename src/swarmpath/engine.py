@@ -1250,6 +1250,37 @@ def _leader_move(lx, ly, u, legal, power, occ, free, guided, has_extra, gdist, g
     return best
 
 
+@njit(cache=True, inline="always")
+def _move_robot(i, px, py, tx, ty, occ, wgrid, rmap, pos, src, moved, stamp):
+    """Robot ``i`` moves from ``(px, py)`` to ``(tx, ty)`` this step: the occupancy,
+    its wait entry (cleared with the cell it leaves) and the robot map follow."""
+    occ[py, px] = -1
+    wgrid[py, px] = 0
+    occ[ty, tx] = i
+    rmap[py + 1, px + 1] = 0
+    rmap[ty + 1, tx + 1] = 1
+    pos[i, 0] = tx
+    pos[i, 1] = ty
+    src[i, 0] = px
+    src[i, 1] = py
+    moved[i] = stamp
+
+
+@njit(cache=True, inline="always")
+def _waiter(x, y, m, w, h, wgrid, occ, skey):
+    """The robot on the neighbour ``MOVES[m]`` of the vacated cell ``(x, y)`` when it
+    waits this step (``skey``) for a move onto ``(x, y)`` it rated better than
+    staying (its entry in ``wgrid``); else -1."""
+    qx = x + _DX[m]
+    qy = y + _DY[m]
+    if qx < 0 or qy < 0 or qx >= w or qy >= h:
+        return -1
+    e = wgrid[qy, qx]
+    if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
+        return -1
+    return occ[qy, qx]
+
+
 # rows of the ``lists`` scratch array (each (n,) robot indices): the one-thread kernel's
 # deciders and next deciders; each thread's deciders, winners and claims of a round
 L_ACT, L_LOSE = range(2)
@@ -1370,16 +1401,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
             if best != 0:
                 gbx = lx + _DX[best]
                 gby = ly + _DY[best]
-                occ[ly, lx] = -1
-                wgrid[ly, lx] = 0
-                occ[gby, gbx] = L
-                rmap[ly + 1, lx + 1] = 0
-                rmap[gby + 1, gbx + 1] = 1
-                pos[L, 0] = gbx
-                pos[L, 1] = gby
-                src[L, 0] = lx
-                src[L, 1] = ly
-                moved[L] = stamp
+                _move_robot(L, lx, ly, gbx, gby, occ, wgrid, rmap, pos, src, moved, stamp)
                 pnow_l = power[gby, gbx]
                 if track:
                     visited[gby, gbx] = True
@@ -1475,18 +1497,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
                 if clash[i]:
                     occ[ty, tx] = -1
                     continue
-                px = pos[i, 0]
-                py = pos[i, 1]
-                occ[py, px] = -1
-                wgrid[py, px] = 0
-                occ[ty, tx] = i
-                rmap[py + 1, px + 1] = 0
-                rmap[ty + 1, tx + 1] = 1
-                src[i, 0] = px
-                src[i, 1] = py
-                pos[i, 0] = tx
-                pos[i, 1] = ty
-                moved[i] = stamp
+                _move_robot(i, pos[i, 0], pos[i, 1], tx, ty, occ, wgrid, rmap, pos, src, moved, stamp)
                 pnow[i] = power[ty, tx]
                 if track:
                     visited[ty, tx] = True
@@ -1502,14 +1513,7 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
                 vx0 = src[i, 0]
                 vy0 = src[i, 1]
                 for m in range(1, 9):
-                    qx = vx0 + _DX[m]
-                    qy = vy0 + _DY[m]
-                    if qx < 0 or qy < 0 or qx >= w or qy >= h:
-                        continue
-                    e = wgrid[qy, qx]
-                    if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
-                        continue
-                    j = occ[qy, qx]
+                    j = _waiter(vx0, vy0, m, w, h, wgrid, occ, skey)
                     if j >= 0 and taken[j] != qstamp and _atomic_xchg(taken, j, qstamp) != qstamp:
                         mine[T_ACT, nact] = j
                         nact += 1
@@ -1695,16 +1699,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
         if best != 0:
             gbx = lx + _DX[best]
             gby = ly + _DY[best]
-            occ[ly, lx] = -1
-            wgrid[ly, lx] = 0
-            occ[gby, gbx] = L
-            rmap[ly + 1, lx + 1] = 0
-            rmap[gby + 1, gbx + 1] = 1
-            pos[L, 0] = gbx
-            pos[L, 1] = gby
-            src[L, 0] = lx
-            src[L, 1] = ly
-            moved[L] = stamp
+            _move_robot(L, lx, ly, gbx, gby, occ, wgrid, rmap, pos, src, moved, stamp)
             pnow_l = power[gby, gbx]
             if track:
                 visited[gby, gbx] = True
@@ -1771,18 +1766,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 if clash[i]:
                     occ[ty, tx] = -1
                     continue
-                px = pos[i, 0]
-                py = pos[i, 1]
-                occ[py, px] = -1
-                wgrid[py, px] = 0
-                occ[ty, tx] = i
-                rmap[py + 1, px + 1] = 0
-                rmap[ty + 1, tx + 1] = 1
-                src[i, 0] = px
-                src[i, 1] = py
-                pos[i, 0] = tx
-                pos[i, 1] = ty
-                moved[i] = stamp
+                _move_robot(i, pos[i, 0], pos[i, 1], tx, ty, occ, wgrid, rmap, pos, src, moved, stamp)
                 pnow[i] = power[ty, tx]
                 if track:
                     visited[ty, tx] = True
@@ -1797,14 +1781,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 vx0 = src[i, 0]
                 vy0 = src[i, 1]
                 for m in range(1, 9):
-                    qx = vx0 + _DX[m]
-                    qy = vy0 + _DY[m]
-                    if qx < 0 or qy < 0 or qx >= w or qy >= h:
-                        continue
-                    e = wgrid[qy, qx]
-                    if (e & ~0xFF) != skey or (e >> (_OPP[m] - 1)) & 1 == 0:
-                        continue
-                    j = occ[qy, qx]
+                    j = _waiter(vx0, vy0, m, w, h, wgrid, occ, skey)
                     if j >= 0 and queued[j] != qstamp:
                         queued[j] = qstamp
                         nxt[na] = j
