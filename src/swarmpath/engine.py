@@ -1187,21 +1187,24 @@ def _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, claims):
 def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
     """After every claim of the round: 0 robot ``i`` lost its cell (a lower index
     claimed it), 1 won, 2 won but crosses a lower-index winner on the other
-    diagonal of its 2 x 2 block (so it does not move; the cell stays its)."""
+    diagonal of its 2 x 2 block (so it does not move; the cell stays its).
+
+    Computed without a branch on the outcome (an orthogonal move's side cells
+    are its own cell and its target, which never match): about 40% of claims
+    lose, and a mispredicted branch here threw away the loads of the claims
+    after it (the resolution took 0.75 of the time without branches)."""
     tx = tgt[i, 0]
     ty = tgt[i, 1]
-    if occ[ty, tx] != i - n - 2:
-        return 0
-    if (choice & 1) == 0:
-        j = occ[py, tx]  # a robot on (tx, py) that won (px, ty)
-        if (j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty
-                and occ[ty, px] == j - n - 2):
-            return 2
-        j = occ[ty, px]  # a robot on (px, ty) that won (tx, py)
-        if (j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py
-                and occ[py, tx] == j - n - 2):
-            return 2
-    return 1
+    won = occ[ty, tx] == i - n - 2
+    j1 = occ[py, tx]  # a robot on (tx, py) that won (px, ty)
+    j2 = occ[ty, px]  # a robot on (px, ty) that won (tx, py)
+    k1 = max(j1, 0)
+    k2 = max(j2, 0)
+    c1 = ((j1 >= 0) & (j1 < i) & (rwin[k1] == rstamp) & (tgt[k1, 0] == px) & (tgt[k1, 1] == ty)
+          & (j2 == j1 - n - 2))
+    c2 = ((j2 >= 0) & (j2 < i) & (rwin[k2] == rstamp) & (tgt[k2, 0] == tx) & (tgt[k2, 1] == py)
+          & (j1 == j2 - n - 2))
+    return np.int64(won) * (1 + np.int64(((choice & 1) == 0) & (c1 | c2)))
 
 
 @njit(cache=True, inline="always")
@@ -1486,9 +1489,9 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
                 mine[T_ACT, nact] = i  # kept when res != 1
                 clash[i] = res == 2
                 nwin += res != 0
-                if res != 1:
-                    taken[i] = qstamp  # (seen by the other threads' wake-ups, after the barrier)
-                    nact += 1
+                keep = res != 1
+                taken[i] = qstamp if keep else taken[i]  # (seen by the other threads' wake-ups, after the barrier)
+                nact += keep
             barrier(bar, nt)
             for t in range(nwin):
                 i = mine[T_WIN, t]
@@ -1603,23 +1606,26 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
 def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
     """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
     lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
-    other diagonal of its 2 x 2 block (so it does not move)."""
+    other diagonal of its 2 x 2 block (so it does not move).
+
+    Without a branch on the outcome, like :func:`_resolve` (every load made; a
+    store that changes nothing writes the old value; ``tgt`` is read only where
+    ``rwin`` says the robot won): 0.9 of the one-thread step's time."""
     tx = px + _DX[choice]
     ty = py + _DY[choice]
-    if occ[ty, tx] != -1:
-        return 0
-    occ[ty, tx] = -2 - i
-    rwin[i] = rstamp
+    old = occ[ty, tx]
+    free = old == -1
+    occ[ty, tx] = np.int32(-2 - i) if free else old
+    rwin[i] = rstamp if free else rwin[i]
     tgt[i, 0] = tx
     tgt[i, 1] = ty
-    if (choice & 1) == 0:
-        j = occ[py, tx]
-        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == px and tgt[j, 1] == ty:
-            return 2
-        j = occ[ty, px]
-        if j >= 0 and j < i and rwin[j] == rstamp and tgt[j, 0] == tx and tgt[j, 1] == py:
-            return 2
-    return 1
+    j1 = occ[py, tx]
+    j2 = occ[ty, px]
+    k1 = max(j1, 0)
+    k2 = max(j2, 0)
+    c1 = (j1 >= 0) & (j1 < i) & (rwin[k1] == rstamp) & (tgt[k1, 0] == px) & (tgt[k1, 1] == ty)
+    c2 = (j2 >= 0) & (j2 < i) & (rwin[k2] == rstamp) & (tgt[k2, 0] == tx) & (tgt[k2, 1] == py)
+    return np.int64(free) * (1 + np.int64(((choice & 1) == 0) & (c1 | c2)))
 
 
 @njit(cache=True)
@@ -1747,14 +1753,13 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                     wgrid[py, px] = skey | (mask >> 1)
                 continue
             res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-            if res != 0:
-                winners[nw] = i
-                nw += 1
-                clash[i] = res == 2
-            if res != 1:
-                nxt[na] = i
-                queued[i] = rstamp + 1  # (the next round's stamp) not also woken
-                na += 1
+            winners[nw] = i  # kept when res != 0
+            nw += res != 0
+            clash[i] = res == 2
+            nxt[na] = i  # kept when res != 1: queued (the next round's stamp), not also woken
+            lose = res != 1
+            queued[i] = rstamp + 1 if lose else queued[i]
+            na += lose
         pnow[L] = pnow_l
         # apply each round's winners; later rounds
         r = 1
@@ -1806,14 +1811,13 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                         wgrid[py, px] = skey | (mask >> 1)
                     continue
                 res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
-                if res != 0:
-                    winners[nw] = i
-                    nw += 1
-                    clash[i] = res == 2
-                if res != 1:
-                    nxt[na] = i
-                    queued[i] = rstamp + 1
-                    na += 1
+                winners[nw] = i
+                nw += res != 0
+                clash[i] = res == 2
+                nxt[na] = i
+                lose = res != 1
+                queued[i] = rstamp + 1 if lose else queued[i]
+                na += lose
         # the next leader: highest power; ties: nearest the goal, then lowest index
         bestp = pnow[0]
         lead = 0
