@@ -9,7 +9,7 @@ numpy function elsewhere in swarmpath computes, and a test says so.
   operations in the same order, the same tie-breaking and the same rounds of
   conflict resolution. A step is one pass over the robots: round 1 of the
   conflict resolution is fused with the velocity update, and each round claims
-  target cells in the occupancy grid itself (``-2 - i`` marks a cell claimed by
+  target cells in the occupancy grid itself (``i - n - 2`` marks a cell claimed by
   robot ``i`` in this round; it is read as empty, as the round's snapshot
   says), so the lowest index wins a cell and a diagonal winner loses to a
   lower-index winner on the other diagonal of its 2 x 2 block, as in
@@ -1184,18 +1184,16 @@ def _decided(i, n, nt, ncl, px, py, c, occ, rwin, tgt, rstamp, choice, claims):
 
 
 @njit(cache=True, inline="always")
-def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
-    """After every claim of the round: 0 robot ``i`` lost its cell (a lower index
-    claimed it), 1 won, 2 won but crosses a lower-index winner on the other
-    diagonal of its 2 x 2 block (so it does not move; the cell stays its).
+def _crosses(i, n, px, py, tx, ty, choice, occ, rwin, tgt, rstamp):
+    """Whether robot ``i``'s move ``choice`` from ``(px, py)`` to ``(tx, ty)`` is a
+    diagonal that crosses a lower-index robot that won the other diagonal of the
+    same 2 x 2 block this round (``rwin``; its claim ``j - n - 2`` still in its cell).
 
-    Computed without a branch on the outcome (an orthogonal move's side cells
+    Computed without branches, every load made (an orthogonal move's side cells
     are its own cell and its target, which never match): about 40% of claims
-    lose, and a mispredicted branch here threw away the loads of the claims
-    after it (the resolution took 0.75 of the time without branches)."""
-    tx = tgt[i, 0]
-    ty = tgt[i, 1]
-    won = occ[ty, tx] == i - n - 2
+    lose, and a mispredicted branch on a claim's outcome threw away the loads of
+    the claims after it (the threads' resolution took 0.75 of the time without
+    branches, the one-thread step 0.9)."""
     j1 = occ[py, tx]  # a robot on (tx, py) that won (px, ty)
     j2 = occ[ty, px]  # a robot on (px, ty) that won (tx, py)
     k1 = max(j1, 0)
@@ -1204,7 +1202,19 @@ def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
           & (j2 == j1 - n - 2))
     c2 = ((j2 >= 0) & (j2 < i) & (rwin[k2] == rstamp) & (tgt[k2, 0] == tx) & (tgt[k2, 1] == py)
           & (j1 == j2 - n - 2))
-    return np.int64(won) * (1 + np.int64(((choice & 1) == 0) & (c1 | c2)))
+    return ((choice & 1) == 0) & (c1 | c2)
+
+
+@njit(cache=True, inline="always")
+def _resolve(i, n, px, py, choice, occ, rwin, tgt, rstamp):
+    """After every claim of the round: 0 robot ``i`` lost its cell (a lower index
+    claimed it), 1 won, 2 won but crosses a lower-index winner on the other
+    diagonal of its 2 x 2 block (so it does not move; the cell stays its).
+    Without a branch on the outcome (:func:`_crosses`)."""
+    tx = tgt[i, 0]
+    ty = tgt[i, 1]
+    won = occ[ty, tx] == i - n - 2
+    return np.int64(won) * (1 + np.int64(_crosses(i, n, px, py, tx, ty, choice, occ, rwin, tgt, rstamp)))
 
 
 @njit(cache=True, inline="always")
@@ -1603,29 +1613,24 @@ def swarm_steps(tid, nt, bar, shared, counts, cuts, lists, bitmap, rs, power, le
 
 
 @njit(cache=True, inline="always")
-def _claim(i, px, py, choice, occ, rwin, tgt, rstamp):
-    """Claim the target of robot ``i`` for this round; returns 0 lost the cell (a
-    lower index claimed it), 1 won, 2 won but crosses a lower-index winner on the
-    other diagonal of its 2 x 2 block (so it does not move).
+def _claim(i, n, px, py, choice, occ, rwin, tgt, rstamp):
+    """Claim the target of robot ``i`` for this round (``i - n - 2``, as
+    :func:`_stake`); returns 0 lost the cell (a lower index claimed it), 1 won, 2
+    won but crosses a lower-index winner on the other diagonal of its 2 x 2 block
+    (so it does not move).
 
-    Without a branch on the outcome, like :func:`_resolve` (every load made; a
-    store that changes nothing writes the old value; ``tgt`` is read only where
-    ``rwin`` says the robot won): 0.9 of the one-thread step's time."""
+    Without a branch on the outcome (:func:`_crosses`; a store that changes
+    nothing writes the old value; ``tgt`` is read only where ``rwin`` says the
+    robot won)."""
     tx = px + _DX[choice]
     ty = py + _DY[choice]
     old = occ[ty, tx]
     free = old == -1
-    occ[ty, tx] = np.int32(-2 - i) if free else old
+    occ[ty, tx] = np.int32(i - n - 2) if free else old
     rwin[i] = rstamp if free else rwin[i]
     tgt[i, 0] = tx
     tgt[i, 1] = ty
-    j1 = occ[py, tx]
-    j2 = occ[ty, px]
-    k1 = max(j1, 0)
-    k2 = max(j2, 0)
-    c1 = (j1 >= 0) & (j1 < i) & (rwin[k1] == rstamp) & (tgt[k1, 0] == px) & (tgt[k1, 1] == ty)
-    c2 = (j2 >= 0) & (j2 < i) & (rwin[k2] == rstamp) & (tgt[k2, 0] == tx) & (tgt[k2, 1] == py)
-    return np.int64(free) * (1 + np.int64(((choice & 1) == 0) & (c1 | c2)))
+    return np.int64(free) * (1 + np.int64(_crosses(i, n, px, py, tx, ty, choice, occ, rwin, tgt, rstamp)))
 
 
 @njit(cache=True)
@@ -1634,7 +1639,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm on one thread, in place; returns
     ``(steps, status)``: :func:`swarm_steps` for one thread, fused (each claim made
-    and decided at once, in index order; cells claimed ``-2 - i``), which is the
+    and decided at once, in index order; cells claimed ``i - n - 2``), which is the
     faster one thread.
 
     Each step is :func:`swarmpath.swarm.step`, bit for bit:
@@ -1752,7 +1757,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 if mask != 0:  # waiting for a better cell
                     wgrid[py, px] = skey | (mask >> 1)
                 continue
-            res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+            res = _claim(i, n, px, py, choice, occ, rwin, tgt, rstamp)
             winners[nw] = i  # kept when res != 0
             nw += res != 0
             clash[i] = res == 2
@@ -1810,7 +1815,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                     if mask != 0:
                         wgrid[py, px] = skey | (mask >> 1)
                     continue
-                res = _claim(i, px, py, choice, occ, rwin, tgt, rstamp)
+                res = _claim(i, n, px, py, choice, occ, rwin, tgt, rstamp)
                 winners[nw] = i
                 nw += res != 0
                 clash[i] = res == 2
