@@ -1635,7 +1635,7 @@ def _claim(i, n, px, py, choice, occ, rwin, tgt, rstamp):
 
 @njit(cache=True)
 def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, vel, pbest, pbp, pnow, src, moved, rwin, tgt,
-                clash, wgrid, queued, bitmap, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
+                clash, wgrid, taken, bitmap, act, nxt, winners, r0, ivars, fpar, trail, leaders, frames,
                 frame_every, max_steps, gdist, gextra):
     """Up to ``max_steps`` steps of the swarm on one thread, in place; returns
     ``(steps, status)``: :func:`swarm_steps` for one thread, fused (each claim made
@@ -1761,9 +1761,9 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
             winners[nw] = i  # kept when res != 0
             nw += res != 0
             clash[i] = res == 2
-            nxt[na] = i  # kept when res != 1: queued (the next round's stamp), not also woken
+            nxt[na] = i  # kept when res != 1: taken (the next round's stamp), not also woken
             lose = res != 1
-            queued[i] = rstamp + 1 if lose else queued[i]
+            taken[i] = rstamp + 1 if lose else taken[i]
             na += lose
         pnow[L] = pnow_l
         # apply each round's winners; later rounds
@@ -1792,13 +1792,13 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 vy0 = src[i, 1]
                 for m in range(1, 9):
                     j = _waiter(vx0, vy0, m, w, h, wgrid, occ, skey)
-                    if j >= 0 and queued[j] != qstamp:
-                        queued[j] = qstamp
+                    if j >= 0 and taken[j] != qstamp:
+                        taken[j] = qstamp
                         nxt[na] = j
                         na += 1
             if na == 0:
                 break
-            _in_order(nxt, na, bitmap)  # (each once: the losers and the woken are queued)
+            _in_order(nxt, na, bitmap)  # (each once: the losers and the woken are taken)
             r += 1
             rstamp += 1
             act, nxt = nxt, act
@@ -1821,7 +1821,7 @@ def swarm_steps_serial(rs, power, legal, goal_status, visited, occ, rmap, pos, v
                 clash[i] = res == 2
                 nxt[na] = i
                 lose = res != 1
-                queued[i] = rstamp + 1 if lose else queued[i]
+                taken[i] = rstamp + 1 if lose else taken[i]
                 na += lose
         # the next leader: highest power; ties: nearest the goal, then lowest index
         bestp = pnow[0]
@@ -1957,7 +1957,7 @@ class FastSwarm:
         self.clash = np.zeros(n, dtype=np.bool_)
         # per cell: (step stamp mod 2**23) << 8 | better moves >> 1 of the robot waiting there
         self.wgrid = np.zeros((h, w), dtype=np.int32)
-        self.queued = np.zeros(n, dtype=np.int64)
+        # per robot: the round stamp it was last listed to decide in (both kernels)
         self.taken = np.zeros(n, dtype=np.int64)
         self.bitmap = np.zeros((1, n // 64 + 1), dtype=np.uint64)  # a bit per robot, to list robots in order
         self.choice = np.zeros(n, dtype=np.int64)
@@ -2071,7 +2071,7 @@ class FastSwarm:
         if nt == 1:
             return swarm_steps_serial(
                 rs, self.power, self.legal, goal, seen, self.occupancy, self.rmap, self.pos, self.vel, self.pbest,
-                self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.queued,
+                self.pbp, self.pnow, self.src, self.moved, self.rwin, self.tgt, self.clash, self.wgrid, self.taken,
                 self.bitmap[0], self.lists[0, L_ACT], self.lists[0, L_LOSE], self.winners, self.r0, iv, self.fpar,
                 trail, leaders, fbuf, every, max_steps, self.gdist, self.gextra)
         if len(self.cuts) != nt + 1:
