@@ -404,3 +404,64 @@ def test_robot_map_and_wait_grid_follow_the_robots(case, seed, threads):
         assert fast.rmap.sum() == len(cells) and fast.rmap.shape == (h + 2, w + 2)
         # a wait entry sits only under a robot (robots clear theirs when they leave)
         assert (fast.occupancy[fast.wgrid != 0] >= 0).all()
+
+
+# --- the swarm kernels' named state -------------------------------------------------------------
+
+
+def test_swarm_encodings_round_trip():
+    # a claim is below EMPTY and every robot index, the least claim the lowest index; a wait
+    # entry counts only in the step of its key, for exactly the moves it names
+    from swarmpath.kernels import swarm_state as ss
+
+    n = 1000
+    codes = [ss.claim_code(i, n) for i in (0, 1, n - 1)]
+    assert codes == [-n - 2, -n - 1, -3] and max(codes) < ss.EMPTY < 0
+    for stamp in (1, 2, 2**23 - 1, 2**23 + 3, 2**40 + 5):
+        key = ss.wait_key(stamp)
+        assert key >= 0 and key & 0xFF == 0
+        for better in (0b10, 0b110000000, 0b111111110):
+            entry = ss.wait_entry(key, better)
+            for m in range(1, 9):
+                assert ss.waits_for(entry, key, m) == bool(better >> m & 1)
+                assert not ss.waits_for(entry, ss.wait_key(stamp + 1), m)
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_a_lone_leader_moves_on_any_number_of_threads(threads):
+    # a swarm of one is all leader: its move is the whole step (the threaded kernel once
+    # lost the stores of the inlined move: see kernels/swarm_draws.py)
+    blocked = np.zeros((3, 3), bool)
+    problem = problem_from_blocked(blocked, (2, 1), (2, 2))
+    power, _ = build_guided_field(problem.grid, "ring")
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell)
+    params = SwarmParams(robots=1, inertia=0.0, v_max=1.0, init_speed=0.0, rounds=1)
+    init = init_swarm(np.array([[2, 1]]), world, params, np.random.default_rng(0))
+    ref = step(init, world, params, np.random.default_rng(1))
+    fast = fastswarm.fast_step(init, world, params, np.random.default_rng(1), threads=threads)
+    assert same_state(ref, fast) and fast.positions.tolist() == [[2, 2]]
+
+
+def test_both_kernels_leave_the_same_state():
+    # what persists between steps (robots, grids, stamps, scalars) is the same whichever kernel
+    # ran, so that a call may switch kernels at any step boundary
+    n = 400
+    blocked = np.zeros((50, 50), bool)
+    blocked[10:40, 25] = True
+    problem = problem_from_blocked(blocked, (3, 3), (46, 46))
+    power, guide = build_guided_field(problem.grid, "geodesic")
+    world = Arena2D.create(power, blocked, problem.grid.goal_cell, guide)
+    params = SwarmParams(robots=n, rounds=4)
+    cells = formation(~blocked, (3, 3), n, blocked)
+    engines = []
+    for threads in (1, 2):
+        fast = fastswarm.FastSwarm(world, init_swarm(cells, world, params, np.random.default_rng(5)), params,
+                                   threads=threads)
+        fast.advance(np.random.default_rng(6), 30, trail=np.zeros((30, 2), dtype=np.int64),
+                     leaders=np.zeros(30, dtype=np.int64))
+        engines.append(fast)
+    a, b = (f.arrays for f in engines)
+    for name in ("pos", "vel", "pbest", "pbp", "pnow", "occ", "rmap", "wgrid", "src", "moved", "taken",
+                 "scalars"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert engines[0].steps == engines[1].steps == 30 and engines[0].leader == engines[1].leader

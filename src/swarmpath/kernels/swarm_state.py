@@ -16,6 +16,9 @@ caches the kernels that take it, the class being importable):
   spin barrier, thread 0's broadcast (dtype :data:`TEAM_SHARED`), the threads'
   counts (dtype :data:`THREAD_COUNTS`) and the cuts of round 1.
 
+Every array is the caller's and stays alive for the whole call (the
+kernels compile without reference counting, see :mod:`.swarm_step`).
+
 Encodings (each is read and written only through the name given here):
 
 * occupancy ``occ`` int32 ``(H, W)``: the robot index on the cell, or
@@ -26,7 +29,7 @@ Encodings (each is read and written only through the name given here):
   a robot index. Every claim is settled (replaced by the winner's index, or
   :data:`EMPTY` again) before the round ends.
 * robot map ``rmap`` uint8 ``(H + 2, W + 2)``: 1 where a robot is, padded by
-  :data:`RMAP_PAD` cells all round, so the 3 x 3 block around cell ``(x, y)``
+  :data:`RMAP_PAD` cell on every side, so the 3 x 3 block around cell ``(x, y)``
   is ``rmap[y:y + 3, x:x + 3]`` without a bounds test.
 * wait grid ``wgrid`` int32 ``(H, W)``: under a robot that stays although
   some moves looked better than staying, :func:`wait_entry` ``= key | better
@@ -165,7 +168,6 @@ class SwarmArrays(NamedTuple):
     clash: np.ndarray  #: bool (n,): the robot won its claim but crosses (it stays)
     taken: np.ndarray  #: int64 (n,): round stamp the robot was last listed to decide in
     choice: np.ndarray  #: int64 (n,): threads: the move of the robot's claim this round
-    r0: np.ndarray  #: float64 (n, 4): r1 x, r1 y, r2 x, r2 y of the step (generators that cannot jump)
     lists: np.ndarray  #: int64 (T, 3, n): per thread, rows L_NEXT, L_WON, L_NOW
     bitmap: np.ndarray  #: uint64 (T, n // 64 + 1): per thread, zeros: sorts robot lists (sync.in_order)
     free: np.ndarray  #: int64 (8,): the leader's free moves (scratch)
@@ -198,10 +200,11 @@ class Team(NamedTuple):
     shared: np.ndarray  #: TEAM_SHARED (1,): written by thread 0
     counts: np.ndarray  #: THREAD_COUNTS (T,): written by each thread
     cuts: np.ndarray  #: int64 (T + 1,): thread t takes robots cuts[t]:cuts[t + 1] in round 1
+    new_cuts: np.ndarray  #: int64 (T + 1,): thread 0's scratch for the next cuts
 
 
 def new_team(cuts: np.ndarray) -> Team:
     """A fresh :class:`Team` for ``len(cuts) - 1`` threads (``cuts`` is kept, it persists between calls)."""
     nt = len(cuts) - 1
     return Team(np.zeros(16, dtype=np.int64), np.zeros(1, dtype=TEAM_SHARED), np.zeros(nt, dtype=THREAD_COUNTS),
-                cuts)
+                cuts, np.zeros(nt + 1, dtype=np.int64))

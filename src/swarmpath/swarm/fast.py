@@ -4,7 +4,11 @@
 The same random draws in the same order (``u`` for the leader, then ``r1``
 ``(n, 2)``, then ``r2`` ``(n, 2)``), the same floating point operations in the
 same order, the same tie-breaking and the same rounds of conflict resolution.
-The kernels are in :mod:`swarmpath.kernels.swarm_step`.
+The kernels are in :mod:`swarmpath.kernels.swarm_step`; they take the swarm as
+the named structures of :mod:`swarmpath.kernels.swarm_state`
+(:class:`~swarmpath.kernels.swarm_state.SwarmArrays`, built here once, a
+:class:`~swarmpath.kernels.swarm_state.StepLog` per call) with its scalars in
+one record (:data:`~swarmpath.kernels.swarm_state.SCALARS`).
 
 Threads never change a result. Swarms of :data:`PARALLEL_ROBOTS` robots or
 more are stepped by ``swarm_steps`` on one thread per core (at most two):
@@ -12,8 +16,9 @@ the robots are split between the threads, every robot's draws and decision are
 its own, claims are an atomic minimum of the robot index on the target cell
 (so the lowest index wins whatever the threads' order), and what depends on
 the robots' order is merged by thread 0; the threads meet at a spin barrier.
-Smaller swarms run ``swarm_steps_serial``, the same step fused for one thread.
-Both kinds of threads are plain Python threads, so forking is safe.
+Smaller swarms run ``swarm_steps_serial``, the same step fused for one thread;
+both kernels share every rule of the step. Both kinds of threads are plain
+Python threads, so forking is safe.
 """
 
 from __future__ import annotations
@@ -114,7 +119,7 @@ class FastSwarm:
             src=np.zeros((n, 2), dtype=np.int64), moved=np.zeros(n, dtype=np.int64),
             rwin=np.zeros(n, dtype=np.int64), tgt=np.zeros((n, 2), dtype=np.int64),
             clash=np.zeros(n, dtype=np.bool_), taken=np.zeros(n, dtype=np.int64),
-            choice=np.zeros(n, dtype=np.int64), r0=np.zeros((n, 4), dtype=np.float64), lists=self.lists,
+            choice=np.zeros(n, dtype=np.int64), lists=self.lists,
             bitmap=self.bitmap, free=np.zeros(8, dtype=np.int64), scalars=self.scalars)
         self._none2 = np.zeros((1, 1), dtype=np.bool_)
         self._none_goal = np.zeros((1, 1), dtype=np.int8)
@@ -147,23 +152,35 @@ class FastSwarm:
         sc["frame_every"] = frame_every if frames is not None else 0
         sc["frames"] = 0
         link = RngLink(rng)
-        rs = link.load()
+        rs = link.load() if link.pcg else None
         goal = self._none_goal if goal_status is None else goal_status
         seen = self._none2 if visited is None else visited
         fbuf = self._no_frames if frames is None else frames
         nt = 1 if not link.pcg else (swarm_threads(len(self.pos)) if self.threads is None else int(self.threads))
+        per_step = 1 + 4 * len(self.pos)  # draws: u, then r1 (n, 2) and r2 (n, 2)
         done, status = 0, RAN
         while done < max_steps and status == RAN:
             # both kernels leave the same state after every step, so a call may
             # switch between them at a step boundary: threads when they pay here
             use, block = self._plan_threads(nt, max_steps - done)
+            if not link.pcg:  # any other generator: its next draws, drawn here (the same stream)
+                block = min(block, max(1, self.DRAWS // per_step))
+                before = rng.bit_generator.state
+                rs = rng.random(block * per_step)
             log = StepLog(goal, seen, trail[done:], leaders[done:], fbuf)
             t = time.perf_counter()
             steps, status = self._run(use, rs, log, block)
             self._timed(use, steps, time.perf_counter() - t)
+            if not link.pcg and steps < block:  # leave the generator after the draws used
+                rng.bit_generator.state = before
+                rng.random(steps * per_step)
             done += steps
-        link.store(rs)
+        if link.pcg:
+            link.store(rs)
         return int(done), int(status), int(sc["frames"])
+
+    #: Draws a call takes at most from a generator other than PCG64 (drawn before the steps run).
+    DRAWS = 1 << 20
 
     #: Steps each way when the threads are (re)measured, steps between measurements,
     #: and steps before the first (short runs trust the threads and never pay a probe).
