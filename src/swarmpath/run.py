@@ -237,7 +237,16 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz", trajectory_arrays(output))]
     r, p = output.result, output.problem
     arena = output.source.arena if output.source else None
+    # local planning: what was known when (a run that sensed), the moving obstacles' cells
+    known_at = r.agents.known_at if r.agents is not None and p.sensor is not None else None
+    track = r.agents.movers if r.agents is not None else None
+    offsets = None
+    if track is not None:
+        from .viz.fog import mover_offsets
+
+        offsets = mover_offsets(p.movers) if len(p.movers) == np.shape(track)[1] else None
     if figures:
+        from .viz.fog import mover_cells
         from .viz.stills import save_figures
 
         title = f"{'goal reached' if r.success else r.reason}: {r.steps} steps, path {r.path_length:.2f}"
@@ -245,12 +254,16 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
         files += save_figures(out, p.grid, r.power, r.path, r.trail, arena=arena, title=title, layers=r.layers,
                               history=r.stats.get("history"), leader=r.leader, frames=r.frames,
                               frame_steps=r.frame_steps, robots=r.robots, goal_tolerance=p.goal_tolerance,
-                              goal_distance=p.goal_distance if swarm and p.knows_distance else None)
+                              goal_distance=p.goal_distance if swarm and p.knows_distance else None,
+                              known_at=known_at, movers=None if track is None else mover_cells(
+                                  track, r.steps, offsets, p.grid.shape),
+                              mover_count=None if track is None else int(np.shape(track)[1]))
     if movie and r.frames is not None:
         from .viz.animate import write_animation
 
         files += write_animation([out / f"swarm.{kind}" for kind in movie["formats"]], p.grid, r.frames,
                                  r.frame_steps, r.trail, r.leader, obstacles=animate_obstacles, fps=movie["fps"],
                                  frame_size=movie["frame_size"], goal_tolerance=p.goal_tolerance, arena=arena,
-                                 title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}")
+                                 title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}",
+                                 known_at=known_at, movers=track, mover_offsets=offsets)
     return files

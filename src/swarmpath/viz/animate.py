@@ -5,7 +5,8 @@ matplotlib, and streamed to the writers (:mod:`.video`) as they are painted:
 a GIF of changed boxes and, with the ``video`` extra, an H.264 MP4, from one
 painting. Every frame shows the obstacles, the start and goal zones, the
 robots as discs, the ringed leader, the path behind it, a title with the step
-and a legend, in the colours of the PNG figures; a map larger than the frame
+and a legend, in the colours of the PNG figures (with sensing, the fog over the
+cells not known yet, and the moving obstacles); a map larger than the frame
 is shrunk to it (see :mod:`.frames` for why it is not followed instead).
 """
 
@@ -74,7 +75,8 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
                     trail: np.ndarray, leader: np.ndarray | None = None, *, obstacles: bool = True,
                     max_frames: int = MAX_FRAMES, fps: float = 20.0, frame_size: tuple[int, int] | None = None,
                     title: str = "", goal_tolerance: float | None = None, size: int = PANEL_SIDE,
-                    arena: Arena | None = None) -> list[Path]:
+                    arena: Arena | None = None, known_at: np.ndarray | None = None,
+                    movers: np.ndarray | None = None, mover_offsets=None) -> list[Path]:
     """Paint the recorded ``frames`` ``(F, n, 2)`` (at steps ``frame_steps``) once and write them to
     every one of ``paths`` (``.gif`` or ``.mp4``).
 
@@ -94,6 +96,12 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
         Radius of the goal region, cells (a dashed ring).
     arena : Arena, optional
         The arena of the grid: its shapes are drawn as in ``arena.png``.
+    known_at : int array ``(H, W)``, optional
+        Local planning: the step each cell became known (-1 never); the cells not known at a
+        frame's step are shaded, so the fog lifts as the robots move (:mod:`.fog`).
+    movers, mover_offsets : int array ``(steps + 1, K, 2)``, list of ``(c, 2)``, optional
+        The moving obstacles' anchor cells at every step, and each one's footprint as offsets
+        from its anchor (None: one cell); drawn in every frame.
     """
     if not 0 < fps <= 100:
         raise InputError(f"must be in (0, 100] frames a second, got {fps!r}", field="fps")
@@ -107,7 +115,8 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
     pick = pick_frames(len(frames), max_frames)
     painter = FramePainter(grid, trail, title=title, total=len(trail) - 1, frame_size=frame_size,
                            obstacles=obstacles, goal_tolerance=goal_tolerance, robots=int(frames.shape[1]),
-                           panel_side=size, arena=arena)
+                           panel_side=size, arena=arena, known_at=known_at, movers=movers,
+                           mover_offsets=mover_offsets)
     with ExitStack() as stack:
         writers = []
         for p, kind in zip(paths, kinds):

@@ -28,6 +28,12 @@ COLOURS = {
     "ink": (0, 0, 0),  # text, axes, marker edges
     "border": (204, 204, 204),  # legend box
     "grid": (232, 232, 232),  # chart grid lines
+    # local planning (:mod:`.fog`): cells not known yet, and the moving obstacles
+    "fog": (200, 200, 204),  # a free cell not known yet
+    "unseen": (128, 141, 202),  # an obstacle never seen (the obstacle blue under the fog)
+    "fog_start": (128, 187, 139),
+    "fog_goal": (209, 128, 130),
+    "mover": (140, 80, 20),  # brown
 }
 
 
@@ -45,7 +51,8 @@ def _palette() -> np.ndarray:
         colours += _ramp("free", other, levels)  # a downsampled map, soft edges
     for a, b, levels in (("obstacle", "start", 5), ("obstacle", "goal", 5), ("start", "goal", 3),
                          ("obstacle", "ink", 4), ("path", "ink", 4), ("leader", "ink", 3), ("start", "ink", 3),
-                         ("goal", "ink", 3)):
+                         ("goal", "ink", 3), ("free", "fog", 3), ("fog", "unseen", 6), ("unseen", "obstacle", 3),
+                         ("fog", "fog_start", 3), ("fog", "fog_goal", 3), ("free", "mover", 4)):
         colours += _ramp(a, b, levels)
     return np.array(colours, dtype=np.uint8)
 

@@ -17,6 +17,12 @@ once, and only the swarm's surroundings change from frame to frame (cheap to
 encode). The robots are drawn in frame pixels, so they stay discs at least
 3 pixels across whatever the map's size; on a big map a dense swarm merges
 into one dark patch around the ringed leader.
+
+*Local planning* (:mod:`.fog`). Given ``known_at``, the cells not known yet at
+a frame's step are fogged; the fog only lifts, so the painter keeps the map
+without fog (with the path) beside the fogged one and, each frame, copies
+back only the pixels whose step has come. Moving obstacles are stamped like
+the robots, under them, and their pixels restored the next frame.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from .canvas import (
     text_width,
 )
 from .colours import IDX
+from .fog import FOG_LUT, FogLifter, mover_cells, mover_stencil, pixel_known_at
 from .layout import MapLayout, draw_map_axes, fit_layout, map_layout
 from .raster import has_shapes, layer_indices, scaled_indices, shape_indices
 
@@ -99,16 +106,30 @@ class FramePainter:
     arena : Arena or None
         The arena the grid came from: its shapes are drawn, anti-aliased, as in ``arena.png``
         (when the map is not shrunk); None: the grid's cells.
+    known_at : int array ``(H, W)`` or None
+        Local planning: the step at which each cell became known (-1 never); the cells not
+        known at a frame's step are fogged. None: no fog.
+    movers : int array ``(T + 1, K, 2)`` or None
+        The moving obstacles' anchor cells at every step; ``mover_offsets`` each one's
+        footprint (offsets ``(c, 2)`` from its anchor; None: one cell).
     """
 
     def __init__(self, grid: Grid, trail: np.ndarray, *, title: str = "", total: int | None = None,
                  frame_size: tuple[int, int] | None = None, obstacles: bool = True,
                  goal_tolerance: float | None = None, robots: int = 1, panel_side: int = PANEL_SIDE,
-                 arena: Arena | None = None):
+                 arena: Arena | None = None, known_at: np.ndarray | None = None,
+                 movers: np.ndarray | None = None, mover_offsets=None):
         cells = (grid.shape[1], grid.shape[0])
         legend = [Entry("box", "obstacle", "obstacle"), Entry("box", "start", "start zone"),
                   Entry("box", "goal", "goal zone"), Entry("disc", "robot", "robot" if robots == 1 else f"robots ({robots})"),
                   Entry("leader", "leader", "leader"), Entry("line", "path", "path so far")]
+        if known_at is not None:
+            legend += [Entry("box", "unseen", "obstacle not seen yet"), Entry("box", "fog", "not known yet")]
+        if movers is not None and np.shape(movers)[1]:
+            k = int(np.shape(movers)[1])
+            legend.append(Entry("box", "mover", f"moving obstacle{'s' if k != 1 else ''} ({k})"))
+        else:
+            movers = None
         if frame_size is None:
             fs = 14
             s = panel_side / max(cells)
@@ -133,8 +154,16 @@ class FramePainter:
         draw_map_axes(c, layout, "", legend)
         self._title(c, title, self.trail.shape[0] - 1 if total is None else int(total))
         self.background = c.px
-        self.base = c.px.copy()  # the background with the path drawn so far
-        self.frame = c.px.copy()
+        self.grid_shape = grid.shape
+        self.fog: FogLifter | None = None
+        if known_at is not None:
+            pw, ph = x1 - x0, y1 - y0
+            self.fog = FogLifter(pixel_known_at(known_at, (pw, ph), layout.scale), (x0, y0))
+        self.movers = None if movers is None else np.asarray(movers, dtype=np.int64)
+        self.mover_offsets = mover_offsets
+        self.mover_mark = mover_stencil(layout.scale)
+        self.mover_box: Box | None = None
+        self._reset()
         # sizes: robots are discs of at least 3 pixels, the leader larger and ringed
         self.robot_radius = max(2.0 if cell_px < 1 else 1.5, min(0.4 * cell_px, 8.0))
         self.robot = disc_offsets(self.robot_radius)
@@ -149,6 +178,17 @@ class FramePainter:
         self.samples = max(2, math.ceil(cell_px * 1.5) + 1)
         self.drawn = -1  # the last step whose path is in `base`
         self.last_box: Box | None = None
+
+    def _reset(self) -> None:
+        """Start again: the background (fogged all over when there is fog), no path."""
+        self.base = self.background.copy()  # the background with the path (and the fog) so far
+        self.clear = self.background.copy() if self.fog is not None else self.base  # the same without fog
+        if self.fog is not None:
+            x0, y0, x1, y1 = self.layout.panel
+            region = self.base[y0:y1, x0:x1]
+            region[...] = FOG_LUT[region]
+        self.fog_step = -1
+        self.frame = self.base.copy()
 
     @property
     def size(self) -> tuple[int, int]:
@@ -184,13 +224,14 @@ class FramePainter:
 
     def _path_to(self, step: int) -> Box | None:
         """Draw the path up to ``step`` into the background; the box it touched."""
-        if step < self.drawn:  # frames went back in time: start the path again
-            self.base[...] = self.background
+        reset = None
+        if step < self.drawn:  # frames went back in time: start the path (and the fog) again
+            self._reset()
             self.drawn = -1
-            self.frame[...] = self.background
-            self.last_box = (0, 0, *self.size)
+            self.mover_box = None
+            self.last_box = reset = (0, 0, *self.size)  # the whole frame changed
         if step <= self.drawn:
-            return None
+            return reset
         lo = max(self.drawn, 0)
         segs = np.arange(lo, step)
         p = self.trail_px[segs]
@@ -203,11 +244,11 @@ class FramePainter:
         pts = np.round(pts).astype(np.int64)
         self.drawn = step
         box = self.layout.panel
-        for img in (self.base, self.frame):
+        for img in (self.base, self.frame) if self.clear is self.base else (self.base, self.frame, self.clear):
             stamp(img, pts[:, 1], pts[:, 0], self.path_dot, IDX["path"], box)
         r = math.ceil(np.abs(self.path_dot[0]).max()) + 1
-        return (int(pts[:, 0].min()) - r, int(pts[:, 1].min()) - r, int(pts[:, 0].max()) + r + 1,
-                int(pts[:, 1].max()) + r + 1)
+        return _union(reset, (int(pts[:, 0].min()) - r, int(pts[:, 1].min()) - r, int(pts[:, 0].max()) + r + 1,
+                              int(pts[:, 1].max()) + r + 1))
 
     def paint(self, positions: np.ndarray, step: int) -> tuple[np.ndarray, Box]:
         """The frame of ``positions`` ``(n, 2)`` cells at ``step``, and the box of the pixels that
@@ -228,18 +269,51 @@ class FramePainter:
             a0, b0, a1, b1 = self.last_box
             self.frame[b0:b1, a0:a1] = self.base[b0:b1, a0:a1]
         path_box = self._path_to(int(step))
+        more = _union(self._lift_fog(int(step)), self._movers_at(int(step)))
         stamp(self.frame, pts[:, 1], pts[:, 0], self.robot, IDX["robot"], panel)
         for offsets, colour in self.leader_marks:
             stamp(self.frame, [ly], [lx], offsets, colour, panel)
         self.last_box = robots
         self._digits(int(step))
         box = _union(_changed(before, self.frame[y0:y1, x0:x1], x0, y0), self.digit_box)
-        box = _union(box, path_box)
+        box = _union(_union(box, path_box), more)
         if first:
             box = (0, 0, *self.size)
         W, H = self.size
         box = (max(box[0], 0), max(box[1], 0), min(box[2], W), min(box[3], H))
         return self.frame, box
+
+    def _lift_fog(self, step: int) -> Box | None:
+        """Uncover the pixels whose cells became known up to ``step``; the box they span."""
+        if self.fog is None or step <= self.fog_step:
+            return None
+        ys, xs = self.fog.lifted(self.fog_step, step)
+        self.fog_step = step
+        if not len(ys):
+            return None
+        self.base[ys, xs] = self.clear[ys, xs]
+        self.frame[ys, xs] = self.clear[ys, xs]
+        return (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
+
+    def _movers_at(self, step: int) -> Box | None:
+        """Restore the movers' pixels of the frame before, stamp them at ``step``; the box of both."""
+        if self.movers is None:
+            return None
+        before = self.mover_box
+        if before is not None:
+            a0, b0, a1, b1 = before
+            self.frame[b0:b1, a0:a1] = self.base[b0:b1, a0:a1]
+        cells = mover_cells(self.movers, step, self.mover_offsets, self.grid_shape)
+        now = None
+        if len(cells):
+            pts = self.layout.to_pixel(cells)
+            stamp(self.frame, pts[:, 1], pts[:, 0], self.mover_mark, IDX["mover"], self.layout.panel)
+            r = int(np.abs(self.mover_mark[0]).max()) + 1
+            x0, y0, x1, y1 = self.layout.panel
+            now = (max(int(pts[:, 0].min()) - r, x0), max(int(pts[:, 1].min()) - r, y0),
+                   min(int(pts[:, 0].max()) + r + 1, x1), min(int(pts[:, 1].max()) + r + 1, y1))
+        self.mover_box = now
+        return _union(before, now)
 
     def _digits(self, step: int) -> None:
         text = str(step).rjust(self.digits)[-self.digits:]

@@ -47,6 +47,7 @@ from .colours import (
     powered_cells,
     with_ramp,
 )
+from .fog import belief_indices, mover_stencil
 from .layout import MapLayout, draw_map_axes, map_layout, whole_scale
 from .raster import has_shapes, layer_indices, scaled_indices, shape_indices
 from .series import leader_changes, path_distance, straight_distance, swarm_spread
@@ -192,10 +193,12 @@ def _polyline(c: Canvas, layout: MapLayout, cells: np.ndarray, colour: str, widt
 
 def path_figure(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, *, leader: np.ndarray | None = None,
                 final: np.ndarray | None = None, goal_tolerance: float | None = None,
-                title: str = "Path planning solution") -> Canvas:
+                title: str = "Path planning solution", movers: np.ndarray | None = None,
+                mover_count: int | None = None) -> Canvas:
     """The solution (figure 7 / 8d): the path, the leaders' trail, the final swarm (``final``
-    ``(n, 2)``), the leader at the end, and a cross where the leader changed (from ``leader``,
-    the leader index at every step of ``trail``)."""
+    ``(n, 2)``), the leader at the end, a cross where the leader changed (from ``leader``,
+    the leader index at every step of ``trail``) and the cells ``movers`` ``(m, 2)`` the moving
+    obstacles cover at the end (``mover_count`` of them)."""
     path = np.asarray(path).reshape(-1, 2)
     changes = leader_changes(leader) if leader is not None and trail is not None and len(leader) == len(trail) else np.zeros(0, int)
     legend = [Entry("line", "path", f"path ({_length(path)} cells)")]
@@ -208,10 +211,14 @@ def path_figure(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, *
     if len(changes):
         legend.append(Entry("cross", "leader", f"leader changed ({len(changes)}x)"))
     legend += [Entry("disc", "start", "start"), Entry("star", "goal", "goal"), Entry("box", "obstacle", "obstacle")]
+    if movers is not None:
+        legend.append(_mover_entry(mover_count if mover_count is not None else len(movers), "at the end"))
     if goal_tolerance:
         legend.append(Entry("ring", "goal", "goal tolerance"))
     c, layout = _map_canvas(grid, legend)
     _blit_panel(c, layout, layer_indices(grid))
+    if movers is not None:
+        draw_movers(c, layout, movers)
     k, box, fs = layout.scale, layout.panel, c.fs
     if goal_tolerance and goal_tolerance * k >= 3:
         dashed_circle(c, layout.to_px([grid.goal_cell])[0], goal_tolerance * k, "goal", box, 1.0 if fs >= 18 else 0.5)
@@ -237,6 +244,55 @@ def path_figure(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, *
     g = layout.to_px([grid.goal_cell])[0]
     marker(c, "star", g[0], g[1], max(4, 0.5 * k, fs / 3), IDX["goal"], box=box)
     draw_map_axes(c, layout, title, legend)
+    return c
+
+
+def _mover_entry(count: int, when: str) -> Entry:
+    return Entry("box", "mover", f"moving obstacle{'s' if count != 1 else ''} ({count}), {when}")
+
+
+def draw_movers(c: Canvas, layout: MapLayout, cells: np.ndarray) -> None:
+    """The cells ``(m, 2)`` moving obstacles cover, as squares of a cell (at least 3 pixels)."""
+    cells = np.asarray(cells).reshape(-1, 2)
+    if len(cells):
+        pts = layout.to_pixel(cells)
+        stamp(c.px, pts[:, 1], pts[:, 0], mover_stencil(layout.scale), IDX["mover"], layout.panel)
+
+
+def belief_figure(grid: Grid, known_at: np.ndarray, path: np.ndarray | None = None, *,
+                  movers: np.ndarray | None = None, mover_count: int | None = None,
+                  final: np.ndarray | None = None, title: str = "") -> Canvas:
+    """What the robots knew at the end of a run with sensing: the cells never known shaded
+    (``known_at < 0``, :mod:`.fog`), the obstacles discovered (true obstacles that became
+    known) in the obstacle blue, those never seen paler, the zones, the path, the final swarm
+    (``final`` ``(n, 2)``) and the cells ``movers`` ``(m, 2)`` cover at the end."""
+    known_at = np.asarray(known_at)
+    known = known_at >= 0
+    found = int((grid.blocked & known).sum())
+    unseen = int((grid.blocked & ~known).sum())
+    legend = [Entry("box", "obstacle", f"obstacle discovered ({found} cells)"),
+              Entry("box", "unseen", f"obstacle never seen ({unseen} cells)"),
+              Entry("box", "fog", f"not known ({int((~known & ~grid.blocked).sum())} free cells)"),
+              *_ZONES]
+    path = None if path is None else np.asarray(path).reshape(-1, 2)
+    if path is not None and len(path):
+        legend.append(Entry("line", "path", f"path ({_length(path)} cells)"))
+    if final is not None and len(final) > 1:
+        legend.append(Entry("disc", "robot", f"final swarm ({len(final)} robots)"))
+    if movers is not None:
+        legend.append(_mover_entry(mover_count if mover_count is not None else len(movers), "at the end"))
+    c, layout = _map_canvas(grid, legend)
+    _blit_panel(c, layout, belief_indices(known_at, grid.blocked, grid.start, grid.goal))
+    k, fs = layout.scale, c.fs
+    if movers is not None:
+        draw_movers(c, layout, movers)
+    if path is not None and len(path):
+        _polyline(c, layout, path, "path", max(2, round(0.3 * k), round(fs / 7)))
+    if final is not None and len(final) > 1:
+        pts = np.round(layout.to_px(final)).astype(int)
+        stamp(c.px, pts[:, 1], pts[:, 0], disc_offsets(max(1.5, 0.38 * k, fs / 6)), IDX["robot"], layout.panel)
+    share = float(known.mean()) if known.size else 0.0
+    draw_map_axes(c, layout, title or f"What the robots knew at the end: {100 * share:.1f}% of the cells", legend)
     return c
 
 
@@ -377,11 +433,16 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
                  trail: np.ndarray | None, arena: Arena | None = None, title: str = "",
                  layers: dict[str, np.ndarray] | None = None, history=None, *, leader: np.ndarray | None = None,
                  frames: np.ndarray | None = None, frame_steps: np.ndarray | None = None, robots: int = 1,
-                 goal_tolerance: float | None = None, goal_distance: np.ndarray | None = None) -> list[Path]:
+                 goal_tolerance: float | None = None, goal_distance: np.ndarray | None = None,
+                 known_at: np.ndarray | None = None, movers: np.ndarray | None = None,
+                 mover_count: int | None = None) -> list[Path]:
     """Write ``arena.png``, ``obstacle_matrix.png``, ``power_matrix.png`` (when there is a
     power matrix), ``path.png``, a ``<name>.png`` for every other grid layer of the planner
-    (``pheromone.png``...) and ``convergence.png``: the planner's ``history`` when it has one,
-    and, for more than one robot, the leader's distance to the goal and the swarm's spread."""
+    (``pheromone.png``...), ``convergence.png``: the planner's ``history`` when it has one,
+    and, for more than one robot, the leader's distance to the goal and the swarm's spread;
+    and ``belief.png`` when the run sensed (``known_at`` ``(H, W)``: the step each cell became
+    known, -1 never). ``movers`` ``(m, 2)``: the cells ``mover_count`` moving obstacles cover
+    at the end, drawn in ``path.png`` and ``belief.png``."""
     out = Path(out)
     files = [arena_figure(arena, grid).save(out / "arena.png"),
              obstacle_matrix_figure(grid).save(out / "obstacle_matrix.png")]
@@ -392,7 +453,11 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
     if frames is not None and len(frames) and frame_steps is not None and int(frame_steps[-1]) == steps:
         final = frames[-1]
     files.append(path_figure(grid, path, trail, leader=leader, final=final, goal_tolerance=goal_tolerance,
-                             title=title or "Path planning solution").save(out / "path.png"))
+                             title=title or "Path planning solution", movers=movers,
+                             mover_count=mover_count).save(out / "path.png"))
+    if known_at is not None and np.shape(known_at) == grid.shape:
+        files.append(belief_figure(grid, known_at, path, movers=movers, mover_count=mover_count, final=final)
+                     .save(out / "belief.png"))
     for name, layer in (layers or {}).items():
         if name != "power" and np.shape(layer) == grid.shape:
             files.append(layer_figure(layer, grid, name, path).save(out / f"{name}.png"))
