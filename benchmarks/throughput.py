@@ -28,7 +28,9 @@ Figures (issue 4):
   (``problem_from_blocked`` + ``PSOPlanner.plan``), median over seeds after a warm-up;
 * ``memory``: 100,000 robots for 10,000 steps, recording ``none`` (``--quick``: 500 steps);
 * ``animation``: 200 frames of 1,000 robots over a 512 x 512 arena to GIF and MP4 (the
-  frames of :mod:`swarmpath.viz.frames`: title, legend, axes, discs; sized to the map);
+  frames of :mod:`swarmpath.viz.frames`: title, legend, axes, discs; sized to the map); then
+  the same frames with what local planning adds (issue 14): the fog of a disc sensor of 8 cells
+  round every robot, lifting frame by frame, and 20 moving obstacles;
 * ``figures``: what the figures cost (issue 16): ``swarmpath run`` on a 1024 x 1024 map with
   every figure and the animation (``--animate``) over the same command with ``--no-figures``,
   the two commands run in turn, median wall time of each (the user's view: what the command
@@ -298,7 +300,37 @@ def fig_animation(args) -> list[dict]:
             dt = time.perf_counter() - t
             out.append({"figure": f"animation {kind}", "value": dt, "unit": "s",
                         "detail": f"{len(sim.frames)} frames of 1000 robots, 512 x 512, {path.stat().st_size / 1e6:.1f} MB"})
+        # the same frames as a sensing run draws them (issue 14): the fog of what a disc sensor
+        # of 8 cells round every robot knew at each step, and 20 random walkers
+        known_at = disc_known_at(grid.shape, sim.frames, sim.frame_steps, 8)
+        walk = np.random.default_rng(4).integers(-1, 2, (len(sim.trail), 20, 2)).cumsum(axis=0)
+        movers = np.clip(walk + np.random.default_rng(5).integers(0, n, (1, 20, 2)), 0, n - 1)
+        for kind in ("gif", "mp4"):
+            t = time.perf_counter()
+            path = animate(Path(tmp) / f"fog.{kind}", grid, sim.frames, sim.frame_steps, sim.trail, sim.leader,
+                           max_frames=200, known_at=known_at, movers=movers)
+            dt = time.perf_counter() - t
+            out.append({"figure": f"animation {kind}, fog and movers", "value": dt, "unit": "s",
+                        "detail": (f"as animation {kind}, with the fog of a disc sensor of 8 cells (known at the end "
+                                   f"{(known_at >= 0).mean():.0%}) and 20 movers, {path.stat().st_size / 1e6:.1f} MB")})
     return out
+
+
+def disc_known_at(shape: tuple[int, int], frames: np.ndarray, frame_steps: np.ndarray, radius: int) -> np.ndarray:
+    """int32 ``(H, W)``: the first recorded step at which a cell lay within ``radius`` cells of a robot."""
+    h, w = shape
+    known_at = np.full(h * w, -1, dtype=np.int32)
+    dy, dx = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    keep = dx * dx + dy * dy <= radius * radius
+    dx, dy = dx[keep], dy[keep]
+    for pos, step in zip(frames, frame_steps):
+        x = (pos[:, 0:1] + dx[None, :]).ravel()
+        y = (pos[:, 1:2] + dy[None, :]).ravel()
+        inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        flat = np.unique(y[inside] * w + x[inside])
+        flat = flat[known_at[flat] < 0]
+        known_at[flat] = step
+    return known_at.reshape(h, w)
 
 
 def figures_map(folder: Path) -> tuple[Path, tuple[int, int], tuple[int, int]]:
