@@ -32,6 +32,38 @@ MOVE_COST = np.where((MOVES[:, 0] != 0) & (MOVES[:, 1] != 0), SQRT2, 1.0)
 MOVE_COST[0] = 0.0
 MOVE_COST.setflags(write=False)
 
+SQRT3 = float(np.sqrt(3.0))
+
+
+def move_table(dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(moves, cost)`` of a ``dim``-dimensional grid: ``STAY`` then the ``3**dim - 1`` neighbours.
+
+    ``moves`` is int64 ``(3**dim, dim)`` of offsets in cell order (``(dx, dy)`` or
+    ``(dx, dy, dz)``), ``cost`` float64 ``(3**dim,)`` their Euclidean lengths (0, 1,
+    sqrt 2, sqrt 3). In 2D it is :data:`MOVES` / :data:`MOVE_COST` (clockwise from
+    north); in 3D the 26 neighbours run with ``dz`` slowest, then ``dy``, then ``dx``,
+    each from -1 to 1.
+
+    >>> m, c = move_table(3)
+    >>> m.shape, float(c.max()) == SQRT3, m[0].tolist()
+    ((27, 3), True, [0, 0, 0])
+    """
+    if dim == 2:
+        return MOVES.copy(), MOVE_COST.copy()
+    if dim != 3:
+        raise ValueError(f"grids have 2 or 3 dimensions, got {dim}")
+    rng = (-1, 0, 1)
+    nb = [(dx, dy, dz) for dz in rng for dy in rng for dx in rng if (dx, dy, dz) != (0, 0, 0)]
+    moves = np.array([(0, 0, 0), *nb], dtype=np.int64)
+    cost = np.sqrt((moves * moves).sum(axis=1).astype(np.float64))
+    return moves, cost
+
+
+#: ``STAY`` followed by the 26 neighbours of a voxel: the moves of a 3D robot, ``(27, 3)``.
+MOVES3, MOVE_COST3 = move_table(3)
+MOVES3.setflags(write=False)
+MOVE_COST3.setflags(write=False)
+
 
 def grid_shape(width: float, height: float, resolution: float) -> tuple[int, int]:
     """``(H, W)`` of the grid for an arena of ``width x height`` units.
@@ -90,6 +122,23 @@ def octile_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     lo = np.minimum(d[..., 0], d[..., 1])
     hi = np.maximum(d[..., 0], d[..., 1])
     return hi - lo + SQRT2 * lo
+
+
+def parse_point(text: str, *, source: str = "cell") -> tuple[int, ...]:
+    """Parse ``"X,Y"`` or ``"X,Y,Z"`` into a 2D or 3D cell; :class:`~swarmpath.errors.InputError` if malformed.
+
+    >>> parse_point("3,4,5")
+    (3, 4, 5)
+    """
+    from .errors import InputError
+
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        return tuple(int(p) for p in parts)
+    except ValueError:
+        raise InputError(f"expected two or three integers X,Y or X,Y,Z, got {text!r}", source=source) from None
 
 
 def parse_cell(text: str, *, source: str = "cell") -> tuple[int, int]:

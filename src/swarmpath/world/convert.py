@@ -9,7 +9,11 @@ arena     ``.toml`` ``.json`` ``.yaml``   shapes and start/goal zones, units
 movingai  ``.map``                        a grid of cells
 ros       ``.yaml`` + ``.pgm``            a grid, metres per cell, an origin
 image     ``.png`` ``.bmp`` ``.pgm``      a grid, dark pixels blocked
+voxelmap  ``.3dmap``                      a volume of voxels (MovingAI 3D)
+volume    ``.npy``                        a volume, bool ``[z, y, x]``
 ========  ==============================  ===================================
+
+The two 3D kinds convert into each other (:mod:`swarmpath.world.maps.voxel`).
 
 **Input kind**: :func:`swarmpath.maps.detect_kind` (a ``.yaml`` whose top level
 has an ``image`` key is a ROS map, any other one an arena file).
@@ -60,9 +64,13 @@ OUTPUT_EXTENSIONS = {
     "movingai": (".map",),
     "ros": (".yaml", ".yml", ".pgm"),
     "image": (".png", ".bmp", ".pgm"),
+    "voxelmap": (".3dmap",),
+    "volume": (".npy",),
 }
 _DEFAULT_KIND = {".map": "movingai", ".png": "image", ".bmp": "image", ".pgm": "ros",
-                 **{ext: "arena" for ext in FORMATS}}
+                 ".3dmap": "voxelmap", ".npy": "volume", **{ext: "arena" for ext in FORMATS}}
+#: The 3D kinds: MovingAI voxel maps and NumPy volumes, bool ``(Z, Y, X)``.
+VOXEL_KINDS = ("voxelmap", "volume")
 
 
 def output_kind(out_path: str | os.PathLike, to: str | None = None) -> str:
@@ -134,6 +142,18 @@ def arena_from_blocked(blocked: np.ndarray, start: tuple[int, int], goal: tuple[
                  min_gap=0.0, name=name)
 
 
+def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, zones: bool) -> Path:
+    """A voxel map to another voxel format (``.3dmap`` <-> ``.npy``); 2D and 3D kinds do not mix."""
+    if kind_in not in VOXEL_KINDS or kind_out not in VOXEL_KINDS:
+        k2, k3 = (kind_in, kind_out) if kind_out in VOXEL_KINDS else (kind_out, kind_in)
+        raise InputError(f"a {k2} file is 2D and a {k3} file 3D; convert between .3dmap and .npy volumes, "
+                         "or between the 2D kinds", source=str(src))
+    if zones:
+        raise InputError("a voxel map has no zones; --start and --goal apply only when writing an arena file",
+                         source=str(dst), field="start")
+    return maps.write_voxels(dst, maps.read_voxels(src))
+
+
 def convert(
     in_path: str | os.PathLike,
     out_path: str | os.PathLike,
@@ -177,6 +197,8 @@ def convert(
         raise InputError(f"a {kind_out} map has no zones; --start and --goal apply only when writing an arena file",
                          source=str(dst), field="start")
     kind_in = maps.detect_kind(src)
+    if kind_in in VOXEL_KINDS or kind_out in VOXEL_KINDS:
+        return [_convert_voxels(src, dst, kind_in, kind_out, start is not None)]
     origin = (0.0, 0.0, 0.0)
     arena: Arena | None = None
     if kind_in == "arena":

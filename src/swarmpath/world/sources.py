@@ -26,8 +26,8 @@ class Source:
     """An input: obstacles as a grid, and the arena when the input was an arena file."""
 
     path: str
-    kind: str  # "arena", "movingai", "ros", "image"
-    blocked: np.ndarray  # (H, W) bool
+    kind: str  # "arena", "movingai", "ros", "image"; 3D: "voxelmap", "volume"
+    blocked: np.ndarray  # (H, W) bool; (Z, Y, X) for a 3D source
     arena: Arena | None = None
     resolution: float = 1.0
 
@@ -46,7 +46,8 @@ def load_source(path: str | os.PathLike) -> Source:
 
 
 def load_map_source(path: str | os.PathLike, kind: str) -> Source:
-    """A :class:`Source` of a map (``kind`` ``movingai``, ``ros`` or ``image``).
+    """A :class:`Source` of a map (``kind`` ``movingai``, ``ros``, ``image``, or the 3D
+    ``voxelmap`` / ``volume``, whose ``blocked`` is ``(Z, Y, X)``).
 
     The source has no arena (maps carry no zones). Its ``resolution`` is in
     cells per unit: 1 for MovingAI maps and images, ``1 / resolution`` cells
@@ -60,4 +61,6 @@ def load_map_source(path: str | os.PathLike, kind: str) -> Source:
         return Source(str(p), kind, m.blocked, None, 1.0 / m.resolution)
     if kind == "image":
         return Source(str(p), kind, maps.read_image(p), None, 1.0)
-    raise InputError(f"unknown map kind {kind!r}; allowed: movingai, ros, image", source=str(p))
+    if kind in ("voxelmap", "volume"):
+        return Source(str(p), kind, maps.read_voxels(p), None, 1.0)
+    raise InputError(f"unknown map kind {kind!r}; allowed: movingai, ros, image, voxelmap, volume", source=str(p))

@@ -1,5 +1,6 @@
 """Map formats: MovingAI benchmarks (:mod:`.movingai`), ROS map_server / nav2 map
-YAML (:mod:`.ros`) and images (:mod:`.image`).
+YAML (:mod:`.ros`), images (:mod:`.image`), and the 3D voxel maps (:mod:`.voxel`:
+MovingAI ``.3dmap`` / ``.3dscen`` and ``.npy`` volumes, bool ``(Z, Y, X)``).
 
 Every reader returns an obstacle grid: a boolean array of shape ``(H, W)``,
 ``True`` where a cell is blocked, indexed ``[y, x]`` with cell ``(x, y) =
@@ -29,6 +30,18 @@ from .movingai import (
     scen_map_path,
     write_movingai,
 )
+from .voxel import (
+    SCEN3D_SUFFIXES,
+    VOXEL_EXTENSIONS,
+    VoxelScenario,
+    is_3dscen,
+    read_3dmap,
+    read_3dscen,
+    read_voxels,
+    write_3dmap,
+    write_3dscen,
+    write_voxels,
+)
 from .ros import (
     ROS_MODES,
     ROS_REQUIRED,
@@ -43,8 +56,8 @@ from .ros import (
 #: its top level has an ``image`` key, otherwise an arena file).
 MAP_EXTENSIONS = {".map": "movingai", ".yaml": "ros", ".yml": "ros", ".png": "image", ".bmp": "image",
                   ".pgm": "image"}
-#: The kinds :func:`detect_kind` tells apart.
-KINDS = ("arena", "movingai", "ros", "image")
+#: The kinds :func:`detect_kind` tells apart (``voxelmap`` and ``volume`` are 3D, :mod:`.voxel`).
+KINDS = ("arena", "movingai", "ros", "image", "voxelmap", "volume")
 _ARENA_EXTENSIONS = (".toml", ".json", ".yaml", ".yml")
 
 
@@ -69,9 +82,11 @@ def detect_kind(path: str | os.PathLike) -> str:
         return "arena"
     if ext in MAP_EXTENSIONS:
         return MAP_EXTENSIONS[ext]
+    if ext in VOXEL_EXTENSIONS:
+        return VOXEL_EXTENSIONS[ext]
     raise InputError(
         f"unknown input extension {p.suffix!r}; allowed: arena files {', '.join(_ARENA_EXTENSIONS)}, "
-        "MovingAI .map, ROS map .yaml/.yml, images .png .bmp .pgm",
+        "MovingAI .map, ROS map .yaml/.yml, images .png .bmp .pgm, voxel maps .3dmap .npy",
         source=str(p),
     )
 
@@ -79,4 +94,5 @@ def detect_kind(path: str | os.PathLike) -> str:
 __all__ = ["MAP_EXTENSIONS", "KINDS", "detect_kind", "read_image", "write_image", "MOVINGAI_BLOCKED",
            "MOVINGAI_PASSABLE", "Scenario", "dump_movingai", "parse_movingai", "parse_scen", "read_movingai",
            "read_scen", "scen_map_path", "write_movingai", "ROS_MODES", "ROS_REQUIRED", "RosMap", "read_ros",
-           "ros_occupancy", "write_ros"]
+           "ros_occupancy", "write_ros", "SCEN3D_SUFFIXES", "VOXEL_EXTENSIONS", "VoxelScenario", "is_3dscen",
+           "read_3dmap", "read_3dscen", "read_voxels", "write_3dmap", "write_3dscen", "write_voxels"]

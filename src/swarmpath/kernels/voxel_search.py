@@ -1,0 +1,170 @@
+"""Shortest 26-connected paths in a voxel volume: Dijkstra with a bucket queue.
+
+The 3D form of :mod:`swarmpath.kernels.search`, written once with the move table
+of :data:`swarmpath.cells.MOVES3` rather than unrolled: the 2D kernel unrolls its
+8 moves and keeps exact move counts, which does not carry over to three costs.
+Every move costs at least 1 (1, sqrt 2 or sqrt 3 < 2), so a voxel in the lowest
+non-empty bucket ``[k, k + 1)`` already has its final distance: a move from
+bucket ``k`` lands in bucket ``k + 1`` or ``k + 2``, and four rotating buckets
+hold the queue. A move is legal when every voxel of the box it spans is free;
+its box offsets are a table (``box``, ``box_len``) built once per volume.
+
+Cells are flat indices ``(z * (Y + 2) + y) * (X + 2) + x`` of the volume padded by
+one voxel of wall, kept as int32 in the buckets (2**31 voxels, far above the
+512^3 allowed). Written by hand: scipy's Dijkstra (the oracle of
+:mod:`swarmpath.search.voxel`) needs the 26-neighbour graph built first and
+takes minutes on 256^3.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..cells import MOVE_COST3, MOVES3
+
+#: ``dist`` of a wall voxel (padding or blocked): negative, so that no move improves it.
+WALL_DIST = -1.0
+NBUCKETS = 4  # a power of two: bucket k is k & (NBUCKETS - 1)
+
+
+def move_offsets(dims: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(offset, cost, box, box_len)`` of :data:`MOVES3` in a padded volume of ``dims`` ``(X, Y, Z)``.
+
+    ``offset[m]`` is the flat step of move ``m``; ``box[m, :box_len[m]]`` the flat
+    offsets of the voxels its box spans besides the start (the target included).
+    """
+    x2, y2 = dims[0] + 2, dims[1] + 2
+    flat = MOVES3[:, 0] + x2 * (MOVES3[:, 1] + y2 * MOVES3[:, 2])
+    box = np.zeros((len(MOVES3), 7), dtype=np.int64)
+    box_len = np.zeros(len(MOVES3), dtype=np.int64)
+    for m, (dx, dy, dz) in enumerate(MOVES3.tolist()):
+        k = 0
+        for ez in (0, dz) if dz else (0,):  # the target itself comes last
+            for ey in (0, dy) if dy else (0,):
+                for ex in (0, dx) if dx else (0,):
+                    if (ex, ey, ez) != (0, 0, 0):
+                        box[m, k] = ex + x2 * (ey + y2 * ez)
+                        k += 1
+        box_len[m] = k
+    return flat.astype(np.int64), MOVE_COST3.astype(np.float64), box, box_len
+
+
+def padded_dist(passable: np.ndarray) -> np.ndarray:
+    """float64 flat ``((Z + 2) * (Y + 2) * (X + 2),)``: ``inf`` on passable voxels, ``WALL_DIST`` elsewhere."""
+    z, y, x = passable.shape
+    d = np.full((z + 2, y + 2, x + 2), WALL_DIST)
+    d[1:-1, 1:-1, 1:-1] = np.where(passable, np.inf, WALL_DIST)
+    return d.reshape(-1)
+
+
+@njit(cache=True, nogil=True)
+def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len, cap):
+    """Bucket-queue Dijkstra from flat voxel ``src``; stops once ``target`` (>= 0) is settled.
+
+    Parameters
+    ----------
+    dist : float64 (N,)
+        :func:`padded_dist` on entry (walls are negative); on return the distances of
+        the settled voxels (others keep ``inf`` or an upper bound).
+    corners : uint8 (N,)
+        1 on the voxels a move's box may span (the passable ones, or more: a search
+        restricted to some voxels may still pass beside free ones).
+    settled : uint8 (N,)
+        Zeros on entry; 1 on the settled voxels on return.
+    offset, cost, box, box_len
+        The move table of :func:`move_offsets` (index 0, staying, is skipped).
+    cap : int
+        Initial bucket capacity (buckets grow as needed).
+
+    Returns
+    -------
+    int
+        The number of voxels settled.
+
+    A settled voxel ``v`` is never relaxed again without a test of its own: its
+    distance is below ``k + 1``, and every move from bucket ``k`` reaches at least
+    ``k + 1``; walls hold a negative distance, which no move improves.
+    """
+    buckets = np.empty((NBUCKETS, cap), dtype=np.int32)
+    count = np.zeros(NBUCKETS, dtype=np.int64)
+    nm = offset.shape[0]
+    dist[src] = 0.0
+    buckets[0, 0] = src
+    count[0] = 1
+    pending = 1
+    k = 0
+    done = 0
+    while pending > 0:
+        b = k & (NBUCKETS - 1)
+        i = 0
+        while i < count[b]:  # the bucket does not grow while it is swept (moves cost >= 1)
+            u = buckets[b, i]
+            i += 1
+            if settled[u]:
+                continue
+            settled[u] = 1
+            done += 1
+            if u == target:
+                return done
+            du = dist[u]
+            for m in range(1, nm):
+                v = u + offset[m]
+                nd = du + cost[m]
+                if nd >= dist[v]:
+                    continue
+                ok = True
+                for j in range(box_len[m] - 1):  # the target itself is the last box voxel
+                    if corners[u + box[m, j]] == 0:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                dist[v] = nd
+                nb = int(nd) & (NBUCKETS - 1)
+                if count[nb] == buckets.shape[1]:
+                    bigger = np.empty((NBUCKETS, 2 * buckets.shape[1]), dtype=np.int32)
+                    bigger[:, : buckets.shape[1]] = buckets
+                    buckets = bigger
+                buckets[nb, count[nb]] = v
+                count[nb] += 1
+                pending += 1
+        pending -= count[b]
+        count[b] = 0
+        k += 1
+    return done
+
+
+@njit(cache=True, nogil=True)
+def walk_back(dist, corners, settled, offset, cost, box, box_len, src, dst):
+    """The flat voxels of a shortest path from ``src`` to settled ``dst``, start first.
+
+    From ``dst`` it steps to the first neighbour (in :data:`MOVES3` order) that is
+    settled, legally connected and one move nearer ``src``."""
+    out = [dst]
+    cur = dst
+    nm = offset.shape[0]
+    while cur != src:
+        best = -1
+        for m in range(1, nm):
+            p = cur + offset[m]
+            if not settled[p]:
+                continue
+            if abs(dist[p] + cost[m] - dist[cur]) > 1e-9:
+                continue
+            ok = True
+            for j in range(box_len[m] - 1):
+                if corners[cur + box[m, j]] == 0:
+                    ok = False
+                    break
+            if ok:
+                best = p
+                break
+        if best < 0:
+            break
+        cur = best
+        out.append(cur)
+    res = np.empty(len(out), dtype=np.int64)
+    for i in range(len(out)):
+        res[i] = out[len(out) - 1 - i]
+    return res

@@ -1,0 +1,133 @@
+"""Shortest 26-connected paths in a voxel volume, and the independent oracle.
+
+Moves cost 1, sqrt 2 and sqrt 3 (:data:`swarmpath.cells.MOVE_COST3`); a move is
+allowed only when every voxel of the box it spans is free (no corner cutting,
+the rule of the voxel benchmarks' reference code and of the 3D swarm).
+
+* :func:`voxel_distance` and :func:`voxel_path` use the compiled bucket-queue
+  Dijkstra of :mod:`swarmpath.kernels.voxel_search`.
+* :func:`voxel_distance_oracle` is scipy's :func:`scipy.sparse.csgraph.dijkstra`
+  on the move graph built in numpy from :func:`~swarmpath.world.voxel.legal_move_bits3`:
+  independent of the kernel, it gives the benchmarks' optimal lengths and is
+  what the tests hold the kernel against.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from ..cells import MOVE_COST3, MOVES3
+from ..kernels import voxel_search as kv
+from ..world.voxel import check_volume, legal_move_bits3
+
+
+def _source(blocked: np.ndarray, cell) -> tuple[int, int, int]:
+    zs, ys, xs = blocked.shape
+    x, y, z = (int(v) for v in cell)
+    if not (0 <= x < xs and 0 <= y < ys and 0 <= z < zs):
+        raise IndexError(f"voxel {(x, y, z)} is outside the {xs} x {ys} x {zs} volume")
+    return x, y, z
+
+
+def _flat(cell, dims) -> int:
+    x, y, z = cell
+    return ((z + 1) * (dims[1] + 2) + y + 1) * (dims[0] + 2) + x + 1
+
+
+def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
+    b = check_volume(blocked)
+    zs, ys, xs = b.shape
+    dims = (xs, ys, zs)
+    dist = kv.padded_dist(~b)
+    state = np.zeros(dist.shape, dtype=np.uint8)
+    cor = np.zeros((zs + 2, ys + 2, xs + 2), dtype=np.uint8)
+    cor[1:-1, 1:-1, 1:-1] = ~b if corners is None else np.asarray(corners, dtype=bool)
+    table = kv.move_offsets(dims)
+    s = _flat(src, dims)
+    t = -1 if target is None else _flat(target, dims)
+    cap = 64 * (xs * ys + ys * zs + xs * zs) + 4096
+    cor = cor.reshape(-1)
+    kv.voxel_search(dist, cor, state, s, t, *table, cap)
+    return dims, state, dist, table, s, t, cor
+
+
+def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
+    """Shortest path length ``(Z, Y, X)`` float from ``source`` ``(x, y, z)`` to every voxel.
+
+    Blocked and unreachable voxels get ``inf``.
+
+    >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
+    >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
+    4.0
+    """
+    b = check_volume(blocked)
+    src = _source(b, source)
+    zs, ys, xs = b.shape
+    if b[src[2], src[1], src[0]]:
+        return np.full(b.shape, np.inf)
+    dist = _search(b, src)[2].reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
+    return np.where(dist >= 0.0, dist, np.inf)  # walls hold WALL_DIST
+
+
+def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
+    """A shortest legal path ``(k, 3)`` of voxels from ``start`` to ``goal``, or None when there is none.
+
+    ``corners`` (bool ``(Z, Y, X)``, default the free voxels) are the voxels a move's
+    box may span: a path through some voxels only may pass beside other free ones.
+    Walking back from ``goal`` it takes the first neighbour in :data:`MOVES3` order
+    that is one move nearer ``start``.
+    """
+    b = check_volume(blocked)
+    s, g = _source(b, start), _source(b, goal)
+    if b[s[2], s[1], s[0]] or b[g[2], g[1], g[0]]:
+        return None
+    if s == g:
+        return np.array([s], dtype=np.int64)
+    dims, state, dist, table, fs, ft, cor = _search(b, s, g, corners)
+    if not state[ft]:
+        return None
+    flat = kv.walk_back(dist, cor, state, *table, fs, ft)
+    x2, y2 = dims[0] + 2, dims[1] + 2
+    z, rest = np.divmod(flat, x2 * y2)
+    y, x = np.divmod(rest, x2)
+    return np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+
+
+def voxel_path_length(cells: np.ndarray) -> float:
+    """Length of a path of voxels ``(k, 3)``: 1, sqrt 2 or sqrt 3 per move."""
+    c = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
+    if len(c) < 2:
+        return 0.0
+    k = np.abs(np.diff(c, axis=0)).sum(axis=1)
+    return float(np.sqrt(k.astype(np.float64)).sum())
+
+
+def voxel_graph(blocked: np.ndarray) -> csr_matrix:
+    """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs."""
+    b = check_volume(blocked)
+    zs, ys, xs = b.shape
+    bits = legal_move_bits3(b)
+    idx = np.arange(b.size, dtype=np.int64).reshape(b.shape)
+    rows, cols, vals = [], [], []
+    for m in range(1, len(MOVES3)):
+        dx, dy, dz = (int(v) for v in MOVES3[m])
+        ok = (bits >> np.uint32(m)) & 1 == 1
+        z, y, x = np.nonzero(ok)
+        rows.append(idx[z, y, x])
+        cols.append(idx[z + dz, y + dy, x + dx])
+        vals.append(np.full(len(z), MOVE_COST3[m]))
+    r, c, v = (np.concatenate(a) for a in (rows, cols, vals))
+    return csr_matrix((v, (r, c)), shape=(b.size, b.size))
+
+
+def voxel_distance_oracle(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
+    """:func:`voxel_distance` by scipy's Dijkstra on :func:`voxel_graph` (slow, independent)."""
+    b = check_volume(blocked)
+    x, y, z = _source(b, source)
+    if b[z, y, x]:
+        return np.full(b.shape, np.inf)
+    zs, ys, xs = b.shape
+    d = dijkstra(voxel_graph(b), indices=(z * ys + y) * xs + x)
+    return d.reshape(b.shape)

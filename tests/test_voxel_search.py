@@ -1,0 +1,84 @@
+"""26-neighbour search: the compiled bucket Dijkstra against scipy's, paths, legal move bits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from swarmpath.cells import MOVES3, SQRT3, move_table
+from swarmpath.search.voxel import voxel_distance, voxel_distance_oracle, voxel_path, voxel_path_length
+from swarmpath.world.voxel import legal_move_bits3
+
+
+def _world(seed, shape, density):
+    rng = np.random.default_rng(seed)
+    b = rng.random(shape) < density
+    b[0, 0, 0] = False
+    return b
+
+
+def test_move_table():
+    m, c = move_table(3)
+    assert len({tuple(r) for r in m.tolist()}) == 27 and m[0].tolist() == [0, 0, 0]
+    assert sorted(np.round(c, 6).tolist()).count(1.0) == 6
+    assert sorted(np.round(c, 6).tolist()).count(round(SQRT3, 6)) == 8
+
+
+def test_open_cube_distances():
+    d = voxel_distance(np.zeros((4, 4, 4), bool), (0, 0, 0))
+    assert d[3, 3, 3] == 3 * SQRT3
+    assert math.isclose(d[0, 1, 3], 2 + math.sqrt(2))
+    assert d[0, 0, 3] == 3.0
+
+
+def test_no_corner_cutting():
+    b = np.zeros((2, 2, 2), bool)
+    b[0, 0, 1] = True  # (x=1, y=0, z=0)
+    d = voxel_distance(b, (0, 0, 0))
+    # the face diagonal to (1, 1, 0) spans (1, 0, 0): blocked; two straight moves instead
+    assert d[0, 1, 1] == 2.0
+    # the space diagonal to (1, 1, 1) spans it too
+    assert math.isclose(d[1, 1, 1], 1 + math.sqrt(2))
+
+
+@given(st.integers(0, 2**31), st.floats(0.0, 0.45))
+def test_kernel_equals_scipy(seed, density):
+    b = _world(seed, (5, 6, 7), density)
+    d = voxel_distance(b, (0, 0, 0))
+    o = voxel_distance_oracle(b, (0, 0, 0))
+    assert np.array_equal(np.isfinite(d), np.isfinite(o))
+    f = np.isfinite(d)
+    assert np.allclose(d[f], o[f], rtol=0, atol=1e-9)
+
+
+@given(st.integers(0, 2**31), st.floats(0.0, 0.4))
+def test_paths_are_shortest_and_legal(seed, density):
+    b = _world(seed, (6, 5, 7), density)
+    d = voxel_distance(b, (0, 0, 0))
+    reach = np.argwhere(np.isfinite(d))
+    z, y, x = reach[np.random.default_rng(seed).integers(len(reach))]
+    p = voxel_path(b, (0, 0, 0), (x, y, z))
+    assert p[0].tolist() == [0, 0, 0] and p[-1].tolist() == [x, y, z]
+    assert math.isclose(voxel_path_length(p), d[z, y, x], abs_tol=1e-9)
+    bits = legal_move_bits3(b)
+    index = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
+    for a, c in zip(p[:-1], p[1:]):
+        m = index[tuple((c - a).tolist())]
+        assert bits[a[2], a[1], a[0]] >> m & 1
+
+
+def test_unreachable():
+    b = np.zeros((3, 3, 3), bool)
+    b[:, 1, :] = True  # a wall across y
+    assert np.isinf(voxel_distance(b, (0, 0, 0))[0, 2, 0])
+    assert voxel_path(b, (0, 0, 0), (0, 2, 0)) is None
+
+
+def test_legal_bits_golden():
+    b = np.zeros((1, 1, 2), bool)
+    bits = legal_move_bits3(b)
+    east = [k for k, m in enumerate(MOVES3.tolist()) if m == [1, 0, 0]][0]
+    assert bits[0, 0, 0] == (1 | 1 << east)
