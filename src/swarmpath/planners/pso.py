@@ -4,6 +4,19 @@ The swarm of :mod:`swarmpath.swarm` climbs a power field of
 :mod:`swarmpath.fields`: the leader takes the best neighbour of the field, the
 followers move by PSO towards their personal best and the leader; the path is
 retraced over the cells the swarm visited (:mod:`swarmpath.path`).
+
+*Local planning* (issue 14; the planner is ``local=True``): with a sensor or
+movers in the problem the swarm runs in a :class:`~swarmpath.sensing.LocalWorld`
+on a field repaired as the robots sense (:func:`swarmpath.swarm.local.run_local_swarm`,
+whose docstring is the step and the ``followers`` rules). The run stops at the
+first robot that arrives; the path is retraced over the visited cells to that
+robot's cell, corners judged on the known walls (the robots never saw the true
+map). Without a sensor or movers, exactly the full-knowledge code path.
+``summary`` then adds the ``result.json`` keys of local planning: ``sensing``,
+``sensor_model``, ``first_arrival_step``, ``distance_travelled``
+``{"first", "total"}``, ``known_fraction``, ``repairs`` (steps whose sensing
+changed the shared map: the field was repaired) and ``repair_time_s``
+``{"total", "max"}`` (seconds of those repairs: timings, they differ from run to run).
 """
 
 from __future__ import annotations
@@ -19,10 +32,20 @@ from pydantic import Field, field_validator
 from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_guided_field
 from ..path import retrace
 from ..problem import Problem
+from ..swarm.local import FOLLOWERS, run_local_swarm
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import DEFAULT_ENGINE, Recording, check_engine, simulate
 from ..swarm.state import Arena2D, formation, init_swarm, leader_of
-from .base import APPROXIMATE, SOLVED, AgentFrame, AgentRecord, PlanHooks, PlanResult, failed
+from .base import (
+    APPROXIMATE,
+    FAILED,
+    SOLVED,
+    AgentFrame,
+    AgentRecord,
+    PlanHooks,
+    PlanResult,
+    failed,
+)
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
 
@@ -49,6 +72,10 @@ class PSOOptions(PlannerOptions):
                                  description="Extra path cost of a move touching a vicinity cell (geodesic field).")
     engine: Literal["fast", "reference"] = Field(
         DEFAULT_ENGINE, description="The compiled engine or the numpy reference step (the same results).")
+    followers: Literal[FOLLOWERS] = Field(
+        "paper", description="Followers' rule with sensing (--sensing or movers): paper (Eq. 5.4: towards the "
+                             "personal best and the leader) or frontier (the personal best replaced by a frontier "
+                             "cell of the known map, spread between the followers, to explore ahead).")
 
     @field_validator("field")
     @classmethod
@@ -84,13 +111,14 @@ class PSOPlanner:
     recording: Recording = dc_field(default_factory=Recording)
     engine: str = DEFAULT_ENGINE
     hooks: PlanHooks | None = None
+    followers: str = "paper"
     name: str = "pso"
 
     def __post_init__(self) -> None:
         check_engine(self.engine)
 
     @classmethod
-    def from_options(cls, options: PSOOptions, hooks: PlanHooks | None = None) -> "PSOPlanner":
+    def from_options(cls, options: PSOOptions, hooks: PlanHooks | None = None) -> PSOPlanner:
         o = options
         hooks = hooks or PlanHooks()
         return cls(
@@ -99,7 +127,7 @@ class PSOPlanner:
             field=o.field,
             field_params=FieldParams(source_power=o.source_power, ring_spacing=o.ring_spacing,
                                      vicinity_cost=o.vicinity_cost),
-            recording=hooks.recording, engine=o.engine, hooks=hooks,
+            recording=hooks.recording, engine=o.engine, hooks=hooks, followers=o.followers,
         )
 
     def parameters(self) -> dict:
@@ -131,6 +159,8 @@ class PSOPlanner:
         return progress, on_step
 
     def plan(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
+        if problem.local:
+            return self.plan_local(problem, rng)
         t0 = time.perf_counter()
         grid = problem.grid
         power, guide = build_guided_field(grid, self.field, self.field_params, problem.goal_distance)
@@ -173,6 +203,50 @@ class PSOPlanner:
         )
 
 
+    def plan_local(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
+        """The sensing swarm (see the module docstring): ``problem`` has a sensor or movers."""
+        t0 = time.perf_counter()
+        hooks = self.hooks or PlanHooks()
+        cells = self.initial_cells(problem)
+        params = {**self.parameters(), "followers": self.followers}
+        progress = (lambda k: hooks.progress(k, problem.step_limit)) if hooks.progress else None
+        on_step = None
+        if hooks.on_step is not None:
+            def on_step(k, pos, lead):
+                hooks.on_step(AgentFrame(int(k), pos.copy(), int(lead)))
+        run = run_local_swarm(problem, cells, self.swarm, rng, field=self.field, field_params=self.field_params,
+                              engine=self.engine, followers=self.followers, recording=self.recording,
+                              on_step=on_step, progress=progress)
+        t_sim = time.perf_counter()
+        world = run.world
+        start = tuple(int(v) for v in (problem.start_cell or run.trail[0]))
+        if run.reason == "goal":
+            _, robot = run.arrival
+            end = tuple(int(v) for v in run.final.positions[robot])
+        else:
+            end = tuple(int(v) for v in run.trail[-1])
+        walls = world.known_walls()
+        path = retrace(run.visited, start, end, walls)
+        t_end = time.perf_counter()
+        agents = AgentRecord(trail=run.trail, leader=run.leader, robots=self.swarm.robots, frames=run.frames,
+                             frame_steps=run.frame_steps, visited=run.visited,
+                             known_at=np.array(world.known_at, dtype=np.int32), movers=world.mover_track())
+        rep = run.repair_seconds
+        summary = {"field": self.field, **world.summary(), "repairs": len(rep),
+                   "repair_time_s": {"total": float(sum(rep)), "max": float(max(rep, default=0.0))}}
+        status = {"goal": SOLVED, "unreachable": FAILED}.get(run.reason, APPROXIMATE)
+        if status == FAILED:
+            path, end = path[:1], start
+        return PlanResult(
+            planner=self.name, status=status, reason=run.reason, path=path, start=start, end=end,
+            parameters=params,
+            timings={"plan_s": t_end - t0, "swarm_s": t_sim - t0, "repair_s": float(sum(rep)),
+                     "path_s": t_end - t_sim},
+            agents=agents, layers={"power": run.power}, summary=summary,
+            stats={"steps": run.steps},
+        )
+
+
 SPEC = register(PlannerSpec(
     name="pso",
     options=PSOOptions,
@@ -181,4 +255,5 @@ SPEC = register(PlannerSpec(
     knowledge="full",
     moves_agents=True,
     agents_option="robots",
+    local=True,
 ))
