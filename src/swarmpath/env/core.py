@@ -1,0 +1,327 @@
+"""The simulator behind the environments: every robot's state as arrays, one step for all of them.
+
+:class:`SwarmCore` holds an episode: the problem (map, start, goal, sensor, movers), the
+robots' cells ``(n, 2)``, the occupancy grid, the known map and its goal distance, and
+steps all robots at once from an action array ``(n,)`` of indices into
+:data:`swarmpath.cells.MOVES` (0 stay, then N, NE, E, SE, S, SW, W, NW: clockwise on
+screen from north). The environments of :mod:`swarmpath.env.parallel` and
+:mod:`swarmpath.env.gym` are thin views of it.
+
+*A step*, in the order of :class:`~swarmpath.sensing.LocalWorld`:
+
+1. the moves each robot may take now: the static legal-move bits of the map, or, with
+   sensing or movers, :meth:`LocalWorld.legal_bits_at` (believed free, sensed at this
+   step, free of movers);
+2. the moves are resolved for all robots at once (:func:`swarmpath.kernels.env_moves.resolve_moves`:
+   lowest index first on a shared target, chains followed, swaps, rotations and crossings
+   refused); a refused move leaves the robot where it is, and is reported;
+3. the movers move around the robots' new cells; the robots sense; the known map's
+   fields are repaired (:class:`~swarmpath.sensing.RepairableGeodesic`);
+4. rewards (:mod:`.rewards`), arrivals, terminations and truncation.
+
+Full knowledge of a static map needs no LocalWorld: the goal distance is the problem's and
+the legal bits are the map's, computed once.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cells import MOVES, STAY
+from ..errors import InputError
+from ..fields import FieldParams, build_guided_field
+from ..kernels.env_moves import BLOCKED_ROBOT, BLOCKED_RULE, MOVED, STAYED, resolve_moves
+from ..problem import Problem, problem_from_arena, problem_from_blocked
+from ..sensing.fields import RepairableGeodesic, RepairableRing
+from ..sensing.setup import local_problem
+from ..sensing.world import FullSight, LocalWorld
+from ..swarm.motion import legal_move_bits
+from ..swarm.state import formation, leader_of
+from ..world.arena import Arena
+from ..world.generate import GENERATORS
+from ..world.grid import rasterise
+from ..world.sources import Source, load_source
+from .options import EnvOptions
+from .rewards import step_rewards
+
+#: What ``infos[agent]["outcome"]`` says, by outcome code.
+OUTCOMES = {STAYED: "stayed", MOVED: "moved", BLOCKED_RULE: "blocked_rule", BLOCKED_ROBOT: "blocked_robot"}
+
+
+def as_source(world) -> Source:
+    """The :class:`Source` of a ``world`` option (a path is read, an arena rasterised)."""
+    if isinstance(world, Source):
+        return world
+    if isinstance(world, Arena):
+        return Source("", "arena", rasterise(world)[0], world, world.resolution)
+    if isinstance(world, (str, os.PathLike)):
+        return load_source(world)
+    raise InputError(f"must be a path, an Arena or a Source, got {type(world).__name__}", field="world")
+
+
+def episode_problem(options: EnvOptions, source: Source | None, seed: int) -> Problem:
+    """The problem of an episode of ``seed``: the source's (as ``swarmpath run`` makes it), or a new
+    arena of the family; with its world (sensor, movers placed from ``seed``'s movers' stream)."""
+    o = options
+    if source is None:
+        arena = GENERATORS[o.family](int(seed), **o.family_size)
+        start = o.start if o.start is not None else arena.start
+        goal = o.goal if o.goal is not None else arena.goal
+        problem = problem_from_blocked(arena.blocked, start, goal, goal_tolerance=o.goal_tolerance,
+                                       step_limit=o.max_steps, source=arena.name)
+        arena_movers: tuple = ()
+    elif source.arena is not None:
+        problem = problem_from_arena(source.arena, robots=o.robots if o.start is None else None, start=o.start,
+                                     goal=o.goal, goal_tolerance=o.goal_tolerance, step_limit=o.max_steps,
+                                     source=source.path)
+        arena_movers = source.arena.mover_specs()
+    else:
+        if o.start is None or o.goal is None:
+            raise InputError(f"a {source.kind} map has no start or goal zone; give both start and goal",
+                             source=source.path, field="start" if o.start is None else "goal")
+        problem = problem_from_blocked(source.blocked, o.start, o.goal, goal_tolerance=o.goal_tolerance,
+                                       step_limit=o.max_steps, resolution=source.resolution, source=source.path)
+        arena_movers = ()
+    return local_problem(problem, sensing=o.sensing, sensor_model=o.sensor_model, movers=o.movers,
+                         arena_movers=arena_movers, seed=int(seed))
+
+
+def start_cells(problem: Problem, n: int) -> np.ndarray:
+    """The robots' cells at reset ``(n, 2)``: the formation round the start point, as the ``pso`` planner places them."""
+    grid = problem.grid
+    candidates = ~grid.blocked if problem.start_cell is not None else grid.start
+    return formation(candidates, problem.start_point, n, grid.blocked)
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutcome:
+    """What one step did, one entry a robot (arrays ``(n,)``)."""
+
+    outcome: np.ndarray  # int8 codes of OUTCOMES
+    rewards: np.ndarray  # float64
+    arrived_now: np.ndarray  # bool: entered the goal region for the first time
+    terminated: np.ndarray  # bool
+    truncated: np.ndarray  # bool
+
+
+class SwarmCore:
+    """One episode of ``n`` robots (see the module docstring); ``reset`` starts one.
+
+    Attributes (after :meth:`reset`)
+    ----------
+    problem : Problem
+    positions : int64 (n, 2)
+        Cells ``(x, y)``, updated in place by :meth:`step`.
+    active : bool (n,)
+        Robots still acting (False: parked on arrival, ``terminate="each"``).
+    arrived : bool (n,)
+        Robots that have been in the goal region.
+    t : int
+        Steps taken.
+    """
+
+    def __init__(self, options: EnvOptions):
+        self.options = options
+        self.source = None if options.world is None else as_source(options.world)
+        src = self.source
+        if src is not None and src.arena is None and (options.start is None or options.goal is None):
+            raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal",
+                             source=src.path or None, field="start" if options.start is None else "goal")
+        self.problem: Problem | None = None
+
+    # -- the episode -------------------------------------------------------------------------
+    def reset(self, seed: int) -> None:
+        """Start an episode; ``seed`` sets the generated arena (a family) and the movers' stream."""
+        o = self.options
+        self.seed = int(seed)
+        problem = self.problem = episode_problem(o, self.source, self.seed)
+        grid = problem.grid
+        self.shape = h, w = grid.shape
+        n = o.robots
+        self.n = n
+        self.positions = start_cells(problem, n).astype(np.int64)
+        self.occ = np.full(h * w, -1, dtype=np.int32)
+        self.occ[self.positions[:, 1] * w + self.positions[:, 0]] = np.arange(n, dtype=np.int32)
+        self._claim = np.full(h * w, -1, dtype=np.int32)
+        self._scratch = (np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64))
+        self.outcome = np.zeros(n, dtype=np.int8)
+        self.active = np.ones(n, dtype=bool)
+        self.goal_mask = problem.goal_mask()
+        self._goal_flat = self.goal_mask.reshape(-1)
+        self.arrived = self._goal_flat[self.flat()]
+        self.t = 0
+        self.step_limit = o.max_steps if o.max_steps is not None else problem.step_limit
+        self.done = False
+        params = FieldParams()
+        if problem.local:
+            self.local = LocalWorld(problem, self.positions)
+            self.geodesic = RepairableGeodesic.for_problem(problem, params)
+            self.ring = RepairableRing.for_problem(problem, params) if o.field == "ring" else None
+            self._sense()
+            self.legal = None
+        else:
+            self.local = None
+            self.geodesic = self.ring = None
+            self.distance = problem.goal_distance
+            self.power, self.guide = build_guided_field(grid, o.field, params, self.distance)
+            self.legal = legal_move_bits(grid.blocked).reshape(-1)
+            self._believed = np.ascontiguousarray(grid.blocked).reshape(-1)
+            self._mover_seen = np.zeros(h * w, dtype=bool)
+            self._known = self._mover_seen
+            self.all_known = True
+        self.leader = self.leader_index()
+
+    def _sense(self) -> None:
+        changes = self.local.sense(self.positions)
+        self.geodesic.apply(changes)
+        if self.ring is not None:
+            self.ring.apply(changes)
+        self.distance = self.geodesic.distance
+        self.power = (self.ring or self.geodesic).power
+        self.guide = self.geodesic.guide if self.ring is None else None
+        belief = self.local.belief
+        self.all_known = isinstance(belief, FullSight)
+        self._believed = belief.believed_blocked.reshape(-1)
+        self._mover_seen = self.local.mover_seen.reshape(-1)
+        self._known = self._mover_seen if self.all_known else belief.known.reshape(-1)
+
+    # -- reading the state ---------------------------------------------------------------------
+    def flat(self, cells: np.ndarray | None = None) -> np.ndarray:
+        """Flat indices ``y * W + x`` of ``cells`` (default the robots')."""
+        c = self.positions if cells is None else cells
+        return c[:, 1] * self.shape[1] + c[:, 0]
+
+    def legal_bits(self) -> np.ndarray:
+        """uint16 ``(n,)``: bit ``m`` set when ``MOVES[m]`` is allowed now by the map's rules (not other robots)."""
+        if self.local is None:
+            return self.legal[self.flat()]
+        return self.local.legal_bits_at(self.positions)
+
+    def leader_index(self) -> int:
+        """The leader: the robot on the highest power, ties nearest the goal, then lowest index."""
+        pos = self.positions
+        return leader_of(self.power[pos[:, 1], pos[:, 0]], pos, self.problem.goal_cell)
+
+    @property
+    def known(self) -> np.ndarray:
+        """bool ``(H, W)``: the cells the swarm knows (all of them without sensing)."""
+        if self.all_known:
+            return np.ones(self.shape, dtype=bool)
+        return self._known.reshape(self.shape)
+
+    @property
+    def believed_blocked(self) -> np.ndarray:
+        """bool ``(H, W)``: the known map (unknown cells free; movers' cells blocked where last seen)."""
+        return self._believed.reshape(self.shape)
+
+    @property
+    def mover_seen(self) -> np.ndarray:
+        """bool ``(H, W)``: cells a mover was seen on."""
+        return self._mover_seen.reshape(self.shape)
+
+    # -- the step --------------------------------------------------------------------------------
+    def step(self, actions: np.ndarray) -> StepOutcome:
+        """Move every robot by ``actions`` (n,) (indices into ``MOVES``; parked robots' are ignored)."""
+        if self.done:
+            raise RuntimeError("the episode is over: call reset()")
+        a = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
+        if a.shape != (self.n,) or (a.size and (a.min() < 0 or a.max() >= len(MOVES))):
+            raise InputError(f"must be {self.n} move indices 0..{len(MOVES) - 1}", field="actions")
+        bits = self.legal_bits()
+        before = self.positions.copy()
+        d_before = self.distance[before[:, 1], before[:, 0]]
+        active_before = self.active.copy()
+        tgt, want, state, stack = self._scratch
+        resolve_moves(self.positions, a, self.active, bits, self.occ, self._claim, self.shape[1], self.outcome,
+                      tgt, want, state, stack)
+        d_after = self.distance[self.positions[:, 1], self.positions[:, 0]]
+        if self.local is not None:
+            self.local.move_movers(before, self.positions)
+            self._sense()
+        self.t += 1
+        arrived_now = self._goal_flat[self.flat()] & ~self.arrived
+        paying = active_before & ~self.arrived
+        self.arrived |= arrived_now
+        rewards = step_rewards(self.options.rewards, d_before, d_after, arrived_now, paying, self.outcome)
+        rewards[~active_before] = 0.0
+        self.leader = self.leader_index()
+        mode = self.options.terminate
+        if mode == "each":
+            terminated = arrived_now & active_before
+            self.active &= ~terminated
+        elif mode == "all":
+            terminated = np.full(self.n, bool(self.arrived.all()))
+        else:
+            terminated = np.full(self.n, bool(self.problem.at_goal(self.positions[self.leader])))
+        over = self.t >= self.step_limit
+        truncated = np.full(self.n, over) & ~terminated & active_before
+        if mode != "each":
+            self.active &= ~terminated
+        self.active &= ~truncated
+        self.done = not self.active.any()
+        return StepOutcome(self.outcome.copy(), rewards, arrived_now, terminated, truncated)
+
+
+def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.ndarray, bits: np.ndarray,
+                            shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`swarmpath.kernels.env_moves.resolve_moves` in plain Python, written for clarity:
+    ``(new positions (n, 2), outcome codes (n,))`` (the tests' reference)."""
+    n = len(pos)
+    pos = np.asarray(pos, dtype=np.int64)
+    here = {tuple(p): i for i, p in enumerate(pos.tolist())}
+    outcome = np.full(n, STAYED, dtype=np.int8)
+    target: dict[int, tuple[int, int]] = {}
+    claimed: set[tuple[int, int]] = set()
+    for i in range(n):
+        m = int(actions[i])
+        if not active[i] or m == STAY:
+            continue
+        if not (int(bits[i]) >> m) & 1:
+            outcome[i] = BLOCKED_RULE
+            continue
+        t = (int(pos[i, 0] + MOVES[m, 0]), int(pos[i, 1] + MOVES[m, 1]))
+        if t in claimed:
+            outcome[i] = BLOCKED_ROBOT
+            continue
+        claimed.add(t)
+        target[i] = t
+    lost: set[int] = set()
+    while True:
+        moves: dict[int, bool] = {}
+
+        def goes(i: int, seen: frozenset) -> bool:
+            if i in moves:
+                return moves[i]
+            if i in seen:
+                return False  # a cycle
+            j = here.get(target[i])
+            ok = j is None or (j in target and j not in lost and goes(j, seen | {i}))
+            moves[i] = ok
+            return ok
+
+        for i in target:
+            if i not in lost:
+                goes(i, frozenset())
+        movers = {i: (tuple(pos[i].tolist()), target[i]) for i in target if i not in lost and moves[i]}
+        by_move = {mv: i for i, mv in movers.items()}
+        crossed = False
+        for i, (p, q) in movers.items():
+            if p[0] != q[0] and p[1] != q[1]:
+                c1, c2 = (q[0], p[1]), (p[0], q[1])
+                j = by_move.get((c1, c2), by_move.get((c2, c1)))
+                if j is not None and j not in lost and i not in lost:
+                    lost.add(max(i, j))
+                    crossed = True
+        if not crossed:
+            break
+    new = pos.copy()
+    for i in target:
+        if i not in lost and moves[i]:
+            new[i] = target[i]
+            outcome[i] = MOVED
+        else:
+            outcome[i] = BLOCKED_ROBOT
+    return new, outcome

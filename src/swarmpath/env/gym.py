@@ -1,0 +1,143 @@
+"""Single-agent Gymnasium views of the swarm, registered as ``"swarmpath/Swarm-v0"``.
+
+``gymnasium.make("swarmpath/Swarm-v0", control=..., **options)`` (options:
+:class:`~swarmpath.env.options.EnvOptions`, and ``render_mode``):
+
+``control="leader"`` (the default)
+    One learner steers the leader, the robot on the highest power (it may change from step
+    to step); every other robot follows the paper's PSO rule (:class:`~swarmpath.env.policies.PSOPolicy`,
+    seeded by the reset's seed). Action ``Discrete(9)`` (:data:`swarmpath.cells.MOVES` order:
+    0 stay, then N, NE, E, SE, S, SW, W, NW); the observation is the leader's (:mod:`.observations`);
+    the reward is the leader's (:mod:`.rewards`). The episode terminates when the leader is within
+    the goal tolerance (``swarmpath run``'s stopping rule) and is truncated at the step limit.
+``control="swarm"``
+    One centralised controller moves every robot: action ``MultiDiscrete([9] * n)``; the
+    observation holds every robot's, stacked (``window`` ``(n, C, S, S)`` and ``vector``
+    ``(n, 4)``, or ``(n, C * S * S + 4)`` flat); the reward is the sum of the robots'. It
+    terminates as ``terminate`` says (``each``: once every robot has arrived and is parked).
+
+``info`` holds ``outcome`` (int8 codes ``(n,)``: 0 stayed, 1 moved, 2 blocked by a rule, 3 by
+a robot), ``leader`` and ``arrived`` (robots in the goal region so far).
+"""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ..errors import InputError
+from .core import SwarmCore
+from .observations import VECTOR, observation_space, observe_all, window_side
+from .options import EnvOptions
+from .policies import PSOPolicy
+
+ENV_ID = "swarmpath/Swarm-v0"
+CONTROLS = ("leader", "swarm")
+
+
+class SwarmGymEnv(gymnasium.Env):
+    """The swarm as one Gymnasium agent (module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+
+    def __init__(self, control: str = "leader", render_mode: str | None = None, **kwargs):
+        if control not in CONTROLS:
+            raise InputError(f"must be one of {', '.join(CONTROLS)}, got {control!r}", field="control")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InputError(f"must be rgb_array, human or None, got {render_mode!r}", field="render_mode")
+        if control == "leader":
+            kwargs.setdefault("terminate", "leader")
+        self.env_options = EnvOptions.from_kwargs(**kwargs)
+        self.control = control
+        self.render_mode = render_mode
+        self.core = SwarmCore(self.env_options)
+        o = self.env_options
+        n = o.robots
+        one = observation_space(o.view, o.observation)
+        if control == "leader":
+            self.observation_space = one
+            self.action_space = spaces.Discrete(9)
+        else:
+            s = window_side(o.view)
+            if o.observation == "dict":
+                self.observation_space = spaces.Dict({
+                    "window": spaces.Box(-1.0, 1.0, (n, 5, s, s), np.float32),
+                    "vector": spaces.Box(-1.0, 1.0, (n, VECTOR), np.float32)})
+            else:
+                self.observation_space = spaces.Box(-1.0, 1.0, (n, 5 * s * s + VECTOR), np.float32)
+            self.action_space = spaces.MultiDiscrete(np.full(n, 9))
+        self._renderer = None
+        self._policy: PSOPolicy | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode = int(seed) if seed is not None else int(self.np_random.integers(2**31))
+        self.core.reset(episode)
+        if self.control == "leader":
+            self._policy = PSOPolicy(seed=episode)
+            self._policy.reset(self.core)
+        if self._renderer is not None:
+            self._renderer.reset(self.core)
+        return self._obs(), self._info(np.zeros(self.core.n, dtype=np.int8))
+
+    def step(self, action):
+        core = self.core
+        if self.control == "leader":
+            steered = core.leader
+            actions = self._policy.actions(core, leader_action=int(action))
+            actions[steered] = int(action)
+            res = core.step(actions)
+            reward = float(res.rewards[steered])
+            terminated = bool(res.terminated.any())
+            truncated = bool(res.truncated.any()) and not terminated
+        else:
+            res = core.step(np.asarray(action, dtype=np.int64))
+            reward = float(res.rewards.sum())
+            terminated = bool(core.done and res.terminated.any()) if self.env_options.terminate == "each" \
+                else bool(res.terminated.any())
+            if self.env_options.terminate == "each":
+                terminated = bool(not core.active.any() and core.arrived.all())
+            truncated = bool(res.truncated.any()) and not terminated
+        if self._renderer is not None:
+            self._renderer.record(core)
+            if self.render_mode == "human":
+                self._renderer.show(core)
+        return self._obs(), reward, terminated, truncated, self._info(res.outcome)
+
+    def _obs(self):
+        win, vec = observe_all(self.core)
+        if self.control == "leader":
+            i = self.core.leader
+            if self.env_options.observation == "dict":
+                return {"window": win[i].copy(), "vector": vec[i].copy()}
+            return np.concatenate([win[i].reshape(-1), vec[i]])
+        if self.env_options.observation == "dict":
+            return {"window": win, "vector": vec}
+        return np.concatenate([win.reshape(len(win), -1), vec], axis=1)
+
+    def _info(self, outcome: np.ndarray) -> dict:
+        return {"outcome": outcome.copy(), "leader": int(self.core.leader), "arrived": int(self.core.arrived.sum())}
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from .render import SwarmRenderer
+
+        if self._renderer is None:
+            self._renderer = SwarmRenderer(self.core, fps=self.metadata["render_fps"])
+        if self.render_mode == "rgb_array":
+            return self._renderer.rgb(self.core)
+        self._renderer.show(self.core)
+        return None
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def register() -> None:
+    """Register ``"swarmpath/Swarm-v0"`` with Gymnasium (once; importing :mod:`swarmpath.env` does it)."""
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="swarmpath.env.gym:SwarmGymEnv", disable_env_checker=False)

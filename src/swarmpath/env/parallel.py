@@ -1,0 +1,161 @@
+"""The PettingZoo ``ParallelEnv``: every robot an agent (``robot_0``, ``robot_1``, ...).
+
+>>> from swarmpath.env import parallel_env
+>>> env = parallel_env(robots=4, view=3)
+>>> obs, infos = env.reset(seed=0)
+>>> sorted(obs)[:2], obs["robot_0"]["window"].shape
+(['robot_0', 'robot_1'], (5, 7, 7))
+>>> obs, rewards, terms, truncs, infos = env.step({a: 0 for a in env.agents})
+>>> infos["robot_0"]["outcome"]
+'stayed'
+
+Actions are ``Discrete(9)``, indices into :data:`swarmpath.cells.MOVES`: 0 stay, 1 N, 2 NE,
+3 E, 4 SE, 5 S, 6 SW, 7 W, 8 NW (clockwise on screen from north; N is towards row 0). The
+simulator (:class:`~swarmpath.env.core.SwarmCore`) applies the motion rules; a refused move
+leaves the robot where it is, ``infos[agent]["outcome"]`` says why (``blocked_rule``: a wall,
+the edge, a cut corner, an unsensed cell or a mover; ``blocked_robot``: another robot holds or
+claims the cell, or the move would swap or cross) and the reward counts it.
+
+Observations, rewards and terminations: :mod:`.observations`, :mod:`.rewards`,
+:class:`~swarmpath.env.options.EnvOptions`. ``state()`` is the centralised critic's global
+state (:func:`~swarmpath.env.observations.global_state`). ``infos[agent]`` holds ``outcome``,
+``cell`` ``(x, y)``, ``arrived`` and ``leader`` (whether the robot is the swarm's leader).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from .core import OUTCOMES, SwarmCore
+from .observations import global_state, observation_space, observe_all, state_space
+from .options import EnvOptions
+
+
+class SwarmParallelEnv(ParallelEnv):
+    """The swarm as a PettingZoo parallel environment (module docstring).
+
+    Parameters
+    ----------
+    render_mode : {None, "rgb_array", "human"}
+    **options
+        :class:`~swarmpath.env.options.EnvOptions` (or ``options=EnvOptions(...)``).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "name": "swarmpath_swarm_v0", "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, options: EnvOptions | None = None, **kwargs):
+        self.env_options = options if options is not None else EnvOptions.from_kwargs(**kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            from ..errors import InputError
+
+            raise InputError(f"must be one of {', '.join(self.metadata['render_modes'])} or None, got "
+                             f"{render_mode!r}", field="render_mode")
+        self.render_mode = render_mode
+        self.core = SwarmCore(self.env_options)
+        n = self.env_options.robots
+        self.possible_agents = [f"robot_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._obs_space = observation_space(self.env_options.view, self.env_options.observation)
+        self._act_space = spaces.Discrete(9)
+        self._rng = np.random.default_rng()
+        self._renderer = None
+        self._buffer = None
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._act_space
+
+    @property
+    def state_space(self) -> spaces.Box:
+        return state_space(self.core.shape)
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``seed`` fixes it (the generated arena, the movers); without one the
+        episode's seed is drawn from the environment's own stream."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            episode = int(seed)
+        else:
+            episode = int(self._rng.integers(2**31))
+        self.core.reset(episode)
+        self.agents = list(self.possible_agents)
+        self._buffer = None
+        if self._renderer is not None:
+            self._renderer.reset(self.core)
+        obs = self._observations(self.agents)
+        outcome = np.zeros(self.core.n, dtype=np.int8)
+        return obs, self._infos(self.agents, outcome)
+
+    def step(self, actions: dict):
+        core = self.core
+        a = np.zeros(core.n, dtype=np.int64)
+        for agent, act in actions.items():
+            a[self._index[agent]] = int(act)
+        live = self.agents
+        res = core.step(a)
+        obs = self._observations(live)
+        idx = [self._index[x] for x in live]
+        rewards = dict(zip(live, res.rewards[idx].tolist()))
+        terms = dict(zip(live, res.terminated[idx].tolist()))
+        truncs = dict(zip(live, res.truncated[idx].tolist()))
+        infos = self._infos(live, res.outcome)
+        self.agents = [x for x in live if not (terms[x] or truncs[x])]
+        if self._renderer is not None:
+            self._renderer.record(core)
+            if self.render_mode == "human":
+                self._renderer.show(core)
+        return obs, rewards, terms, truncs, infos
+
+    def _observations(self, agents: list[str]) -> dict:
+        if self._buffer is None:
+            s = 2 * self.env_options.view + 1
+            self._buffer = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
+        win, vec = observe_all(self.core, self._buffer)
+        if self.env_options.observation == "flat":
+            return {a: self._buffer[self._index[a]].copy() for a in agents}
+        return {a: {"window": win[self._index[a]].copy(), "vector": vec[self._index[a]].copy()} for a in agents}
+
+    def _infos(self, agents: list[str], outcome: np.ndarray) -> dict:
+        core = self.core
+        pos = core.positions.tolist()
+        names = [OUTCOMES[int(c)] for c in outcome.tolist()]
+        arrived = core.arrived.tolist()
+        out = {}
+        for a in agents:
+            i = self._index[a]
+            out[a] = {"outcome": names[i], "cell": tuple(pos[i]), "arrived": arrived[i], "leader": i == core.leader}
+        return out
+
+    def state(self) -> np.ndarray:
+        return global_state(self.core)
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        from .render import SwarmRenderer
+
+        if self._renderer is None:
+            self._renderer = SwarmRenderer(self.core, fps=self.metadata["render_fps"])
+        if self.render_mode == "rgb_array":
+            return self._renderer.rgb(self.core)
+        self._renderer.show(self.core)
+        return None
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(**options) -> SwarmParallelEnv:
+    """A :class:`SwarmParallelEnv` of ``options`` (:class:`~swarmpath.env.options.EnvOptions`, and ``render_mode``)."""
+    return SwarmParallelEnv(**options)

@@ -1,0 +1,183 @@
+"""Policies to set beside a learner: the paper's leader + PSO rule, and a random policy.
+
+:class:`PSOPolicy` runs the project's own swarm step (:func:`swarmpath.swarm.reference.step`,
+bit for bit the engine ``swarmpath run`` uses) on the environment's state and emits the
+moves it makes as actions. Those moves obey every motion rule together, so the
+environment applies them all: with the same seed and options an episode of the policy is
+the run of the ``pso`` planner (``tests/test_env.py`` compares the trajectories). The
+policy keeps the swarm's PSO state (velocities, personal bests) and its own random stream,
+seeded as ``swarmpath run --seed`` seeds the planner's; it reads the robots' cells from the
+environment at every step, so it also drives robots whose moves something else changed.
+With sensing or movers it climbs the known map's field and takes only the moves the
+:class:`~swarmpath.sensing.LocalWorld` allows now.
+
+:class:`RandomPolicy` draws every robot's action uniformly from the nine, from its own
+seeded generator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..cells import MOVES, STAY
+from ..swarm.params import SwarmParams
+from ..swarm.reference import _legal_matrix, _resolve, step
+from ..swarm.state import Arena2D, SwarmState, init_swarm, leader_of
+
+#: ``_MOVE_INDEX[dy + 1, dx + 1]``: the index in ``MOVES`` of the move ``(dx, dy)``.
+_MOVE_INDEX = np.zeros((3, 3), dtype=np.int64)
+_MOVE_INDEX[MOVES[:, 1] + 1, MOVES[:, 0] + 1] = np.arange(len(MOVES))
+
+
+def move_indices(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """int64 ``(n,)``: the index in ``MOVES`` of each robot's move from ``before`` to ``after`` ``(n, 2)``."""
+    d = np.asarray(after, dtype=np.int64) - np.asarray(before, dtype=np.int64)
+    return _MOVE_INDEX[d[:, 1] + 1, d[:, 0] + 1]
+
+
+class PSOPolicy:
+    """The paper's leader + PSO followers as a policy (module docstring).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the policy's stream (``swarmpath run --seed``).
+    **pso
+        :class:`~swarmpath.swarm.params.SwarmParams` other than ``robots`` (``inertia``, ``c1``,
+        ``c2``, ``v_max``, ``init_speed``, ``rounds``).
+    """
+
+    def __init__(self, seed: int = 0, **pso):
+        self.seed = int(seed)
+        self.pso = pso
+        self.state: SwarmState | None = None
+
+    def reset(self, core) -> None:
+        """Start with the environment's episode (call after its ``reset``)."""
+        self.params = SwarmParams(robots=core.n, **self.pso)
+        self.rng = np.random.default_rng(self.seed)
+        h, w = core.shape
+        self._legal = np.zeros((h, w), dtype=np.uint16)
+        self._static = None
+        if core.local is None:
+            self._static = Arena2D.create(core.power, core.problem.grid.blocked, core.problem.goal_cell, core.guide)
+        world = self._world(core)
+        self.state = init_swarm(core.positions, world, self.params, self.rng)
+        self._occupancy(core)
+
+    def _occupancy(self, core) -> None:
+        h, w = core.shape
+        self.occupancy = core.occ.reshape(h, w).copy()
+
+    def _world(self, core) -> Arena2D:
+        if self._static is not None:
+            return self._static
+        # the reference step reads the legal bits at the robots' cells only: those of now
+        self._legal[...] = 0
+        pos = core.positions
+        self._legal[pos[:, 1], pos[:, 0]] = core.legal_bits()
+        return Arena2D(core.power, self._legal, tuple(core.problem.goal_cell), core.guide)
+
+    def actions(self, core, leader_action: int | None = None) -> np.ndarray:
+        """int64 ``(n,)``: every robot's move this step. ``leader_action`` replaces the leader's
+        move by the rule (a learner steering the leader; an illegal one is taken as staying)."""
+        if self.state is None:
+            self.reset(core)
+        st = self.state
+        if not np.array_equal(st.positions, core.positions):  # something else moved the robots
+            st = replace(st, positions=core.positions.copy())
+            self._occupancy(core)
+        world = self._world(core)
+        if core.local is not None:  # powers of one field: re-read the personal bests'
+            st = replace(st, pbest_power=world.power[st.pbest[:, 1], st.pbest[:, 0]].copy())
+        if leader_action is None:
+            new = step(st, world, self.params, self.rng, self.occupancy)
+        else:
+            new = _step_steered(st, world, self.params, self.rng, self.occupancy, int(leader_action))
+        self.state = new
+        out = move_indices(st.positions, new.positions)
+        out[~core.active] = STAY
+        return out
+
+    def act(self, env) -> dict:
+        """The actions of a :class:`~swarmpath.env.parallel.SwarmParallelEnv`'s live agents."""
+        a = self.actions(env.core)
+        return {agent: int(a[env._index[agent]]) for agent in env.agents}
+
+
+def _step_steered(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.Generator,
+                  occupancy: np.ndarray, move: int) -> SwarmState:
+    """:func:`swarmpath.swarm.reference.step` with the leader's move given (the same draws, the
+    same followers' rule); an illegal ``move``, or one onto a robot, is staying."""
+    pos = state.positions
+    n = len(pos)
+    p = world.power[pos[:, 1], pos[:, 0]]
+    improved = p > state.pbest_power
+    pbest = np.where(improved[:, None], pos, state.pbest)
+    pbest_power = np.where(improved, p, state.pbest_power)
+    leader = leader_of(p, pos, world.goal_cell)
+    rng.random()  # the leader's draw of the rule's step, unused here: the same stream
+    r = rng.random((2, n, 2))
+    m = move if 0 <= move < len(MOVES) else STAY
+    if m != STAY:
+        legal = _legal_matrix(world, pos[leader:leader + 1])[0]
+        tx, ty = pos[leader] + MOVES[m]
+        if not legal[m] or occupancy[ty, tx] >= 0:
+            m = STAY
+    new = pos.copy()
+    moved = np.zeros(n, dtype=bool)
+    if m != STAY:
+        new[leader] = pos[leader] + MOVES[m]
+        occupancy[pos[leader, 1], pos[leader, 0]] = -1
+        occupancy[new[leader, 1], new[leader, 0]] = leader
+        moved[leader] = True
+    gbest = new[leader]
+    vel = params.inertia * state.velocities + params.c1 * r[0] * (pbest - pos) + params.c2 * r[1] * (gbest - pos)
+    speed = np.sqrt((vel * vel).sum(axis=1))
+    over = speed > params.v_max
+    vel[over] *= (params.v_max / speed[over])[:, None]
+    vel[leader] = new[leader] - pos[leader]
+    followers = np.flatnonzero(np.arange(n) != leader)
+    if len(followers):
+        cand = pos[followers, None, :] + MOVES[None, :, :]
+        want = pos[followers] + vel[followers]
+        score = ((cand - want[:, None, :]) ** 2).sum(axis=2)
+        score[~_legal_matrix(world, pos[followers])] = np.inf
+        _resolve(followers, cand, score, pos, new, moved, occupancy, params.rounds)
+    return SwarmState(new, vel, pbest, pbest_power, leader, state.step + 1)
+
+
+
+class RandomPolicy:
+    """Every robot's action uniform over the nine, from ``np.random.default_rng(seed)``."""
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, core) -> None:
+        pass
+
+    def actions(self, core) -> np.ndarray:
+        return self.rng.integers(0, len(MOVES), core.n)
+
+    def act(self, env) -> dict:
+        a = self.actions(env.core)
+        return {agent: int(a[env._index[agent]]) for agent in env.agents}
+
+
+def run_episode(env, policy, seed: int = 0) -> dict:
+    """Run ``policy`` on a :class:`~swarmpath.env.parallel.SwarmParallelEnv` from ``reset(seed)`` to the
+    end: ``{"success", "steps", "arrived", "return", "blocked"}`` (success: the episode terminated
+    before its step limit; arrived: robots that reached the goal region; blocked: moves refused)."""
+    env.reset(seed=seed)
+    policy.reset(env.core)
+    total, blocked, terminated = 0.0, 0, False
+    while env.agents:
+        _, rewards, terms, truncs, infos = env.step(policy.act(env))
+        total += sum(rewards.values())
+        blocked += sum(i["outcome"].startswith("blocked") for i in infos.values())
+        terminated |= any(terms.values())
+    return {"success": bool(terminated), "steps": env.core.t, "arrived": int(env.core.arrived.sum()),
+            "return": total, "blocked": blocked}

@@ -1,0 +1,65 @@
+"""Drawing an episode with the project's animation renderer (:class:`swarmpath.viz.frames.FramePainter`).
+
+``render_mode="rgb_array"`` returns the frame as ``(H, W, 3)`` uint8: the map, the zones, the
+robots, the ringed leader and the path its trail drew so far, as ``swarm.gif`` shows a run.
+``"human"`` shows the same frame in a matplotlib window; on a machine without a display
+(a non-interactive backend) it draws nothing and does not fail.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..viz.colours import PALETTE
+from ..viz.frames import FramePainter
+
+
+class SwarmRenderer:
+    """Frames of one environment's episodes; the leader's trail grows with every step."""
+
+    def __init__(self, core, fps: float = 10.0):
+        self.fps = float(fps)
+        self._fig = None
+        self.reset(core)
+
+    def reset(self, core) -> None:
+        self.trail = [core.positions[core.leader].copy()]
+
+    def record(self, core) -> None:
+        """Note the leader's cell after a step (the environment calls it every step)."""
+        if len(self.trail) < core.t + 1:
+            self.trail.append(core.positions[core.leader].copy())
+
+    def rgb(self, core) -> np.ndarray:
+        """The frame of now, ``(H, W, 3)`` uint8."""
+        self.record(core)
+        trail = np.asarray(self.trail, dtype=np.int64).reshape(-1, 2)
+        painter = FramePainter(core.problem.grid, trail, title=f"{core.n} robots", total=core.step_limit,
+                               goal_tolerance=core.problem.goal_tolerance, robots=core.n)
+        frame, _ = painter.paint(core.positions, core.t)
+        return PALETTE[frame]
+
+    def show(self, core) -> None:
+        """Show the frame in a matplotlib window (nothing without an interactive backend)."""
+        import matplotlib
+        import matplotlib.pyplot as plt
+
+        if matplotlib.get_backend().lower() in ("agg", "pdf", "ps", "svg", "cairo", "template"):
+            return
+        img = self.rgb(core)
+        if self._fig is None or not plt.fignum_exists(self._fig.number):
+            self._fig, ax = plt.subplots()
+            ax.set_axis_off()
+            self._image = ax.imshow(img)
+            plt.show(block=False)
+        else:
+            self._image.set_data(img)
+        self._fig.canvas.draw_idle()
+        plt.pause(1.0 / self.fps)
+
+    def close(self) -> None:
+        if self._fig is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._fig)
+            self._fig = None

@@ -1,0 +1,151 @@
+"""Resolving the moves every robot asks for at once (the environment's step, issue 17).
+
+One compiled pass computes what :func:`swarmpath.env.core.resolve_moves_reference`
+computes in plain Python (``tests/test_env.py`` says so on random swarms). The
+rule, in order:
+
+1. a robot that stays, is parked (``active`` False), or asks for a move whose
+   bit is not set in its ``bits`` (a wall, the grid's edge, a cut corner, an
+   unsensed cell or a mover's) does not move; the last is *blocked by a rule*;
+2. of the robots asking for one target cell, the lowest index claims it; the
+   others are *blocked by a robot*;
+3. a claimant moves when its target is empty now, or when the robot on it moves
+   (chains, followed to their end); a chain that ends at a robot that does not
+   move, or closes on itself (a swap, a rotation), does not move at all;
+4. of two moving robots whose diagonal moves cross in one 2 x 2 block, the higher
+   index is blocked, and step 3 runs again, until no two cross.
+
+A robot thus only ever enters a cell that is empty, or left in the same step by
+a robot that does not come back through it: no shared cell, no swap, no
+crossing (the rules of :func:`swarmpath.swarm.motion.check_transition`).
+
+Outcome codes (:data:`STAYED` ...) are what ``infos`` report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..cells import MOVES
+
+#: The robot chose to stay (or is parked).
+STAYED = 0
+#: The robot made its move.
+MOVED = 1
+#: The move broke a rule of the map (wall, edge, corner, unsensed cell, mover).
+BLOCKED_RULE = 2
+#: Another robot held or claimed the target, or the move would swap or cross.
+BLOCKED_ROBOT = 3
+
+_DX = np.ascontiguousarray(MOVES[:, 0])
+_DY = np.ascontiguousarray(MOVES[:, 1])
+
+
+@njit(cache=True, nogil=True)
+def _chains(n, want, tgt, occ, state, stack):
+    # state of a claimant: 0 unknown, 1 moves, 2 does not, 3 on the path followed, 4 lost a crossing
+    for i in range(n):
+        if want[i] and state[i] != 4:
+            state[i] = 0
+    for i in range(n):
+        if not want[i] or state[i] != 0:
+            continue
+        k = 0
+        j = i
+        res = 2
+        while True:
+            stack[k] = j
+            k += 1
+            state[j] = 3
+            o = occ[tgt[j]]
+            if o < 0:
+                res = 1
+                break
+            if not want[o]:
+                res = 2
+                break
+            s = state[o]
+            if s == 1:
+                res = 1
+                break
+            if s != 0:  # a robot that does not move, or a cycle
+                res = 2
+                break
+            j = o
+        for q in range(k):
+            state[stack[q]] = res
+
+
+@njit(cache=True, nogil=True)
+def resolve_moves(pos, actions, active, bits, occ, claim, w, outcome, tgt, want, state, stack):
+    """Apply the moves ``actions`` (n,) int64 (indices into ``MOVES``) in place.
+
+    ``pos`` (n, 2) int64 cells is updated, ``occ`` (H * W) int32 (robot index or -1)
+    follows it; ``claim`` (H * W) int32 is scratch, all -1 on entry and on return;
+    ``bits`` (n,) uint16 the moves each robot may take now; ``outcome`` (n,) int8 gets
+    the codes. ``tgt`` (n,) int64, ``want`` (n,) bool, ``state`` (n,) int8 and
+    ``stack`` (n,) int64 are scratch. Returns the number of robots that moved.
+    """
+    n = pos.shape[0]
+    for i in range(n):
+        x = pos[i, 0]
+        y = pos[i, 1]
+        want[i] = False
+        state[i] = 0
+        a = actions[i]
+        if not active[i] or a == 0:
+            outcome[i] = STAYED
+            continue
+        if (bits[i] >> a) & 1 == 0:
+            outcome[i] = BLOCKED_RULE
+            continue
+        t = (y + _DY[a]) * w + x + _DX[a]
+        if claim[t] >= 0:
+            outcome[i] = BLOCKED_ROBOT
+            continue
+        claim[t] = i
+        tgt[i] = t
+        want[i] = True
+    while True:
+        _chains(n, want, tgt, occ, state, stack)
+        crossed = False
+        for i in range(n):
+            if not want[i] or state[i] != 1:
+                continue
+            a = actions[i]
+            dx = _DX[a]
+            dy = _DY[a]
+            if dx == 0 or dy == 0:
+                continue
+            x = pos[i, 0]
+            y = pos[i, 1]
+            c1 = y * w + x + dx  # the other diagonal of the block runs c1 <-> c2
+            c2 = (y + dy) * w + x
+            for c, d in ((c1, c2), (c2, c1)):
+                j = occ[c]
+                if j >= 0 and want[j] and state[j] == 1 and tgt[j] == d:
+                    state[j if j > i else i] = 4
+                    crossed = True
+                    if state[i] != 1:
+                        break
+        if not crossed:
+            break
+    moved = 0
+    for i in range(n):
+        if want[i] and state[i] == 1:
+            occ[pos[i, 1] * w + pos[i, 0]] = -1
+    for i in range(n):
+        if not want[i]:
+            continue
+        t = tgt[i]
+        claim[t] = -1
+        if state[i] == 1:
+            pos[i, 0] = t % w
+            pos[i, 1] = t // w
+            occ[t] = i
+            outcome[i] = MOVED
+            moved += 1
+        else:
+            outcome[i] = BLOCKED_ROBOT
+    return moved
