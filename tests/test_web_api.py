@@ -122,6 +122,8 @@ def test_info_and_schema(client, settings):
     assert info["defaults"]["robots"] == 30 and info["defaults"]["field"] == "geodesic"
     assert ".toml" in info["upload_extensions"] and ".map" in info["upload_extensions"]
     assert info["run_files"] == list(RUN_FILES)
+    assert info["sensor_models"] == ["los", "disc"] and info["defaults"]["sensing"] == 0
+    assert info["planner_options"]["dstar-lite"]["local"] is True and info["planner_options"]["astar"]["local"] is False
     schema = client.get("/api/schema").json()
     assert schema["title"] == "swarmpath arena" and "obstacles" in schema["properties"]
 
@@ -389,11 +391,66 @@ def test_run_streams_steps_and_matches_the_library(client, settings):
     assert [x["id"] for x in listed] == [info["id"]] and "path" not in listed[0]
 
 
+def known_cells(runs: list[int]) -> list[int]:
+    """The flat cell indices of runs ``[start, length, ...]``."""
+    return [c for a, n in zip(runs[::2], runs[1::2]) for c in range(a, a + n)]
+
+
+def test_a_sensing_run_streams_the_fog_and_the_movers(tmp_path):
+    """The step events carry only the cells that became known since the message before (runs of
+    flat indices) and the movers' cells; together they are the run's known_at; belief.png is written."""
+    with TestClient(create_app(WebSettings(data_dir=tmp_path))) as client:
+        r = client.post("/api/runs", json={"arena": small_arena(), "params": {
+            "planner": "dstar-lite", "sensing": 3, "sensor_model": "disc", "movers": 2, "delay_ms": 5, "seed": 1}})
+        assert r.status_code == 201, r.text
+        run_id = r.json()["id"]
+        assert r.json()["sensing"] == {"range": 3.0, "model": "disc"} and r.json()["movers"] == 2
+        with client.stream("GET", f"/api/runs/{run_id}/events") as s:
+            events = sse("".join(s.iter_text()))
+        assert events[0][0] == "hello" and events[0][1]["sensing"] == {"range": 3.0, "model": "disc"}
+        steps = [d for e, d in events if e == "step"]
+        sent: list[int] = []
+        for d in steps:
+            cells = known_cells(d["known"])
+            assert cells == sorted(cells) and len(d["movers"]) == 2
+            sent += cells
+        assert len(sent) == len(set(sent))  # each cell is sent once
+        assert max(len(d["known"]) for d in steps) < 24 * 14  # runs, not the map
+        info = wait_finished(client, run_id, timeout=60)
+        assert info["state"] == "done" and "belief.png" in info["files"], info
+        npz = np.load(io.BytesIO(client.get(f"/api/runs/{run_id}/files/trajectory.npz").content))
+        assert sorted(sent) == np.flatnonzero(npz["known_at"].reshape(-1) >= 0).tolist()
+        assert 0 < len(sent) < 24 * 14
+        assert client.get(f"/api/runs/{run_id}/files/belief.png").content[:8] == b"\x89PNG\r\n\x1a\n"
+        # the movers streamed are where the trajectory has them at the steps streamed
+        last = steps[-1]
+        assert sorted(map(tuple, last["movers"])) == sorted(map(tuple, npz["movers"][last["step"]].tolist()))
+
+
+def test_a_run_without_sensing_streams_no_fog(client):
+    run_id = client.post("/api/runs", json=job()).json()["id"]
+    events = sse(client.get(f"/api/runs/{run_id}/events").text)
+    assert events[0][1]["sensing"] is None
+    assert all("known" not in d and d["movers"] == [] for e, d in events if e == "step")
+
+
+@pytest.mark.parametrize("params, field, words", [
+    ({"planner": "dstar-lite", "sensing": 0.5}, "params.sensing", ">= 1"),
+    ({"planner": "dstar-lite", "sensing": -1}, "params.sensing", "greater than or equal"),
+    ({"planner": "dstar-lite", "sensing": 4, "sensor_model": "radar"}, "params.sensor_model", "los"),
+    ({"planner": "dstar-lite", "movers": -1}, "params.movers", "greater than or equal"),
+    ({"planner": "dstar-lite", "movers": 201}, "params.movers", "at most 200"),
+    ({"planner": "astar", "sensing": 4}, "params.sensing", "full knowledge"),
+])
+def test_invalid_sensing_params_name_the_field(client, params, field, words):
+    assert_422(client.post("/api/runs", json={"arena": small_arena(), "params": params}), field, words)
+
+
 def test_a_run_writes_every_file(tmp_path):
     with TestClient(create_app(WebSettings(data_dir=tmp_path))) as client:
         run_id = client.post("/api/runs", json=job()).json()["id"]
         info = wait_finished(client, run_id, timeout=60)
-        assert info["state"] == "done" and info["files"] == list(RUN_FILES)
+        assert info["state"] == "done" and info["files"] == [n for n in RUN_FILES if n != "belief.png"]  # no sensing
         gif = client.get(f"/api/runs/{run_id}/files/swarm.gif")
         assert gif.status_code == 200 and gif.headers["content-type"] == "image/gif" and gif.content[:3] == b"GIF"
         assert 'filename="swarm.gif"' in gif.headers["content-disposition"]

@@ -38,11 +38,19 @@ class AgentFrame:
         Every agent's cell ``(x, y)``.
     leader : int
         Index of the leading agent (the one whose cell the trail records).
+    known_at : int32 array ``(H, W)`` or None
+        Local planning with sensing: the step at which each cell became known, -1 not yet
+        (a read-only view that the planner keeps updating; the cells known before ``step``
+        are settled). None: full knowledge.
+    movers : int array ``(m, 2)`` or None
+        Local planning: the cells the moving obstacles cover now (None: no movers).
     """
 
     step: int
     positions: np.ndarray
     leader: int = 0
+    known_at: np.ndarray | None = None
+    movers: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,8 @@ Endpoints (all JSON unless said otherwise):
 * ``POST /api/runs``: start a run of ``{arena, params}``; 201 with its state;
 * ``GET /api/runs``, ``GET /api/runs/{id}``: the runs; one run's state, result and files;
 * ``GET /api/runs/{id}/events``: server-sent events ``hello``, ``step`` (robot cells, leader
-  index, new trail cells), ..., ``done``;
+  index, new trail cells; with sensing the cells newly known, as runs of flat cell indices, and
+  the cells the movers cover), ..., ``done``;
 * ``POST /api/runs/{id}/pause``, ``.../resume``, ``.../cancel``: control a run;
 * ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`.
 
@@ -52,6 +53,8 @@ from ..errors import InputError
 from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_field
 from ..planners import DEFAULT_PLANNER, PlannerOptions, PlannerSpec, get_spec, specs
 from ..run import make_problem
+from ..sensing.sensors import SENSOR_MODELS
+from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
 from ..world.arena import Arena
 from ..world.arena_file import (
     arena_from_dict,
@@ -75,6 +78,7 @@ from .uploads import read_upload, upload_extensions
 STATIC = Path(__file__).parent / "static"
 log = logging.getLogger("swarmpath.web")
 _PROBLEM_FIELDS = ("steps", "goal_tolerance")  # make_problem fields that are run parameters
+_WORLD_FIELDS = ("sensing", "sensor_model", "movers")  # local_problem fields that are run parameters
 _MEDIA = {".json": "application/json", ".npz": "application/octet-stream", ".gif": "image/gif",
           ".png": "image/png", ".toml": "application/toml"}
 
@@ -94,6 +98,11 @@ class RunParams(BaseModel):
     vicinity_depth: int = Field(MatrixValues.vicinity_depth, description="depth of the obstacle matrix's vicinity, cells")
     sensor_range: int | None = Field(None, description="deprecated: the old name of vicinity_depth")
     delay_ms: float = Field(25.0, ge=0, allow_inf_nan=False, description="viewing delay per step, ms")
+    sensing: float = Field(0.0, ge=0, allow_inf_nan=False,
+                           description="local planning: robots sense the cells within this range, cells (0: full knowledge)")
+    sensor_model: Literal["los", "disc"] = Field(DEFAULT_SENSOR_MODEL,
+                                                 description="los: cells in line of sight; disc: every cell in range")
+    movers: int = Field(0, ge=0, description="random walkers of one cell besides the arena's moving obstacles")
     options: dict[str, Any] = Field(default_factory=dict, description="the planner's options")
 
     def planner_values(self) -> dict[str, Any]:
@@ -163,6 +172,9 @@ def _params(p: RunParams, settings: WebSettings) -> tuple[PlannerSpec, PlannerOp
     if p.delay_ms > settings.max_delay_ms:
         raise InputError(f"at most {settings.max_delay_ms:g} ms on this server, got {p.delay_ms:g}",
                          field="params.delay_ms")
+    if p.movers > settings.max_movers:
+        raise InputError(f"at most {settings.max_movers} random walkers on this server, got {p.movers}",
+                         field="params.movers")
     depth, key = p.vicinity()
     try:
         values = MatrixValues(vicinity_depth=depth)
@@ -185,6 +197,13 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
     if problem.step_limit > settings.max_steps:
         raise InputError(f"the default step limit of this map is {problem.step_limit}, over this server's cap of "
                          f"{settings.max_steps}; set a lower step limit", field="params.steps")
+    try:  # the world of local planning, as swarmpath run --sensing R --sensor-model M --movers K builds it
+        problem = local_problem(problem, sensing=p.sensing, sensor_model=p.sensor_model, movers=p.movers,
+                                arena_movers=arena.mover_specs(), seed=int(p.seed))
+        spec.problem_for(problem)  # a planner that plans only with full knowledge says so now
+    except InputError as e:
+        root = re.split(r"[.\[]", e.field or "")[0]
+        raise _prefixed("params" if root in _WORLD_FIELDS else "arena", e) from None
     return RunSpec(arena, problem, spec.name, options, int(p.seed), p.delay_ms / 1000.0)
 
 
@@ -362,8 +381,9 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
             "fields": list(FIELDS), "planners": [sp.name for sp in specs()],
             "planner_options": {sp.name: {"description": sp.description, "moves_agents": sp.moves_agents,
                                           "knowledge": sp.knowledge, "agents_option": sp.agents_option,
-                                          "schema": sp.options.json_schema()}
+                                          "local": sp.local, "schema": sp.options.json_schema()}
                                 for sp in specs()},
+            "sensor_models": list(SENSOR_MODELS),
             "defaults": {**{k: v for k, v in RunParams().model_dump().items() if k not in ("options", "sensor_range")},
                          **get_spec(DEFAULT_PLANNER).options().to_dict()},
             "formats": ["toml", "json", "yaml"], "upload_extensions": list(upload_extensions()),
@@ -442,14 +462,16 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
         async def stream():
             info = run.info()
             yield _sse("hello", {k: info[k] for k in ("id", "state", "step_limit", "robots", "grid", "goal_cell",
-                                                       "goal_tolerance", "seed", "planner", "options")})
-            sent_version, trail_sent, last = -1, 0, time.monotonic()
+                                                       "goal_tolerance", "seed", "planner", "options", "sensing")})
+            sent_version, trail_sent, known_sent, last = -1, 0, -1, time.monotonic()
             while True:
                 snap = run.snapshot(trail_sent)
                 started = bool(snap["positions"]) or snap["state"] != "running"  # the planner has published
                 if snap["version"] != sent_version and started:
                     sent_version, trail_sent, last = snap["version"], snap["trail_len"], time.monotonic()
                     snap["result"] = run.summary
+                    if run.sensing is not None:  # only what became known since the last message
+                        snap["known"], known_sent = run.known_runs(known_sent, snap["known_to"])
                     yield _sse("step", snap)
                 if snap["state"] in FINISHED:
                     yield _sse("done", run.info())

@@ -8,6 +8,13 @@ while the run is paused, sleeps the viewing delay, and raises a private
 exception to stop the simulation when the run is cancelled or out of time.
 A planner whose agents do not move (a path planner) is replayed: one robot
 walks its path through the same hook, step by step.
+
+*Local planning.* With sensing, the hook's frame carries the planner's live
+``known_at`` (the step each cell became known, -1 not yet); the cells known
+before the published step are settled, so a viewer is sent only the cells
+that became known since its last message (:meth:`Run.known_runs`, as runs of
+flat cell indices ``[start, length, ...]``: a sensed disc is a few runs a
+row), never the whole map again. The movers' cells come with every step.
 The stream of :mod:`swarmpath.web.api` reads the snapshot; it never blocks the
 worker, so a slow viewer cannot slow a run down.
 
@@ -45,7 +52,7 @@ from .settings import WebSettings
 log = logging.getLogger("swarmpath.web")
 
 #: The only files a run folder may serve, in the order the page lists them.
-RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "convergence.png", "arena.png",
+RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "belief.png", "convergence.png", "arena.png",
              "obstacle_matrix.png", "power_matrix.png", "arena.toml")
 #: Further files a run folder may serve: the figures of a planner's own grid layers (``pheromone.png``...).
 LAYER_FILE = re.compile(r"^[a-z][a-z0-9_]{0,40}\.png$")
@@ -64,6 +71,21 @@ class TooManyRunsError(SwarmpathError):
 
 class RunStateError(SwarmpathError):
     """The action does not apply to the run in its present state (pause a finished run, ...)."""
+
+
+def cell_runs(flat: np.ndarray) -> list[int]:
+    """Sorted flat cell indices as runs ``[start, length, start, length, ...]`` of consecutive ones.
+
+    >>> cell_runs(np.array([3, 4, 5, 9, 11, 12]))
+    [3, 3, 9, 1, 11, 2]
+    """
+    flat = np.asarray(flat, dtype=np.int64).reshape(-1)
+    if not len(flat):
+        return []
+    breaks = np.flatnonzero(np.diff(flat) != 1) + 1
+    starts = np.r_[0, breaks]
+    lengths = np.diff(np.r_[starts, len(flat)])
+    return np.stack([flat[starts], lengths], axis=1).reshape(-1).tolist()
 
 
 class _Cancelled(Exception):
@@ -125,6 +147,11 @@ class Run:
         self.positions: np.ndarray | None = None  # (n, 2) cells at self.step
         self.leader = 0
         self.trail: list[list[int]] = []  # leader cell at each step
+        sensor = spec.problem.sensor
+        self.sensing = None if sensor is None else {"range": float(sensor.radius), "model": sensor.model}
+        self.known_at: np.ndarray | None = None  # the planner's live known_at (read-only), then the final one
+        self.known_settled = -1  # the cells with known_at <= this are settled
+        self.movers: list[list[int]] = []  # the cells the movers cover now
         self.version = 0  # bumped on every change a viewer should see
         self.summary: dict[str, Any] | None = None
         self.path: list[list[int]] = []
@@ -173,8 +200,18 @@ class Run:
                 "version": self.version, "state": self.state, "step": self.step,
                 "positions": self.positions.tolist() if self.positions is not None else [],
                 "leader": self.leader, "trail_from": trail_from, "trail": self.trail[trail_from:],
-                "trail_len": len(self.trail),
+                "trail_len": len(self.trail), "movers": list(self.movers), "known_to": self.known_settled,
             }
+
+    def known_runs(self, after: int, upto: int) -> tuple[list[int], int]:
+        """The cells that became known after step ``after`` up to ``upto`` (settled, see the module
+        docstring), as :func:`cell_runs`, and the step they reach (``upto``)."""
+        with self._lock:
+            known = self.known_at
+        if known is None or upto <= after:
+            return [], max(after, upto) if known is not None else after
+        k = known.reshape(-1)
+        return cell_runs(np.flatnonzero((k > after) & (k <= upto))), upto
 
     def info(self) -> dict[str, Any]:
         """The run's state, parameters, result summary and downloadable files."""
@@ -184,6 +221,7 @@ class Run:
                 "id": self.id, "state": self.state, "step": self.step, "step_limit": self.step_limit,
                 "robots": self.spec.agents, "seed": self.spec.seed, "planner": self.spec.planner,
                 "options": self.spec.options.to_dict(), "created": self.created, "error": self.error,
+                "sensing": self.sensing, "movers": len(self.spec.problem.movers),
                 "grid": {"width": grid.shape[1], "height": grid.shape[0], "resolution": grid.resolution},
                 "goal_cell": list(self.spec.problem.goal_cell), "goal_tolerance": self.spec.problem.goal_tolerance,
                 "result": dict(self.summary) if self.summary else None,
@@ -192,11 +230,17 @@ class Run:
             }
 
     # ------------------------------------------------------------------ worker side
-    def _publish(self, step: int, positions: np.ndarray, leader: int) -> None:
+    def _publish(self, step: int, positions: np.ndarray, leader: int, known_at: np.ndarray | None = None,
+                 movers: np.ndarray | None = None) -> None:
         with self._lock:
             self.step = step
             self.positions = positions.copy()
             self.leader = int(leader)
+            if known_at is not None:
+                self.known_at = known_at
+                self.known_settled = step - 1  # the planner senses at `step` after this
+            if movers is not None:
+                self.movers = np.asarray(movers).reshape(-1, 2).tolist()
             self.trail.append([int(positions[leader, 0]), int(positions[leader, 1])])
             self.version += 1
 
@@ -211,7 +255,7 @@ class Run:
 
     def on_step(self, frame: AgentFrame) -> None:
         """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
-        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader))
+        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers)
         if self._cancel.is_set():
             raise _Cancelled
         if self._running_time() > self.settings.max_run_seconds:
@@ -256,6 +300,9 @@ class Run:
             with self._lock:  # the planner's trail is the record; it matches what was streamed
                 self.trail = result.trail.tolist()
                 self.step = int(result.steps)
+                if self.sensing is not None and result.agents is not None and result.agents.known_at is not None:
+                    self.known_at = np.array(result.agents.known_at)  # the last sensing included
+                    self.known_settled = int(np.iinfo(np.int32).max)
                 self.summary = summary
                 self.path = result.path.tolist()
                 self.state = "writing"

@@ -32,6 +32,8 @@ class WebSettings:
         Largest grid, in cells (W x H).
     max_robots : int
         Largest number of robots in one run.
+    max_movers : int
+        Largest number of random walkers (``movers``) in one run.
     max_steps : int
         Largest step limit of one run.
     max_run_seconds : float
@@ -60,6 +62,7 @@ class WebSettings:
     max_body_bytes: int = 8 * 1024 * 1024
     max_cells: int = 1024 * 1024
     max_robots: int = 2000
+    max_movers: int = 200
     max_steps: int = 20000
     max_run_seconds: float = 300.0
     max_pause_seconds: float = 900.0
@@ -75,7 +78,7 @@ class WebSettings:
             object.__setattr__(self, "data_dir", Path(self.data_dir))
         if self.allowed_hosts is not None:
             object.__setattr__(self, "allowed_hosts", tuple(self.allowed_hosts))
-        for name in ("max_body_bytes", "max_cells", "max_robots", "max_steps", "max_concurrent_runs",
+        for name in ("max_body_bytes", "max_cells", "max_robots", "max_movers", "max_steps", "max_concurrent_runs",
                      "max_kept_runs", "max_upload_files"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
@@ -89,6 +92,7 @@ class WebSettings:
         """The caps as a JSON-ready dict (shown by the page)."""
         return {
             "max_body_bytes": self.max_body_bytes, "max_cells": self.max_cells, "max_robots": self.max_robots,
+            "max_movers": self.max_movers,
             "max_steps": self.max_steps, "max_run_seconds": self.max_run_seconds,
             "max_delay_ms": self.max_delay_ms, "max_concurrent_runs": self.max_concurrent_runs,
         }
