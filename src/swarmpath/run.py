@@ -163,6 +163,18 @@ def run(
                       DeprecationWarning, stacklevel=2)
         vicinity_depth = sensor_range
     source = as_source(source)
+    if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world (issue 15)
+        from .run3d import run_voxels
+
+        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers)), ("animate", animate or video)):
+            if given:
+                raise InputError(f"--{name} is not supported in voxel worlds yet", field=name)
+        return run_voxels(source, out=out, planner=planner, options={**dict(options or {}), **planner_kwargs},
+                          seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
+                          vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label)
+    for name, cell in (("start", start), ("goal", goal)):
+        if cell is not None and len(cell) != 2:
+            raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
     spec = get_spec(planner)

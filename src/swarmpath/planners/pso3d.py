@@ -1,0 +1,100 @@
+"""The paper's planner in a voxel world: the leader climbs a 3D power field, PSO followers, the retraced path.
+
+It takes the options of the ``pso`` planner (:class:`~swarmpath.planners.pso.PSOOptions`):
+the same declaration gives the same flags on ``swarmpath run`` for a 2D map and a
+voxel map. The path is the shortest legal 26-connected path from the start to the
+last leader's voxel through the voxels some robot visited (moves may span any voxel
+that is not blocked, as the robots' own moves do).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..fields.params import FieldParams
+from ..fields.voxel import VOXEL_FIELDS, build_voxel_field
+from ..errors import InputError
+from ..search.voxel import voxel_path, voxel_path_length
+from ..swarm.params import SwarmParams
+from ..swarm.simulate import Recording
+from ..swarm.voxel import World3D, formation3, init_swarm3
+from ..swarm.voxel_sim import Simulation3, simulate3
+from ..voxel_problem import VoxelProblem
+from .base import APPROXIMATE, FAILED, SOLVED
+from .pso import PSOOptions
+
+
+@dataclass(frozen=True, eq=False)
+class VoxelPlanResult:
+    """What the 3D planner produced: status, path ``(k, 3)``, the simulation and the power ``(Z, Y, X)``."""
+
+    planner: str
+    status: str
+    reason: str
+    path: np.ndarray
+    start: tuple[int, int, int]
+    end: tuple[int, int, int]
+    parameters: dict
+    timings: dict
+    sim: Simulation3 | None
+    power: np.ndarray
+    robots: int
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status == SOLVED
+
+    @property
+    def path_length(self) -> float:
+        return voxel_path_length(self.path)
+
+    @property
+    def steps(self) -> int:
+        return self.sim.steps if self.sim is not None else 0
+
+
+def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray:
+    """The shortest legal path ``(k, 3)`` from ``start`` to ``end`` through ``visited`` voxels."""
+    path = voxel_path(~np.asarray(visited, dtype=bool), tuple(start), tuple(end), corners=~np.asarray(blocked))
+    if path is None:
+        raise ValueError(f"no path from {start} to {end} through the visited voxels")
+    return path
+
+
+def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Generator, *,
+                recording: Recording = Recording()) -> VoxelPlanResult:
+    """Run the swarm on ``problem`` with the ``pso`` planner's ``options``."""
+    o = options
+    if o.field not in VOXEL_FIELDS:
+        raise InputError(f"unknown field {o.field!r} for a voxel world; allowed: {', '.join(VOXEL_FIELDS)}",
+                         field="field")
+    swarm = SwarmParams(robots=o.robots, inertia=o.inertia, c1=o.c1, c2=o.c2, v_max=o.v_max,
+                        init_speed=o.init_speed, rounds=o.rounds)
+    fparams = FieldParams(source_power=o.source_power, ring_spacing=o.ring_spacing, vicinity_cost=o.vicinity_cost)
+    params = {**asdict(swarm), "field": o.field, **asdict(fparams), "engine": o.engine, "record": str(recording)}
+    t0 = time.perf_counter()
+    grid = problem.grid
+    power, guide = build_voxel_field(grid, o.field, fparams, problem.goal_distance)
+    t_field = time.perf_counter()
+    cells = formation3(grid.blocked, problem.start_cell, o.robots)
+    start = tuple(int(v) for v in problem.start_cell)
+    if not problem.reachable:
+        return VoxelPlanResult("pso", FAILED, "unreachable", np.array([start]), start, start, params,
+                               {"plan_s": time.perf_counter() - t0}, None, power, o.robots, {"field": o.field})
+    world = World3D(power, grid.blocked, grid.goal_cell, None if guide is None else guide.distance)
+    state = init_swarm3(cells, world, swarm, rng)
+    sim = simulate3(world, state, swarm, rng, step_limit=problem.step_limit, at_goal=problem.at_goal,
+                    recording=recording, engine=o.engine)
+    t_sim = time.perf_counter()
+    end = tuple(int(v) for v in sim.trail[-1])
+    path = retrace3(sim.visited, start, end, grid.blocked)
+    t_end = time.perf_counter()
+    return VoxelPlanResult(
+        "pso", SOLVED if sim.reason == "goal" else APPROXIMATE, sim.reason, path, start, end, params,
+        {"plan_s": t_end - t0, "field_s": t_field - t0, "swarm_s": t_sim - t_field, "path_s": t_end - t_sim},
+        sim, power, o.robots, {"field": o.field},
+    )

@@ -1,0 +1,137 @@
+"""A run in a voxel world: voxel map -> problem -> the 3D swarm -> outputs.
+
+:func:`swarmpath.run.run` hands a 3D source (a ``.3dmap`` or ``.npy`` volume) to
+:func:`run_voxels`; the result contract is the 2D one with three coordinates:
+``result.json`` (``path`` ``[[x, y, z], ...]``, ``grid`` with a ``depth``) and
+``trajectory.npz`` (``positions`` ``(F, n, 3)``, ``blocked`` ``(Z, Y, X)``, ``trail``
+``(T + 1, 3)``, ``path`` ``(k, 3)``). The figures are :mod:`swarmpath.viz.voxel`'s:
+``view3d.png``, ``slices.png`` and the self-contained ``view.html``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import InputError
+from .outputs import write_json, write_npz
+from .planners import get_spec
+from .planners.pso3d import VoxelPlanResult, plan_voxels
+from .swarm.simulate import Recording
+from .voxel_problem import VoxelProblem, problem_from_voxels
+from .world.grid import MatrixValues
+from .world.sources import Source
+
+#: Keys of a 3D ``result.json`` besides those of the 2D contract.
+RESULT3_EXTRA = ("dims",)
+
+
+@dataclass(frozen=True, eq=False)
+class VoxelRunOutput:
+    """A finished 3D run, with the fields of :class:`swarmpath.run.RunOutput`."""
+
+    problem: VoxelProblem
+    result: VoxelPlanResult
+    seed: int
+    wall_time_s: float
+    source: Source | None
+    record: dict[str, Any]
+    files: list[Path] = field(default_factory=list)
+    options: Any = None
+
+
+def _float(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None
+
+
+def result_document3(problem: VoxelProblem, result: VoxelPlanResult, *, seed: int, wall_time_s: float,
+                     source_path: str = "", source_kind: str = "voxelmap") -> dict[str, Any]:
+    """The ``result.json`` document of a 3D run."""
+    sim = result.sim
+    z, y, x = problem.grid.shape
+    v = problem.grid.values
+    trail = sim.trail.tolist() if sim is not None else [list(result.start)]
+    doc = {
+        "success": result.success, "status": result.status, "reason": result.reason, "planner": result.planner,
+        "steps": result.steps, "path": result.path.tolist(), "path_length": result.path_length,
+        "leader_trail": trail, "robots": result.robots, "seed": int(seed), "start": list(result.start),
+        "end": list(result.end), "goal": list(problem.goal_cell), "goal_tolerance": problem.goal_tolerance,
+        "goal_mode": "exact cell" if problem.goal_tolerance == 0 else "within tolerance",
+        "step_limit": problem.step_limit,
+        "grid": {"width": x, "height": y, "depth": z, "resolution": problem.grid.resolution},
+        "input": source_path, "input_kind": source_kind,
+        "matrix": {"obstacle": v.obstacle, "vicinity": v.vicinity, "start": v.start, "goal": v.goal,
+                   "vicinity_depth": v.vicinity_depth},
+        "parameters": result.parameters,
+        "stats": {"optimal_length": _float(problem.start_distance)},
+        "wall_time_s": wall_time_s, "dims": 3, **result.summary,
+    }
+    return doc
+
+
+def trajectory_arrays3(problem: VoxelProblem, result: VoxelPlanResult) -> dict[str, np.ndarray]:
+    """The arrays of a 3D ``trajectory.npz``."""
+    sim = result.sim
+    n = result.robots
+    if sim is None:
+        frames, steps = np.zeros((0, n, 3), np.int32), np.zeros(0, np.int64)
+        trail, leader = np.array([result.start], np.int32), np.zeros(1, np.int64)
+    else:
+        frames = sim.frames if sim.frames is not None else np.zeros((0, n, 3), np.int32)
+        steps, trail, leader = sim.frame_steps, sim.trail, sim.leader
+    return {"positions": frames.astype(np.int32), "steps": steps.astype(np.int64), "blocked": problem.grid.blocked,
+            "leader": leader.astype(np.int64), "trail": trail.astype(np.int32), "path": result.path.astype(np.int32)}
+
+
+def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = "pso",
+               options: Mapping[str, Any] | None = None, seed: int = 0, steps: int | None = None,
+               goal_tolerance: float | None = None, start=None, goal=None,
+               vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
+               option_label=str) -> VoxelRunOutput:
+    """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
+
+    Only the ``pso`` planner moves in 3D; its options are the 2D ones. ``start`` and
+    ``goal`` are voxels ``(x, y, z)`` and required (a voxel map has no zones).
+    """
+    if planner != "pso":
+        raise InputError(f"planner {planner!r} has no 3D form; voxel worlds are planned by pso", field="planner")
+    for name, cell in (("start", start), ("goal", goal)):
+        if cell is None:
+            raise InputError(f"a voxel map has no zones; give --{name} X,Y,Z", source=source.path, field=name)
+        if len(cell) != 3:
+            raise InputError(f"a voxel map needs a voxel X,Y,Z, got {','.join(str(v) for v in cell)}",
+                             source=source.path, field=name)
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
+    spec = get_spec(planner)
+    opts = spec.parse(dict(options or {}), label=option_label)
+    recording = Recording.parse(record)
+    t0 = time.perf_counter()
+    problem = problem_from_voxels(source.blocked, start, goal, values=MatrixValues(vicinity_depth=vicinity_depth),
+                                  goal_tolerance=goal_tolerance, step_limit=steps, resolution=source.resolution,
+                                  source=source.path)
+    result = plan_voxels(problem, opts, np.random.default_rng(seed), recording=recording)
+    wall = time.perf_counter() - t0
+    output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)
+    output.record.update(result_document3(problem, result, seed=seed, wall_time_s=wall, source_path=source.path,
+                                          source_kind=source.kind))
+    if out is not None:
+        output.files.extend(write_outputs3(Path(out), output, figures=figures))
+    return output
+
+
+def write_outputs3(out: Path, output, *, figures: bool = True) -> list[Path]:
+    """``result.json``, ``trajectory.npz`` and (``figures``) the 3D figures, each written atomically."""
+    out.mkdir(parents=True, exist_ok=True)
+    p, r = output.problem, output.result
+    files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz",
+                                                                      trajectory_arrays3(p, r))]
+    if figures:
+        from .viz.voxel import save_voxel_figures
+
+        files += save_voxel_figures(out, p, r)
+    return files

@@ -1,0 +1,324 @@
+"""The swarm in a voxel world: state, world view, formation, the reference step and the motion rules.
+
+The 3D form of :mod:`swarmpath.swarm.reference` and :mod:`swarmpath.swarm.motion`,
+read from the move table :data:`swarmpath.cells.MOVES3` (stay and 26 neighbours).
+The state is arrays: positions ``(n, 3)`` int voxels ``(x, y, z)``, velocities
+``(n, 3)`` float voxels/step, personal bests ``(n, 3)`` and their power ``(n,)``.
+
+**The motion rules** (:func:`check_transition3`): a robot stays or moves to one of
+its 26 neighbours; every voxel of the box the move spans is free (no corner
+cutting); no two robots share a voxel; no two moves meet other than where one robot
+enters the voxel another leaves (so no swap, and no crossing: two face diagonals of
+one square, or two space diagonals of one cube, meet at its centre).
+
+**One step** (:func:`step3`), the paper's sections 5.3-5.4 as in 2D:
+
+1. every robot reads the power of its voxel; personal bests update;
+2. the robot of highest power leads (ties: nearest the goal, then lowest index);
+3. the leader takes, among its legal unoccupied neighbours, the first (in
+   :data:`MOVES3` order) of highest power above 0 (with a guide: of least
+   ``cost + distance`` among those of higher power than its own voxel); if none
+   beats its own voxel it moves to a random legal free neighbour (draw ``u``);
+4. followers update ``v <- w v + C1 r1 (pbest - x) + C2 r2 (gbest - x)`` per axis,
+   speed clipped to ``v_max``;
+5. followers, in up to ``rounds`` rounds and in index order within a round, move to
+   the legal neighbour (or stay) nearest ``x + v`` that is empty now and whose move
+   meets no move made before in this step; a robot whose better voxel is taken waits
+   for the next round. Two moves meet exactly when their midpoints coincide
+   (``p + q`` doubled), which is how both engines test it.
+
+The reference here is plain Python over the robots, written for clarity; the
+compiled step (:mod:`swarmpath.kernels.voxel_swarm`) is tested equal to it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from ..cells import MOVE_COST3, MOVES3, STAY
+from ..errors import InputError
+from ..world.voxel import legal_move_bits3
+from .params import SwarmParams
+
+_INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
+
+
+@dataclass(frozen=True, eq=False)
+class SwarmState3:
+    """The swarm at one step; every array has one row per robot."""
+
+    positions: np.ndarray  # (n, 3) int64 voxels (x, y, z)
+    velocities: np.ndarray  # (n, 3) float64 voxels/step
+    pbest: np.ndarray  # (n, 3) int64
+    pbest_power: np.ndarray  # (n,) float64
+    leader: int
+    step: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class World3D:
+    """What a step needs of the voxel world: ``power`` and ``blocked`` ``(Z, Y, X)``, the
+    goal voxel, and the guide's distances ``(Z, Y, X)`` (or None: the plain climb)."""
+
+    power: np.ndarray
+    blocked: np.ndarray
+    goal_cell: tuple[int, int, int]
+    distance: np.ndarray | None = None
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.power.shape
+
+
+def power_at(power: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    return power[pos[:, 2], pos[:, 1], pos[:, 0]]
+
+
+def leader_of3(p: np.ndarray, pos: np.ndarray, goal_cell) -> int:
+    """Index of the robot of highest power ``p``; ties: nearest the goal (squared distance), then lowest index."""
+    best = p.max()
+    cand = np.flatnonzero(p == best)
+    if len(cand) == 1:
+        return int(cand[0])
+    d = ((pos[cand] - np.asarray(goal_cell, dtype=np.int64)) ** 2).sum(axis=1)
+    return int(cand[np.argmin(d)])
+
+
+def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int) -> np.ndarray:
+    """``n`` free voxels ``(n, 3)`` nearest ``first`` by 26-neighbour path length, ``first`` first.
+
+    Searched in a box around ``first`` grown until it holds ``n`` voxels reachable
+    inside it; ties go to the lower ``z``, then ``y``, then ``x``. Being a ball of
+    path length (inside the box), the formation is connected.
+    """
+    from ..search.voxel import voxel_distance
+
+    zs, ys, xs = blocked.shape
+    x, y, z = first
+    r = int(math.ceil(n ** (1 / 3))) + 1
+    while True:
+        lo = (max(x - r, 0), max(y - r, 0), max(z - r, 0))
+        hi = (min(x + r + 1, xs), min(y + r + 1, ys), min(z + r + 1, zs))
+        sub = blocked[lo[2]:hi[2], lo[1]:hi[1], lo[0]:hi[0]]
+        d = voxel_distance(sub, (x - lo[0], y - lo[1], z - lo[2]))
+        whole = lo == (0, 0, 0) and hi == (xs, ys, zs)
+        if np.isfinite(d).sum() >= n or whole:
+            break
+        r *= 2
+    cz, cy, cx = np.nonzero(np.isfinite(d))
+    if len(cz) < n:
+        raise InputError(f"only {len(cz)} free voxels are connected to the start voxel {tuple(first)}; "
+                         f"{n} robots need {n}", field="start")
+    order = np.lexsort((cx, cy, cz, d[cz, cy, cx]))[:n]
+    return np.stack([cx[order] + lo[0], cy[order] + lo[1], cz[order] + lo[2]], axis=1).astype(np.int64)
+
+
+def init_swarm3(cells: np.ndarray, world: World3D, params: SwarmParams, rng: np.random.Generator) -> SwarmState3:
+    """Robots on ``cells`` ``(n, 3)`` with velocities uniform in ``[-init_speed, init_speed]`` per axis."""
+    pos = np.asarray(cells, dtype=np.int64).copy()
+    vel = rng.uniform(-params.init_speed, params.init_speed, size=pos.shape)
+    p = power_at(world.power, pos)
+    return SwarmState3(pos, vel, pos.copy(), p.copy(), leader_of3(p, pos, world.goal_cell), 0)
+
+
+def draws3(rng: np.random.Generator, n: int) -> tuple[float, np.ndarray]:
+    """The random numbers of one step, in a fixed order and amount: ``u`` and ``r`` ``(2, n, 3)``."""
+    u = float(rng.random())
+    return u, rng.random((2, n, 3))
+
+
+# --------------------------------------------------------------------------- the reference step
+
+
+def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: np.ndarray,
+          legal: np.ndarray | None = None) -> SwarmState3:
+    """One step of the swarm (module notes) given the step's draws ``u``, ``r`` ``(2, n, 3)``.
+
+    ``legal`` is :func:`~swarmpath.world.voxel.legal_move_bits3` of ``world.blocked``
+    (computed when not given; pass it to step many times).
+    """
+    if legal is None:
+        legal = legal_move_bits3(world.blocked)
+    pos = state.positions
+    n = len(pos)
+    occupied: dict[tuple[int, int, int], int] = {tuple(c): i for i, c in enumerate(pos.tolist())}
+    p = power_at(world.power, pos)
+    improved = p > state.pbest_power
+    pbest = np.where(improved[:, None], pos, state.pbest)
+    pbest_power = np.where(improved, p, state.pbest_power)
+    leader = leader_of3(p, pos, world.goal_cell)
+
+    def is_legal(cell, m) -> bool:
+        x, y, z = cell
+        return bool(int(legal[z, y, x]) >> m & 1)
+
+    # the leader
+    lx, ly, lz = (int(v) for v in pos[leader])
+    own = float(p[leader])
+    best, pow_max, cost_min = STAY, 0.0, math.inf
+    ok = []
+    for m in range(1, len(MOVES3)):
+        t = (lx + int(MOVES3[m, 0]), ly + int(MOVES3[m, 1]), lz + int(MOVES3[m, 2]))
+        if not is_legal((lx, ly, lz), m) or t in occupied:
+            continue
+        ok.append(m)
+        pt = float(world.power[t[2], t[1], t[0]])
+        if world.distance is not None:
+            if pt > own:
+                c = float(MOVE_COST3[m]) + float(world.distance[t[2], t[1], t[0]])
+                if c < cost_min:
+                    cost_min, pow_max, best = c, pt, m
+        elif pt > pow_max:
+            pow_max, best = pt, m
+    if not (best != STAY and pow_max > own):
+        best = ok[min(int(u * len(ok)), len(ok) - 1)] if ok else STAY
+    new = pos.copy()
+    mids: list[tuple[int, int, int]] = []
+    if best != STAY:
+        t = (lx + int(MOVES3[best, 0]), ly + int(MOVES3[best, 1]), lz + int(MOVES3[best, 2]))
+        del occupied[(lx, ly, lz)]
+        occupied[t] = leader
+        new[leader] = t
+        mids.append((lx + t[0], ly + t[1], lz + t[2]))
+    g = new[leader]
+
+    # velocities, axis by axis
+    vel = np.empty((n, 3))
+    for i in range(n):
+        for a in range(3):
+            vel[i, a] = (params.inertia * state.velocities[i, a]
+                         + params.c1 * r[0, i, a] * float(pbest[i, a] - pos[i, a])
+                         + params.c2 * r[1, i, a] * float(g[a] - pos[i, a]))
+        speed = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2])
+        if speed > params.v_max:
+            f = params.v_max / speed
+            for a in range(3):
+                vel[i, a] = vel[i, a] * f
+    vel[leader] = (new[leader] - pos[leader]).astype(np.float64)
+
+    # followers in rounds
+    active = [i for i in range(n) if i != leader]
+    for _ in range(params.rounds):
+        moved_any = False
+        waiting = []
+        for i in active:
+            x, y, z = (int(v) for v in pos[i])
+            want = (x + vel[i, 0], y + vel[i, 1], z + vel[i, 2])
+            best_s, best_m, held_s = math.inf, -1, math.inf
+            for m in range(len(MOVES3)):
+                t = (x + int(MOVES3[m, 0]), y + int(MOVES3[m, 1]), z + int(MOVES3[m, 2]))
+                if m != STAY and not is_legal((x, y, z), m):
+                    continue
+                dx, dy, dz = t[0] - want[0], t[1] - want[1], t[2] - want[2]
+                s = dx * dx + dy * dy + dz * dz
+                if m != STAY and (t in occupied or (x + t[0], y + t[1], z + t[2]) in mids):
+                    held_s = min(held_s, s)
+                    continue
+                if s < best_s:
+                    best_s, best_m = s, m
+            if best_m == STAY:
+                if held_s < best_s:
+                    waiting.append(i)
+                continue
+            t = (x + int(MOVES3[best_m, 0]), y + int(MOVES3[best_m, 1]), z + int(MOVES3[best_m, 2]))
+            del occupied[(x, y, z)]
+            occupied[t] = i
+            new[i] = t
+            mids.append((x + t[0], y + t[1], z + t[2]))
+            moved_any = True
+        active = waiting
+        if not moved_any or not active:
+            break
+    return SwarmState3(new, vel, pbest, pbest_power, leader, state.step + 1)
+
+
+# --------------------------------------------------------------------------- the motion rules
+
+
+def _meet(p, q, a, b) -> Fraction | None:
+    """Whether segments ``p -> q`` and ``a -> b`` (integer points) meet other than where one ends
+    and the other begins; exact, in rationals. Returns a witness ``t`` along ``p -> q`` or None."""
+    d1 = [Fraction(q[k] - p[k]) for k in range(3)]
+    d2 = [Fraction(b[k] - a[k]) for k in range(3)]
+    w = [Fraction(a[k] - p[k]) for k in range(3)]
+
+    def cross(u, v):
+        return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+    def dot(u, v):
+        return sum(x * y for x, y in zip(u, v))
+
+    n = cross(d1, d2)
+    nn = dot(n, n)
+    if nn == 0:  # parallel
+        if any(cross(w, d1)):
+            return None
+        dd = dot(d1, d1)
+        s0, s1 = dot(w, d1) / dd, (dot(w, d1) + dot(d2, d1)) / dd  # the ends of a -> b along p -> q
+        lo, hi = max(min(s0, s1), 0), min(max(s0, s1), 1)
+        if lo > hi:
+            return None
+        if lo == hi and ((lo == 0 and tuple(b) == tuple(p)) or (lo == 1 and tuple(a) == tuple(q))):
+            return None  # one enters where the other leaves
+        return lo
+    if dot(w, n) != 0:
+        return None
+    t = dot(cross(w, d2), n) / nn
+    s = dot(cross(w, d1), n) / nn
+    if not (0 <= t <= 1 and 0 <= s <= 1):
+        return None
+    if (t == 0 and s == 1) or (t == 1 and s == 0):
+        return None  # one enters where the other leaves
+    return t
+
+
+def check_transition3(blocked: np.ndarray, before: np.ndarray, after: np.ndarray) -> list[str]:
+    """Every 3D motion rule broken going from ``before`` to ``after`` ``(n, 3)``; empty when legal.
+
+    Written for clarity, not speed: the box of every move voxel by voxel, and every pair
+    of moves by exact segment geometry (independent of the engines' midpoint test).
+    """
+    blocked = np.asarray(blocked, dtype=bool)
+    zs, ys, xs = blocked.shape
+    b = np.asarray(before, dtype=np.int64).reshape(-1, 3).tolist()
+    a = np.asarray(after, dtype=np.int64).reshape(-1, 3).tolist()
+    problems: list[str] = []
+    for i, (p, q) in enumerate(zip(b, a)):
+        d = [q[k] - p[k] for k in range(3)]
+        if max(abs(v) for v in d) > 1:
+            problems.append(f"robot {i} jumped from {tuple(p)} to {tuple(q)}")
+            continue
+        if not (0 <= q[0] < xs and 0 <= q[1] < ys and 0 <= q[2] < zs):
+            problems.append(f"robot {i} left the volume at {tuple(q)}")
+            continue
+        for ex in {0, d[0]}:
+            for ey in {0, d[1]}:
+                for ez in {0, d[2]}:
+                    c = (p[0] + ex, p[1] + ey, p[2] + ez)
+                    if blocked[c[2], c[1], c[0]]:
+                        what = "entered blocked voxel" if c == tuple(q) else "cut past blocked voxel"
+                        problems.append(f"robot {i} {what} {c} moving from {tuple(p)} to {tuple(q)}")
+    seen: dict[tuple, int] = {}
+    for i, c in enumerate(map(tuple, a)):
+        if c in seen:
+            problems.append(f"robots {seen[c]} and {i} share voxel {c}")
+        seen[c] = i
+    movers = [i for i in range(len(a)) if a[i] != b[i]]
+    for k, i in enumerate(movers):
+        for j in movers[k + 1:]:
+            if a[i] == a[j]:
+                continue  # said above
+            if _meet(b[i], a[i], b[j], a[j]) is not None:
+                kind = "swapped" if (b[i], a[i]) == (a[j], b[j]) else "crossed"
+                problems.append(f"robots {i} and {j} {kind}: {tuple(b[i])}->{tuple(a[i])} meets "
+                                f"{tuple(b[j])}->{tuple(a[j])}")
+    return problems
+
+
+def move_index3(d) -> int:
+    """The index in :data:`MOVES3` of offset ``d`` ``(dx, dy, dz)``."""
+    return _INDEX[tuple(int(v) for v in d)]
