@@ -20,7 +20,7 @@ from typing import Any, Literal, Optional, get_origin
 import typer
 from rich.console import Console
 
-from .cells import parse_cell
+from .cells import parse_cell, parse_point
 from .errors import InputError, SwarmpathError
 from .planners import DEFAULT_PLANNER, parse_assignments, specs
 from .world.grid import MatrixValues
@@ -32,6 +32,11 @@ PANEL = "Planner options (swarmpath planners lists them)"
 
 def _cell(value: Optional[str], name: str) -> Optional[tuple[int, int]]:
     return None if value is None else parse_cell(value, source=name)
+
+
+def _point(value: Optional[str], name: str) -> Optional[tuple[int, ...]]:
+    """A cell X,Y or, in a voxel world, a voxel X,Y,Z."""
+    return None if value is None else parse_point(value, source=name)
 
 
 def _flag(name: str) -> str:
@@ -102,8 +107,8 @@ def run_command(
     seed: int = typer.Option(0, help="Random seed; the same seed gives the same result."),
     steps: Optional[int] = typer.Option(None, help="Step limit (default scales with the map)."),
     goal_tolerance: Optional[float] = typer.Option(None, help="Cells from the goal point that count as arrived; 0 = the exact cell (default 5% of the diagonal)."),
-    start: Optional[str] = typer.Option(None, help="Start cell X,Y replacing the start zone."),
-    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y replacing the goal zone."),
+    start: Optional[str] = typer.Option(None, help="Start cell X,Y replacing the start zone (X,Y,Z in a voxel world)."),
+    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y replacing the goal zone (X,Y,Z in a voxel world)."),
     vicinity: Optional[int] = typer.Option(None, "--vicinity", help=f"Vicinity depth around obstacles in the obstacle matrix, cells (default {MatrixValues.vicinity_depth})."),
     sensor_range: Optional[int] = typer.Option(None, "--sensor-range", hidden=True, help="Deprecated: --vicinity."),
     sensing: Optional[float] = typer.Option(None, "--sensing", help="Local planning: each robot senses the cells within R cells (0 or absent: the whole map is known)."),
@@ -130,7 +135,7 @@ def run_command(
         depth = sensor_range if depth is None else depth
     kwargs = dict(
         out=out_dir, planner=planner, options=_given_options(planner_flags, assignments), seed=seed, steps=steps,
-        goal_tolerance=goal_tolerance, start=_cell(start, "--start"), goal=_cell(goal, "--goal"),
+        goal_tolerance=goal_tolerance, start=_point(start, "--start"), goal=_point(goal, "--goal"),
         vicinity_depth=MatrixValues.vicinity_depth if depth is None else depth, record=record, figures=figures,
         animate=animate, animate_obstacles=animate_obstacles, video=video, fps=fps, frame_size=frame_size,
         option_label=_label, sensing=sensing, sensor_model=sensor_model, movers=movers,
