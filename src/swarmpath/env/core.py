@@ -156,6 +156,8 @@ class SwarmCore:
         self.step_limit = o.max_steps if o.max_steps is not None else problem.step_limit
         self.done = False
         params = FieldParams()
+        self.planes = None
+        self.t = 0
         if problem.local:
             self.local = LocalWorld(problem, self.positions)
             self.geodesic = RepairableGeodesic.for_problem(problem, params)
@@ -174,7 +176,17 @@ class SwarmCore:
             self.all_known = True
         self.leader = self.leader_index()
 
-    def _sense(self) -> None:
+    def window_planes(self):
+        """The padded planes the observation windows are copied from (built on first use, then
+        kept up to date by :meth:`step`)."""
+        if self.planes is None:
+            from .observations import Planes
+
+            self.planes = Planes(self)
+        return self.planes
+
+    def _sense(self) -> np.ndarray:
+        """Sense, repair the fields; the flat cells whose map channels may have changed."""
         changes = self.local.sense(self.positions)
         self.geodesic.apply(changes)
         if self.ring is not None:
@@ -187,6 +199,11 @@ class SwarmCore:
         self._believed = belief.believed_blocked.reshape(-1)
         self._mover_seen = self.local.mover_seen.reshape(-1)
         self._known = self._mover_seen if self.all_known else belief.known.reshape(-1)
+        if self.planes is None and self.t > 0:
+            return None
+        seen = self.local.movers.covered_flat() if self.all_known and self.local.movers is not None \
+            else (belief.sensed_now if not self.all_known else np.zeros(0, np.int64))
+        return np.concatenate([changes.blocked, changes.freed, seen, self.geodesic.changed])
 
     # -- reading the state ---------------------------------------------------------------------
     def flat(self, cells: np.ndarray | None = None) -> np.ndarray:
@@ -238,9 +255,13 @@ class SwarmCore:
         resolve_moves(self.positions, a, self.active, bits, self.occ, self._claim, self.shape[1], self.outcome,
                       tgt, want, state, stack)
         d_after = self.distance[self.positions[:, 1], self.positions[:, 0]]
+        if self.planes is not None:
+            self.planes.move(before, self.positions, self.outcome)
         if self.local is not None:
             self.local.move_movers(before, self.positions)
-            self._sense()
+            dirty = self._sense()
+            if self.planes is not None:
+                self.planes.refresh(self, dirty)
         self.t += 1
         arrived_now = self._goal_flat[self.flat()] & ~self.arrived
         paying = active_before & ~self.arrived

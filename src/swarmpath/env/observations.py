@@ -35,7 +35,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ..kernels.env_windows import CHANNELS as _C
-from ..kernels.env_windows import gather_windows
+from ..kernels.env_moves import MOVED
+from ..kernels.env_windows import gather_windows, mark_moves
 
 #: The window's channels, in order.
 CHANNELS = ("walls", "unknown", "robots", "movers", "field")
@@ -64,11 +65,61 @@ def state_space(shape: tuple[int, int]) -> spaces.Box:
     return spaces.Box(-1.0, 1.0, (len(STATE_CHANNELS), *shape), np.float32)
 
 
+class Planes:
+    """The map's channels of every window as float32 planes padded by ``R`` cells, and the padded
+    goal distance: built once, then rewritten only at the cells that changed (what a robot
+    sensed, what a mover or a repair touched, where robots moved). Kept by the core
+    (:meth:`swarmpath.env.core.SwarmCore.window_planes`)."""
+
+    def __init__(self, core):
+        r = self.r = int(core.options.view)
+        h, w = self.shape = core.shape
+        self.walls = np.ones((h + 2 * r, w + 2 * r), dtype=np.float32)
+        self.unknown = np.zeros_like(self.walls)
+        self.robots = np.zeros_like(self.walls)
+        self.movers = np.zeros_like(self.walls)
+        self.dist = np.full(self.walls.shape, np.inf, dtype=np.float32)
+        self.sparse = core.all_known and core.local is None
+        self.refresh(core, None)
+        pos = core.positions
+        self.robots[pos[:, 1] + r, pos[:, 0] + r] = 1.0
+
+    def refresh(self, core, flat: np.ndarray | None) -> None:
+        """Rewrite the map's channels at flat cells ``flat`` (None: everywhere)."""
+        r = self.r
+        h, w = self.shape
+        if flat is None:
+            inner = (slice(r, r + h), slice(r, r + w))
+            known = core.known
+            believed = core.believed_blocked & known
+            seen = core.mover_seen
+            self.walls[inner] = believed & ~seen
+            self.unknown[inner] = ~known
+            self.movers[inner] = believed & seen
+            self.dist[inner] = core.distance
+            return
+        flat = np.asarray(flat, dtype=np.int64)
+        if not flat.size:
+            return
+        ys, xs = flat // w + r, flat % w + r
+        known = True if core.all_known else core._known[flat]
+        believed = core._believed[flat] & known
+        seen = core._mover_seen[flat]
+        self.walls[ys, xs] = believed & ~seen
+        self.unknown[ys, xs] = ~np.asarray(known, dtype=bool) if not core.all_known else False
+        self.movers[ys, xs] = believed & seen
+        self.dist[ys, xs] = core.distance.reshape(-1)[flat]
+
+    def move(self, before: np.ndarray, after: np.ndarray, outcome: np.ndarray) -> None:
+        """The robots whose ``outcome`` is ``MOVED`` went from cells ``before`` to ``after`` ``(n, 2)``."""
+        mark_moves(self.robots, self.r, before, after, outcome, MOVED)
+
+
 def observe_all(core, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Every robot's window ``(n, C, S, S)`` and vector ``(n, 4)`` (float32), in one pass.
 
     With ``out`` (float32 ``(n, C * S * S + 4)``, C-contiguous) the flat layout is written into
-    it and the two are views of it."""
+    it; the two returned arrays are views of it."""
     n = core.n
     s = window_side(core.options.view)
     size = len(CHANNELS) * s * s
@@ -77,8 +128,8 @@ def observe_all(core, out: np.ndarray | None = None) -> tuple[np.ndarray, np.nda
     win = out[:, :size].reshape(n, len(CHANNELS), s, s)
     vec = out[:, size:]
     gx, gy = core.problem.goal_cell
-    gather_windows(core.positions, int(core.options.view), core._known, core.all_known, core._believed,
-                   core._mover_seen, core.occ, core.distance, gx, gy, win, vec)
+    p = core.window_planes()
+    gather_windows(core.positions, p.r, p.walls, p.unknown, p.robots, p.movers, p.dist, gx, gy, out, p.sparse)
     return win, vec
 
 
@@ -100,6 +151,7 @@ def windows_reference(core) -> tuple[np.ndarray, np.ndarray]:
     unknown = pad((~known).astype(np.float32), 0.0)
     movers = pad((believed & seen).astype(np.float32), 0.0)
     occp = pad(occ, -1)
+    d = d.astype(np.float32)  # the planes keep the distance in float32
     dp = pad(d, np.inf)
     pos = core.positions
     off = np.arange(s)
@@ -108,7 +160,7 @@ def windows_reference(core) -> tuple[np.ndarray, np.ndarray]:
     d0 = d[pos[:, 1], pos[:, 0]][:, None, None]
     dc = dp[ys, xs]
     with np.errstate(invalid="ignore"):
-        field = np.clip((d0 - dc) / (r * np.sqrt(2.0)), -1.0, 1.0)
+        field = np.clip((d0 - dc) * np.float32(1.0 / (r * np.sqrt(2.0))), -1.0, 1.0)
     field = np.where(np.isinf(dc) | np.isinf(d0), -1.0, field)
     robots = (occp[ys, xs] >= 0) & (occp[ys, xs] != np.arange(len(pos))[:, None, None])
     win = np.stack([walls[ys, xs], unknown[ys, xs], robots, movers[ys, xs], field], axis=1).astype(np.float32)

@@ -1,16 +1,13 @@
 """The egocentric windows of every robot at once (the environment's observations, issue 17).
 
-One compiled pass computes what :func:`swarmpath.env.observations.windows_reference`
-computes with numpy padding and fancy indexing (``tests/test_env.py`` says so).
-Window ``[i, c, v, u]`` is the cell ``(x_i + u - R, y_i + v - R)`` of robot ``i``
-at ``(x_i, y_i)``, channel ``c``:
-
-0. a known wall (a cell believed blocked that no mover was seen on), 1 off the grid;
-1. an unknown cell (never sensed);
-2. another robot;
-3. a mover's cell: believed blocked, and a mover was seen on it (the swarm's last sight of it);
-4. the field: ``(d(robot) - d(cell)) / (R sqrt 2)`` clipped to [-1, 1], ``d`` the goal
-   distance on the known map; -1 where ``d`` is infinite and off the grid.
+The map's channels are kept as float32 planes padded by ``R`` cells (:class:`swarmpath.env.observations.Planes`,
+updated only where something changed), so a window is a few contiguous row copies: one
+compiled pass over the robots computes what :func:`swarmpath.env.observations.windows_reference`
+computes with numpy padding and fancy indexing (``tests/test_env.py`` says so). Window
+``[i, c, v, u]`` is the cell ``(x_i + u - R, y_i + v - R)`` of robot ``i`` at ``(x_i, y_i)``;
+the channels are listed in :mod:`swarmpath.env.observations`. The field channel is
+``(d(robot) - d(cell)) / (R sqrt 2)`` clipped to [-1, 1] (an infinite ``d(cell)`` gives -1 by
+the clip; an infinite ``d(robot)`` makes the whole channel -1).
 
 ``vec[i]`` is the goal's offset ``(gx - x, gy - y) / max(H, W)`` and the unit direction
 ``(dx, dy)`` of the neighbour of least ``d`` reached without cutting a corner (the field's
@@ -22,7 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from ..cells import MOVES
 
@@ -32,64 +29,94 @@ _DY = np.ascontiguousarray(MOVES[:, 1])
 
 
 @njit(cache=True, nogil=True)
-def gather_windows(pos, r, known, all_known, believed, mover_seen, occ, dist, goal_x, goal_y, out, vec):
-    """Fill ``out`` (n, 5, 2R+1, 2R+1) float32 and ``vec`` (n, 4) float32 (module docstring).
+def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y, out, sparse):
+    """Fill ``out`` (n, 5 (2R+1)**2 + 4) float32, C-contiguous: row ``i`` is robot ``i``'s window
+    ``(5, 2R+1, 2R+1)`` flattened in C order, then its vector (module docstring).
 
-    ``known``, ``believed`` and ``mover_seen`` are flat (H * W) bool (``known`` unread when
-    ``all_known``), ``occ`` flat int32 robot indices (-1 empty), ``dist`` (H, W) float64.
+    ``walls``, ``unknown``, ``robots`` and ``movers`` are float32 ``(H + 2R, W + 2R)`` planes and
+    ``dist`` the goal distance (float32), padded by ``R`` (1, 0, 0, 0 and inf off the grid); all
+    C-contiguous. ``sparse``: the ``unknown`` and ``movers`` planes are all 0 (full knowledge, no
+    movers), written as zeros without reading them. Indices are unsigned in the copy loops (no negative-index wrap-around to test:
+    the loops run about twice as fast).
     """
     n = pos.shape[0]
-    h, w = dist.shape
     s = 2 * r + 1
-    scale = 1.0 / (r * math.sqrt(2.0))
+    ss = s * s
+    vbase = 5 * ss
+    scale = np.float32(1.0 / (r * math.sqrt(2.0)))
+    one = np.float32(1.0)
+    hp, wp = dist.shape
+    h = hp - 2 * r
+    w = wp - 2 * r
     big = max(h, w)
+    wf = walls.ravel()
+    uf = unknown.ravel()
+    rf = robots.ravel()
+    mf = movers.ravel()
+    df = dist.ravel()
+    of = out.ravel()
+    m = out.shape[1]
+    su = uint64(s)
+    ssu = uint64(ss)
     for i in range(n):
         x0 = pos[i, 0]
         y0 = pos[i, 1]
-        d0 = dist[y0, x0]
+        d0 = dist[y0 + r, x0 + r]
+        row0 = uint64(i * m)
         for v in range(s):
-            y = y0 + v - r
-            for u in range(s):
-                x = x0 + u - r
-                if x < 0 or y < 0 or x >= w or y >= h:
-                    out[i, 0, v, u] = 1.0
-                    out[i, 1, v, u] = 0.0
-                    out[i, 2, v, u] = 0.0
-                    out[i, 3, v, u] = 0.0
-                    out[i, 4, v, u] = -1.0
-                    continue
-                f = y * w + x
-                kn = all_known or known[f]
-                b = kn and believed[f]
-                out[i, 0, v, u] = 1.0 if (b and not mover_seen[f]) else 0.0
-                out[i, 1, v, u] = 0.0 if kn else 1.0
-                o = occ[f]
-                out[i, 2, v, u] = 1.0 if (o >= 0 and o != i) else 0.0
-                out[i, 3, v, u] = 1.0 if (b and mover_seen[f]) else 0.0
-                d = dist[y, x]
-                if math.isinf(d) or math.isinf(d0):
-                    out[i, 4, v, u] = -1.0
-                else:
-                    g = (d0 - d) * scale
-                    out[i, 4, v, u] = min(1.0, max(-1.0, g))
-        vec[i, 0] = (goal_x - x0) / big
-        vec[i, 1] = (goal_y - y0) / big
+            src = uint64((y0 + v) * wp + x0)
+            dst = row0 + uint64(v * s)
+            if sparse:
+                for u in range(su):
+                    of[dst + u] = wf[src + u]
+                    of[dst + ssu + u] = 0.0
+                    of[dst + 2 * ssu + u] = rf[src + u]
+                    of[dst + 3 * ssu + u] = 0.0
+            else:
+                for u in range(su):
+                    of[dst + u] = wf[src + u]
+                    of[dst + ssu + u] = uf[src + u]
+                    of[dst + 2 * ssu + u] = rf[src + u]
+                    of[dst + 3 * ssu + u] = mf[src + u]
+            fd = dst + 4 * ssu
+            if d0 == np.inf:
+                for u in range(su):
+                    of[fd + u] = -1.0
+            else:
+                for u in range(su):
+                    g = (d0 - df[src + u]) * scale
+                    of[fd + u] = min(one, max(-one, g))
+        out[i, 2 * ss + r * s + r] = 0.0  # the robot itself
+        out[i, vbase] = (goal_x - x0) / big
+        out[i, vbase + 1] = (goal_y - y0) / big
         best = d0
         bm = 0
-        for m in range(1, 9):
-            x = x0 + _DX[m]
-            y = y0 + _DY[m]
-            if x < 0 or y < 0 or x >= w or y >= h:
-                continue
-            if _DX[m] != 0 and _DY[m] != 0 and (math.isinf(dist[y0, x]) or math.isinf(dist[y, x0])):
+        for k in range(1, 9):
+            dx = _DX[k]
+            dy = _DY[k]
+            if dx != 0 and dy != 0 and (dist[y0 + r, x0 + dx + r] == np.inf or dist[y0 + dy + r, x0 + r] == np.inf):
                 continue  # a cut corner (blocked cells are infinitely far)
-            if dist[y, x] < best:
-                best = dist[y, x]
-                bm = m
+            d = dist[y0 + dy + r, x0 + dx + r]
+            if d < best:
+                best = d
+                bm = k
         if bm == 0:
-            vec[i, 2] = 0.0
-            vec[i, 3] = 0.0
+            out[i, vbase + 2] = 0.0
+            out[i, vbase + 3] = 0.0
         else:
             norm = 1.0 / math.sqrt(_DX[bm] * _DX[bm] + _DY[bm] * _DY[bm])
-            vec[i, 2] = _DX[bm] * norm
-            vec[i, 3] = _DY[bm] * norm
+            out[i, vbase + 2] = _DX[bm] * norm
+            out[i, vbase + 3] = _DY[bm] * norm
+
+
+@njit(cache=True, nogil=True)
+def mark_moves(robots, r, before, after, outcome, moved_code):
+    """The robots' plane (padded by ``r``) after the robots whose ``outcome`` is ``moved_code``
+    went from ``before`` to ``after`` (n, 2): the old cells cleared first, then the new set."""
+    n = before.shape[0]
+    for i in range(n):
+        if outcome[i] == moved_code:
+            robots[before[i, 1] + r, before[i, 0] + r] = 0.0
+    for i in range(n):
+        if outcome[i] == moved_code:
+            robots[after[i, 1] + r, after[i, 0] + r] = 1.0
