@@ -52,6 +52,8 @@ from .belief import Belief, Changes
 from .sensors import SensorModel, robot_cells
 
 _EMPTY = np.zeros(0, dtype=np.int64)
+_DX, _DY = MOVES[1:, 0].astype(np.int64), MOVES[1:, 1].astype(np.int64)  # moves 1..8
+_BITS = np.arange(1, 9, dtype=np.uint16)  # bit m of move m
 
 
 class FullSight:
@@ -185,28 +187,19 @@ class LocalWorld:
         step and free of movers now; bit 0, staying, always)."""
         c = robot_cells(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
         h, w = self.shape
-        x, y = c[:, 0], c[:, 1]
-        believed = self.belief.believed_blocked.reshape(-1)
-        mask = self.movers.mask.reshape(-1) if self.movers is not None else None
-        full = isinstance(self.belief, FullSight)
-        ok = []
-        for dx, dy in MOVES[1:].tolist():
-            px, py = x + dx, y + dy
-            inside = (px >= 0) & (px < w) & (py >= 0) & (py < h)
-            flat = np.where(inside, py * w + px, 0)
-            good = inside & ~believed[flat]
-            if not full:
-                good &= self._sensed_at[flat] == self.sensed_step
-            if mask is not None:
-                good &= ~mask[flat]
-            ok.append(good)
-        bits = np.ones(len(c), dtype=np.uint16)
-        for m in range(1, 9):
-            good = ok[m - 1]
-            if m % 2 == 0:  # a diagonal (MOVES is N, NE, E, ...): both orthogonal neighbours beside it
-                good = good & ok[m - 2] & ok[m % 8]
-            bits |= good.astype(np.uint16) << m
-        return bits
+        px = c[:, :1] + _DX  # (n, 8): the eight moves at once (one numpy call each, whatever n)
+        py = c[:, 1:] + _DY
+        inside = (px >= 0) & (px < w) & (py >= 0) & (py < h)
+        flat = np.where(inside, py * w + px, 0)
+        good = inside & ~self.belief.believed_blocked.reshape(-1)[flat]
+        if not isinstance(self.belief, FullSight):
+            good &= self._sensed_at[flat] == self.sensed_step
+        if self.movers is not None:
+            good &= ~self.movers.mask.reshape(-1)[flat]
+        # a diagonal (MOVES is N, NE, E, ...: columns 1, 3, 5, 7) needs both orthogonal neighbours beside it
+        ok = good.copy()
+        ok[:, 1::2] &= good[:, 0::2] & np.roll(good, -1, axis=1)[:, 1::2]
+        return (ok.astype(np.uint16) << _BITS).sum(axis=1, dtype=np.uint16) | np.uint16(1)
 
     # 4. movers move, records grow
     def move_movers(self, robots_before: np.ndarray, robots_after: np.ndarray) -> int:
