@@ -7,9 +7,9 @@ leader index and the mask of visited cells are always kept: they are what the
 path retrace needs. Memory is ``O(H W + n + steps)`` plus the recorded frames.
 
 Two engines run the same loop. ``reference`` calls :func:`swarmpath.swarm.step`
-(vectorised numpy, written to be obviously correct) once per step.
+(:mod:`swarmpath.swarm.reference`: vectorised numpy, written to be obviously correct) once per step.
 ``fast`` (the default) runs blocks of steps in the compiled kernel of
-:mod:`swarmpath.engine`, which gives the same trajectories bit for bit; it calls
+:mod:`swarmpath.swarm.fast` (kernels in :mod:`swarmpath.kernels.swarm_step`), which gives the same trajectories bit for bit; it calls
 back into Python only at block ends: for ``progress`` (every 64 steps), for
 ``on_step`` (every step, so a block is one step), when the frame buffer is
 full, and when the leader stands on a cell whose ``at_goal`` is not known yet
@@ -184,7 +184,7 @@ def simulate(
 
 
 def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording, progress, on_step, goal_mask):
-    """:func:`simulate` with :class:`swarmpath.engine.FastSwarm` (the same loop, in blocks)."""
+    """:func:`simulate` with :class:`swarmpath.swarm.fast.FastSwarm` (the same loop, in blocks)."""
     h, w = world.shape
     n = len(state.positions)
     pos0 = np.asarray(state.positions)
