@@ -242,3 +242,18 @@ def test_render_rgb_array_and_human_headless():
 
 def test_moves_table_order():
     assert MOVES.tolist() == [[0, 0], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1]]
+
+
+def test_example_script_runs():
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "env_policies.py"
+    out = subprocess.run([sys.executable, str(script), str(ARENAS / "open_field.toml"), "--robots", "8",
+                          "--max-steps", "300"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert any(line.split()[0] == "pso" and "success True" in line for line in lines[1:])
+    assert any(line.split()[0] == "random" for line in lines[1:])
+    bad = subprocess.run([sys.executable, str(script), "--robots", "0"], capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "robots" in bad.stderr and "Traceback" not in bad.stderr
