@@ -31,6 +31,8 @@ Figures (issue 4):
   frames of :mod:`swarmpath.viz.frames`: title, legend, axes, discs; sized to the map); then
   the same frames with what local planning adds (issue 14): the fog of a disc sensor of 8 cells
   round every robot, lifting frame by frame, and 20 moving obstacles;
+* ``env``: agent-steps per second with observations of the environments (issue 17) for 100 and
+  1,000 agents on a 256 x 256 map with R = 5 (``benchmarks/env_bench.py``);
 * ``figures``: what the figures cost (issue 16): ``swarmpath run`` on a 1024 x 1024 map with
   every figure and the animation (``--animate``) over the same command with ``--no-figures``,
   the two commands run in turn, median wall time of each (the user's view: what the command
@@ -69,6 +71,7 @@ TARGETS = {
     "animation gif": (3.0, "s", False),
     "animation mp4": (3.0, "s", False),
     "figures 1024 cost ratio": (1.5, "x", False),
+    "env core 1000": (1e6, "agent-steps/s", True),
 }
 SWARM_STEPS = {30: 40_000, 1000: 4_000, 10_000: 600, 100_000: 100}
 #: Field builds are timed this many times, the best kept (a shared machine's noise only adds).
@@ -414,8 +417,16 @@ def figure_parts(folder: Path, path: Path, kw: dict) -> str:
     return "parts (s): " + ", ".join(out)
 
 
+def fig_env(args) -> list[dict]:
+    """The environments of issue 17: agent-steps per second with observations (``env_bench.py``)."""
+    sys.path.insert(0, str(HERE.parent))
+    from env_bench import figures
+
+    return figures(args.quick)
+
+
 FIGURES = {"idle": fig_idle, "compile": fig_compile, "swarm": fig_swarm, "field": fig_field, "run": fig_run,
-           "memory": fig_memory, "animation": fig_animation, "figures": fig_figures}
+           "memory": fig_memory, "animation": fig_animation, "figures": fig_figures, "env": fig_env}
 
 
 def peak_rss() -> int:
@@ -469,6 +480,7 @@ def plan(quick: bool) -> list[tuple[str, tuple[str, ...], dict | None]]:
         for size in (1024, 4096):
             jobs.append(("field", ("--field", field, "--size", str(size)), None))
     jobs += [("run", (), None), ("memory", ("--record", "none"), None), ("animation", (), None), ("figures", (), None)]
+    jobs.append(("env", (), None))
     return jobs
 
 
@@ -485,6 +497,8 @@ def verdict(row: dict) -> str:
 
 
 def fmt(v: float, unit: str) -> str:
+    if unit == "agent-steps/s":
+        return f"{v / 1e6:.2f} M agent-steps/s"
     if unit == "robot-steps/s":
         return f"{v / 1e6:.1f} M robot-steps/s"
     if unit == "bytes":
