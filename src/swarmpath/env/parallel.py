@@ -19,7 +19,7 @@ claims the cell, or the move would swap or cross) and the reward counts it.
 Observations, rewards and terminations: :mod:`.observations`, :mod:`.rewards`,
 :class:`~swarmpath.env.options.EnvOptions`. ``state()`` is the centralised critic's global
 state (:func:`~swarmpath.env.observations.global_state`). ``infos[agent]`` holds ``outcome``,
-``cell`` ``(x, y)``, ``arrived`` and ``leader`` (whether the robot is the swarm's leader).
+``cell`` ``[x, y]``, ``arrived`` and ``leader`` (whether the robot is the swarm's leader).
 """
 
 from __future__ import annotations
@@ -64,7 +64,6 @@ class SwarmParallelEnv(ParallelEnv):
         self._act_space = spaces.Discrete(9)
         self._rng = np.random.default_rng()
         self._renderer = None
-        self._buffer = None
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
@@ -88,7 +87,6 @@ class SwarmParallelEnv(ParallelEnv):
             episode = int(self._rng.integers(2**31))
         self.core.reset(episode)
         self.agents = list(self.possible_agents)
-        self._buffer = None
         if self._renderer is not None:
             self._renderer.reset(self.core)
         obs = self._observations(self.agents)
@@ -116,24 +114,24 @@ class SwarmParallelEnv(ParallelEnv):
         return obs, rewards, terms, truncs, infos
 
     def _observations(self, agents: list[str]) -> dict:
-        if self._buffer is None:
-            s = 2 * self.env_options.view + 1
-            self._buffer = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
-        win, vec = observe_all(self.core, self._buffer)
+        # a new buffer every step: the observations handed out are views of it, never overwritten
+        s = 2 * self.env_options.view + 1
+        buf = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
+        win, vec = observe_all(self.core, buf)
+        index = self._index
         if self.env_options.observation == "flat":
-            return {a: self._buffer[self._index[a]].copy() for a in agents}
-        return {a: {"window": win[self._index[a]].copy(), "vector": vec[self._index[a]].copy()} for a in agents}
+            return {a: buf[index[a]] for a in agents}
+        return {a: {"window": win[index[a]], "vector": vec[index[a]]} for a in agents}
 
     def _infos(self, agents: list[str], outcome: np.ndarray) -> dict:
         core = self.core
         pos = core.positions.tolist()
-        names = [OUTCOMES[int(c)] for c in outcome.tolist()]
+        names = [OUTCOMES[c] for c in outcome.tolist()]
         arrived = core.arrived.tolist()
-        out = {}
-        for a in agents:
-            i = self._index[a]
-            out[a] = {"outcome": names[i], "cell": tuple(pos[i]), "arrived": arrived[i], "leader": i == core.leader}
-        return out
+        leader = core.leader
+        index = self._index
+        return {a: {"outcome": names[i], "cell": pos[i], "arrived": arrived[i], "leader": i == leader}
+                for a, i in ((a, index[a]) for a in agents)}
 
     def state(self) -> np.ndarray:
         return global_state(self.core)

@@ -26,6 +26,13 @@ from ..cells import MOVES
 CHANNELS = 5
 _DX = np.ascontiguousarray(MOVES[:, 0])
 _DY = np.ascontiguousarray(MOVES[:, 1])
+#: the moves' offsets as unsigned numbers (adding one wraps round: -1 is 2**64 - 1)
+_OFFX = _DX.astype(np.uint64)
+_OFF = _DY.astype(np.uint64)
+#: the unit vector of each move, float32 (0 for staying)
+_NORM = np.sqrt((MOVES ** 2).sum(axis=1).astype(np.float64))
+_UX = np.where(_NORM > 0, MOVES[:, 0] / np.maximum(_NORM, 1.0), 0.0).astype(np.float32)
+_UY = np.where(_NORM > 0, MOVES[:, 1] / np.maximum(_NORM, 1.0), 0.0).astype(np.float32)
 
 
 @njit(cache=True, nogil=True)
@@ -63,51 +70,62 @@ def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y,
         y0 = pos[i, 1]
         d0 = dist[y0 + r, x0 + r]
         row0 = uint64(i * m)
+        # channel after channel, row after row: each inner loop is one contiguous copy
         for v in range(s):
             src = uint64((y0 + v) * wp + x0)
             dst = row0 + uint64(v * s)
-            if sparse:
+            for u in range(su):
+                of[dst + u] = wf[src + u]
+        if sparse:
+            for k in range(ssu):
+                of[row0 + ssu + k] = 0.0
+        else:
+            for v in range(s):
+                src = uint64((y0 + v) * wp + x0)
+                dst = row0 + ssu + uint64(v * s)
                 for u in range(su):
-                    of[dst + u] = wf[src + u]
-                    of[dst + ssu + u] = 0.0
-                    of[dst + 2 * ssu + u] = rf[src + u]
-                    of[dst + 3 * ssu + u] = 0.0
-            else:
+                    of[dst + u] = uf[src + u]
+        for v in range(s):
+            src = uint64((y0 + v) * wp + x0)
+            dst = row0 + 2 * ssu + uint64(v * s)
+            for u in range(su):
+                of[dst + u] = rf[src + u]
+        if sparse:
+            for k in range(ssu):
+                of[row0 + 3 * ssu + k] = 0.0
+        else:
+            for v in range(s):
+                src = uint64((y0 + v) * wp + x0)
+                dst = row0 + 3 * ssu + uint64(v * s)
                 for u in range(su):
-                    of[dst + u] = wf[src + u]
-                    of[dst + ssu + u] = uf[src + u]
-                    of[dst + 2 * ssu + u] = rf[src + u]
-                    of[dst + 3 * ssu + u] = mf[src + u]
-            fd = dst + 4 * ssu
-            if d0 == np.inf:
-                for u in range(su):
-                    of[fd + u] = -1.0
-            else:
+                    of[dst + u] = mf[src + u]
+        if d0 == np.inf:
+            for k in range(ssu):
+                of[row0 + 4 * ssu + k] = -1.0
+        else:
+            for v in range(s):
+                src = uint64((y0 + v) * wp + x0)
+                dst = row0 + 4 * ssu + uint64(v * s)
                 for u in range(su):
                     g = (d0 - df[src + u]) * scale
-                    of[fd + u] = min(one, max(-one, g))
-        out[i, 2 * ss + r * s + r] = 0.0  # the robot itself
-        out[i, vbase] = (goal_x - x0) / big
-        out[i, vbase + 1] = (goal_y - y0) / big
+                    of[dst + u] = min(one, max(-one, g))
+        of[row0 + 2 * ssu + uint64(r * s + r)] = 0.0  # the robot itself
+        vb = row0 + uint64(vbase)
+        of[vb] = (goal_x - x0) / big
+        of[vb + 1] = (goal_y - y0) / big
+        here = uint64((y0 + r) * wp + x0 + r)
         best = d0
         bm = 0
         for k in range(1, 9):
-            dx = _DX[k]
-            dy = _DY[k]
-            if dx != 0 and dy != 0 and (dist[y0 + r, x0 + dx + r] == np.inf or dist[y0 + dy + r, x0 + r] == np.inf):
+            c = here + _OFF[k] * wp + _OFFX[k]  # wraps round as unsigned: the padded index of the neighbour
+            if _DX[k] != 0 and _DY[k] != 0 and (df[here + _OFFX[k]] == np.inf or df[here + _OFF[k] * wp] == np.inf):
                 continue  # a cut corner (blocked cells are infinitely far)
-            d = dist[y0 + dy + r, x0 + dx + r]
+            d = df[c]
             if d < best:
                 best = d
                 bm = k
-        if bm == 0:
-            out[i, vbase + 2] = 0.0
-            out[i, vbase + 3] = 0.0
-        else:
-            norm = 1.0 / math.sqrt(_DX[bm] * _DX[bm] + _DY[bm] * _DY[bm])
-            out[i, vbase + 2] = _DX[bm] * norm
-            out[i, vbase + 3] = _DY[bm] * norm
-
+        of[vb + 2] = _UX[bm]
+        of[vb + 3] = _UY[bm]
 
 @njit(cache=True, nogil=True)
 def mark_moves(robots, r, before, after, outcome, moved_code):
