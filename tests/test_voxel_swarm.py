@@ -204,3 +204,17 @@ def test_kernel_world_types():
     world = _world(problem, "geodesic")
     kw = kvs.make_world(world.power, world.blocked, world.goal_cell, world.distance)
     assert kw.dist.flags.writeable and kw.power.flags.writeable and kw.guided
+
+
+@given(st.integers(0, 2**31))
+def test_count_violations_matches_checker(seed):
+    """Random (mostly illegal) transitions: the vectorised count is zero exactly when the checker finds nothing."""
+    from swarmpath.swarm.voxel import count_violations3
+
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((3, 3, 3)) < 0.2
+    n = int(rng.integers(1, 5))
+    before = rng.integers(0, 3, size=(n, 3))
+    after = before + rng.integers(-1, 2, size=(n, 3))
+    frames = np.stack([before, after])
+    assert (count_violations3(blocked, frames) == 0) == (check_transition3(blocked, before, after) == [])

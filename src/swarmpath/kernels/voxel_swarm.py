@@ -145,6 +145,11 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
             mids[0, a] = pos[lead, a] + new[lead, a]
         k = 1
 
+    # with a guide no follower overtakes the leader (swarm.voxel, step 5)
+    cap = np.inf
+    if world.guided:
+        cap = world.power[new[lead, 2], new[lead, 1], new[lead, 0]]
+
     # velocities
     for i in range(n):
         for a in range(3):
@@ -182,6 +187,8 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                 if m != 0 and not _legal(world, f, m):
                     continue
                 tx, ty, tz = x + world.moves[m, 0], y + world.moves[m, 1], z + world.moves[m, 2]
+                if m != 0 and world.power[tz, ty, tx] > cap:
+                    continue
                 dx, dy, dz = tx - wx, ty - wy, tz - wz
                 s = dx * dx + dy * dy + dz * dz
                 if m != 0 and (world.occ[f + world.offset[m]] >= 0 or _met(mids, k, x + tx, y + ty, z + tz)):

@@ -80,7 +80,7 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
     grid = problem.grid
     power, guide = build_voxel_field(grid, o.field, fparams, problem.goal_distance)
     t_field = time.perf_counter()
-    cells = formation3(grid.blocked, problem.start_cell, o.robots)
+    cells = formation3(grid.blocked, problem.start_cell, o.robots, power)
     start = tuple(int(v) for v in problem.start_cell)
     if not problem.reachable:
         return VoxelPlanResult("pso", FAILED, "unreachable", np.array([start]), start, start, params,

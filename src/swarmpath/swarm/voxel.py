@@ -25,7 +25,16 @@ one square, or two space diagonals of one cube, meet at its centre).
    the legal neighbour (or stay) nearest ``x + v`` that is empty now and whose move
    meets no move made before in this step; a robot whose better voxel is taken waits
    for the next round. Two moves meet exactly when their midpoints coincide
-   (``p + q`` doubled), which is how both engines test it.
+   (``p + q`` doubled), which is how both engines test it. With a guide (the
+   ``geodesic`` field) no follower enters a voxel of higher power than the leader's
+   new one: a follower's space diagonal gains up to sqrt 3 on a leader's face move
+   and would take the lead off the shortest climb, and with it the path.
+
+With a guide the formation lies behind the start (:func:`formation3` with the power):
+the robot on the start voxel leads from step 0, every follower has less power than
+the leader, the leader's next voxel on a shortest path is therefore free, and the
+leader's trail is a shortest path from the start; the retraced path, the shortest
+path through the visited voxels, is no longer.
 
 The reference here is plain Python over the robots, written for clarity; the
 compiled step (:mod:`swarmpath.kernels.voxel_swarm`) is tested equal to it.
@@ -88,13 +97,33 @@ def leader_of3(p: np.ndarray, pos: np.ndarray, goal_cell) -> int:
     return int(cand[np.argmin(d)])
 
 
-def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int) -> np.ndarray:
+def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int, power: np.ndarray | None = None
+               ) -> np.ndarray:
     """``n`` free voxels ``(n, 3)`` nearest ``first`` by 26-neighbour path length, ``first`` first.
 
-    Searched in a box around ``first`` grown until it holds ``n`` voxels reachable
-    inside it; ties go to the lower ``z``, then ``y``, then ``x``. Being a ball of
-    path length (inside the box), the formation is connected.
+    With ``power`` ``(Z, Y, X)``, the robots besides the first take voxels of lower power
+    than ``first`` when enough of them are connected to it (else any free voxels): the
+    robot on the start voxel then leads from the first step, and the leader's trail,
+    which the path is retraced along, begins at the start. Searched in a box around
+    ``first`` grown until it holds ``n`` voxels reachable inside it; ties go to the lower
+    ``z``, then ``y``, then ``x``. Being a ball of path length, the formation is connected.
     """
+    x, y, z = first
+    if power is not None:
+        behind = np.asarray(power) < power[z, y, x]
+        behind[z, y, x] = True
+        cells = _ball(blocked | ~behind, first, n)
+        if len(cells) >= n:
+            return cells[:n]
+    cells = _ball(blocked, first, n)
+    if len(cells) < n:
+        raise InputError(f"only {len(cells)} free voxels are connected to the start voxel {tuple(first)}; "
+                         f"{n} robots need {n}", field="start")
+    return cells[:n]
+
+
+def _ball(blocked: np.ndarray, first, n: int) -> np.ndarray:
+    """The up to ``n`` voxels nearest ``first`` over free voxels, nearest first (see :func:`formation3`)."""
     from ..search.voxel import voxel_distance
 
     zs, ys, xs = blocked.shape
@@ -110,9 +139,6 @@ def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int) -> np.n
             break
         r *= 2
     cz, cy, cx = np.nonzero(np.isfinite(d))
-    if len(cz) < n:
-        raise InputError(f"only {len(cz)} free voxels are connected to the start voxel {tuple(first)}; "
-                         f"{n} robots need {n}", field="start")
     order = np.lexsort((cx, cy, cz, d[cz, cy, cx]))[:n]
     return np.stack([cx[order] + lo[0], cy[order] + lo[1], cz[order] + lo[2]], axis=1).astype(np.int64)
 
@@ -185,6 +211,8 @@ def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: 
         new[leader] = t
         mids.append((lx + t[0], ly + t[1], lz + t[2]))
     g = new[leader]
+    # with a guide no follower overtakes the leader: the leader's climb stays a shortest path
+    cap = float(world.power[g[2], g[1], g[0]]) if world.distance is not None else math.inf
 
     # velocities, axis by axis
     vel = np.empty((n, 3))
@@ -211,7 +239,7 @@ def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: 
             best_s, best_m, held_s = math.inf, -1, math.inf
             for m in range(len(MOVES3)):
                 t = (x + int(MOVES3[m, 0]), y + int(MOVES3[m, 1]), z + int(MOVES3[m, 2]))
-                if m != STAY and not is_legal((x, y, z), m):
+                if m != STAY and (not is_legal((x, y, z), m) or float(world.power[t[2], t[1], t[0]]) > cap):
                     continue
                 dx, dy, dz = t[0] - want[0], t[1] - want[1], t[2] - want[2]
                 s = dx * dx + dy * dy + dz * dz
@@ -322,3 +350,38 @@ def check_transition3(blocked: np.ndarray, before: np.ndarray, after: np.ndarray
 def move_index3(d) -> int:
     """The index in :data:`MOVES3` of offset ``d`` ``(dx, dy, dz)``."""
     return _INDEX[tuple(int(v) for v in d)]
+
+
+def count_violations3(blocked: np.ndarray, frames: np.ndarray, legal: np.ndarray | None = None) -> int:
+    """The number of motion-rule breaks over consecutive ``frames`` ``(F, n, 3)``, vectorised.
+
+    The same rules as :func:`check_transition3` (a test holds them equal): moves of one
+    voxel whose box is free (``legal``, :func:`legal_move_bits3`), no shared voxel, and
+    no two moves with the same doubled midpoint (which is when two unit moves meet).
+    For benchmarks over thousands of steps, where the exact checker is too slow.
+    """
+    f = np.asarray(frames, dtype=np.int64)
+    if len(f) < 2:
+        return 0
+    if legal is None:
+        legal = legal_move_bits3(blocked)
+    zs, ys, xs = np.shape(blocked)
+    a, b = f[:-1], f[1:]
+    d = b - a
+    bad = int(np.count_nonzero(np.abs(d).max(axis=2) > 1))
+    inside = ((b >= 0) & (b < np.array([xs, ys, zs]))).all(axis=2) & (np.abs(d).max(axis=2) <= 1)
+    code = (d[..., 0] + 1) + 3 * (d[..., 1] + 1) + 9 * (d[..., 2] + 1)  # MOVES3 runs dx fastest
+    table = np.full(27, -1, dtype=np.int64)
+    for m, (dx, dy, dz) in enumerate(MOVES3.tolist()):
+        table[(dx + 1) + 3 * (dy + 1) + 9 * (dz + 1)] = m
+    m = table[np.clip(code, 0, 26)]
+    bits = legal[a[..., 2].clip(0, zs - 1), a[..., 1].clip(0, ys - 1), a[..., 0].clip(0, xs - 1)].astype(np.int64)
+    bad += int(np.count_nonzero(inside & ((bits >> np.maximum(m, 0)) & 1 == 0)))
+    bad += int(np.count_nonzero(~inside & (np.abs(d).max(axis=2) <= 1)))
+    for k in range(len(a)):
+        cells = b[k]
+        bad += len(cells) - len(np.unique(cells, axis=0))
+        moving = (d[k] != 0).any(axis=1)
+        mids = (a[k] + b[k])[moving]
+        bad += len(mids) - len(np.unique(mids, axis=0))
+    return bad
