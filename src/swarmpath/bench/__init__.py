@@ -176,6 +176,15 @@ def bench(
     :func:`bench_maps`.
     """
     names = [planners] if isinstance(planners, str) else list(planners)
+    voxel = [str(p).lower().endswith(".3dscen") for p in scen_paths]
+    if any(voxel):  # voxel worlds (issue 15): bench.voxel
+        from .voxel import bench_voxels
+
+        if not all(voxel) or names != ["pso"] or sensing or movers or scheduler or resume:
+            raise InputError("a .3dscen bench runs only .3dscen files with the pso planner, without --sensing, "
+                             "--movers, --scheduler or --resume", field="scen")
+        return bench_voxels(scen_paths, out, options={**dict(options or {}), **planner_options}, seed=seed,
+                            steps=steps, sample=sample, jobs=jobs, progress=progress)
     plan = settings_for(names, {**dict(options or {}), **planner_options}, seed=seed, steps=steps,
                         option_label=option_label, sensing=sensing, sensor_model=sensor_model, movers=movers)
     maps = load_scenarios(scen_paths, sample)
