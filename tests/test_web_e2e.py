@@ -449,3 +449,52 @@ def test_pinch_zooms_on_a_trackpad_and_a_touch_screen(browser, base_url):
     assert arena_on_page(page) == before  # a pinch draws nothing
     assert errors == []
     page.close()
+
+
+def test_a_sensing_run_shows_the_fog_lifting_and_the_movers(browser, base_url):
+    """dstar-lite with a sensing range of 4 cells and 3 random movers: the canvas is fogged where
+    the robot has not sensed, the fog lifts as it moves, the movers are drawn, belief.png is offered."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+    from playwright.sync_api import expect
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    page = browser.new_page(viewport={"width": 1440, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(base_url + "/")
+    page.wait_for_selector("body[data-ready=true]")
+    page.get_by_test_id("new-arena").click()  # 60 x 40, start bottom left, goal top right
+    page.get_by_test_id("param-planner").select_option("dstar-lite")
+    expect(page.get_by_test_id("sensing-note")).to_contain_text("plans locally")
+    page.get_by_test_id("sensing-box").locator("summary").click()
+    set_number(page, "param-sensing", 4)
+    page.get_by_test_id("param-sensor-model").select_option("disc")
+    set_number(page, "param-movers", 3)
+    set_number(page, "param-delay", 40)
+    expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
+    page.get_by_test_id("run-button").click()
+    page.wait_for_function("() => window.swarmpath.fog() && window.swarmpath.fog().known > 0", timeout=30_000)
+    early = page.evaluate("window.swarmpath.fog()")
+    page.wait_for_timeout(600)
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-fog-running.png"))
+    expect(page.get_by_test_id("run-status")).to_contain_text("Goal reached", timeout=60_000)
+    expect(page.get_by_test_id("download-belief.png")).to_be_visible(timeout=60_000)
+    late = page.evaluate("window.swarmpath.fog()")
+    assert 0 < early["known"] < late["known"] < late["cells"] == 60 * 40  # the fog lifts, never all of it
+    assert page.evaluate("window.swarmpath.movers()") == 3
+    shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+    page.screenshot(path=str(ARTIFACTS / "web-e2e-fog-done.png"))
+
+    def pixel(x, y):
+        cx, cy = page.evaluate("([x, y]) => window.swarmpath.unitsToClient(x, y)", [x, y])
+        return shot[round(cy), round(cx)]
+
+    fogged = pixel(57.5, 37.5)  # the far corner: never sensed
+    assert (np.abs(fogged - [218, 218, 221]) <= 6).all(), fogged  # the fog grey over white
+    assert (pixel(11.5, 31.5) >= 250).all()  # beside the start, sensed at the first steps: white
+    assert ((shot == [140, 80, 20]).all(axis=2)).sum() >= 3  # the movers, in their colour
+    assert errors == []
+    page.close()

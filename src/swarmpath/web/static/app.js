@@ -12,14 +12,16 @@
   const COLOURS = {
     obstacle: "#2846c8", start: "#28aa3c", goal: "#dc2828", robot: "#141414",
     leader: "#e600c8", path: "#ff8c00", trail: "#9a9a9a", grid: "#eef0f4", select: "#ff8c00",
+    mover: "#8c5014",
   };
+  const FOG_RGBA = [200, 200, 204, 170]; // cells not known yet: the figures' fog grey, the truth faintly through
   const STORAGE_KEY = "swarmpath.arena.v1";
   const HANDLE = 5; // half size of a resize handle, px
   const FILE_LABELS = {
     "result.json": "Result", "trajectory.npz": "Trajectory", "swarm.gif": "Animation",
     "path.png": "Path figure", "arena.png": "Arena figure", "obstacle_matrix.png": "Obstacle matrix",
     "power_matrix.png": "Power matrix", "arena.toml": "Arena file", "convergence.png": "Convergence",
-    "swarm.mp4": "Video",
+    "swarm.mp4": "Video", "belief.png": "What was known",
   };
   const TOOL_HINTS = {
     select: "Click a shape to select it; drag it to move, drag a corner handle to resize. Delete removes it.",
@@ -369,10 +371,42 @@
     ctx.restore();
   }
 
+  // the fog of local planning: one pixel a cell, fogged until the cell is known
+  function makeFog(w, h) {
+    const off = document.createElement("canvas");
+    off.width = w; off.height = h;
+    const c = off.getContext("2d"), img = c.createImageData(w, h), d = img.data;
+    for (let i = 0; i < d.length; i += 4) { d[i] = FOG_RGBA[0]; d[i + 1] = FOG_RGBA[1]; d[i + 2] = FOG_RGBA[2]; d[i + 3] = FOG_RGBA[3]; }
+    c.putImageData(img, 0, 0);
+    return { w, h, canvas: off, ctx: c, img, known: 0 };
+  }
+  /** Uncover the cells of `runs` ([start, length, ...] of flat indices y * w + x); redraw only their rows. */
+  function liftFog(fog, runs) {
+    if (!runs.length) return;
+    const d = fog.img.data;
+    let y0 = Infinity, y1 = -1;
+    for (let k = 0; k < runs.length; k += 2) {
+      const a = runs[k], n = runs[k + 1];
+      for (let i = a; i < a + n; i++) d[4 * i + 3] = 0;
+      fog.known += n;
+      y0 = Math.min(y0, Math.floor(a / fog.w)); y1 = Math.max(y1, Math.floor((a + n - 1) / fog.w));
+    }
+    fog.ctx.putImageData(fog.img, 0, 0, 0, y0, fog.w, y1 - y0 + 1);
+  }
+
   function drawRun() {
     const R = S.run;
     if (!R) return;
     const cellPx = S.view.scale / S.arena.resolution;
+    if (R.fog) drawImageOverArena(R.fog.canvas, 1);
+    if (R.movers && R.movers.length) {
+      const side = Math.max(3, cellPx);
+      ctx.fillStyle = COLOURS.mover;
+      for (const c of R.movers) {
+        const [x, y] = cellCentrePx(c);
+        ctx.fillRect(x - side / 2, y - side / 2, side, side);
+      }
+    }
     if (R.goalCell && R.tolerance > 0) {
       const [gx, gy] = cellCentrePx(R.goalCell);
       ctx.save(); ctx.setLineDash([4, 4]); ctx.strokeStyle = COLOURS.goal; ctx.lineWidth = 1.5;
@@ -695,7 +729,7 @@
       return;
     }
     if (ev.button !== 0 || isRunning()) return;
-    canvas.focus();
+    canvas.focus({ preventScroll: true }); // the page must not scroll under the pointer mid-drag
     const [ux, uy] = toUnits(ev);
     const p = [snap(clampX(ux)), snap(clampY(uy))];
     const before = JSON.stringify(S.arena);
@@ -899,6 +933,9 @@
     const old = S.optionValues || {};
     box.replaceChildren();
     $("planner-description").textContent = pi ? pi.description : "";
+    $("sensing-note").textContent = !pi ? "" : pi.local
+      ? `${$("p-planner").value} plans locally: with a sensing range its robots know only what they have sensed; the fog lifts as they move.`
+      : `${$("p-planner").value} plans with full knowledge of a static map: leave the sensing range and movers at 0.`;
     if (!pi) return;
     const props = pi.schema.properties || {};
     for (const [key, prop] of Object.entries(props)) {
@@ -960,8 +997,9 @@
       return Number.isFinite(v) ? v : raw;
     };
     const p = { planner: $("p-planner").value, options: plannerOptions() };
-    for (const k of ["seed", "steps", "vicinity_depth"]) p[k] = num(k, true);
-    for (const k of ["goal_tolerance", "delay_ms"]) p[k] = num(k, false);
+    for (const k of ["seed", "steps", "vicinity_depth", "movers"]) p[k] = num(k, true);
+    for (const k of ["goal_tolerance", "delay_ms", "sensing"]) p[k] = num(k, false);
+    p.sensor_model = $("p-sensor_model").value || undefined;
     const defaults = S.info ? S.info.defaults : {};
     for (const k of Object.keys(p)) if (p[k] === null && !["steps", "goal_tolerance"].includes(k) && k in defaults) p[k] = defaults[k];
     for (const k of ["steps", "goal_tolerance"]) if (p[k] === null) delete p[k];
@@ -1082,7 +1120,8 @@
     if (isRunning()) return;
     clearRun();
     S.selected = null; syncSelection();
-    S.run = { id: null, state: "starting", positions: [], leader: 0, trail: [], path: null, goalCell: null, tolerance: 0 };
+    S.run = { id: null, state: "starting", positions: [], leader: 0, trail: [], path: null, goalCell: null, tolerance: 0,
+      fog: null, movers: [] };
     runControls();
     setStatus("run-status", "Starting…", "busy");
     $("downloads-section").hidden = true;
@@ -1104,6 +1143,7 @@
     es.addEventListener("hello", (ev) => {
       const h = JSON.parse(ev.data);
       R.limit = h.step_limit; R.goalCell = h.goal_cell; R.tolerance = h.goal_tolerance;
+      R.fog = h.sensing ? makeFog(h.grid.width, h.grid.height) : null;
     });
     es.addEventListener("step", (ev) => {
       if (S.run !== R) return;
@@ -1112,6 +1152,8 @@
       if (s.positions.length) R.positions = s.positions;
       R.leader = s.leader;
       R.trail = s.trail_from === 0 ? s.trail : R.trail.concat(s.trail);
+      if (R.fog && s.known) liftFog(R.fog, s.known);
+      R.movers = s.movers || [];
       R.step = s.step;
       followSwarm(R);
       $("progress-bar").style.width = `${Math.min(100, (100 * s.step) / (R.limit || 1))}%`;
@@ -1213,7 +1255,10 @@
       const o = document.createElement("option"); o.value = f; o.textContent = f; sel.appendChild(o);
     }
     const d = S.info ? S.info.defaults : {};
-    for (const k of ["seed", "vicinity_depth", "delay_ms"]) {
+    for (const m of S.info ? S.info.sensor_models : ["los", "disc"]) {
+      const o = document.createElement("option"); o.value = m; o.textContent = m; $("p-sensor_model").appendChild(o);
+    }
+    for (const k of ["seed", "vicinity_depth", "delay_ms", "sensing", "sensor_model", "movers"]) {
       if (k in d) $("p-" + k).value = d[k];
     }
     if (d.planner) sel.value = d.planner;
@@ -1222,6 +1267,7 @@
     if (S.info) {
       $("file-input").accept = S.info.upload_extensions.join(",");
       $("p-steps").max = S.info.limits.max_steps;
+      $("p-movers").max = S.info.limits.max_movers;
     }
 
     bindArenaInput("arena-name", "name", String);
@@ -1279,6 +1325,8 @@
   // a small hook for tests and the curious: the arena document and the view transform
   window.swarmpath = {
     arena: () => clone(S.arena),
+    fog: () => (S.run && S.run.fog ? { known: S.run.fog.known, cells: S.run.fog.w * S.run.fog.h } : null),
+    movers: () => (S.run ? S.run.movers.length : 0),
     view: () => ({ zoom: S.cam.zoom, cx: S.cam.cx, cy: S.cam.cy, scale: S.view.scale, cellPx: S.view.scale / S.arena.resolution }),
     unitsToClient: (x, y) => {
       const r = canvas.getBoundingClientRect(), [px, py] = toPx(x, y);
