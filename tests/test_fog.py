@@ -125,7 +125,9 @@ def cell_pixels(painter, cells):
 
 @st.composite
 def fog_runs(draw):
-    w, h = draw(st.integers(3, 40)), draw(st.integers(3, 30))
+    big = draw(st.booleans())  # a map larger than the frame is shrunk into it
+    w, h = (draw(st.integers(300, 900)), draw(st.integers(300, 700))) if big else (draw(st.integers(3, 40)),
+                                                                               draw(st.integers(3, 30)))
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     blocked = rng.random((h, w)) < 0.25
     steps = draw(st.integers(1, 10))
@@ -160,6 +162,14 @@ def test_the_fog_in_every_frame_is_exactly_the_cells_not_known_then(run):
         fogged[0, 0], fogged[h - 1, w - 1] = expect[0, 0], expect[h - 1, w - 1]
         if painter.layout.scale >= 4:
             assert np.array_equal(fogged, expect), t
+        # at any scale, pixel by pixel: the panel is the map under the fog where the cell under a
+        # pixel's centre is not known at t, and the map itself elsewhere (the path is drawn on top)
+        x0, y0, x1, y1 = painter.layout.panel
+        pk = pixel_known_at(known_at, (x1 - x0, y1 - y0), painter.layout.scale)
+        cl, bs = painter.clear[y0:y1, x0:x1], painter.base[y0:y1, x0:x1]
+        want = np.where(pk > t, FOG_LUT[cl], cl)
+        ok = cl != IDX["path"]
+        assert np.array_equal(bs[ok], want[ok]), t
         if prev is not None:
             outside = np.ones(img.shape, bool)
             outside[box[1]:box[3], box[0]:box[2]] = False
