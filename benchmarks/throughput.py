@@ -31,6 +31,8 @@ Figures (issue 4):
   frames of :mod:`swarmpath.viz.frames`: title, legend, axes, discs; sized to the map); then
   the same frames with what local planning adds (issue 14): the fog of a disc sensor of 8 cells
   round every robot, lifting frame by frame, and 20 moving obstacles;
+* ``3d``: voxel worlds (issue 15): the ``geodesic`` field (26-neighbour distance and power) on a
+  256^3 volume of pillars, and a 30-robot run to the goal on 128^3 (problem, field, swarm, path);
 * ``env``: agent-steps per second with observations of the environments (issue 17) for 100 and
   1,000 agents on a 256 x 256 map with R = 5 (``benchmarks/env_bench.py``);
 * ``figures``: what the figures cost (issue 16): ``swarmpath run`` on a 1024 x 1024 map with
@@ -72,6 +74,8 @@ TARGETS = {
     "animation mp4": (3.0, "s", False),
     "figures 1024 cost ratio": (1.5, "x", False),
     "env core 1000": (1e6, "agent-steps/s", True),
+    "3d field geodesic 256": (1.5, "s", False),
+    "3d run 30 robots 128": (0.5, "s", False),
 }
 SWARM_STEPS = {30: 40_000, 1000: 4_000, 10_000: 600, 100_000: 100}
 #: Field builds are timed this many times, the best kept (a shared machine's noise only adds).
@@ -252,6 +256,42 @@ def fig_run(args) -> list[dict]:
                         f"{int(np.median(steps))} steps median; {ok}/{len(times)} reached the goal")}]
 
 
+def fig_3d(args) -> list[dict]:
+    """Voxel worlds (issue 15): the geodesic field on 256^3, a 30-robot run on 128^3 (pillars)."""
+    from swarmpath.fields.params import FieldParams
+    from swarmpath.fields.voxel import build_voxel_field
+    from swarmpath.planners.pso import PSOOptions
+    from swarmpath.planners.pso3d import plan_voxels
+    from swarmpath.voxel_problem import problem_from_voxels
+    from swarmpath.world.voxel_generate import generate_voxels
+
+    n = 128 if args.quick else 256
+    blocked, s, g = generate_voxels("pillars", n, np.random.default_rng(0))
+    problem = problem_from_voxels(blocked, s, g)
+    build_voxel_field(problem_from_voxels(np.zeros((8, 8, 8), bool), (0, 0, 0), (7, 7, 7)).grid, "geodesic",
+                      FieldParams())  # warm-up: the compiled search loaded
+    best = np.inf
+    for _ in range(2 if args.quick else 3):
+        t = time.perf_counter()
+        build_voxel_field(problem.grid, "geodesic", FieldParams())  # the search and the power
+        best = min(best, time.perf_counter() - t)
+    out = [{"figure": f"3d field geodesic {n}", "value": best, "unit": "s",
+            "detail": f"26-neighbour distance + power on {n}^3 pillars ({blocked.mean():.0%} blocked), best of runs"}]
+    blocked, s, g = generate_voxels("pillars", 128, np.random.default_rng(1))
+    plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(), np.random.default_rng(0))  # warm-up
+    times, steps, ok = [], [], 0
+    for seed in range(3 if args.quick else 7):
+        t = time.perf_counter()
+        res = plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(), np.random.default_rng(seed))
+        times.append(time.perf_counter() - t)
+        steps.append(res.steps)
+        ok += res.success
+    out.append({"figure": "3d run 30 robots 128", "value": float(np.median(times)), "unit": "s",
+                "detail": (f"problem + goal distance + field + swarm + retrace on 128^3 pillars, median of "
+                           f"{len(times)} seeds; {int(np.median(steps))} steps median; {ok}/{len(times)} reached")})
+    return out
+
+
 def fig_memory(args) -> list[dict]:
     from swarmpath.fields import build_field
     from swarmpath.swarm.params import SwarmParams
@@ -426,7 +466,8 @@ def fig_env(args) -> list[dict]:
 
 
 FIGURES = {"idle": fig_idle, "compile": fig_compile, "swarm": fig_swarm, "field": fig_field, "run": fig_run,
-           "memory": fig_memory, "animation": fig_animation, "figures": fig_figures, "env": fig_env}
+           "memory": fig_memory, "animation": fig_animation, "figures": fig_figures, "env": fig_env,
+           "3d": fig_3d}
 
 
 def peak_rss() -> int:
@@ -481,6 +522,7 @@ def plan(quick: bool) -> list[tuple[str, tuple[str, ...], dict | None]]:
             jobs.append(("field", ("--field", field, "--size", str(size)), None))
     jobs += [("run", (), None), ("memory", ("--record", "none"), None), ("animation", (), None), ("figures", (), None)]
     jobs.append(("env", (), None))
+    jobs.append(("3d", (), None))
     return jobs
 
 
