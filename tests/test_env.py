@@ -19,6 +19,7 @@ from swarmpath.env import EnvOptions, SwarmCore, parallel_env
 from swarmpath.env.core import resolve_moves_reference
 from swarmpath.env.observations import observe_all, windows_reference
 from swarmpath.env.policies import PSOPolicy, RandomPolicy, run_episode
+from swarmpath.env.rewards import step_rewards
 from swarmpath.errors import InputError
 from swarmpath.kernels.env_moves import resolve_moves
 from swarmpath.swarm.motion import check_transition, check_transition_with_movers
@@ -110,7 +111,13 @@ def test_motion_rules_through_the_env(world):
         actions = rng.integers(0, 9, core.n)
         bits = core.legal_bits()
         want, want_outcome = resolve_moves_reference(before, actions, core.active, bits, core.shape)
+        d, arrived, active = np.array(core.distance), core.arrived.copy(), core.active.copy()
         res = core.step(actions)
+        now = core.goal_mask[want[:, 1], want[:, 0]] & ~arrived
+        expected = step_rewards(core.options.rewards, d[before[:, 1], before[:, 0]], d[want[:, 1], want[:, 0]], now,
+                                active & ~arrived, want_outcome)
+        expected[~active] = 0.0
+        assert np.allclose(res.rewards, expected) and np.array_equal(res.arrived_now, now)
         assert np.array_equal(core.positions, want)
         assert np.array_equal(res.outcome, want_outcome)
         assert check_transition(blocked, before, core.positions) == []

@@ -17,7 +17,8 @@ screen from north). The environments of :mod:`swarmpath.env.parallel` and
    refused); a refused move leaves the robot where it is, and is reported;
 3. the movers move around the robots' new cells; the robots sense; the known map's
    fields are repaired (:class:`~swarmpath.sensing.RepairableGeodesic`);
-4. rewards (:mod:`.rewards`), arrivals, terminations and truncation.
+4. rewards (:mod:`.rewards`; computed in one compiled pass, :func:`~swarmpath.kernels.env_moves.settle_rewards`),
+   arrivals, terminations and truncation.
 
 Full knowledge of a static map needs no LocalWorld: the goal distance is the problem's and
 the legal bits are the map's, computed once.
@@ -33,7 +34,7 @@ import numpy as np
 from ..cells import MOVES, STAY
 from ..errors import InputError
 from ..fields import FieldParams, build_guided_field
-from ..kernels.env_moves import BLOCKED_ROBOT, BLOCKED_RULE, MOVED, STAYED, resolve_moves
+from ..kernels.env_moves import BLOCKED_ROBOT, BLOCKED_RULE, MOVED, STAYED, resolve_moves, settle_rewards
 from ..problem import Problem, problem_from_arena, problem_from_blocked
 from ..sensing.fields import RepairableGeodesic, RepairableRing
 from ..sensing.setup import local_problem
@@ -45,7 +46,6 @@ from ..world.generate import GENERATORS
 from ..world.grid import rasterise
 from ..world.sources import Source, load_source
 from .options import EnvOptions
-from .rewards import step_rewards
 
 #: What ``infos[agent]["outcome"]`` says, by outcome code.
 OUTCOMES = {STAYED: "stayed", MOVED: "moved", BLOCKED_RULE: "blocked_rule", BLOCKED_ROBOT: "blocked_robot"}
@@ -154,6 +154,8 @@ class SwarmCore:
         self.arrived = self._goal_flat[self.flat()]
         self.t = 0
         self.step_limit = o.max_steps if o.max_steps is not None else problem.step_limit
+        rw = o.rewards
+        self._weights = np.array([rw.progress, rw.arrival, rw.step, rw.blocked], dtype=np.float64)
         self.done = False
         params = FieldParams()
         self.planes = None
@@ -249,12 +251,16 @@ class SwarmCore:
             raise InputError(f"must be {self.n} move indices 0..{len(MOVES) - 1}", field="actions")
         bits = self.legal_bits()
         before = self.positions.copy()
-        d_before = self.distance[before[:, 1], before[:, 0]]
         active_before = self.active.copy()
         tgt, want, state, stack = self._scratch
-        resolve_moves(self.positions, a, self.active, bits, self.occ, self._claim, self.shape[1], self.outcome,
+        w = self.shape[1]
+        resolve_moves(self.positions, a, self.active, bits, self.occ, self._claim, w, self.outcome,
                       tgt, want, state, stack)
-        d_after = self.distance[self.positions[:, 1], self.positions[:, 0]]
+        # rewards on the field the moves were chosen on: before this step's sensing repairs it
+        rewards = np.empty(self.n)
+        arrived_now = np.empty(self.n, dtype=bool)
+        settle_rewards(before, self.positions, self.distance.reshape(-1), w, self._goal_flat, self.arrived,
+                       active_before, self.outcome, self._weights, rewards, arrived_now)
         if self.planes is not None:
             self.planes.move(before, self.positions, self.outcome)
         if self.local is not None:
@@ -263,11 +269,6 @@ class SwarmCore:
             if self.planes is not None:
                 self.planes.refresh(self, dirty)
         self.t += 1
-        arrived_now = self._goal_flat[self.flat()] & ~self.arrived
-        paying = active_before & ~self.arrived
-        self.arrived |= arrived_now
-        rewards = step_rewards(self.options.rewards, d_before, d_after, arrived_now, paying, self.outcome)
-        rewards[~active_before] = 0.0
         self.leader = self.leader_index()
         mode = self.options.terminate
         if mode == "each":

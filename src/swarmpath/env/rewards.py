@@ -14,7 +14,9 @@ the swarm's belief with sensing or movers, the problem's exact goal distance wit
 Progress is 0 where ``d`` is infinite (a cell the known map cuts off). A straight move
 straight down the field earns ``progress``, a diagonal one ``sqrt(2) * progress``.
 Parked robots (``terminate="each"``, arrived) earn 0. The weights are
-:class:`~swarmpath.env.options.RewardWeights`.
+:class:`~swarmpath.env.options.RewardWeights`. The simulator computes them in one compiled
+pass (:func:`swarmpath.kernels.env_moves.settle_rewards`); :func:`step_rewards` is the plain
+numpy statement of the same sum, and ``tests/test_env.py`` checks the two agree every step.
 """
 
 from __future__ import annotations

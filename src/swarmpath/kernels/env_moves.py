@@ -149,3 +149,38 @@ def resolve_moves(pos, actions, active, bits, occ, claim, w, outcome, tgt, want,
         else:
             outcome[i] = BLOCKED_ROBOT
     return moved
+
+
+@njit(cache=True, nogil=True)
+def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights, rewards, arrived_now):
+    """Every robot's reward of the step from ``before`` to ``pos`` (n, 2), as
+    :func:`swarmpath.env.rewards.step_rewards` computes it (a test says so), in one pass.
+
+    ``dist`` flat float64 (H * W) goal distance, ``goal`` flat bool goal region, ``arrived``
+    (n,) bool updated in place, ``active`` (n,) the robots acting this step (others get 0),
+    ``weights`` float64 ``(progress, arrival, step, blocked)``; ``rewards`` (n,) float64 and
+    ``arrived_now`` (n,) bool are written.
+    """
+    wp, wa, ws, wb = weights[0], weights[1], weights[2], weights[3]
+    for i in range(pos.shape[0]):
+        f = pos[i, 1] * w + pos[i, 0]
+        now = goal[f] and not arrived[i]
+        arrived_now[i] = now
+        if not active[i]:
+            rewards[i] = 0.0
+            if now:
+                arrived[i] = True
+            continue
+        gain = dist[before[i, 1] * w + before[i, 0]] - dist[f]
+        if gain != gain or gain == np.inf or gain == -np.inf:
+            gain = 0.0
+        r = wp * gain
+        if now:
+            r += wa
+        if not arrived[i]:
+            r -= ws
+        if outcome[i] == BLOCKED_RULE or outcome[i] == BLOCKED_ROBOT:
+            r -= wb
+        rewards[i] = r
+        if now:
+            arrived[i] = True
