@@ -1,8 +1,13 @@
 """Writing frames as they are painted: a looping GIF of changed boxes, an H.264 MP4.
 
 :class:`GifWriter` encodes each frame's changed box only (a frame that keeps
-the pixels of the one before, GIF disposal 1), with one global palette;
-Pillow's LZW encoder does the compression. :class:`Mp4Writer` pipes YUV frames
+the pixels of the one before, GIF disposal 1), with one global palette, and
+inside the box the pixels that did not change are the transparent index
+(:data:`TRANSPARENT`, a palette slot no frame paints), which shows the frame
+before through: a box that spans far-apart changes (a robot and a mover across
+the map, the fog lifting) is then mostly one long run, which LZW encodes in
+little time and few bytes (the trick of gifsicle's ``-O2``). Pillow's LZW
+encoder does the compression. :class:`Mp4Writer` pipes YUV frames
 to ffmpeg (the ``video`` extra, imageio-ffmpeg), which encodes on another
 core while the next frames are painted. Both write to a temporary file that
 replaces the target only when the animation is complete.
@@ -20,8 +25,12 @@ from PIL import GifImagePlugin, Image
 from ..errors import InputError
 from ..outputs import atomic_path
 from .canvas import Box
-from .colours import PALETTE
+from .colours import PALETTE, RAMP_START
 
+#: The palette index a GIF frame's unchanged pixels take (transparent: the frame before shows). The
+#: animation paints only the named colours and their ramps (indices below ``RAMP_START``).
+TRANSPARENT = 255
+assert TRANSPARENT >= RAMP_START
 #: How long the GIF holds its last frame, milliseconds.
 HOLD_LAST_MS = 1500
 
@@ -46,6 +55,7 @@ class GifWriter:
         self.delay = max(2, round(100 / fps)) * 10  # milliseconds, whole centiseconds
         self.chunks: list[bytes] = [self._header(size, palette)]
         self.pending: list[bytes] | None = None
+        self.shown: np.ndarray | None = None  # what the GIF shows after the frames so far
 
     @staticmethod
     def _header(size: tuple[int, int], palette: np.ndarray) -> bytes:
@@ -60,10 +70,20 @@ class GifWriter:
         x0, y0, x1, y1 = box
         if x1 <= x0 or y1 <= y0:
             x0, y0, x1, y1 = 0, 0, 1, 1
-        crop = np.ascontiguousarray(frame[y0:y1, x0:x1])
+        crop = np.array(frame[y0:y1, x0:x1], dtype=np.uint8)
+        params = {}
+        if self.shown is None:
+            self.shown = np.array(frame, dtype=np.uint8)
+        else:
+            region = self.shown[y0:y1, x0:x1]
+            same = crop == region
+            region[...] = crop
+            if same.any():
+                crop[same] = TRANSPARENT
+                params["transparency"] = TRANSPARENT
         im = Image.frombytes("P", (x1 - x0, y1 - y0), crop.tobytes())
         self._flush(self.delay)
-        self.pending = GifImagePlugin.getdata(im, (x0, y0), duration=0, disposal=1)
+        self.pending = GifImagePlugin.getdata(im, (x0, y0), duration=0, disposal=1, **params)
 
     def _flush(self, delay: int) -> None:
         if self.pending is not None:
