@@ -240,6 +240,11 @@ def test_render_rgb_array_and_human_headless():
     env.step({a: 3 for a in env.agents})
     img = env.render()
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
+    fog = parallel_env(**SMALL, sensing=3, movers=2, render_mode="rgb_array")
+    fog.reset(seed=1)
+    fog.step({a: 3 for a in fog.agents})
+    fogged = fog.render()
+    assert fogged.shape[2] == 3 and not np.array_equal(fogged[..., 0] == fogged[..., 1], img[..., 0] == img[..., 1])
     h = parallel_env(**SMALL, render_mode="human")
     h.reset(seed=0)
     h.step({a: 0 for a in h.agents})

@@ -121,6 +121,8 @@ class SwarmCore:
         Robots that have been in the goal region.
     t : int
         Steps taken.
+    trail : list of int64 (2,)
+        The leader's cell at every step, 0..t (the path a frame draws).
     """
 
     def __init__(self, options: EnvOptions):
@@ -177,6 +179,7 @@ class SwarmCore:
             self._known = self._mover_seen
             self.all_known = True
         self.leader = self.leader_index()
+        self.trail = [self.positions[self.leader].copy()]
 
     def window_planes(self):
         """The padded planes the observation windows are copied from (built on first use, then
@@ -270,6 +273,7 @@ class SwarmCore:
                 self.planes.refresh(self, dirty)
         self.t += 1
         self.leader = self.leader_index()
+        self.trail.append(self.positions[self.leader].copy())
         mode = self.options.terminate
         if mode == "each":
             terminated = arrived_now & active_before

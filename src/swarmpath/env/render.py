@@ -1,7 +1,8 @@
 """Drawing an episode with the project's animation renderer (:class:`swarmpath.viz.frames.FramePainter`).
 
 ``render_mode="rgb_array"`` returns the frame as ``(H, W, 3)`` uint8: the map, the zones, the
-robots, the ringed leader and the path its trail drew so far, as ``swarm.gif`` shows a run.
+robots, the ringed leader and the path its trail drew so far, as ``swarm.gif`` shows a run; with
+sensing the cells not known yet under the fog, and the moving obstacles (:mod:`swarmpath.viz.fog`).
 ``"human"`` shows the same frame in a matplotlib window; on a machine without a display
 (a non-interactive backend) it draws nothing and does not fail.
 """
@@ -20,22 +21,26 @@ class SwarmRenderer:
     def __init__(self, core, fps: float = 10.0):
         self.fps = float(fps)
         self._fig = None
-        self.reset(core)
 
     def reset(self, core) -> None:
-        self.trail = [core.positions[core.leader].copy()]
+        """A new episode (nothing to forget: the leader's trail is the core's)."""
 
     def record(self, core) -> None:
-        """Note the leader's cell after a step (the environment calls it every step)."""
-        if len(self.trail) < core.t + 1:
-            self.trail.append(core.positions[core.leader].copy())
+        """After a step (nothing to keep: the core keeps the trail)."""
 
     def rgb(self, core) -> np.ndarray:
         """The frame of now, ``(H, W, 3)`` uint8."""
-        self.record(core)
-        trail = np.asarray(self.trail, dtype=np.int64).reshape(-1, 2)
+        trail = np.asarray(core.trail, dtype=np.int64).reshape(-1, 2)
+        extra = {}
+        local = core.local
+        if local is not None:
+            if local.sensor is not None:
+                extra["known_at"] = np.asarray(local.known_at)
+            if local.movers is not None:
+                extra["movers"] = local.mover_track()
+                extra["mover_offsets"] = [local.movers.offsets(i) for i in range(len(local.movers))]
         painter = FramePainter(core.problem.grid, trail, title=f"{core.n} robots", total=core.step_limit,
-                               goal_tolerance=core.problem.goal_tolerance, robots=core.n)
+                               goal_tolerance=core.problem.goal_tolerance, robots=core.n, **extra)
         frame, _ = painter.paint(core.positions, core.t)
         return PALETTE[frame]
 
