@@ -244,7 +244,13 @@ def test_render_rgb_array_and_human_headless():
     fog.reset(seed=1)
     fog.step({a: 3 for a in fog.agents})
     fogged = fog.render()
-    assert fogged.shape[2] == 3 and not np.array_equal(fogged[..., 0] == fogged[..., 1], img[..., 0] == img[..., 1])
+    from swarmpath.viz.colours import IDX, PALETTE
+
+    def count(frame, name):
+        return int((frame == PALETTE[IDX[name]]).all(axis=2).sum())
+
+    assert count(fogged, "fog") > 0 and count(img, "fog") == 0  # the cells not known yet, under the fog
+    assert count(fogged, "mover") > 0 and count(img, "mover") == 0
     h = parallel_env(**SMALL, render_mode="human")
     h.reset(seed=0)
     h.step({a: 0 for a in h.agents})
