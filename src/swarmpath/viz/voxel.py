@@ -57,7 +57,7 @@ def draw_view3d(blocked: np.ndarray, *, path=None, swarm=None, start=None, goal=
         ax = fig.add_subplot(projection="3d")
     obs = surface_voxels(blocked, max_points)
     if len(obs):
-        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], s=2, c="0.45", alpha=0.25, depthshade=True, label="obstacles")
+        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], s=4, c="0.35", alpha=0.35, depthshade=True, label="obstacles")
     if path is not None and len(path):
         p = np.asarray(path)
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:red", lw=2, label="path")
@@ -69,7 +69,7 @@ def draw_view3d(blocked: np.ndarray, *, path=None, swarm=None, start=None, goal=
             ax.scatter([cell[0]], [cell[1]], [cell[2]], s=80, c=colour, edgecolors="k", label=name)
     zs, ys, xs = np.shape(blocked)
     ax.set_xlim(0, xs)
-    ax.set_ylim(ys, 0)  # y grows downwards, as in 2D
+    ax.set_ylim(0, ys)  # a right-handed frame, z up (a 2D map's rows downwards would mirror it)
     ax.set_zlim(0, zs)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
@@ -196,6 +196,6 @@ def view_html(out: str | Path, blocked: np.ndarray, *, path=None, frames=None, f
     zs, ys, xs = np.shape(blocked)
     fig = go.Figure(data=data, frames=plot_frames)
     fig.update_layout(title=title, sliders=sliders, updatemenus=menus, scene={
-        "xaxis": {"range": [0, xs], "title": "x"}, "yaxis": {"range": [ys, 0], "title": "y"},
+        "xaxis": {"range": [0, xs], "title": "x"}, "yaxis": {"range": [0, ys], "title": "y"},
         "zaxis": {"range": [0, zs], "title": "z"}, "aspectmode": "data"})
     return atomic_write_text(out, fig.to_html(include_plotlyjs=True, full_html=True))
