@@ -149,3 +149,8 @@ def test_the_matplotlib_axes_api_still_draws(tmp_path):
     assert figures.save_figure(ax, tmp_path / "c.png").stat().st_size > 1000
     with pytest.raises(TypeError):
         figures.draw_path(grid, trail, trail, None, "t", np.zeros((1, 2)))  # final and leader are keywords
+    known_at = np.where(np.arange(30)[None, :] < 10, 0, -1) * np.ones((20, 1), int)
+    ax = figures.draw_belief(grid, known_at, trail, movers=np.array([[5, 5]]))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "obstacle never seen" in labels and "moving obstacles at the end" in labels
+    assert "33.3% of the cells" in ax.get_title()

@@ -20,7 +20,8 @@ from ..outputs import atomic_write_with
 from ..world.arena import Arena
 from ..world.grid import Grid
 from ..world.shapes import Circle, Raster
-from .colours import COLOURS, layer_image, power_image
+from .colours import COLOURS, PALETTE, layer_image, power_image
+from .fog import belief_indices
 from .series import leader_changes
 from .stills import Chart, save_figures  # noqa: F401  (re-exported)
 
@@ -113,6 +114,25 @@ def draw_path(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, ax:
         ax.plot(*trail[-1], "o", color=_rgb("leader"), mec="w", ms=8, label="leader at the end")
     ax.legend(loc="upper right", fontsize=8)
     _frame(ax, grid.shape, title)
+    return ax
+
+
+def draw_belief(grid: Grid, known_at: np.ndarray, path: np.ndarray | None = None, ax: Axes | None = None, *,
+                movers: np.ndarray | None = None) -> Axes:
+    """What the robots knew at the end of a run with sensing (as ``belief.png``): the cells never
+    known shaded, the obstacles discovered blue, those never seen paler, the path and the cells
+    ``movers`` ``(m, 2)`` cover at the end."""
+    ax = _new_ax(ax, grid.shape)
+    known_at = np.asarray(known_at)
+    ax.imshow(PALETTE[belief_indices(known_at, grid.blocked, grid.start, grid.goal)], interpolation="nearest")
+    for name, label in (("obstacle", "obstacle discovered"), ("unseen", "obstacle never seen"), ("fog", "not known")):
+        ax.add_patch(patches.Rectangle((0, 0), 0, 0, color=_rgb(name), label=label))  # legend entries
+    if path is not None and len(path):
+        ax.plot(path[:, 0], path[:, 1], "-", color=_rgb("path"), lw=2, label="path")
+    if movers is not None and len(movers):
+        ax.plot(movers[:, 0], movers[:, 1], "s", color=_rgb("mover"), ms=5, label="moving obstacles at the end")
+    ax.legend(loc="upper right", fontsize=8)
+    _frame(ax, grid.shape, f"What the robots knew at the end: {100 * float((known_at >= 0).mean()):.1f}% of the cells")
     return ax
 
 
