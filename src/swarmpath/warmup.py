@@ -168,8 +168,8 @@ def _threads(count: int) -> Iterator[None]:
 
 def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
     """What a run of ``planner`` calls, on a tiny problem, as ``(label, call)`` pairs: the
-    problem (reachability, goal distance), the planner, and for ``pso`` both fields and the
-    swarm step on one thread and on two."""
+    problem (reachability, goal distance), the planner, and for ``pso`` both fields, the
+    swarm step on one thread and on two, and the local loop (sensing, repaired fields, movers)."""
     from .planners.base import PlanHooks
     from .planners.solve import solve
     from .problem import problem_from_blocked
@@ -177,9 +177,16 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
     blocked = np.zeros((16, 16), bool)
     blocked[4:12, 8] = True
 
-    def run(options: dict | None = None, threads: int | None = None, hooks: PlanHooks | None = None):
+    def run(options: dict | None = None, threads: int | None = None, hooks: PlanHooks | None = None,
+            local: bool = False):
         def call():
             problem = problem_from_blocked(blocked, (1, 1), (14, 14))
+            if local:  # sensing, the repaired field and a moving obstacle (issue 14)
+                from .sensing import SensorModel
+                from .world.movers import random_walkers
+
+                problem = problem.with_world(sensor=SensorModel(4.0, "los"),
+                                             movers=random_walkers(1, blocked, [(1, 1), (14, 14)], seed=0))
             with _threads(threads) if threads else _nothing():
                 return solve(problem, planner, options, rng=np.random.default_rng(0), hooks=hooks)
         return call
@@ -190,7 +197,9 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
 
     return [("fields, searches, swarm step, path", run({"field": "geodesic", "robots": 8}, 1)),
             ("ring field", run({"field": "ring", "robots": 8}, 1, PlanHooks(recording=Recording("none")))),
-            ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2))]
+            ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
+            ("local: sensing, repaired fields, movers", run({"field": "geodesic", "robots": 8}, 1, local=True)),
+            ("local: the repaired ring field", run({"field": "ring", "robots": 8}, 1, local=True))]
 
 
 @contextmanager
