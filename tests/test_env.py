@@ -229,6 +229,8 @@ def test_bad_options_name_the_option():
         parallel_env(terminate="never")
     with pytest.raises(InputError, match="no such file"):
         parallel_env(world=Path(__file__).parent / "data" / "nonexistent.map")
+    with pytest.raises(InputError, match="family_size"):
+        parallel_env(family="maze", family_size={"size": 3})
     blocked = np.zeros((5, 5), bool)
     with pytest.raises(InputError, match="start"):
         parallel_env(world=Source("m.map", "movingai", blocked, None, 1.0))
@@ -256,6 +258,16 @@ def test_render_rgb_array_and_human_headless():
     h.step({a: 0 for a in h.agents})
     assert h.render() is None
     h.close()
+
+
+@pytest.mark.parametrize("family", ["cavity", "wall_gap", "rings", "comb", "rooms", "maze"])
+def test_every_generated_family(family):
+    env = parallel_env(family=family, robots=4, max_steps=20)
+    obs, _ = env.reset(seed=5)
+    first = env.core.problem.grid.blocked.copy()
+    env.reset(seed=5)
+    assert np.array_equal(env.core.problem.grid.blocked, first)  # the reset's seed makes the arena
+    assert len(obs) == 4 and run_episode(env, RandomPolicy(seed=0), seed=5)["steps"] <= 20
 
 
 def test_moves_table_order():

@@ -94,10 +94,10 @@ class SwarmGymEnv(gymnasium.Env):
         else:
             res = core.step(np.asarray(action, dtype=np.int64))
             reward = float(res.rewards.sum())
-            terminated = bool(core.done and res.terminated.any()) if self.env_options.terminate == "each" \
-                else bool(res.terminated.any())
-            if self.env_options.terminate == "each":
-                terminated = bool(not core.active.any() and core.arrived.all())
+            if self.env_options.terminate == "each":  # the episode ends when every robot is parked
+                terminated = bool(core.arrived.all() and not core.active.any())
+            else:
+                terminated = bool(res.terminated.any())
             truncated = bool(res.truncated.any()) and not terminated
         if self._renderer is not None:
             self._renderer.record(core)

@@ -6,6 +6,7 @@ Every option is checked on construction; a bad one raises
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 from dataclasses import dataclass, fields
@@ -21,6 +22,9 @@ from ..world.generate import GENERATORS
 
 #: How episodes end for the robots (see :class:`EnvOptions`).
 TERMINATIONS = ("each", "all", "leader")
+#: The generated families' sizes when ``family_size`` is not given: small arenas (about 20 to 50 cells a side).
+DEFAULT_SIZES = {"rooms": {"rooms_x": 3, "rooms_y": 3, "room": 7}, "maze": {"cells": 6}, "cavity": {"size": 32},
+                 "wall_gap": {"size": 32}, "rings": {"size": 33}, "comb": {}}
 #: How observations are laid out (see :mod:`swarmpath.env.observations`).
 LAYOUTS = ("dict", "flat")
 
@@ -79,8 +83,9 @@ class EnvOptions:
     family : str
         With ``world`` None: a family of :data:`swarmpath.world.generate.GENERATORS`, a new arena
         of it at every reset (its seed: the reset's seed, else drawn from the environment's stream).
-    family_size : dict
-        Keyword arguments of the family's generator (e.g. ``{"cells": 6}`` for ``maze``).
+    family_size : dict or None
+        Keyword arguments of the family's generator (e.g. ``{"cells": 6}`` for ``maze``); None:
+        :data:`DEFAULT_SIZES`.
     start, goal : (int, int) or None
         Cells ``(x, y)`` replacing the zones (required for maps).
     goal_tolerance : float or None
@@ -110,7 +115,7 @@ class EnvOptions:
 
     world: Any = None
     family: str = "rooms"
-    family_size: dict = dc_field(default_factory=lambda: {"rooms_x": 3, "rooms_y": 3, "room": 7})
+    family_size: dict | None = None
     start: tuple[int, int] | None = None
     goal: tuple[int, int] | None = None
     goal_tolerance: float | None = None
@@ -126,12 +131,15 @@ class EnvOptions:
     terminate: str = "each"
 
     def __post_init__(self) -> None:
+        if self.family_size is None:
+            object.__setattr__(self, "family_size", dict(DEFAULT_SIZES.get(self.family, {})))
         if self.world is None:
             if self.family not in GENERATORS:
                 raise InputError(f"must be one of {', '.join(GENERATORS)}, got {self.family!r}", field="family")
-            if not isinstance(self.family_size, dict):
-                raise InputError(f"must be a dict of the generator's sizes, got {self.family_size!r}",
-                                 field="family_size")
+            allowed = [p for p in inspect.signature(GENERATORS[self.family]).parameters if p != "seed"]
+            if not isinstance(self.family_size, dict) or set(self.family_size) - set(allowed):
+                raise InputError(f"must be a dict of the {self.family} generator's sizes ({', '.join(allowed)}), "
+                                 f"got {self.family_size!r}", field="family_size")
         elif isinstance(self.world, (str, os.PathLike)) and not os.path.exists(self.world):
             raise InputError("no such file", source=str(self.world), field="world")
         for name in ("start", "goal"):
