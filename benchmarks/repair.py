@@ -5,6 +5,7 @@ Run from the repository root::
     python benchmarks/repair.py                 # 1024 x 1024, 30 robots, R = 8, los
     python benchmarks/repair.py --model disc --size 512 --seed 3
     python benchmarks/repair.py --profile       # also the slowest repairs, and where the time goes
+    python benchmarks/repair.py --swarm         # the real sensing swarm (pso) against full knowledge
 
 The map is :func:`throughput.random_blocked` (about 20% of the cells blocked, in
 1 x 1 .. 4 x 4 blocks) with its corners cleared; the goal is the cell 4 from the
@@ -36,6 +37,15 @@ The targets: a repair's median at most 1 ms a step, and the sensing run's total
 (sensing, repairs and walk, the field's set-up included) within 3 times the
 full-knowledge run's (build and walk). The walk step is compiled (numba, in this
 script) so that both totals measure the fields, not Python.
+
+``--swarm`` measures the real sensing swarm instead: the ``pso`` planner (the
+paper's follower rule, ``robots`` robots in the formation around the top-left
+cell (1, 1)) on the same map with ``--sensing R`` against the same planner with
+full knowledge (its field built once). Printed: the per-step repair times of the
+swarm's loop (:func:`swarmpath.swarm.local.run_local_swarm`: bounded repairs at
+the robots' and personal bests' cells), over the steps that repaired and over
+all steps, and the two planners' totals (``solve``: planning, the walk, the
+retraced path).
 
 Times: wall (``time.perf_counter``) and CPU (``time.thread_time`` for a step's
 parts, single-threaded kernels; ``time.process_time`` for totals, which include
@@ -172,6 +182,67 @@ def full_run(truth, goal, robots, limit):
             "done": done}
 
 
+def swarm_report(truth, goal, args) -> None:
+    """``--swarm``: the pso planner with sensing against full knowledge (see the module docstring)."""
+    from swarmpath.planners import PlanHooks, make_planner
+    from swarmpath.planners.solve import solve
+    from swarmpath.problem import problem_from_blocked
+    from swarmpath.sensing import SensorModel
+    from swarmpath.swarm.local import run_local_swarm
+    from swarmpath.swarm.params import SwarmParams
+    from swarmpath.swarm.simulate import Recording
+
+    hooks = PlanHooks(recording=Recording("none"))
+    options = {"robots": args.robots}
+    small, sgoal = make_map(64, 0)  # warm-up: compile or load every kernel
+    ps = problem_from_blocked(small, (1, 1), sgoal, goal_tolerance=0.0)
+    solve(ps, "pso", options, hooks=hooks)
+    solve(ps.with_world(sensor=SensorModel(args.radius, args.model)), "pso", options, hooks=hooks)
+    p = problem_from_blocked(truth, (1, 1), goal, goal_tolerance=0.0, step_limit=args.limit)
+    q = p.with_world(sensor=SensorModel(args.radius, args.model))
+    fulls, sensing, steps = [], [], []
+    for _ in range(args.repeats):  # interleaved, so that the machine's load falls on both alike
+        p = problem_from_blocked(truth, (1, 1), goal, goal_tolerance=0.0, step_limit=args.limit)  # no cached distance
+        w, c = time.perf_counter(), time.process_time()
+        rf = solve(p, "pso", options, rng=0, hooks=hooks)
+        fulls.append((time.perf_counter() - w, time.process_time() - c, rf))
+        w, c = time.perf_counter(), time.process_time()
+        rs = solve(q, "pso", options, rng=0, hooks=hooks)
+        sensing.append((time.perf_counter() - w, time.process_time() - c, rs))
+    cells = make_planner("pso", options).initial_cells(p)
+    view = q.blind()
+    for _ in range(args.repeats):
+        run = run_local_swarm(replace_limit(view, args.limit), cells, SwarmParams(robots=args.robots),
+                              np.random.default_rng(0), recording=Recording("none"))
+        steps.append((np.array(run.repair_seconds), run.steps))
+    rep = np.concatenate([s[0] for s in steps])
+    n_all = sum(s[1] for s in steps)
+    all_steps = np.concatenate([rep, np.zeros(max(n_all - len(rep), 0))])
+    f = min(fulls, key=lambda r: r[1])
+    s = min(sensing, key=lambda r: r[1])
+    print(f"map {args.size} x {args.size}, {truth.mean():.1%} blocked, seed {args.seed}; goal {goal}; pso, "
+          f"{args.robots} robots from (1, 1), R = {args.radius:g}, {args.model}; best of {args.repeats}")
+    print(f"full knowledge: {f[2].status} in {f[2].steps} steps, {ms(f[0])} wall / {ms(f[1])} cpu")
+    print(f"sensing: {s[2].status} in {s[2].steps} steps (first arrival), {s[2].summary['known_fraction']:.1%} "
+          f"known, {s[2].summary['repairs']} repairs; {ms(s[0])} wall / {ms(s[1])} cpu")
+    t = s[2].timings
+    print("  of which (wall): " + ", ".join(f"{k} {ms(t[k + '_s'])}" for k in ("sense", "repair", "prepare", "step",
+                                                                                "movers", "path")))
+    met = "met" if np.median(rep) <= TARGET_MEDIAN_S else "MISSED"
+    print(f"repair a step, the swarm's loop: median {ms(np.median(rep))} over the {len(rep)} steps that repaired, "
+          f"{ms(np.median(all_steps))} over all {n_all} steps; p99 {ms(np.quantile(rep, 0.99))}, "
+          f"max {ms(rep.max())}; target median <= {ms(TARGET_MEDIAN_S)}: {met}")
+    rw, rc = s[0] / f[0], s[1] / f[1]
+    print(f"sensing run against full knowledge: {rw:.2f}x wall, {rc:.2f}x cpu; target <= {TARGET_RATIO:g}x: "
+          f"{'met' if max(rw, rc) <= TARGET_RATIO else ('met in cpu' if rc <= TARGET_RATIO else 'MISSED')}")
+
+
+def replace_limit(problem, limit: int):
+    from dataclasses import replace
+
+    return replace(problem, given_step_limit=limit)
+
+
 def ms(x: float) -> str:
     return f"{1e3 * x:.3f} ms"
 
@@ -231,9 +302,13 @@ def main(argv=None) -> int:
     ap.add_argument("--schedule", choices=("both", "complete", "bounded"), default="both")
     ap.add_argument("--check", action="store_true", help="settle and compare with a full rebuild at the end")
     ap.add_argument("--profile", action="store_true", help="the slowest repairs, and the cost a cell")
+    ap.add_argument("--swarm", action="store_true", help="the pso planner with sensing against full knowledge")
     args = ap.parse_args(argv)
 
     truth, goal = make_map(args.size, args.seed)
+    if args.swarm:
+        swarm_report(truth, goal, args)
+        return 0
     small, sgoal = make_map(64, 0)  # warm-up: compile or load every kernel
     for bounded in (False, True):
         sensing_run(small, sgoal, 5, args.radius, args.model, 200, bounded)

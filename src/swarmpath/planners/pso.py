@@ -240,8 +240,8 @@ class PSOPlanner:
         return PlanResult(
             planner=self.name, status=status, reason=run.reason, path=path, start=start, end=end,
             parameters=params,
-            timings={"plan_s": t_end - t0, "swarm_s": t_sim - t0, "repair_s": float(sum(rep)),
-                     "path_s": t_end - t_sim},
+            timings={"plan_s": t_end - t0, "swarm_s": t_sim - t0, "path_s": t_end - t_sim,
+                     **{f"{k}_s": v for k, v in run.seconds.items()}},
             agents=agents, layers={"power": run.power}, summary=summary,
             stats={"steps": run.steps},
         )

@@ -67,6 +67,7 @@ cells optimistic, so that is a proof).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -124,6 +125,8 @@ class LocalRun:
         The swarm after the last step.
     power : float64 ``(H, W)``
         The field's power after the last repair (the shared map's field).
+    seconds : dict
+        Seconds by part of the step (:attr:`LocalSwarm.seconds`).
     """
 
     reason: str
@@ -137,6 +140,7 @@ class LocalRun:
     repair_seconds: list
     final: SwarmState
     power: np.ndarray
+    seconds: dict
 
     @property
     def arrival(self) -> tuple[int, int] | None:
@@ -187,6 +191,10 @@ class LocalSwarm:
         guide = LeaderGuide(self.distance) if self.guided else None
         self.arena = Arena2D(self.power, self.legal, self.goal_cell, guide)
         self.repair_seconds: list[float] = []
+        #: seconds spent, by part of the step: ``sense`` (the world's sensing), ``repair`` (the field's
+        #: repairs and the arena's patches), ``prepare`` (re-reading powers, legal bits, attractors),
+        #: ``step`` (the swarm's step) and ``movers`` (the movers and the world's records)
+        self.seconds = {"sense": 0.0, "repair": 0.0, "prepare": 0.0, "step": 0.0, "movers": 0.0}
         self.step = 0
         self._watch_pbest = pos  # before the swarm exists, the personal bests are the start cells
         self._sense_and_repair(pos)
@@ -229,8 +237,12 @@ class LocalSwarm:
 
     def _sense_and_repair(self, pos: np.ndarray) -> None:
         """Steps 1-2: sense from ``pos``, repair the field, patch the arena's copies."""
+        t0 = time.perf_counter()
         changes = self.world.sense(pos, self.step)
+        t1 = time.perf_counter()
         self._repair(changes, pos)
+        self.seconds["sense"] += t1 - t0
+        self.seconds["repair"] += time.perf_counter() - t1
 
     def _repair(self, changes: Changes, pos: np.ndarray) -> None:
         f = self.field
@@ -307,6 +319,7 @@ class LocalSwarm:
 
     def advance(self, visited: np.ndarray | None = None) -> np.ndarray:
         """Steps 6-7 and the next step's 1-5; returns the new positions (a copy)."""
+        t0 = time.perf_counter()
         before = self.positions.copy()
         if self.fast is not None:
             self.fast.advance(self.rng, 1, trail=self._buf_trail, leaders=self._buf_lead, visited=visited)
@@ -315,10 +328,17 @@ class LocalSwarm:
         after = self.positions.copy()
         if visited is not None and self.fast is None:
             visited[after[:, 1], after[:, 0]] = True
+        t1 = time.perf_counter()
         self.world.move_movers(before, after)
         self.step += 1
+        t2 = time.perf_counter()
         self._sense_and_repair(after)
+        t3 = time.perf_counter()
         self._prepare()
+        s = self.seconds
+        s["step"] += t1 - t0
+        s["movers"] += t2 - t1
+        s["prepare"] += time.perf_counter() - t3
         return after
 
 
@@ -437,7 +457,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
         frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, 2) if frames else None,
         frame_steps=np.asarray(frame_steps, dtype=np.int64), world=world,
         repair_seconds=list(swarm.repair_seconds), final=swarm.swarm_state(),
-        power=swarm.power.copy())
+        power=swarm.power.copy(), seconds=dict(swarm.seconds))
 
 
 __all__ = ["FOLLOWERS", "LocalRun", "LocalSwarm", "frontier_targets", "run_local_swarm"]
