@@ -513,6 +513,11 @@
     c.setTransform(dpr, 0, 0, dpr, 0, 0);
     const R = S.run, res = A.resolution;
     if (R) {
+      if (R.fog) drawImageOverArena(R.fog.canvas, 1, c, v);
+      if (R.movers && R.movers.length) {
+        c.fillStyle = COLOURS.mover;
+        for (const p of R.movers) c.fillRect((p[0] / res) * v.scale - 1, (p[1] / res) * v.scale - 1, 2.5, 2.5);
+      }
       c.strokeStyle = COLOURS.path; c.lineWidth = 1.5; c.beginPath();
       (R.path && R.path.length ? R.path : R.trail).forEach((p, i) => {
         const x = ((p[0] + 0.5) / res) * v.scale, y = ((p[1] + 0.5) / res) * v.scale;
