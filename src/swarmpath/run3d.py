@@ -91,11 +91,13 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                options: Mapping[str, Any] | None = None, seed: int = 0, steps: int | None = None,
                goal_tolerance: float | None = None, start=None, goal=None,
                vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
-               option_label=str) -> VoxelRunOutput:
+               option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     Only the ``pso`` planner moves in 3D; its options are the 2D ones. ``start`` and
-    ``goal`` are voxels ``(x, y, z)`` and required (a voxel map has no zones).
+    ``goal`` are voxels ``(x, y, z)`` and required (a voxel map has no zones). ``videos``
+    (``gif``, ``mp4``) writes ``swarm.gif`` / ``swarm.mp4`` at ``fps``
+    (:func:`swarmpath.viz.voxel.write_voxel_animation`).
     """
     if planner != "pso":
         raise InputError(f"planner {planner!r} has no 3D form; voxel worlds are planned by pso", field="planner")
@@ -120,12 +122,13 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     output.record.update(result_document3(problem, result, seed=seed, wall_time_s=wall, source_path=source.path,
                                           source_kind=source.kind))
     if out is not None:
-        output.files.extend(write_outputs3(Path(out), output, figures=figures))
+        output.files.extend(write_outputs3(Path(out), output, figures=figures, videos=videos, fps=fps))
     return output
 
 
-def write_outputs3(out: Path, output, *, figures: bool = True) -> list[Path]:
-    """``result.json``, ``trajectory.npz`` and (``figures``) the 3D figures, each written atomically."""
+def write_outputs3(out: Path, output, *, figures: bool = True, videos: tuple[str, ...] = (),
+                   fps: float = 20.0) -> list[Path]:
+    """``result.json``, ``trajectory.npz``, (``figures``) the 3D figures and the ``videos``, each atomically."""
     out.mkdir(parents=True, exist_ok=True)
     p, r = output.problem, output.result
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz",
@@ -134,4 +137,9 @@ def write_outputs3(out: Path, output, *, figures: bool = True) -> list[Path]:
         from .viz.voxel import save_voxel_figures
 
         files += save_voxel_figures(out, p, r)
+    if videos and r.sim is not None and r.sim.frames is not None:
+        from .viz.voxel import write_voxel_animation
+
+        files += write_voxel_animation([out / f"swarm.{kind}" for kind in videos], p.grid.blocked, r.sim.frames,
+                                       path=r.path, fps=fps)
     return files
