@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import platform
 import sys
@@ -115,7 +116,7 @@ def run_task(task: tuple) -> list[dict]:
     try:
         p = problem_from_blocked(row.blocked, row.start, row.goal, goal_tolerance=0.0, source=row.label)
     except UnreachableGoalError:
-        return [dict(set=row.set, label=row.label, row=i, radius=radius, planner="unreachable")]
+        return [{"set": row.set, "label": row.label, "row": i, "radius": radius, "planner": "unreachable"}]
     q = p.with_world(sensor=SensorModel(radius, model))
     hooks = PlanHooks(recording=Recording("all" if check else "none"))
     runs = [("dstar-lite", "", 1, {})]
@@ -126,13 +127,13 @@ def run_task(task: tuple) -> list[dict]:
     for planner, f, n, options in runs:
         r = solve(q, planner, options, rng=i, hooks=hooks)
         s = r.summary
-        out.append(dict(
-            set=row.set, label=row.label, row=i, radius=radius, planner=planner, followers=f, robots=n,
-            optimal=row.optimal, solved=int(r.success), reason=r.reason, steps=r.steps,
-            first_arrival=s["first_arrival_step"], walked_first=s["distance_travelled"]["first"],
-            walked_total=s["distance_travelled"]["total"], path_length=r.path_length,
-            repair_s=s["repair_time_s"]["total"], known_fraction=s["known_fraction"],
-            violations=replay_violations(q, r) if check else ""))
+        out.append({
+            "set": row.set, "label": row.label, "row": i, "radius": radius, "planner": planner, "followers": f,
+            "robots": n, "optimal": row.optimal, "solved": int(r.success), "reason": r.reason, "steps": r.steps,
+            "first_arrival": s["first_arrival_step"], "walked_first": s["distance_travelled"]["first"],
+            "walked_total": s["distance_travelled"]["total"], "path_length": r.path_length,
+            "repair_s": s["repair_time_s"]["total"], "known_fraction": s["known_fraction"],
+            "violations": replay_violations(q, r) if check else ""})
     return out
 
 
@@ -235,7 +236,7 @@ def family_table(records: list[dict], radius: float, robots: int) -> list[str]:
             and r["planner"] != "unreachable" and (r["planner"] == "dstar-lite" or int(r["robots"]) == robots)]
     fams = sorted({family_of(r["label"]) for r in want}, key=suite_order)
     variants = sorted({variant(r) for r in want}, key=lambda v: (v != "dstar-lite", v))
-    lines = [f"| family | optimal | " + " | ".join(variants) + " |", "|---|---|" + "---|" * len(variants)]
+    lines = ["| family | optimal | " + " | ".join(variants) + " |", "|---|---|" + "---|" * len(variants)]
     for f in fams:
         rs = [r for r in want if family_of(r["label"]) == f]
         opt = float(np.median([_num(r["optimal"]) for r in rs if r["planner"] == "dstar-lite"]))
@@ -308,25 +309,25 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, subset:
     cmd = "python benchmarks/local.py --jobs 2" + (f" --rows {args.rows}" if args.rows else "")
     lines = [
         "## Local planning: the sensing swarm beside one D* Lite robot", "",
-        "Does the swarm's shared sensing make arrival earlier, or the path shorter, than one D* Lite robot with "
-        "the same sensor? Below 1: the swarm's is smaller.", "",
+        ("Does the swarm's shared sensing make arrival earlier, or the path shorter, than one D* Lite robot with "
+         "the same sensor? Below 1: the swarm's is smaller."), "",
         *headline(cells, base, sets, sorted({c.radius for c in cells})), "",
         *target_line(cells, sets), "",
-        f"Regenerate this section and `docs/figures/local.png` from the repository root with `{cmd}` "
-        f"(this run: swarmpath {__version__}, Python {platform.python_version()}, {args.jobs} processes, "
-        f"{elapsed / 60:.1f} minutes in all). Rows: {subset}; {unreachable} unreachable (row, R) pairs left out. "
-        f"Sensor model `{args.model}`, goal tolerance 0, the problem's default step limit, seed i for row i.", "",
+        (f"Regenerate this section and `docs/figures/local.png` from the repository root with `{cmd}` "
+         f"(this run: swarmpath {__version__}, Python {platform.python_version()}, {args.jobs} processes, "
+         f"{elapsed / 60:.1f} minutes in all). Rows: {subset}; {unreachable} unreachable (row, R) pairs left out. "
+         f"Sensor model `{args.model}`, goal tolerance 0, the problem's default step limit, seed i for row i."), "",
         f"![first-arrival steps over dstar-lite's against robots]({figure_path.relative_to(args.out.parent)})", "",
         "### How the figures are measured", "",
-        "Steps to first arrival: steps until the first robot (leader or follower) stands on the goal cell. "
-        "Walked: the octile distance the robot that arrived first travelled, and every robot's summed. Path: "
-        "the retraced path (cells some robot stood on, from the start to the arrival). Repair: the seconds "
-        "the field repairs took over the run's steps (median over runs; dstar-lite: its replans). "
-        "`steps vs dstar-lite`: the median over rows solved by both of the swarm's first-arrival steps over "
-        "dstar-lite's. Medians of ratios are over the solved rows. The robots start in the formation around "
-        "the start cell (the nearest free cells by path length), so with many robots some start a few cells "
-        "nearer the goal: part of what the swarm gains is that head start, the rest is what the followers "
-        "sense for the leader. `pso` with one robot is the leader alone climbing the repaired field.", "",
+        ("Steps to first arrival: steps until the first robot (leader or follower) stands on the goal cell. "
+         "Walked: the octile distance the robot that arrived first travelled, and every robot's summed. Path: "
+         "the retraced path (cells some robot stood on, from the start to the arrival). Repair: the seconds "
+         "the field repairs took over the run's steps (median over runs; dstar-lite: its replans). "
+         "`steps vs dstar-lite`: the median over rows solved by both of the swarm's first-arrival steps over "
+         "dstar-lite's. Medians of ratios are over the solved rows. The robots start in the formation around "
+         "the start cell (the nearest free cells by path length), so with many robots some start a few cells "
+         "nearer the goal: part of what the swarm gains is that head start, the rest is what the followers "
+         "sense for the leader. `pso` with one robot is the leader alone climbing the repaired field."), "",
         "### Results", "",
         *table(cells, base, args.check), "",
         "### First arrival per generated family (R = 4, 30 robots; medians, steps)", "",
@@ -354,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", choices=["los", "disc"], default="los", help="sensor model (default los)")
     ap.add_argument("--check", action="store_true", help="replay every run through a validating world")
     ap.add_argument("--results", type=Path, default=None, help="folder of the raw CSV (default: a temporary one)")
-    ap.add_argument("--from-csv", type=Path, default=None, help="render the section from a CSV of an earlier run")
+    ap.add_argument("--from-csv", type=Path, default=None,
+                    help="render the section from the local.csv of an earlier run (its options too)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "benchmarks.md", help="the page to rewrite")
     args = ap.parse_args(argv)
     radii = [float(v) for v in args.radii.split(",")]
@@ -363,7 +365,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     if args.from_csv is not None:
         records = read_csv(args.from_csv)
-        elapsed = 0.0
+        meta = args.from_csv.with_suffix(".json")
+        elapsed = json.loads(meta.read_text())["seconds"] if meta.exists() else math.nan
     else:
         ROWS = []
         if args.scen.exists():
@@ -389,6 +392,7 @@ def main(argv: list[str] | None = None) -> int:
                         print(f"{k + 1}/{len(tasks)} tasks, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
         print(f"raw rows: {out_csv}", file=sys.stderr)
         elapsed = time.perf_counter() - t0
+        out_csv.with_suffix(".json").write_text(json.dumps({"seconds": elapsed}))
         records = read_csv(out_csv)
     n_scen = len({r["label"] for r in records if r["set"] != GENERATED})
     n_gen = len({r["label"] for r in records if r["set"] == GENERATED})
