@@ -52,6 +52,15 @@ class AgentFrame:
     known_at: np.ndarray | None = None
     movers: np.ndarray | None = None
 
+    @classmethod
+    def local(cls, step: int, positions: np.ndarray, leader: int, world) -> "AgentFrame":
+        """The frame of a local planner after ``step``: the agents' cells (copied), what its
+        :class:`~swarmpath.sensing.world.LocalWorld` ``world`` knows (with sensing) and the
+        cells its movers cover now; what the web app draws live as the fog and the movers."""
+        movers = np.concatenate(world.movers.cells()) if world.movers is not None else None
+        known = world.known_at if world.sensor is not None else None
+        return cls(int(step), np.array(positions, copy=True), int(leader), known_at=known, movers=movers)
+
 
 @dataclass(frozen=True)
 class PlanHooks:

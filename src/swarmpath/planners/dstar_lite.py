@@ -81,13 +81,6 @@ from .registry import PlannerSpec, register
 _NONE = np.zeros(0, dtype=np.int64)
 
 
-def _frame(step: int, pos: np.ndarray, world: LocalWorld) -> AgentFrame:
-    """What a live viewer sees after ``step``: the robot, what is known (with sensing), the movers' cells."""
-    movers = np.concatenate(world.movers.cells()) if world.movers is not None else None
-    known = world.known_at if world.sensor is not None else None
-    return AgentFrame(step, pos.copy(), 0, known_at=known, movers=movers)
-
-
 class DStarLiteOptions(PlannerOptions):
     """Options of D* Lite: the heuristic, the tie-break of the robot's moves, a step budget."""
 
@@ -139,7 +132,7 @@ class DStarLitePlanner:
         search = None
         repairs, repair_s, wall_steps, status = [], 0.0, 0, None
         if hooks.on_step is not None:
-            hooks.on_step(_frame(0, pos, world))
+            hooks.on_step(AgentFrame.local(0, pos, 0, world))
         while True:
             step = len(walk) - 1
             changes = world.sense(pos, step)
@@ -181,7 +174,7 @@ class DStarLitePlanner:
             if hooks.progress is not None:
                 hooks.progress(step + 1, limit)
             if hooks.on_step is not None:
-                hooks.on_step(_frame(step + 1, pos, world))
+                hooks.on_step(AgentFrame.local(step + 1, pos, 0, world))
         if len(history) < len(walk):
             history.append(None if status != SOLVED else 0.0)
         trail = np.array(walk, dtype=np.int64)
