@@ -23,6 +23,7 @@ from swarmpath.env.rewards import step_rewards
 from swarmpath.errors import InputError
 from swarmpath.kernels.env_moves import resolve_moves
 from swarmpath.swarm.motion import check_transition, check_transition_with_movers
+from swarmpath.swarm.state import leader_of
 from swarmpath.world.sources import Source
 
 ARENAS = Path(__file__).resolve().parents[1] / "examples" / "arenas"
@@ -130,6 +131,8 @@ def test_motion_rules_through_the_env(world):
         occ = np.full(blocked.size, -1)
         occ[core.flat()] = np.arange(core.n)
         assert np.array_equal(occ, core.occ)
+        pos = core.positions
+        assert core.leader == leader_of(core.power[pos[:, 1], pos[:, 0]], pos, core.problem.goal_cell)
         if core.done:
             break
 
@@ -146,7 +149,7 @@ def test_resolution_cases():
         out = np.zeros(n, np.int8)
         bits = np.full(n, 0x1FF, np.uint16)
         claim = np.full(free.size, -1, np.int32)
-        resolve_moves(pos, np.array(actions, np.int64), np.ones(n, bool), bits, occ, claim, 6, out,
+        resolve_moves(pos, np.array(actions, np.int64), np.ones(n, bool), bits, False, occ, claim, 6, out,
                       np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64))
         assert (claim == -1).all()
         return pos.tolist(), out.tolist()

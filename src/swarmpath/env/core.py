@@ -34,13 +34,21 @@ import numpy as np
 from ..cells import MOVES, STAY
 from ..errors import InputError
 from ..fields import FieldParams, build_guided_field
-from ..kernels.env_moves import BLOCKED_ROBOT, BLOCKED_RULE, MOVED, STAYED, resolve_moves, settle_rewards
+from ..kernels.env_moves import (
+    BLOCKED_ROBOT,
+    BLOCKED_RULE,
+    MOVED,
+    STAYED,
+    leader_of_cells,
+    resolve_moves,
+    settle_rewards,
+)
 from ..problem import Problem, problem_from_arena, problem_from_blocked
 from ..sensing.fields import RepairableGeodesic, RepairableRing
 from ..sensing.setup import local_problem
 from ..sensing.world import FullSight, LocalWorld
 from ..swarm.motion import legal_move_bits
-from ..swarm.state import formation, leader_of
+from ..swarm.state import formation
 from ..world.arena import Arena
 from ..world.generate import GENERATORS
 from ..world.grid import rasterise
@@ -171,8 +179,8 @@ class SwarmCore:
         else:
             self.local = None
             self.geodesic = self.ring = None
-            self.distance = problem.goal_distance
-            self.power, self.guide = build_guided_field(grid, o.field, params, self.distance)
+            self.distance = np.ascontiguousarray(problem.goal_distance)  # flat views need no copy
+            self.power, self.guide = build_guided_field(grid, o.field, params, problem.goal_distance)
             self.legal = legal_move_bits(grid.blocked).reshape(-1)
             self._believed = np.ascontiguousarray(grid.blocked).reshape(-1)
             self._mover_seen = np.zeros(h * w, dtype=bool)
@@ -223,9 +231,13 @@ class SwarmCore:
         return self.local.legal_bits_at(self.positions)
 
     def leader_index(self) -> int:
-        """The leader: the robot on the highest power, ties nearest the goal, then lowest index."""
-        pos = self.positions
-        return leader_of(self.power[pos[:, 1], pos[:, 0]], pos, self.problem.goal_cell)
+        """The leader: the robot on the highest power, ties nearest the goal, then lowest index
+        (:func:`swarmpath.swarm.state.leader_of`, compiled: a test says they agree)."""
+        gx, gy = self.problem.goal_cell
+        return int(leader_of_cells(self.power.reshape(-1), self.positions, self.shape[1], gx, gy))
+
+    def _distance_flat(self) -> np.ndarray:
+        return self.distance.reshape(-1)
 
     @property
     def known(self) -> np.ndarray:
@@ -252,17 +264,18 @@ class SwarmCore:
         a = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
         if a.shape != (self.n,) or (a.size and (a.min() < 0 or a.max() >= len(MOVES))):
             raise InputError(f"must be {self.n} move indices 0..{len(MOVES) - 1}", field="actions")
-        bits = self.legal_bits()
+        grid_bits = self.local is None
+        bits = self.legal if grid_bits else self.local.legal_bits_at(self.positions)
         before = self.positions.copy()
         active_before = self.active.copy()
         tgt, want, state, stack = self._scratch
         w = self.shape[1]
-        resolve_moves(self.positions, a, self.active, bits, self.occ, self._claim, w, self.outcome,
+        resolve_moves(self.positions, a, self.active, bits, grid_bits, self.occ, self._claim, w, self.outcome,
                       tgt, want, state, stack)
         # rewards on the field the moves were chosen on: before this step's sensing repairs it
         rewards = np.empty(self.n)
         arrived_now = np.empty(self.n, dtype=bool)
-        settle_rewards(before, self.positions, self.distance.reshape(-1), w, self._goal_flat, self.arrived,
+        settle_rewards(before, self.positions, self._distance_flat(), w, self._goal_flat, self.arrived,
                        active_before, self.outcome, self._weights, rewards, arrived_now)
         if self.planes is not None:
             self.planes.move(before, self.positions, self.outcome)

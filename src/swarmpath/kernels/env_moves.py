@@ -78,13 +78,14 @@ def _chains(n, want, tgt, occ, state, stack):
 
 
 @njit(cache=True, nogil=True)
-def resolve_moves(pos, actions, active, bits, occ, claim, w, outcome, tgt, want, state, stack):
+def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, w, outcome, tgt, want, state, stack):
     """Apply the moves ``actions`` (n,) int64 (indices into ``MOVES``) in place.
 
     ``pos`` (n, 2) int64 cells is updated, ``occ`` (H * W) int32 (robot index or -1)
     follows it; ``claim`` (H * W) int32 is scratch, all -1 on entry and on return;
     ``bits`` (n,) uint16 the moves each robot may take now; ``outcome`` (n,) int8 gets
-    the codes. ``tgt`` (n,) int64, ``want`` (n,) bool, ``state`` (n,) int8 and
+    the codes; with ``grid_bits`` True, ``bits`` is the static map's (H * W) legal bits instead,
+    read at each robot's cell. ``tgt`` (n,) int64, ``want`` (n,) bool, ``state`` (n,) int8 and
     ``stack`` (n,) int64 are scratch. Returns the number of robots that moved.
     """
     n = pos.shape[0]
@@ -97,7 +98,8 @@ def resolve_moves(pos, actions, active, bits, occ, claim, w, outcome, tgt, want,
         if not active[i] or a == 0:
             outcome[i] = STAYED
             continue
-        if (bits[i] >> a) & 1 == 0:
+        b = bits[y * w + x] if grid_bits else bits[i]
+        if (b >> a) & 1 == 0:
             outcome[i] = BLOCKED_RULE
             continue
         t = (y + _DY[a]) * w + x + _DX[a]
@@ -184,3 +186,22 @@ def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights
         rewards[i] = r
         if now:
             arrived[i] = True
+
+
+@njit(cache=True, nogil=True)
+def leader_of_cells(power, pos, w, goal_x, goal_y):
+    """:func:`swarmpath.swarm.state.leader_of` of the power (flat, H * W) at the cells ``pos``
+    (n, 2): the highest power, ties nearest the goal cell (squared distance), then lowest index."""
+    best = -np.inf
+    lead = 0
+    dbest = 0
+    for i in range(pos.shape[0]):
+        x = pos[i, 0]
+        y = pos[i, 1]
+        p = power[y * w + x]
+        d = (x - goal_x) * (x - goal_x) + (y - goal_y) * (y - goal_y)
+        if p > best or (p == best and d < dbest):
+            best = p
+            lead = i
+            dbest = d
+    return lead
