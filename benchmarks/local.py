@@ -24,7 +24,8 @@ seed ``i`` for row ``i``. Figures per set of rows, ``R``, planner and robots:
 * ``vs D* Lite``: the median over rows of the swarm's first-arrival steps over
   ``dstar-lite``'s on the same row (below 1: the swarm arrives earlier).
 
-``--check`` replays every run through a validating
+``--walkers K`` adds ``K`` random walkers of one cell to every problem (placed
+away from the start formation and the goal, seed ``i``). ``--check`` replays every run through a validating
 :class:`swarmpath.sensing.LocalWorld` (every motion rule against the true map,
 moves only onto cells sensed at that step) and counts violations; it keeps every
 frame, so it is slower. Raw rows go to ``--results`` (CSV, a temporary folder
@@ -59,8 +60,10 @@ from swarmpath.planners.solve import solve  # noqa: E402
 from swarmpath.problem import problem_from_blocked  # noqa: E402
 from swarmpath.sensing import LocalWorld, SensorModel  # noqa: E402
 from swarmpath.swarm.simulate import Recording  # noqa: E402
+from swarmpath.swarm.state import formation  # noqa: E402
 from swarmpath.world.generate import suite  # noqa: E402
 from swarmpath.world.maps import read_scen, scen_map_path  # noqa: E402
+from swarmpath.world.movers import random_walkers  # noqa: E402
 from swarmpath.world.sources import load_source  # noqa: E402
 
 GENERATED = "generated families"
@@ -111,13 +114,17 @@ def replay_violations(problem, result) -> int:
 
 def run_task(task: tuple) -> list[dict]:
     """Every run of one row at one radius: dstar-lite, then pso for every robot count and follower rule."""
-    i, radius, model, robots, followers, check = task
+    i, radius, model, robots, followers, check, walkers = task
     row = ROWS[i]
     try:
         p = problem_from_blocked(row.blocked, row.start, row.goal, goal_tolerance=0.0, source=row.label)
     except UnreachableGoalError:
         return [{"set": row.set, "label": row.label, "row": i, "radius": radius, "planner": "unreachable"}]
-    q = p.with_world(sensor=SensorModel(radius, model))
+    movers = ()
+    if walkers:  # away from the largest swarm's formation and the goal
+        cells = formation(~row.blocked, row.start, min(max(robots), int((~row.blocked).sum()) - 1), row.blocked)
+        movers = random_walkers(walkers, row.blocked, [*cells.tolist(), row.goal], seed=i, margin=1)
+    q = p.with_world(sensor=SensorModel(radius, model), movers=movers, mover_seed=i)
     hooks = PlanHooks(recording=Recording("all" if check else "none"))
     runs = [("dstar-lite", "", 1, {})]
     for n in robots:
@@ -306,7 +313,8 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, subset:
     base = baseline(records)
     sets = sorted({c.set for c in cells}, key=lambda s: s == GENERATED)
     unreachable = len([r for r in records if r["planner"] == "unreachable"])
-    cmd = "python benchmarks/local.py --jobs 2" + (f" --rows {args.rows}" if args.rows else "")
+    cmd = ("python benchmarks/local.py --jobs 2" + (f" --rows {args.rows}" if args.rows else "")
+           + (f" --walkers {args.walkers}" if args.walkers else "") + (" --check" if args.check else ""))
     lines = [
         "## Local planning: the sensing swarm beside one D* Lite robot", "",
         ("Does the swarm's shared sensing make arrival earlier, or the path shorter, than one D* Lite robot with "
@@ -316,7 +324,8 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, subset:
         (f"Regenerate this section and `docs/figures/local.png` from the repository root with `{cmd}` "
          f"(this run: swarmpath {__version__}, Python {platform.python_version()}, {args.jobs} processes, "
          f"{elapsed / 60:.1f} minutes in all). Rows: {subset}; {unreachable} unreachable (row, R) pairs left out. "
-         f"Sensor model `{args.model}`, goal tolerance 0, the problem's default step limit, seed i for row i."), "",
+         f"Sensor model `{args.model}`, goal tolerance 0, the problem's default step limit, seed i for row i"
+         + (f"; {args.walkers} random walkers in every problem (seed i)." if args.walkers else ", no movers.")), "",
         f"![first-arrival steps over dstar-lite's against robots]({figure_path.relative_to(args.out.parent)})", "",
         "### How the figures are measured", "",
         ("Steps to first arrival: steps until the first robot (leader or follower) stands on the goal cell. "
@@ -354,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--followers", default="paper,frontier", help="pso follower rules (default paper,frontier)")
     ap.add_argument("--model", choices=["los", "disc"], default="los", help="sensor model (default los)")
     ap.add_argument("--check", action="store_true", help="replay every run through a validating world")
+    ap.add_argument("--walkers", type=int, default=0, help="random walkers of one cell in every problem (default 0)")
     ap.add_argument("--results", type=Path, default=None, help="folder of the raw CSV (default: a temporary one)")
     ap.add_argument("--from-csv", type=Path, default=None,
                     help="render the section from the local.csv of an earlier run (its options too)")
@@ -374,7 +384,8 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"{args.scen} not found: the generated arenas only", file=sys.stderr)
         ROWS += generated_rows(args.instances, len(ROWS))
-        tasks = [(i, r, args.model, robots, followers, args.check) for r in radii for i in range(len(ROWS))]
+        tasks = [(i, r, args.model, robots, followers, args.check, args.walkers) for r in radii
+                 for i in range(len(ROWS))]
         results = args.results or Path(tempfile.mkdtemp(prefix="swarmpath-local-"))
         results.mkdir(parents=True, exist_ok=True)
         out_csv = results / "local.csv"
