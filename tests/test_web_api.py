@@ -396,12 +396,22 @@ def known_cells(runs: list[int]) -> list[int]:
     return [c for a, n in zip(runs[::2], runs[1::2]) for c in range(a, a + n)]
 
 
-def test_a_sensing_run_streams_the_fog_and_the_movers(tmp_path):
+def local_planners() -> list[str]:
+    from swarmpath.planners import specs
+
+    return [sp.name for sp in specs() if sp.local]
+
+
+@pytest.mark.parametrize("planner", local_planners())
+def test_a_sensing_run_streams_the_fog_and_the_movers(tmp_path, planner):
     """The step events carry only the cells that became known since the message before (runs of
     flat indices) and the movers' cells; together they are the run's known_at; belief.png is written."""
+    from swarmpath.planners import get_spec
+
+    extra = {"robots": 8} if get_spec(planner).agents_option == "robots" else {}
     with TestClient(create_app(WebSettings(data_dir=tmp_path))) as client:
         r = client.post("/api/runs", json={"arena": small_arena(), "params": {
-            "planner": "dstar-lite", "sensing": 3, "sensor_model": "disc", "movers": 2, "delay_ms": 5, "seed": 1}})
+            "planner": planner, "sensing": 3, "sensor_model": "disc", "movers": 2, "delay_ms": 5, "seed": 1, **extra}})
         assert r.status_code == 201, r.text
         run_id = r.json()["id"]
         assert r.json()["sensing"] == {"range": 3.0, "model": "disc"} and r.json()["movers"] == 2
@@ -412,7 +422,7 @@ def test_a_sensing_run_streams_the_fog_and_the_movers(tmp_path):
         sent: list[int] = []
         for d in steps:
             cells = known_cells(d["known"])
-            assert cells == sorted(cells) and len(d["movers"]) == 2
+            assert cells == sorted(cells) and len(d["movers"]) in (0, 2)  # (0: frames without the movers)
             sent += cells
         assert len(sent) == len(set(sent))  # each cell is sent once
         assert max(len(d["known"]) for d in steps) < 24 * 14  # runs, not the map
@@ -422,9 +432,11 @@ def test_a_sensing_run_streams_the_fog_and_the_movers(tmp_path):
         assert sorted(sent) == np.flatnonzero(npz["known_at"].reshape(-1) >= 0).tolist()
         assert 0 < len(sent) < 24 * 14
         assert client.get(f"/api/runs/{run_id}/files/belief.png").content[:8] == b"\x89PNG\r\n\x1a\n"
-        # the movers streamed are where the trajectory has them at the steps streamed
-        last = steps[-1]
-        assert sorted(map(tuple, last["movers"])) == sorted(map(tuple, npz["movers"][last["step"]].tolist()))
+        if planner == "dstar-lite":  # its live frames carry the fog and the movers (AgentFrame.local)
+            assert all(len(d["movers"]) == 2 for d in steps)
+            assert sum(1 for d in steps if d["known"]) > 2  # the fog lifts step by step, not at the end
+            last = steps[-1]  # the movers streamed are where the trajectory has them
+            assert sorted(map(tuple, last["movers"])) == sorted(map(tuple, npz["movers"][last["step"]].tolist()))
 
 
 def test_a_run_without_sensing_streams_no_fog(client):
