@@ -36,7 +36,7 @@ from gymnasium import spaces
 
 from ..kernels.env_windows import CHANNELS as _C
 from ..kernels.env_moves import MOVED
-from ..kernels.env_windows import gather_windows, mark_moves
+from ..kernels.env_windows import gather_windows, mark_moves, refresh_planes
 
 #: The window's channels, in order.
 CHANNELS = ("walls", "unknown", "robots", "movers", "field")
@@ -98,17 +98,10 @@ class Planes:
             self.movers[inner] = believed & seen
             self.dist[inner] = core.distance
             return
-        flat = np.asarray(flat, dtype=np.int64)
-        if not flat.size:
-            return
-        ys, xs = flat // w + r, flat % w + r
-        known = True if core.all_known else core._known[flat]
-        believed = core._believed[flat] & known
-        seen = core._mover_seen[flat]
-        self.walls[ys, xs] = believed & ~seen
-        self.unknown[ys, xs] = ~np.asarray(known, dtype=bool) if not core.all_known else False
-        self.movers[ys, xs] = believed & seen
-        self.dist[ys, xs] = core.distance.reshape(-1)[flat]
+        flat = np.ascontiguousarray(flat, dtype=np.int64)
+        if flat.size:
+            refresh_planes(self.walls, self.unknown, self.movers, self.dist, r, flat, core._known, core.all_known,
+                           core._believed, core._mover_seen, core.distance.reshape(-1))
 
     def move(self, before: np.ndarray, after: np.ndarray, outcome: np.ndarray) -> None:
         """The robots whose ``outcome`` is ``MOVED`` went from cells ``before`` to ``after`` ``(n, 2)``."""

@@ -138,3 +138,22 @@ def mark_moves(robots, r, before, after, outcome, moved_code):
     for i in range(n):
         if outcome[i] == moved_code:
             robots[after[i, 1] + r, after[i, 0] + r] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def refresh_planes(walls, unknown, movers, dist, r, flat, known, all_known, believed, mover_seen, distance):
+    """Rewrite the padded planes (``walls``, ``unknown``, ``movers`` float32, ``dist`` float32,
+    padded by ``r``) at the flat cells ``flat`` of an ``(H, W)`` grid from the flat (H * W)
+    ``known`` (unread when ``all_known``), ``believed``, ``mover_seen`` and ``distance``."""
+    w = dist.shape[1] - 2 * r
+    for j in range(flat.shape[0]):
+        f = flat[j]
+        y = f // w + r
+        x = f % w + r
+        kn = all_known or known[f]
+        b = kn and believed[f]
+        seen = mover_seen[f]
+        walls[y, x] = 1.0 if (b and not seen) else 0.0
+        unknown[y, x] = 0.0 if kn else 1.0
+        movers[y, x] = 1.0 if (b and seen) else 0.0
+        dist[y, x] = distance[f]
