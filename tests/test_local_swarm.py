@@ -137,6 +137,15 @@ def test_every_reachable_goal_is_reached_with_sensing(case, sensor, robots, foll
     assert q.at_goal(r.path[-1]) and tuple(r.path[0]) == q.start_cell
 
 
+@given(reachable_pairs(max_side=14, max_density=0.3), SENSORS, st.integers(1, 3), st.integers(1, 6))
+def test_walkers_never_make_a_reachable_goal_look_unreachable(case, sensor, walkers, robots):
+    q, _ = local_case(case, sensor, walkers, robots)
+    r = solve(q, "pso", {"robots": robots}, hooks=PlanHooks(recording=Recording("none")))
+    assert r.status != "failed", r.reason  # walkers may stand in the way; only the known walls prove a cut
+    if r.status == "solved":
+        assert q.at_goal(r.path[-1])
+
+
 @pytest.mark.parametrize("followers", FOLLOWERS)
 def test_the_same_seed_gives_the_same_result_and_files(followers):
     q = moving_problem()

@@ -54,7 +54,10 @@ against the true map and the movers, and no robot enters an unsensed cell.
     end is found before the leader walks into it, and a robot that finds the
     better way becomes the leader (highest power). The leader climbs the
     repaired field as in ``paper``. Only what the robots sensed is used (the
-    belief's known cells and the repaired field).
+    belief's known cells and the repaired field). It costs a search of the
+    believed map from the leader every ``FRONTIER_EVERY`` steps (on a
+    1024 x 1024 map, tens of ms): a rule for the maps of the benchmarks, not
+    for the largest.
 
 Results (:class:`LocalRun`): stops when the first robot stands where
 ``problem.at_goal`` holds (``goal``; the first arrival counts: leader or
