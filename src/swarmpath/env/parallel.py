@@ -89,49 +89,58 @@ class SwarmParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         if self._renderer is not None:
             self._renderer.reset(self.core)
-        obs = self._observations(self.agents)
-        outcome = np.zeros(self.core.n, dtype=np.int8)
-        return obs, self._infos(self.agents, outcome)
+        idx = self._live_indices(self.agents)
+        obs = self._observations(self.agents, idx)
+        return obs, self._infos(self.agents, idx, np.zeros(self.core.n, dtype=np.int8))
 
     def step(self, actions: dict):
         core = self.core
         a = np.zeros(core.n, dtype=np.int64)
-        for agent, act in actions.items():
-            a[self._index[agent]] = int(act)
+        if actions:
+            index = self._index
+            a[np.fromiter(map(index.__getitem__, actions), np.int64, len(actions))] = \
+                np.fromiter(actions.values(), np.int64, len(actions))
         live = self.agents
+        idx = self._live_indices(live)
         res = core.step(a)
-        obs = self._observations(live)
-        idx = [self._index[x] for x in live]
-        rewards = dict(zip(live, res.rewards[idx].tolist()))
+        obs = self._observations(live, idx)
+        rewards = dict(zip(live, res.rewards[idx].tolist()))  # idx: a slice or a list
         terms = dict(zip(live, res.terminated[idx].tolist()))
         truncs = dict(zip(live, res.truncated[idx].tolist()))
-        infos = self._infos(live, res.outcome)
-        self.agents = [x for x in live if not (terms[x] or truncs[x])]
+        infos = self._infos(live, idx, res.outcome)
+        if res.terminated.any() or res.truncated.any():
+            self.agents = [x for x in live if not (terms[x] or truncs[x])]
         if self._renderer is not None:
             self._renderer.record(core)
             if self.render_mode == "human":
                 self._renderer.show(core)
         return obs, rewards, terms, truncs, infos
 
-    def _observations(self, agents: list[str]) -> dict:
+    def _live_indices(self, agents: list[str]):
+        """The robots' indices of ``agents``: a slice of every robot when all are live (robot_i is
+        index i; no gather, no copy), else a list."""
+        if len(agents) == self.core.n:
+            return slice(None)
+        return [self._index[x] for x in agents]
+
+    def _observations(self, agents: list[str], idx: list[int] | None = None) -> dict:
         # a new buffer every step: the observations handed out are views of it, never overwritten
         s = 2 * self.env_options.view + 1
         buf = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
         win, vec = observe_all(self.core, buf)
-        index = self._index
+        idx = self._live_indices(agents) if idx is None else idx
         if self.env_options.observation == "flat":
-            return {a: buf[index[a]] for a in agents}
-        return {a: {"window": win[index[a]], "vector": vec[index[a]]} for a in agents}
+            return dict(zip(agents, buf[idx]))
+        return {a: {"window": w, "vector": v} for a, w, v in zip(agents, win[idx], vec[idx])}
 
-    def _infos(self, agents: list[str], outcome: np.ndarray) -> dict:
+    def _infos(self, agents: list[str], idx: list[int], outcome: np.ndarray) -> dict:
         core = self.core
-        pos = core.positions.tolist()
-        names = [OUTCOMES[c] for c in outcome.tolist()]
-        arrived = core.arrived.tolist()
-        leader = core.leader
-        index = self._index
-        return {a: {"outcome": names[i], "cell": pos[i], "arrived": arrived[i], "leader": i == leader}
-                for a, i in ((a, index[a]) for a in agents)}
+        pos = core.positions[idx].tolist()
+        names = [OUTCOMES[c] for c in outcome[idx].tolist()]
+        arrived = core.arrived[idx].tolist()
+        lead = self.possible_agents[core.leader]
+        return {a: {"outcome": o, "cell": c, "arrived": r, "leader": a == lead}
+                for a, o, c, r in zip(agents, names, pos, arrived)}
 
     def state(self) -> np.ndarray:
         return global_state(self.core)
