@@ -37,9 +37,9 @@ def test_parallel_api(extra):
 
 
 @pytest.mark.parametrize("control", ["leader", "swarm"])
-@pytest.mark.parametrize("observation", ["dict", "flat"])
-def test_gymnasium_check_env(control, observation):
-    env = gymnasium.make("swarmpath/Swarm-v0", control=control, observation=observation, **SMALL)
+@pytest.mark.parametrize("observation, extra", [("dict", {}), ("flat", {}), ("dict", {"sensing": 3, "movers": 2})])
+def test_gymnasium_check_env(control, observation, extra):
+    env = gymnasium.make("swarmpath/Swarm-v0", control=control, observation=observation, **SMALL, **extra)
     check_env(env.unwrapped)
     assert isinstance(env.action_space, gymnasium.spaces.Discrete if control == "leader"
                       else gymnasium.spaces.MultiDiscrete)
