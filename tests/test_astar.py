@@ -27,9 +27,15 @@ def plan(problem, seed=0, **options):
 
 
 def reference_astar(blocked, start, goal, kind="octile", weight=1.0, deep=True):
-    """A plain heapq A* with the kernel's keys ``(f, tie, cell)``: ``(length or None, expanded)``."""
+    """A plain heapq A* with the kernel's keys ``(f, tie << shift | cell)``: ``(length or None, expanded)``."""
     h, w = blocked.shape
     gx, gy = goal
+    shift, scale = ka.cell_bits(h * w), ka.tie_scale(h * w)
+    tie_max = (1 << (53 - shift)) - 1
+
+    def key(gv, cell):
+        t = min(int(gv * scale + 0.5), tie_max)
+        return ((tie_max - t) if deep else t) << shift | cell
 
     def est(x, y):
         dx, dy = float(abs(x - gx)), float(abs(y - gy))
@@ -47,9 +53,10 @@ def reference_astar(blocked, start, goal, kind="octile", weight=1.0, deep=True):
     src = start[1] * w + start[0]
     g = {src: 0.0}
     closed = set()
-    heap = [(weight * est(*start), 0.0, src)]
+    heap = [(weight * est(*start), key(0.0, src))]
     while heap:
-        _, _, v = heapq.heappop(heap)
+        _, k = heapq.heappop(heap)
+        v = k & ((1 << shift) - 1)
         if v in closed:
             continue
         closed.add(v)
@@ -64,7 +71,7 @@ def reference_astar(blocked, start, goal, kind="octile", weight=1.0, deep=True):
             gu = g[v] + float(MOVE_COST[m])
             if gu < g.get(u, math.inf):
                 g[u] = gu
-                heapq.heappush(heap, (gu + weight * est(x + dx, y + dy), -gu if deep else gu, u))
+                heapq.heappush(heap, (gu + weight * est(x + dx, y + dy), key(gu, u)))
     return None, len(closed)
 
 

@@ -7,14 +7,19 @@ admissible, consistent ``h`` (octile, Euclidean, zero) and ``weight`` 1 the
 first goal cell expanded is reached by a shortest path; with ``weight > 1``
 (weighted A*, Pohl 1970) the path is at most ``weight`` times the shortest.
 
-The open list is a binary min-heap keyed by ``(f, tie, cell)``, one row of
-three floats an entry (a level of the heap is one cache line; three separate
-arrays took twice as long to push and pop 73 000 entries), with lazy
-deletion: a cell whose ``g`` improves is pushed again, and an entry popped for
-a cell already expanded is stale and skipped. ``tie`` breaks equal ``f``
-towards the larger ``g`` (``deep``: fewer expansions in open space) or the
-smaller; the cell index settles the rest, so the order of expansion is fully
-defined (a plain ``heapq`` A* with the same keys expands the same cells).
+The open list is a 4-ary min-heap (each entry's four children side by side,
+so a level of a sift-down is about one cache line) of two floats an entry:
+``f`` and a packed key ``tie << cell_bits | cell`` (an integer below 2^53, so
+exact in a float), with lazy deletion: a cell whose ``g`` improves is pushed
+again, and an entry popped for a cell already expanded is stale and skipped.
+The tie is ``g`` rounded to a grid of :func:`tie_scale` steps a cell (2 048 a
+cell on a 1024 x 1024 grid), counted down for ``deep`` (equal ``f`` go to the
+larger ``g``: fewer expansions in open space) or up for ``shallow``; the cell
+index settles the rest, so the order of expansion is fully defined (a plain
+``heapq`` A* with the same keys expands the same cells: the tests). Measured
+side by side on 1024 x 1024 random maps, the 4-ary heap of two-float entries
+took 0.58-0.76 times as long as the binary heap of ``(f, tie, cell)`` rows it
+replaced (a bucket queue on ``f`` 0.76: the open list's front is wide).
 
 Cells are flat indices ``y * W + x`` of the unpadded grid; the legal moves of
 each cell come from :func:`swarmpath.kernels.grids.legal_bits` (bit ``m`` set
@@ -65,70 +70,92 @@ def heuristic(kind, x, y, gx, gy, slack):
     return max(0.0, d)
 
 
+#: Entries before the root, so that the four children of an entry share a 64-byte line.
+_PAD = 3
+
+
+def cell_bits(cells: int) -> int:
+    """Bits of the packed key that hold the cell index, for a grid of ``cells`` cells."""
+    return max(1, int(cells - 1).bit_length())
+
+
+def tie_scale(cells: int) -> float:
+    """Steps a cell of the tie's ``g`` in the packed key: a power of two such that ``g`` up to
+    ``1.5 cells`` (more than any path's length) fits the ``53 - cell_bits`` bits left."""
+    room = 53 - cell_bits(cells)
+    return float(2.0 ** (room - 1 - int(1.5 * cells).bit_length()))
+
+
 @njit(cache=True, nogil=True, inline="always")
-def _before(heap, a, f, t, v):
-    """Whether heap entry ``a`` comes before the key ``(f, t, v)``."""
-    fa = heap[a, 0]
-    ta = heap[a, 1]
-    return fa < f or (fa == f and (ta < t or (ta == t and heap[a, 2] < v)))
+def tie_key(g, deep, cell, shift, scale, tie_max):
+    """The packed key of an entry: the tie (``g`` on its grid, counted down when ``deep``), then the cell."""
+    t = int(g * scale + 0.5)
+    if t > tie_max:
+        t = tie_max
+    if deep:
+        t = tie_max - t
+    return float((t << shift) | cell)
 
 
 @njit(cache=True, nogil=True)
 def _grow(heap):
-    bigger = np.empty((2 * heap.shape[0], 3), dtype=np.float64)
+    bigger = np.empty((2 * heap.shape[0], 2), dtype=np.float64)
     bigger[: heap.shape[0]] = heap
     return bigger
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _push(heap, n, f, t, v):
-    """Add the key ``(f, t, v)`` to the heap of ``n`` entries (room for one more is there)."""
+def _push(heap, n, f, k):
+    """Add the entry ``(f, k)`` to the heap of ``n`` entries (room for one more is there)."""
     i = n
     while i > 0:
-        p = (i - 1) >> 1
-        fp = heap[p, 0]
-        tp = heap[p, 1]
-        if not (f < fp or (f == fp and (t < tp or (t == tp and v < heap[p, 2])))):
+        p = (i - 1) >> 2
+        fp = heap[p + _PAD, 0]
+        kp = heap[p + _PAD, 1]
+        if not (f < fp or (f == fp and k < kp)):
             break
-        heap[i, 0] = fp
-        heap[i, 1] = tp
-        heap[i, 2] = heap[p, 2]
+        heap[i + _PAD, 0] = fp
+        heap[i + _PAD, 1] = kp
         i = p
-    heap[i, 0] = f
-    heap[i, 1] = t
-    heap[i, 2] = v
+    heap[i + _PAD, 0] = f
+    heap[i + _PAD, 1] = k
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pop(heap, n):
-    """The cell of the least key of the heap of ``n`` entries, and the new ``n``."""
-    v = int(heap[0, 2])
+def _pop(heap, n, mask):
+    """The cell of the least entry of the heap of ``n`` entries, and the new ``n``."""
+    v = int(heap[_PAD, 1]) & mask
     n -= 1
-    f = heap[n, 0]
-    t = heap[n, 1]
-    last = heap[n, 2]
+    f = heap[n + _PAD, 0]
+    k = heap[n + _PAD, 1]
     i = 0
     while True:
-        c = 2 * i + 1
+        c = 4 * i + 1
         if c >= n:
             break
-        if c + 1 < n and _before(heap, c + 1, heap[c, 0], heap[c, 1], heap[c, 2]):
-            c += 1
-        if not _before(heap, c, f, t, last):
+        b = c
+        fb = heap[c + _PAD, 0]
+        kb = heap[c + _PAD, 1]
+        for j in range(c + 1, min(c + 4, n)):
+            fj = heap[j + _PAD, 0]
+            kj = heap[j + _PAD, 1]
+            if fj < fb or (fj == fb and kj < kb):
+                b = j
+                fb = fj
+                kb = kj
+        if not (fb < f or (fb == f and kb < k)):
             break
-        heap[i, 0] = heap[c, 0]
-        heap[i, 1] = heap[c, 1]
-        heap[i, 2] = heap[c, 2]
-        i = c
+        heap[i + _PAD, 0] = fb
+        heap[i + _PAD, 1] = kb
+        i = b
     if n > 0:
-        heap[i, 0] = f
-        heap[i, 1] = t
-        heap[i, 2] = last
+        heap[i + _PAD, 0] = f
+        heap[i + _PAD, 1] = k
     return v, n
 
 
 @njit(cache=True, nogil=True)
-def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, parent, order):
+def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, parent, order, shift, scale):
     """A* from ``src`` until a cell of ``goal_mask`` is expanded.
 
     Parameters
@@ -157,6 +184,8 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
         -1 on entry; on return each reached cell's predecessor on its best path.
     order : int64 (N,)
         0 on entry; on return the rank (1, 2, ...) in which each cell was expanded.
+    shift, scale : int, float
+        :func:`cell_bits` and :func:`tie_scale` of ``N``: the packed key's layout.
 
     Returns
     -------
@@ -169,10 +198,12 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
     """
     gx = goal % w
     gy = goal // w
-    heap = np.empty((1024, 3), dtype=np.float64)  # rows (f, tie, cell): one cache line a level
+    heap = np.empty((1024 + _PAD, 2), dtype=np.float64)  # rows (f, tie << shift | cell)
+    mask = (1 << shift) - 1
+    tie_max = (1 << (53 - shift)) - 1
     g[src] = 0.0
     h0 = heuristic(kind, src % w, src // w, gx, gy, slack)
-    _push(heap, 0, weight * h0, 0.0, float(src))
+    _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
     n = 1
     pushed = 1
     expanded = 0
@@ -180,7 +211,7 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
     best_h = h0
     outcome = EXHAUSTED
     while n > 0:
-        v, n = _pop(heap, n)
+        v, n = _pop(heap, n, mask)
         if order[v] != 0:  # stale: expanded already
             continue
         if budget > 0 and expanded >= budget:
@@ -211,9 +242,9 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
                 g[u] = gu
                 parent[u] = v
                 f = gu + weight * heuristic(kind, x + _DX[m], y + _DY[m], gx, gy, slack)
-                if n == heap.shape[0]:
+                if n + _PAD == heap.shape[0]:
                     heap = _grow(heap)
-                _push(heap, n, f, -gu if deep else gu, float(u))
+                _push(heap, n, f, tie_key(gu, deep, u, shift, scale, tie_max))
                 n += 1
                 pushed += 1
     return outcome, best, expanded, pushed

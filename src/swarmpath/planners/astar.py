@@ -9,8 +9,9 @@ search stops when it expands a goal cell (within the goal tolerance) and the
 path is walked back through the predecessors. With ``w = 1`` the path is a
 shortest one; ``w > 1`` is weighted A* (Pohl 1970), at most ``w`` times the
 shortest, usually with fewer expansions. Equal ``f`` go to the deeper cell
-(larger ``g``), the usual tie-break that keeps A* from expanding whole plateaus
-in open space. With a goal tolerance ``r`` the heuristic aims at the goal disc:
+(larger ``g``, compared to 1/2048 of a cell on a 1024 x 1024 grid: see
+:mod:`swarmpath.kernels.astar`), then the lower cell index: the usual
+tie-break that keeps A* from expanding whole plateaus in open space. With a goal tolerance ``r`` the heuristic aims at the goal disc:
 ``max(0, octile - r sqrt(1 + (sqrt 2 - 1)^2))``, still admissible and
 consistent (a disc of Euclidean radius ``r`` reaches octile ``1.082 r``).
 
@@ -94,7 +95,7 @@ class AStarPlanner:
         slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
         outcome, end, expanded, pushed = ka.astar(
             legal, w, sy * w + sx, gy * w + gx, mask, ka.HEURISTICS[o.heuristic], slack, float(o.weight),
-            o.tie_break == "deep", int(o.max_expansions), g, parent, order)
+            o.tie_break == "deep", int(o.max_expansions), g, parent, order, ka.cell_bits(h * w), ka.tie_scale(h * w))
         t_search = time.perf_counter()
         if self.hooks.progress is not None:
             self.hooks.progress(1, 1)
