@@ -138,7 +138,8 @@ def parse_point(text: str, *, source: str = "cell") -> tuple[int, ...]:
             raise ValueError
         return tuple(int(p) for p in parts)
     except ValueError:
-        raise InputError(f"expected two or three integers X,Y or X,Y,Z, got {text!r}", source=source) from None
+        raise InputError(f"expected two integers X,Y (three, X,Y,Z, in a voxel world), got {text!r}",
+                         source=source) from None
 
 
 def parse_cell(text: str, *, source: str = "cell") -> tuple[int, int]:

@@ -22,7 +22,7 @@ from .outputs import write_json, write_npz
 from .planners import get_spec
 from .planners.pso3d import VoxelPlanResult, plan_voxels
 from .swarm.simulate import Recording
-from .voxel_problem import VoxelProblem, problem_from_voxels
+from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
 from .world.grid import MatrixValues
 from .world.sources import Source
 
@@ -95,16 +95,18 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     Only the ``pso`` planner moves in 3D; its options are the 2D ones. ``start`` and
-    ``goal`` are voxels ``(x, y, z)`` and required (a voxel map has no zones). ``videos``
+    ``goal`` are voxels ``(x, y, z)``, required for a voxel map (it has no zones); a 3D
+    arena file has its zones, which they replace when given. ``videos``
     (``gif``, ``mp4``) writes ``swarm.gif`` / ``swarm.mp4`` at ``fps``
     (:func:`swarmpath.viz.voxel.write_voxel_animation`).
     """
     if planner != "pso":
         raise InputError(f"planner {planner!r} has no 3D form; voxel worlds are planned by pso", field="planner")
+    zones = source.arena is not None  # a 3D arena file
     for name, cell in (("start", start), ("goal", goal)):
-        if cell is None:
+        if cell is None and not zones:
             raise InputError(f"a voxel map has no zones; give --{name} X,Y,Z", source=source.path, field=name)
-        if len(cell) != 3:
+        if cell is not None and len(cell) != 3:
             raise InputError(f"a voxel map needs a voxel X,Y,Z, got {','.join(str(v) for v in cell)}",
                              source=source.path, field=name)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
@@ -113,9 +115,13 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     opts = spec.parse(dict(options or {}), label=option_label)
     recording = Recording.parse(record)
     t0 = time.perf_counter()
-    problem = problem_from_voxels(source.blocked, start, goal, values=MatrixValues(vicinity_depth=vicinity_depth),
-                                  goal_tolerance=goal_tolerance, step_limit=steps, resolution=source.resolution,
-                                  source=source.path)
+    values = MatrixValues(vicinity_depth=vicinity_depth)
+    if zones:
+        problem = problem_from_arena3d(source.arena, robots=opts.robots, values=values, start=start, goal=goal,
+                                       goal_tolerance=goal_tolerance, step_limit=steps, source=source.path)
+    else:
+        problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
+                                      step_limit=steps, resolution=source.resolution, source=source.path)
     result = plan_voxels(problem, opts, np.random.default_rng(seed), recording=recording)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)

@@ -134,3 +134,36 @@ def problem_from_voxels(blocked: np.ndarray, start, goal, *, values: MatrixValue
         raise UnreachableGoalError(f"the goal voxel {g} cannot be reached from start voxel {s}: obstacles "
                                    "separate them", source=source or None, field="goal")
     return problem
+
+
+def problem_from_arena3d(arena, *, robots: int | None = None, values: MatrixValues = MatrixValues(),
+                         start=None, goal=None, goal_tolerance: float | None = None, step_limit: int | None = None,
+                         source: str = "") -> VoxelProblem:
+    """A problem from a 3D arena (:class:`~swarmpath.world.arena3d.Arena3D`): its zones, the start
+    voxel nearest the start zone's centre (the robots take the voxels nearest it), unless
+    ``start``/``goal`` voxels replace them."""
+    from .world.arena3d import build_voxel_grid3, rasterise3, zone_voxel
+
+    try:
+        if start is None and goal is None:
+            grid = build_voxel_grid3(arena, values, robots=robots)
+            s = zone_voxel(arena, "start")
+        else:
+            blocked = rasterise3(arena)[0]
+            s = start if start is not None else zone_voxel(arena, "start")
+            g = goal if goal is not None else zone_voxel(arena, "goal")
+            return problem_from_voxels(blocked, s, g, values=values, goal_tolerance=goal_tolerance,
+                                       step_limit=step_limit, resolution=arena.resolution, source=source)
+    except InputError as e:
+        raise (e.with_source(source) if source else e) from None
+    if goal_tolerance is None:
+        goal_tolerance = GOAL_VICINITY * grid.diagonal
+    if not (isinstance(goal_tolerance, (int, float)) and math.isfinite(goal_tolerance) and goal_tolerance >= 0):
+        raise InputError(f"must be a number of voxels >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
+        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
+    problem = VoxelProblem(grid, s, float(goal_tolerance), None if step_limit is None else int(step_limit), source)
+    if not problem.reachable:
+        raise UnreachableGoalError(f"the goal voxel {grid.goal_cell} cannot be reached from the start zone: "
+                                   "obstacles separate them", source=source or None, field="goal")
+    return problem

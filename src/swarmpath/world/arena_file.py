@@ -34,7 +34,8 @@ The schema (JSON Schema in ``schema/arena.schema.json``, regenerate with
     mode = "bounce"            # loop (default: back to the first waypoint) or bounce
 
 Any error names the file, the field path (``obstacles[2].radius``) and what is
-allowed, as an :class:`~swarmpath.errors.InputError`.
+allowed, as an :class:`~swarmpath.errors.InputError`. A document with a ``depth``
+is a 3D arena (:mod:`swarmpath.world.arena3d`, its schema ``schema/arena3d.schema.json``).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import InputError
 from .arena import Arena
+from .arena3d import Arena3D, arena3d_from_dict, arena3d_to_dict
 from .movers import MODES, Movers, arena_mover_from_dict
 from .shapes import shape_from_dict, shape_to_dict
 
@@ -231,8 +233,11 @@ def _with_field(prefix: str, fn, value):
         raise InputError(e.message, field=f"{prefix}.{e.field}" if e.field else prefix) from None
 
 
-def arena_from_dict(data: Any, *, source: str = "arena") -> Arena:
-    """Validate a parsed arena document and build the :class:`Arena`."""
+def arena_from_dict(data: Any, *, source: str = "arena") -> Arena | Arena3D:
+    """Validate a parsed arena document and build the :class:`Arena` (an :class:`Arena3D` when the
+    document has a ``depth``: :mod:`swarmpath.world.arena3d`)."""
+    if isinstance(data, dict) and "depth" in data:
+        return arena3d_from_dict(data, source=source)
     if not isinstance(data, dict):
         raise InputError(f"the document must be a table/object, got {type(data).__name__}", source=source)
     try:
@@ -246,8 +251,10 @@ def arena_from_dict(data: Any, *, source: str = "arena") -> Arena:
         raise e.with_source(source) from None
 
 
-def arena_to_dict(arena: Arena) -> dict:
+def arena_to_dict(arena: Arena | Arena3D) -> dict:
     """The arena as a document of the schema (JSON/TOML/YAML ready)."""
+    if isinstance(arena, Arena3D):
+        return arena3d_to_dict(arena)
     def zone(z):
         d = shape_to_dict(z)
         d.pop("rotation", None)  # zones are axis-aligned (Arena checks): the schema has no rotation for them

@@ -13,7 +13,9 @@ voxelmap  ``.3dmap``                      a volume of voxels (MovingAI 3D)
 volume    ``.npy``                        a volume, bool ``[z, y, x]``
 ========  ==============================  ===================================
 
-The two 3D kinds convert into each other (:mod:`swarmpath.world.maps.voxel`).
+The 3D kinds, voxel maps (:mod:`swarmpath.world.maps.voxel`) and 3D arena files
+(:mod:`swarmpath.world.arena3d`, an arena file with a ``depth``), convert into each
+other as the 2D ones do, with voxels ``X,Y,Z`` for the zones; 2D and 3D do not mix.
 
 **Input kind**: :func:`swarmpath.maps.detect_kind` (a ``.yaml`` whose top level
 has an ``image`` key is a ROS map, any other one an arena file).
@@ -54,9 +56,12 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
+from .arena3d import Arena3D, arena3d_from_blocked, rasterise3
 from .arena_file import FORMATS, load_arena, save_arena
 from .grid import rasterise
 from .shapes import Raster, Rectangle
+from .shapes3d import Box
+from .voxel import check_voxel
 
 #: Output kinds and their allowed extensions.
 OUTPUT_EXTENSIONS = {
@@ -142,16 +147,49 @@ def arena_from_blocked(blocked: np.ndarray, start: tuple[int, int], goal: tuple[
                  min_gap=0.0, name=name)
 
 
-def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, zones: bool) -> Path:
-    """A voxel map to another voxel format (``.3dmap`` <-> ``.npy``); 2D and 3D kinds do not mix."""
-    if kind_in not in VOXEL_KINDS or kind_out not in VOXEL_KINDS:
-        k2, k3 = (kind_in, kind_out) if kind_out in VOXEL_KINDS else (kind_out, kind_in)
-        raise InputError(f"a {k2} file is 2D and a {k3} file 3D; convert between .3dmap and .npy volumes, "
+def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in, start, goal,
+                    res: float | None) -> Path:
+    """Between the 3D kinds: voxel maps (``.3dmap``, ``.npy``) and 3D arena files.
+
+    A 3D arena is rasterised (at ``res`` voxels per unit when given); a voxel map becomes an
+    arena of one ``voxels`` obstacle with one-voxel box zones at ``start`` and ``goal``
+    (required, ``X,Y,Z``). 2D and 3D kinds do not mix.
+    """
+    three_in = kind_in in VOXEL_KINDS or isinstance(arena_in, Arena3D)
+    three_out = kind_out in VOXEL_KINDS or (kind_out == "arena" and three_in)
+    if not (three_in and three_out):
+        k2, k3 = (kind_in, kind_out) if not three_in else (kind_out, kind_in if kind_in != "arena" else "3D arena")
+        raise InputError(f"a {k2} file is 2D and a {k3} file 3D; convert between .3dmap, .npy and 3D arena files, "
                          "or between the 2D kinds", source=str(src))
-    if zones:
+    for name, cell in (("start", start), ("goal", goal)):
+        if cell is not None and len(cell) != 3:
+            raise InputError(f"a voxel world needs a voxel X,Y,Z, got {','.join(str(v) for v in cell)}", field=name)
+    if start is not None and kind_out != "arena":
         raise InputError("a voxel map has no zones; --start and --goal apply only when writing an arena file",
                          source=str(dst), field="start")
-    return maps.write_voxels(dst, maps.read_voxels(src))
+    if isinstance(arena_in, Arena3D):
+        arena = arena_in if res is None else arena_in.with_changes(resolution=res)
+        blocked = rasterise3(arena)[0]
+    else:
+        arena, blocked = None, maps.read_voxels(src)
+    if kind_out in VOXEL_KINDS:
+        return maps.write_voxels(dst, blocked)
+    if arena is None:
+        if start is None or goal is None:
+            raise InputError("a voxel map has no start or goal zone; give both --start X,Y,Z and --goal X,Y,Z "
+                             "(voxels) to write an arena file", source=str(src), field="start")
+        for name, cell in (("start", start), ("goal", goal)):
+            check_voxel(cell, blocked, name, str(src))
+        arena = arena3d_from_blocked(blocked, start, goal, resolution=res or 1.0, name=src.stem)
+    elif start is not None or goal is not None:
+        r = arena.resolution
+        zones = {}
+        for name, cell in (("start", start), ("goal", goal)):
+            if cell is not None:
+                x, y, z = check_voxel(cell, blocked, name, str(src))
+                zones[name] = Box(x / r, y / r, z / r, 1 / r, 1 / r, 1 / r)
+        arena = arena.with_changes(**zones)
+    return save_arena(arena, dst)
 
 
 def convert(
@@ -197,12 +235,13 @@ def convert(
         raise InputError(f"a {kind_out} map has no zones; --start and --goal apply only when writing an arena file",
                          source=str(dst), field="start")
     kind_in = maps.detect_kind(src)
-    if kind_in in VOXEL_KINDS or kind_out in VOXEL_KINDS:
-        return [_convert_voxels(src, dst, kind_in, kind_out, start is not None)]
+    arena_in = load_arena(src) if kind_in == "arena" else None
+    if kind_in in VOXEL_KINDS or kind_out in VOXEL_KINDS or isinstance(arena_in, Arena3D):
+        return [_convert_voxels(src, dst, kind_in, kind_out, arena_in, start, goal, res)]
     origin = (0.0, 0.0, 0.0)
     arena: Arena | None = None
     if kind_in == "arena":
-        arena = load_arena(src)
+        arena = arena_in
         if res is not None:
             try:
                 arena = arena.with_changes(resolution=res)

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
+from .arena3d import Arena3D, rasterise3
 from .arena_file import load_arena
 from .grid import rasterise
 
@@ -26,9 +27,9 @@ class Source:
     """An input: obstacles as a grid, and the arena when the input was an arena file."""
 
     path: str
-    kind: str  # "arena", "movingai", "ros", "image"; 3D: "voxelmap", "volume"
+    kind: str  # "arena", "movingai", "ros", "image"; 3D: "arena3d", "voxelmap", "volume"
     blocked: np.ndarray  # (H, W) bool; (Z, Y, X) for a 3D source
-    arena: Arena | None = None
+    arena: Arena | Arena3D | None = None
     resolution: float = 1.0
 
 
@@ -41,6 +42,8 @@ def load_source(path: str | os.PathLike) -> Source:
     if kind != "arena":
         return load_map_source(p, kind)
     arena = load_arena(p)
+    if isinstance(arena, Arena3D):
+        return Source(str(p), "arena3d", rasterise3(arena)[0], arena, arena.resolution)
     blocked, _, _ = rasterise(arena)
     return Source(str(p), "arena", blocked, arena, arena.resolution)
 
