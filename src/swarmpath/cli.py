@@ -240,14 +240,18 @@ def planners_command(
                       highlight=False, soft_wrap=True)
 
 
-def schema_command(output: Optional[Path] = typer.Argument(None, help="Write the arena JSON Schema here (default: print).")) -> None:
+def schema_command(output: Optional[Path] = typer.Argument(None, help="Write the arena JSON Schema here (default: print)."),
+                   dims: int = typer.Option(2, "--dims", help="2: arena files; 3: 3D arena files (with a depth).")) -> None:
     """Print or write the JSON Schema of arena files."""
     import json
 
     from .outputs import atomic_write_text
+    from .world.arena3d import json_schema3d
     from .world.arena_file import json_schema
 
-    text = json.dumps(json_schema(), indent=2) + "\n"
+    if dims not in (2, 3):
+        raise InputError(f"must be 2 or 3, got {dims}", field="--dims")
+    text = json.dumps(json_schema() if dims == 2 else json_schema3d(), indent=2) + "\n"
     if output is None:
         sys.stdout.write(text)
     else:
@@ -257,8 +261,8 @@ def schema_command(output: Optional[Path] = typer.Argument(None, help="Write the
 def convert_command(
     input: Path = typer.Argument(..., help="Arena file (.toml/.json/.yaml) or map (.map, ROS .yaml, .png/.bmp/.pgm)."),
     output: Path = typer.Argument(..., help="File to write; its extension picks the format unless --to is given."),
-    start: Optional[str] = typer.Option(None, help="Start cell X,Y: a one-cell start zone (needed for map -> arena)."),
-    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y: a one-cell goal zone (needed for map -> arena)."),
+    start: Optional[str] = typer.Option(None, help="Start cell X,Y (a voxel X,Y,Z in 3D): a one-cell start zone (needed for map -> arena)."),
+    goal: Optional[str] = typer.Option(None, help="Goal cell X,Y (a voxel X,Y,Z in 3D): a one-cell goal zone (needed for map -> arena)."),
     to: Optional[str] = typer.Option(None, help="arena, movingai, ros or image (default from the extension: .map movingai, .pgm ros, .png/.bmp image, .toml/.json/.yaml arena)."),
     resolution: Optional[float] = typer.Option(None, help="Cells per unit of the output (default: the input's)."),
     threshold: float = typer.Option(128, help="Image input: pixels with luminance below this (0..255) are blocked."),
@@ -266,7 +270,7 @@ def convert_command(
     """Convert between arena files, MovingAI maps, ROS map YAML + PGM and images."""
     from .world.convert import convert as convert_file
 
-    files = convert_file(input, output, start=_cell(start, "--start"), goal=_cell(goal, "--goal"),
+    files = convert_file(input, output, start=_point(start, "--start"), goal=_point(goal, "--goal"),
                          resolution=resolution, threshold=threshold, to=to)
     out.print(f"wrote {', '.join(str(f) for f in files)}", highlight=False, soft_wrap=True)
 
