@@ -223,6 +223,22 @@ def test_run_episode_and_steered_leader():
     assert term and g.core.t == out["steps"]
 
 
+def test_each_robot_terminates_in_the_goal_region_and_is_parked():
+    free = np.zeros((6, 9), bool)
+    core = _core(free, (1, 2), (7, 2), 3, terminate="each")
+    core.options = EnvOptions(**{**core.options.__dict__, "goal_tolerance": 1.5})
+    core.reset(0)
+    assert core.arrived.sum() == 0 and core.positions.tolist() == [[1, 2], [1, 1], [0, 2]]
+    while not core.done:
+        before = core.positions.copy()
+        res = core.step(np.array([3, 3, 4 if core.t == 0 else 3]))  # robot 2 to its own row first, then east
+        parked_before = ~np.isin(np.arange(3), np.flatnonzero(res.terminated)) & ~core.active
+        assert np.array_equal(core.positions[parked_before], before[parked_before])  # parked robots stay
+        assert np.all(core.goal_mask[core.positions[res.terminated, 1], core.positions[res.terminated, 0]])
+        assert not res.truncated.any()
+    assert core.arrived.all() and core.t < 20
+
+
 def test_bad_options_name_the_option():
     with pytest.raises(InputError, match="robots"):
         parallel_env(robots=0)

@@ -288,8 +288,8 @@ class SwarmCore:
         self.leader = self.leader_index()
         self.trail.append(self.positions[self.leader].copy())
         mode = self.options.terminate
-        if mode == "each":
-            terminated = arrived_now & active_before
+        if mode == "each":  # in the goal region after the step (arrived now, or placed there at reset)
+            terminated = active_before & self._goal_flat[self.flat()]
             self.active &= ~terminated
         elif mode == "all":
             terminated = np.full(self.n, bool(self.arrived.all()))
