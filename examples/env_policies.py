@@ -39,16 +39,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-steps", type=int, default=None)
     a = ap.parse_args(argv)
     try:
-        options = dict(world=a.world, robots=a.robots, sensing=a.sensing, movers=a.movers, max_steps=a.max_steps,
-                       terminate="leader",
-                       start=parse_cell(a.start, source="--start") if a.start else None,
-                       goal=parse_cell(a.goal, source="--goal") if a.goal else None)
+        options = {"world": a.world, "robots": a.robots, "sensing": a.sensing, "movers": a.movers,
+                   "max_steps": a.max_steps, "terminate": "leader",
+                   "start": parse_cell(a.start, source="--start") if a.start else None,
+                   "goal": parse_cell(a.goal, source="--goal") if a.goal else None}
         print(f"{Path(a.world).name}: {a.robots} robots, seed {a.seed}"
               + (f", sensing {a.sensing:g}" if a.sensing else "") + (f", {a.movers} movers" if a.movers else ""))
         for name, policy in (("pso", PSOPolicy(seed=a.seed)), ("random", RandomPolicy(seed=a.seed))):
             env = parallel_env(**options)
             r = run_episode(env, policy, seed=a.seed)
-            print(f"  {name:6s}  success {str(r['success']):5s}  steps {r['steps']:5d}  arrived {r['arrived']:4d}"
+            print(f"  {name:6s}  success {r['success']!s:5s}  steps {r['steps']:5d}  arrived {r['arrived']:4d}"
                   f"  blocked moves {r['blocked']:6d}  return {r['return']:10.1f}")
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -299,10 +299,11 @@ def test_example_script_runs():
 
     script = Path(__file__).resolve().parents[1] / "examples" / "env_policies.py"
     out = subprocess.run([sys.executable, str(script), str(ARENAS / "open_field.toml"), "--robots", "8",
-                          "--max-steps", "300"], capture_output=True, text=True, timeout=600)
+                          "--max-steps", "300"], check=False, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert any(line.split()[0] == "pso" and "success True" in line for line in lines[1:])
     assert any(line.split()[0] == "random" for line in lines[1:])
-    bad = subprocess.run([sys.executable, str(script), "--robots", "0"], capture_output=True, text=True, timeout=600)
+    bad = subprocess.run([sys.executable, str(script), "--robots", "0"], check=False,
+                         capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "robots" in bad.stderr and "Traceback" not in bad.stderr

@@ -328,23 +328,24 @@ def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.nda
         claimed.add(t)
         target[i] = t
     lost: set[int] = set()
+
+    def goes(i: int, moves: dict[int, bool], seen: frozenset) -> bool:
+        """Whether robot ``i``'s chain ends at an empty cell (``moves`` memoises, ``seen`` the path)."""
+        if i in moves:
+            return moves[i]
+        if i in seen:
+            return False  # a cycle
+        j = here.get(target[i])
+        ok = j is None or (j in target and j not in lost and goes(j, moves, seen | {i}))
+        moves[i] = ok
+        return ok
+
     while True:
         moves: dict[int, bool] = {}
-
-        def goes(i: int, seen: frozenset) -> bool:
-            if i in moves:
-                return moves[i]
-            if i in seen:
-                return False  # a cycle
-            j = here.get(target[i])
-            ok = j is None or (j in target and j not in lost and goes(j, seen | {i}))
-            moves[i] = ok
-            return ok
-
         for i in target:
             if i not in lost:
-                goes(i, frozenset())
-        movers = {i: (tuple(pos[i].tolist()), target[i]) for i in target if i not in lost and moves[i]}
+                goes(i, moves, frozenset())
+        movers = {i: (tuple(pos[i].tolist()), t) for i, t in target.items() if i not in lost and moves[i]}
         by_move = {mv: i for i, mv in movers.items()}
         crossed = False
         for i, (p, q) in movers.items():
@@ -357,9 +358,9 @@ def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.nda
         if not crossed:
             break
     new = pos.copy()
-    for i in target:
+    for i, t in target.items():
         if i not in lost and moves[i]:
-            new[i] = target[i]
+            new[i] = t
             outcome[i] = MOVED
         else:
             outcome[i] = BLOCKED_ROBOT

@@ -22,6 +22,8 @@ a robot), ``leader`` and ``arrived`` (robots in the goal region so far).
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import gymnasium
 import numpy as np
 from gymnasium import spaces
@@ -39,7 +41,7 @@ CONTROLS = ("leader", "swarm")
 class SwarmGymEnv(gymnasium.Env):
     """The swarm as one Gymnasium agent (module docstring)."""
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(self, control: str = "leader", render_mode: str | None = None, **kwargs):
         if control not in CONTROLS:

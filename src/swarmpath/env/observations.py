@@ -34,8 +34,8 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..kernels.env_windows import CHANNELS as _C
 from ..kernels.env_moves import MOVED
+from ..kernels.env_windows import CHANNELS as _C
 from ..kernels.env_windows import gather_windows, mark_moves, refresh_planes
 
 #: The window's channels, in order.

@@ -179,7 +179,7 @@ class EnvOptions:
             raise InputError(f"must be one of {', '.join(TERMINATIONS)}, got {self.terminate!r}", field="terminate")
 
     @classmethod
-    def from_kwargs(cls, **kwargs) -> "EnvOptions":
+    def from_kwargs(cls, **kwargs) -> EnvOptions:
         """Options from keywords; an unknown keyword is an error naming the allowed ones."""
         names = {f.name for f in fields(cls)}
         bad = sorted(set(kwargs) - names)

@@ -24,7 +24,7 @@ state (:func:`~swarmpath.env.observations.global_state`). ``infos[agent]`` holds
 
 from __future__ import annotations
 
-import functools
+from typing import ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -45,7 +45,7 @@ class SwarmParallelEnv(ParallelEnv):
         :class:`~swarmpath.env.options.EnvOptions` (or ``options=EnvOptions(...)``).
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "name": "swarmpath_swarm_v0", "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "name": "swarmpath_swarm_v0", "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, options: EnvOptions | None = None, **kwargs):
         self.env_options = options if options is not None else EnvOptions.from_kwargs(**kwargs)
@@ -65,11 +65,9 @@ class SwarmParallelEnv(ParallelEnv):
         self._rng = np.random.default_rng()
         self._renderer = None
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_space
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
         return self._act_space
 

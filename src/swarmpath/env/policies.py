@@ -175,7 +175,7 @@ def run_episode(env, policy, seed: int = 0) -> dict:
     policy.reset(env.core)
     total, blocked, terminated = 0.0, 0, False
     while env.agents:
-        _, rewards, terms, truncs, infos = env.step(policy.act(env))
+        _, rewards, terms, _, infos = env.step(policy.act(env))
         total += sum(rewards.values())
         blocked += sum(i["outcome"].startswith("blocked") for i in infos.values())
         terminated |= any(terms.values())

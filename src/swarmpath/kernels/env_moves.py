@@ -24,6 +24,8 @@ Outcome codes (:data:`STAYED` ...) are what ``infos`` report.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -127,7 +129,7 @@ def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, w, outcome,
             for c, d in ((c1, c2), (c2, c1)):
                 j = occ[c]
                 if j >= 0 and want[j] and state[j] == 1 and tgt[j] == d:
-                    state[j if j > i else i] = 4
+                    state[max(i, j)] = 4
                     crossed = True
                     if state[i] != 1:
                         break
@@ -174,7 +176,7 @@ def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights
                 arrived[i] = True
             continue
         gain = dist[before[i, 1] * w + before[i, 0]] - dist[f]
-        if gain != gain or gain == np.inf or gain == -np.inf:
+        if not math.isfinite(gain):
             gain = 0.0
         r = wp * gain
         if now:
