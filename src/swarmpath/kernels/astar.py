@@ -180,9 +180,9 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
         Expand at most this many cells (0: no limit).
     g : float64 (N,)
         ``inf`` on entry; on return the best known path length from ``src``, cells.
-    parent : int64 (N,)
+    parent : int32 or int64 (N,)
         -1 on entry; on return each reached cell's predecessor on its best path.
-    order : int64 (N,)
+    order : int32 or int64 (N,)
         0 on entry; on return the rank (1, 2, ...) in which each cell was expanded.
     shift, scale : int, float
         :func:`cell_bits` and :func:`tie_scale` of ``N``: the packed key's layout.
