@@ -182,11 +182,22 @@ def test_windows_equal_the_numpy_reference(extra):
     assert win.shape == (12, 5, 7, 7)
 
 
-@pytest.mark.parametrize("arena, robots, seed", [("paper_figure1.toml", 30, 0), ("cluttered.toml", 20, 3)])
-def test_pso_policy_reproduces_swarmpath_run(arena, robots, seed):
-    path = ARENAS / arena
-    res = swarmpath.run(path, out=None, seed=seed, robots=robots, record="all", figures=False).result
-    env = parallel_env(world=path, robots=robots, terminate="leader")
+@pytest.mark.parametrize("arena, robots, seed, field", [("paper_figure1.toml", 30, 0, "geodesic"),
+                                                         ("cluttered.toml", 20, 3, "geodesic"),
+                                                         ("open_field.toml", 12, 2, "ring"),
+                                                         ("maze", 15, 4, "geodesic")])
+def test_pso_policy_reproduces_swarmpath_run(arena, robots, seed, field):
+    cells = {}
+    if arena.endswith(".toml"):
+        path = ARENAS / arena
+    else:  # a generated arena, as an Arena value, with its start and goal cells
+        from swarmpath.world.generate import GENERATORS
+
+        generated = GENERATORS[arena](seed, cells=5)
+        path, cells = generated.to_arena(), {"start": generated.start, "goal": generated.goal}
+    res = swarmpath.run(path, out=None, seed=seed, robots=robots, field=field, record="all", figures=False,
+                        **cells).result
+    env = parallel_env(world=path, robots=robots, field=field, terminate="leader", **cells)
     env.reset(seed=seed)
     policy = PSOPolicy(seed=seed)
     policy.reset(env.core)
