@@ -204,20 +204,52 @@ def pct(x: float) -> str:
     return "-" if not math.isfinite(x) else f"{100 * (1 - x):+.0f}%".replace("+", "")
 
 
-def headline(cells: list[Cell], base: dict, sets: list[str], radii: list[float]) -> list[str]:
+def _find(cells: list[Cell], s: str, r: float, v: str, n: int) -> Cell | None:
+    return next((c for c in cells if c.set == s and c.radius == r and c.variant == v and c.robots == n), None)
+
+
+def _ratio(cells, base, s, r, rule, n, key="first_arrival") -> float:
+    c = _find(cells, s, r, "pso" if n == 1 else f"pso {rule}", n)
+    return against(c, base, key) if c is not None else math.nan
+
+
+def answer(cells: list[Cell], base: dict, sets: list[str], radii: list[float], robots: list[int]) -> list[str]:
     """The section's first lines: earlier or shorter than one D* Lite robot, by how much, growing how."""
-    lines = []
+    r = 4.0 if 4.0 in radii else radii[len(radii) // 2]
+    many = [n for n in robots if n > 1]
+    if not many:
+        return []
+    mid = 30 if 30 in many else many[len(many) // 2]
+
+    def earlier(s, n, rule="paper", key="first_arrival"):
+        return pct(_ratio(cells, base, s, r, rule, n, key))
+
+    lines = [f"**At R = {r:g}, {mid} robots (the paper's follower rule) reach the goal "
+             + " and ".join(f"{earlier(s, mid)} earlier on {s}" for s in sets)
+             + " than one D* Lite robot with the same sensor** (median over rows of the swarm's first-arrival steps "
+             "over dstar-lite's on the same row); "
+             + "; ".join(f"{n} robots: " + " / ".join(earlier(s, n) for s in sets) for n in many if n != mid)
+             + ". The retraced path is " + " / ".join(earlier(s, mid, key="path_length") for s in sets)
+             + f" shorter at {mid} robots. One robot (the leader alone on the repaired field) is D* Lite's equal: "
+             + " / ".join(fmt(_ratio(cells, base, s, r, "paper", 1), 2) for s in sets)
+             + ". The gain grows with the robots: more sensors find the walls and dead ends before the leader walks "
+             "into them, and the robot that finds the better way leads. With the `frontier` follower rule: "
+             + "; ".join(f"{s} " + ", ".join(f"{n} robots {earlier(s, n, 'frontier')}" for n in many)
+                         for s in sets) + " earlier."]
+    lines += ["", ("First-arrival steps over dstar-lite's (median over rows; below 1: the swarm arrives earlier), "
+                   "paper / frontier rule:"), "",
+              "| rows | R | " + " | ".join(f"{n} robot{'s' if n > 1 else ''}" for n in robots) + " |",
+              "|---|---|" + "---|" * len(robots)]
     for s in sets:
-        for r in radii:
-            swarm = [c for c in cells if c.set == s and c.radius == r and c.variant.startswith("pso")]
-            if not swarm:
-                continue
-            parts = []
-            for c in sorted(swarm, key=lambda c: (c.robots, c.variant)):
-                parts.append(f"{c.robots} ({c.variant.split()[-1] if c.robots > 1 else 'leader alone'}): "
-                             f"{fmt(against(c, base), 2)} steps, {fmt(against(c, base, 'path_length'), 2)} path")
-            lines.append(f"- **{s}, R = {r:g}**: first-arrival steps and retraced path over dstar-lite's (median "
-                         "over rows), by robots: " + "; ".join(parts) + ".")
+        for rr in radii:
+            vals = []
+            for n in robots:
+                if n == 1:
+                    vals.append(fmt(_ratio(cells, base, s, rr, "paper", 1), 2))
+                else:
+                    vals.append(f"{fmt(_ratio(cells, base, s, rr, 'paper', n), 2)} / "
+                                f"{fmt(_ratio(cells, base, s, rr, 'frontier', n), 2)}")
+            lines.append(f"| {s} | {rr:g} | " + " | ".join(vals) + " |")
     return lines
 
 
@@ -317,9 +349,8 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, subset:
            + (f" --walkers {args.walkers}" if args.walkers else "") + (" --check" if args.check else ""))
     lines = [
         "## Local planning: the sensing swarm beside one D* Lite robot", "",
-        ("Does the swarm's shared sensing make arrival earlier, or the path shorter, than one D* Lite robot with "
-         "the same sensor? Below 1: the swarm's is smaller."), "",
-        *headline(cells, base, sets, sorted({c.radius for c in cells})), "",
+        "Does the swarm's shared sensing make arrival earlier, or the path shorter, than one D* Lite robot?", "",
+        *answer(cells, base, sets, sorted({c.radius for c in cells}), sorted({c.robots for c in cells})), "",
         *target_line(cells, sets), "",
         (f"Regenerate this section and `docs/figures/local.png` from the repository root with `{cmd}` "
          f"(this run: swarmpath {__version__}, Python {platform.python_version()}, {args.jobs} processes, "
@@ -407,7 +438,11 @@ def main(argv: list[str] | None = None) -> int:
         records = read_csv(out_csv)
     n_scen = len({r["label"] for r in records if r["set"] != GENERATED})
     n_gen = len({r["label"] for r in records if r["set"] == GENERATED})
-    subset = (f"{n_scen} rows of `{args.scen.name}`" + (f" (`--rows {args.rows}`, spread over its buckets)"
+    every = len(read_scen(args.scen)) if args.scen.exists() else n_scen
+    pace = "" if not math.isfinite(elapsed) else (
+        f"; a subset: every row would take about {elapsed * (every + n_gen) / max(n_scen + n_gen, 1) / 60:.0f} "
+        "minutes at this run's pace")
+    subset = (f"{n_scen} rows of `{args.scen.name}`" + (f" (`--rows {args.rows}`, spread over its buckets{pace})"
                                                          if args.rows else " (all)")
               + f" and {n_gen} generated arenas ({args.instances} of every family, the default size)")
     fig_path = args.out.parent / "figures" / "local.png"
