@@ -111,7 +111,8 @@ def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len
             for m in range(1, nm):
                 v = u + offset[m]
                 nd = du + cost[m]
-                if nd >= dist[v]:
+                old = dist[v]
+                if nd >= old:
                     continue
                 ok = True
                 for j in range(box_len[m] - 1):  # the target itself is the last box voxel
@@ -121,6 +122,8 @@ def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len
                 if not ok:
                     continue
                 dist[v] = nd
+                if old < np.inf and int(old) == int(nd):
+                    continue  # queued in this bucket already
                 nb = int(nd) & (NBUCKETS - 1)
                 if count[nb] == buckets.shape[1]:
                     bigger = np.empty((NBUCKETS, 2 * buckets.shape[1]), dtype=np.int32)
