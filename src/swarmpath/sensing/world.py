@@ -53,7 +53,7 @@ from .sensors import SensorModel, robot_cells
 
 _EMPTY = np.zeros(0, dtype=np.int64)
 _DX, _DY = MOVES[1:, 0].astype(np.int64), MOVES[1:, 1].astype(np.int64)  # moves 1..8
-_BITS = np.arange(1, 9, dtype=np.uint16)  # bit m of move m
+_AFTER = np.array([2, 4, 6, 0])  # the orthogonal move after each diagonal (columns of moves 1..8)
 
 
 class FullSight:
@@ -197,9 +197,9 @@ class LocalWorld:
         if self.movers is not None:
             good &= ~self.movers.mask.reshape(-1)[flat]
         # a diagonal (MOVES is N, NE, E, ...: columns 1, 3, 5, 7) needs both orthogonal neighbours beside it
-        ok = good.copy()
-        ok[:, 1::2] &= good[:, 0::2] & np.roll(good, -1, axis=1)[:, 1::2]
-        return (ok.astype(np.uint16) << _BITS).sum(axis=1, dtype=np.uint16) | np.uint16(1)
+        good[:, 1::2] &= good[:, 0::2] & good[:, _AFTER]
+        # column j is bit j + 1 (bit 0, staying, always set)
+        return (np.packbits(good, axis=1, bitorder="little")[:, 0].astype(np.uint16) << 1) | np.uint16(1)
 
     # 4. movers move, records grow
     def move_movers(self, robots_before: np.ndarray, robots_after: np.ndarray) -> int:
