@@ -79,8 +79,12 @@ class VoxelProblem:
 
     @cached_property
     def reachable(self) -> bool:
-        """Whether the goal can be reached from the start: a move whose box is free can be
-        made as face moves, so the 26-connected region is the 6-connected one."""
+        """Whether the goal can be reached from the start. The default step limit needs the goal
+        distance anyway, so it is read from there when the search was made or will be (no step
+        limit given); else a move whose box is free can be made as face moves, and the
+        26-connected region is the 6-connected one that :func:`scipy.ndimage.label` finds."""
+        if self.given_step_limit is None or "goal_distance" in self.__dict__:
+            return bool(np.isfinite(self.start_distance))
         labels, _ = ndimage.label(~self.grid.blocked)
         gx, gy, gz = self.grid.goal_cell
         sx, sy, sz = self.start_cell

@@ -58,11 +58,18 @@ class VoxelPlanResult:
 
 
 def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray:
-    """The shortest legal path ``(k, 3)`` from ``start`` to ``end`` through ``visited`` voxels."""
-    path = voxel_path(~np.asarray(visited, dtype=bool), tuple(start), tuple(end), corners=~np.asarray(blocked))
+    """The shortest legal path ``(k, 3)`` from ``start`` to ``end`` through ``visited`` voxels,
+    searched in the bounding box of the visited voxels (a path through them stays inside it)."""
+    visited = np.asarray(visited, dtype=bool)
+    zs, ys, xs = np.nonzero(visited)
+    lo = np.array([xs.min(), ys.min(), zs.min()])
+    hi = np.array([xs.max(), ys.max(), zs.max()]) + 1
+    box = (slice(lo[2], hi[2]), slice(lo[1], hi[1]), slice(lo[0], hi[0]))
+    path = voxel_path(~visited[box], tuple(np.asarray(start) - lo), tuple(np.asarray(end) - lo),
+                      corners=~np.asarray(blocked)[box])
     if path is None:
         raise ValueError(f"no path from {start} to {end} through the visited voxels")
-    return path
+    return path + lo
 
 
 def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Generator, *,
