@@ -218,3 +218,30 @@ def test_count_violations_matches_checker(seed):
     after = before + rng.integers(-1, 2, size=(n, 3))
     frames = np.stack([before, after])
     assert (count_violations3(blocked, frames) == 0) == (check_transition3(blocked, before, after) == [])
+
+
+def test_vicinity_shells_and_matrix():
+    from swarmpath.world.grid import MatrixValues
+    from swarmpath.world.voxel import make_voxel_grid
+
+    b = np.zeros((7, 7, 7), bool)
+    b[3, 3, 3] = True
+    s = np.zeros_like(b)
+    s[0, 0, 0] = True
+    g = np.zeros_like(b)
+    g[6, 6, 6] = True
+    grid = make_voxel_grid(b, s, g, values=MatrixValues(vicinity_depth=2))
+    assert grid.vicinity.sum() == 5**3 - 1 and grid.vicinity[1:6, 1:6, 1:6].sum() == 124
+    v = grid.values
+    assert grid.matrix[3, 3, 3] == v.obstacle and grid.matrix[1, 1, 1] == v.vicinity
+    assert grid.matrix[0, 0, 0] == v.start and grid.matrix[6, 6, 6] == v.goal and grid.matrix[0, 6, 0] == 0
+
+
+def test_reachable_both_ways():
+    b = np.zeros((3, 3, 3), bool)
+    b[:, 1, :] = True
+    with pytest.raises(InputError, match="cannot be reached"):
+        problem_from_voxels(b, (0, 0, 0), (0, 2, 0))
+    with pytest.raises(InputError, match="cannot be reached"):
+        problem_from_voxels(b, (0, 0, 0), (0, 2, 0), step_limit=10)
+    assert problem_from_voxels(b, (0, 0, 0), (2, 0, 2), step_limit=10).reachable
