@@ -284,3 +284,35 @@ def test_belief_and_path_figures_draw_movers_and_count_them():
         assert (c.px == IDX["mover"]).sum() > 2 * 9  # two cells, more than 3 x 3 pixels each
     c = belief_figure(grid, known_at)
     assert (c.px == IDX["unseen"]).any() and (c.px == IDX["obstacle"]).any() and (c.px == IDX["fog"]).any()
+
+
+@pytest.mark.slow
+def test_sample_frames_of_a_sensing_run_on_a_1024_map(tmp_path):
+    """A 1024 x 1024 map is shrunk into the frame: the fog, the path in the known corridor and the
+    movers (squares of at least 5 pixels) are all in sight; samples saved as anim-sensing-1024-*.png."""
+    import swarmpath
+    from swarmpath.viz.animate import pick_frames
+    from swarmpath.viz.fog import mover_offsets
+    from swarmpath.world.maps import write_movingai
+
+    rng = np.random.default_rng(5)
+    blocked = np.kron(rng.random((256, 256)) < 0.2, np.ones((4, 4), bool))
+    for x, y in ((846, 124), (81, 1011)):
+        blocked[y - 6: y + 6, x - 6: x + 6] = False
+    path = write_movingai(tmp_path / "m1024.map", blocked)
+    res = swarmpath.run(path, start=(846, 124), goal=(81, 1011), planner="dstar-lite", sensing=4, movers=3,
+                        seed=0, figures=False, steps=600)
+    r, p = res.result, res.problem
+    painter = FramePainter(p.grid, r.trail, title="dstar-lite, sensing 4, 3 movers", known_at=r.agents.known_at,
+                           movers=r.agents.movers, mover_offsets=mover_offsets(p.movers))
+    assert painter.layout.scale < 1
+    pick = pick_frames(len(r.frames), 40)
+    frames = np.stack([f.copy() for f, _ in paint_all(painter, r.frames[pick], r.frame_steps[pick])])
+    x0, y0, x1, y1 = painter.layout.panel
+    for i in (0, len(frames) // 2, len(frames) - 1):
+        panel = frames[i][y0:y1, x0:x1]
+        assert (panel == IDX["mover"]).sum() >= 3 * 25 - 25  # 5 x 5 squares (one may hide under the leader)
+        assert (panel == IDX["fog"]).mean() > 0.3 and (panel == IDX["leader"]).any()
+    ARTIFACTS.mkdir(exist_ok=True)
+    for i in (0, len(frames) // 2, len(frames) - 1):
+        Image.fromarray(PALETTE[frames[i]]).save(ARTIFACTS / f"anim-sensing-1024-{i:03d}.png")

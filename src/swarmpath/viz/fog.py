@@ -142,10 +142,10 @@ def mover_cells(track: np.ndarray, step: int, offsets: Sequence[np.ndarray | Non
     return cells
 
 
-def mover_stencil(scale: float) -> tuple[np.ndarray, np.ndarray]:
+def mover_stencil(scale: float, least: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """``(dy, dx)`` of a square that covers one cell at ``scale`` pixels a cell about the pixel
-    holding its centre (:meth:`~.layout.MapLayout.to_pixel`), at least 3 pixels a side."""
-    side = max(3, round(scale))
+    holding its centre (:meth:`~.layout.MapLayout.to_pixel`), at least ``least`` pixels a side."""
+    side = max(int(least), round(scale))
     r = np.arange(-(side // 2), side - side // 2)
     dy, dx = np.meshgrid(r, r, indexing="ij")
     return dy.ravel(), dx.ravel()

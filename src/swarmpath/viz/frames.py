@@ -161,7 +161,7 @@ class FramePainter:
             self.fog = FogLifter(pixel_known_at(known_at, (pw, ph), layout.scale), (x0, y0))
         self.movers = None if movers is None else np.asarray(movers, dtype=np.int64)
         self.mover_offsets = mover_offsets
-        self.mover_mark = mover_stencil(layout.scale)
+        self.mover_mark = mover_stencil(layout.scale, 5)  # in sight beside the robots' discs on a shrunk map
         self.mover_box: Box | None = None
         self._reset()
         # sizes: robots are discs of at least 3 pixels, the leader larger and ringed
