@@ -97,6 +97,7 @@ FRONTIER_EVERY = 4
 FRONTIER_SPACING = 3
 
 _FIELD = FieldParams()
+_NONE = np.zeros(0, dtype=np.int64)
 _ALL = Recording()
 
 
@@ -269,6 +270,8 @@ class LocalSwarm:
         pos = self.positions
         if self.followers == "frontier":
             self._assign_frontier()
+            if self.guided and self.field.pending:  # the frontier cells' power exact too (they are read now)
+                self._repair(Changes(_NONE, _NONE, self.shape), pos)
         pnow = self.power[pos[:, 1], pos[:, 0]]
         pbp = self.power[self.pbest[:, 1], self.pbest[:, 0]]
         self._leader = leader_of(pnow, pos, self.goal_cell)
