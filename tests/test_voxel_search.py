@@ -82,3 +82,18 @@ def test_legal_bits_golden():
     bits = legal_move_bits3(b)
     east = [k for k, m in enumerate(MOVES3.tolist()) if m == [1, 0, 0]][0]
     assert bits[0, 0, 0] == (1 | 1 << east)
+
+
+@given(st.integers(0, 2**31), st.floats(0.0, 0.4))
+def test_depth_one_volume_is_the_2d_grid(seed, density):
+    """A 2D grid is a volume one voxel deep: the 26-neighbour search gives the 8-neighbour distances."""
+    from swarmpath.search.geodesic import geodesic_distance
+
+    rng = np.random.default_rng(seed)
+    b = rng.random((9, 11)) < density
+    b[0, 0] = False
+    d2 = geodesic_distance(b, (0, 0))
+    d3 = voxel_distance(b[None], (0, 0, 0))[0]
+    assert np.array_equal(np.isfinite(d2), np.isfinite(d3))
+    f = np.isfinite(d2)
+    assert np.allclose(d2[f], d3[f], rtol=0, atol=1e-9)

@@ -245,3 +245,22 @@ def test_reachable_both_ways():
     with pytest.raises(InputError, match="cannot be reached"):
         problem_from_voxels(b, (0, 0, 0), (0, 2, 0), step_limit=10)
     assert problem_from_voxels(b, (0, 0, 0), (2, 0, 2), step_limit=10).reachable
+
+
+def test_depth_one_volume_obeys_the_2d_rules():
+    """The 3D engine on a volume one voxel deep moves robots by the 2D motion rules."""
+    from swarmpath.swarm.motion import check_transition
+
+    rng = np.random.default_rng(5)
+    b = rng.random((12, 14)) < 0.15
+    b[:3, :3] = False
+    b[11, 13] = False
+    problem = problem_from_voxels(b[None], (0, 0, 0), (13, 11, 0), goal_tolerance=0)
+    world = _world(problem, "geodesic")
+    params = SwarmParams(robots=9)
+    g = np.random.default_rng(0)
+    state = init_swarm3(formation3(problem.grid.blocked, problem.start_cell, 9, world.power), world, params, g)
+    sim = simulate3(world, state, params, g, step_limit=100, at_goal=problem.at_goal, engine="fast")
+    assert sim.reason == "goal" and (sim.frames[..., 2] == 0).all()
+    for k in range(len(sim.frames) - 1):
+        assert check_transition(b, sim.frames[k, :, :2], sim.frames[k + 1, :, :2]) == []
