@@ -316,3 +316,27 @@ def test_sample_frames_of_a_sensing_run_on_a_1024_map(tmp_path):
     ARTIFACTS.mkdir(exist_ok=True)
     for i in (0, len(frames) // 2, len(frames) - 1):
         Image.fromarray(PALETTE[frames[i]]).save(ARTIFACTS / f"anim-sensing-1024-{i:03d}.png")
+
+
+def test_an_arena_s_own_movers_are_drawn_with_their_footprint(tmp_path):
+    """A disc of radius 1 (5 cells) and a 2 x 1 rectangle declared in the arena: path.png and the
+    animation's frames draw every cell of their footprints, not only their anchors."""
+    import swarmpath
+    from swarmpath.viz.fog import mover_offsets
+    from swarmpath.world.arena import ArenaBuilder
+
+    arena = (ArenaBuilder(30, 20, min_gap=0).circle(15, 10, 3).start_rect(1, 1, 4, 4).goal_circle(26, 16, 2)
+             .moving_disc(1, [(3, 17), (12, 17)], speed=0.5, mode="bounce")
+             .moving_rectangle(2, 1, [(20, 2), (20, 8)]).build())
+    res = swarmpath.run(arena, out=tmp_path, planner="dstar-lite", sensing=3, seed=0)
+    r, p = res.result, res.problem
+    assert [len(o) for o in mover_offsets(p.movers)] == [5, 2]
+    path = np.asarray(Image.open(tmp_path / "path.png").convert("RGB"))
+    k = 720 // 30  # the figure's pixels a cell
+    assert (path == COLOURS["mover"]).all(axis=2).sum() > 5 * k * k  # more than one cell a mover
+    painter = FramePainter(p.grid, r.trail, known_at=r.agents.known_at, movers=r.agents.movers,
+                           mover_offsets=mover_offsets(p.movers))
+    img = next(iter(paint_all(painter, r.frames[:1], r.frame_steps[:1])))[0]
+    cells = mover_cells(r.agents.movers, 0, mover_offsets(p.movers))
+    px = painter.layout.to_pixel(cells)
+    assert len(cells) == 7 and (img[px[:, 1], px[:, 0]] == IDX["mover"]).all()
