@@ -4,6 +4,7 @@ engine against the reference step, one field for the personal bests and the lead
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -91,6 +92,19 @@ def test_the_compiled_engine_walks_the_reference_steps_trajectory(case, sensor, 
     assert np.array_equal(a.final.pbest_power, b.final.pbest_power)
     ta, tb = a.world.mover_track(), b.world.mover_track()
     assert (ta is None and tb is None) or np.array_equal(ta, tb)
+
+
+@pytest.mark.parametrize("followers", FOLLOWERS)
+@pytest.mark.parametrize("field", ["geodesic", "ring"])
+def test_with_movers_the_compiled_engine_walks_the_reference_steps_trajectory(followers, field):
+    q = replace(moving_problem(), given_step_limit=150)
+    cells = formation(~q.grid.blocked, q.start_cell, 12, q.grid.blocked)
+    a, b = (run_local_swarm(q, cells, SwarmParams(robots=12), np.random.default_rng(3), engine=engine, field=field,
+                            followers=followers, recording=Recording("all"), validate=True)
+            for engine in ("fast", "reference"))
+    assert a.steps > 10 and a.world.movers is not None
+    assert np.array_equal(a.frames, b.frames) and np.array_equal(a.world.mover_track(), b.world.mover_track())
+    assert a.world.violations == [] and b.world.violations == []
 
 
 @given(reachable_pairs(max_side=12, max_density=0.35), SENSORS, st.integers(0, 1), st.integers(1, 8),
