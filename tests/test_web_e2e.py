@@ -478,6 +478,7 @@ def test_a_sensing_run_shows_the_fog_lifting_and_the_movers(browser, base_url):
     page.get_by_test_id("run-button").click()
     page.wait_for_function("() => window.swarmpath.fog() && window.swarmpath.fog().known > 0", timeout=30_000)
     early = page.evaluate("window.swarmpath.fog()")
+    expect(page.get_by_test_id("run-status")).to_contain_text("of the map known")
     page.wait_for_timeout(600)
     page.screenshot(path=str(ARTIFACTS / "web-e2e-fog-running.png"))
     expect(page.get_by_test_id("run-status")).to_contain_text("Goal reached", timeout=60_000)

@@ -1167,7 +1167,8 @@
       } else if (s.state === "paused") {
         setStatus("run-status", `Paused at step ${s.step} of at most ${R.limit}.`, "busy");
       } else if (s.state === "running") {
-        setStatus("run-status", `Running: step ${s.step} of at most ${R.limit}.`, "busy");
+        const known = R.fog ? ` ${((100 * R.fog.known) / (R.fog.w * R.fog.h)).toFixed(1)}% of the map known.` : "";
+        setStatus("run-status", `Running: step ${s.step} of at most ${R.limit}.${known}`, "busy");
       }
       runControls();
       draw();
