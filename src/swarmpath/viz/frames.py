@@ -162,6 +162,8 @@ class FramePainter:
         self.movers = None if movers is None else np.asarray(movers, dtype=np.int64)
         self.mover_offsets = mover_offsets
         self.mover_mark = mover_stencil(layout.scale, 5)  # in sight beside the robots' discs on a shrunk map
+        # below a few pixels a cell a mover's square is edged in ink, as the robots' discs stand out
+        self.mover_edge = mover_stencil(layout.scale + 2, 7) if layout.scale < 5 else None
         self.mover_box: Box | None = None
         self._reset()
         # sizes: robots are discs of at least 3 pixels, the leader larger and ringed
@@ -307,8 +309,10 @@ class FramePainter:
         now = None
         if len(cells):
             pts = self.layout.to_pixel(cells)
+            if self.mover_edge is not None:
+                stamp(self.frame, pts[:, 1], pts[:, 0], self.mover_edge, IDX["ink"], self.layout.panel)
             stamp(self.frame, pts[:, 1], pts[:, 0], self.mover_mark, IDX["mover"], self.layout.panel)
-            r = int(np.abs(self.mover_mark[0]).max()) + 1
+            r = int(np.abs((self.mover_edge or self.mover_mark)[0]).max()) + 1
             x0, y0, x1, y1 = self.layout.panel
             now = (max(int(pts[:, 0].min()) - r, x0), max(int(pts[:, 1].min()) - r, y0),
                    min(int(pts[:, 0].max()) + r + 1, x1), min(int(pts[:, 1].max()) + r + 1, y1))
