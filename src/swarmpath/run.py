@@ -175,7 +175,7 @@ def run(
         return run_voxels(source, out=out, planner=planner, options={**dict(options or {}), **planner_kwargs},
                           seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
                           vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
-                          videos=movie["formats"] if movie else (), fps=fps)
+                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan)
     for name, cell in (("start", start), ("goal", goal)):
         if cell is not None and len(cell) != 2:
             raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)

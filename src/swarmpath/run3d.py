@@ -25,6 +25,7 @@ from .swarm.simulate import Recording
 from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
 from .world.grid import MatrixValues
 from .world.sources import Source
+from .world.voxel import check_voxel
 
 #: Keys of a 3D ``result.json`` besides those of the 2D contract.
 RESULT3_EXTRA = ("dims",)
@@ -91,14 +92,16 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                options: Mapping[str, Any] | None = None, seed: int = 0, steps: int | None = None,
                goal_tolerance: float | None = None, start=None, goal=None,
                vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
-               option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0) -> VoxelRunOutput:
+               option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0,
+               before_plan=None) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     Only the ``pso`` planner moves in 3D; its options are the 2D ones. ``start`` and
     ``goal`` are voxels ``(x, y, z)``, required for a voxel map (it has no zones); a 3D
     arena file has its zones, which they replace when given. ``videos``
     (``gif``, ``mp4``) writes ``swarm.gif`` / ``swarm.mp4`` at ``fps``
-    (:func:`swarmpath.viz.voxel.write_voxel_animation`).
+    (:func:`swarmpath.viz.voxel.write_voxel_animation`). ``before_plan`` is called once the
+    options and the voxels are checked, before anything is searched (the CLI compiles there).
     """
     if planner != "pso":
         raise InputError(f"planner {planner!r} has no 3D form; voxel worlds are planned by pso", field="planner")
@@ -114,6 +117,11 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     spec = get_spec(planner)
     opts = spec.parse(dict(options or {}), label=option_label)
     recording = Recording.parse(record)
+    if not zones:
+        for name, cell in (("start", start), ("goal", goal)):
+            check_voxel(cell, source.blocked, name, source.path or None)
+    if before_plan is not None:
+        before_plan()
     t0 = time.perf_counter()
     values = MatrixValues(vicinity_depth=vicinity_depth)
     if zones:
