@@ -169,7 +169,8 @@ def _threads(count: int) -> Iterator[None]:
 def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
     """What a run of ``planner`` calls, on a tiny problem, as ``(label, call)`` pairs: the
     problem (reachability, goal distance), the planner, and for ``pso`` both fields, the
-    swarm step on one thread and on two, and the local loop (sensing, repaired fields, movers)."""
+    swarm step on one thread and on two, the local loop (sensing, repaired fields, movers)
+    and a voxel world's run."""
     from .planners.base import PlanHooks
     from .planners.solve import solve
     from .problem import problem_from_blocked
@@ -199,7 +200,20 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
             ("ring field", run({"field": "ring", "robots": 8}, 1, PlanHooks(recording=Recording("none")))),
             ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
             ("local: sensing, repaired fields, movers", run({"field": "geodesic", "robots": 8}, 1, local=True)),
-            ("local: the repaired ring field", run({"field": "ring", "robots": 8}, 1, local=True))]
+            ("local: the repaired ring field", run({"field": "ring", "robots": 8}, 1, local=True)),
+            ("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run)]
+
+
+def _voxel_run():
+    """A tiny 3D run (issue 15): the voxel search, the compiled 3D step, the retrace."""
+    from .planners import get_spec
+    from .planners.pso3d import plan_voxels
+    from .voxel_problem import problem_from_voxels
+
+    blocked = np.zeros((6, 6, 6), bool)
+    blocked[1:5, 3, 1:5] = True
+    problem = problem_from_voxels(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
+    return plan_voxels(problem, get_spec("pso").parse({"robots": 4}), np.random.default_rng(0))
 
 
 @contextmanager
