@@ -264,3 +264,15 @@ def test_depth_one_volume_obeys_the_2d_rules():
     assert sim.reason == "goal" and (sim.frames[..., 2] == 0).all()
     for k in range(len(sim.frames) - 1):
         assert check_transition(b, sim.frames[k, :, :2], sim.frames[k + 1, :, :2]) == []
+
+
+def test_geodesic_kernel_equals_numpy():
+    from swarmpath.fields.voxel import geodesic_field3, geodesic_field3_reference
+
+    for seed in range(3):
+        problem = _problem(seed, density=0.3)
+        if problem is None:
+            continue
+        a = geodesic_field3(problem.grid, problem.goal_distance)
+        b = geodesic_field3_reference(problem.grid, problem.goal_distance)
+        assert np.array_equal(a, b)

@@ -47,7 +47,19 @@ def ring_field3(grid: VoxelGrid, params: FieldParams = FieldParams()) -> np.ndar
 
 
 def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams()) -> np.ndarray:
-    """The geodesic power ``(Z, Y, X)`` from the goal distances ``distance`` (voxels)."""
+    """The geodesic power ``(Z, Y, X)`` from the goal distances ``distance`` (voxels), in one
+    compiled pass (:func:`swarmpath.kernels.voxel_fields.geodesic_power3`), equal to
+    :func:`geodesic_field3_reference`."""
+    from ..kernels.voxel_fields import geodesic_power3
+
+    out = np.empty(grid.shape, dtype=np.float64)
+    return geodesic_power3(np.ascontiguousarray(distance, dtype=np.float64), grid.goal, grid.blocked,
+                           float(params.source_power), float(grid.values.goal), float(grid.values.obstacle), out)
+
+
+def geodesic_field3_reference(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams()
+                              ) -> np.ndarray:
+    """:func:`geodesic_field3` in numpy: the reference the kernel is tested against."""
     g = np.asarray(distance, dtype=np.float64)
     with np.errstate(over="ignore"):
         power = params.source_power / (1.0 + g) ** 2

@@ -1,0 +1,33 @@
+"""The geodesic power of a voxel world in one compiled pass: ``P0 / (1 + g)**2``, the goal and
+obstacle values, 0 where the goal cannot be reached.
+
+The numpy form (:func:`swarmpath.fields.voxel.geodesic_field3_reference`) makes about seven
+passes over the volume for its temporaries; on 256^3 (134 MB a float array) that is a large
+share of the field's time, so this kernel does it in one, and a test holds the two equal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True)
+def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_value, out):
+    """Fill ``out`` ``(Z, Y, X)`` with the geodesic power of distances ``dist`` (voxels)."""
+    zs, ys, xs = dist.shape
+    for z in range(zs):
+        for y in range(ys):
+            for x in range(xs):
+                if blocked[z, y, x]:
+                    out[z, y, x] = obstacle_value
+                elif goal[z, y, x]:
+                    out[z, y, x] = goal_value
+                else:
+                    g = dist[z, y, x]
+                    if np.isfinite(g):
+                        q = 1.0 + g
+                        out[z, y, x] = source_power / (q * q)
+                    else:
+                        out[z, y, x] = 0.0
+    return out
