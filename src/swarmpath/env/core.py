@@ -169,7 +169,6 @@ class SwarmCore:
         self.done = False
         params = FieldParams()
         self.planes = None
-        self.t = 0
         if problem.local:
             self.local = LocalWorld(problem, self.positions)
             self.geodesic = RepairableGeodesic.for_problem(problem, params)
