@@ -50,12 +50,37 @@ def move_offsets(dims: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np
     return flat.astype(np.int64), MOVE_COST3.astype(np.float64), box, box_len
 
 
-def padded_dist(passable: np.ndarray) -> np.ndarray:
-    """float64 flat ``((Z + 2) * (Y + 2) * (X + 2),)``: ``inf`` on passable voxels, ``WALL_DIST`` elsewhere."""
-    z, y, x = passable.shape
-    d = np.full((z + 2, y + 2, x + 2), WALL_DIST)
-    d[1:-1, 1:-1, 1:-1] = np.where(passable, np.inf, WALL_DIST)
-    return d.reshape(-1)
+@njit(cache=True, nogil=True)
+def init_padded(passable, corners, dist, cor):
+    """One pass: ``dist`` (flat padded) ``inf`` on ``passable`` voxels, ``WALL_DIST`` elsewhere and on
+    the border; ``cor`` 1 on ``corners`` voxels, 0 elsewhere and on the border."""
+    zs, ys, xs = passable.shape
+    x2, y2 = xs + 2, ys + 2
+    for k in range(dist.shape[0]):
+        dist[k] = WALL_DIST
+        cor[k] = 0
+    for z in range(zs):
+        for y in range(ys):
+            base = ((z + 1) * y2 + y + 1) * x2 + 1
+            for x in range(xs):
+                if passable[z, y, x]:
+                    dist[base + x] = np.inf
+                if corners[z, y, x]:
+                    cor[base + x] = 1
+
+
+@njit(cache=True, nogil=True)
+def unpad(dist, out):
+    """``out`` ``(Z, Y, X)``: the distances of flat padded ``dist``, ``inf`` on walls."""
+    zs, ys, xs = out.shape
+    x2, y2 = xs + 2, ys + 2
+    for z in range(zs):
+        for y in range(ys):
+            base = ((z + 1) * y2 + y + 1) * x2 + 1
+            for x in range(xs):
+                d = dist[base + x]
+                out[z, y, x] = d if d >= 0.0 else np.inf
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -65,7 +90,7 @@ def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len
     Parameters
     ----------
     dist : float64 (N,)
-        :func:`padded_dist` on entry (walls are negative); on return the distances of
+        :func:`init_padded`'s on entry (walls are negative); on return the distances of
         the settled voxels (others keep ``inf`` or an upper bound).
     corners : uint8 (N,)
         1 on the voxels a move's box may span (the passable ones, or more: a search

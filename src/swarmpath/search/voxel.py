@@ -40,15 +40,16 @@ def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = 
     b = check_volume(blocked)
     zs, ys, xs = b.shape
     dims = (xs, ys, zs)
-    dist = kv.padded_dist(~b)
-    state = np.zeros(dist.shape, dtype=np.uint8)
-    cor = np.zeros((zs + 2, ys + 2, xs + 2), dtype=np.uint8)
-    cor[1:-1, 1:-1, 1:-1] = ~b if corners is None else np.asarray(corners, dtype=bool)
+    n = (zs + 2) * (ys + 2) * (xs + 2)
+    dist = np.empty(n)
+    cor = np.empty(n, dtype=np.uint8)
+    free = ~b
+    kv.init_padded(free, free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor)
+    state = np.zeros(n, dtype=np.uint8)
     table = kv.move_offsets(dims)
     s = _flat(src, dims)
     t = -1 if target is None else _flat(target, dims)
     cap = 64 * (xs * ys + ys * zs + xs * zs) + 4096
-    cor = cor.reshape(-1)
     kv.voxel_search(dist, cor, state, s, t, *table, cap)
     return dims, state, dist, table, s, t, cor
 
@@ -67,8 +68,7 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndar
     zs, ys, xs = b.shape
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
-    dist = _search(b, src)[2].reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
-    return np.where(dist >= 0.0, dist, np.inf)  # walls hold WALL_DIST
+    return kv.unpad(_search(b, src)[2], np.empty(b.shape))  # walls hold WALL_DIST: inf
 
 
 def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
