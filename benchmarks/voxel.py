@@ -32,13 +32,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from page import write_section  # noqa: E402
+from page import write_section
 
-from swarmpath import __version__  # noqa: E402
-from swarmpath.bench.voxel import bench_voxels  # noqa: E402
-from swarmpath.search.voxel import voxel_distance_oracle  # noqa: E402
-from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen  # noqa: E402
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels  # noqa: E402
+from swarmpath import __version__
+from swarmpath.bench.voxel import bench_voxels
+from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
+from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("geodesic", "ring")

@@ -9,7 +9,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES3, SQRT3, move_table
-from swarmpath.search.voxel import voxel_distance, voxel_distance_oracle, voxel_path, voxel_path_length
+from swarmpath.search.voxel import (
+    voxel_distance,
+    voxel_distance_oracle,
+    voxel_path,
+    voxel_path_length,
+)
 from swarmpath.world.voxel import legal_move_bits3
 
 

@@ -76,8 +76,7 @@ def leader_index(world, pos, p):
     n = pos.shape[0]
     best = p[0]
     for i in range(1, n):
-        if p[i] > best:
-            best = p[i]
+        best = max(best, p[i])
     lead = -1
     dmin = 0
     for i in range(n):
@@ -192,8 +191,7 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                 dx, dy, dz = tx - wx, ty - wy, tz - wz
                 s = dx * dx + dy * dy + dz * dz
                 if m != 0 and (world.occ[f + world.offset[m]] >= 0 or _met(mids, k, x + tx, y + ty, z + tz)):
-                    if s < held_s:
-                        held_s = s
+                    held_s = min(held_s, s)
                     continue
                 if s < best_s:
                     best_s, best_m = s, m

@@ -14,9 +14,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..fields.params import FieldParams
 from ..fields.voxel import VOXEL_FIELDS, build_voxel_field
-from ..errors import InputError
 from ..search.voxel import voxel_path, voxel_path_length
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording

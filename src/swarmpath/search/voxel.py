@@ -65,7 +65,6 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndar
     """
     b = check_volume(blocked)
     src = _source(b, source)
-    zs, ys, xs = b.shape
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
     return kv.unpad(_search(b, src)[2], np.empty(b.shape))  # walls hold WALL_DIST: inf
@@ -107,7 +106,6 @@ def voxel_path_length(cells: np.ndarray) -> float:
 def voxel_graph(blocked: np.ndarray) -> csr_matrix:
     """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs."""
     b = check_volume(blocked)
-    zs, ys, xs = b.shape
     bits = legal_move_bits3(b)
     idx = np.arange(b.size, dtype=np.int64).reshape(b.shape)
     rows, cols, vals = [], [], []
@@ -128,6 +126,6 @@ def voxel_distance_oracle(blocked: np.ndarray, source: tuple[int, int, int]) -> 
     x, y, z = _source(b, source)
     if b[z, y, x]:
         return np.full(b.shape, np.inf)
-    zs, ys, xs = b.shape
+    _, ys, xs = b.shape
     d = dijkstra(voxel_graph(b), indices=(z * ys + y) * xs + x)
     return d.reshape(b.shape)

@@ -10,8 +10,8 @@ when the leader is within the goal tolerance or at the step limit.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

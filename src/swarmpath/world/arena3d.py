@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -135,9 +135,9 @@ class VoxelsModel(_Strict):
     cells: list[Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=3, max_length=3)]]
 
 
-Obstacle3 = Annotated[Union[SphereModel, BoxModel, CylinderModel, ConeModel, TetrahedronModel, VoxelsModel],
+Obstacle3 = Annotated[SphereModel | BoxModel | CylinderModel | ConeModel | TetrahedronModel | VoxelsModel,
                       Field(discriminator="type")]
-Zone3 = Annotated[Union[SphereModel, ZoneBoxModel], Field(discriminator="type")]
+Zone3 = Annotated[SphereModel | ZoneBoxModel, Field(discriminator="type")]
 _MODELS = {"sphere": SphereModel, "box": BoxModel, "cylinder": CylinderModel, "cone": ConeModel,
            "tetrahedron": TetrahedronModel, "voxels": VoxelsModel}
 
@@ -215,7 +215,7 @@ class Arena3D:
         x, y, z = self.grid_dims
         return z, y, x
 
-    def with_changes(self, **kw) -> "Arena3D":
+    def with_changes(self, **kw) -> Arena3D:
         return replace(self, **kw)
 
 

@@ -231,7 +231,7 @@ class Voxels(Shape3D):
         return out
 
     @classmethod
-    def from_mask(cls, blocked: np.ndarray) -> "Voxels":
+    def from_mask(cls, blocked: np.ndarray) -> Voxels:
         z, y, x = np.nonzero(blocked)
         return cls(tuple((int(a), int(b), int(c)) for a, b, c in zip(x, y, z)))
 
