@@ -318,7 +318,7 @@ def bench_sim_command(
     json_out: bool = typer.Option(False, "--json", help="Print the figures as JSON."),
     quick: bool = typer.Option(False, "--quick", help="Fewer steps and seeds: a smoke run, not the figures."),
     only: Optional[list[str]] = typer.Option(
-        None, "--only", help="Only these figure groups (repeatable): idle, compile, swarm, field, run, memory, animation, figures."),
+        None, "--only", help="Only these figure groups (repeatable): idle, compile, swarm, field, run, memory, animation, figures, env, 3d."),
 ) -> None:
     """Measure throughput: swarm steps, field builds, a 30-robot run, memory, animations (benchmarks/throughput.py)."""
     import runpy
