@@ -68,8 +68,8 @@ def table(rows) -> tuple[str, dict]:
     """The markdown table over (family, size, field) and the totals per field."""
     keys = sorted({(r.map.split("-")[0], int(r.map.split("-")[1]), r.field) for r in rows},
                   key=lambda k: (VOXEL_FAMILIES.index(k[0]), k[1], FIELDS.index(k[2])))
-    lines = ["| family | side | field | success | ratio median | ratio p95 | steps median | time median (s) | "
-             "violations |", "|---|---:|---|---:|---:|---:|---:|---:|---:|"]
+    lines = [("| family | side | field | success | ratio median | ratio p95 | steps median | time median (s) | "
+              "violations |"), "|---|---:|---|---:|---:|---:|---:|---:|---:|"]
     totals = {}
     for fam, n, field in keys:
         sel = [r for r in rows if r.map.startswith(f"{fam}-{n}-") and r.field == field]
