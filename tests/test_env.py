@@ -9,7 +9,7 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test
 
@@ -95,7 +95,6 @@ def _worlds(draw):
     return blocked, (s % w, s // w), (g % w, g // w), robots, extra, draw(st.integers(0, 2**32 - 1))
 
 
-@settings(max_examples=40)
 @given(_worlds())
 def test_motion_rules_through_the_env(world):
     blocked, start, goal, robots, extra, seed = world
