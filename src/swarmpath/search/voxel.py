@@ -43,9 +43,9 @@ def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = 
     n = (zs + 2) * (ys + 2) * (xs + 2)
     dist = np.empty(n)
     cor = np.empty(n, dtype=np.uint8)
+    state = np.empty(n, dtype=np.uint8)
     free = ~b
-    kv.init_padded(free, free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor)
-    state = np.zeros(n, dtype=np.uint8)
+    kv.init_padded(free, free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
     table = kv.move_offsets(dims)
     s = _flat(src, dims)
     t = -1 if target is None else _flat(target, dims)
@@ -85,7 +85,7 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
     if s == g:
         return np.array([s], dtype=np.int64)
     dims, state, dist, table, fs, ft, cor = _search(b, s, g, corners)
-    if not state[ft]:
+    if state[ft] != kv.SETTLED:
         return None
     flat = kv.walk_back(dist, cor, state, *table, fs, ft)
     x2, y2 = dims[0] + 2, dims[1] + 2
