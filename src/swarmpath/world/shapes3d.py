@@ -7,8 +7,8 @@ unit), the rule of the 2D shapes. Masks are bool ``(Z, Y, X)``. Shapes may overl
 superimposed shapes make one irregular obstacle. :func:`shape3d_from_dict` and
 :meth:`to_dict` are the arena file's form of each.
 
->>> Sphere(2, 2, 2, 1).mask((4, 4, 4), 1.0).sum()
-np.int64(8)
+>>> int(Sphere(2, 2, 2, 1).mask((4, 4, 4), 1.0).sum())
+8
 """
 
 from __future__ import annotations
