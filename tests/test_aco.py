@@ -276,3 +276,17 @@ def test_cutting_loops_is_the_reference_loop_removal(seed, k):
 
 def test_tally_names_match_the_kernel():
     assert TALLY.index("gave_up") == T_GAVE_UP and TALLY.index("exhausted") == T_EXHAUSTED
+
+
+def test_ants_that_cannot_pass_in_a_corridor_leave_it_to_one_ant():
+    # a corridor one cell wide from a dead-end start to a dead-end goal, no passing place: two
+    # robots keep their order along it, so no ant can walk end to end; the run repeats with one ant
+    blocked = np.array([[0, 1, 0, 1], [0, 1, 0, 0], [1, 0, 1, 0], [1, 1, 0, 0]], dtype=bool)
+    p = problem_from_blocked(blocked, (2, 3), (2, 0), goal_tolerance=0.0)
+    for ants in (2, 3):
+        res = plan(p, {"ants": ants, "iterations": 4}, seed=0)
+        assert res.status == "solved" and res.path_length == pytest.approx(5.0)
+        assert res.stats["fallback"]["ants"] == ants and res.agents.robots == 1
+        assert motion_problems(res.frames, blocked) == []
+    wide = problem_from_blocked(np.zeros((6, 6), dtype=bool), (0, 0), (5, 5), goal_tolerance=0.0)
+    assert "fallback" not in plan(wide, {"ants": 3, "iterations": 4}, seed=0).stats

@@ -79,6 +79,14 @@ evaporates, ``tau <- (1 - rho) tau``, and is laid once on each cell of a tour
 Before the first tour every cell has the same pheromone, so ``Q`` only scales
 the pheromone layer.
 
+**When the ants cannot pass.** Robots cannot pass each other in a corridor one
+cell wide: with no passing place between the start and the goal, the ants
+keep their order along it for ever, and no ant can walk from one end to the
+other. When a colony of several ants ends its budget without a single tour,
+the run is repeated with one ant (ant 0, from the start), which always arrives
+(its walk is depth-first); ``stats.fallback`` in ``result.json`` says so, with
+the first colony's ants and steps, and the trajectory is the lone ant's.
+
 **Budgets.** The run stops after ``iterations`` iterations (``iterations
 * ants`` tours, failed ones included), at the run's step limit when it sets
 one, and in any case after ``(iterations + 2) * walk_steps`` steps. The path
@@ -326,6 +334,16 @@ class ACOPlanner:
         if problem.at_goal(start):
             return self._result(problem, c, params, t0, t0, [], [], [], [], done=True)
         trails, leaders, frames, frame_steps = self._run(problem, c, rng)
+        sv = c.scalars[0]
+        if sv["best_n"] == 0 and len(nest) > 1 and sv["status"] != ks.DONE_STEPS:
+            # no tour at all: the ants cannot get past each other (a corridor one cell wide with no
+            # passing place between the ends keeps their order for ever); one ant always arrives
+            tried = {"ants": len(nest), "steps": int(sv["step"]), "ant_steps": {k: int(v) for k, v in zip(TALLY, c.tally)}}
+            c = self.colony(problem, nest[:1])
+            trails, leaders, frames, frame_steps = self._run(problem, c, rng)
+            res = self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
+            res.stats["fallback"] = {"reason": "the colony found no tour: its ants blocked each other", **tried}
+            return res
         return self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
 
     def _run(self, problem: Problem, c: ks.Colony, rng: np.random.Generator):
