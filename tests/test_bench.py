@@ -289,7 +289,7 @@ def test_dask_cluster_gives_the_same_rows(suite, tmp_path):
     local = tmp_path / "local.csv"
     B.bench(scens(suite), local, robots=ROBOTS, field="ring", steps=STEPS, seed=3, jobs=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         remote = tmp_path / "dask.csv"
         s = B.bench(scens(suite), remote, robots=ROBOTS, field="ring", steps=STEPS, seed=3, scheduler=cluster.scheduler_address)
     assert s.rows == 11 and s.ran == 11
