@@ -235,3 +235,23 @@ def test_bad_input_names_the_field():
         LocalSwarm(q, np.array([[2, 8]]), SwarmParams(robots=1), np.random.default_rng(0), followers="nobody")
     with pytest.raises(InputError, match="vicinity_cost"):
         solve(q, "pso", {"robots": 2, "vicinity_cost": 1.0})
+
+
+def test_live_frames_carry_what_is_known_and_the_movers():
+    # what the web app draws live as the fog: each frame's known cells are those known by its step
+    blocked = np.zeros((16, 16), dtype=bool)
+    blocked[4:12, 8] = True
+    p = problem_from_blocked(blocked, (1, 1), (14, 14), goal_tolerance=0.0)
+    movers = random_walkers(1, blocked, [(1, 1), (14, 14)], seed=3, margin=1)
+    q = p.with_world(sensor=SensorModel(3.0, "los"), movers=movers, mover_seed=5)
+    seen = []
+
+    def on_step(frame):
+        assert frame.known_at is not None and frame.movers is not None and len(frame.movers) == 1
+        known = frame.known_at >= 0
+        assert (frame.known_at[known] <= frame.step).all()
+        seen.append((frame.step, int(known.sum())))
+
+    r = solve(q, "pso", {"robots": 4}, hooks=PlanHooks(recording=Recording("none"), on_step=on_step))
+    assert r.success and seen[0][0] == 0 and len(seen) == r.steps + 1
+    assert [k for _, k in seen] == sorted(k for _, k in seen)  # the known map only grows

@@ -212,8 +212,8 @@ class PSOPlanner:
         progress = (lambda k: hooks.progress(k, problem.step_limit)) if hooks.progress else None
         on_step = None
         if hooks.on_step is not None:
-            def on_step(k, pos, lead):
-                hooks.on_step(AgentFrame(int(k), pos.copy(), int(lead)))
+            def on_step(k, pos, lead, world):  # with what is known and the movers: the web app's fog
+                hooks.on_step(AgentFrame.local(k, pos, lead, world))
         run = run_local_swarm(problem, cells, self.swarm, rng, field=self.field, field_params=self.field_params,
                               engine=self.engine, followers=self.followers, recording=self.recording,
                               on_step=on_step, progress=progress)

@@ -411,12 +411,12 @@ def frontier_targets(world: LocalWorld, distance: np.ndarray | None, pos: np.nda
 def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rng: np.random.Generator, *,
                     field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
                     followers: str = "paper", recording: Recording = _ALL, validate: bool = False,
-                    on_step: Callable[[int, np.ndarray, int], None] | None = None,
+                    on_step: Callable[[int, np.ndarray, int, LocalWorld], None] | None = None,
                     progress: Callable[[int], None] | None = None) -> LocalRun:
     """Run the sensing swarm on ``problem`` from ``cells`` until the first arrival or the step limit.
 
     Parameters as :class:`LocalSwarm`, plus ``recording`` (the frames kept), ``on_step(step,
-    positions, leader)`` after every step (and at step 0) and ``progress(step)`` every 64 steps.
+    positions, leader, world)`` after every step (and at step 0) and ``progress(step)`` every 64 steps.
     The step limit is ``problem.step_limit``.
     """
     swarm = LocalSwarm(problem, cells, params, rng, field=field, field_params=field_params, engine=engine,
@@ -433,7 +433,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
         frames.append(pos.astype(np.int32))
         frame_steps.append(0)
     if on_step is not None:
-        on_step(0, pos, swarm.leader)
+        on_step(0, pos, swarm.leader, world)
     limit = problem.step_limit
     reason = "goal" if world.first_arrival is not None else "step_limit"
     k = 0
@@ -452,7 +452,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
             frames.append(pos.astype(np.int32))
             frame_steps.append(k)
         if on_step is not None:
-            on_step(k, pos, swarm.leader)
+            on_step(k, pos, swarm.leader, world)
         if progress is not None and (k % 64 == 0 or done):
             progress(k)
     if recording.mode == "leader":
