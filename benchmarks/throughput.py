@@ -23,9 +23,11 @@ Figures (issue 4):
 * ``field``: build time of ``ring`` and ``geodesic`` on 1024 x 1024 and
   4096 x 4096 (:func:`swarmpath.fields.build_field`; the lines marked *fused*
   time the one-pass kernels of :mod:`swarmpath.kernels.fields` that ``fields`` calls);
-* ``run``: a 30-robot run to the goal on a generated 768 x 768 map: the problem (its goal
-  distance, searched once and shared with the field), the field, the swarm and the path retrace
-  (``problem_from_blocked`` + ``PSOPlanner.plan``), median over seeds after a warm-up;
+* ``run``: a 30-robot run to the goal on a generated 768 x 768 map: ``PSOPlanner.plan`` of a
+  problem built beforehand (the goal distance, searched once and shared by the field and the
+  guide, the field, the swarm and the path retrace: what issue 4's target times), and the same
+  with ``problem_from_blocked`` (the obstacle matrix and the reachability labelling) included;
+  median over seeds after a warm-up;
 * ``memory``: 100,000 robots for 10,000 steps, recording ``none`` (``--quick``: 500 steps);
 * ``animation``: 200 frames of 1,000 robots over a 512 x 512 arena to GIF and MP4 (the
   frames of :mod:`swarmpath.viz.frames`: title, legend, axes, discs; sized to the map); then
@@ -237,23 +239,28 @@ def fig_run(args) -> list[dict]:
     blocked = connected_rooms_map(768)
     planner = get_planner("pso", swarm=SwarmParams(robots=30), field="geodesic")
     planner.plan(problem_from_blocked(blocked, (5, 5), (762, 762)), np.random.default_rng(0))  # warm-up
-    times, fields, steps, ok, setups = [], [], [], 0, []
+    times, plans, fields, steps, ok, setups = [], [], [], [], 0, []
     for seed in range(3 if args.quick else 9):
-        # the problem searches the goal distance once; the field and the guide share it
+        # the problem searches the goal distance once (lazily, in the plan); the field and the guide share it
         t = time.perf_counter()
         problem = problem_from_blocked(blocked, (5, 5), (762, 762))
         setups.append(time.perf_counter() - t)
+        t_plan = time.perf_counter()
         res = planner.plan(problem, np.random.default_rng(seed))
+        plans.append(time.perf_counter() - t_plan)
         times.append(time.perf_counter() - t)
         t = time.perf_counter()
         build_field(problem.grid, "geodesic")
         fields.append(time.perf_counter() - t)
         steps.append(res.steps)
         ok += res.success
-    return [{"figure": "run 30 robots 768", "value": float(np.median(times)), "unit": "s",
-             "detail": (f"problem (goal distance) + field + swarm + retrace, median of {len(times)} seeds; "
-                        f"problem alone {np.median(setups):.3f} s; field alone {np.median(fields):.3f} s; "
-                        f"{int(np.median(steps))} steps median; {ok}/{len(times)} reached the goal")}]
+    return [{"figure": "run 30 robots 768", "value": float(np.median(plans)), "unit": "s",
+             "detail": (f"goal distance + field + swarm + retrace (PSOPlanner.plan of a problem built beforehand, "
+                        f"as issue 4 times it), median of {len(plans)} seeds; field alone {np.median(fields):.3f} s; "
+                        f"{int(np.median(steps))} steps median; {ok}/{len(plans)} reached the goal")},
+            {"figure": "run 30 robots 768 with the problem", "value": float(np.median(times)), "unit": "s",
+             "detail": (f"problem_from_blocked (obstacle matrix, reachability) + the above, median of {len(times)} "
+                        f"seeds; problem alone {np.median(setups):.3f} s")}]
 
 
 def fig_3d(args) -> list[dict]:
