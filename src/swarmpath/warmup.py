@@ -4,8 +4,9 @@ The kernels of :mod:`swarmpath.kernels` are compiled by numba on their first
 call and cached on disk (``cache=True``: ``__pycache__`` beside the sources, or
 ``NUMBA_CACHE_DIR``); a later process loads them in about a second. On a fresh
 machine, or after a kernel's source changed, that first call compiles instead,
-for about 15 s. :func:`engine_cached` says beforehand whether that will happen
-(the CLI then says so in one line and shows a spinner while
+for about a minute (56 s on a quiet 2-core machine for the swarm engine with its
+sensing and voxel kernels, 76 kernels). :func:`engine_cached` says beforehand
+whether that will happen (the CLI then says so in one line and shows a spinner while
 :func:`warmup` compiles), and ``swarmpath warmup`` compiles ahead.
 
 How the cache is read: every cached kernel (an ``@njit(cache=True)`` not
@@ -36,7 +37,7 @@ import numpy as np
 from .outputs import atomic_write_text
 
 #: The one line said before the engine is compiled.
-NOTICE = "compiling the swarm engine once, about 15 s"
+NOTICE = "compiling the swarm engine once, about a minute"
 #: The file, beside numba's cache of the kernels, that records which kernels each planner calls.
 MANIFEST = "swarmpath-warmup.json"
 
