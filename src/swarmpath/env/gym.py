@@ -33,12 +33,13 @@ from .core import SwarmCore
 from .observations import VECTOR, observation_space, observe_all, window_side
 from .options import EnvOptions
 from .policies import PSOPolicy
+from .rendered import Rendered
 
 ENV_ID = "swarmpath/Swarm-v0"
 CONTROLS = ("leader", "swarm")
 
 
-class SwarmGymEnv(gymnasium.Env):
+class SwarmGymEnv(Rendered, gymnasium.Env):
     """The swarm as one Gymnasium agent (module docstring)."""
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -69,7 +70,6 @@ class SwarmGymEnv(gymnasium.Env):
             else:
                 self.observation_space = spaces.Box(-1.0, 1.0, (n, 5 * s * s + VECTOR), np.float32)
             self.action_space = spaces.MultiDiscrete(np.full(n, 9))
-        self._renderer = None
         self._policy: PSOPolicy | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -79,8 +79,7 @@ class SwarmGymEnv(gymnasium.Env):
         if self.control == "leader":
             self._policy = PSOPolicy(seed=episode)
             self._policy.reset(self.core)
-        if self._renderer is not None:
-            self._renderer.reset(self.core)
+        self._rendered_reset()
         return self._obs(), self._info(np.zeros(self.core.n, dtype=np.int8))
 
     def step(self, action):
@@ -101,10 +100,7 @@ class SwarmGymEnv(gymnasium.Env):
             else:
                 terminated = bool(res.terminated.any())
             truncated = bool(res.truncated.any()) and not terminated
-        if self._renderer is not None:
-            self._renderer.record(core)
-            if self.render_mode == "human":
-                self._renderer.show(core)
+        self._rendered_step()
         return self._obs(), reward, terminated, truncated, self._info(res.outcome)
 
     def _obs(self):
@@ -120,23 +116,6 @@ class SwarmGymEnv(gymnasium.Env):
 
     def _info(self, outcome: np.ndarray) -> dict:
         return {"outcome": outcome.copy(), "leader": int(self.core.leader), "arrived": int(self.core.arrived.sum())}
-
-    def render(self):
-        if self.render_mode is None:
-            return None
-        from .render import SwarmRenderer
-
-        if self._renderer is None:
-            self._renderer = SwarmRenderer(self.core, fps=self.metadata["render_fps"])
-        if self.render_mode == "rgb_array":
-            return self._renderer.rgb(self.core)
-        self._renderer.show(self.core)
-        return None
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
 
 
 def register() -> None:

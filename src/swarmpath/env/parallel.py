@@ -33,9 +33,10 @@ from pettingzoo import ParallelEnv
 from .core import OUTCOMES, SwarmCore
 from .observations import global_state, observation_space, observe_all, state_space
 from .options import EnvOptions
+from .rendered import Rendered
 
 
-class SwarmParallelEnv(ParallelEnv):
+class SwarmParallelEnv(Rendered, ParallelEnv):
     """The swarm as a PettingZoo parallel environment (module docstring).
 
     Parameters
@@ -63,7 +64,6 @@ class SwarmParallelEnv(ParallelEnv):
         self._obs_space = observation_space(self.env_options.view, self.env_options.observation)
         self._act_space = spaces.Discrete(9)
         self._rng = np.random.default_rng()
-        self._renderer = None
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_space
@@ -85,8 +85,7 @@ class SwarmParallelEnv(ParallelEnv):
             episode = int(self._rng.integers(2**31))
         self.core.reset(episode)
         self.agents = list(self.possible_agents)
-        if self._renderer is not None:
-            self._renderer.reset(self.core)
+        self._rendered_reset()
         idx = self._live_indices(self.agents)
         obs = self._observations(self.agents, idx)
         return obs, self._infos(self.agents, idx, np.zeros(self.core.n, dtype=np.int8))
@@ -108,10 +107,7 @@ class SwarmParallelEnv(ParallelEnv):
         infos = self._infos(live, idx, res.outcome)
         if res.terminated.any() or res.truncated.any():
             self.agents = [x for x in live if not (terms[x] or truncs[x])]
-        if self._renderer is not None:
-            self._renderer.record(core)
-            if self.render_mode == "human":
-                self._renderer.show(core)
+        self._rendered_step()
         return obs, rewards, terms, truncs, infos
 
     def _live_indices(self, agents: list[str]):
@@ -142,23 +138,6 @@ class SwarmParallelEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         return global_state(self.core)
-
-    def render(self):
-        if self.render_mode is None:
-            return None
-        from .render import SwarmRenderer
-
-        if self._renderer is None:
-            self._renderer = SwarmRenderer(self.core, fps=self.metadata["render_fps"])
-        if self.render_mode == "rgb_array":
-            return self._renderer.rgb(self.core)
-        self._renderer.show(self.core)
-        return None
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
 
 
 def parallel_env(**options) -> SwarmParallelEnv:
