@@ -23,8 +23,8 @@ import numpy as np
 
 from ..cells import MOVES, STAY
 from ..swarm.params import SwarmParams
-from ..swarm.reference import _legal_matrix, _resolve, step
-from ..swarm.state import Arena2D, SwarmState, init_swarm, leader_of
+from ..swarm.reference import step
+from ..swarm.state import Arena2D, SwarmState, init_swarm
 
 #: ``_MOVE_INDEX[dy + 1, dx + 1]``: the index in ``MOVES`` of the move ``(dx, dy)``.
 _MOVE_INDEX = np.zeros((3, 3), dtype=np.int64)
@@ -95,7 +95,7 @@ class PSOPolicy:
         if leader_action is None:
             new = step(st, world, self.params, self.rng, self.occupancy)
         else:
-            new = _step_steered(st, world, self.params, self.rng, self.occupancy, int(leader_action))
+            new = step(st, world, self.params, self.rng, self.occupancy, steer=int(leader_action))
         self.state = new
         out = move_indices(st.positions, new.positions)
         out[~core.active] = STAY
@@ -105,49 +105,6 @@ class PSOPolicy:
         """The actions of a :class:`~swarmpath.env.parallel.SwarmParallelEnv`'s live agents."""
         a = self.actions(env.core)
         return {agent: int(a[env._index[agent]]) for agent in env.agents}
-
-
-def _step_steered(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.Generator,
-                  occupancy: np.ndarray, move: int) -> SwarmState:
-    """:func:`swarmpath.swarm.reference.step` with the leader's move given (the same draws, the
-    same followers' rule); an illegal ``move``, or one onto a robot, is staying."""
-    pos = state.positions
-    n = len(pos)
-    p = world.power[pos[:, 1], pos[:, 0]]
-    improved = p > state.pbest_power
-    pbest = np.where(improved[:, None], pos, state.pbest)
-    pbest_power = np.where(improved, p, state.pbest_power)
-    leader = leader_of(p, pos, world.goal_cell)
-    rng.random()  # the leader's draw of the rule's step, unused here: the same stream
-    r = rng.random((2, n, 2))
-    m = move if 0 <= move < len(MOVES) else STAY
-    if m != STAY:
-        legal = _legal_matrix(world, pos[leader:leader + 1])[0]
-        tx, ty = pos[leader] + MOVES[m]
-        if not legal[m] or occupancy[ty, tx] >= 0:
-            m = STAY
-    new = pos.copy()
-    moved = np.zeros(n, dtype=bool)
-    if m != STAY:
-        new[leader] = pos[leader] + MOVES[m]
-        occupancy[pos[leader, 1], pos[leader, 0]] = -1
-        occupancy[new[leader, 1], new[leader, 0]] = leader
-        moved[leader] = True
-    gbest = new[leader]
-    vel = params.inertia * state.velocities + params.c1 * r[0] * (pbest - pos) + params.c2 * r[1] * (gbest - pos)
-    speed = np.sqrt((vel * vel).sum(axis=1))
-    over = speed > params.v_max
-    vel[over] *= (params.v_max / speed[over])[:, None]
-    vel[leader] = new[leader] - pos[leader]
-    followers = np.flatnonzero(np.arange(n) != leader)
-    if len(followers):
-        cand = pos[followers, None, :] + MOVES[None, :, :]
-        want = pos[followers] + vel[followers]
-        score = ((cand - want[:, None, :]) ** 2).sum(axis=2)
-        score[~_legal_matrix(world, pos[followers])] = np.inf
-        _resolve(followers, cand, score, pos, new, moved, occupancy, params.rounds)
-    return SwarmState(new, vel, pbest, pbest_power, leader, state.step + 1)
-
 
 
 class RandomPolicy:

@@ -88,12 +88,15 @@ def leader_move(world: Arena2D, pos: np.ndarray, leader: int, occupied: np.ndarr
 
 
 def step(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.Generator,
-         occupancy: np.ndarray | None = None) -> SwarmState:
+         occupancy: np.ndarray | None = None, steer: int | None = None) -> SwarmState:
     """One time step of the swarm; returns the new state.
 
     ``occupancy`` is an optional ``(H, W)`` int32 scratch grid of robot indices
     (-1 where empty) kept between steps to avoid reallocating it; it must match
     ``state.positions`` on entry and matches the new positions on return.
+    ``steer`` (an index of ``MOVES``) replaces the leader's rule by that move
+    (staying when it is illegal or onto a robot), with the same draws and the
+    same followers' rule: a learner steering the leader (:mod:`swarmpath.env`).
     """
     pos = state.positions
     n = len(pos)
@@ -114,7 +117,8 @@ def step(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.
     r = rng.random((2, n, 2))
 
     # Step 3: the leader moves first
-    m = leader_move(world, pos, leader, occupancy >= 0, u_leader)
+    m = (leader_move(world, pos, leader, occupancy >= 0, u_leader) if steer is None
+         else _steered_move(world, pos, leader, occupancy, steer))
     new = pos.copy()
     moved = np.zeros(n, dtype=bool)
     if m != STAY:
@@ -145,6 +149,17 @@ def step(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.
         _resolve(followers, cand, score, pos, new, moved, occupancy, params.rounds)
 
     return SwarmState(new, vel, pbest, pbest_power, leader, state.step + 1)
+
+
+def _steered_move(world: Arena2D, pos: np.ndarray, leader: int, occupancy: np.ndarray, move: int) -> int:
+    """``move`` for the leader when it is a move of ``MOVES`` that is legal and onto no robot, else STAY."""
+    m = move if 0 <= move < len(MOVES) else STAY
+    if m != STAY:
+        legal = _legal_matrix(world, pos[leader:leader + 1])[0]
+        tx, ty = pos[leader] + MOVES[m]
+        if not legal[m] or occupancy[ty, tx] >= 0:
+            m = STAY
+    return m
 
 
 def _resolve(robots, cand, score, prev, new, moved, occupancy, rounds) -> None:
