@@ -220,22 +220,22 @@ class Belief:
     @property
     def known(self) -> np.ndarray:
         """bool ``(H, W)`` (read-only view): cells ever sensed."""
-        return _view(self._known)
+        return read_only(self._known)
 
     @property
     def believed_blocked(self) -> np.ndarray:
         """bool ``(H, W)`` (read-only view): the last sensed status, False while unknown."""
-        return _view(self._blocked)
+        return read_only(self._blocked)
 
     @property
     def known_at(self) -> np.ndarray:
         """int32 ``(H, W)`` (read-only view): the step each cell became known, -1 never."""
-        return _view(self._known_at)
+        return read_only(self._known_at)
 
     @property
     def sensed_now(self) -> np.ndarray:
         """int64 ``(k,)`` (read-only view): the flat cells ``y * W + x`` sensed at the last step, each once."""
-        return _view(self._arrays.sensed[: max(int(self._arrays.counts[1]), 0)])
+        return read_only(self._arrays.sensed[: max(int(self._arrays.counts[1]), 0)])
 
     def sensed_now_mask(self) -> np.ndarray:
         """bool ``(H, W)``: :attr:`sensed_now` as a mask (a pass over the grid, for figures)."""
@@ -264,7 +264,8 @@ def _changes(blocked: np.ndarray, freed: np.ndarray, shape: tuple[int, int], ste
     return out
 
 
-def _view(a: np.ndarray) -> np.ndarray:
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A view of ``a`` that cannot be written through (the owner keeps updating ``a`` in place)."""
     v = a.view()
     v.flags.writeable = False
     return v

@@ -77,7 +77,7 @@ from ..kernels.rows import by_rows
 from ..kernels.search import run_octile_search
 from ..problem import Problem
 from ..world.grid import MatrixValues
-from .belief import Belief, Changes
+from .belief import Belief, Changes, read_only
 from .sensors import robot_cells
 
 
@@ -138,13 +138,30 @@ def _blocked_mask(blocked, shape: tuple[int, int]) -> np.ndarray | None:
     return b if b.any() else None
 
 
-def _read_only(a: np.ndarray) -> np.ndarray:
-    v = a.view()
-    v.flags.writeable = False
-    return v
+class _BelievedField:
+    """What both repairable fields show of themselves: their power and the believed map it is of,
+    both kept in ``_power`` and ``_blocked`` and updated in place by the repairs."""
+
+    _power: np.ndarray
+    _blocked: np.ndarray
+
+    @property
+    def power(self) -> np.ndarray:
+        """float64 ``(H, W)`` (read-only, updated in place): the field's power over the believed map."""
+        return read_only(self._power)
+
+    @property
+    def believed_blocked(self) -> np.ndarray:
+        """bool ``(H, W)`` (read-only): the believed map the field is of."""
+        return read_only(self._blocked)
+
+    def power_at(self, cells: np.ndarray) -> np.ndarray:
+        """float64 ``(n,)``: the power at cells ``(n, 2)`` ``(x, y)`` (re-reading personal bests)."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        return self._power[c[:, 1], c[:, 0]]
 
 
-class RepairableGeodesic:
+class RepairableGeodesic(_BelievedField):
     """The ``geodesic`` field (goal distance and power) of a believed map, repaired in place.
 
     Parameters
@@ -195,7 +212,7 @@ class RepairableGeodesic:
         self._blocked = self._arrays.blocked.reshape(h, w)
         self.version = 0
         self.changed = _EMPTY
-        self.guide = LeaderGuide(_read_only(self._distance))
+        self.guide = LeaderGuide(read_only(self._distance))
         self.rebuild(blocked)
 
     @classmethod
@@ -277,23 +294,8 @@ class RepairableGeodesic:
         map, cells; inf on blocked and cut-off cells."""
         return self.guide.distance
 
-    @property
-    def power(self) -> np.ndarray:
-        """float64 ``(H, W)`` (read-only, updated in place): the geodesic power of the believed map."""
-        return _read_only(self._power)
 
-    @property
-    def believed_blocked(self) -> np.ndarray:
-        """bool ``(H, W)`` (read-only): the believed map the field is of."""
-        return _read_only(self._blocked)
-
-    def power_at(self, cells: np.ndarray) -> np.ndarray:
-        """float64 ``(n,)``: the power at cells ``(n, 2)`` ``(x, y)`` (re-reading personal bests)."""
-        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        return self._power[c[:, 1], c[:, 0]]
-
-
-class RepairableRing:
+class RepairableRing(_BelievedField):
     """The paper's ``ring`` field over the believed map's obstacles, repaired in place.
 
     The ring power ignores obstacles; a known obstacle changes only its own
@@ -371,21 +373,6 @@ class RepairableRing:
         changed.setflags(write=False)
         self.changed = changed
         return RepairStats(len(changed), len(changed), time.perf_counter() - t, self.version)
-
-    @property
-    def power(self) -> np.ndarray:
-        """float64 ``(H, W)`` (read-only, updated in place): the ring power of the believed map."""
-        return _read_only(self._power)
-
-    @property
-    def believed_blocked(self) -> np.ndarray:
-        """bool ``(H, W)`` (read-only): the believed map the field is of."""
-        return _read_only(self._blocked)
-
-    def power_at(self, cells: np.ndarray) -> np.ndarray:
-        """float64 ``(n,)``: the power at cells ``(n, 2)`` ``(x, y)``."""
-        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-        return self._power[c[:, 1], c[:, 0]]
 
 
 RepairableField = RepairableGeodesic | RepairableRing

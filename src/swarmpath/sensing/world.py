@@ -48,7 +48,7 @@ from ..errors import InputError
 from ..problem import Problem
 from ..swarm.motion import check_transition, check_transition_with_movers
 from ..world.movers import Movers
-from .belief import Belief, Changes
+from .belief import Belief, Changes, read_only
 from .sensors import SensorModel, robot_cells
 
 _EMPTY = np.zeros(0, dtype=np.int64)
@@ -97,11 +97,11 @@ class FullSight:
 
     @property
     def believed_blocked(self) -> np.ndarray:
-        return _view(self._blocked)
+        return read_only(self._blocked)
 
     @property
     def known_at(self) -> np.ndarray:
-        return _view(self._known_at)
+        return read_only(self._known_at)
 
     @property
     def known_fraction(self) -> float:
@@ -261,7 +261,7 @@ class LocalWorld:
     @property
     def mover_seen(self) -> np.ndarray:
         """bool ``(H, W)`` (read-only): cells a mover was seen on (never walls)."""
-        return _view(self._mover_seen)
+        return read_only(self._mover_seen)
 
     def known_walls(self) -> np.ndarray:
         """bool ``(H, W)``: the cells believed blocked that are not movers' (static, and truly blocked)."""
@@ -285,12 +285,6 @@ class LocalWorld:
             "distance_travelled": {"first": self.first_distance, "total": float(self.distance.sum())},
             "known_fraction": self.known_fraction,
         }
-
-
-def _view(a: np.ndarray) -> np.ndarray:
-    v = a.view()
-    v.flags.writeable = False
-    return v
 
 
 __all__ = ["FullSight", "LocalWorld"]
