@@ -102,3 +102,51 @@ def test_depth_one_volume_is_the_2d_grid(seed, density):
     assert np.array_equal(np.isfinite(d2), np.isfinite(d3))
     f = np.isfinite(d2)
     assert np.allclose(d2[f], d3[f], rtol=0, atol=1e-9)
+
+
+@given(st.integers(0, 2**31), st.floats(0.0, 0.45), st.integers(2, 3))
+def test_team_search_equals_one_thread_and_scipy(seed, density, nt):
+    """The threads' whole-volume search (issue 15's speed) gives the one-thread distances
+    bit for bit, whatever the number of threads, and scipy's within rounding."""
+    import swarmpath.search.voxel as sv
+
+    b = _world(seed, (6, 7, 9), density)
+    src = (int(seed % 9), int(seed // 9 % 7), int(seed // 63 % 6))
+    if b[src[2], src[1], src[0]]:
+        return
+    one = voxel_distance(b, src, threads=1)
+    sv.compile_team_search()
+    team = sv._team_search(b, src, nt)
+    assert team is not None
+    out = np.empty(b.shape)
+    from swarmpath.kernels.voxel_search import unpad
+
+    unpad(team, out)
+    assert np.array_equal(out, one)
+    o = voxel_distance_oracle(b, src)
+    f = np.isfinite(o)
+    assert np.array_equal(np.isfinite(out), f) and np.allclose(out[f], o[f], rtol=0, atol=1e-9)
+
+
+def test_team_search_on_the_families(monkeypatch):
+    """Through :func:`voxel_distance` with the team switched on at any size: the four
+    generated families at 40^3 give the one-thread distances exactly."""
+    import swarmpath.search.voxel as sv
+    from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+
+    monkeypatch.setattr(sv, "PARALLEL_VOXELS", 1)
+    for k, fam in enumerate(VOXEL_FAMILIES):
+        b, _, g = generate_voxels(fam, 40, np.random.default_rng(k))
+        assert np.array_equal(voxel_distance(b, g, threads=2), voxel_distance(b, g, threads=1))
+
+
+def test_team_search_full_lists_fall_back(monkeypatch):
+    """A thread whose bucket list runs full says so; :func:`voxel_distance` then searches on one thread."""
+    import swarmpath.search.voxel as sv
+
+    b = np.zeros((12, 12, 12), bool)
+    monkeypatch.setattr(sv, "_capacity", lambda dims: 8)
+    sv.compile_team_search()
+    assert sv._team_search(b, (0, 0, 0), 2) is None
+    monkeypatch.setattr(sv, "PARALLEL_VOXELS", 1)
+    assert np.allclose(voxel_distance(b, (0, 0, 0), threads=2), voxel_distance_oracle(b, (0, 0, 0)), rtol=0, atol=1e-9)

@@ -206,11 +206,14 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
 
 
 def _voxel_run():
-    """A tiny 3D run (issue 15): the voxel search, the compiled 3D step, the retrace."""
+    """A tiny 3D run (issue 15): the voxel search, the compiled 3D step, the retrace, and the
+    threads' whole-volume search of big volumes."""
     from .planners import get_spec
     from .planners.pso3d import plan_voxels
+    from .search.voxel import compile_team_search
     from .voxel_problem import problem_from_voxels
 
+    compile_team_search()
     blocked = np.zeros((6, 6, 6), bool)
     blocked[1:5, 3, 1:5] = True
     problem = problem_from_voxels(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)

@@ -50,11 +50,14 @@ def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams =
     """The geodesic power ``(Z, Y, X)`` from the goal distances ``distance`` (voxels), in one
     compiled pass (:func:`swarmpath.kernels.voxel_fields.geodesic_power3`), equal to
     :func:`geodesic_field3_reference`."""
-    from ..kernels.voxel_fields import geodesic_power3
+    from ..kernels.rows import by_rows
+    from ..kernels.voxel_fields import geodesic_power3_planes
 
     out = np.empty(grid.shape, dtype=np.float64)
-    return geodesic_power3(np.ascontiguousarray(distance, dtype=np.float64), grid.goal, grid.blocked,
-                           float(params.source_power), float(grid.values.goal), float(grid.values.obstacle), out)
+    by_rows(geodesic_power3_planes, grid.shape[0], out.size, np.ascontiguousarray(distance, dtype=np.float64),
+            grid.goal, grid.blocked, float(params.source_power), float(grid.values.goal),
+            float(grid.values.obstacle), out)
+    return out
 
 
 def geodesic_field3_reference(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams()

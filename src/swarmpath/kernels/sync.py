@@ -61,6 +61,20 @@ def _atomic_min2(typingctx, arr, y, x, val):
 
 
 @intrinsic
+def _atomic_min(typingctx, arr, idx, val):
+    """``old = arr[idx]; arr[idx] = min(old, val)`` (int64 array) as one atomic; returns ``old``.
+    On the int64 view of non-negative float64 it is the float minimum (their bit patterns
+    order as the numbers do)."""
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.atomic_rmw("min", ptr, args[2], "monotonic")
+
+    return sig, codegen
+
+
+@intrinsic
 def _atomic_xchg(typingctx, arr, idx, val):
     """``old = arr[idx]; arr[idx] = val`` (int64 array) as one atomic; returns ``old``."""
     sig = types.int64(arr, types.intp, types.int64)

@@ -13,10 +13,10 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_value, out):
-    """Fill ``out`` ``(Z, Y, X)`` with the geodesic power of distances ``dist`` (voxels)."""
+def geodesic_power3_planes(z0, z1, dist, goal, blocked, source_power, goal_value, obstacle_value, out):
+    """:func:`geodesic_power3` for the planes ``z0 .. z1 - 1`` (threads share the pass by planes)."""
     zs, ys, xs = dist.shape
-    for z in range(zs):
+    for z in range(z0, z1):
         for y in range(ys):
             for x in range(xs):
                 if blocked[z, y, x]:
@@ -30,4 +30,10 @@ def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_valu
                         out[z, y, x] = source_power / (q * q)
                     else:
                         out[z, y, x] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_value, out):
+    """Fill ``out`` ``(Z, Y, X)`` with the geodesic power of distances ``dist`` (voxels)."""
+    geodesic_power3_planes(0, dist.shape[0], dist, goal, blocked, source_power, goal_value, obstacle_value, out)
     return out

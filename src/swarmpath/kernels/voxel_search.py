@@ -21,6 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .sync import _atomic_min, barrier
+
 from ..cells import MOVE_COST3, MOVES3
 
 #: ``dist`` of a wall voxel (padding or blocked): negative, so that no move improves it.
@@ -55,17 +57,18 @@ OPEN, SETTLED, WALL = 0, 1, 2
 
 
 @njit(cache=True, nogil=True)
-def init_padded(passable, corners, dist, cor, settled):
-    """One pass over the flat padded arrays: ``dist`` ``inf`` on ``passable`` voxels, ``WALL_DIST``
-    elsewhere and on the border; ``cor`` 1 on ``corners`` voxels, else 0; ``settled`` ``OPEN`` on
-    passable voxels, ``WALL`` elsewhere."""
+def init_padded_planes(z0, z1, passable, corners, dist, cor, settled):
+    """:func:`init_padded` for the voxel planes ``z0 .. z1 - 1`` (and the padding plane next
+    to an end of the volume), so that threads can share the pass (:func:`swarmpath.kernels.rows.by_rows`)."""
     zs, ys, xs = passable.shape
     x2, y2 = xs + 2, ys + 2
-    for k in range(dist.shape[0]):
+    lo = z0 + 1 if z0 > 0 else 0
+    hi = z1 + 1 if z1 < zs else zs + 2
+    for k in range(lo * x2 * y2, hi * x2 * y2):
         dist[k] = WALL_DIST
         cor[k] = 0
         settled[k] = WALL
-    for z in range(zs):
+    for z in range(z0, z1):
         for y in range(ys):
             base = ((z + 1) * y2 + y + 1) * x2 + 1
             for x in range(xs):
@@ -77,16 +80,30 @@ def init_padded(passable, corners, dist, cor, settled):
 
 
 @njit(cache=True, nogil=True)
-def unpad(dist, out):
-    """``out`` ``(Z, Y, X)``: the distances of flat padded ``dist``, ``inf`` on walls."""
+def init_padded(passable, corners, dist, cor, settled):
+    """One pass over the flat padded arrays: ``dist`` ``inf`` on ``passable`` voxels, ``WALL_DIST``
+    elsewhere and on the border; ``cor`` 1 on ``corners`` voxels, else 0; ``settled`` ``OPEN`` on
+    passable voxels, ``WALL`` elsewhere."""
+    init_padded_planes(0, passable.shape[0], passable, corners, dist, cor, settled)
+
+
+@njit(cache=True, nogil=True)
+def unpad_planes(z0, z1, dist, out):
+    """:func:`unpad` for the planes ``z0 .. z1 - 1`` of ``out``."""
     zs, ys, xs = out.shape
     x2, y2 = xs + 2, ys + 2
-    for z in range(zs):
+    for z in range(z0, z1):
         for y in range(ys):
             base = ((z + 1) * y2 + y + 1) * x2 + 1
             for x in range(xs):
                 d = dist[base + x]
                 out[z, y, x] = d if d >= 0.0 else np.inf
+
+
+@njit(cache=True, nogil=True)
+def unpad(dist, out):
+    """``out`` ``(Z, Y, X)``: the distances of flat padded ``dist``, ``inf`` on walls."""
+    unpad_planes(0, out.shape[0], dist, out)
     return out
 
 
@@ -205,3 +222,115 @@ def walk_back(dist, corners, settled, offset, cost, box, box_len, src, dst):
     for i in range(len(out)):
         res[i] = out[len(out) - 1 - i]
     return res
+
+
+#: Per thread, ``count`` of :func:`voxel_search_team` keeps its buckets' sizes in a row of
+#: this many int64 (two cache lines), so that one thread's pushes never share a line with another's.
+TEAM_ROW = 16
+
+
+@njit(cache=True, nogil=True)
+def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_len, buckets, count, bar, over):
+    """The whole-volume search of :func:`voxel_search` on ``nt`` threads; this call is thread ``t``.
+
+    Every move costs at least 1, so the voxels of bucket ``k`` (distance in ``[k, k + 1)``)
+    are final together and relax only voxels of later buckets: the threads split the
+    bucket evenly (the items of all threads' lists for ``k``, in order), relax at the
+    same time and meet at a barrier before bucket ``k + 1``. A relaxation lowers
+    ``dist[v]`` with an atomic minimum on ``bits`` (the int64 view of ``dist``: for
+    non-negative floats the bit patterns order as the numbers), and the thread that
+    lowered it into a new bucket pushes ``v`` onto its own list, so a voxel enters each
+    bucket once and a popped voxel is current exactly when ``int(dist) == k`` (no
+    ``settled`` marks). The distances are the serial search's bit for bit: each is the
+    minimum of ``dist[u] + cost`` over its final legal neighbours, whatever the order.
+
+    Parameters
+    ----------
+    dist, bits : float64 (N,) and its int64 view
+        :func:`init_padded`'s distances on entry; the distances on return.
+    corners, offset, cost, box, box_len
+        As for :func:`voxel_search`.
+    buckets : int32 (nt, NBUCKETS, cap)
+        Each thread's bucket lists.
+    count : int64 (nt, TEAM_ROW)
+        Zeros on entry; each thread's list sizes in its row (written back once a bucket).
+    bar : int64 (16,)
+        The barrier's counters (:func:`swarmpath.kernels.sync.barrier`), zeros on entry.
+    over : int64 (nt * 8,)
+        ``over[8 * t]`` becomes 1 when thread ``t``'s list was full and a voxel was dropped:
+        the distances are then not to be used (the caller searches again with more room).
+
+    A thread's list sizes live in registers while it relaxes and go back to ``count``
+    once a bucket: counting into the shared rows halved the speed at 128^3 (two cores
+    writing one cache line).
+    """
+    nm = offset.shape[0]
+    cap = buckets.shape[2]
+    if t == 0:
+        dist[src] = 0.0
+        buckets[0, 0, 0] = src
+        count[0, 0] = 1
+    barrier(bar, nt)
+    mine = np.zeros(NBUCKETS, dtype=np.int64)
+    k = 0
+    while True:
+        b = k & (NBUCKETS - 1)
+        total = 0
+        for w in range(nt):
+            total += count[w, b]
+        lo = total * t // nt
+        w = 0
+        start = 0
+        while w < nt - 1 and start + count[w, b] <= lo:  # the list and place of item ``lo``
+            start += count[w, b]
+            w += 1
+        j = lo - start
+        for q in range(NBUCKETS):
+            mine[q] = count[t, q]
+        for _ in range(lo, total * (t + 1) // nt):
+            while j >= count[w, b]:
+                j = 0
+                w += 1
+            u = buckets[w, b, j]
+            j += 1
+            du = dist[u]
+            if int(du) != k:  # lowered into an earlier bucket since: settled there
+                continue
+            for m in range(1, nm):
+                v = u + offset[m]
+                nd = du + cost[m]
+                if nd >= dist[v]:  # settled voxels and walls (negative) fail here too
+                    continue
+                ok = True
+                for jj in range(box_len[m] - 1):
+                    if corners[u + box[m, jj]] == 0:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                ndb = np.float64(nd).view(np.int64)
+                oldb = _atomic_min(bits, v, ndb)
+                if ndb >= oldb:
+                    continue  # another thread got there first with less
+                old = np.int64(oldb).view(np.float64)
+                if old < np.inf and int(old) == int(nd):
+                    continue  # queued in this bucket already
+                nb = int(nd) & (NBUCKETS - 1)
+                if mine[nb] == cap:
+                    over[8 * t] = 1
+                    continue
+                buckets[t, nb, mine[nb]] = v
+                mine[nb] += 1
+        for q in range(NBUCKETS):
+            if q != b:
+                count[t, q] = mine[q]
+        barrier(bar, nt)
+        count[t, b] = 0
+        pending = 0
+        for w2 in range(nt):
+            for q in range(NBUCKETS):
+                if q != b:
+                    pending += count[w2, q]
+        k += 1
+        if pending == 0:
+            return k

@@ -14,12 +14,15 @@ the rule of the voxel benchmarks' reference code and of the 3D swarm).
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from ..cells import MOVE_COST3, MOVES3
 from ..kernels import voxel_search as kv
+from ..kernels.rows import by_rows, team_threads
 from ..world.voxel import check_volume, legal_move_bits3
 
 
@@ -36,28 +39,74 @@ def _flat(cell, dims) -> int:
     return ((z + 1) * (dims[1] + 2) + y + 1) * (dims[0] + 2) + x + 1
 
 
-def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
-    b = check_volume(blocked)
+#: Volumes of at least this many voxels get their whole-volume search from a team of
+#: threads (:func:`~swarmpath.kernels.voxel_search.voxel_search_team`); below, one thread.
+PARALLEL_VOXELS = 1 << 21
+
+
+def _padded(b: np.ndarray, corners: np.ndarray | None):
+    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows."""
     zs, ys, xs = b.shape
-    dims = (xs, ys, zs)
     n = (zs + 2) * (ys + 2) * (xs + 2)
     dist = np.empty(n)
     cor = np.empty(n, dtype=np.uint8)
     state = np.empty(n, dtype=np.uint8)
     free = ~b
-    kv.init_padded(free, free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
+    by_rows(kv.init_padded_planes, zs, b.size, free,
+            free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
+    return (xs, ys, zs), dist, cor, state
+
+
+def _capacity(dims) -> int:
+    xs, ys, zs = dims
+    return 64 * (xs * ys + ys * zs + xs * zs) + 4096
+
+
+def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
+    b = check_volume(blocked)
+    dims, dist, cor, state = _padded(b, corners)
     table = kv.move_offsets(dims)
     s = _flat(src, dims)
     t = -1 if target is None else _flat(target, dims)
-    cap = 64 * (xs * ys + ys * zs + xs * zs) + 4096
-    kv.voxel_search(dist, cor, state, s, t, *table, cap)
+    kv.voxel_search(dist, cor, state, s, t, *table, _capacity(dims))
     return dims, state, dist, table, s, t, cor
 
 
-def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
+def compile_team_search() -> None:
+    """Compile the team kernel on one thread first: threads that meet an uncompiled
+    kernel compile it side by side and can hang on numba's cache."""
+    if not kv.voxel_search_team.signatures:
+        _team_search(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), 1)
+
+
+def _team_search(b: np.ndarray, src, nt: int) -> np.ndarray | None:
+    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads, or
+    None when a thread's bucket list ran full (the caller then searches on one thread)."""
+    dims, dist, cor, _ = _padded(b, None)
+    table = kv.move_offsets(dims)
+    buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
+    count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
+    bar = np.zeros(16, dtype=np.int64)
+    over = np.zeros(8 * nt, dtype=np.int64)
+    args = (dist, dist.view(np.int64), cor, _flat(src, dims), *table, buckets, count, bar, over)
+    helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
+                                name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
+    for h in helpers:
+        h.start()
+    try:
+        kv.voxel_search_team(0, nt, *args)
+    finally:
+        for h in helpers:
+            h.join()
+    return None if over.any() else dist
+
+
+def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads: int | None = None) -> np.ndarray:
     """Shortest path length ``(Z, Y, X)`` float from ``source`` ``(x, y, z)`` to every voxel.
 
-    Blocked and unreachable voxels get ``inf``.
+    Blocked and unreachable voxels get ``inf``. Volumes of :data:`PARALLEL_VOXELS` voxels
+    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`);
+    the distances are the same bit for bit.
 
     >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
     >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
@@ -67,7 +116,16 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndar
     src = _source(b, source)
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
-    return kv.unpad(_search(b, src)[2], np.empty(b.shape))  # walls hold WALL_DIST: inf
+    nt = (team_threads() if threads is None else int(threads)) if b.size >= PARALLEL_VOXELS else 1
+    dist = None
+    if nt > 1:
+        compile_team_search()
+        dist = _team_search(b, src, nt)
+    if dist is None:
+        dist = _search(b, src)[2]
+    out = np.empty(b.shape)
+    by_rows(kv.unpad_planes, b.shape[0], b.size, dist, out)  # walls hold WALL_DIST: inf
+    return out
 
 
 def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:

@@ -23,15 +23,13 @@ Python threads, so forking is safe.
 
 from __future__ import annotations
 
-import os
 import threading
 import time
-from contextlib import contextmanager
 
 import numpy as np
 
 from ..kernels.rng import RngLink
-from ..kernels.rows import _threads
+from ..kernels.rows import one_thread_per_run, team_threads, threads_override
 from ..kernels.swarm_state import (
     ASK_GOAL,
     FRAMES_FULL,
@@ -247,32 +245,12 @@ class FastSwarm:
 PARALLEL_ROBOTS = 4096
 
 
-_LIMIT = threading.local()
-
-
-@contextmanager
-def one_thread_per_run():
-    """In this block, this thread's swarms step on one thread (runs that already
-    share the cores, such as bench workers, must not also spin on each other's)."""
-    old = getattr(_LIMIT, "one", False)
-    _LIMIT.one = True
-    try:
-        yield
-    finally:
-        _LIMIT.one = old
-
-
 def swarm_threads(n: int) -> int:
     """Threads :class:`FastSwarm` steps ``n`` robots with: 1 below :data:`PARALLEL_ROBOTS`
     or inside :func:`one_thread_per_run`, else one per core (at most 2; the results
     are the same whatever the count). ``SWARMPATH_THREADS`` overrides the count
     (1 turns the threads off)."""
-    env = os.environ.get("SWARMPATH_THREADS", "").strip()
-    if env.isdigit() and int(env) >= 1:
-        return min(int(env), 8)
-    if n < PARALLEL_ROBOTS or getattr(_LIMIT, "one", False):
-        return 1
-    return min(2, _threads())
+    return 1 if n < PARALLEL_ROBOTS and threads_override() is None else team_threads()
 
 
 def fast_step(state, world, params, rng: np.random.Generator, occupancy: np.ndarray | None = None,
