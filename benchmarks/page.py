@@ -17,7 +17,7 @@ from swarmpath.outputs import atomic_write_text
 ORDER = {
     "planners": "python benchmarks/compare.py --jobs 2",
     "fields": "python benchmarks/report.py --jobs 2",
-    "local": "python benchmarks/local.py --jobs 2",
+    "local": "python benchmarks/local.py --jobs 2 --check",
     "voxel": "python benchmarks/voxel.py --jobs 2",
 }
 

@@ -100,7 +100,7 @@ def _line(label: str, sel) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[32, 64], help="sides of the volumes, voxels")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[32, 64, 128], help="sides of the volumes, voxels")
     ap.add_argument("--instances", type=int, default=5, help="seeds per family and size")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--data", type=Path, default=None, help="folder for the .3dmap/.3dscen files (default: temporary)")
