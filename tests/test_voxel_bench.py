@@ -59,4 +59,6 @@ def test_bench_reads_3dscen(tmp_path, capsys):
     assert len(recs) == 2 and all(float(r["ratio"]) == pytest.approx(1.0) for r in recs)
     assert all(r["violations"] == "0" for r in recs)
     assert main(["bench", str(tmp_path / "p.3dmap.3dscen"), "--out", str(tmp_path / "c.csv"),
-                 "--planner", "astar", "-q"]) == 2
+                 "--planner", "aco", "-q"]) == 2  # no 3D form
+    assert main(["bench", str(tmp_path / "p.3dmap.3dscen"), "--out", str(tmp_path / "d.csv"),
+                 "--planner", "astar", "-q"]) == 0

@@ -157,7 +157,7 @@ def run_command(
     extra = "".join(f", {k} {v}" for k, v in r.summary.items() if isinstance(v, (str, int, float)))
     out.print(
         f"{'reached the goal' if r.success else 'stopped: ' + r.reason} in {r.steps} steps; "
-        f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.planner}, {r.robots} robots{extra}, "
+        f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.planner}, {r.robots} robot{'' if r.robots == 1 else 's'}{extra}, "
         f"seed {seed}; {res.wall_time_s:.2f} s; wrote {out_dir}/",
         highlight=False, soft_wrap=True,
     )

@@ -21,7 +21,8 @@ import numpy as np
 from .errors import InputError
 from .outputs import write_json, write_npz
 from .planners import get_spec
-from .planners.pso3d import VoxelPlanResult, plan_voxels
+from .planners.pso3d import VoxelPlanResult
+from .planners.voxels import check_voxel_planner, plan_in_voxels
 from .swarm.simulate import Recording
 from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
 from .world.grid import MatrixValues
@@ -97,15 +98,15 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                before_plan=None) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
-    Only the ``pso`` planner moves in 3D; its options are the 2D ones. ``start`` and
+    The planners of :data:`~swarmpath.planners.voxels.VOXEL_PLANNERS` move in 3D (the swarm,
+    ``pso``, and the A* baseline, ``astar``), with their 2D options. ``start`` and
     ``goal`` are voxels ``(x, y, z)``, required for a voxel map (it has no zones); a 3D
     arena file has its zones, which they replace when given. ``videos``
     (``gif``, ``mp4``) writes ``swarm.gif`` / ``swarm.mp4`` at ``fps``
     (:func:`swarmpath.viz.voxel.write_voxel_animation`). ``before_plan`` is called once the
     options and the voxels are checked, before anything is searched (the CLI compiles there).
     """
-    if planner != "pso":
-        raise InputError(f"planner {planner!r} has no 3D form; voxel worlds are planned by pso", field="planner")
+    check_voxel_planner(planner)
     zones = source.arena is not None  # a 3D arena file
     for name, cell in (("start", start), ("goal", goal)):
         if cell is None and not zones:
@@ -126,12 +127,12 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     t0 = time.perf_counter()
     values = MatrixValues(vicinity_depth=vicinity_depth)
     if zones:
-        problem = problem_from_arena3d(source.arena, robots=opts.robots, values=values, start=start, goal=goal,
+        problem = problem_from_arena3d(source.arena, robots=getattr(opts, "robots", 1), values=values, start=start, goal=goal,
                                        goal_tolerance=goal_tolerance, step_limit=steps, source=source.path)
     else:
         problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                       step_limit=steps, resolution=source.resolution, source=source.path)
-    result = plan_voxels(problem, opts, np.random.default_rng(seed), recording=recording)
+    result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)
     output.record.update(result_document3(problem, result, seed=seed, wall_time_s=wall, source_path=source.path,

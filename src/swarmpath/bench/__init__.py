@@ -180,11 +180,15 @@ def bench(
     if any(voxel):  # voxel worlds (issue 15): bench.voxel
         from .voxel import bench_voxels
 
-        if not all(voxel) or names != ["pso"] or sensing or movers or scheduler or resume:
-            raise InputError("a .3dscen bench runs only .3dscen files with the pso planner, without --sensing, "
-                             "--movers, --scheduler or --resume", field="scen")
-        return bench_voxels(scen_paths, out, options={**dict(options or {}), **planner_options}, seed=seed,
-                            steps=steps, sample=sample, jobs=jobs, progress=progress)
+        from ..planners.voxels import VOXEL_PLANNERS
+
+        if not all(voxel) or not set(names) <= set(VOXEL_PLANNERS) or sensing or movers or scheduler or resume:
+            raise InputError(f"a .3dscen bench runs only .3dscen files with the planners {', '.join(VOXEL_PLANNERS)}, "
+                             "without --sensing, --movers, --scheduler or --resume", field="scen")
+        plans = [(p.planner, p.options.to_dict()) for p in settings_for(
+            names, {**dict(options or {}), **planner_options}, seed=seed, steps=steps, option_label=option_label)]
+        return bench_voxels(scen_paths, out, seed=seed, steps=steps, sample=sample, jobs=jobs, progress=progress,
+                            plans=plans)
     plan = settings_for(names, {**dict(options or {}), **planner_options}, seed=seed, steps=steps,
                         option_label=option_label, sensing=sensing, sensor_model=sensor_model, movers=movers)
     maps = load_scenarios(scen_paths, sample)

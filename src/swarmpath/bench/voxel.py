@@ -74,26 +74,32 @@ class VoxelRowResult:
 COLUMNS3 = tuple(f.name for f in fields(VoxelRowResult))
 
 
-def run_voxel_row(row: VoxelRow, options: Mapping[str, Any], seed: int, steps: int | None = None) -> VoxelRowResult:
-    """Run the 3D ``pso`` planner on one row (goal tolerance 0) and measure it."""
+def run_voxel_row(row: VoxelRow, options: Mapping[str, Any], seed: int, steps: int | None = None,
+                  planner: str = "pso") -> VoxelRowResult:
+    """Run a 3D planner (:data:`~swarmpath.planners.voxels.VOXEL_PLANNERS`) on one row (goal
+    tolerance 0) and measure it."""
     from ..planners import get_spec
-    from ..planners.pso3d import plan_voxels
+    from ..planners.voxels import plan_in_voxels
     from ..swarm.voxel import count_violations3
     from ..voxel_problem import problem_from_voxels
 
-    opts = get_spec("pso").parse(dict(options))
+    opts = get_spec(planner).parse(dict(options))
+    field = getattr(opts, "field", "")
     s, g = row.start, row.goal
     t0 = time.perf_counter()
     problem = problem_from_voxels(row.blocked, s, g, goal_tolerance=0.0, step_limit=steps, check_reachable=False)
-    if not problem.reachable:
-        return VoxelRowResult(row.map, row.family, row.row, "pso", opts.field, *s, *g, row.optimal, False, math.nan,
+    if planner == "pso" and not problem.reachable:  # astar finds out by itself, without the goal distance
+        return VoxelRowResult(row.map, row.family, row.row, planner, field, *s, *g, row.optimal, False, math.nan,
                               math.nan, 0, UNREACHABLE, time.perf_counter() - t0, 0)
-    res = plan_voxels(problem, opts, np.random.default_rng(row_seed(seed, row.map, row.row)))
+    res = plan_in_voxels(planner, problem, opts, np.random.default_rng(row_seed(seed, row.map, row.row)))
     wall = time.perf_counter() - t0
+    if res.reason == UNREACHABLE:
+        return VoxelRowResult(row.map, row.family, row.row, planner, field, *s, *g, row.optimal, False, math.nan,
+                              math.nan, 0, UNREACHABLE, wall, 0)
     frames = res.sim.frames if res.sim is not None else None
     bad = count_violations3(problem.grid.blocked, frames) if frames is not None else 0
     ratio = res.path_length / row.optimal if res.success and row.optimal > 0 else math.nan
-    return VoxelRowResult(row.map, row.family, row.row, "pso", opts.field, *s, *g, row.optimal, res.success,
+    return VoxelRowResult(row.map, row.family, row.row, planner, field, *s, *g, row.optimal, res.success,
                           res.path_length, ratio, res.steps, res.reason, wall, bad)
 
 
@@ -103,10 +109,11 @@ def _run(args):
 
 def run_voxel_rows(rows: Sequence[VoxelRow], options: Mapping[str, Any], *, seed: int = 0,
                    steps: int | None = None, jobs: int | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> list[VoxelRowResult]:
-    """Every row of ``rows``, in ``jobs`` processes (1: in this one), in the order given."""
+                   progress: Callable[[int, int], None] | None = None,
+                   planner: str = "pso") -> list[VoxelRowResult]:
+    """Every row of ``rows`` with ``planner``, in ``jobs`` processes (1: in this one), in the order given."""
     jobs = jobs or max(1, min(len(os.sched_getaffinity(0)), 8))
-    work = [(r, dict(options), seed, steps) for r in rows]
+    work = [(r, dict(options), seed, steps, planner) for r in rows]
     out: list[VoxelRowResult] = []
     if jobs == 1 or len(work) < 2:
         for k, w in enumerate(work):
@@ -156,11 +163,17 @@ def scen3d_rows(scen_paths: Sequence[str | os.PathLike], sample: int | None = No
 
 def bench_voxels(scen_paths: Sequence[str | os.PathLike], out: str | os.PathLike, *, options: Mapping[str, Any]
                  | None = None, seed: int = 0, steps: int | None = None, sample: int | None = None,
-                 jobs: int | None = None, progress: Callable[[int, int], None] | None = None) -> BenchSummary:
-    """``swarmpath bench`` on ``.3dscen`` files: run every (or ``sample``) row, write the CSV ``out``."""
+                 jobs: int | None = None, progress: Callable[[int, int], None] | None = None,
+                 plans: Sequence[tuple[str, Mapping[str, Any]]] | None = None) -> BenchSummary:
+    """``swarmpath bench`` on ``.3dscen`` files: run every (or ``sample``) row, write the CSV ``out``.
+
+    ``plans`` are ``(planner, options)`` pairs, run one after the other over the rows
+    (default: ``pso`` with ``options``)."""
     if Path(out).exists():
         raise InputError("the output exists; a 3D bench writes a new file", source=str(out))
-    results = run_voxel_rows(scen3d_rows(scen_paths, sample), options or {}, seed=seed, steps=steps, jobs=jobs,
-                             progress=progress)
+    rows = scen3d_rows(scen_paths, sample)
+    results = []
+    for name, opts in plans or [("pso", options or {})]:
+        results += run_voxel_rows(rows, opts, seed=seed, steps=steps, jobs=jobs, progress=progress, planner=name)
     write_rows3(out, results)
     return summarise(results, ran=len(results))  # type: ignore[arg-type]

@@ -29,7 +29,8 @@ from .pso import PSOOptions
 
 @dataclass(frozen=True, eq=False)
 class VoxelPlanResult:
-    """What the 3D planner produced: status, path ``(k, 3)``, the simulation and the power ``(Z, Y, X)``."""
+    """What a 3D planner produced: status, path ``(k, 3)``, the simulation (a walk of one robot
+    for ``astar``), the power ``(Z, Y, X)`` (None without a field) and volumes ``layers`` by name."""
 
     planner: str
     status: str
@@ -40,9 +41,10 @@ class VoxelPlanResult:
     parameters: dict
     timings: dict
     sim: Simulation3 | None
-    power: np.ndarray
+    power: np.ndarray | None
     robots: int
     summary: dict = field(default_factory=dict)
+    layers: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:

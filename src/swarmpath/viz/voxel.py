@@ -122,7 +122,8 @@ def _save(fig, path: Path) -> Path:
 
 
 def save_voxel_figures(out: Path, problem, result) -> list[Path]:
-    """``view3d.png``, ``slices.png`` (obstacle matrix and power) and ``view.html`` of a 3D run."""
+    """``view3d.png``, the slices of the obstacle matrix, of the power (a field's run) and of each of
+    the result's layers (``expanded_slices.png`` for ``astar``), and ``view.html`` of a 3D run."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -135,8 +136,12 @@ def save_voxel_figures(out: Path, problem, result) -> list[Path]:
     files = [_save(ax.figure, out / "view3d.png")]
     axes = draw_slices(problem.grid.matrix, title="obstacle matrix (z slices)", log=True, cmap="magma")
     files.append(_save(np.ravel(axes)[0].figure, out / "obstacles_slices.png"))
-    axes = draw_slices(np.where(problem.grid.blocked, np.nan, result.power), title="power (z slices)", log=True)
-    files.append(_save(np.ravel(axes)[0].figure, out / "power_slices.png"))
+    if result.power is not None:
+        axes = draw_slices(np.where(problem.grid.blocked, np.nan, result.power), title="power (z slices)", log=True)
+        files.append(_save(np.ravel(axes)[0].figure, out / "power_slices.png"))
+    for name, layer in getattr(result, "layers", {}).items():  # astar: the path length of the voxels reached
+        axes = draw_slices(np.where(problem.grid.blocked, np.nan, layer), title=f"{name} (z slices)", log=False)
+        files.append(_save(np.ravel(axes)[0].figure, out / f"{name}_slices.png"))
     if plotly_available():
         frames = sim.frames if sim is not None and sim.frames is not None else None
         files.append(view_html(out / "view.html", problem.grid.blocked, path=result.path, frames=frames,

@@ -1,0 +1,95 @@
+"""A* in a voxel world: the optimal baseline beside the swarm, on the same 26-neighbour moves.
+
+It takes the options of the ``astar`` planner (:class:`~swarmpath.planners.astar.AStarOptions`:
+heuristic, weight, tie-break, expansion budget), so ``swarmpath run WORLD.3dmap
+--planner astar`` and ``swarmpath bench *.3dscen --planner astar`` take the 2D flags.
+The search is :func:`swarmpath.kernels.voxel_astar.voxel_astar` (moves 1, sqrt 2,
+sqrt 3, no corner cutting: every voxel of a move's box free). One robot walks the
+path, a move a step, so the run has the swarm's outputs with one robot: frames
+``(T + 1, 1, 3)``, the trail, the visited voxels. Results as in 2D: ``solved`` /
+``goal``; ``failed`` / ``unreachable``; ``approximate`` / ``budget`` (the path to the
+expanded voxel nearest the goal by the heuristic) or ``step_limit`` (cut there). The
+layer ``expanded`` is the path length from the start of every expanded voxel (NaN
+elsewhere). It draws no random numbers.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..kernels import voxel_astar as kva
+from ..kernels.voxel_search import move_offsets
+from ..swarm.voxel import SwarmState3
+from ..swarm.voxel_sim import Simulation3
+from ..voxel_problem import VoxelProblem
+from .astar import AStarOptions
+from .base import APPROXIMATE, FAILED, SOLVED
+from .pso3d import VoxelPlanResult
+
+
+def _padded_flags(mask: np.ndarray) -> np.ndarray:
+    zs, ys, xs = mask.shape
+    out = np.zeros((zs + 2, ys + 2, xs + 2), dtype=np.uint8)
+    out[1:-1, 1:-1, 1:-1] = mask
+    return out.reshape(-1)
+
+
+def walk_simulation(path: np.ndarray, shape, reason: str) -> Simulation3:
+    """The run of one robot walking ``path`` ``(k, 3)``, a move a step."""
+    path = np.asarray(path, dtype=np.int64).reshape(-1, 3)
+    visited = np.zeros(shape, dtype=bool)
+    visited[path[:, 2], path[:, 1], path[:, 0]] = True
+    steps = len(path) - 1
+    last = path[-1:].copy()
+    final = SwarmState3(last, np.zeros((1, 3)), last.copy(), np.zeros(1), 0, steps)
+    return Simulation3(reason, steps, path.copy(), np.zeros(len(path), dtype=np.int64), visited,
+                       path[:, None, :].astype(np.int32), np.arange(len(path), dtype=np.int64), final)
+
+
+def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlanResult:
+    """A* on ``problem`` with the ``astar`` planner's ``options``."""
+    o = options
+    params = o.to_dict()
+    t0 = time.perf_counter()
+    grid = problem.grid
+    zs, ys, xs = grid.shape
+    start = tuple(int(v) for v in problem.start_cell)
+    corners = _padded_flags(~grid.blocked)
+    mask = _padded_flags(problem.goal_mask())
+    n = corners.shape[0]
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    offset, cost, box, box_len = move_offsets((xs, ys, zs))
+
+    def flat(c):
+        return ((c[2] + 1) * (ys + 2) + c[1] + 1) * (xs + 2) + c[0] + 1
+
+    outcome, end, expanded, pushed = kva.voxel_astar(
+        corners, mask, flat(start), flat(problem.goal_cell), np.array([xs, ys, zs], dtype=np.int64), offset, cost,
+        box, box_len, kva.HEURISTICS3[o.heuristic], problem.goal_tolerance * kva.OCTILE3_PER_RADIUS,
+        float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent)
+    t_search = time.perf_counter()
+    vol = g.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
+    layer = np.where(np.isfinite(vol), vol, np.nan)  # reached voxels; the closed ones are a subset
+    summary = {"expanded": int(expanded), "pushed": int(pushed)}
+    timings = {"plan_s": 0.0, "search_s": t_search - t0}
+    if outcome == kva.EXHAUSTED:
+        timings["plan_s"] = time.perf_counter() - t0
+        return VoxelPlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
+                               None, None, 1, summary, {"expanded": layer})
+    flat_path = kva.walk_parents(parent, end)
+    z, rest = np.divmod(flat_path, (xs + 2) * (ys + 2))
+    y, x = np.divmod(rest, xs + 2)
+    path = np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+    status, reason = (SOLVED, "goal") if outcome == kva.FOUND else (APPROXIMATE, "budget")
+    limit = problem.given_step_limit if problem.given_step_limit is not None else problem.step_limit
+    if len(path) - 1 > limit:
+        path = path[: limit + 1]
+        status, reason = APPROXIMATE, "step_limit"
+    sim = walk_simulation(path, grid.shape, reason)
+    timings["plan_s"] = time.perf_counter() - t0
+    end_cell = tuple(int(v) for v in path[-1])
+    return VoxelPlanResult("astar", status, reason, path, start, end_cell, params, timings, sim, None, 1, summary,
+                           {"expanded": layer})

@@ -1,0 +1,140 @@
+"""A* in voxel worlds (the 3D baseline): shortest legal paths against scipy's Dijkstra, the
+options of the 2D planner, its outcomes, and the run and bench shells."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from swarmpath.cells import MOVES3
+from swarmpath.planners import get_spec
+from swarmpath.planners.voxels import plan_in_voxels
+from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.swarm.voxel import count_violations3
+from swarmpath.voxel_problem import problem_from_voxels
+from swarmpath.world.voxel import legal_move_bits3
+
+_INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
+
+
+def _world(seed, shape, density):
+    rng = np.random.default_rng(seed)
+    b = rng.random(shape) < density
+    b[0, 0, 0] = False
+    b[-1, -1, -1] = False
+    return b
+
+
+def _plan(b, start, goal, tolerance=0.0, **options):
+    problem = problem_from_voxels(b, start, goal, goal_tolerance=tolerance, check_reachable=False)
+    res = plan_in_voxels("astar", problem, get_spec("astar").parse(options), np.random.default_rng(0))
+    return problem, res
+
+
+def _legal_walk(b, path):
+    bits = legal_move_bits3(b)
+    for p, q in zip(path[:-1], path[1:]):
+        m = _INDEX[tuple((q - p).tolist())]
+        if not (int(bits[p[2], p[1], p[0]]) >> m) & 1:
+            return False
+    return True
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.4), st.sampled_from(["octile", "euclidean", "zero"]),
+       st.sampled_from(["deep", "shallow"]))
+def test_shortest_and_legal(seed, density, heuristic, tie):
+    b = _world(seed, (5, 6, 7), density)
+    goal = (6, 5, 4)
+    oracle = voxel_distance_oracle(b, (0, 0, 0))[4, 5, 6]
+    _, res = _plan(b, (0, 0, 0), goal, heuristic=heuristic, tie_break=tie)
+    if not np.isfinite(oracle):
+        assert res.status == "failed" and res.reason == "unreachable"
+        return
+    assert res.success and res.reason == "goal"
+    assert tuple(res.path[0]) == (0, 0, 0) and tuple(res.path[-1]) == goal
+    assert abs(res.path_length - oracle) < 1e-9
+    assert _legal_walk(b, res.path)
+    assert count_violations3(b, res.sim.frames) == 0
+    assert res.sim.frames.shape == (len(res.path), 1, 3) and res.steps == len(res.path) - 1
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.35), st.floats(1.0, 3.0))
+def test_weighted_is_bounded(seed, density, weight):
+    b = _world(seed, (6, 6, 6), density)
+    oracle = voxel_distance_oracle(b, (0, 0, 0))[5, 5, 5]
+    _, res = _plan(b, (0, 0, 0), (5, 5, 5), weight=weight)
+    if np.isfinite(oracle):
+        assert res.success and res.path_length <= weight * oracle + 1e-9 and _legal_walk(b, res.path)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.3), st.floats(0.5, 3.0))
+def test_goal_ball_is_reached_by_a_shortest_path(seed, density, tolerance):
+    """With a goal tolerance the search ends in the ball, by the shortest path to any voxel of it."""
+    b = _world(seed, (6, 7, 8), density)
+    problem, res = _plan(b, (0, 0, 0), (7, 6, 5), tolerance)
+    d = voxel_distance_oracle(b, (0, 0, 0))
+    best = float(np.min(np.where(problem.goal_mask(), d, np.inf)))
+    if not np.isfinite(best):
+        assert not res.success
+        return
+    assert res.success and problem.at_goal(res.path[-1]) and abs(res.path_length - best) < 1e-9
+
+
+def test_budget_and_step_limit():
+    b = np.zeros((10, 10, 10), bool)
+    _, res = _plan(b, (0, 0, 0), (9, 9, 9), max_expansions=3)
+    assert res.status == "approximate" and res.reason == "budget" and _legal_walk(b, res.path)
+    problem = problem_from_voxels(b, (0, 0, 0), (9, 9, 9), goal_tolerance=0.0, step_limit=4)
+    res = plan_in_voxels("astar", problem, get_spec("astar").parse({}), np.random.default_rng(0))
+    assert res.reason == "step_limit" and len(res.path) == 5
+
+
+def test_same_result_whatever_the_seed():
+    b = _world(3, (8, 8, 8), 0.25)
+    problem = problem_from_voxels(b, (0, 0, 0), (7, 7, 7), goal_tolerance=0.0, check_reachable=False)
+    opts = get_spec("astar").parse({})
+    a = plan_in_voxels("astar", problem, opts, np.random.default_rng(1))
+    c = plan_in_voxels("astar", problem, opts, np.random.default_rng(2))
+    assert np.array_equal(a.path, c.path) and a.summary == c.summary
+
+
+def test_no_corner_cutting():
+    b = np.zeros((2, 2, 2), bool)
+    b[0, 0, 1] = True  # (x=1, y=0, z=0): the face diagonal to (1, 1, 0) spans it
+    _, res = _plan(b, (0, 0, 0), (1, 1, 0))
+    assert res.path_length == 2.0 and _legal_walk(b, res.path)
+
+
+def test_run_and_bench_shells(tmp_path):
+    from swarmpath.bench import bench
+    from swarmpath.run3d import run_voxels
+    from swarmpath.world.sources import load_source
+
+    src = load_source("examples/voxels/cup32.3dmap")
+    out = run_voxels(src, out=tmp_path / "run", planner="astar", start=(13, 13, 13), goal=(29, 30, 30),
+                     goal_tolerance=0.0)
+    doc = json.loads((tmp_path / "run" / "result.json").read_text())
+    assert doc["planner"] == "astar" and doc["success"] and doc["robots"] == 1
+    assert abs(doc["path_length"] - doc["stats"]["optimal_length"]) < 1e-9
+    assert (tmp_path / "run" / "expanded_slices.png").exists() and not (tmp_path / "run" / "power_slices.png").exists()
+    assert out.result.summary["expanded"] > 0
+    summary = bench(["examples/voxels/cup32.3dmap.3dscen"], tmp_path / "b.csv", planners=["pso", "astar"], jobs=1)
+    rows = (tmp_path / "b.csv").read_text().splitlines()[1:]
+    assert len(rows) == 8 and {r.split(",")[3] for r in rows} == {"pso", "astar"}
+    assert summary.success_rate == 1.0
+
+
+def test_planner_without_a_3d_form_is_one_clear_error():
+    from swarmpath.errors import InputError
+    from swarmpath.run3d import run_voxels
+    from swarmpath.world.sources import load_source
+
+    with pytest.raises(InputError, match="allowed in voxel worlds: pso, astar"):
+        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="ga", start=(13, 13, 13), goal=(29, 30, 30))
