@@ -14,7 +14,8 @@ the independent search (scipy's Dijkstra on the 26-neighbour move graph,
 benched as ``swarmpath bench FILES.3dscen --field F`` does
 (:func:`swarmpath.bench.voxel.bench_voxels`), once for ``ring`` and once for
 ``geodesic``: 30 robots, goal tolerance 0, the default step limit, the row's own
-seed. Figures per family, size and field: success, median and 95th percentile of
+seed; and once more with the A* baseline (``--planner astar``). Figures per family, size and
+field (or ``astar``): success, median and 95th percentile of
 path length over optimal (solved rows), median steps, median wall time of a row
 (field, swarm and path), and the motion-rule violations counted on every step.
 """
@@ -42,6 +43,13 @@ from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("geodesic", "ring")
+#: What the table's third column names: the swarm on each field, then the A* baseline.
+METHODS = (*FIELDS, "astar")
+
+
+def method(r) -> str:
+    """A row's method: its field for the swarm, ``astar`` for the baseline."""
+    return r.field if r.planner == "pso" else r.planner
 
 
 def make_scenarios(folder: Path, sizes, instances: int) -> list[Path]:
@@ -66,16 +74,16 @@ def _fmt(v: float, digits: int = 3) -> str:
 
 def table(rows) -> tuple[str, dict]:
     """The markdown table over (family, size, field) and the totals per field."""
-    keys = sorted({(r.map.split("-")[0], int(r.map.split("-")[1]), r.field) for r in rows},
-                  key=lambda k: (VOXEL_FAMILIES.index(k[0]), k[1], FIELDS.index(k[2])))
-    lines = [("| family | side | field | success | ratio median | ratio p95 | steps median | time median (s) | "
+    keys = sorted({(r.map.split("-")[0], int(r.map.split("-")[1]), method(r)) for r in rows},
+                  key=lambda k: (VOXEL_FAMILIES.index(k[0]), k[1], METHODS.index(k[2])))
+    lines = [("| family | side | field / planner | success | ratio median | ratio p95 | steps median | time median (s) | "
               "violations |"), "|---|---:|---|---:|---:|---:|---:|---:|---:|"]
     totals = {}
     for fam, n, field in keys:
-        sel = [r for r in rows if r.map.startswith(f"{fam}-{n}-") and r.field == field]
+        sel = [r for r in rows if r.map.startswith(f"{fam}-{n}-") and method(r) == field]
         lines.append(_line(f"{fam} | {n} | {field}", sel))
-    for field in FIELDS:
-        sel = [r for r in rows if r.field == field]
+    for field in METHODS:
+        sel = [r for r in rows if method(r) == field]
         if sel:
             lines.append(_line(f"**all** | | **{field}**", sel))
             totals[field] = _stats(sel)
@@ -112,8 +120,9 @@ def main(argv=None) -> int:
         folder = args.data or Path(tmp) / "voxel"
         scens = make_scenarios(folder, args.sizes, args.instances)
         rows = []
-        for field in FIELDS:
-            summary = bench_voxels(scens, Path(tmp) / f"{field}.csv", options={"field": field}, jobs=args.jobs)
+        for field in METHODS:
+            plans = [("astar", {})] if field == "astar" else [("pso", {"field": field})]
+            summary = bench_voxels(scens, Path(tmp) / f"{field}.csv", plans=plans, jobs=args.jobs)
             print(f"{field}: {summary.line()}", flush=True)
             import csv
 
@@ -146,7 +155,10 @@ length comes from scipy's Dijkstra on the 26-neighbour move graph (an independen
 the scenario files are benched as `swarmpath bench *.3dscen --field F` does: the `pso` planner,
 30 robots, goal tolerance 0, the default step limit, each row's own seed. The ratio is the
 retraced path's length over the optimal one (solved rows); the time is a row's wall time
-(field, swarm and path); violations are motion-rule breaks counted on every step. Families
+(field, swarm and path); violations are motion-rule breaks counted on every step. `astar` is
+the baseline on the same rows and moves (`--planner astar`: 26-neighbour A*, octile heuristic,
+one robot walking the path, its steps the path's moves); its time is the search and the walk,
+without a field. Families
 (`swarmpath.world.voxel_generate`): `cup`, an upturned cup around the start opening away from
 the goal; `floors`, stacked floors with one hole each on alternating sides; `pillars`, random
 vertical pillars; `blobs`, random spheres. `ring` is the paper's field with spheres for
