@@ -20,10 +20,11 @@ import time
 import numpy as np
 
 from ..kernels import voxel_astar as kva
+from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
 from ..swarm.voxel import SwarmState3
 from ..swarm.voxel_sim import Simulation3
-from ..voxel_problem import VoxelProblem
+from ..voxel_problem import VoxelProblem, default_step_limit3
 from .astar import AStarOptions
 from .base import APPROXIMATE, FAILED, SOLVED
 from .pso3d import VoxelPlanResult
@@ -69,7 +70,7 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
     outcome, end, expanded, pushed = kva.voxel_astar(
         corners, mask, flat(start), flat(problem.goal_cell), np.array([xs, ys, zs], dtype=np.int64), offset, cost,
         box, box_len, kva.HEURISTICS3[o.heuristic], problem.goal_tolerance * kva.OCTILE3_PER_RADIUS,
-        float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent)
+        float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, cell_bits(n), tie_scale(n))
     t_search = time.perf_counter()
     vol = g.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
     layer = np.where(np.isfinite(vol), vol, np.nan)  # reached voxels; the closed ones are a subset
@@ -84,8 +85,12 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
     y, x = np.divmod(rest, xs + 2)
     path = np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
     status, reason = (SOLVED, "goal") if outcome == kva.FOUND else (APPROXIMATE, "budget")
-    limit = problem.given_step_limit if problem.given_step_limit is not None else problem.step_limit
-    if len(path) - 1 > limit:
+    moves = len(path) - 1
+    if problem.given_step_limit is not None:
+        limit = problem.given_step_limit
+    else:  # the default limit is at least this without the goal distance (which would search the volume)
+        limit = moves if moves <= default_step_limit3(grid, float("inf")) else problem.step_limit
+    if moves > limit:
         path = path[: limit + 1]
         status, reason = APPROXIMATE, "step_limit"
     sim = walk_simulation(path, grid.shape, reason)
