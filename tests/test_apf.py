@@ -66,8 +66,8 @@ def run_descent(u, blocked, start, goal, budget=10**6):
     mask = np.zeros(h * w, np.uint8)
     mask[goal[1] * w + goal[0]] = 1
     out = np.empty(h * w, np.int64)
-    how, n, _ = kd.descend(u.reshape(-1), legal_bits(blocked).reshape(-1), w, start[1] * w + start[0], mask,
-                           budget, out)
+    how, n, _ = kd.descend(u.reshape(-1), legal_bits(blocked).reshape(-1), kd.move_steps(blocked.shape),
+                           start[1] * w + start[0], mask, budget, out)
     return [(int(c % w), int(c // w)) for c in out[:n]], how
 
 
@@ -92,7 +92,8 @@ def test_the_walk_kernel_takes_the_drawn_legal_move(case, seed):
     out = np.empty(40, np.int64)
     mask = np.zeros(h * w, np.uint8)
     mask[goal[1] * w + goal[0]] = 1
-    n = kd.random_walk(legal_bits(blocked).reshape(-1), w, start[1] * w + start[0], mask, draws, out)
+    n = kd.random_walk(legal_bits(blocked).reshape(-1), kd.move_steps(blocked.shape), start[1] * w + start[0],
+                       mask, draws, out)
     x, y = start
     expect = []
     for t in range(40):

@@ -136,5 +136,53 @@ def test_planner_without_a_3d_form_is_one_clear_error():
     from swarmpath.run3d import run_voxels
     from swarmpath.world.sources import load_source
 
-    with pytest.raises(InputError, match="allowed in voxel worlds: pso, astar"):
+    with pytest.raises(InputError, match="allowed in voxel worlds: pso, astar, apf"):
         run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="ga", start=(13, 13, 13), goal=(29, 30, 30))
+
+
+# ---------------------------------------------------------------- the classic potential field in 3D
+
+
+def _apf(b, start, goal, seed=0, **options):
+    problem = problem_from_voxels(b, start, goal, goal_tolerance=0.0, check_reachable=False)
+    return plan_in_voxels("apf", problem, get_spec("apf").parse(options), np.random.default_rng(seed))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.3))
+def test_apf_walks_legally_and_ends_at_the_goal(seed, density):
+    """The 3D potential field: every move of its walk and of its tidied path is legal, it ends at
+    the goal on a reachable volume, never shorter than the optimum."""
+    b = _world(seed, (6, 7, 8), density)
+    d = voxel_distance_oracle(b, (0, 0, 0))[5, 6, 7]
+    if not np.isfinite(d):
+        return
+    res = _apf(b, (0, 0, 0), (7, 6, 5), seed)
+    assert res.success and tuple(res.path[-1]) == (7, 6, 5) and tuple(res.path[0]) == (0, 0, 0)
+    assert _legal_walk(b, res.path) and count_violations3(b, res.sim.frames) == 0
+    assert res.path_length >= d - 1e-9
+
+
+def test_apf_straight_descent_in_open_space_and_its_trap():
+    b = np.zeros((12, 12, 12), bool)
+    res = _apf(b, (0, 0, 0), (11, 11, 11))
+    assert res.success and res.summary["escapes"] == 0 and abs(res.path_length - 11 * np.sqrt(3)) < 1e-9
+    from swarmpath.world.voxel_generate import generate_voxels
+
+    cup, s, g = generate_voxels("cup", 24, np.random.default_rng(0))
+    stuck = _apf(cup, s, g, escape="none")
+    assert stuck.reason == "local_minimum" and not stuck.success
+    out = _apf(cup, s, g)  # the random walks leave the cup
+    assert out.success and out.summary["escapes"] > 0 and _legal_walk(cup, out.path)
+
+
+def test_apf_same_seed_same_run_and_unreachable():
+    from swarmpath.world.voxel_generate import generate_voxels
+
+    cup, s, g = generate_voxels("cup", 24, np.random.default_rng(1))
+    a, c = _apf(cup, s, g, seed=5), _apf(cup, s, g, seed=5)
+    assert np.array_equal(a.path, c.path) and a.summary == c.summary
+    assert set(a.layers) == {"potential", "visits"} and a.layers["potential"].shape == cup.shape
+    b = np.ones((3, 3, 3), bool)
+    b[0, 0, 0] = b[2, 2, 2] = False
+    assert _apf(b, (0, 0, 0), (2, 2, 2)).reason == "unreachable"

@@ -85,6 +85,11 @@ class VoxelProblem:
         26-connected region is the 6-connected one that :func:`scipy.ndimage.label` finds."""
         if self.given_step_limit is None or "goal_distance" in self.__dict__:
             return bool(np.isfinite(self.start_distance))
+        return self.connected()
+
+    def connected(self) -> bool:
+        """Whether start and goal lie in one 6-connected region of free voxels (no search: what
+        a planner that may not see the goal distance asks, the 3D form of the 2D problem's test)."""
         labels, _ = ndimage.label(~self.grid.blocked)
         gx, gy, gz = self.grid.goal_cell
         sx, sy, sz = self.start_cell

@@ -193,8 +193,9 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
                 return solve(problem, planner, options, rng=np.random.default_rng(0), hooks=hooks)
         return call
 
-    if planner == "astar":
-        return [("planner astar", run()), ("voxel worlds: 26-neighbour A*", _voxel_astar)]
+    if planner in ("astar", "apf"):  # the baselines that also move in voxel worlds
+        return [(f"planner {planner}", run()),
+                (f"voxel worlds: {planner} on 26 moves", lambda: _voxel_baseline(planner))]
     if planner != "pso":
         return [(f"planner {planner}", run())]
     from .swarm.simulate import Recording
@@ -222,8 +223,8 @@ def _voxel_run():
     return plan_voxels(problem, get_spec("pso").parse({"robots": 4}), np.random.default_rng(0))
 
 
-def _voxel_astar():
-    """A tiny 3D A* (the baseline's kernel in voxel worlds)."""
+def _voxel_baseline(planner: str):
+    """A tiny 3D run of a baseline (``astar``, ``apf``): its kernels on the 26-move table."""
     from .planners import get_spec
     from .planners.voxels import plan_in_voxels
     from .voxel_problem import problem_from_voxels
@@ -231,7 +232,7 @@ def _voxel_astar():
     blocked = np.zeros((6, 6, 6), bool)
     blocked[1:5, 3, 1:5] = True
     problem = problem_from_voxels(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
-    return plan_in_voxels("astar", problem, get_spec("astar").parse({}), np.random.default_rng(0))
+    return plan_in_voxels(planner, problem, get_spec(planner).parse({}), np.random.default_rng(0))
 
 
 @contextmanager

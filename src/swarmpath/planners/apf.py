@@ -125,9 +125,10 @@ class APFOptions(PlannerOptions):
                                          "cells ahead (0: the path as walked, loops included). Tuned.")
 
 
-def attractive_potential(shape: tuple[int, int], goal: tuple[int, int], gain: float, conic: float) -> np.ndarray:
-    """``U_att`` ``(H, W)`` of every cell: ``gain d^2 / 2`` within ``conic`` cells of ``goal`` ``(x, y)``,
-    ``gain conic d - gain conic^2 / 2`` beyond (continuous, with a continuous gradient).
+def attractive_potential(shape: tuple[int, ...], goal: tuple[int, ...], gain: float, conic: float) -> np.ndarray:
+    """``U_att`` of every cell (``(H, W)``, or ``(Z, Y, X)`` with a voxel ``goal``): ``gain d^2 / 2``
+    within ``conic`` cells of ``goal`` ``(x, y[, z])``, ``gain conic d - gain conic^2 / 2`` beyond
+    (continuous, with a continuous gradient).
 
     >>> attractive_potential((1, 4), (0, 0), 1.0, 2.0).tolist()
     [[0.0, 0.5, 2.0, 4.0]]
@@ -137,20 +138,22 @@ def attractive_potential(shape: tuple[int, int], goal: tuple[int, int], gain: fl
 
 
 def obstacle_distance(blocked: np.ndarray) -> np.ndarray:
-    """``rho`` ``(H, W)``: the distance from every cell to the nearest blocked cell or the outside
+    """``rho``: the distance from every cell (or voxel) to the nearest blocked one or the outside
     of the grid, cells (0 on blocked cells, 1 next to a wall).
 
     >>> obstacle_distance(np.zeros((1, 3), bool)).tolist()
     [[1.0, 1.0, 1.0]]
     """
-    free = np.zeros((blocked.shape[0] + 2, blocked.shape[1] + 2), dtype=bool)
-    free[1:-1, 1:-1] = ~np.asarray(blocked, dtype=bool)
-    return ndimage.distance_transform_edt(free)[1:-1, 1:-1]
+    blocked = np.asarray(blocked, dtype=bool)
+    inner = (slice(1, -1),) * blocked.ndim
+    free = np.zeros(tuple(n + 2 for n in blocked.shape), dtype=bool)
+    free[inner] = ~blocked
+    return ndimage.distance_transform_edt(free)[inner]
 
 
-def repulsive_potential(blocked: np.ndarray, goal: tuple[int, int], gain: float, influence: float,
+def repulsive_potential(blocked: np.ndarray, goal: tuple[int, ...], gain: float, influence: float,
                         goal_power: float) -> np.ndarray:
-    """``U_rep`` ``(H, W)``: ``gain (1 / rho - 1 / influence)^2 / 2 * d^goal_power`` where
+    """``U_rep`` (the shape of ``blocked``): ``gain (1 / rho - 1 / influence)^2 / 2 * d^goal_power`` where
     ``rho <= influence`` (see :func:`obstacle_distance`), 0 farther; ``inf`` on blocked cells."""
     rho = obstacle_distance(blocked)
     with np.errstate(divide="ignore"):
@@ -161,8 +164,8 @@ def repulsive_potential(blocked: np.ndarray, goal: tuple[int, int], gain: float,
     return np.where(rho > 0, core, np.inf)
 
 
-def potential_field(blocked: np.ndarray, goal: tuple[int, int], options: APFOptions) -> np.ndarray:
-    """``U = U_att + U_rep`` ``(H, W)`` of ``options``; ``inf`` on blocked cells."""
+def potential_field(blocked: np.ndarray, goal: tuple[int, ...], options: APFOptions) -> np.ndarray:
+    """``U = U_att + U_rep`` (the shape of ``blocked``, 2D or 3D) of ``options``; ``inf`` on blocked cells."""
     blocked = np.asarray(blocked, dtype=bool)
     o = options
     u = attractive_potential(blocked.shape, goal, o.attractive_gain, o.conic_distance)
@@ -171,12 +174,11 @@ def potential_field(blocked: np.ndarray, goal: tuple[int, int], options: APFOpti
     return np.where(blocked, np.inf, u)
 
 
-def _goal_distance(shape: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
-    """Straight-line distance ``(H, W)`` of every cell centre to the goal cell's, cells."""
-    h, w = shape
-    dx = np.arange(w, dtype=np.float64) - goal[0]
-    dy = np.arange(h, dtype=np.float64) - goal[1]
-    return np.sqrt(dx[None, :] ** 2 + dy[:, None] ** 2)
+def _goal_distance(shape: tuple[int, ...], goal: tuple[int, ...]) -> np.ndarray:
+    """Straight-line distance (``shape``) of every cell centre to the goal cell's, cells; ``goal``
+    is ``(x, y)`` or ``(x, y, z)``, ``shape`` ``(H, W)`` or ``(Z, Y, X)``."""
+    axes = np.ogrid[tuple(slice(0, n) for n in shape)]
+    return np.sqrt(sum((a.astype(np.float64) - c) ** 2 for a, c in zip(axes, tuple(goal)[::-1])))
 
 
 class APFPlanner:
@@ -219,7 +221,7 @@ class APFPlanner:
         mask = problem.goal_mask().astype(np.uint8).reshape(-1)
         budget = self.move_budget(problem)
         t_field = time.perf_counter()
-        run = _Run(u, legal, w, mask, budget, sy * w + sx, o.walk_moves)
+        run = _Run(u, legal, kd.move_steps(grid.shape), mask, budget, sy * w + sx, o.walk_moves)
         reason = run.descend_from_anchor()
         history: list[float | None] = [None]
         while reason == "local_minimum" and o.escape == "random_walk" and run.escapes < o.max_escapes:
@@ -256,8 +258,8 @@ class _Run:
     """The state of one robot's run: the kept cells from the start to the lowest minimum (the
     anchor), the moves tried and what is left of the budget."""
 
-    def __init__(self, u, legal, w, mask, budget, src, walk_moves):
-        self.u, self.legal, self.w, self.mask = u, legal, w, mask
+    def __init__(self, u, legal, offset, mask, budget, src, walk_moves):
+        self.u, self.legal, self.offset, self.mask = u, legal, offset, mask
         self.budget = budget
         self.kept = [np.array([src], dtype=np.int64)]
         self.anchor = src
@@ -272,7 +274,7 @@ class _Run:
         return self.budget - self.moves
 
     def _descend(self, src: int) -> tuple[str, np.ndarray]:
-        how, n, reads = kd.descend(self.u, self.legal, self.w, src, self.mask, min(self.left, len(self.buf)),
+        how, n, reads = kd.descend(self.u, self.legal, self.offset, src, self.mask, min(self.left, len(self.buf)),
                                    self.buf)
         self.descents += 1
         self.reads += int(reads)
@@ -302,7 +304,7 @@ class _Run:
         self.escapes += 1
         if self.left <= 0:
             return "budget"
-        n = kd.random_walk(self.legal, self.w, self.anchor, self.mask, draws, self.buf)
+        n = kd.random_walk(self.legal, self.offset, self.anchor, self.mask, draws, self.buf)
         walk = self.buf[:n].copy()
         self._count(walk)
         here = walk[-1] if n else self.anchor

@@ -22,8 +22,7 @@ import numpy as np
 from ..kernels import voxel_astar as kva
 from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
-from ..swarm.voxel import SwarmState3
-from ..swarm.voxel_sim import Simulation3
+from ..swarm.voxel_sim import walk_simulation
 from ..voxel_problem import VoxelProblem, default_step_limit3
 from .astar import AStarOptions
 from .base import APPROXIMATE, FAILED, SOLVED
@@ -35,18 +34,6 @@ def _padded_flags(mask: np.ndarray) -> np.ndarray:
     out = np.zeros((zs + 2, ys + 2, xs + 2), dtype=np.uint8)
     out[1:-1, 1:-1, 1:-1] = mask
     return out.reshape(-1)
-
-
-def walk_simulation(path: np.ndarray, shape, reason: str) -> Simulation3:
-    """The run of one robot walking ``path`` ``(k, 3)``, a move a step."""
-    path = np.asarray(path, dtype=np.int64).reshape(-1, 3)
-    visited = np.zeros(shape, dtype=bool)
-    visited[path[:, 2], path[:, 1], path[:, 0]] = True
-    steps = len(path) - 1
-    last = path[-1:].copy()
-    final = SwarmState3(last, np.zeros((1, 3)), last.copy(), np.zeros(1), 0, steps)
-    return Simulation3(reason, steps, path.copy(), np.zeros(len(path), dtype=np.int64), visited,
-                       path[:, None, :].astype(np.int32), np.arange(len(path), dtype=np.int64), final)
 
 
 def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlanResult:

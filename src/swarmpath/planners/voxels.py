@@ -1,4 +1,5 @@
-"""The planners that move in voxel worlds, by name: the swarm (``pso``) and the baseline (``astar``).
+"""The planners that move in voxel worlds, by name: the swarm (``pso``) and the baselines (``astar``,
+``apf``).
 
 Each takes its 2D declaration's options (:func:`~swarmpath.planners.get_spec`), so the
 flags of ``swarmpath run`` and ``bench`` are the same in both dimensions; the run and
@@ -15,7 +16,7 @@ from ..voxel_problem import VoxelProblem
 from .pso3d import VoxelPlanResult
 
 #: The planners with a 3D form.
-VOXEL_PLANNERS = ("pso", "astar")
+VOXEL_PLANNERS = ("pso", "astar", "apf")
 
 
 def check_voxel_planner(name: str) -> None:
@@ -33,6 +34,10 @@ def plan_in_voxels(name: str, problem: VoxelProblem, options, rng: np.random.Gen
         from .astar3d import plan_voxels_astar
 
         return plan_voxels_astar(problem, options)
+    if name == "apf":
+        from .apf3d import plan_voxels_apf
+
+        return plan_voxels_apf(problem, options, rng)
     from .pso3d import plan_voxels
 
     return plan_voxels(problem, options, rng, recording=recording)

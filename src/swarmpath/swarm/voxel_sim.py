@@ -91,3 +91,16 @@ def simulate3(world: World3D, state: SwarmState3, params: SwarmParams, rng: np.r
     return Simulation3(reason, k, np.stack(trail).astype(np.int64), np.asarray(leaders, dtype=np.int64), visited,
                        frames_arr, np.asarray(frame_steps, dtype=np.int64),
                        SwarmState3(pos.copy(), vel.copy(), pbest.copy(), pbest_power.copy(), lead, k))
+
+
+def walk_simulation(path: np.ndarray, shape, reason: str) -> Simulation3:
+    """The run of one robot walking ``path`` ``(k, 3)``, a move a step (the baselines' runs:
+    ``astar``, ``apf``), as :func:`simulate3` reports a swarm's: frames ``(k, 1, 3)``."""
+    path = np.asarray(path, dtype=np.int64).reshape(-1, 3)
+    visited = np.zeros(shape, dtype=bool)
+    visited[path[:, 2], path[:, 1], path[:, 0]] = True
+    steps = len(path) - 1
+    last = path[-1:].copy()
+    final = SwarmState3(last, np.zeros((1, 3)), last.copy(), np.zeros(1), 0, steps)
+    return Simulation3(reason, steps, path.copy(), np.zeros(len(path), dtype=np.int64), visited,
+                       path[:, None, :].astype(np.int32), np.arange(len(path), dtype=np.int64), final)
