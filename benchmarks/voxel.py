@@ -14,8 +14,8 @@ the independent search (scipy's Dijkstra on the 26-neighbour move graph,
 benched as ``swarmpath bench FILES.3dscen --field F`` does
 (:func:`swarmpath.bench.voxel.bench_voxels`), once for ``ring`` and once for
 ``geodesic``: 30 robots, goal tolerance 0, the default step limit, the row's own
-seed; and once more with the A* baseline (``--planner astar``). Figures per family, size and
-field (or ``astar``): success, median and 95th percentile of
+seed; and once more with each baseline (``--planner astar``, ``--planner apf``). Figures per family, size and
+field (or baseline): success, median and 95th percentile of
 path length over optimal (solved rows), median steps, median wall time of a row
 (field, swarm and path), and the motion-rule violations counted on every step.
 """
@@ -43,8 +43,8 @@ from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("geodesic", "ring")
-#: What the table's third column names: the swarm on each field, then the A* baseline.
-METHODS = (*FIELDS, "astar")
+#: What the table's third column names: the swarm on each field, then the baselines.
+METHODS = (*FIELDS, "astar", "apf")
 
 
 def method(r) -> str:
@@ -121,7 +121,7 @@ def main(argv=None) -> int:
         scens = make_scenarios(folder, args.sizes, args.instances)
         rows = []
         for field in METHODS:
-            plans = [("astar", {})] if field == "astar" else [("pso", {"field": field})]
+            plans = [(field, {})] if field in ("astar", "apf") else [("pso", {"field": field})]
             summary = bench_voxels(scens, Path(tmp) / f"{field}.csv", plans=plans, jobs=args.jobs)
             print(f"{field}: {summary.line()}", flush=True)
             import csv
@@ -158,7 +158,9 @@ retraced path's length over the optimal one (solved rows); the time is a row's w
 (field, swarm and path); violations are motion-rule breaks counted on every step. `astar` is
 the baseline on the same rows and moves (`--planner astar`: 26-neighbour A*, octile heuristic,
 one robot walking the path, its steps the path's moves); its time is the search and the walk,
-without a field. Families
+without a field. `apf` is the classic potential field (`--planner apf`: Khatib's potential,
+steepest descent, random-walk escapes, the walk tidied through the voxels it visited; one robot,
+its steps the tidied path's moves, the row's own seed). Families
 (`swarmpath.world.voxel_generate`): `cup`, an upturned cup around the start opening away from
 the goal; `floors`, stacked floors with one hole each on alternating sides; `pillars`, random
 vertical pillars; `blobs`, random spheres. `ring` is the paper's field with spheres for
