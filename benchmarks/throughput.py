@@ -296,6 +296,11 @@ def fig_3d(args) -> list[dict]:
     out.append({"figure": "3d run 30 robots 128", "value": float(np.median(times)), "unit": "s",
                 "detail": (f"problem + goal distance + field + swarm + retrace on 128^3 pillars, median of "
                            f"{len(times)} seeds; {int(np.median(steps))} steps median; {ok}/{len(times)} reached")})
+    n = 1000 if args.quick else 3000  # a big 3D swarm: the step's meeting test is local, not a scan of the swarm
+    res = plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(robots=n), np.random.default_rng(0))
+    swarm_s = res.timings["swarm_s"]
+    out.append({"figure": f"3d swarm {n} robots 128", "value": n * res.steps / swarm_s, "unit": "robot-steps/s",
+                "detail": f"{res.steps} steps in {swarm_s:.3f} s on 128^3 pillars (the swarm's loop alone)"})
     return out
 
 

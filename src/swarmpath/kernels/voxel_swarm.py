@@ -6,9 +6,12 @@ does not carry over. The world is one named structure, :class:`VoxelWorld`; voxe
 are tested on a padded volume (flat index ``((z + 1) * (Y + 2) + y + 1) * (X + 2) + x + 1``)
 so that the border is a wall and needs no bounds test. A move is legal when every
 voxel of its box is free (:func:`swarmpath.kernels.voxel_search.move_offsets`); two
-moves meet when their doubled midpoints ``p + q`` coincide, tested against the moves
-already made in the step (a list as long as the swarm: the 3D engine is for swarms
-of tens to thousands of robots).
+moves meet when their doubled midpoints ``p + q`` coincide. A move that meets
+``p -> q`` starts in the box ``p`` and ``q`` span (its midpoint is that of ``p -> q``,
+so each of its coordinates is within 1/2 of it), so the test reads the at most 7
+other voxels of the box: which robot left each this step (``left``, stamped with the
+step's ``clock``), and where it went. It replaced a scan of every move made in the
+step, which made a step quadratic in the swarm (3 000 robots: 39 ms a step).
 """
 
 from __future__ import annotations
@@ -23,8 +26,10 @@ from .voxel_search import move_offsets
 
 #: The world as the kernel reads it. ``free`` and ``occ`` (robot index or -1) are flat
 #: padded volumes; ``power`` and ``dist`` are ``(Z, Y, X)``; ``guided`` says whether the
-#: leader follows ``dist``; the rest is the move table of :func:`move_offsets`.
-VoxelWorld = namedtuple("VoxelWorld", "power free occ dist guided moves cost offset box box_len goal")
+#: leader follows ``dist``; ``moves`` .. ``box_len`` the move table of :func:`move_offsets`;
+#: ``left`` (flat padded, int64) ``clock << 32 | robot`` of the robot that left a voxel at step
+#: ``clock`` (``clock``, int64 (1,), counts the steps).
+VoxelWorld = namedtuple("VoxelWorld", "power free occ dist guided moves cost offset box box_len goal left clock")
 
 
 def make_world(power: np.ndarray, blocked: np.ndarray, goal_cell, distance: np.ndarray | None) -> VoxelWorld:
@@ -38,7 +43,8 @@ def make_world(power: np.ndarray, blocked: np.ndarray, goal_cell, distance: np.n
     dist = np.require(distance, np.float64, ["C", "W"]) if distance is not None else np.zeros((1, 1, 1))
     return VoxelWorld(np.require(power, np.float64, ["C", "W"]), free.reshape(-1), occ, dist,
                       distance is not None, np.ascontiguousarray(MOVES3), np.ascontiguousarray(MOVE_COST3),
-                      offset, box, box_len, np.asarray(goal_cell, dtype=np.int64))
+                      offset, box, box_len, np.asarray(goal_cell, dtype=np.int64),
+                      np.full(free.size, -1, dtype=np.int64), np.zeros(1, dtype=np.int64))
 
 
 @njit(cache=True, nogil=True)
@@ -64,11 +70,23 @@ def place(world, pos):
 
 
 @njit(cache=True, nogil=True)
-def _met(mids, k, a, b, c):
-    for j in range(k):
-        if mids[j, 0] == a and mids[j, 1] == b and mids[j, 2] == c:
-            return True
+def _met(world, f, m, sx, sy, sz, pos, new):
+    """Whether a move made before in this step has the doubled midpoint ``(sx, sy, sz)`` of the
+    move ``m`` from flat voxel ``f``: one that left a voxel of ``m``'s box (module notes)."""
+    stamp = world.clock[0]
+    for j in range(world.box_len[m]):
+        rec = world.left[f + world.box[m, j]]
+        if rec >= 0 and (rec >> 32) == stamp:
+            i = rec & 0xFFFFFFFF
+            if (pos[i, 0] + new[i, 0] == sx and pos[i, 1] + new[i, 1] == sy
+                    and pos[i, 2] + new[i, 2] == sz):
+                return True
     return False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _record_left(world, f, i):
+    world.left[f] = (world.clock[0] << 32) | i
 
 
 @njit(cache=True, nogil=True)
@@ -105,8 +123,7 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                 pbest[i, a] = pos[i, a]
     lead = leader_index(world, pos, p)
     new[:, :] = pos
-    mids = np.empty((n, 3), dtype=np.int64)
-    k = 0
+    world.clock[0] += 1
 
     # the leader
     x, y, z = pos[lead, 0], pos[lead, 1], pos[lead, 2]
@@ -139,10 +156,9 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
     if best != 0:
         world.occ[f] = -1
         world.occ[f + world.offset[best]] = lead
+        _record_left(world, f, lead)
         for a in range(3):
             new[lead, a] = pos[lead, a] + world.moves[best, a]
-            mids[0, a] = pos[lead, a] + new[lead, a]
-        k = 1
 
     # with a guide no follower overtakes the leader (swarm.voxel, step 5)
     cap = np.inf
@@ -190,7 +206,8 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                     continue
                 dx, dy, dz = tx - wx, ty - wy, tz - wz
                 s = dx * dx + dy * dy + dz * dz
-                if m != 0 and (world.occ[f + world.offset[m]] >= 0 or _met(mids, k, x + tx, y + ty, z + tz)):
+                if m != 0 and (world.occ[f + world.offset[m]] >= 0 or _met(world, f, m, x + tx, y + ty, z + tz, pos,
+                                                                            new)):
                     held_s = min(held_s, s)
                     continue
                 if s < best_s:
@@ -202,10 +219,9 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                 continue
             world.occ[f] = -1
             world.occ[f + world.offset[best_m]] = i
+            _record_left(world, f, i)
             for a in range(3):
                 new[i, a] = pos[i, a] + world.moves[best_m, a]
-                mids[k, a] = pos[i, a] + new[i, a]
-            k += 1
             moved_any = True
         for q in range(nw):
             active[q] = waiting[q]
