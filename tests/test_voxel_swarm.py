@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmpath.cli import main
@@ -99,6 +99,29 @@ def test_fast_equals_reference(field, seed):
     assert np.array_equal(a.frames, b.frames) and np.array_equal(a.trail, b.trail)
     assert np.array_equal(a.final.velocities, b.final.velocities)
     assert np.array_equal(a.visited, b.visited)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.3), st.integers(8, 60), st.sampled_from(["geodesic", "ring"]))
+def test_fast_equals_reference_in_a_crowd(seed, density, robots, field):
+    """Crowded small volumes (many moves meet or are held): the compiled step's local meeting test
+    (the voxels of a move's box) decides as the reference's comparison with every move made."""
+    problem = _problem(seed % 1000, shape=(5, 6, 7), density=density)
+    if problem is None:
+        return
+    world = _world(problem, field)
+    params = SwarmParams(robots=robots, v_max=3.0)
+    try:
+        cells = formation3(problem.grid.blocked, problem.start_cell, robots)
+    except InputError:
+        return
+    sims = []
+    for engine in ("reference", "fast"):
+        rng = np.random.default_rng(seed)
+        state = init_swarm3(cells, world, params, rng)
+        sims.append(simulate3(world, state, params, rng, step_limit=20, at_goal=lambda c: False, engine=engine))
+    a, b = sims
+    assert np.array_equal(a.frames, b.frames) and np.array_equal(a.final.velocities, b.final.velocities)
 
 
 @given(st.integers(0, 2**31), st.floats(0.0, 0.35), st.integers(2, 40), st.sampled_from(["geodesic", "ring"]))
