@@ -36,6 +36,7 @@ from numba import njit
 
 from ..cells import SQRT2, SQRT3
 from .astar import _PAD, _grow, _pop, _push, tie_key
+from .voxel_search import box_free
 
 #: Heuristic codes, by name (those of the 2D kernel).
 HEURISTICS3 = {"octile": 0, "euclidean": 1, "zero": 2}
@@ -139,12 +140,7 @@ def voxel_astar(corners, goal_mask, src, goal, dims, offset, cost, box, box_len,
             nd = gu + cost[m]
             if nd >= g[v]:
                 continue
-            ok = True
-            for j in range(box_len[m] - 1):  # the target itself is the last box voxel
-                if corners[u + box[m, j]] == 0:
-                    ok = False
-                    break
-            if not ok:
+            if not box_free(corners, u, m, box, box_len):  # the target was tested above
                 continue
             g[v] = nd
             parent[v] = u

@@ -52,6 +52,16 @@ def move_offsets(dims: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np
     return flat.astype(np.int64), MOVE_COST3.astype(np.float64), box, box_len
 
 
+@njit(cache=True, nogil=True, inline="always")
+def box_free(corners, u, m, box, box_len):
+    """Whether the voxels that move ``m`` from flat voxel ``u`` spans besides its target are all
+    ``corners`` (the target, the last box voxel, is the caller's to test)."""
+    for j in range(box_len[m] - 1):
+        if corners[u + box[m, j]] == 0:
+            return False
+    return True
+
+
 #: ``settled`` of a voxel: not yet settled, settled, a wall (never entered).
 OPEN, SETTLED, WALL = 0, 1, 2
 
@@ -165,12 +175,7 @@ def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len
                 old = dist[v]
                 if nd >= old:
                     continue
-                ok = True
-                for j in range(box_len[m] - 1):  # the target itself is the last box voxel
-                    if corners[u + box[m, j]] == 0:
-                        ok = False
-                        break
-                if not ok:
+                if not box_free(corners, u, m, box, box_len):
                     continue
                 dist[v] = nd
                 if old < np.inf and int(old) == int(nd):
@@ -206,12 +211,7 @@ def walk_back(dist, corners, settled, offset, cost, box, box_len, src, dst):
                 continue
             if abs(dist[p] + cost[m] - dist[cur]) > 1e-9:
                 continue
-            ok = True
-            for j in range(box_len[m] - 1):
-                if corners[cur + box[m, j]] == 0:
-                    ok = False
-                    break
-            if ok:
+            if box_free(corners, cur, m, box, box_len):
                 best = p
                 break
         if best < 0:
@@ -305,12 +305,7 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
             while better != 0:
                 m = _ctz(better)
                 better &= better - np.uint64(1)
-                ok = True
-                for jj in range(box_len[m] - 1):
-                    if corners[u + box[m, jj]] == 0:
-                        ok = False
-                        break
-                if not ok:
+                if not box_free(corners, u, m, box, box_len):
                     continue
                 v = u + offset[m]
                 nd = du + cost[m]
