@@ -17,9 +17,9 @@ from swarmpath.world.arena3d import (
     ArenaBuilder3D,
     build_voxel_grid3,
     json_schema3d,
-    rasterise3,
 )
 from swarmpath.world.arena_file import dump_arena_text, load_arena, parse_arena_text
+from swarmpath.world.grid import rasterise
 from swarmpath.world.shapes3d import Box, Cone, Cylinder, Sphere, Tetrahedron, Voxels
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -146,7 +146,7 @@ def test_run_and_convert(tmp_path, capsys):
     assert main(["convert", str(tmp_path / "d.3dmap"), str(tmp_path / "d.json"), "--start", "3,3,3",
                  "--goal", "34,34,15"]) == 0
     back = load_arena(tmp_path / "d.json")
-    assert np.array_equal(rasterise3(back)[0], rasterise3(load_arena(DOME))[0])
+    assert np.array_equal(rasterise(back)[0], rasterise(load_arena(DOME))[0])
     assert main(["convert", str(DOME), str(tmp_path / "d.map")]) == 2
     assert "2D" in capsys.readouterr().err
     (tmp_path / "bad.toml").write_text(GOOD.replace("radius = 3", "radius = -3"))

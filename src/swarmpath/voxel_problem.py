@@ -19,7 +19,7 @@ from scipy import ndimage
 from .errors import InputError, UnreachableGoalError
 from .problem import GOAL_VICINITY
 from .search.voxel import voxel_distance
-from .world.grid import MatrixValues
+from .world.grid import MatrixValues, rasterise
 from .world.voxel import VoxelGrid, check_volume, check_voxel, make_voxel_grid
 
 
@@ -151,14 +151,14 @@ def problem_from_arena3d(arena, *, robots: int | None = None, values: MatrixValu
     """A problem from a 3D arena (:class:`~swarmpath.world.arena3d.Arena3D`): its zones, the start
     voxel nearest the start zone's centre (the robots take the voxels nearest it), unless
     ``start``/``goal`` voxels replace them."""
-    from .world.arena3d import build_voxel_grid3, rasterise3, zone_voxel
+    from .world.arena3d import build_voxel_grid3, zone_voxel
 
     try:
         if start is None and goal is None:
             grid = build_voxel_grid3(arena, values, robots=robots)
             s = zone_voxel(arena, "start")
         else:
-            blocked = rasterise3(arena)[0]
+            blocked = rasterise(arena)[0]
             s = start if start is not None else zone_voxel(arena, "start")
             g = goal if goal is not None else zone_voxel(arena, "goal")
             return problem_from_voxels(blocked, s, g, values=values, goal_tolerance=goal_tolerance,

@@ -53,7 +53,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from scipy import ndimage
 
 from ..errors import InputError
-from .grid import MatrixValues
+from .grid import MatrixValues, rasterise
 from .shapes3d import (
     Box,
     Cone,
@@ -366,15 +366,6 @@ def arena3d_from_blocked(blocked: np.ndarray, start, goal, *, resolution: float 
 # --------------------------------------------------------------------------- voxels
 
 
-def rasterise3(arena: Arena3D) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(blocked, start, goal)`` boolean ``(Z, Y, X)`` masks of a 3D arena."""
-    shape = arena.grid_shape
-    blocked = np.zeros(shape, dtype=bool)
-    for ob in arena.obstacles:
-        blocked |= ob.mask(shape, arena.resolution)
-    return blocked, arena.start.mask(shape, arena.resolution), arena.goal.mask(shape, arena.resolution)
-
-
 def check_min_gap3(arena: Arena3D, blocked: np.ndarray) -> None:
     """Raise if two separate (26-connected) obstacles are closer than ``arena.min_gap``: the distance
     between their nearest voxel centres less one voxel, in units."""
@@ -405,7 +396,7 @@ def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, 
                       ) -> VoxelGrid:
     """Rasterise and check a 3D arena into its obstacle matrix (zones on free voxels, enough start
     voxels for ``robots``, the minimum gap)."""
-    blocked, start, goal = rasterise3(arena)
+    blocked, start, goal = rasterise(arena)
     for name, zone in (("start", start), ("goal", goal)):
         if not zone.any():
             raise InputError("the zone covers no voxel centre; make it larger or raise the resolution", field=name)
@@ -425,7 +416,7 @@ def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, 
 
 def zone_voxel(arena: Arena3D, which: str) -> tuple[int, int, int]:
     """The voxel of zone ``which`` (``start`` or ``goal``) nearest its centre."""
-    blocked, start, goal = rasterise3(arena)
+    blocked, start, goal = rasterise(arena)
     zone = getattr(arena, which)
     mask = (start if which == "start" else goal) & ~blocked
     if not mask.any():

@@ -56,7 +56,7 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
-from .arena3d import Arena3D, arena3d_from_blocked, rasterise3
+from .arena3d import Arena3D, arena3d_from_blocked
 from .arena_file import FORMATS, load_arena, save_arena
 from .grid import rasterise
 from .shapes import Raster, Rectangle
@@ -169,7 +169,7 @@ def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in,
                          source=str(dst), field="start")
     if isinstance(arena_in, Arena3D):
         arena = arena_in if res is None else arena_in.with_changes(resolution=res)
-        blocked = rasterise3(arena)[0]
+        blocked = rasterise(arena)[0]
     else:
         arena, blocked = None, maps.read_voxels(src)
     if kind_out in VOXEL_KINDS:

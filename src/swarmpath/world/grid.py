@@ -174,8 +174,9 @@ def make_grid(
     return Grid(blocked, vic, start, goal, (int(goal_cell[0]), int(goal_cell[1])), matrix, values, resolution)
 
 
-def rasterise(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(blocked, start, goal)`` boolean ``(H, W)`` masks of an arena."""
+def rasterise(arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(blocked, start, goal)`` boolean masks of an arena, ``(H, W)``, or ``(Z, Y, X)`` for a 3D
+    arena (:class:`~swarmpath.world.arena3d.Arena3D`: its shapes' masks take the same arguments)."""
     shape = arena.grid_shape
     blocked = np.zeros(shape, dtype=bool)
     for ob in arena.obstacles:

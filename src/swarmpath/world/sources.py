@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
-from .arena3d import Arena3D, rasterise3
+from .arena3d import Arena3D
 from .arena_file import load_arena
 from .grid import rasterise
 
@@ -43,7 +43,7 @@ def load_source(path: str | os.PathLike) -> Source:
         return load_map_source(p, kind)
     arena = load_arena(p)
     if isinstance(arena, Arena3D):
-        return Source(str(p), "arena3d", rasterise3(arena)[0], arena, arena.resolution)
+        return Source(str(p), "arena3d", rasterise(arena)[0], arena, arena.resolution)
     blocked, _, _ = rasterise(arena)
     return Source(str(p), "arena", blocked, arena, arena.resolution)
 
