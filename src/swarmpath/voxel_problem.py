@@ -115,6 +115,19 @@ def default_step_limit3(grid: VoxelGrid, start_distance: float) -> int:
     return limit
 
 
+def _checked_problem(grid: VoxelGrid, start, goal_tolerance: float | None, step_limit: int | None,
+                     source: str) -> VoxelProblem:
+    """The problem of ``grid`` from voxel ``start``, its tolerance (None: the default) and step
+    limit checked (one clear error naming the field)."""
+    if goal_tolerance is None:
+        goal_tolerance = GOAL_VICINITY * grid.diagonal
+    if not (isinstance(goal_tolerance, (int, float)) and math.isfinite(goal_tolerance) and goal_tolerance >= 0):
+        raise InputError(f"must be a number of voxels >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
+        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
+    return VoxelProblem(grid, start, float(goal_tolerance), None if step_limit is None else int(step_limit), source)
+
+
 def problem_from_voxels(blocked: np.ndarray, start, goal, *, values: MatrixValues = MatrixValues(),
                         goal_tolerance: float | None = None, step_limit: int | None = None,
                         resolution: float = 1.0, source: str = "", check_reachable: bool = True) -> VoxelProblem:
@@ -132,13 +145,7 @@ def problem_from_voxels(blocked: np.ndarray, start, goal, *, values: MatrixValue
     gmask = np.zeros(b.shape, dtype=bool)
     gmask[g[2], g[1], g[0]] = True
     grid = make_voxel_grid(b, smask, gmask, goal_cell=g, values=values, resolution=resolution)
-    if goal_tolerance is None:
-        goal_tolerance = GOAL_VICINITY * grid.diagonal
-    if not (isinstance(goal_tolerance, (int, float)) and math.isfinite(goal_tolerance) and goal_tolerance >= 0):
-        raise InputError(f"must be a number of voxels >= 0, got {goal_tolerance!r}", field="goal_tolerance")
-    if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
-        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
-    problem = VoxelProblem(grid, s, float(goal_tolerance), None if step_limit is None else int(step_limit), source)
+    problem = _checked_problem(grid, s, goal_tolerance, step_limit, source)
     if check_reachable and not problem.reachable:
         raise UnreachableGoalError(f"the goal voxel {g} cannot be reached from start voxel {s}: obstacles "
                                    "separate them", source=source or None, field="goal")
@@ -165,13 +172,7 @@ def problem_from_arena3d(arena, *, robots: int | None = None, values: MatrixValu
                                        step_limit=step_limit, resolution=arena.resolution, source=source)
     except InputError as e:
         raise (e.with_source(source) if source else e) from None
-    if goal_tolerance is None:
-        goal_tolerance = GOAL_VICINITY * grid.diagonal
-    if not (isinstance(goal_tolerance, (int, float)) and math.isfinite(goal_tolerance) and goal_tolerance >= 0):
-        raise InputError(f"must be a number of voxels >= 0, got {goal_tolerance!r}", field="goal_tolerance")
-    if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
-        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
-    problem = VoxelProblem(grid, s, float(goal_tolerance), None if step_limit is None else int(step_limit), source)
+    problem = _checked_problem(grid, s, goal_tolerance, step_limit, source)
     if not problem.reachable:
         raise UnreachableGoalError(f"the goal voxel {grid.goal_cell} cannot be reached from the start zone: "
                                    "obstacles separate them", source=source or None, field="goal")
