@@ -22,6 +22,7 @@ import numpy as np
 from ..kernels import voxel_astar as kva
 from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
+from ..search.voxel import padded_index, padded_voxels
 from ..swarm.voxel_sim import walk_simulation
 from ..voxel_problem import VoxelProblem, default_step_limit3
 from .astar import AStarOptions
@@ -49,13 +50,11 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
     n = corners.shape[0]
     g = np.full(n, np.inf)
     parent = np.full(n, -1, dtype=np.int64)
-    offset, cost, box, box_len = move_offsets((xs, ys, zs))
-
-    def flat(c):
-        return ((c[2] + 1) * (ys + 2) + c[1] + 1) * (xs + 2) + c[0] + 1
-
+    dims = (xs, ys, zs)
+    offset, cost, box, box_len = move_offsets(dims)
     outcome, end, expanded, pushed = kva.voxel_astar(
-        corners, mask, flat(start), flat(problem.goal_cell), np.array([xs, ys, zs], dtype=np.int64), offset, cost,
+        corners, mask, padded_index(start, dims), padded_index(problem.goal_cell, dims),
+        np.array(dims, dtype=np.int64), offset, cost,
         box, box_len, kva.HEURISTICS3[o.heuristic], problem.goal_tolerance * kva.OCTILE3_PER_RADIUS,
         float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, cell_bits(n), tie_scale(n))
     t_search = time.perf_counter()
@@ -67,10 +66,7 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
         timings["plan_s"] = time.perf_counter() - t0
         return VoxelPlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
                                None, None, 1, summary, {"expanded": layer})
-    flat_path = kva.walk_parents(parent, end)
-    z, rest = np.divmod(flat_path, (xs + 2) * (ys + 2))
-    y, x = np.divmod(rest, xs + 2)
-    path = np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+    path = padded_voxels(kva.walk_parents(parent, end), dims)
     status, reason = (SOLVED, "goal") if outcome == kva.FOUND else (APPROXIMATE, "budget")
     moves = len(path) - 1
     if problem.given_step_limit is not None:

@@ -34,9 +34,19 @@ def _source(blocked: np.ndarray, cell) -> tuple[int, int, int]:
     return x, y, z
 
 
-def _flat(cell, dims) -> int:
+def padded_index(cell, dims) -> int:
+    """The flat index of voxel ``cell`` ``(x, y, z)`` in the volume of ``dims`` ``(X, Y, Z)`` padded by
+    one voxel of wall (the kernels' cells)."""
     x, y, z = cell
     return ((z + 1) * (dims[1] + 2) + y + 1) * (dims[0] + 2) + x + 1
+
+
+def padded_voxels(flat: np.ndarray, dims) -> np.ndarray:
+    """The voxels ``(k, 3)`` ``(x, y, z)`` of flat padded indices ``flat``: :func:`padded_index` undone."""
+    x2, y2 = dims[0] + 2, dims[1] + 2
+    z, rest = np.divmod(np.asarray(flat, dtype=np.int64), x2 * y2)
+    y, x = np.divmod(rest, x2)
+    return np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
 
 
 #: Volumes of at least this many voxels get their whole-volume search from a team of
@@ -66,8 +76,8 @@ def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = 
     b = check_volume(blocked)
     dims, dist, cor, state = _padded(b, corners)
     table = kv.move_offsets(dims)
-    s = _flat(src, dims)
-    t = -1 if target is None else _flat(target, dims)
+    s = padded_index(src, dims)
+    t = -1 if target is None else padded_index(target, dims)
     kv.voxel_search(dist, cor, state, s, t, *table, _capacity(dims))
     return dims, state, dist, table, s, t, cor
 
@@ -88,7 +98,7 @@ def _team_search(b: np.ndarray, src, nt: int) -> np.ndarray | None:
     count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), cor, _flat(src, dims), *table, buckets, count, bar, over)
+    args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, bar, over)
     helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
                                 name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
     for h in helpers:
@@ -145,11 +155,7 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
     dims, state, dist, table, fs, ft, cor = _search(b, s, g, corners)
     if state[ft] != kv.SETTLED:
         return None
-    flat = kv.walk_back(dist, cor, state, *table, fs, ft)
-    x2, y2 = dims[0] + 2, dims[1] + 2
-    z, rest = np.divmod(flat, x2 * y2)
-    y, x = np.divmod(rest, x2)
-    return np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+    return padded_voxels(kv.walk_back(dist, cor, state, *table, fs, ft), dims)
 
 
 def voxel_path_length(cells: np.ndarray) -> float:
