@@ -50,10 +50,9 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
-from scipy import ndimage
 
 from ..errors import InputError
-from .grid import MatrixValues, rasterise
+from .grid import MatrixValues, rasterise, too_close
 from .shapes3d import (
     Box,
     Cone,
@@ -369,27 +368,12 @@ def arena3d_from_blocked(blocked: np.ndarray, start, goal, *, resolution: float 
 def check_min_gap3(arena: Arena3D, blocked: np.ndarray) -> None:
     """Raise if two separate (26-connected) obstacles are closer than ``arena.min_gap``: the distance
     between their nearest voxel centres less one voxel, in units."""
-    need = arena.min_gap * arena.resolution
-    if need <= 0:
-        return
-    labels, n = ndimage.label(blocked, structure=np.ones((3, 3, 3), dtype=bool))
-    if n < 2:
-        return
-    pad = int(math.ceil(need)) + 1
-    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
-        win_sl = tuple(slice(max(s.start - pad, 0), min(s.stop + pad, size)) for s, size in zip(sl, blocked.shape))
-        win = labels[win_sl]
-        others = (win != 0) & (win != k)
-        if not others.any():
-            continue
-        dist = ndimage.distance_transform_edt(win != k)
-        gap = dist[others].min() - 1.0
-        if gap < need - 1e-9:
-            z, y, x = np.unravel_index(int(np.argmin(np.where(others, dist, np.inf))), win.shape)
-            raise InputError(f"two obstacles are {gap / arena.resolution:g} units apart near voxel "
-                             f"({x + win_sl[2].start}, {y + win_sl[1].start}, {z + win_sl[0].start}); min_gap "
-                             f"requires at least {arena.min_gap:g} (overlap them, move them apart, or lower min_gap)",
-                             field="obstacles")
+    found = too_close(blocked, arena.min_gap * arena.resolution)
+    if found is not None:
+        gap, (x, y, z) = found
+        raise InputError(f"two obstacles are {gap / arena.resolution:g} units apart near voxel "
+                         f"({x}, {y}, {z}); min_gap requires at least {arena.min_gap:g} (overlap them, move "
+                         "them apart, or lower min_gap)", field="obstacles")
 
 
 def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, robots: int | None = None

@@ -28,8 +28,6 @@ from scipy import ndimage
 from ..errors import InputError
 from .arena import Arena
 
-EIGHT = np.ones((3, 3), dtype=bool)
-
 
 @dataclass(frozen=True)
 class MatrixValues:
@@ -217,29 +215,36 @@ def check_min_gap(arena: Arena, blocked: np.ndarray) -> None:
     two obstacles is the distance between their nearest cell centres less one
     cell, in units.
     """
-    need = arena.min_gap * arena.resolution  # cells
+    found = too_close(blocked, arena.min_gap * arena.resolution)
+    if found is not None:
+        gap, (x, y) = found
+        raise InputError(
+            f"two obstacles are {gap / arena.resolution:g} units apart near cell "
+            f"({x}, {y}); min_gap requires at least {arena.min_gap:g} "
+            "(overlap them to make one obstacle, move them apart, or lower min_gap)",
+            field="obstacles",
+        )
+
+
+def too_close(blocked: np.ndarray, need: float) -> tuple[float, tuple[int, ...]] | None:
+    """The first pair of separate obstacles (8- or 26-connected: any dimension) nearer than ``need``
+    cells: ``(gap, cell)``, the gap (distance between nearest centres less one cell) and the cell
+    ``(x, y[, z])`` of the other obstacle nearest the first; None when every gap is at least ``need``."""
     if need <= 0:
-        return
-    labels, n = ndimage.label(blocked, structure=EIGHT)
+        return None
+    labels, n = ndimage.label(blocked, structure=np.ones((3,) * blocked.ndim, dtype=bool))
     if n < 2:
-        return
-    h, w = blocked.shape
+        return None
     pad = int(math.ceil(need)) + 1
     for k, sl in enumerate(ndimage.find_objects(labels), start=1):
-        y0, y1 = max(sl[0].start - pad, 0), min(sl[0].stop + pad, h)
-        x0, x1 = max(sl[1].start - pad, 0), min(sl[1].stop + pad, w)
-        win = labels[y0:y1, x0:x1]
+        win_sl = tuple(slice(max(s.start - pad, 0), min(s.stop + pad, size)) for s, size in zip(sl, blocked.shape))
+        win = labels[win_sl]
         others = (win != 0) & (win != k)
         if not others.any():
             continue
         dist = ndimage.distance_transform_edt(win != k)
         gap = dist[others].min() - 1.0
         if gap < need - 1e-9:
-            j = int(np.argmin(np.where(others, dist, np.inf)))
-            oy, ox = divmod(j, x1 - x0)
-            raise InputError(
-                f"two obstacles are {gap / arena.resolution:g} units apart near cell "
-                f"({ox + x0}, {oy + y0}); min_gap requires at least {arena.min_gap:g} "
-                "(overlap them to make one obstacle, move them apart, or lower min_gap)",
-                field="obstacles",
-            )
+            at = np.unravel_index(int(np.argmin(np.where(others, dist, np.inf))), win.shape)
+            return gap, tuple(int(i + w.start) for i, w in zip(at, win_sl))[::-1]
+    return None
