@@ -52,7 +52,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import InputError
-from .grid import MatrixValues, rasterise, too_close
+from .grid import MatrixValues, check_zones, rasterise, too_close
 from .shapes3d import (
     Box,
     Cone,
@@ -381,16 +381,7 @@ def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, 
     """Rasterise and check a 3D arena into its obstacle matrix (zones on free voxels, enough start
     voxels for ``robots``, the minimum gap)."""
     blocked, start, goal = rasterise(arena)
-    for name, zone in (("start", start), ("goal", goal)):
-        if not zone.any():
-            raise InputError("the zone covers no voxel centre; make it larger or raise the resolution", field=name)
-        overlap = int(np.count_nonzero(zone & blocked))
-        if overlap:
-            raise InputError(f"the zone overlaps an obstacle on {overlap} voxels; zones must lie in free space",
-                             field=name)
-    if robots is not None and int(start.sum()) < robots:
-        raise InputError(f"the start zone has {int(start.sum())} free voxels, fewer than the {robots} robots",
-                         field="start")
+    check_zones(blocked, start, goal, robots, "voxel")
     check_min_gap3(arena, blocked)
     r = arena.resolution
     gx, gy, gz = arena.goal.centre()

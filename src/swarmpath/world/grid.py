@@ -190,22 +190,28 @@ def build_grid(arena: Arena, values: MatrixValues = MatrixValues(), *, robots: i
     ``robots``, or when two separate obstacles are closer than ``arena.min_gap``.
     """
     blocked, start, goal = rasterise(arena)
-    for name, zone in (("start", start), ("goal", goal)):
-        if not zone.any():
-            raise InputError("the zone covers no cell centre; make it larger or raise the resolution", field=name)
-        overlap = int(np.count_nonzero(zone & blocked))
-        if overlap:
-            raise InputError(f"the zone overlaps an obstacle on {overlap} cells; zones must lie in free space", field=name)
-    if robots is not None and int(start.sum()) < robots:
-        raise InputError(
-            f"the start zone has {int(start.sum())} free cells, fewer than the {robots} robots; "
-            "enlarge the zone, use fewer robots, or give a start cell (--start X,Y) to place them around",
-            field="start",
-        )
+    check_zones(blocked, start, goal, robots, "cell", "; enlarge the zone, use fewer robots, or give a start cell "
+                "(--start X,Y) to place them around")
     check_min_gap(arena, blocked)
     gx, gy = arena.goal.centre()
     goal_cell = zone_cell_nearest(goal, (gx * arena.resolution, gy * arena.resolution))
     return make_grid(blocked, start, goal, goal_cell=goal_cell, values=values, resolution=arena.resolution)
+
+
+def check_zones(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, robots: int | None, unit: str,
+                more: str = "") -> None:
+    """Raise when a zone covers no ``unit`` (cell or voxel) centre or overlaps an obstacle, or when the
+    start zone has fewer free ones than ``robots`` (``more`` ends that message)."""
+    for name, zone in (("start", start), ("goal", goal)):
+        if not zone.any():
+            raise InputError(f"the zone covers no {unit} centre; make it larger or raise the resolution", field=name)
+        overlap = int(np.count_nonzero(zone & blocked))
+        if overlap:
+            raise InputError(f"the zone overlaps an obstacle on {overlap} {unit}s; zones must lie in free space",
+                             field=name)
+    if robots is not None and int(start.sum()) < robots:
+        raise InputError(f"the start zone has {int(start.sum())} free {unit}s, fewer than the {robots} robots{more}",
+                         field="start")
 
 
 def check_min_gap(arena: Arena, blocked: np.ndarray) -> None:
