@@ -200,8 +200,7 @@ class APFPlanner:
     def move_budget(self, problem: Problem) -> int:
         """Moves the robot may try, walks and thrown-away tries included: ``max_moves``, or
         ``max(MIN_MOVES, MOVES_PER_CELL H W)`` when it is 0."""
-        h, w = problem.grid.shape
-        return self.options.max_moves or max(MIN_MOVES, MOVES_PER_CELL * h * w)
+        return self.options.max_moves or max(MIN_MOVES, MOVES_PER_CELL * problem.grid.blocked.size)
 
     def plan(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
         o = self.options
@@ -222,15 +221,14 @@ class APFPlanner:
         budget = self.move_budget(problem)
         t_field = time.perf_counter()
         run = _Run(u, legal, kd.move_steps(grid.shape), mask, budget, sy * w + sx, o.walk_moves)
-        reason = run.descend_from_anchor()
         history: list[float | None] = [None]
-        while reason == "local_minimum" and o.escape == "random_walk" and run.escapes < o.max_escapes:
-            reason = run.escape(rng.random(run.walk_length(o.walk_moves, o.walk_growth)))
+
+        def after_escape():
             history.append(None)
             if self.hooks.progress is not None:
                 self.hooks.progress(run.moves, budget)
-        if reason == "local_minimum" and o.escape == "random_walk":
-            reason = "budget"  # every walk tried
+
+        reason = run.to_the_end(o, rng, after_escape)
         t_walk = time.perf_counter()
         cells = np.concatenate(run.kept)
         path = np.stack([cells % w, cells // w], axis=1).astype(np.int64)
@@ -285,6 +283,18 @@ class _Run:
     def _count(self, cells: np.ndarray) -> None:
         self.moves += len(cells)
         np.add.at(self.visits, cells, 1)
+
+    def to_the_end(self, o: APFOptions, rng: np.random.Generator, after_escape=None) -> str:
+        """The first descent, then (``escape="random_walk"``) walks and descents until the goal,
+        the budget or ``max_escapes``; ``after_escape()`` after each walk. Returns the reason."""
+        reason = self.descend_from_anchor()
+        while reason == "local_minimum" and o.escape == "random_walk" and self.escapes < o.max_escapes:
+            reason = self.escape(rng.random(self.walk_length(o.walk_moves, o.walk_growth)))
+            if after_escape is not None:
+                after_escape()
+        if reason == "local_minimum" and o.escape == "random_walk":
+            reason = "budget"  # every walk tried
+        return reason
 
     def descend_from_anchor(self) -> str:
         """The first descent, from the start: all of it is kept."""

@@ -26,7 +26,7 @@ from ..kernels import descent as kd
 from ..swarm.voxel_sim import walk_simulation
 from ..voxel_problem import VoxelProblem
 from ..world.voxel import legal_move_bits3
-from .apf import MIN_MOVES, MOVES_PER_CELL, APFOptions, _Run, potential_field
+from .apf import APFOptions, APFPlanner, _Run, potential_field
 from .base import APPROXIMATE, FAILED, SOLVED
 from .pso3d import VoxelPlanResult, retrace3
 
@@ -46,15 +46,11 @@ def plan_voxels_apf(problem: VoxelProblem, options: APFOptions, rng: np.random.G
                                {"plan_s": time.perf_counter() - t0}, None, None, 1, {}, layers)
     legal = legal_move_bits3(grid.blocked).reshape(-1)
     mask = problem.goal_mask().astype(np.uint8).reshape(-1)
-    budget = o.max_moves or max(MIN_MOVES, MOVES_PER_CELL * grid.blocked.size)
+    budget = APFPlanner(o).move_budget(problem)
     t_field = time.perf_counter()
     x, y, z = start
     run = _Run(u3.reshape(-1), legal, kd.move_steps(grid.shape), mask, budget, (z * ys + y) * xs + x, o.walk_moves)
-    reason = run.descend_from_anchor()
-    while reason == "local_minimum" and o.escape == "random_walk" and run.escapes < o.max_escapes:
-        reason = run.escape(rng.random(run.walk_length(o.walk_moves, o.walk_growth)))
-    if reason == "local_minimum" and o.escape == "random_walk":
-        reason = "budget"  # every walk tried
+    reason = run.to_the_end(o, rng)
     t_walk = time.perf_counter()
     cells = np.concatenate(run.kept)
     z, rest = np.divmod(cells, xs * ys)
