@@ -9,7 +9,7 @@ path, a move a step, so the run has the swarm's outputs with one robot: frames
 ``(T + 1, 1, 3)``, the trail, the visited voxels. Results as in 2D: ``solved`` /
 ``goal``; ``failed`` / ``unreachable``; ``approximate`` / ``budget`` (the path to the
 expanded voxel nearest the goal by the heuristic) or ``step_limit`` (cut there). The
-layer ``expanded`` is the path length from the start of every expanded voxel (NaN
+layer ``expanded`` is the path length from the start of every voxel the search reached (NaN
 elsewhere). It draws no random numbers.
 """
 
