@@ -16,7 +16,7 @@ from swarmpath.planners.voxels import plan_in_voxels
 from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.swarm.voxel import count_violations3
 from swarmpath.voxel_problem import problem_from_voxels
-from swarmpath.world.voxel import legal_move_bits3
+from swarmpath.world.voxel import legal_move_bits3_reference as legal_move_bits3
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 

@@ -15,7 +15,7 @@ from swarmpath.search.voxel import (
     voxel_path,
     voxel_path_length,
 )
-from swarmpath.world.voxel import legal_move_bits3
+from swarmpath.world.voxel import legal_move_bits3_reference as legal_move_bits3
 
 
 def _world(seed, shape, density):

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..cells import MOVES3
 from ..errors import InputError
+from ..kernels.grids import legal_bits_any
 from .grid import MatrixValues, vicinity_mask
 
 #: Largest voxel count of a world (512^3).
@@ -149,15 +150,20 @@ def legal_move_bits3(blocked: np.ndarray) -> np.ndarray:
     """``(Z, Y, X)`` uint32: bit ``m`` is set when move ``MOVES3[m]`` from the voxel is legal
     (every voxel of the box it spans on the volume and free). Blocked voxels get 0.
 
-    Plain numpy, one pass per move and corner of its box: the bits are built once per
-    world, and :func:`legal_move_bits3` is what the tests hold the compiled search and
-    swarm step (which test the same boxes inline) against.
+    One compiled pass (:func:`swarmpath.kernels.grids.legal_bits_any`, the kernel of 2D
+    grids' bits too), equal to :func:`legal_move_bits3_reference`.
 
     >>> b = np.zeros((1, 2, 2), bool); b[0, 0, 1] = True
     >>> bits = int(legal_move_bits3(b)[0, 1, 0])
     >>> [m for m in range(27) if bits >> m & 1]   # stay, north (0,-1,0), east (1,0,0); not north-east
     [0, 11, 14]
     """
+    return legal_bits_any(check_volume(blocked))
+
+
+def legal_move_bits3_reference(blocked: np.ndarray) -> np.ndarray:
+    """:func:`legal_move_bits3` in plain numpy, one pass per move and corner of its box: what
+    the tests hold the compiled bits, search and swarm step (which test boxes inline) against."""
     blocked = check_volume(blocked)
     zs, ys, xs = blocked.shape
     free = np.zeros((zs + 2, ys + 2, xs + 2), dtype=bool)
