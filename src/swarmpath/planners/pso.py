@@ -70,8 +70,9 @@ class PSOOptions(PlannerOptions):
     ring_spacing: float = Field(_F.ring_spacing, ge=1, description="Spacing of the ring field's circles, cells.")
     vicinity_cost: float = Field(_F.vicinity_cost, ge=0,
                                  description="Extra path cost of a move touching a vicinity cell (geodesic field).")
-    engine: Literal["fast", "reference"] = Field(
-        DEFAULT_ENGINE, description="The compiled engine or the numpy reference step (the same results).")
+    engine: Literal["fast", "table", "reference"] = Field(
+        DEFAULT_ENGINE, description="The compiled engine, the compiled step of any dimension (the 3D engine; "
+                                    "without sensing) or the numpy reference step (the same results).")
     followers: Literal[FOLLOWERS] = Field(
         "paper", description="Followers' rule with sensing (--sensing or movers): paper (Eq. 5.4: towards the "
                              "personal best and the leader) or frontier (the personal best replaced by a frontier "
@@ -99,8 +100,9 @@ class PSOPlanner:
         Parameters of the field.
     recording : Recording
         Which frames of robot positions to keep.
-    engine : {"fast", "reference"}
-        The compiled swarm engine or the numpy reference step (the same results).
+    engine : {"fast", "table", "reference"}
+        The compiled swarm engine, the compiled step of any dimension (the 3D engine;
+        not with sensing) or the numpy reference step (the same results).
     hooks : PlanHooks or None
         Progress and live-step callbacks.
     """

@@ -87,6 +87,10 @@ from .fast import FastSwarm
 from .params import SwarmParams
 from .reference import step as reference_step
 from .simulate import Recording, check_engine
+
+#: The engines of the sensing swarm: the compiled 2D engine (patched in place as the map is
+#: learnt) or the reference step.
+LOCAL_ENGINES = ("fast", "reference")
 from .state import Arena2D, SwarmState, init_swarm, leader_of
 
 #: The follower rules (see the module docstring).
@@ -177,7 +181,7 @@ class LocalSwarm:
     def __init__(self, problem: Problem, cells: np.ndarray, params: SwarmParams, rng: np.random.Generator, *,
                  field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
                  followers: str = "paper", validate: bool = False):
-        check_engine(engine)
+        check_engine(engine, LOCAL_ENGINES)
         if followers not in FOLLOWERS:
             raise InputError(f"must be one of {', '.join(FOLLOWERS)}, got {followers!r}", field="followers")
         self.problem, self.params, self.rng = problem, params, rng

@@ -6,8 +6,10 @@ K-th (``every:K``) or only the leader (``leader``). The leaders' trail, the
 leader index and the mask of visited cells are always kept: they are what the
 path retrace needs. Memory is ``O(H W + n + steps)`` plus the recorded frames.
 
-Two engines run the same loop. ``reference`` calls :func:`swarmpath.swarm.step`
-(:mod:`swarmpath.swarm.reference`: vectorised numpy, written to be obviously correct) once per step.
+Three engines run the same loop. ``reference`` calls :func:`swarmpath.swarm.step`
+(:mod:`swarmpath.swarm.reference`: vectorised numpy, written to be obviously correct) once per step;
+``table`` the compiled step of any dimension (:mod:`swarmpath.swarm.table_engine`, the one the 3D
+swarm runs on) once per step.
 ``fast`` (the default) runs blocks of steps in the compiled kernel of
 :mod:`swarmpath.swarm.fast` (kernels in :mod:`swarmpath.kernels.swarm_step`), which gives the same trajectories bit for bit; it calls
 back into Python only at block ends: for ``progress`` (every 64 steps), for
@@ -30,8 +32,10 @@ from .fast import ASK_GOAL, GOAL, FastSwarm
 from .params import SwarmParams
 from .reference import step
 from .state import Arena2D, SwarmState, leader_of
+from .table import TableWorld, draws
+from .table_engine import TableEngine
 
-ENGINES = ("fast", "reference")
+ENGINES = ("fast", "table", "reference")
 DEFAULT_ENGINE = "fast"
 #: Largest number of steps the fast engine runs between two returns to Python.
 BLOCK_STEPS = 4096
@@ -84,10 +88,10 @@ class Simulation:
 StepFn = Callable[[SwarmState, Arena2D, SwarmParams, np.random.Generator, np.ndarray], SwarmState]
 
 
-def check_engine(engine: str) -> str:
-    """``engine`` if it names an engine, else :class:`~swarmpath.errors.InputError`."""
-    if engine not in ENGINES:
-        raise InputError(f"must be one of {', '.join(ENGINES)}, got {engine!r}", field="engine")
+def check_engine(engine: str, allowed: tuple[str, ...] = ENGINES) -> str:
+    """``engine`` if it names one of the ``allowed`` engines, else :class:`~swarmpath.errors.InputError`."""
+    if engine not in allowed:
+        raise InputError(f"must be one of {', '.join(allowed)}, got {engine!r}", field="engine")
     return engine
 
 
@@ -125,8 +129,10 @@ def simulate(
     step_fn : callable, optional
         A step function with the signature of :func:`swarmpath.swarm.step`; when
         given, the plain Python loop calls it (``engine`` is then ignored).
-    engine : {"fast", "reference"}
-        The compiled engine or :func:`swarmpath.swarm.step`; the same results.
+    engine : {"fast", "table", "reference"}
+        The compiled 2D engine, the compiled step of any dimension
+        (:mod:`swarmpath.swarm.table_engine`, the 3D engine, one call a step) or
+        :func:`swarmpath.swarm.step`; the same results.
     goal_mask : bool (H, W), optional
         ``at_goal`` evaluated on every cell, if the caller has it (see
         :meth:`~swarmpath.problem.Problem.goal_mask`); it must agree with ``at_goal``.
@@ -135,6 +141,11 @@ def simulate(
     if step_fn is None and engine == "fast":
         return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
                               recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask)
+    if step_fn is None and engine == "table":
+        table = TableEngine(TableWorld.of_arena(world), state.positions)
+
+        def step_fn(st, _world, p, g, _occupancy):
+            return table.step(st, p, *draws(g, len(st.positions), 2))
     if step_fn is None:
         step_fn = step
     h, w = world.shape
