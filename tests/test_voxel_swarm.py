@@ -13,7 +13,7 @@ from swarmpath.cli import main
 from swarmpath.errors import InputError
 from swarmpath.fields.params import FieldParams
 from swarmpath.fields.voxel import build_voxel_field, ring_field3
-from swarmpath.kernels import voxel_swarm as kvs
+from swarmpath.kernels import table_swarm as kts
 from swarmpath.swarm.params import SwarmParams
 from swarmpath.swarm.voxel import (
     World3D,
@@ -225,19 +225,22 @@ def test_cli_errors(tmp_path, capsys):
 def test_kernel_world_types():
     problem = _problem(1)
     world = _world(problem, "geodesic")
-    kw = kvs.make_world(world.power, world.blocked, world.goal_cell, world.distance)
-    assert kw.dist.flags.writeable and kw.power.flags.writeable and kw.guided
+    kw = kts.make_world(world.power, world.blocked, world.goal_cell, world.distance, cap=True)
+    assert kw.dist.flags.writeable and kw.power.flags.writeable and kw.guided and kw.cap
+    assert kw.legal.dtype == np.uint32 and kw.box.shape == (27, 7) and (kw.legal == kts.UNKNOWN).all()
 
 
 @given(st.integers(0, 2**31))
 def test_count_violations_matches_checker(seed):
-    """Random (mostly illegal) transitions: the vectorised count is zero exactly when the checker finds nothing."""
+    """Random (mostly illegal) transitions from robots on distinct voxels (as every frame a run
+    starts from): the vectorised count is zero exactly when the checker finds nothing."""
     from swarmpath.swarm.voxel import count_violations3
 
     rng = np.random.default_rng(seed)
     blocked = rng.random((3, 3, 3)) < 0.2
     n = int(rng.integers(1, 5))
-    before = rng.integers(0, 3, size=(n, 3))
+    flat = rng.choice(27, size=n, replace=False)
+    before = np.stack([flat % 3, flat // 3 % 3, flat // 9], axis=1)
     after = before + rng.integers(-1, 2, size=(n, 3))
     frames = np.stack([before, after])
     assert (count_violations3(blocked, frames) == 0) == (check_transition3(blocked, before, after) == [])

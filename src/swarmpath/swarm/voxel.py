@@ -21,10 +21,12 @@ one square, or two space diagonals of one cube, meet at its centre).
    beats its own voxel it moves to a random legal free neighbour (draw ``u``);
 4. followers update ``v <- w v + C1 r1 (pbest - x) + C2 r2 (gbest - x)`` per axis,
    speed clipped to ``v_max``;
-5. followers, in up to ``rounds`` rounds and in index order within a round, move to
-   the legal neighbour (or stay) nearest ``x + v`` that is empty now and whose move
-   meets no move made before in this step; a robot whose better voxel is taken waits
-   for the next round. Two moves meet exactly when their midpoints coincide
+5. followers move in up to ``rounds`` rounds of claims, as in 2D: each chooses,
+   against the voxels as the round began, the legal neighbour (or staying) nearest
+   ``x + v`` that is empty and whose move meets no move made before in the step; a
+   voxel goes to the lowest index claiming it, and of winners whose moves meet, the
+   lowest index moves; a robot that lost, or waits for a voxel it rated better,
+   chooses again next round. Two moves meet exactly when their midpoints coincide
    (``p + q`` doubled), which is how both engines test it. With a guide (the
    ``geodesic`` field) no follower enters a voxel of higher power than the leader's
    new one: a follower's space diagonal gains up to sqrt 3 on a leader's face move
@@ -36,8 +38,9 @@ the leader, the leader's next voxel on a shortest path is therefore free, and th
 leader's trail is a shortest path from the start; the retraced path, the shortest
 path through the visited voxels, is no longer.
 
-The reference here is plain Python over the robots, written for clarity; the
-compiled step (:mod:`swarmpath.kernels.voxel_swarm`) is tested equal to it.
+The step is :func:`swarmpath.swarm.table.table_step`, the rules written once for
+any dimension (plain Python over the robots, for clarity); the compiled step of any
+dimension (:mod:`swarmpath.kernels.table_swarm`) is tested equal to it, here and in 2D.
 """
 
 from __future__ import annotations
@@ -48,10 +51,11 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..cells import MOVE_COST3, MOVES3, STAY
+from ..cells import MOVES3
 from ..errors import InputError
 from ..world.voxel import legal_move_bits3
 from .params import SwarmParams
+from .table import TableWorld, draws, leader_index, table_step
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 
@@ -87,14 +91,8 @@ def power_at(power: np.ndarray, pos: np.ndarray) -> np.ndarray:
     return power[pos[:, 2], pos[:, 1], pos[:, 0]]
 
 
-def leader_of3(p: np.ndarray, pos: np.ndarray, goal_cell) -> int:
-    """Index of the robot of highest power ``p``; ties: nearest the goal (squared distance), then lowest index."""
-    best = p.max()
-    cand = np.flatnonzero(p == best)
-    if len(cand) == 1:
-        return int(cand[0])
-    d = ((pos[cand] - np.asarray(goal_cell, dtype=np.int64)) ** 2).sum(axis=1)
-    return int(cand[np.argmin(d)])
+#: Index of the robot of highest power; ties: nearest the goal (squared distance), then lowest index.
+leader_of3 = leader_index
 
 
 def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int, power: np.ndarray | None = None
@@ -153,8 +151,7 @@ def init_swarm3(cells: np.ndarray, world: World3D, params: SwarmParams, rng: np.
 
 def draws3(rng: np.random.Generator, n: int) -> tuple[float, np.ndarray]:
     """The random numbers of one step, in a fixed order and amount: ``u`` and ``r`` ``(2, n, 3)``."""
-    u = float(rng.random())
-    return u, rng.random((2, n, 3))
+    return draws(rng, n, 3)
 
 
 # --------------------------------------------------------------------------- the reference step
@@ -162,106 +159,15 @@ def draws3(rng: np.random.Generator, n: int) -> tuple[float, np.ndarray]:
 
 def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: np.ndarray,
           legal: np.ndarray | None = None) -> SwarmState3:
-    """One step of the swarm (module notes) given the step's draws ``u``, ``r`` ``(2, n, 3)``.
+    """One step of the swarm (module notes) given the step's draws ``u``, ``r`` ``(2, n, 3)``:
+    :func:`swarmpath.swarm.table.table_step` on the volume.
 
     ``legal`` is :func:`~swarmpath.world.voxel.legal_move_bits3` of ``world.blocked``
     (computed when not given; pass it to step many times).
     """
     if legal is None:
         legal = legal_move_bits3(world.blocked)
-    pos = state.positions
-    n = len(pos)
-    occupied: dict[tuple[int, int, int], int] = {tuple(c): i for i, c in enumerate(pos.tolist())}
-    p = power_at(world.power, pos)
-    improved = p > state.pbest_power
-    pbest = np.where(improved[:, None], pos, state.pbest)
-    pbest_power = np.where(improved, p, state.pbest_power)
-    leader = leader_of3(p, pos, world.goal_cell)
-
-    def is_legal(cell, m) -> bool:
-        x, y, z = cell
-        return bool(int(legal[z, y, x]) >> m & 1)
-
-    # the leader
-    lx, ly, lz = (int(v) for v in pos[leader])
-    own = float(p[leader])
-    best, pow_max, cost_min = STAY, 0.0, math.inf
-    ok = []
-    for m in range(1, len(MOVES3)):
-        t = (lx + int(MOVES3[m, 0]), ly + int(MOVES3[m, 1]), lz + int(MOVES3[m, 2]))
-        if not is_legal((lx, ly, lz), m) or t in occupied:
-            continue
-        ok.append(m)
-        pt = float(world.power[t[2], t[1], t[0]])
-        if world.distance is not None:
-            if pt > own:
-                c = float(MOVE_COST3[m]) + float(world.distance[t[2], t[1], t[0]])
-                if c < cost_min:
-                    cost_min, pow_max, best = c, pt, m
-        elif pt > pow_max:
-            pow_max, best = pt, m
-    if not (best != STAY and pow_max > own):
-        best = ok[min(int(u * len(ok)), len(ok) - 1)] if ok else STAY
-    new = pos.copy()
-    mids: list[tuple[int, int, int]] = []
-    if best != STAY:
-        t = (lx + int(MOVES3[best, 0]), ly + int(MOVES3[best, 1]), lz + int(MOVES3[best, 2]))
-        del occupied[(lx, ly, lz)]
-        occupied[t] = leader
-        new[leader] = t
-        mids.append((lx + t[0], ly + t[1], lz + t[2]))
-    g = new[leader]
-    # with a guide no follower overtakes the leader: the leader's climb stays a shortest path
-    cap = float(world.power[g[2], g[1], g[0]]) if world.distance is not None else math.inf
-
-    # velocities, axis by axis
-    vel = np.empty((n, 3))
-    for i in range(n):
-        for a in range(3):
-            vel[i, a] = (params.inertia * state.velocities[i, a]
-                         + params.c1 * r[0, i, a] * float(pbest[i, a] - pos[i, a])
-                         + params.c2 * r[1, i, a] * float(g[a] - pos[i, a]))
-        speed = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2])
-        if speed > params.v_max:
-            f = params.v_max / speed
-            for a in range(3):
-                vel[i, a] = vel[i, a] * f
-    vel[leader] = (new[leader] - pos[leader]).astype(np.float64)
-
-    # followers in rounds
-    active = [i for i in range(n) if i != leader]
-    for _ in range(params.rounds):
-        moved_any = False
-        waiting = []
-        for i in active:
-            x, y, z = (int(v) for v in pos[i])
-            want = (x + vel[i, 0], y + vel[i, 1], z + vel[i, 2])
-            best_s, best_m, held_s = math.inf, -1, math.inf
-            for m in range(len(MOVES3)):
-                t = (x + int(MOVES3[m, 0]), y + int(MOVES3[m, 1]), z + int(MOVES3[m, 2]))
-                if m != STAY and (not is_legal((x, y, z), m) or float(world.power[t[2], t[1], t[0]]) > cap):
-                    continue
-                dx, dy, dz = t[0] - want[0], t[1] - want[1], t[2] - want[2]
-                s = dx * dx + dy * dy + dz * dz
-                if m != STAY and (t in occupied or (x + t[0], y + t[1], z + t[2]) in mids):
-                    held_s = min(held_s, s)
-                    continue
-                if s < best_s:
-                    best_s, best_m = s, m
-            if best_m == STAY:
-                if held_s < best_s:
-                    waiting.append(i)
-                continue
-            t = (x + int(MOVES3[best_m, 0]), y + int(MOVES3[best_m, 1]), z + int(MOVES3[best_m, 2]))
-            del occupied[(x, y, z)]
-            occupied[t] = i
-            new[i] = t
-            mids.append((x + t[0], y + t[1], z + t[2]))
-            moved_any = True
-        active = waiting
-        if not moved_any or not active:
-            break
-    return SwarmState3(new, vel, pbest, pbest_power, leader, state.step + 1)
+    return table_step(state, TableWorld.of_volume(world, legal), params, u, r)
 
 
 # --------------------------------------------------------------------------- the motion rules

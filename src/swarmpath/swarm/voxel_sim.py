@@ -1,7 +1,8 @@
 """The one simulation loop of the swarm in a voxel world, with either engine.
 
-``engine="fast"`` steps with the compiled kernel (:mod:`swarmpath.kernels.voxel_swarm`),
-``"reference"`` with :func:`swarmpath.swarm.voxel.step3`; both draw the same random
+``engine="fast"`` (or ``"table"``, the same here) steps with the compiled step of any dimension
+(:mod:`swarmpath.kernels.table_swarm`, which also runs 2D grids), ``"reference"`` with
+:func:`swarmpath.swarm.voxel.step3`; both draw the same random
 numbers (:func:`~swarmpath.swarm.voxel.draws3`) and give the same run. The loop
 records the leader of every step (``trail``, ``leader``), the voxels any robot
 visited, and the frames :class:`~swarmpath.swarm.simulate.Recording` keeps; it stops
@@ -15,10 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import voxel_swarm as kvs
 from ..world.voxel import legal_move_bits3
 from .params import SwarmParams
 from .simulate import Recording, check_engine
+from .table import TableWorld
+from .table_engine import TableEngine
 from .voxel import SwarmState3, World3D, draws3, leader_of3, power_at, step3
 
 
@@ -54,26 +56,16 @@ def simulate3(world: World3D, state: SwarmState3, params: SwarmParams, rng: np.r
     if recording.mode in ("all", "every"):
         frames.append(pos.copy())
         frame_steps.append(0)
-    if engine == "fast":
-        kw = kvs.make_world(world.power, world.blocked, world.goal_cell, world.distance)
-        kvs.place(kw, pos)
-        new, new_vel = np.empty_like(pos), np.empty_like(vel)
-    else:
-        legal = legal_move_bits3(world.blocked)
+    fast = TableEngine(TableWorld.of_volume(world), pos) if engine != "reference" else None
+    legal = legal_move_bits3(world.blocked) if fast is None else None
     cur = SwarmState3(pos, vel, pbest, pbest_power, lead, 0)
     reason, k = "step_limit", 0
     if at_goal(pos[lead]):
         reason = "goal"
     while reason != "goal" and k < step_limit:
         u, r = draws3(rng, n)
-        if engine == "fast":
-            kvs.step(kw, pos, vel, pbest, pbest_power, params.inertia, params.c1, params.c2, params.v_max,
-                     params.rounds, u, r, new, new_vel)
-            pos, new = new, pos
-            vel, new_vel = new_vel, vel
-        else:
-            nxt = step3(cur, world, params, u, r, legal)
-            pos, vel, pbest, pbest_power = nxt.positions, nxt.velocities, nxt.pbest, nxt.pbest_power
+        nxt = fast.step(cur, params, u, r) if fast is not None else step3(cur, world, params, u, r, legal)
+        pos, vel, pbest, pbest_power = nxt.positions, nxt.velocities, nxt.pbest, nxt.pbest_power
         k += 1
         visited[pos[:, 2], pos[:, 1], pos[:, 0]] = True
         lead = leader_of3(power_at(world.power, pos), pos, world.goal_cell)
