@@ -170,6 +170,53 @@ def test_geodesic_leader_takes_a_shortest_path():
     assert voxel_path_length(sim.trail) == pytest.approx(problem.start_distance, abs=1e-9)
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.3), st.integers(2, 40))
+def test_geodesic_swarm_keeps_one_leader_on_a_shortest_climb(seed, density, robots):
+    """With the guide and the formation behind the start, the robot on the start leads every step
+    (no follower reaches its power, not even a tie) and each of its moves drops the distance by
+    the move's length: the trail is a shortest path, whatever the crowd does."""
+    problem = _problem(seed % 1000, shape=(7, 8, 9), density=density)
+    if problem is None:
+        return
+    world = _world(problem, "geodesic")
+    params = SwarmParams(robots=robots, v_max=3.0)
+    try:
+        cells = formation3(problem.grid.blocked, problem.start_cell, robots, world.power)
+    except InputError:
+        return
+    p = world.power[cells[:, 2], cells[:, 1], cells[:, 0]]
+    if (p[1:] >= p[0]).any():
+        return  # too few voxels behind the start: the formation's fallback, a follower leads
+    rng = np.random.default_rng(seed)
+    sim = simulate3(world, init_swarm3(cells, world, params, rng), params, rng, step_limit=80,
+                    at_goal=problem.at_goal)
+    assert sim.reason == "goal" and (sim.leader == 0).all()
+    d = problem.goal_distance
+    t = sim.trail
+    drop = d[t[:-1, 2], t[:-1, 1], t[:-1, 0]] - d[t[1:, 2], t[1:, 1], t[1:, 0]]
+    step = np.sqrt(((t[1:] - t[:-1]) ** 2).sum(axis=1))
+    assert np.allclose(drop, step, atol=1e-9)
+
+
+
+def test_no_follower_ties_the_leader():
+    """The row of the voxel benchmark where a follower's space diagonal reached the leader's power
+    (a tie, the lead to the robot nearer the goal) and the path came out 2 sqrt 2 where sqrt 3 + 1
+    was shortest: followers now stay below the leader's power, and the path is a shortest one."""
+    from swarmpath.bench.execute import row_seed
+    from swarmpath.planners.pso import PSOOptions
+    from swarmpath.planners.pso3d import plan_voxels
+    from swarmpath.search.voxel import voxel_path_length
+    from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+
+    b, s, g = generate_voxels("cup", 64, np.random.default_rng([3, 64, VOXEL_FAMILIES.index("cup")]))
+    problem = problem_from_voxels(b, s, g, goal_tolerance=0)
+    res = plan_voxels(problem, PSOOptions(), np.random.default_rng(row_seed(0, "cup-64-3.3dmap", 0)))
+    assert res.sim.reason == "goal" and (res.sim.leader == 0).all()
+    assert voxel_path_length(res.path) == pytest.approx(problem.start_distance, abs=1e-9)
+
+
 def test_geodesic_has_no_local_minima():
     problem = _problem(3, shape=(7, 7, 7), density=0.3)
     world = _world(problem, "geodesic")

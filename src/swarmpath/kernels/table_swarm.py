@@ -275,7 +275,7 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
                 if s >= best_s and s >= held_s:
                     continue  # neither the choice nor the wait can change: skip the tests below
                 t = f + world.offset[m]
-                if m != 0 and world.power[t] > cap:
+                if m != 0 and world.power[t] >= cap:
                     continue
                 if m != 0:
                     held = world.occ[t] >= 0

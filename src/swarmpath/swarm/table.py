@@ -33,9 +33,10 @@ In 2D this is :func:`swarmpath.swarm.reference.step` (a property test holds the
 two equal): the 2D reference is the vectorised form the tuned 2D engine was
 written against, and this one, plain Python over the robots, is the form every
 dimension shares. ``cap`` is the one rule that is not the 2D one: with a guide in
-3D no follower enters a cell of more power than the leader's new cell (a
-follower's space diagonal gains up to sqrt 3 on a leader's face move, and would
-take the lead off the shortest climb; see :mod:`swarmpath.swarm.voxel`).
+3D no follower enters a cell of as much power as the leader's new cell or more
+(a follower's space diagonal gains up to sqrt 3 on a leader's face move, and
+would take the lead off the shortest climb, on a tie too, the tie going to the
+robot nearer the goal; see :mod:`swarmpath.swarm.voxel`).
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ class TableWorld:
     goal_cell: tuple[int, ...]
     distance: np.ndarray | None = None  # the guide's distance to the goal (None: the plain climb)
     extra: np.ndarray | None = None  # the guide's extra cost of a cell (2D sensing fields)
-    cap: bool = False  # with a guide, no follower enters a cell of more power than the leader's
+    cap: bool = False  # with a guide, no follower enters a cell of the leader's power or more
     bits: np.ndarray | None = None  # the legal move bits, when the caller has them
 
     @cached_property
@@ -197,7 +198,7 @@ def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.nd
                 if m != STAY and not legal(c, m):
                     continue
                 t = to(c, m)
-                if m != STAY and float(at(world.power, t)) > cap:
+                if m != STAY and float(at(world.power, t)) >= cap:
                     continue
                 s = 0.0
                 for a in range(dim):

@@ -28,9 +28,12 @@ one square, or two space diagonals of one cube, meet at its centre).
    lowest index moves; a robot that lost, or waits for a voxel it rated better,
    chooses again next round. Two moves meet exactly when their midpoints coincide
    (``p + q`` doubled), which is how both engines test it. With a guide (the
-   ``geodesic`` field) no follower enters a voxel of higher power than the leader's
-   new one: a follower's space diagonal gains up to sqrt 3 on a leader's face move
-   and would take the lead off the shortest climb, and with it the path.
+   ``geodesic`` field) no follower enters a voxel of as much power as the leader's
+   new one or more: a follower's space diagonal gains up to sqrt 3 on a leader's
+   face move and would take the lead off the shortest climb, and with it the path;
+   so would a tie, the lead going to the robot nearer the goal (seen on a cup of
+   side 64: a follower's space diagonal met the leader's straight step at one
+   distance, and the path came out 2 sqrt 2 where sqrt 3 + 1 was shortest).
 
 With a guide the formation lies behind the start (:func:`formation3` with the power):
 the robot on the start voxel leads from step 0, every follower has less power than
