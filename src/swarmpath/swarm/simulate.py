@@ -77,10 +77,10 @@ class Simulation:
 
     reason: str  # "goal" or "step_limit"
     steps: int
-    trail: np.ndarray  # (steps + 1, 2) leader cell at each step
+    trail: np.ndarray  # (steps + 1, dim) leader cell at each step
     leader: np.ndarray  # (steps + 1,) leader index at each step
-    visited: np.ndarray  # (H, W) bool
-    frames: np.ndarray | None  # (F, n, 2) recorded positions
+    visited: np.ndarray  # (H, W) or (Z, Y, X) bool
+    frames: np.ndarray | None  # (F, n, dim) recorded positions
     frame_steps: np.ndarray  # (F,) step of each frame
     final: SwarmState
 
@@ -149,25 +149,43 @@ def simulate(
     if step_fn is None:
         step_fn = step
     h, w = world.shape
-    n = len(state.positions)
     occupancy = np.full((h, w), -1, dtype=np.int32)
-    occupancy[state.positions[:, 1], state.positions[:, 0]] = np.arange(n, dtype=np.int32)
-    visited = np.zeros((h, w), dtype=bool)
-    visited[state.positions[:, 1], state.positions[:, 0]] = True
-    trail = [state.positions[state.leader].copy()]
+    occupancy[state.positions[:, 1], state.positions[:, 0]] = np.arange(len(state.positions), dtype=np.int32)
+    return run_steps(world.power, world.goal_cell, state, lambda st: step_fn(st, world, params, rng, occupancy),
+                     step_limit=step_limit, at_goal=at_goal, recording=recording, progress=progress,
+                     on_step=on_step)
+
+
+def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable[[SwarmState], SwarmState], *,
+              step_limit: int, at_goal: Callable[[np.ndarray], bool], recording: Recording = Recording(),
+              progress: Callable[[int], None] | None = None,
+              on_step: Callable[[SwarmState], None] | None = None) -> Simulation:
+    """The loop of every engine that steps from Python, on a grid or a volume: ``advance(state)``
+    makes one step; the leader of each new state (highest ``power``, ties nearest ``goal_cell``)
+    is the trail's next cell; stops as :func:`simulate` does. Cells are ``(x, y)`` or ``(x, y, z)``,
+    ``power`` is indexed by the cell reversed."""
+    pos = state.positions
+    n, dim = pos.shape
+
+    def index(p):
+        return tuple(p[:, a] for a in range(dim - 1, -1, -1))
+
+    visited = np.zeros(power.shape, dtype=bool)
+    visited[index(pos)] = True
+    trail = [pos[state.leader].copy()]
     leaders = [state.leader]
     frames, frame_steps = [], []
     if recording.keeps(0, False):
-        frames.append(state.positions.copy())
+        frames.append(pos.copy())
         frame_steps.append(0)
     reason = "goal" if at_goal(trail[0]) else "step_limit"
     k = 0
     while reason != "goal" and k < step_limit:
-        state = step_fn(state, world, params, rng, occupancy)
+        state = advance(state)
         k += 1
         pos = state.positions
-        visited[pos[:, 1], pos[:, 0]] = True
-        lead = leader_of(world.power[pos[:, 1], pos[:, 0]], pos, world.goal_cell)
+        visited[index(pos)] = True
+        lead = leader_of(power[index(pos)], pos, goal_cell)
         trail.append(pos[lead].copy())
         leaders.append(lead)
         done = at_goal(pos[lead])
@@ -180,15 +198,13 @@ def simulate(
             on_step(state)
         if progress is not None and (k % 64 == 0 or done):
             progress(k)
-    if recording.mode == "leader":
-        frames = []
     return Simulation(
         reason=reason,
         steps=k,
-        trail=np.asarray(trail, dtype=np.int64).reshape(-1, 2),
+        trail=np.asarray(trail, dtype=np.int64).reshape(-1, dim),
         leader=np.asarray(leaders, dtype=np.int64),
         visited=visited,
-        frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, 2) if frames else None,
+        frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, dim) if frames else None,
         frame_steps=np.asarray(frame_steps, dtype=np.int64),
         final=state,
     )

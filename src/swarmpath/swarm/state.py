@@ -21,9 +21,9 @@ from .params import SwarmParams
 class SwarmState:
     """The swarm at one step; every array has one row per robot."""
 
-    positions: np.ndarray  # (n, 2) int64 cells (x, y)
-    velocities: np.ndarray  # (n, 2) float64 cells/step
-    pbest: np.ndarray  # (n, 2) int64 cells
+    positions: np.ndarray  # (n, dim) int64 cells (x, y) or voxels (x, y, z)
+    velocities: np.ndarray  # (n, dim) float64 cells/step
+    pbest: np.ndarray  # (n, dim) int64 cells
     pbest_power: np.ndarray  # (n,) float64
     leader: int
     step: int = 0
@@ -73,8 +73,9 @@ def formation(candidates: np.ndarray, first: tuple[int, int], n: int, blocked: n
     return np.stack([xs[order], ys[order]], axis=1).astype(np.int64)
 
 
-def leader_of(power_at: np.ndarray, positions: np.ndarray, goal_cell: tuple[int, int]) -> int:
-    """Index of the robot with the highest power; ties: nearest the goal, then lowest index."""
+def leader_of(power_at: np.ndarray, positions: np.ndarray, goal_cell: tuple[int, ...]) -> int:
+    """Index of the robot with the highest power; ties: nearest the goal (squared distance), then
+    lowest index. Any dimension: ``positions`` ``(n, dim)``, ``goal_cell`` of ``dim`` coordinates."""
     best = power_at.max()
     cand = np.flatnonzero(power_at == best)
     if len(cand) == 1:

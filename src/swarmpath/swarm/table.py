@@ -50,6 +50,7 @@ import numpy as np
 from ..cells import STAY, move_table
 from ..kernels.grids import legal_bits_any
 from .params import SwarmParams
+from .state import leader_of
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,15 +94,6 @@ class TableWorld:
                    world.distance is not None, legal)
 
 
-def leader_index(p: np.ndarray, pos: np.ndarray, goal_cell) -> int:
-    """The robot of highest power ``p``; ties: nearest the goal (squared distance), then lowest index."""
-    cand = np.flatnonzero(p == p.max())
-    if len(cand) == 1:
-        return int(cand[0])
-    d = ((pos[cand] - np.asarray(goal_cell, dtype=np.int64)) ** 2).sum(axis=1)
-    return int(cand[np.argmin(d)])
-
-
 def draws(rng: np.random.Generator, n: int, dim: int) -> tuple[float, np.ndarray]:
     """The random numbers of one step, in a fixed order and amount: ``u``, then ``r`` ``(2, n, dim)``."""
     u = float(rng.random())
@@ -134,7 +126,7 @@ def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.nd
     improved = p > state.pbest_power
     pbest = np.where(improved[:, None], pos, state.pbest)
     pbest_power = np.where(improved, p, state.pbest_power)
-    leader = leader_index(p, pos, world.goal_cell)
+    leader = leader_of(p, pos, world.goal_cell)
     new = [c for c in cells]
     met: set[tuple[int, ...]] = set()  # the doubled midpoints of the moves made in this step
 

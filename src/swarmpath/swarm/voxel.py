@@ -58,21 +58,15 @@ from ..cells import MOVES3
 from ..errors import InputError
 from ..world.voxel import legal_move_bits3
 from .params import SwarmParams
-from .table import TableWorld, draws, leader_index, table_step
+from .state import SwarmState, leader_of
+from .table import TableWorld, draws, table_step
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 
 
-@dataclass(frozen=True, eq=False)
-class SwarmState3:
-    """The swarm at one step; every array has one row per robot."""
-
-    positions: np.ndarray  # (n, 3) int64 voxels (x, y, z)
-    velocities: np.ndarray  # (n, 3) float64 voxels/step
-    pbest: np.ndarray  # (n, 3) int64
-    pbest_power: np.ndarray  # (n,) float64
-    leader: int
-    step: int = 0
+#: The swarm at one step: :class:`~swarmpath.swarm.state.SwarmState` with positions ``(n, 3)``
+#: int voxels ``(x, y, z)``, velocities ``(n, 3)``, personal bests ``(n, 3)`` and their power.
+SwarmState3 = SwarmState
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +89,7 @@ def power_at(power: np.ndarray, pos: np.ndarray) -> np.ndarray:
 
 
 #: Index of the robot of highest power; ties: nearest the goal (squared distance), then lowest index.
-leader_of3 = leader_index
+leader_of3 = leader_of
 
 
 def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int, power: np.ndarray | None = None
