@@ -301,7 +301,35 @@ def fig_3d(args) -> list[dict]:
     swarm_s = res.timings["swarm_s"]
     out.append({"figure": f"3d swarm {n} robots 128", "value": n * res.steps / swarm_s, "unit": "robot-steps/s",
                 "detail": f"{res.steps} steps in {swarm_s:.3f} s on 128^3 pillars (the swarm's loop alone)"})
+    out.append(_table_engine_on_a_grid(args))
     return out
+
+
+def _table_engine_on_a_grid(args) -> dict:
+    """The step of any dimension (the 3D engine) on a 2D grid beside the tuned 2D engine: the same
+    run (checked), their speeds alternating in one process, best of each."""
+    from swarmpath.fields import build_field
+    from swarmpath.swarm.params import SwarmParams
+    from swarmpath.swarm.simulate import Recording, simulate
+    from swarmpath.swarm.state import Arena2D, formation, init_swarm
+
+    grid = arena_grid(1024)
+    world = Arena2D.create(build_field(grid, "ring"), grid.blocked, grid.goal_cell)
+    robots, steps = 1000, (100 if args.quick else 400)
+    params = SwarmParams(robots=robots)
+    cells = formation(~grid.blocked, (4, 4), robots, grid.blocked)
+    best, finals = {}, {}
+    for engine in ("fast", "table") * 3:
+        state = init_swarm(cells, world, params, np.random.default_rng(7))
+        t = time.perf_counter()
+        sim = simulate(world, state, params, np.random.default_rng(8), step_limit=steps, at_goal=lambda c: False,
+                       recording=Recording("none"), engine=engine)
+        best[engine] = min(best.get(engine, np.inf), time.perf_counter() - t)
+        finals[engine] = sim.final.positions
+    assert np.array_equal(finals["fast"], finals["table"])
+    return {"figure": "2d swarm 1000 table step / tuned", "value": best["table"] / best["fast"], "unit": "x",
+            "detail": (f"ring, {steps} steps on 1024^2: the step of any dimension {robots * steps / best['table'] / 1e6:.1f}"
+                       f" M robot-steps/s, the tuned 2D engine {robots * steps / best['fast'] / 1e6:.1f} M; the same run")}
 
 
 def fig_memory(args) -> list[dict]:
