@@ -132,12 +132,37 @@ def vicinity_mask(blocked: np.ndarray, depth: int) -> np.ndarray:
     return near & ~blocked
 
 
-def zone_cell_nearest(mask: np.ndarray, point: tuple[float, float]) -> tuple[int, int]:
-    """The cell ``(x, y)`` of ``mask`` whose centre is nearest ``point`` (cells)."""
-    ys, xs = np.nonzero(mask)
-    d = (xs + 0.5 - point[0]) ** 2 + (ys + 0.5 - point[1]) ** 2
+def zone_cell_nearest(mask: np.ndarray, point: tuple[float, ...]) -> tuple[int, ...]:
+    """The cell ``(x, y)`` (or voxel ``(x, y, z)``) of ``mask`` whose centre is nearest ``point`` (cells)."""
+    cells = np.nonzero(mask)[::-1]
+    d = sum((c + 0.5 - point[a]) ** 2 for a, c in enumerate(cells))
     i = int(np.argmin(d))
-    return int(xs[i]), int(ys[i])
+    return tuple(int(c[i]) for c in cells)
+
+
+def matrix_layers(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, goal_cell, values: MatrixValues,
+                  cell: str = "cell"):
+    """The read-only layers of a grid or volume: ``(start, goal, vicinity, matrix, goal_cell)``.
+
+    ``start`` and ``goal`` lose their blocked cells; ``goal_cell`` (None: the goal cell nearest
+    the goal layer's centroid) is a tuple of ints; the obstacle matrix has the ``values`` of
+    each layer, blocked over goal over start over vicinity. ``cell`` names a cell in the message
+    of an empty goal zone (``cell`` or ``voxel``)."""
+    start = np.asarray(start, dtype=bool) & ~blocked
+    goal = np.asarray(goal, dtype=bool) & ~blocked
+    if not goal.any():
+        raise InputError(f"the goal zone covers no free {cell}", field="goal")
+    if goal_cell is None:
+        goal_cell = zone_cell_nearest(goal, tuple(c.mean() + 0.5 for c in np.nonzero(goal)[::-1]))
+    vic = vicinity_mask(blocked, values.vicinity_depth)
+    matrix = np.zeros(blocked.shape, dtype=np.float64)
+    matrix[vic] = values.vicinity
+    matrix[start] = values.start
+    matrix[goal] = values.goal
+    matrix[blocked] = values.obstacle
+    for a in (blocked, vic, start, goal, matrix):
+        a.setflags(write=False)
+    return start, goal, vic, matrix, tuple(int(v) for v in goal_cell)
 
 
 def make_grid(
@@ -154,22 +179,8 @@ def make_grid(
     ``goal_cell`` defaults to the goal cell nearest the centroid of the goal layer.
     """
     blocked = np.ascontiguousarray(blocked, dtype=bool)
-    start = np.asarray(start, dtype=bool) & ~blocked
-    goal = np.asarray(goal, dtype=bool) & ~blocked
-    if not goal.any():
-        raise InputError("the goal zone covers no free cell", field="goal")
-    if goal_cell is None:
-        ys, xs = np.nonzero(goal)
-        goal_cell = zone_cell_nearest(goal, (xs.mean() + 0.5, ys.mean() + 0.5))
-    vic = vicinity_mask(blocked, values.vicinity_depth)
-    matrix = np.zeros(blocked.shape, dtype=np.float64)
-    matrix[vic] = values.vicinity
-    matrix[start] = values.start
-    matrix[goal] = values.goal
-    matrix[blocked] = values.obstacle
-    for a in (blocked, vic, start, goal, matrix):
-        a.setflags(write=False)
-    return Grid(blocked, vic, start, goal, (int(goal_cell[0]), int(goal_cell[1])), matrix, values, resolution)
+    start, goal, vic, matrix, goal_cell = matrix_layers(blocked, start, goal, goal_cell, values)
+    return Grid(blocked, vic, start, goal, goal_cell, matrix, values, resolution)
 
 
 def rasterise(arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

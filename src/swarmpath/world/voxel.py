@@ -22,7 +22,7 @@ import numpy as np
 from ..cells import MOVES3
 from ..errors import InputError
 from ..kernels.grids import legal_bits_any
-from .grid import MatrixValues, vicinity_mask
+from .grid import MatrixValues, matrix_layers, zone_cell_nearest
 
 #: Largest voxel count of a world (512^3).
 MAX_VOXELS = 512**3
@@ -110,12 +110,8 @@ def check_voxel(cell, blocked: np.ndarray, name: str, source: str | None = None)
     return x, y, z
 
 
-def nearest_voxel(mask: np.ndarray, point: tuple[float, float, float]) -> tuple[int, int, int]:
-    """The voxel ``(x, y, z)`` of ``mask`` whose centre is nearest ``point`` (voxels)."""
-    zs, ys, xs = np.nonzero(mask)
-    d = (xs + 0.5 - point[0]) ** 2 + (ys + 0.5 - point[1]) ** 2 + (zs + 0.5 - point[2]) ** 2
-    i = int(np.argmin(d))
-    return int(xs[i]), int(ys[i]), int(zs[i])
+#: The voxel ``(x, y, z)`` of a mask whose centre is nearest a point (voxels).
+nearest_voxel = zone_cell_nearest
 
 
 def make_voxel_grid(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, *,
@@ -128,22 +124,8 @@ def make_voxel_grid(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, *,
     blocked voxels by ``values.vicinity_depth`` in every axis (the shells).
     """
     blocked = check_volume(blocked)
-    start = np.asarray(start, dtype=bool) & ~blocked
-    goal = np.asarray(goal, dtype=bool) & ~blocked
-    if not goal.any():
-        raise InputError("the goal zone covers no free voxel", field="goal")
-    if goal_cell is None:
-        zs, ys, xs = np.nonzero(goal)
-        goal_cell = nearest_voxel(goal, (xs.mean() + 0.5, ys.mean() + 0.5, zs.mean() + 0.5))
-    vic = vicinity_mask(blocked, values.vicinity_depth)
-    matrix = np.zeros(blocked.shape, dtype=np.float64)
-    matrix[vic] = values.vicinity
-    matrix[start] = values.start
-    matrix[goal] = values.goal
-    matrix[blocked] = values.obstacle
-    for a in (blocked, vic, start, goal, matrix):
-        a.setflags(write=False)
-    return VoxelGrid(blocked, vic, start, goal, tuple(int(v) for v in goal_cell), matrix, values, resolution)
+    start, goal, vic, matrix, goal_cell = matrix_layers(blocked, start, goal, goal_cell, values, "voxel")
+    return VoxelGrid(blocked, vic, start, goal, goal_cell, matrix, values, resolution)
 
 
 def legal_move_bits3(blocked: np.ndarray) -> np.ndarray:
