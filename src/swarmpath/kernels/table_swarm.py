@@ -243,6 +243,7 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
     chosen = np.empty(n, dtype=np.int64)  # per active slot: the move, 0 to wait, -1 settled
     claim = np.zeros(n, dtype=np.int64)  # per robot: the move of its claim that won its target
     better = np.zeros(n, dtype=np.int64)  # per waiting robot: its held moves it rated above staying
+    score = np.empty(nm)
     na = 0
     for i in range(n):
         if i != lead:
@@ -261,38 +262,44 @@ def step(world, pos, vel, pbest, pbest_power, inertia, c1, c2, v_max, rounds, u,
             if chosen[q] == 0 and not _woken(world, f, better[i]):
                 continue  # waiting, and no cell it waits for was left: it waits again
             bits = _bits(world, pos, i, f)
+            for m in range(nm):  # every legal move's score; then the tests in order of score
+                s = np.inf
+                if m == 0 or (bits >> m) & 1 != 0:
+                    s = 0.0
+                    for a in range(dim):
+                        d = float(pos[i, a] + moves[m, a]) - (pos[i, a] + new_vel[i, a])
+                        s += d * d
+                score[m] = s
             best_s = np.inf
             best_m = -1
             held_s = np.inf
             wants = 0
-            for m in range(nm):
-                if m != 0 and (bits >> m) & 1 == 0:
-                    continue
-                s = 0.0
-                for a in range(dim):
-                    d = float(pos[i, a] + moves[m, a]) - (pos[i, a] + new_vel[i, a])
-                    s += d * d
-                if s >= best_s and s >= held_s:
-                    continue  # neither the choice nor the wait can change: skip the tests below
+            while best_m < 0:
+                m = 0  # the least score left, the first move on ties (the reference's argmin)
+                for k in range(1, nm):
+                    if score[k] < score[m]:
+                        m = k
+                s = score[m]
+                score[m] = np.inf
+                if m == 0:  # staying is always open: every move before it was held or capped
+                    best_s, best_m = s, 0
+                    break
                 t = f + world.offset[m]
-                if m != 0 and world.power[t] >= cap:
+                if world.power[t] >= cap:
                     continue
-                if m != 0:
-                    held = world.occ[t] >= 0
-                    if not held:
-                        for j in range(world.box_len[m]):
-                            rec = world.left[f + world.box[m, j]]
-                            if (rec >> 32) >= first and _same_mid(pos, i, m, rec & 0xFFFFFFFF,
-                                                                   move[rec & 0xFFFFFFFF], moves):
-                                held = True
-                                break
-                    if held:
-                        held_s = min(held_s, s)
-                        if s < best_s:
-                            wants |= 1 << m
-                        continue
-                if s < best_s:
-                    best_s, best_m = s, m
+                held = world.occ[t] >= 0
+                if not held:
+                    for j in range(world.box_len[m]):
+                        rec = world.left[f + world.box[m, j]]
+                        if (rec >> 32) >= first and _same_mid(pos, i, m, rec & 0xFFFFFFFF,
+                                                               move[rec & 0xFFFFFFFF], moves):
+                            held = True
+                            break
+                if held:
+                    held_s = min(held_s, s)
+                    wants |= 1 << m  # held, and rated above staying (it comes before it)
+                    continue
+                best_s, best_m = s, m
             if best_m != 0:
                 chosen[q] = best_m
                 any_move = True
