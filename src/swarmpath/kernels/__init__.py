@@ -35,5 +35,6 @@ Local planning (issue 14):
 * :mod:`.dstar_lite`: D* Lite, the one-robot baseline.
 
 The environment (issue 17): :mod:`.env_moves` (every robot's requested move at once),
-:mod:`.env_windows` (egocentric windows). 3D (issue 15): :mod:`.voxel_search`, :mod:`.voxel_swarm`.
+:mod:`.env_windows` (egocentric windows). 3D (issue 15): :mod:`.voxel_search`, :mod:`.voxel_astar`,
+:mod:`.voxel_fields`; the swarm step of any dimension, 2D and 3D: :mod:`.table_swarm`.
 """
