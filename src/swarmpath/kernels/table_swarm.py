@@ -32,6 +32,14 @@ between rounds or steps:
   so the two never share a cell). A claim loses when its target is marked, and
   when a lower claim that won its target meets it: such a claim has an end in the
   box, and its midpoint is compared.
+
+A choice scores every legal move, then tests them for the cap, held cells and
+meeting moves in order of score (the least first, the first move on ties: the
+reference's choice) and stops at the first open one, so the tests run on 2-3
+moves a choice rather than on every move. A robot that waits (it stays, and a
+cell it rated better was held) chooses again only when one of those cells was left
+in the round before: otherwise cells have only become held or crossed since, and
+it would wait again.
 """
 
 from __future__ import annotations
@@ -49,11 +57,11 @@ from .sync import _ctz
 #: move bits, :data:`UNKNOWN` until worked out from ``free`` (padded, ``pstrides``, ``poffset``,
 #: ``order``, ``needs``: :func:`~swarmpath.kernels.grids.move_tables`); ``dist`` / ``extra`` the
 #: guide's (length 1 when absent: ``guided``, ``has_extra``);
-#: ``cap``: with a guide no follower climbs above the leader; ``moves`` (M, dim) and ``cost`` the
+#: ``cap``: with a guide no follower reaches the leader's power; ``moves`` (M, dim) and ``cost`` the
 #: move table, ``offset`` its flat steps, ``box[m, :box_len[m]]`` the flat offsets of the other
 #: corners of move ``m``'s box; ``strides`` (dim,), ``goal`` (dim,); ``occ`` int32 robot or -1;
 #: ``left`` and ``mark`` int64 stamps (module notes); ``clock`` int64 (1,).
-TableWorld = namedtuple("TableWorld", "power legal free pstrides poffset order needs dist extra guided has_extra "
+StepWorld = namedtuple("StepWorld", "power legal free pstrides poffset order needs dist extra guided has_extra "
                                       "cap moves cost offset box box_len strides goal occ left mark clock")
 
 #: ``legal`` of a cell whose bits are not worked out yet (above every move's bit).
@@ -61,8 +69,8 @@ UNKNOWN = np.uint32(1 << 31)
 
 
 def make_world(power: np.ndarray, blocked: np.ndarray, goal_cell, distance: np.ndarray | None = None,
-               extra: np.ndarray | None = None, cap: bool = False) -> TableWorld:
-    """The :class:`TableWorld` of arrays of the grid's shape (``(H, W)`` or ``(Z, Y, X)``)."""
+               extra: np.ndarray | None = None, cap: bool = False) -> StepWorld:
+    """The :class:`StepWorld` of arrays of the grid's shape (``(H, W)`` or ``(Z, Y, X)``)."""
     blocked = np.ascontiguousarray(blocked, dtype=bool)
     shape = blocked.shape
     dim = len(shape)
@@ -75,7 +83,7 @@ def make_world(power: np.ndarray, blocked: np.ndarray, goal_cell, distance: np.n
     def flat(a):  # writeable contiguous float64: a read-only array would be another type to compile
         return np.require(a, np.float64, ["C", "W"]).reshape(-1) if a is not None else np.zeros(1)
 
-    return TableWorld(flat(power), np.full(size, UNKNOWN, dtype=np.uint32), padded_free(blocked), pstrides,
+    return StepWorld(flat(power), np.full(size, UNKNOWN, dtype=np.uint32), padded_free(blocked), pstrides,
                       poffset, order, needs, flat(distance), flat(extra), distance is not None, extra is not None,
                       bool(cap and distance is not None), np.ascontiguousarray(moves), np.ascontiguousarray(cost),
                       moves @ strides, box, box_len, strides, np.asarray(goal_cell, dtype=np.int64),
