@@ -181,7 +181,7 @@ class LocalSwarm:
     def __init__(self, problem: Problem, cells: np.ndarray, params: SwarmParams, rng: np.random.Generator, *,
                  field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
                  followers: str = "paper", validate: bool = False):
-        check_engine(engine, LOCAL_ENGINES)
+        check_engine(engine, LOCAL_ENGINES, "with sensing or movers")
         if followers not in FOLLOWERS:
             raise InputError(f"must be one of {', '.join(FOLLOWERS)}, got {followers!r}", field="followers")
         self.problem, self.params, self.rng = problem, params, rng

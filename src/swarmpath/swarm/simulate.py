@@ -88,10 +88,12 @@ class Simulation:
 StepFn = Callable[[SwarmState, Arena2D, SwarmParams, np.random.Generator, np.ndarray], SwarmState]
 
 
-def check_engine(engine: str, allowed: tuple[str, ...] = ENGINES) -> str:
-    """``engine`` if it names one of the ``allowed`` engines, else :class:`~swarmpath.errors.InputError`."""
+def check_engine(engine: str, allowed: tuple[str, ...] = ENGINES, where: str = "") -> str:
+    """``engine`` if it names one of the ``allowed`` engines, else :class:`~swarmpath.errors.InputError`
+    (``where``, if given, says what runs on only those: "with sensing or movers")."""
     if engine not in allowed:
-        raise InputError(f"must be one of {', '.join(allowed)}, got {engine!r}", field="engine")
+        raise InputError(f"must be one of {', '.join(allowed)}{' ' + where if where else ''}, got {engine!r}",
+                         field="engine")
     return engine
 
 
