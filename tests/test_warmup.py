@@ -63,19 +63,23 @@ def test_the_first_run_says_so_once_and_warmup_leaves_nothing_to_compile(tmp_pat
     assert again.returncode == 0 and again.stderr.strip() == ""
     warm = child(["warmup"], tmp_path, cli=True)
     assert warm.returncode == 0 and "compiled already" in warm.stdout
-    # and after it a run compiles nothing: on a big map, with two threads, with the ring field
-    code = ("from numba.core import event\n"
-            "seen = []\n"
-            "class L(event.Listener):\n"
-            "    def on_start(self, ev): seen.append(ev.data['dispatcher'].py_func.__qualname__)\n"
-            "    def on_end(self, ev): pass\n"
-            "event.install_listener('numba:compile', L())\n"
-            "import numpy as np, swarmpath\n"
+    # and after it a run compiles nothing: on a big map, with two threads, with the ring field,
+    # nor an episode of the learning environments
+    # (every kernel of swarmpath.kernels that missed the disk cache in the child was compiled there)
+    code = ("import numpy as np, swarmpath\n"
             "blocked = np.zeros((300, 300), bool); blocked[50:250, 150] = True\n"
             "swarmpath.run(swarmpath.world.sources.Source('m', 'map', blocked, None, 1.0), start=(5, 5),"
             " goal=(290, 290), robots=4500, steps=20)\n"
             f"swarmpath.run({str(ARENA)!r}, field='ring', record='none', figures=False)\n"
-            "print(sorted(set(seen)))\n")
+            "from swarmpath.env import parallel_env\n"  # and an episode of the environments, with sensing
+            "env = parallel_env(family='rooms', robots=6, sensing=5.0, movers=2, max_steps=8)\n"
+            "obs, _ = env.reset(seed=3)\n"
+            "for _ in range(5):\n"
+            "    env.step({a: 1 for a in env.agents})\n"
+            "from swarmpath.warmup import kernels\n"
+            "print(sorted(k.name for k in kernels() if sum(k.dispatcher.stats.cache_misses.values())))\n"
+            "print(len([k for k in kernels() if sum(k.dispatcher.stats.cache_hits.values())]))\n")
     out = child(code, tmp_path)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "[]"
+    compiled, loaded = out.stdout.strip().splitlines()
+    assert compiled == "[]" and int(loaded) > 20  # nothing compiled, and the kernels were loaded

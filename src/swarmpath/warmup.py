@@ -4,8 +4,9 @@ The kernels of :mod:`swarmpath.kernels` are compiled by numba on their first
 call and cached on disk (``cache=True``: ``__pycache__`` beside the sources, or
 ``NUMBA_CACHE_DIR``); a later process loads them in about a second. On a fresh
 machine, or after a kernel's source changed, that first call compiles instead,
-for about a minute (56 s on a quiet 2-core machine for the swarm engine with its
-sensing and voxel kernels, 76 kernels). :func:`engine_cached` says beforehand
+for about a minute (65-75 s on the 2-core machine of docs/performance.md for the swarm
+engine with its sensing, voxel and environment kernels, 82 kernels; the environments'
+add about 10 s and spare a first episode 20 s). :func:`engine_cached` says beforehand
 whether that will happen (the CLI then says so in one line and shows a spinner while
 :func:`warmup` compiles), and ``swarmpath warmup`` compiles ahead.
 
@@ -170,8 +171,8 @@ def _threads(count: int) -> Iterator[None]:
 def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
     """What a run of ``planner`` calls, on a tiny problem, as ``(label, call)`` pairs: the
     problem (reachability, goal distance), the planner, and for ``pso`` both fields, the
-    swarm step on one thread and on two, the local loop (sensing, repaired fields, movers)
-    and a voxel world's run."""
+    swarm step on one thread and on two, the local loop (sensing, repaired fields, movers),
+    a voxel world's run and an episode of the learning environments."""
     from .planners.base import PlanHooks
     from .planners.solve import solve
     from .problem import problem_from_blocked
@@ -205,7 +206,36 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
             ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
             ("local: sensing, repaired fields, movers", run({"field": "geodesic", "robots": 8}, 1, local=True)),
             ("local: the repaired ring field", run({"field": "ring", "robots": 8}, 1, local=True)),
-            ("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run)]
+            ("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run),
+            ("environments: moves, rewards, windows", _env_episode)]
+
+
+def _env_episode():
+    """Tiny episodes of the learning environments (issue 17), with full knowledge and with
+    sensing and a mover: the kernels of :mod:`swarmpath.kernels.env_moves`, and with the ``env``
+    extra installed (gymnasium, PettingZoo) those of the observations
+    (:mod:`~swarmpath.kernels.env_windows`), through the PettingZoo environment."""
+    import importlib.util
+
+    if all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "pettingzoo")):
+        from .env import parallel_env
+
+        for sensing, movers in ((0.0, 0), (4.0, 1)):
+            env = parallel_env(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
+                               movers=movers, max_steps=4)
+            env.reset(seed=0)
+            for k in range(3):
+                env.step({a: (k + i) % 9 for i, a in enumerate(env.agents)})
+        return
+    from .env.core import SwarmCore
+    from .env.options import EnvOptions
+
+    for sensing, movers in ((0.0, 0), (4.0, 1)):
+        core = SwarmCore(EnvOptions(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
+                                    movers=movers, max_steps=4))
+        core.reset(0)
+        for _ in range(2):
+            core.step(np.arange(4, dtype=np.int64) % 9)
 
 
 def _voxel_run():
