@@ -289,6 +289,27 @@ def test_render_rgb_array_and_human_headless():
     h.close()
 
 
+@pytest.mark.parametrize("sensing, movers", [(0, 0), (3, 2)])
+def test_render_keeps_its_painter_and_draws_the_same_frames(sensing, movers):
+    """The rgb_array renderer draws the background once an episode and follows the run: every
+    frame is the one a renderer made afresh for that step draws, pixel for pixel (the fog lifted
+    as cells are learnt, the movers moved, the path grown), over two episodes."""
+    from swarmpath.env.render import SwarmRenderer
+
+    env = parallel_env(**SMALL, sensing=sensing, movers=movers, render_mode="rgb_array")
+    rng = np.random.default_rng(0)
+    for seed in (1, 2):
+        env.reset(seed=seed)
+        fresh = SwarmRenderer(env.core)
+        for _ in range(12):
+            if not env.agents:
+                break
+            env.step({a: int(rng.integers(9)) for a in env.agents})
+            kept = env.render()
+            fresh.reset(env.core)
+            assert np.array_equal(kept, fresh.rgb(env.core))
+
+
 @pytest.mark.parametrize("family", ["cavity", "wall_gap", "rings", "comb", "rooms", "maze"])
 def test_every_generated_family(family):
     env = parallel_env(family=family, robots=4, max_steps=20)

@@ -21,9 +21,11 @@ class SwarmRenderer:
     def __init__(self, core, fps: float = 10.0):
         self.fps = float(fps)
         self._fig = None
+        self._painter: FramePainter | None = None
 
     def reset(self, core) -> None:
-        """A new episode (nothing to forget: the leader's trail is the core's)."""
+        """A new episode: its first frame draws a new background (the leader's trail is the core's)."""
+        self._painter = None
 
     def record(self, core) -> None:
         """After a step (nothing to keep: the core keeps the trail)."""
@@ -39,9 +41,12 @@ class SwarmRenderer:
             if local.movers is not None:
                 extra["movers"] = local.mover_track()
                 extra["mover_offsets"] = [local.movers.offsets(i) for i in range(len(local.movers))]
-        painter = FramePainter(core.problem.grid, trail, title=f"{core.n} robots", total=core.step_limit,
-                               goal_tolerance=core.problem.goal_tolerance, robots=core.n, **extra)
-        frame, _ = painter.paint(core.positions, core.t)
+        if self._painter is None:  # the episode's first frame: the map, zones, axes and legend drawn once
+            self._painter = FramePainter(core.problem.grid, trail, title=f"{core.n} robots", total=core.step_limit,
+                                         goal_tolerance=core.problem.goal_tolerance, robots=core.n, **extra)
+        else:
+            self._painter.follow(trail, extra.get("known_at"), extra.get("movers"))
+        frame, _ = self._painter.paint(core.positions, core.t)
         return np.take(PALETTE, frame, axis=0)  # the colours of the frame's indices; 3x faster than PALETTE[frame]
 
     def show(self, core) -> None:

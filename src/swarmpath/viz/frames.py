@@ -181,6 +181,23 @@ class FramePainter:
         self.drawn = -1  # the last step whose path is in `base`
         self.last_box: Box | None = None
 
+    def follow(self, trail: np.ndarray, known_at: np.ndarray | None = None, movers: np.ndarray | None = None
+               ) -> None:
+        """Go on drawing one run as it grows: its ``trail`` so far (the one given before, and more),
+        the cells known so far and the movers' track so far (each as for the constructor; None:
+        unchanged). The background, the layout and the path drawn so far are kept, so that a
+        frame costs its changes only (the environments' ``rgb_array``); the frames are those a
+        painter made from the longer inputs would paint."""
+        self.trail = np.asarray(trail, dtype=np.int64).reshape(-1, 2)
+        self.trail_px = self.layout.to_pixel(self.trail)
+        jumps = np.abs(np.diff(self.trail, axis=0)).max(axis=1) > 1 if len(self.trail) > 1 else np.zeros(0, bool)
+        self.joined = ~jumps
+        if known_at is not None and self.fog is not None:
+            x0, y0, x1, y1 = self.layout.panel
+            self.fog = FogLifter(pixel_known_at(known_at, (x1 - x0, y1 - y0), self.layout.scale), (x0, y0))
+        if movers is not None and self.movers is not None:
+            self.movers = np.asarray(movers, dtype=np.int64)
+
     def _reset(self) -> None:
         """Start again: the background (fogged all over when there is fog), no path."""
         self.base = self.background.copy()  # the background with the path (and the fog) so far
