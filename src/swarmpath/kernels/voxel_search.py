@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .grids import box_offsets
 from .sync import _atomic_min, _ctz, barrier
 
 from ..cells import MOVE_COST3, MOVES3
@@ -36,19 +37,9 @@ def move_offsets(dims: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np
     ``offset[m]`` is the flat step of move ``m``; ``box[m, :box_len[m]]`` the flat
     offsets of the voxels its box spans besides the start (the target included).
     """
-    x2, y2 = dims[0] + 2, dims[1] + 2
-    flat = MOVES3[:, 0] + x2 * (MOVES3[:, 1] + y2 * MOVES3[:, 2])
-    box = np.zeros((len(MOVES3), 7), dtype=np.int64)
-    box_len = np.zeros(len(MOVES3), dtype=np.int64)
-    for m, (dx, dy, dz) in enumerate(MOVES3.tolist()):
-        k = 0
-        for ez in (0, dz) if dz else (0,):  # the target itself comes last
-            for ey in (0, dy) if dy else (0,):
-                for ex in (0, dx) if dx else (0,):
-                    if (ex, ey, ez) != (0, 0, 0):
-                        box[m, k] = ex + x2 * (ey + y2 * ez)
-                        k += 1
-        box_len[m] = k
+    strides = np.array([1, dims[0] + 2, (dims[0] + 2) * (dims[1] + 2)], dtype=np.int64)
+    flat = MOVES3 @ strides
+    box, box_len = box_offsets(MOVES3, strides)  # x fastest, the target last
     return flat.astype(np.int64), MOVE_COST3.astype(np.float64), box, box_len
 
 
