@@ -36,6 +36,7 @@ import numpy as np
 from ..cells import MOVE_COST, MOVES, STAY
 from .params import SwarmParams
 from .state import Arena2D, SwarmState, leader_of
+from .table import draws
 
 
 def _legal_matrix(world: Arena2D, pos: np.ndarray) -> np.ndarray:
@@ -113,8 +114,7 @@ def step(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.
     leader = leader_of(p, pos, world.goal_cell)
 
     # random numbers, always drawn in the same order and amount
-    u_leader = float(rng.random())
-    r = rng.random((2, n, 2))
+    u_leader, r = draws(rng, n, 2)
 
     # Step 3: the leader moves first
     m = (leader_move(world, pos, leader, occupancy >= 0, u_leader) if steer is None
