@@ -143,19 +143,21 @@ def simulate(
     if step_fn is None and engine == "fast":
         return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
                               recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask)
-    if step_fn is None and engine == "table":
+    n = len(state.positions)
+    if step_fn is None and engine == "table":  # the compiled step keeps its own occupancy
         table = TableEngine(TableWorld.of_arena(world), state.positions)
 
-        def step_fn(st, _world, p, g, _occupancy):
-            return table.step(st, p, *draws(g, len(st.positions), 2))
-    if step_fn is None:
-        step_fn = step
-    h, w = world.shape
-    occupancy = np.full((h, w), -1, dtype=np.int32)
-    occupancy[state.positions[:, 1], state.positions[:, 0]] = np.arange(len(state.positions), dtype=np.int32)
-    return run_steps(world.power, world.goal_cell, state, lambda st: step_fn(st, world, params, rng, occupancy),
-                     step_limit=step_limit, at_goal=at_goal, recording=recording, progress=progress,
-                     on_step=on_step)
+        def advance(st):
+            return table.step(st, params, *draws(rng, n, 2))
+    else:
+        fn = step if step_fn is None else step_fn
+        occupancy = np.full(world.shape, -1, dtype=np.int32)
+        occupancy[state.positions[:, 1], state.positions[:, 0]] = np.arange(n, dtype=np.int32)
+
+        def advance(st):
+            return fn(st, world, params, rng, occupancy)
+    return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
+                     recording=recording, progress=progress, on_step=on_step)
 
 
 def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable[[SwarmState], SwarmState], *,
