@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import reachable_pairs  # noqa: F401  (the strategies below build on it)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_engine import check_same_simulation, same_state, worlds

@@ -88,10 +88,6 @@ def power_at(power: np.ndarray, pos: np.ndarray) -> np.ndarray:
     return power[pos[:, 2], pos[:, 1], pos[:, 0]]
 
 
-#: Index of the robot of highest power; ties: nearest the goal (squared distance), then lowest index.
-leader_of3 = leader_of
-
-
 def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int, power: np.ndarray | None = None
                ) -> np.ndarray:
     """``n`` free voxels ``(n, 3)`` nearest ``first`` by 26-neighbour path length, ``first`` first.
@@ -143,7 +139,7 @@ def init_swarm3(cells: np.ndarray, world: World3D, params: SwarmParams, rng: np.
     pos = np.asarray(cells, dtype=np.int64).copy()
     vel = rng.uniform(-params.init_speed, params.init_speed, size=pos.shape)
     p = power_at(world.power, pos)
-    return SwarmState3(pos, vel, pos.copy(), p.copy(), leader_of3(p, pos, world.goal_cell), 0)
+    return SwarmState3(pos, vel, pos.copy(), p.copy(), leader_of(p, pos, world.goal_cell), 0)
 
 
 def draws3(rng: np.random.Generator, n: int) -> tuple[float, np.ndarray]:
