@@ -139,7 +139,7 @@ class FramePainter:
             fs = frame_font(frame_size)
             layout = fit_layout(cells, frame_size, fs, legend)
         self.layout: MapLayout = layout
-        self.trail = np.asarray(trail, dtype=np.int64).reshape(-1, 2)
+        self._take_trail(trail)
         c = Canvas(*layout.size, fs=fs)
         x0, y0, x1, y1 = layout.panel
         if has_shapes(arena) and layout.scale >= 1:
@@ -155,10 +155,7 @@ class FramePainter:
         self._title(c, title, self.trail.shape[0] - 1 if total is None else int(total))
         self.background = c.px
         self.grid_shape = grid.shape
-        self.fog: FogLifter | None = None
-        if known_at is not None:
-            pw, ph = x1 - x0, y1 - y0
-            self.fog = FogLifter(pixel_known_at(known_at, (pw, ph), layout.scale), (x0, y0))
+        self.fog: FogLifter | None = None if known_at is None else self._fog_lifter(known_at)
         self.movers = None if movers is None else np.asarray(movers, dtype=np.int64)
         self.mover_offsets = mover_offsets
         self.mover_mark = mover_stencil(layout.scale, 5)  # in sight beside the robots' discs on a shrunk map
@@ -174,9 +171,6 @@ class FramePainter:
         self.leader_marks = leader_stencils(lr, self.robot_radius + 0.5)
         self.reach = math.ceil(lr + 2)
         self.path_dot = disc_offsets(max(1.0, min(0.18 * cell_px, 3.0)))
-        self.trail_px = layout.to_pixel(self.trail)
-        jumps = np.abs(np.diff(self.trail, axis=0)).max(axis=1) > 1 if len(self.trail) > 1 else np.zeros(0, bool)
-        self.joined = ~jumps  # segment j (trail j -> j + 1) is one move
         self.samples = max(2, math.ceil(cell_px * 1.5) + 1)
         self.drawn = -1  # the last step whose path is in `base`
         self.last_box: Box | None = None
@@ -188,15 +182,23 @@ class FramePainter:
         unchanged). The background, the layout and the path drawn so far are kept, so that a
         frame costs its changes only (the environments' ``rgb_array``); the frames are those a
         painter made from the longer inputs would paint."""
+        self._take_trail(trail)
+        if known_at is not None and self.fog is not None:
+            self.fog = self._fog_lifter(known_at)
+        if movers is not None and self.movers is not None:
+            self.movers = np.asarray(movers, dtype=np.int64)
+
+    def _take_trail(self, trail: np.ndarray) -> None:
+        """The leader's ``trail`` ``(k, 2)``, its pixels, and which of its segments are one move."""
         self.trail = np.asarray(trail, dtype=np.int64).reshape(-1, 2)
         self.trail_px = self.layout.to_pixel(self.trail)
         jumps = np.abs(np.diff(self.trail, axis=0)).max(axis=1) > 1 if len(self.trail) > 1 else np.zeros(0, bool)
-        self.joined = ~jumps
-        if known_at is not None and self.fog is not None:
-            x0, y0, x1, y1 = self.layout.panel
-            self.fog = FogLifter(pixel_known_at(known_at, (x1 - x0, y1 - y0), self.layout.scale), (x0, y0))
-        if movers is not None and self.movers is not None:
-            self.movers = np.asarray(movers, dtype=np.int64)
+        self.joined = ~jumps  # segment j (trail j -> j + 1) is one move
+
+    def _fog_lifter(self, known_at: np.ndarray) -> FogLifter:
+        """The fog of the cells' ``known_at`` steps over the map panel."""
+        x0, y0, x1, y1 = self.layout.panel
+        return FogLifter(pixel_known_at(known_at, (x1 - x0, y1 - y0), self.layout.scale), (x0, y0))
 
     def _reset(self) -> None:
         """Start again: the background (fogged all over when there is fog), no path."""
