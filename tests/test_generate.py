@@ -20,15 +20,17 @@ from swarmpath.world.grid import rasterise
 FAMILIES = tuple(generate.GENERATORS)
 #: the smallest sizes, for fast planner runs
 SMALL = {"cavity": {"size": 24}, "wall_gap": {"size": 16}, "rings": {"size": 21}, "comb": {"width": 24, "height": 20},
-         "rooms": {"rooms_x": 2, "rooms_y": 2, "room": 4}, "maze": {"cells": 3}}
+         "rooms": {"rooms_x": 2, "rooms_y": 2, "room": 4}, "maze": {"cells": 3}, "cups": {"width": 40, "height": 30},
+         "office": {"rooms": 3, "room": 3, "floors": 2}, "spiral": {"size": 21}}
 #: every family's optimal path is at least this many times the octile distance (the smallest seen on 600
-#: seeds: cavity 2.20, wall_gap 1.22, rings 4.01, comb 2.62, maze 1.23); rooms promise no detour: doors
-#: may happen to line up
-DETOUR = {"cavity": 2.0, "wall_gap": 1.15, "rings": 3.5, "comb": 2.3, "rooms": 1.0, "maze": 1.1}
+#: seeds: cavity 2.20, wall_gap 1.22, rings 4.01, comb 2.62, maze 1.23, office 3.19, spiral > 9); rooms and
+#: cups promise no detour: doors may happen to line up, cups may stand beside the straight line
+DETOUR = {"cavity": 2.0, "wall_gap": 1.15, "rings": 3.5, "comb": 2.3, "rooms": 1.0, "maze": 1.1, "cups": 1.0,
+          "office": 3.0, "spiral": 5.0}
 
 
-def test_the_six_families_are_registered():
-    assert FAMILIES == ("cavity", "wall_gap", "rings", "comb", "rooms", "maze")
+def test_the_families_are_registered():
+    assert FAMILIES == ("cavity", "wall_gap", "rings", "comb", "rooms", "maze", "cups", "office", "spiral")
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -69,6 +71,51 @@ def test_maze_is_perfect():
     # every corridor cell can be reached
     d = geodesic_distance(a.blocked, a.start)
     assert np.isfinite(d[~a.blocked]).all()
+
+
+def test_a_branching_maze_is_perfect_too():
+    a = generate.maze(5, cells=6, corridor=1, branching=True)
+    p = 2
+    openings = sum(int(not a.blocked[r * p + 1, q * p + 2]) for r in range(6) for q in range(5))
+    openings += sum(int(not a.blocked[r * p + 2, q * p + 1]) for r in range(5) for q in range(6))
+    assert openings == 6 * 6 - 1
+    assert np.isfinite(geodesic_distance(a.blocked, a.start)[~a.blocked]).all()
+    # a spanning tree with many dead ends: more cells with one way out than the depth-first maze's
+    def dead_ends(m):
+        free = ~m.blocked
+        ways = sum(np.roll(free, s, axis=ax) for s in (1, -1) for ax in (0, 1))
+        return int((free & (ways == 1)).sum())
+    assert dead_ends(a) > dead_ends(generate.maze(5, cells=6, corridor=1))
+
+
+def test_rooms_with_far_doors_open_next_to_a_corner():
+    a = generate.rooms(4, rooms_x=3, rooms_y=3, room=6, far_doors=True)
+    p = 7
+    for r in range(3):
+        for c in range(2):  # the wall column between rooms (r, c) and (r, c + 1)
+            door = np.flatnonzero(~a.blocked[r * p:r * p + 6, c * p + 6])
+            assert len(door) in (0, 2) and (len(door) == 0 or door[0] in (0, 4))
+
+
+def test_office_rooms_have_one_door_and_the_goal_is_behind_the_spine():
+    a = generate.office(2, rooms=4, room=5, floors=3)
+    d = geodesic_distance(a.blocked, a.start)
+    assert np.isfinite(d[~a.blocked]).all()  # every room is reachable through its door
+    # start and goal at the same end: the way runs to the spine at the other end and back
+    assert a.optimal > 1.5 * a.shape[1]
+
+
+def test_spiral_pockets_are_dead_ends_pointing_at_the_centre():
+    plain = generate.spiral(3, size=61, corridor=3)
+    combed = generate.spiral(3, size=61, corridor=3, pockets=4)
+    def tips(a):  # wall cells with one wall 4-neighbour: the ends of walls, so the teeth's tips
+        b = np.pad(a.blocked, 1)
+        n = b[:-2, 1:-1].astype(int) + b[2:, 1:-1] + b[1:-1, :-2] + b[1:-1, 2:]
+        return int((a.blocked & (n == 1)).sum())
+    assert tips(plain) <= 2 and tips(combed) >= 20
+    assert np.isfinite(geodesic_distance(combed.blocked, combed.goal)[~combed.blocked]).all()
+    # the teeth stand on the wall's outer side: no tooth cell touches the next turn (the corridor stays open)
+    assert math.isfinite(combed.optimal) and combed.optimal > plain.optimal / 2
 
 
 def test_wall_gap_has_one_gap_near_an_end():
@@ -117,7 +164,10 @@ def test_suite_names_and_seeds():
     (lambda: generate.rings(0, size=21, count=9), "count"),
     (lambda: generate.rooms(0, room=2), "room"),
     (lambda: generate.suite(0), "instances"),
-    (lambda: generate.suite(1, families=("spiral",)), "families"),
+    (lambda: generate.suite(1, families=("helix",)), "families"),
+    (lambda: generate.office(0, floors=1), "floors"),
+    (lambda: generate.spiral(0, pockets=99), "pockets"),
+    (lambda: generate.cups(0, width=10), "width"),
 ])
 def test_bad_parameters(call, field):
     with pytest.raises(InputError) as info:

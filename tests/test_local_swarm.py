@@ -46,8 +46,8 @@ def local_case(draw_case, sensor, walkers, robots):
 
 def test_pso_is_a_local_planner_and_passes_the_checker():
     spec = get_spec("pso")
-    assert spec.local and spec.options.model_fields["followers"].default == "paper"
-    assert set(FOLLOWERS) == {"paper", "frontier"}
+    assert spec.local and spec.options.model_fields["followers"].default == "frontier"
+    assert set(FOLLOWERS) == {"frontier", "dstar", "nearest", "paper"}
     assert check_planner("pso").ok
 
 
@@ -76,7 +76,7 @@ def test_every_step_keeps_every_motion_rule_against_the_true_map_and_the_movers(
 
 
 @given(reachable_pairs(max_side=12, max_density=0.35), SENSORS, st.integers(0, 2), st.integers(1, 8),
-       st.sampled_from(FOLLOWERS), st.sampled_from(["geodesic", "ring"]), st.integers(0, 2**16))
+       st.just("paper"), st.sampled_from(["geodesic", "ring"]), st.integers(0, 2**16))
 def test_the_compiled_engine_walks_the_reference_steps_trajectory(case, sensor, walkers, robots, followers, field,
                                                                    seed):
     q, cells = local_case(case, sensor, walkers, robots)
@@ -94,7 +94,7 @@ def test_the_compiled_engine_walks_the_reference_steps_trajectory(case, sensor, 
     assert (ta is None and tb is None) or np.array_equal(ta, tb)
 
 
-@pytest.mark.parametrize("followers", FOLLOWERS)
+@pytest.mark.parametrize("followers", ["paper"])
 @pytest.mark.parametrize("field", ["geodesic", "ring"])
 def test_with_movers_the_compiled_engine_walks_the_reference_steps_trajectory(followers, field):
     q = replace(moving_problem(), given_step_limit=150)
@@ -118,7 +118,8 @@ def test_personal_bests_and_the_leader_compare_powers_of_one_field(case, sensor,
     for _ in range(40):
         rebuilt = RepairableGeodesic.for_problem(q, belief=swarm.world.belief).power
         pos, pb = swarm.positions, swarm.pbest
-        assert np.array_equal(swarm.pbest_power, rebuilt[pb[:, 1], pb[:, 0]])
+        if swarm.team is None:  # the team rules keep no personal bests
+            assert np.array_equal(swarm.pbest_power, rebuilt[pb[:, 1], pb[:, 0]])
         assert swarm.leader == leader_of(rebuilt[pos[:, 1], pos[:, 0]], pos, q.grid.goal_cell)
         if swarm.fast is not None:
             assert np.array_equal(swarm.fast.pnow, rebuilt[pos[:, 1], pos[:, 0]])
@@ -133,7 +134,7 @@ def test_the_ring_field_is_the_rebuild_of_the_believed_map_too():
     blocked[2:10, 9] = True
     q = problem_from_blocked(blocked, (2, 6), (17, 6), goal_tolerance=0).with_world(sensor=SensorModel(3, "los"))
     cells = formation(~blocked, (2, 6), 6, blocked)
-    swarm = LocalSwarm(q, cells, SwarmParams(robots=6), np.random.default_rng(0), field="ring")
+    swarm = LocalSwarm(q, cells, SwarmParams(robots=6), np.random.default_rng(0), field="ring", followers="paper")
     for _ in range(30):
         rebuilt = RepairableRing.for_problem(q, belief=swarm.world.belief).power
         assert np.array_equal(swarm.power, rebuilt)
@@ -175,7 +176,10 @@ def test_the_same_seed_gives_the_same_result_and_files(followers):
     for k in arrays[0]:
         assert np.array_equal(arrays[0][k], arrays[1][k]), k
     other = solve(q, "pso", {"robots": 12, "followers": followers}, rng=8)
-    assert not np.array_equal(other.trail, r.trail) or other.steps != r.steps
+    if followers == "paper":  # PSO draws from the seed
+        assert not np.array_equal(other.trail, r.trail) or other.steps != r.steps
+    else:  # the team rules draw nothing (the movers draw from their own seed)
+        assert np.array_equal(other.trail, r.trail) and other.steps == r.steps
 
 
 def moving_problem():
@@ -191,7 +195,7 @@ def test_with_movers_the_swarm_arrives_and_writes_the_local_outputs():
     q = moving_problem()
     seen = []
     r = solve(q, "pso", {"robots": 12}, hooks=PlanHooks(recording=Recording("every", 5), on_step=seen.append))
-    assert r.status == "solved" and r.parameters["followers"] == "paper"
+    assert r.status == "solved" and r.parameters["followers"] == "frontier"
     assert [f.step for f in seen] == list(range(r.steps + 1))
     doc = json.loads(json.dumps(result_document(q, r, seed=0, wall_time_s=0.0)))
     for key in ("sensing", "sensor_model", "first_arrival_step", "distance_travelled", "known_fraction", "repairs",

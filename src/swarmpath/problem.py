@@ -97,13 +97,16 @@ class Problem:
     @cached_property
     def step_limit(self) -> int:
         """The largest number of steps: the one asked for, else :func:`default_step_limit`
-        (which needs the goal distance: a blind problem has only an explicit one)."""
+        (which needs the goal distance: a blind problem has only an explicit one). With a
+        sensor, at least the number of free cells connected to the goal: a robot that
+        explores may have to look into every dead end before it finds the way."""
         if self.given_step_limit is not None:
             return self.given_step_limit
         if not self.knows_distance:
             raise KnowledgeError("the default step limit derives from the exact goal distance; "
                                  "a planner that may not see it has only an explicit step limit")
-        return default_step_limit(self.grid, self.start_distance)
+        explore = int(np.isfinite(self.goal_distance).sum()) if self.sensor is not None else 0
+        return default_step_limit(self.grid, self.start_distance, explore)
 
     @property
     def start_distance(self) -> float:
@@ -200,11 +203,11 @@ def default_goal_tolerance(grid: Grid) -> float:
     return GOAL_VICINITY * grid.diagonal
 
 
-def default_step_limit(grid: Grid, start_distance: float) -> int:
-    """A step limit that scales with the map: at least 1000, 4 (W + H), and three
-    times the shortest path length from the start."""
+def default_step_limit(grid: Grid, start_distance: float, explore_cells: int = 0) -> int:
+    """A step limit that scales with the map: at least 1000, 4 (W + H), three
+    times the shortest path length from the start, and ``explore_cells``."""
     h, w = grid.shape
-    limit = max(1000, 4 * (w + h))
+    limit = max(1000, 4 * (w + h), int(explore_cells))
     if math.isfinite(start_distance):
         limit = max(limit, int(math.ceil(3 * start_distance)) + 100)
     return limit

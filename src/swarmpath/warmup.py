@@ -204,8 +204,10 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
     return [("fields, searches, swarm step, path", run({"field": "geodesic", "robots": 8}, 1)),
             ("ring field", run({"field": "ring", "robots": 8}, 1, PlanHooks(recording=Recording("none")))),
             ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
-            ("local: sensing, repaired fields, movers", run({"field": "geodesic", "robots": 8}, 1, local=True)),
-            ("local: the repaired ring field", run({"field": "ring", "robots": 8}, 1, local=True)),
+            ("local: sensing, repaired fields, movers, the team's searches",
+             run({"field": "geodesic", "robots": 8}, 1, local=True)),
+            ("local: the repaired ring field", run({"field": "ring", "robots": 8, "followers": "paper"}, 1,
+                                                   local=True)),
             ("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run),
             ("environments: moves, rewards, windows", _env_episode)]
 

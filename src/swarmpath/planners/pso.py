@@ -5,10 +5,12 @@ The swarm of :mod:`swarmpath.swarm` climbs a power field of
 followers move by PSO towards their personal best and the leader; the path is
 retraced over the cells the swarm visited (:mod:`swarmpath.path`).
 
-*Local planning* (issue 14; the planner is ``local=True``): with a sensor or
-movers in the problem the swarm runs in a :class:`~swarmpath.sensing.LocalWorld`
-on a field repaired as the robots sense (:func:`swarmpath.swarm.local.run_local_swarm`,
-whose docstring is the step and the ``followers`` rules). The run stops at the
+*Local planning* (the planner is ``local=True``): with a sensor or movers in
+the problem the swarm runs in a :class:`~swarmpath.sensing.LocalWorld` on a
+field repaired as the robots sense (:func:`swarmpath.swarm.local.run_local_swarm`,
+whose docstring is the step; the ``followers`` rules are there and in
+:mod:`swarmpath.swarm.team`: by default the leader walks down the repaired
+field and the other robots spread over the frontier of the shared map). The run stops at the
 first robot that arrives; the path is retraced over the visited cells to that
 robot's cell, corners judged on the known walls (the robots never saw the true
 map). Without a sensor or movers, exactly the full-knowledge code path.
@@ -74,9 +76,13 @@ class PSOOptions(PlannerOptions):
         DEFAULT_ENGINE, description="The compiled engine, the compiled step of any dimension (the 3D engine; "
                                     "without sensing) or the numpy reference step (the same results).")
     followers: Literal[FOLLOWERS] = Field(
-        "paper", description="Followers' rule with sensing (--sensing or movers): paper (Eq. 5.4: towards the "
-                             "personal best and the leader) or frontier (the personal best replaced by a frontier "
-                             "cell of the known map, spread between the followers, to explore ahead).")
+        FOLLOWERS[0], description="The robots' rule with sensing (--sensing or movers): frontier (the leader walks "
+                                  "down the repaired field, every other robot to a frontier cell of the shared map "
+                                  "of its own, the most promising first), dstar (every robot walks down the field: "
+                                  "D* Lite robots sharing one map), nearest (every robot to its nearest frontier "
+                                  "cell until the goal is sensed: Yamauchi's exploration) or paper (Eq. 5.4: PSO "
+                                  "followers towards the personal best and the leader); all but paper need the "
+                                  "geodesic field.")
 
     @field_validator("field")
     @classmethod
@@ -113,7 +119,7 @@ class PSOPlanner:
     recording: Recording = dc_field(default_factory=Recording)
     engine: str = DEFAULT_ENGINE
     hooks: PlanHooks | None = None
-    followers: str = "paper"
+    followers: str = FOLLOWERS[0]
     name: str = "pso"
 
     def __post_init__(self) -> None:

@@ -1,21 +1,23 @@
-"""The sensing swarm (issue 14): the paper's swarm moving in a :class:`~swarmpath.sensing.LocalWorld`.
+"""The sensing swarm: the robots move in a :class:`~swarmpath.sensing.LocalWorld`.
 
 The robots know only what any of them has sensed (the shared map of the
 world's :class:`~swarmpath.sensing.Belief`, unknown cells free); the power
 field is a :class:`~swarmpath.sensing.RepairableGeodesic` (or ``ring``) of
-that map, repaired every step from what changed. The swarm steps as in full
-knowledge (:func:`swarmpath.swarm.step`, or :class:`~swarmpath.swarm.fast.FastSwarm`
-bit for bit), on an :class:`~swarmpath.swarm.Arena2D` whose arrays this loop
-keeps current. *A step* ``t = 0, 1, ...``::
+that map, repaired every step from what changed. With the paper's rule the
+swarm steps as in full knowledge (:func:`swarmpath.swarm.step`, or
+:class:`~swarmpath.swarm.fast.FastSwarm` bit for bit), on an
+:class:`~swarmpath.swarm.Arena2D` whose arrays this loop keeps current; with a
+team rule (:mod:`.team`) every robot walks the ways of the shared map. *A step*
+``t = 0, 1, ...``::
 
     changes = world.sense(pos)                 # 1. every robot senses; the shared map takes it
     field.apply(changes, watch=pos + pbest)    # 2. the field is repaired (bounded: exact where read)
     power.flat[changed] = field.power...       #    the arena's copies patched where values changed
-    refresh                                    # 3. the powers the swarm remembers, re-read
+    refresh                                    # 3. the powers the swarm remembers, re-read; the leader
     legal[pos] = world.legal_bits_at(pos)      # 4. the moves allowed now, at the robots' cells
-    followers' attractors (FOLLOWERS)          # 5. the follower rule
-    swarm step (fast or reference)             # 6. leader and followers move (motion rules)
-    world.move_movers(pos, new)                # 7. the movers move; records grow
+    step (FOLLOWERS)                           # 5. the robots move (motion rules): a team rule, or the
+                                               #    paper's leader and PSO followers (fast or reference)
+    world.move_movers(pos, new)                # 6. the movers move; records grow
 
 *One field for every comparison* (step 3). A robot's personal best is a cell
 and a power read from the field of an earlier step; the leader rule compares
@@ -37,27 +39,14 @@ the swarm reads legal bits only at its robots' cells, so no other cell needs
 them. The swarm's own rules keep robots apart. So every motion rule holds
 against the true map and the movers, and no robot enters an unsensed cell.
 
-*Follower rules* (:data:`FOLLOWERS`, the ``followers`` option of ``pso``):
-
-``paper``
-    Eq. 5.4 unchanged: the cognitive term pulls towards the robot's personal
-    best, the social term towards the leader.
-``frontier``
-    The cognitive term pulls towards a *frontier cell*: a known free cell next
-    to an unknown one. Every ``FRONTIER_EVERY`` steps the frontier cells are
-    ranked by the believed goal distance plus the path distance from the leader
-    (their cost), and follower ``k`` (in index order) is given one of the
-    ``followers`` cheapest, spread out so that no two share a neighbourhood of
-    ``FRONTIER_SPACING`` cells; its personal best becomes that cell (the power
-    it is compared by is that cell's, in the same field). Followers so go and
-    sense the most promising unknown cells around the leader's route: a dead
-    end is found before the leader walks into it, and a robot that finds the
-    better way becomes the leader (highest power). The leader climbs the
-    repaired field as in ``paper``. Only what the robots sensed is used (the
-    belief's known cells and the repaired field). It costs a search of the
-    believed map from the leader every ``FRONTIER_EVERY`` steps (on a
-    1024 x 1024 map, tens of ms): a rule for the maps of the benchmarks, not
-    for the largest.
+*The robots' rules* (:data:`FOLLOWERS`, the ``followers`` option of ``pso``):
+``frontier`` (the default), ``dstar`` and ``nearest`` are the team rules of
+:mod:`.team` (the leader, or every robot, walks down the repaired goal field;
+the others go to frontier cells of the shared map); ``paper`` is Eq. 5.4
+unchanged: the cognitive term pulls towards the robot's personal best, the
+social term towards the leader, and the leader climbs the repaired field. The
+team rules keep no personal bests and draw no random numbers; they need the
+``geodesic`` field.
 
 Results (:class:`LocalRun`): stops when the first robot stands where
 ``problem.at_goal`` holds (``goal``; the first arrival counts: leader or
@@ -92,13 +81,11 @@ from .simulate import Recording, check_engine
 #: learnt) or the reference step.
 LOCAL_ENGINES = ("fast", "reference")
 from .state import Arena2D, SwarmState, init_swarm, leader_of
+from .team import TEAM_RULES, Team
 
-#: The follower rules (see the module docstring).
-FOLLOWERS = ("paper", "frontier")
-#: ``frontier``: steps between two assignments of frontier cells to the followers.
-FRONTIER_EVERY = 4
-#: ``frontier``: two followers' frontier cells are at least this far apart (Chebyshev, cells).
-FRONTIER_SPACING = 3
+#: The follower rules (see the module docstring): the team rules of :mod:`.team` first (the
+#: first is the default), then the paper's.
+FOLLOWERS = (*TEAM_RULES, "paper")
 
 _FIELD = FieldParams()
 _NONE = np.zeros(0, dtype=np.int64)
@@ -180,7 +167,7 @@ class LocalSwarm:
 
     def __init__(self, problem: Problem, cells: np.ndarray, params: SwarmParams, rng: np.random.Generator, *,
                  field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
-                 followers: str = "paper", validate: bool = False):
+                 followers: str = FOLLOWERS[0], validate: bool = False):
         check_engine(engine, LOCAL_ENGINES, "with sensing or movers")
         if followers not in FOLLOWERS:
             raise InputError(f"must be one of {', '.join(FOLLOWERS)}, got {followers!r}", field="followers")
@@ -188,6 +175,9 @@ class LocalSwarm:
         self.engine, self.followers = engine, followers
         pos = np.asarray(cells, dtype=np.int64).reshape(-1, 2).copy()
         self.world = LocalWorld(problem, pos, validate=validate)
+        if followers in TEAM_RULES and field != "geodesic":
+            raise InputError(f"{followers!r} walks the ways of the geodesic field; with the {field!r} field "
+                             "the followers' rule is paper", field="followers")
         self.field = repairable_field(field, problem, field_params)
         self.guided = isinstance(self.field, RepairableGeodesic)
         h, w = self.shape = problem.grid.shape
@@ -207,7 +197,8 @@ class LocalSwarm:
         self._watch_pbest = pos  # before the swarm exists, the personal bests are the start cells
         self._sense_and_repair(pos)
         state = init_swarm(pos, self.arena, params, rng)
-        self.fast = FastSwarm(self.arena, state, params) if engine == "fast" else None
+        self.team = Team(followers, self.shape, len(pos), params.rounds) if followers in TEAM_RULES else None
+        self.fast = FastSwarm(self.arena, state, params) if engine == "fast" and self.team is None else None
         self.state = state
         self._occ = None
         if self.fast is None:
@@ -215,8 +206,6 @@ class LocalSwarm:
             self._occ[pos[:, 1], pos[:, 0]] = np.arange(len(pos), dtype=np.int32)
         self._buf_trail = np.zeros((1, 2), dtype=np.int64)
         self._buf_lead = np.zeros(1, dtype=np.int64)
-        self._frontier_at = -FRONTIER_EVERY
-        self._targets: np.ndarray | None = None
         self._watch_pbest = None
         self._prepare()
 
@@ -272,14 +261,12 @@ class LocalSwarm:
     def _prepare(self) -> None:
         """Steps 3-5: re-read the remembered powers from the field, the leader, the legal bits, the attractors."""
         pos = self.positions
-        if self.followers == "frontier":
-            self._assign_frontier()
-            if self.guided and self.field.pending:  # the frontier cells' power exact too (they are read now)
-                self._repair(Changes(_NONE, _NONE, self.shape), pos)
         pnow = self.power[pos[:, 1], pos[:, 0]]
         pbp = self.power[self.pbest[:, 1], self.pbest[:, 0]]
         self._leader = leader_of(pnow, pos, self.goal_cell)
         self.legal[pos[:, 1], pos[:, 0]] = self.world.legal_bits_at(pos)
+        if self.team is not None:
+            return
         if self.fast is not None:
             self.fast.pnow[:] = pnow
             self.fast.pbp[:] = pbp
@@ -287,32 +274,15 @@ class LocalSwarm:
         else:
             self.state = replace(self.state, pbest_power=pbp)
 
-    def _assign_frontier(self) -> None:
-        """``frontier``: each follower's personal best becomes a frontier cell (module docstring)."""
-        if self.step - self._frontier_at < FRONTIER_EVERY and self._targets is not None:
-            self._set_targets(self._targets)
-            return
-        self._frontier_at = self.step
-        pos = self.positions
-        lead = leader_of(self.power[pos[:, 1], pos[:, 0]], pos, self.goal_cell)
-        targets = frontier_targets(self.world, self.distance if self.guided else None, pos, lead,
-                                   self.goal_cell)
-        if targets is None:
-            self._targets = None
-            return
-        self._targets = targets
-        self._set_targets(targets)
-
-    def _set_targets(self, targets: np.ndarray) -> None:
-        pos = self.positions
-        lead = leader_of(self.power[pos[:, 1], pos[:, 0]], pos, self.goal_cell)
-        pb = self.pbest.copy()
-        mask = np.arange(len(pos)) != lead
-        pb[mask] = targets[mask]
-        if self.fast is not None:
-            self.fast.pbest[:] = pb
-        else:
-            self.state = replace(self.state, pbest=pb)
+    def _team_step(self, pos: np.ndarray) -> np.ndarray:
+        """A team rule's step (:mod:`.team`): the robots' new cells."""
+        belief = self.world.belief
+        distance = self.distance
+        gx, gy = self.goal_cell
+        bits = self.legal[pos[:, 1], pos[:, 0]]
+        score = self.team.scores(pos, self._leader, bits, distance, belief.known, self.world.believed_blocked,
+                                 bool(belief.known[gy, gx]), self.step)
+        return self.team.step(pos, self._leader, score, distance)
 
     def unreachable(self) -> bool:
         """Whether the known walls alone cut the goal off from every robot (a proof: the walls are
@@ -331,7 +301,9 @@ class LocalSwarm:
         """Steps 6-7 and the next step's 1-5; returns the new positions (a copy)."""
         t0 = time.perf_counter()
         before = self.positions.copy()
-        if self.fast is not None:
+        if self.team is not None:
+            self.state = replace(self.state, positions=self._team_step(before))
+        elif self.fast is not None:
             self.fast.advance(self.rng, 1, trail=self._buf_trail, leaders=self._buf_lead, visited=visited)
         else:
             self.state = reference_step(self.state, self.arena, self.params, self.rng, self._occ)
@@ -352,69 +324,9 @@ class LocalSwarm:
         return after
 
 
-def frontier_targets(world: LocalWorld, distance: np.ndarray | None, pos: np.ndarray, lead: int,
-                     goal_cell: tuple[int, int]) -> np.ndarray | None:
-    """``frontier``: a frontier cell ``(x, y)`` for every robot, int64 ``(n, 2)`` (row ``lead`` unused).
-
-    Frontier cells are known, believed free cells with an unknown 4-neighbour, reachable from
-    the leader over believed-free cells. Each is ranked by its path distance from the leader plus its believed goal distance (``distance``; without it, the octile distance);
-    the cheapest are taken greedily, no two within :data:`FRONTIER_SPACING` (Chebyshev), and
-    dealt to the followers in index order, round robin. None when there is no frontier."""
-    known = world.belief.known
-    blocked = world.believed_blocked
-    h, w = known.shape
-    free_known = known & ~blocked
-    unknown = ~known
-    near_unknown = np.zeros_like(known)
-    near_unknown[1:, :] |= unknown[:-1, :]
-    near_unknown[:-1, :] |= unknown[1:, :]
-    near_unknown[:, 1:] |= unknown[:, :-1]
-    near_unknown[:, :-1] |= unknown[:, 1:]
-    frontier = free_known & near_unknown
-    if not frontier.any():
-        return None
-    reach = geodesic_distance(blocked, tuple(int(v) for v in pos[lead]))
-    fy, fx = np.nonzero(frontier & np.isfinite(reach))
-    if len(fx) == 0:
-        return None
-    if distance is not None:
-        togo = distance[fy, fx]
-    else:
-        dx, dy = np.abs(fx - goal_cell[0]), np.abs(fy - goal_cell[1])
-        togo = np.maximum(dx, dy) + (math.sqrt(2) - 1) * np.minimum(dx, dy)
-    cost = reach[fy, fx] + togo
-    ok = np.isfinite(cost)
-    fx, fy, cost = fx[ok], fy[ok], cost[ok]
-    if len(fx) == 0:
-        return None
-    order = np.lexsort((fx, fy, cost))
-    n = len(pos)
-    want = max(n - 1, 1)
-    taken: list[int] = []
-    taken_mask = np.zeros((h, w), dtype=bool)
-    s = FRONTIER_SPACING
-    for j in order.tolist():
-        x, y = int(fx[j]), int(fy[j])
-        if taken_mask[max(y - s + 1, 0):y + s, max(x - s + 1, 0):x + s].any():
-            continue
-        taken.append(j)
-        taken_mask[y, x] = True
-        if len(taken) >= want:
-            break
-    cells = np.stack([fx[taken], fy[taken]], axis=1).astype(np.int64)
-    out = np.repeat(cells[:1], n, axis=0)
-    k = 0
-    for i in range(n):
-        if i == lead:
-            continue
-        out[i] = cells[k % len(cells)]
-        k += 1
-    return out
-
-
 def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rng: np.random.Generator, *,
                     field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
-                    followers: str = "paper", recording: Recording = _ALL, validate: bool = False,
+                    followers: str = FOLLOWERS[0], recording: Recording = _ALL, validate: bool = False,
                     on_step: Callable[[int, np.ndarray, int, LocalWorld], None] | None = None,
                     progress: Callable[[int], None] | None = None) -> LocalRun:
     """Run the sensing swarm on ``problem`` from ``cells`` until the first arrival or the step limit.
@@ -470,4 +382,4 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
         power=swarm.power.copy(), seconds=dict(swarm.seconds))
 
 
-__all__ = ["FOLLOWERS", "LocalRun", "LocalSwarm", "frontier_targets", "run_local_swarm"]
+__all__ = ["FOLLOWERS", "LocalRun", "LocalSwarm", "run_local_swarm"]

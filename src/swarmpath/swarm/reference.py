@@ -146,7 +146,7 @@ def step(state: SwarmState, world: Arena2D, params: SwarmParams, rng: np.random.
         want = pos[followers] + vel[followers]
         score = ((cand - want[:, None, :]) ** 2).sum(axis=2)
         score[~_legal_matrix(world, pos[followers])] = np.inf
-        _resolve(followers, cand, score, pos, new, moved, occupancy, params.rounds)
+        resolve(followers, cand, score, pos, new, moved, occupancy, params.rounds)
 
     return SwarmState(new, vel, pbest, pbest_power, leader, state.step + 1)
 
@@ -162,8 +162,15 @@ def _steered_move(world: Arena2D, pos: np.ndarray, leader: int, occupancy: np.nd
     return m
 
 
-def _resolve(robots, cand, score, prev, new, moved, occupancy, rounds) -> None:
-    """Move ``robots`` to their best free candidates in rounds (in place)."""
+def resolve(robots, cand, score, prev, new, moved, occupancy, rounds) -> None:
+    """Move ``robots`` (sorted indices) to their best free candidates in rounds, in place.
+
+    ``cand`` int ``(k, 9, 2)`` and ``score`` float ``(k, 9)`` (lower is better, inf: not
+    allowed) are each robot's nine cells and their scores; ``prev`` ``(n, 2)`` the cells
+    before the step, ``new`` ``(n, 2)`` and ``moved`` ``(n,)`` what this step has done so far,
+    ``occupancy`` ``(H, W)`` the robot index on every cell now (-1: empty). A cell goes to
+    the lowest index among the robots that want it; a robot whose better cell is held may
+    wait for the next round; no two robots swap or cross diagonals."""
     h, w = occupancy.shape
     active = np.ones(len(robots), dtype=bool)
     diag = (MOVES[:, 0] != 0) & (MOVES[:, 1] != 0)

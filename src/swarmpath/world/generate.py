@@ -24,6 +24,14 @@ arena. The families, registered in :data:`GENERATORS`:
 ``maze``
     A perfect maze (random depth-first search) with corridors ``corridor``
     cells wide; start and goal in opposite corners.
+``cups``
+    U-shaped cups between the start and the goal, every one opening towards
+    the start.
+``office``
+    Rows of rooms with one door each onto corridors that meet a spine corridor
+    at one end; start and goal in rooms at the other end.
+``spiral``
+    A square spiral around the goal; the start outside it.
 
 Walls are one cell thick; a wall of blocked cells touching only diagonally still
 blocks, because a diagonal move may not cut a blocked corner.
@@ -275,7 +283,8 @@ def _spanning_doors(rng: np.random.Generator, rows: int, cols: int, extra: float
     return doors
 
 
-def rooms(seed: int = 0, *, rooms_x: int = 5, rooms_y: int = 4, room: int = 9) -> GeneratedArena:
+def rooms(seed: int = 0, *, rooms_x: int = 5, rooms_y: int = 4, room: int = 9,
+          far_doors: bool = False) -> GeneratedArena:
     """A grid of rooms joined by doors two cells wide.
 
     Parameters
@@ -286,6 +295,8 @@ def rooms(seed: int = 0, *, rooms_x: int = 5, rooms_y: int = 4, room: int = 9) -
         Rooms per row and per column (2..64).
     room : int
         Inside side of a room, in cells (4..64); walls are one cell thick.
+    far_doors : bool
+        Every door at one end of its wall, next to a corner (else anywhere along it).
     """
     rng = _rng(seed)
     cx = _check_int(rooms_x, "rooms_x", 2, 64)
@@ -299,7 +310,7 @@ def rooms(seed: int = 0, *, rooms_x: int = 5, rooms_y: int = 4, room: int = 9) -
     blocked[s::p, :] = True
     blocked[:, s::p] = True
     for (r, c), (r2, c2) in sorted(_spanning_doors(rng, cy, cx, extra=0.15)):
-        at = int(rng.integers(0, s - 1))  # door cells at, at + 1 along the wall
+        at = (s - 2) * int(rng.integers(0, 2)) if far_doors else int(rng.integers(0, s - 1))  # door: at, at + 1
         if r2 == r:  # door in the wall column between (r, c) and (r, c + 1)
             blocked[r * p + at : r * p + at + 2, c * p + s] = False
         else:
@@ -309,7 +320,7 @@ def rooms(seed: int = 0, *, rooms_x: int = 5, rooms_y: int = 4, room: int = 9) -
     return _finish("rooms", seed, blocked, start, goal)
 
 
-def maze(seed: int = 0, *, cells: int = 8, corridor: int = 2) -> GeneratedArena:
+def maze(seed: int = 0, *, cells: int = 8, corridor: int = 2, branching: bool = False) -> GeneratedArena:
     """A perfect maze: every two corridor cells are joined by exactly one way.
 
     Parameters
@@ -321,6 +332,9 @@ def maze(seed: int = 0, *, cells: int = 8, corridor: int = 2) -> GeneratedArena:
     corridor : int
         Corridor width in grid cells (1..16); walls are one cell thick, so the
         grid side is ``cells * (corridor + 1) + 1``.
+    branching : bool
+        Carve a random spanning tree (randomised Kruskal: many short dead ends off
+        every corridor) instead of a depth-first search (long winding corridors).
     """
     rng = _rng(seed)
     m = _check_int(cells, "cells", 2, 256)
@@ -331,6 +345,13 @@ def maze(seed: int = 0, *, cells: int = 8, corridor: int = 2) -> GeneratedArena:
     for r in range(m):
         for q in range(m):
             blocked[r * p + 1 : r * p + 1 + c, q * p + 1 : q * p + 1 + c] = False
+    if branching:
+        for (r, q), (r2, q2) in sorted(_spanning_doors(rng, m, m, extra=0.0)):
+            if r2 == r:
+                blocked[r * p + 1 : r * p + 1 + c, q2 * p] = False
+            else:
+                blocked[r2 * p, q * p + 1 : q * p + 1 + c] = False
+        return _finish("maze", seed, blocked, (1, 1), (n - 2, n - 2))
     seen = np.zeros((m, m), dtype=bool)
     stack = [(0, 0)]
     seen[0, 0] = True
@@ -354,6 +375,173 @@ def maze(seed: int = 0, *, cells: int = 8, corridor: int = 2) -> GeneratedArena:
     return _finish("maze", seed, blocked, (1, 1), (n - 2, n - 2))
 
 
+def cups(seed: int = 0, *, width: int = 80, height: int = 60, count: int | None = None) -> GeneratedArena:
+    """Cup traps: U-shaped cups between the start and the goal, each opening towards the start.
+
+    The start is near the left border, the goal near the right; the cups stand in
+    the columns between them, their backs towards the goal, so the straight way
+    to the goal runs into the back of a cup and out again.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the cups' sizes and places and of the start and goal rows.
+    width, height : int
+        Size of the grid, in cells (40..1024 and 30..1024).
+    count : int, optional
+        Cups to place (default about one per 300 cells of the middle band).
+    """
+    rng = _rng(seed)
+    w = _check_int(width, "width", 40, 1024)
+    h = _check_int(height, "height", 30, 1024)
+    blocked = np.zeros((h, w), dtype=bool)
+    lo, hi = w // 6, w - w // 6  # the band the cups stand in
+    k = max(2, (hi - lo) * h // 300) if count is None else _check_int(count, "count", 1, 4096)
+    taken = np.zeros((h, w), dtype=bool)
+    for _ in range(k * 8):
+        if k == 0:
+            break
+        depth = int(rng.integers(4, max(5, min(h // 3, (hi - lo) // 2))))  # inside length of the arms
+        half = int(rng.integers(2, max(3, h // 8)))  # half the inside height
+        back = int(rng.integers(lo + depth + 1, hi))
+        yc = int(rng.integers(half + 2, h - half - 2))
+        y0, y1, x0 = yc - half - 1, yc + half + 1, back - depth
+        if taken[max(y0 - 2, 0):y1 + 3, max(x0 - 2, 0):back + 3].any():
+            continue
+        blocked[y0:y1 + 1, back] = True
+        blocked[y0, x0:back + 1] = True
+        blocked[y1, x0:back + 1] = True
+        taken[y0:y1 + 1, x0:back + 1] = True
+        k -= 1
+    start = (int(rng.integers(1, max(2, lo - 2))), int(rng.integers(1, h - 1)))
+    goal = (int(rng.integers(min(hi + 2, w - 2), w - 1)), int(rng.integers(1, h - 1)))
+    return _finish("cups", seed, blocked, start, goal)
+
+
+def office(seed: int = 0, *, rooms: int = 6, room: int = 7, floors: int = 2) -> GeneratedArena:
+    """An office floor: rows of rooms, each with one door onto a corridor.
+
+    Every corridor (3 cells wide) runs the floor's length with a row of rooms on
+    each side; the corridors meet a spine corridor at one end. The start is in a
+    room of the first row at the end away from the spine, the goal in a room of
+    the last row at the same end, so the straight way down crosses rooms whose
+    only door is on the far side.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the doors, the spine's end and the start and goal cells.
+    rooms : int
+        Rooms along a corridor (3..128).
+    room : int
+        Inside side of a room, in cells (3..64); walls are one cell thick.
+    floors : int
+        Corridors (2..32).
+    """
+    rng = _rng(seed)
+    m = _check_int(rooms, "rooms", 3, 128)
+    s = _check_int(room, "room", 3, 64)
+    f = _check_int(floors, "floors", 2, 32)
+    corridor = spine = 3
+    band = 2 * s + corridor + 3  # wall, room row, wall, corridor, wall, room row
+    h, w = f * band + 1, m * (s + 1) + spine + 2
+    blocked = np.ones((h, w), dtype=bool)
+    rx = [1 + j * (s + 1) for j in range(m)]  # first inside column of every room
+    blocked[1:h - 1, w - 1 - spine:w - 1] = False  # the spine (at the right; mirrored below)
+    start = goal = None
+    for k in range(f):
+        a = k * band + 1  # first row of the rooms above the corridor
+        cy = a + s + 1  # first corridor row
+        b = cy + corridor + 1  # first row of the rooms below it
+        blocked[cy:cy + corridor, 1:w - 1] = False
+        for x in rx:
+            blocked[a:a + s, x:x + s] = False
+            blocked[b:b + s, x:x + s] = False
+            da, db = (x + int(v) for v in rng.integers(0, s - 1, size=2))
+            blocked[a + s, da:da + 2] = False
+            blocked[b - 1, db:db + 2] = False
+        if k == 0:
+            start = (rx[0] + int(rng.integers(0, s)), a + int(rng.integers(0, s)))
+        if k == f - 1:
+            goal = (rx[0] + int(rng.integers(0, s)), b + int(rng.integers(0, s)))
+    if rng.random() < 0.5:  # the spine at the left end
+        blocked = blocked[:, ::-1].copy()
+        start, goal = (w - 1 - start[0], start[1]), (w - 1 - goal[0], goal[1])
+    return _finish("office", seed, blocked, start, goal)
+
+
+def spiral(seed: int = 0, *, size: int = 61, corridor: int = 3, pockets: int = 0) -> GeneratedArena:
+    """A square spiral wall, the goal at its centre, the start outside it.
+
+    The corridor winds from one opening on the outermost turn to the centre; the
+    start is outside the spiral at a random place, so a robot first has to find
+    the opening, then follow every turn. With ``pockets``, teeth stand out of
+    every turn of the wall into the corridor beyond it: dead-end pockets along the
+    corridor's inner side, each pointing at the centre.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the spiral's rotation and mirror, the teeth's spacing and the start cell.
+    size : int
+        Side of the square grid, in cells (21..1024).
+    corridor : int
+        Corridor width between two turns (beyond the teeth), in cells (1..16).
+    pockets : int
+        Depth of the pockets, in cells (0: none; 0..32).
+    """
+    rng = _rng(seed)
+    n = _check_int(size, "size", 21, 1024)
+    c = _check_int(corridor, "corridor", 1, 16)
+    depth = _check_int(pockets, "pockets", 0, 32)
+    pitch = int(rng.integers(3, 6))  # cells between two teeth
+    p = c + 1 + depth
+    blocked = np.zeros((n, n), dtype=bool)
+    margin = c + 2  # free ring between the spiral and the border
+    cx = cy = n // 2
+    x, y = cx, cy
+    dirs = ((1, 0), (0, 1), (-1, 0), (0, -1))
+    length, d = p, 0
+    lo, hi = margin, n - 1 - margin
+    done = False
+    segments = []
+    while not done:
+        for _ in range(2):
+            dx, dy = dirs[d % 4]
+            cells = []
+            for _ in range(length):
+                nx, ny = x + dx, y + dy
+                if not (lo <= nx <= hi and lo <= ny <= hi):
+                    done = True
+                    break
+                x, y = nx, ny
+                blocked[y, x] = True
+                cells.append((x, y))
+            segments.append(((dx, dy), cells))
+            d += 1
+            if done:
+                break
+        length += p
+    for (dx, dy), cells in segments[:-1] if depth else ():
+        ox, oy = dy, -dx  # the spiral turns right: away from the centre is the left of the way along it
+        for x, y in cells[depth + 2:len(cells) - depth - 2:pitch]:
+            for k in range(1, depth + 1):
+                blocked[y + k * oy, x + k * ox] = True
+    blocked[cy, cx] = False
+    # the goal: the centre, a cell inside the innermost turn
+    k = int(rng.integers(4))
+    blocked = np.rot90(blocked, k).copy()
+    if rng.random() < 0.5:
+        blocked = blocked[:, ::-1].copy()
+    free = np.flatnonzero(~blocked[cy - 1:cy + 2, cx - 1:cx + 2].reshape(-1))
+    g = int(free[0])
+    goal = (cx - 1 + g % 3, cy - 1 + g // 3)
+    side = int(rng.integers(4))
+    t = int(rng.integers(1, n - 1))
+    start = ((t, 1), (n - 2, t), (t, n - 2), (1, t))[side]
+    return _finish("spiral", seed, blocked, start, goal)
+
+
 #: family name -> generator ``(seed, **size) -> GeneratedArena``
 GENERATORS: dict[str, Callable[..., GeneratedArena]] = {
     "cavity": cavity,
@@ -362,6 +550,9 @@ GENERATORS: dict[str, Callable[..., GeneratedArena]] = {
     "comb": comb,
     "rooms": rooms,
     "maze": maze,
+    "cups": cups,
+    "office": office,
+    "spiral": spiral,
 }
 
 
