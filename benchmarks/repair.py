@@ -38,8 +38,8 @@ The targets: a repair's median at most 1 ms a step, and the sensing run's total
 full-knowledge run's (build and walk). The walk step is compiled (numba, in this
 script) so that both totals measure the fields, not Python.
 
-``--swarm`` measures the real sensing swarm instead: the ``pso`` planner (the
-paper's follower rule, ``robots`` robots in the formation around the top-left
+``--swarm`` measures the real sensing swarm instead: the ``pso`` planner (rule
+``--followers``, default ``frontier``; ``robots`` robots in the formation around the top-left
 cell (1, 1)) on the same map with ``--sensing R`` against the same planner with
 full knowledge (its field built once). Printed: the per-step repair times of the
 swarm's loop (:func:`swarmpath.swarm.local.run_local_swarm`: bounded repairs at
@@ -194,10 +194,11 @@ def swarm_report(truth, goal, args) -> None:
 
     hooks = PlanHooks(recording=Recording("none"))
     options = {"robots": args.robots}
+    local_options = {**options, "followers": args.followers}
     small, sgoal = make_map(64, 0)  # warm-up: compile or load every kernel
     ps = problem_from_blocked(small, (1, 1), sgoal, goal_tolerance=0.0)
     solve(ps, "pso", options, hooks=hooks)
-    solve(ps.with_world(sensor=SensorModel(args.radius, args.model)), "pso", options, hooks=hooks)
+    solve(ps.with_world(sensor=SensorModel(args.radius, args.model)), "pso", local_options, hooks=hooks)
     p = problem_from_blocked(truth, (1, 1), goal, goal_tolerance=0.0, step_limit=args.limit)
     q = p.with_world(sensor=SensorModel(args.radius, args.model))
     fulls, sensing, steps = [], [], []
@@ -207,13 +208,13 @@ def swarm_report(truth, goal, args) -> None:
         rf = solve(p, "pso", options, rng=0, hooks=hooks)
         fulls.append((time.perf_counter() - w, time.process_time() - c, rf))
         w, c = time.perf_counter(), time.process_time()
-        rs = solve(q, "pso", options, rng=0, hooks=hooks)
+        rs = solve(q, "pso", local_options, rng=0, hooks=hooks)
         sensing.append((time.perf_counter() - w, time.process_time() - c, rs))
     cells = make_planner("pso", options).initial_cells(p)
     view = q.blind()
     for _ in range(args.repeats):
         run = run_local_swarm(replace_limit(view, args.limit), cells, SwarmParams(robots=args.robots),
-                              np.random.default_rng(0), recording=Recording("none"))
+                              np.random.default_rng(0), recording=Recording("none"), followers=args.followers)
         steps.append((np.array(run.repair_seconds), run.steps))
     rep = np.concatenate([s[0] for s in steps])
     n_all = sum(s[1] for s in steps)
@@ -303,6 +304,7 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true", help="settle and compare with a full rebuild at the end")
     ap.add_argument("--profile", action="store_true", help="the slowest repairs, and the cost a cell")
     ap.add_argument("--swarm", action="store_true", help="the pso planner with sensing against full knowledge")
+    ap.add_argument("--followers", default="frontier", help="--swarm: the pso rule with sensing (default frontier)")
     args = ap.parse_args(argv)
 
     truth, goal = make_map(args.size, args.seed)

@@ -136,3 +136,23 @@ def test_the_team_rules_need_the_geodesic_field():
     with pytest.raises(InputError, match="followers"):
         LocalSwarm(q, np.array([list(q.start_cell)]), SwarmParams(robots=1), np.random.default_rng(0),
                    field="ring", followers="frontier")
+
+
+@given(reachable_pairs(max_side=14, max_density=0.35), st.sampled_from([1.5, 2.0, 3.0]), st.integers(2, 8),
+       st.sampled_from(["frontier", "nearest"]))
+def test_the_frontier_kept_step_by_step_is_the_frontier_of_the_shared_map(case, radius, robots, rule):
+    blocked, start, goal, reach = case
+    if reach < robots + 2:
+        return
+    q = problem_from_blocked(blocked, start, goal, goal_tolerance=0, step_limit=200)
+    q = q.with_world(sensor=SensorModel(radius, "los"))
+    from swarmpath.swarm.state import formation
+    swarm = LocalSwarm(q, formation(~blocked, start, robots, blocked), SwarmParams(robots=robots),
+                       np.random.default_rng(0), followers=rule)
+    for _ in range(30):
+        belief = swarm.world.belief
+        assert np.array_equal(swarm.team.frontier.reshape(blocked.shape),
+                              frontier_mask(belief.known, belief.believed_blocked))
+        if swarm.world.first_arrival is not None:
+            break
+        swarm.advance()

@@ -195,9 +195,9 @@ class LocalSwarm:
         self.seconds = {"sense": 0.0, "repair": 0.0, "prepare": 0.0, "step": 0.0, "movers": 0.0}
         self.step = 0
         self._watch_pbest = pos  # before the swarm exists, the personal bests are the start cells
+        self.team = Team(followers, self.shape, len(pos), params.rounds) if followers in TEAM_RULES else None
         self._sense_and_repair(pos)
         state = init_swarm(pos, self.arena, params, rng)
-        self.team = Team(followers, self.shape, len(pos), params.rounds) if followers in TEAM_RULES else None
         self.fast = FastSwarm(self.arena, state, params) if engine == "fast" and self.team is None else None
         self.state = state
         self._occ = None
@@ -236,6 +236,9 @@ class LocalSwarm:
         """Steps 1-2: sense from ``pos``, repair the field, patch the arena's copies."""
         t0 = time.perf_counter()
         changes = self.world.sense(pos, self.step)
+        belief = self.world.belief
+        if self.team is not None and self.world.sensor is not None:
+            self.team.observe(belief.known, belief.believed_blocked, belief.sensed_now)
         t1 = time.perf_counter()
         self._repair(changes, pos)
         self.seconds["sense"] += t1 - t0
@@ -276,13 +279,12 @@ class LocalSwarm:
 
     def _team_step(self, pos: np.ndarray) -> np.ndarray:
         """A team rule's step (:mod:`.team`): the robots' new cells."""
-        belief = self.world.belief
-        distance = self.distance
         gx, gy = self.goal_cell
         bits = self.legal[pos[:, 1], pos[:, 0]]
-        score = self.team.scores(pos, self._leader, bits, distance, belief.known, self.world.believed_blocked,
-                                 bool(belief.known[gy, gx]), self.step)
-        return self.team.step(pos, self._leader, score, distance)
+        goal_known = self.world.sensor is None or bool(self.world.belief.known[gy, gx])
+        score = self.team.scores(pos, self._leader, bits, self.distance, self.world.believed_blocked, goal_known,
+                                 self.step)
+        return self.team.step(pos, self._leader, score, self.distance)
 
     def unreachable(self) -> bool:
         """Whether the known walls alone cut the goal off from every robot (a proof: the walls are

@@ -57,9 +57,10 @@ from .reference import resolve
 TEAM_RULES = ("frontier", "dstar", "nearest")
 #: ``frontier``: two robots' frontier cells are more than this far apart (path length, cells).
 SPACING = 4
-#: ``frontier``: steps between two reviews of the frontier cells (a robot whose cell is gone is
-#: given a new one at the next step anyway).
+#: ``frontier``: steps between two reviews of the frontier cells, and between two when a robot's
+#: frontier cell is gone (the robot walks down the goal field until it is dealt a new one).
 REVIEW_EVERY = 4
+LOST_EVERY = 1
 #: ``frontier``: the frontier cells nearest the free robots (path length) that are ranked at a review,
 #: per free robot.
 CANDIDATES = 4
@@ -116,10 +117,31 @@ class Team:
         self._way_buf = np.empty(MAX_WAY, dtype=np.int64)
         self.target = np.full(n, -1, dtype=np.int64)  # flat frontier cell, -1: none
         self.ways: list[np.ndarray | None] = [None] * n
+        self.covers: list[np.ndarray | None] = [None] * n  # the cells near each robot's frontier cell
         self.at = np.zeros(n, dtype=np.int64)  # index into the robot's way of its cell
         self._reviewed = -REVIEW_EVERY
         self._occ = np.full((h, w), -1, dtype=np.int32)
         self.searches = 0
+        #: bool ``(H * W,)``: the frontier cells of the shared map (known, believed free, beside an
+        #: unknown 4-neighbour), renewed by :meth:`observe`
+        self.frontier = np.zeros(h * w, dtype=bool)
+
+    # --- the frontier, kept up to date --------------------------------------------------------
+    def observe(self, known: np.ndarray, blocked: np.ndarray, cells: np.ndarray) -> None:
+        """The shared map changed at ``cells`` (flat; the cells sensed this step): renew :attr:`frontier`
+        there and at their 4-neighbours, the only cells whose frontier status can have changed."""
+        h, w = self.shape
+        c = np.asarray(cells, dtype=np.int64)
+        if len(c) == 0:
+            return
+        x = c % w
+        c = np.concatenate([c, c[x > 0] - 1, c[x < w - 1] + 1, c[c >= w] - w, c[c < (h - 1) * w] + w])  # repeats: same value
+        kn, bl = known.reshape(-1), blocked.reshape(-1)
+        x, y = c % w, c // w
+        near = np.zeros(len(c), dtype=bool)
+        for ok, nb in ((x > 0, c - 1), (x < w - 1, c + 1), (y > 0, c - w), (y < h - 1, c + w)):
+            near |= ok & ~kn[np.where(ok, nb, c)]
+        self.frontier[c] = kn[c] & ~bl[c] & near
 
     # --- searches ----------------------------------------------------------------------------
     def _search(self, blocked, sources, offsets, stop=-1, bound=np.inf, aim=False, scratch=0, marks=None,
@@ -135,11 +157,11 @@ class Team:
         self.searches += 1
         return d
 
-    def _cover(self, blocked, taken: np.ndarray, cell: int) -> None:
-        """Mark on ``taken`` (flat bool) every cell within :data:`SPACING` of ``cell`` by path length."""
+    def _cover(self, blocked, cell: int) -> np.ndarray:
+        """The cells (flat) within :data:`SPACING` of ``cell`` by path length."""
         d = self._search(blocked, [cell], [0.0], bound=SPACING, scratch=1)
         t = self._touched[1][:self._count[1]]
-        taken[t[d[t] <= SPACING]] = True
+        return t[d[t] <= SPACING]
 
     def _way(self, blocked, target: int, cell: int) -> np.ndarray | None:
         """The cells from ``cell`` to ``target`` (flat), both included, on the believed map; None if cut off."""
@@ -150,12 +172,12 @@ class Team:
         return self._way_buf[:k].copy()
 
     # --- the explore rule's assignment ---------------------------------------------------------
-    def review(self, step: int, pos: np.ndarray, leader: int, known: np.ndarray, blocked: np.ndarray,
-               goal_distance: np.ndarray, frontier: np.ndarray) -> None:
+    def review(self, step: int, pos: np.ndarray, leader: int, blocked: np.ndarray,
+               goal_distance: np.ndarray) -> None:
         """``frontier``: keep the frontier cells still frontier, deal the others' (module docstring)."""
         h, w = self.shape
         flat_pos = pos[:, 1] * w + pos[:, 0]
-        fr = frontier.reshape(-1)
+        fr = self.frontier
         lost = np.zeros(self.n, dtype=bool)
         for i in range(self.n):
             t = self.target[i]
@@ -170,29 +192,31 @@ class Team:
         self.target[lost] = -1
         for i in np.flatnonzero(lost):
             self.ways[i] = None
-        if not lost.any() and step - self._reviewed < REVIEW_EVERY:
+        if step - self._reviewed < (LOST_EVERY if lost.any() else REVIEW_EVERY):
             return
         self._reviewed = step
         taken = np.zeros(h * w, dtype=bool)  # within SPACING (path length) of a robot's frontier cell
-        for t in self.target[self.target >= 0].tolist():
-            self._cover(blocked, taken, t)
-        fy, fx = np.nonzero(frontier)
-        ff = fy * w + fx
+        for i in np.flatnonzero(self.target >= 0).tolist():  # each kept cell's neighbourhood, as dealt
+            taken[self.covers[i]] = True
+        n_frontier = int(np.count_nonzero(fr))
+        goal_flat = goal_distance.reshape(-1)
         for _ in range(PASSES):
             free = [i for i in np.flatnonzero(self.target < 0).tolist() if i != leader]
-            if not free or len(ff) == 0:
+            if not free or n_frontier == 0:
                 return
             robot_at = {int(flat_pos[i]): i for i in free}
             # path length from the nearest free robot, as far as enough frontier cells
             d = self._search(blocked, flat_pos[free], np.zeros(len(free)), marks=fr,
-                             need=min(CANDIDATES * len(free), len(ff)))
-            cost = d[ff] + goal_distance[fy, fx]
+                             need=min(CANDIDATES * len(free), n_frontier))
+            t = self._touched[0][:self._count[0]]
+            cf = t[fr[t]]
+            cost = d[cf] + goal_flat[cf]
             ok = np.isfinite(cost)
             if not ok.any():
                 return
-            cx, cy, cf, cost = fx[ok], fy[ok], ff[ok], cost[ok]
+            cf, cost = cf[ok], cost[ok]
             dealt = False
-            for j in np.lexsort((cx, cy, cost)).tolist():
+            for j in np.lexsort((cf, cost)).tolist():
                 if taken[cf[j]]:
                     continue
                 k = descend(blocked, d, int(cf[j]), MAX_WAY, self._way_buf)
@@ -200,7 +224,8 @@ class Team:
                 if i < 0:  # its nearest robot has a frontier cell already: for the next pass
                     continue
                 self.target[i], self.ways[i], self.at[i] = cf[j], self._way_buf[:k][::-1].copy(), 0
-                self._cover(blocked, taken, int(cf[j]))
+                self.covers[i] = self._cover(blocked, int(cf[j]))
+                taken[self.covers[i]] = True
                 dealt = True
                 if not robot_at:
                     break
@@ -226,7 +251,7 @@ class Team:
         return s
 
     def scores(self, pos: np.ndarray, leader: int, legal_bits: np.ndarray, goal_distance: np.ndarray,
-               known: np.ndarray, blocked: np.ndarray, goal_known: bool, step: int) -> np.ndarray:
+               blocked: np.ndarray, goal_known: bool, step: int) -> np.ndarray:
         """float ``(n, 9)``: every robot's score of every move (lower is better; inf: not allowed)."""
         n = self.n
         h, w = self.shape
@@ -237,16 +262,14 @@ class Team:
         if self.rule == "dstar" or (self.rule == "nearest" and goal_known):
             score[:] = self._descent_scores(goal_distance, cand, legal, pos, everyone)
         elif self.rule == "nearest":
-            frontier = frontier_mask(known, blocked)
-            if frontier.any():
-                ff = np.flatnonzero(frontier.reshape(-1))
+            if self.frontier.any():
+                ff = np.flatnonzero(self.frontier)
                 d = self._search(blocked, ff, np.zeros(len(ff))).reshape(h, w)
                 score[:] = self._descent_scores(d, cand, legal, pos, everyone)
             else:
                 score[:] = self._descent_scores(goal_distance, cand, legal, pos, everyone)
         else:
-            frontier = frontier_mask(known, blocked)
-            self.review(step, pos, leader, known, blocked, goal_distance, frontier)
+            self.review(step, pos, leader, blocked, goal_distance)
             walkers = np.flatnonzero(self.target < 0)
             score[walkers] = self._descent_scores(goal_distance, cand, legal, pos, walkers)
             flat_pos = pos[:, 1] * w + pos[:, 0]
