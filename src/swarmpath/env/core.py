@@ -41,6 +41,7 @@ from ..kernels.env_moves import (
     STAYED,
     leader_of_cells,
     resolve_moves,
+    settle_own_rewards,
     settle_rewards,
 )
 from ..problem import Problem, problem_from_arena, problem_from_blocked
@@ -54,6 +55,7 @@ from ..world.generate import GENERATORS
 from ..world.grid import rasterise
 from ..world.sources import Source, load_source
 from .options import EnvOptions
+from .tasks import GoalDistances, default_own_step_limit, draw_cells, draw_goal, episode_metrics, largest_region, task_rng
 
 #: What ``infos[agent]["outcome"]`` says, by outcome code.
 OUTCOMES = {STAYED: "stayed", MOVED: "moved", BLOCKED_RULE: "blocked_rule", BLOCKED_ROBOT: "blocked_robot"}
@@ -97,6 +99,25 @@ def episode_problem(options: EnvOptions, source: Source | None, seed: int) -> Pr
                          arena_movers=arena_movers, seed=int(seed))
 
 
+def own_goal_episode(options: EnvOptions, source: Source | None, seed: int):
+    """An episode of a task with own goals (``mapf``, ``lifelong``) of ``seed``: ``(problem, starts,
+    goals, region, rng)``, the starts and goals ``(n, 2)`` drawn in the map's largest free region by
+    :func:`~swarmpath.env.tasks.draw_cells` from the task's stream ``rng`` (which then draws the
+    lifelong task's new goals); the problem's start and goal are robot 0's."""
+    o = options
+    if source is None:
+        arena = GENERATORS[o.family](int(seed), **o.family_size)
+        blocked, name, resolution = arena.blocked, arena.name, 1.0
+    else:
+        blocked, name, resolution = source.blocked, source.path, source.resolution
+    rng = task_rng(seed)
+    region = largest_region(blocked)
+    starts, goals = draw_cells(region, o.robots, rng)
+    problem = problem_from_blocked(blocked, tuple(starts[0].tolist()), tuple(goals[0].tolist()), goal_tolerance=0.0,
+                                   step_limit=o.max_steps, resolution=resolution, source=name)
+    return problem, starts, goals, region, rng
+
+
 def start_cells(problem: Problem, n: int) -> np.ndarray:
     """The robots' cells at reset ``(n, 2)``: the formation round the start point, as the ``pso`` planner places them."""
     grid = problem.grid
@@ -137,7 +158,8 @@ class SwarmCore:
         self.options = options
         self.source = None if options.world is None else as_source(options.world)
         src = self.source
-        if src is not None and src.arena is None and (options.start is None or options.goal is None):
+        if src is not None and src.arena is None and not options.own_goals and (
+                options.start is None or options.goal is None):
             raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal",
                              source=src.path or None, field="start" if options.start is None else "goal")
         self.problem: Problem | None = None
@@ -147,12 +169,24 @@ class SwarmCore:
         """Start an episode; ``seed`` sets the generated arena (a family) and the movers' stream."""
         o = self.options
         self.seed = int(seed)
-        problem = self.problem = episode_problem(o, self.source, self.seed)
-        grid = problem.grid
-        self.shape = h, w = grid.shape
         n = o.robots
         self.n = n
-        self.positions = start_cells(problem, n).astype(np.int64)
+        self.own_goals = o.own_goals
+        if self.own_goals:
+            problem, starts, goals, region, self._task_rng = own_goal_episode(o, self.source, self.seed)
+            self.problem = problem
+            self._region_flat = np.flatnonzero(region.reshape(-1))
+            self.positions = starts
+            self.goals = goals
+            self.goal_distances = GoalDistances(problem.grid.blocked, goals, o.view)
+        else:
+            problem = self.problem = episode_problem(o, self.source, self.seed)
+            self.positions = start_cells(problem, n).astype(np.int64)
+            self.goals = np.tile(np.asarray(problem.goal_cell, dtype=np.int64), (n, 1))
+            self.goal_distances = None
+        grid = problem.grid
+        self.shape = h, w = grid.shape
+        self.slot = np.arange(n, dtype=np.int64) if self.own_goals else np.zeros(n, dtype=np.int64)
         self.occ = np.full(h * w, -1, dtype=np.int32)
         self.occ[self.positions[:, 1] * w + self.positions[:, 0]] = np.arange(n, dtype=np.int32)
         self._claim = np.full(h * w, -1, dtype=np.int32)
@@ -161,9 +195,17 @@ class SwarmCore:
         self.active = np.ones(n, dtype=bool)
         self.goal_mask = problem.goal_mask()
         self._goal_flat = self.goal_mask.reshape(-1)
-        self.arrived = self._goal_flat[self.flat()]
+        self.arrived = self.in_goal()
         self.t = 0
-        self.step_limit = o.max_steps if o.max_steps is not None else problem.step_limit
+        self.entered_at = np.zeros(n, dtype=np.int64)  # the step a robot last entered its goal region
+        self.goals_reached = np.zeros(n, dtype=np.int64)  # lifelong: goals each robot reached
+        self.first_goal_at = np.full(n, -1, dtype=np.int64)  # lifelong: the step of its first goal
+        if o.max_steps is not None:
+            self.step_limit = o.max_steps
+        elif self.own_goals:
+            self.step_limit = default_own_step_limit(o.task, self.shape, self.goal_distances.at(self.positions))
+        else:
+            self.step_limit = problem.step_limit
         rw = o.rewards
         self._weights = np.array([rw.progress, rw.arrival, rw.step, rw.blocked], dtype=np.float64)
         self.done = False
@@ -179,7 +221,10 @@ class SwarmCore:
             self.local = None
             self.geodesic = self.ring = None
             self.distance = np.ascontiguousarray(problem.goal_distance)  # flat views need no copy
-            self.power, self.guide = build_guided_field(grid, o.field, params, problem.goal_distance)
+            if self.own_goals:  # no shared field: every robot reads its own goal distance
+                self.power = self.guide = None
+            else:
+                self.power, self.guide = build_guided_field(grid, o.field, params, problem.goal_distance)
             self.legal = legal_move_bits(grid.blocked).reshape(-1)
             self._believed = np.ascontiguousarray(grid.blocked).reshape(-1)
             self._mover_seen = np.zeros(h * w, dtype=bool)
@@ -187,6 +232,23 @@ class SwarmCore:
             self.all_known = True
         self.leader = self.leader_index()
         self.trail = [self.positions[self.leader].copy()]
+
+    def in_goal(self) -> np.ndarray:
+        """bool ``(n,)``: the robots in their goal region now (``mapf``, ``lifelong``: on their goal cell)."""
+        if self.own_goals:
+            return np.all(self.positions == self.goals, axis=1)
+        return self._goal_flat[self.flat()]
+
+    def metrics(self) -> dict:
+        """The episode's figures so far (:func:`~swarmpath.env.tasks.episode_metrics`): ``isr``,
+        ``csr``, ``soc``, ``makespan``, ``steps``; ``lifelong`` adds ``throughput``."""
+        t = self.t
+        if self.options.task == "lifelong":
+            success = self.goals_reached > 0
+            cost = np.where(success, self.first_goal_at, t)
+            return episode_metrics("lifelong", t, success, cost, int(self.goals_reached.sum()))
+        success = self.in_goal()
+        return episode_metrics(self.options.task, t, success, np.where(success, self.entered_at, t))
 
     def window_planes(self):
         """The padded planes the observation windows are copied from (built on first use, then
@@ -232,6 +294,8 @@ class SwarmCore:
     def leader_index(self) -> int:
         """The leader: the robot on the highest power, ties nearest the goal, then lowest index
         (:func:`swarmpath.swarm.state.leader_of`, compiled: a test says they agree)."""
+        if self.own_goals:
+            return 0
         gx, gy = self.problem.goal_cell
         return int(leader_of_cells(self.power.reshape(-1), self.positions, self.shape[1], gx, gy))
 
@@ -267,6 +331,7 @@ class SwarmCore:
         bits = self.legal if grid_bits else self.local.legal_bits_at(self.positions)
         before = self.positions.copy()
         active_before = self.active.copy()
+        in_goal_before = self.in_goal()
         tgt, want, state, stack = self._scratch
         w = self.shape[1]
         resolve_moves(self.positions, a, self.active, bits, grid_bits, self.occ, self._claim, w, self.outcome,
@@ -274,8 +339,12 @@ class SwarmCore:
         # rewards on the field the moves were chosen on: before this step's sensing repairs it
         rewards = np.empty(self.n)
         arrived_now = np.empty(self.n, dtype=bool)
-        settle_rewards(before, self.positions, self._distance_flat(), w, self._goal_flat, self.arrived,
-                       active_before, self.outcome, self._weights, rewards, arrived_now)
+        if self.own_goals:
+            settle_own_rewards(before, self.positions, self.goal_distances.planes, self.goal_distances.r, self.goals,
+                               self.arrived, active_before, self.outcome, self._weights, rewards, arrived_now)
+        else:
+            settle_rewards(before, self.positions, self._distance_flat(), w, self._goal_flat, self.arrived,
+                           active_before, self.outcome, self._weights, rewards, arrived_now)
         if self.planes is not None:
             self.planes.move(before, self.positions, self.outcome)
         if self.local is not None:
@@ -284,14 +353,20 @@ class SwarmCore:
             if self.planes is not None:
                 self.planes.refresh(self, dirty)
         self.t += 1
+        in_goal = self.in_goal()
+        self.entered_at[in_goal & ~in_goal_before] = self.t
+        if self.options.task == "lifelong":
+            self._next_goals(np.flatnonzero(arrived_now))
         self.leader = self.leader_index()
         self.trail.append(self.positions[self.leader].copy())
         mode = self.options.terminate
         if mode == "each":  # in the goal region after the step (arrived now, or placed there at reset)
-            terminated = active_before & self._goal_flat[self.flat()]
+            terminated = active_before & in_goal
             self.active &= ~terminated
-        elif mode == "all":
-            terminated = np.full(self.n, bool(self.arrived.all()))
+        elif mode == "all":  # mapf: all on their goal cells at once
+            terminated = np.full(self.n, bool(in_goal.all() if self.own_goals else self.arrived.all()))
+        elif mode == "never":
+            terminated = np.zeros(self.n, dtype=bool)
         else:
             terminated = np.full(self.n, bool(self.problem.at_goal(self.positions[self.leader])))
         over = self.t >= self.step_limit
@@ -301,6 +376,20 @@ class SwarmCore:
         self.active &= ~truncated
         self.done = not self.active.any()
         return StepOutcome(self.outcome.copy(), rewards, arrived_now, terminated, truncated)
+
+    def _next_goals(self, reached: np.ndarray) -> None:
+        """``lifelong``: the robots ``reached`` (indices, ascending) reached their goals at this
+        step; each is given a new goal from the task's stream, in robot order."""
+        if not len(reached):
+            return
+        self.goals_reached[reached] += 1
+        first = reached[self.first_goal_at[reached] < 0]
+        self.first_goal_at[first] = self.t
+        w = self.shape[1]
+        for i in reached.tolist():
+            self.goals[i] = draw_goal(self._region_flat, w, self.positions[i], self._task_rng)
+            self.goal_distances.assign(i, self.goals[i])
+        self.arrived[reached] = False
 
 
 def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.ndarray, bits: np.ndarray,

@@ -26,7 +26,10 @@ then the vector. The windows of every robot are gathered in one compiled pass
 
 :func:`global_state` is the centralised critic's view: ``(6, H, W)`` float32, channels 0-3 as
 above over the whole map, 4 the known-map distance ``d / max finite d`` (1 where infinite),
-5 the goal region.
+5 the goal region. In the tasks with own goals (``mapf``, ``lifelong``) the ``field`` channel and
+the vector read the robot's own goal distance and goal cell; channel 4 of the state holds, at
+each robot's cell, its own goal distance over the largest of them, and channel 5 every robot's
+goal cell.
 """
 
 from __future__ import annotations
@@ -120,9 +123,10 @@ def observe_all(core, out: np.ndarray | None = None) -> tuple[np.ndarray, np.nda
         out = np.empty((n, size + VECTOR), dtype=np.float32)
     win = out[:, :size].reshape(n, len(CHANNELS), s, s)
     vec = out[:, size:]
-    gx, gy = core.problem.goal_cell
     p = core.window_planes()
-    gather_windows(core.positions, p.r, p.walls, p.unknown, p.robots, p.movers, p.dist, gx, gy, out, p.sparse)
+    dists = core.goal_distances.planes if core.own_goals else p.dist[None]
+    gather_windows(core.positions, p.r, p.walls, p.unknown, p.robots, p.movers, dists, core.slot, core.goals, out,
+                   p.sparse)
     return win, vec
 
 
@@ -144,27 +148,31 @@ def windows_reference(core) -> tuple[np.ndarray, np.ndarray]:
     unknown = pad((~known).astype(np.float32), 0.0)
     movers = pad((believed & seen).astype(np.float32), 0.0)
     occp = pad(occ, -1)
-    d = d.astype(np.float32)  # the planes keep the distance in float32
-    dp = pad(d, np.inf)
     pos = core.positions
+    n = len(pos)
+    # every robot's goal distance (float32, as the planes keep it): the shared one, or its own
+    ds = (np.stack([core.goal_distances.planes[i, r:r + h, r:r + w] for i in range(n)]) if core.own_goals
+          else np.broadcast_to(d.astype(np.float32), (n, h, w)))
+    dp = np.pad(ds, ((0, 0), (r, r), (r, r)), constant_values=np.inf)
     off = np.arange(s)
     ys = pos[:, 1, None, None] + off[None, :, None]  # padded rows of each window
     xs = pos[:, 0, None, None] + off[None, None, :]
-    d0 = d[pos[:, 1], pos[:, 0]][:, None, None]
-    dc = dp[ys, xs]
+    rows = np.arange(n)
+    d0 = ds[rows, pos[:, 1], pos[:, 0]][:, None, None]
+    dc = dp[rows[:, None, None], ys, xs]
     with np.errstate(invalid="ignore"):
         field = np.clip((d0 - dc) * np.float32(1.0 / (r * np.sqrt(2.0))), -1.0, 1.0)
     field = np.where(np.isinf(dc) | np.isinf(d0), -1.0, field)
     robots = (occp[ys, xs] >= 0) & (occp[ys, xs] != np.arange(len(pos))[:, None, None])
     win = np.stack([walls[ys, xs], unknown[ys, xs], robots, movers[ys, xs], field], axis=1).astype(np.float32)
-    gx, gy = core.problem.goal_cell
     big = max(h, w)
     vec = np.zeros((len(pos), VECTOR), dtype=np.float32)
-    vec[:, 0] = (gx - pos[:, 0]) / big
-    vec[:, 1] = (gy - pos[:, 1]) / big
+    vec[:, 0] = (core.goals[:, 0] - pos[:, 0]) / big
+    vec[:, 1] = (core.goals[:, 1] - pos[:, 1]) / big
     from ..cells import MOVES
 
     for i, (x, y) in enumerate(pos.tolist()):
+        d = ds[i]
         best, bm = d[y, x], 0
         for m in range(1, 9):
             dx, dy = MOVES[m]
@@ -191,6 +199,13 @@ def global_state(core) -> np.ndarray:
     out[1] = ~known
     out[2].reshape(-1)[core.flat()] = 1.0
     out[3] = believed & seen
+    if core.own_goals:  # at every robot's cell its own goal distance; the robots' goal cells
+        d = core.goal_distances.at(core.positions).astype(np.float64)
+        finite = np.isfinite(d)
+        top = float(d[finite].max()) if finite.any() else 1.0
+        out[4].reshape(-1)[core.flat()] = np.where(finite, d / max(top, 1e-12), 1.0)
+        out[5][core.goals[:, 1], core.goals[:, 0]] = 1.0
+        return out
     d = core.distance
     finite = np.isfinite(d)
     top = float(d[finite].max()) if finite.any() else 1.0

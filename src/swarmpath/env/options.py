@@ -19,9 +19,10 @@ from ..errors import InputError
 from ..fields import FIELDS
 from ..sensing.sensors import SENSOR_MODELS
 from ..world.generate import GENERATORS
+from .tasks import OWN_GOALS, TASKS
 
-#: How episodes end for the robots (see :class:`EnvOptions`).
-TERMINATIONS = ("each", "all", "leader")
+#: How episodes end for the robots (see :class:`EnvOptions`); ``never`` is the ``lifelong`` task's.
+TERMINATIONS = ("each", "all", "leader", "never")
 #: The generated families' sizes when ``family_size`` is not given: small arenas (about 20 to 50 cells a side).
 DEFAULT_SIZES = {"rooms": {"rooms_x": 3, "rooms_y": 3, "room": 7}, "maze": {"cells": 6}, "cavity": {"size": 32},
                  "wall_gap": {"size": 32}, "rings": {"size": 33}, "comb": {}}
@@ -106,11 +107,20 @@ class EnvOptions:
     rewards : RewardWeights
     observation : {"dict", "flat"}
         A ``Dict`` of ``window`` and ``vector``, or one flat ``Box`` (window first, C order).
-    terminate : {"each", "all", "leader"}
+    terminate : {"each", "all", "leader", "never"} or None
         ``each``: a robot terminates when it arrives and is parked there (it stays on its
-        cell, takes no action); ``all``: every robot terminates once all have arrived;
-        ``leader``: every robot terminates when the leader (the robot on the highest power)
-        is within the goal tolerance, the stopping rule of ``swarmpath run``.
+        cell, takes no action); ``all``: every robot terminates once all have arrived
+        (``mapf``: once every robot stands on its goal cell); ``leader`` (``swarm`` only):
+        every robot terminates when the leader (the robot on the highest power) is within the
+        goal tolerance, the stopping rule of ``swarmpath run``; ``never`` (``lifelong`` only):
+        the episode ends at its step limit. None: ``each``, and ``never`` for ``lifelong``.
+    task : {"swarm", "mapf", "lifelong"}
+        What the robots are asked (:mod:`swarmpath.env.tasks`): ``swarm``, all to the one goal
+        region; ``mapf``, each robot from its own start cell to its own goal cell (drawn from the
+        reset's seed in the largest free region of the map); ``lifelong``, as ``mapf`` with a new
+        goal for a robot that reaches its own. ``mapf`` and ``lifelong`` plan with full
+        knowledge of a static map: they take no ``sensing``, ``movers``, ``start``, ``goal``
+        or ``goal_tolerance``, and ignore the arena's zones.
     """
 
     world: Any = None
@@ -128,9 +138,12 @@ class EnvOptions:
     max_steps: int | None = None
     rewards: RewardWeights = dc_field(default_factory=RewardWeights)
     observation: str = "dict"
-    terminate: str = "each"
+    terminate: str | None = None
+    task: str = "swarm"
 
     def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise InputError(f"must be one of {', '.join(TASKS)}, got {self.task!r}", field="task")
         if self.family_size is None:
             object.__setattr__(self, "family_size", dict(DEFAULT_SIZES.get(self.family, {})))
         if self.world is None:
@@ -175,8 +188,25 @@ class EnvOptions:
             raise InputError(f"must be RewardWeights or a dict of weights, got {self.rewards!r}", field="rewards")
         if self.observation not in LAYOUTS:
             raise InputError(f"must be one of {', '.join(LAYOUTS)}, got {self.observation!r}", field="observation")
-        if self.terminate not in TERMINATIONS:
-            raise InputError(f"must be one of {', '.join(TERMINATIONS)}, got {self.terminate!r}", field="terminate")
+        if self.terminate is None:
+            object.__setattr__(self, "terminate", "never" if self.task == "lifelong" else "each")
+        allowed = {"swarm": ("each", "all", "leader"), "mapf": ("each", "all"), "lifelong": ("never",)}[self.task]
+        if self.terminate not in allowed:
+            raise InputError(f"with task {self.task!r} must be one of {', '.join(allowed)}, got {self.terminate!r}",
+                             field="terminate")
+        if self.task in OWN_GOALS:
+            for name in ("start", "goal", "goal_tolerance", "sensing"):
+                if getattr(self, name) is not None:
+                    raise InputError(f"the {self.task} task draws every robot's start and goal cell and plans with "
+                                     f"full knowledge; leave {name} unset", field=name)
+            if self.movers:
+                raise InputError(f"the {self.task} task runs on a static map; leave movers 0, got {self.movers}",
+                                 field="movers")
+
+    @property
+    def own_goals(self) -> bool:
+        """Whether every robot has its own goal cell (``mapf``, ``lifelong``)."""
+        return self.task in OWN_GOALS
 
     @classmethod
     def from_kwargs(cls, **kwargs) -> EnvOptions:

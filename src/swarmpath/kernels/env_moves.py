@@ -191,6 +191,40 @@ def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights
 
 
 @njit(cache=True, nogil=True)
+def settle_own_rewards(before, pos, dists, r, goals, arrived, active, outcome, weights, rewards, arrived_now):
+    """Every robot's reward of the step from ``before`` to ``pos`` (n, 2) when each robot has its
+    own goal: :func:`settle_rewards` with robot ``i``'s goal distance ``dists[i]`` (float32
+    ``(n, H + 2r, W + 2r)``, padded by ``r``) and its goal region the one cell ``goals[i]`` ``(x, y)``.
+    ``arrived`` (n,) bool is updated in place; ``rewards`` (n,) float64 and ``arrived_now`` (n,)
+    bool are written.
+    """
+    wp, wa, ws, wb = weights[0], weights[1], weights[2], weights[3]
+    for i in range(pos.shape[0]):
+        x = pos[i, 0]
+        y = pos[i, 1]
+        now = x == goals[i, 0] and y == goals[i, 1] and not arrived[i]
+        arrived_now[i] = now
+        if not active[i]:
+            rewards[i] = 0.0
+            if now:
+                arrived[i] = True
+            continue
+        gain = np.float64(dists[i, before[i, 1] + r, before[i, 0] + r]) - np.float64(dists[i, y + r, x + r])
+        if not math.isfinite(gain):
+            gain = 0.0
+        rw = wp * gain
+        if now:
+            rw += wa
+        if not arrived[i]:
+            rw -= ws
+        if outcome[i] == BLOCKED_RULE or outcome[i] == BLOCKED_ROBOT:
+            rw -= wb
+        rewards[i] = rw
+        if now:
+            arrived[i] = True
+
+
+@njit(cache=True, nogil=True)
 def leader_of_cells(power, pos, w, goal_x, goal_y):
     """:func:`swarmpath.swarm.state.leader_of` of the power (flat, H * W) at the cells ``pos``
     (n, 2): the highest power, ties nearest the goal cell (squared distance), then lowest index."""

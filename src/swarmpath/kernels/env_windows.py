@@ -36,13 +36,14 @@ _UY = np.where(_NORM > 0, MOVES[:, 1] / np.maximum(_NORM, 1.0), 0.0).astype(np.f
 
 
 @njit(cache=True, nogil=True)
-def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y, out, sparse):
+def gather_windows(pos, r, walls, unknown, robots, movers, dists, slot, goals, out, sparse):
     """Fill ``out`` (n, 5 (2R+1)**2 + 4) float32, C-contiguous: row ``i`` is robot ``i``'s window
     ``(5, 2R+1, 2R+1)`` flattened in C order, then its vector (module docstring).
 
     ``walls``, ``unknown``, ``robots`` and ``movers`` are float32 ``(H + 2R, W + 2R)`` planes and
-    ``dist`` the goal distance (float32), padded by ``R`` (1, 0, 0, 0 and inf off the grid); all
-    C-contiguous. ``sparse``: the ``unknown`` and ``movers`` planes are all 0 (full knowledge, no
+    ``dists`` ``(k, H + 2R, W + 2R)`` goal distances (float32), padded by ``R`` (1, 0, 0, 0 and
+    inf off the grid); all C-contiguous. Robot ``i`` reads the distance ``dists[slot[i]]`` and
+    its goal cell ``goals[i]`` ``(x, y)`` (one shared goal: ``k = 1``, every slot 0). ``sparse``: the ``unknown`` and ``movers`` planes are all 0 (full knowledge, no
     movers), written as zeros without reading them. Indices are unsigned in the copy loops (no negative-index wrap-around to test:
     the loops run about twice as fast).
     """
@@ -52,7 +53,8 @@ def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y,
     vbase = 5 * ss
     scale = np.float32(1.0 / (r * math.sqrt(2.0)))
     one = np.float32(1.0)
-    hp, wp = dist.shape
+    hp, wp = dists.shape[1], dists.shape[2]
+    plane = hp * wp
     h = hp - 2 * r
     w = wp - 2 * r
     big = max(h, w)
@@ -60,7 +62,7 @@ def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y,
     uf = unknown.ravel()
     rf = robots.ravel()
     mf = movers.ravel()
-    df = dist.ravel()
+    dall = dists.reshape(-1)
     of = out.ravel()
     m = out.shape[1]
     su = uint64(s)
@@ -68,7 +70,10 @@ def gather_windows(pos, r, walls, unknown, robots, movers, dist, goal_x, goal_y,
     for i in range(n):
         x0 = pos[i, 0]
         y0 = pos[i, 1]
-        d0 = dist[y0 + r, x0 + r]
+        df = dall[slot[i] * plane:(slot[i] + 1) * plane]
+        d0 = df[(y0 + r) * wp + x0 + r]
+        goal_x = goals[i, 0]
+        goal_y = goals[i, 1]
         row0 = uint64(i * m)
         # channel after channel, row after row: each inner loop is one contiguous copy
         for v in range(s):
