@@ -15,8 +15,8 @@ and the throughput figures.
 from .core import SwarmCore
 from .gym import register
 from .options import EnvOptions, RewardWeights
-from .parallel import SwarmParallelEnv, parallel_env
+from .parallel import SwarmParallelEnv, env, parallel_env, raw_env
 
 register()
 
-__all__ = ["EnvOptions", "RewardWeights", "SwarmCore", "SwarmParallelEnv", "parallel_env", "register"]
+__all__ = ["EnvOptions", "RewardWeights", "SwarmCore", "SwarmParallelEnv", "env", "parallel_env", "raw_env", "register"]

@@ -163,6 +163,10 @@ class SwarmCore:
             raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal",
                              source=src.path or None, field="start" if options.start is None else "goal")
         self.problem: Problem | None = None
+        if src is not None:
+            self.map_shape = tuple(src.blocked.shape)
+        else:  # a family's arenas have the shape its sizes give, whatever the seed
+            self.map_shape = tuple(GENERATORS[options.family](0, **options.family_size).blocked.shape)
 
     # -- the episode -------------------------------------------------------------------------
     def reset(self, seed: int) -> None:

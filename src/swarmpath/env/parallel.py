@@ -17,9 +17,20 @@ the edge, a cut corner, an unsensed cell or a mover; ``blocked_robot``: another 
 claims the cell, or the move would swap or cross) and the reward counts it.
 
 Observations, rewards and terminations: :mod:`.observations`, :mod:`.rewards`,
-:class:`~swarmpath.env.options.EnvOptions`. ``state()`` is the centralised critic's global
-state (:func:`~swarmpath.env.observations.global_state`). ``infos[agent]`` holds ``outcome``,
-``cell`` ``[x, y]``, ``arrived`` and ``leader`` (whether the robot is the swarm's leader).
+:class:`~swarmpath.env.options.EnvOptions`; the tasks (``swarm``, ``mapf``, ``lifelong``):
+:mod:`.tasks`. ``state()`` is the centralised critic's global state
+(:func:`~swarmpath.env.observations.global_state`); ``state_space`` is known before the first
+reset. ``infos[agent]`` holds ``outcome``, ``cell`` ``[x, y]``, ``goal`` ``[x, y]``, ``arrived``
+and ``leader`` (whether the robot is the swarm's leader; robot 0 in the tasks with own goals);
+at the step an agent terminates or is truncated, also ``episode``: the episode's figures
+(:meth:`~swarmpath.env.core.SwarmCore.metrics`) as they stand at that step, the final ones for
+every agent of the step that ends the episode.
+
+The module-level constructors follow PettingZoo's convention: :func:`parallel_env` (this
+environment), :func:`raw_env` (the AEC view, :func:`pettingzoo.utils.parallel_to_aec`) and
+:func:`env` (the AEC view with PettingZoo's order and bounds checks). With no argument each
+gives the default world, a generated ``rooms`` arena of 3 x 3 rooms, a new one every reset;
+``max_cycles`` is PettingZoo's name of the step limit ``max_steps``.
 """
 
 from __future__ import annotations
@@ -28,7 +39,11 @@ from typing import ClassVar
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
+from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils import wrappers
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+
+from ..errors import InputError
 
 from .core import OUTCOMES, SwarmCore
 from .observations import global_state, observation_space, observe_all, state_space
@@ -49,10 +64,8 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "name": "swarmpath_swarm_v0", "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, options: EnvOptions | None = None, **kwargs):
-        self.env_options = options if options is not None else EnvOptions.from_kwargs(**kwargs)
+        self.env_options = options if options is not None else EnvOptions.from_kwargs(**with_max_cycles(kwargs))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            from ..errors import InputError
-
             raise InputError(f"must be one of {', '.join(self.metadata['render_modes'])} or None, got "
                              f"{render_mode!r}", field="render_mode")
         self.render_mode = render_mode
@@ -73,7 +86,7 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
 
     @property
     def state_space(self) -> spaces.Box:
-        return state_space(self.core.shape)
+        return state_space(self.core.map_shape)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode. ``seed`` fixes it (the generated arena, the movers); without one the
@@ -107,6 +120,10 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
         infos = self._infos(live, idx, res.outcome)
         if res.terminated.any() or res.truncated.any():
             self.agents = [x for x in live if not (terms[x] or truncs[x])]
+            episode = core.metrics()
+            for x in live:
+                if terms[x] or truncs[x]:
+                    infos[x]["episode"] = dict(episode)
         self._rendered_step()
         return obs, rewards, terms, truncs, infos
 
@@ -133,13 +150,40 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
         names = [OUTCOMES[c] for c in outcome[idx].tolist()]
         arrived = core.arrived[idx].tolist()
         lead = self.possible_agents[core.leader]
-        return {a: {"outcome": o, "cell": c, "arrived": r, "leader": a == lead}
-                for a, o, c, r in zip(agents, names, pos, arrived)}
+        goals = core.goals[idx].tolist()
+        return {a: {"outcome": o, "cell": c, "goal": g, "arrived": r, "leader": a == lead}
+                for a, o, c, g, r in zip(agents, names, pos, goals, arrived)}
 
     def state(self) -> np.ndarray:
         return global_state(self.core)
 
 
+def with_max_cycles(kwargs: dict) -> dict:
+    """``kwargs`` with PettingZoo's ``max_cycles`` given as ``max_steps`` (one of the two, not both)."""
+    if "max_cycles" not in kwargs:
+        return kwargs
+    kwargs = dict(kwargs)
+    cycles = kwargs.pop("max_cycles")
+    if kwargs.get("max_steps") is not None:
+        raise InputError("is the step limit max_steps under PettingZoo's name: give one of the two",
+                         field="max_cycles")
+    kwargs["max_steps"] = cycles
+    return kwargs
+
+
 def parallel_env(**options) -> SwarmParallelEnv:
-    """A :class:`SwarmParallelEnv` of ``options`` (:class:`~swarmpath.env.options.EnvOptions`, and ``render_mode``)."""
+    """A :class:`SwarmParallelEnv` of ``options`` (:class:`~swarmpath.env.options.EnvOptions`,
+    ``render_mode`` and ``max_cycles``, the step limit)."""
     return SwarmParallelEnv(**options)
+
+
+def raw_env(**options) -> AECEnv:
+    """The AEC view of :func:`parallel_env` ``(**options)``: agents act in turn, the simulator
+    steps once all live agents have chosen (:func:`pettingzoo.utils.parallel_to_aec`)."""
+    return parallel_to_aec_wrapper(parallel_env(**options))
+
+
+def env(**options) -> AECEnv:
+    """:func:`raw_env` with PettingZoo's checks of order (no step before reset) and of the
+    actions' bounds."""
+    return wrappers.OrderEnforcingWrapper(wrappers.AssertOutOfBoundsWrapper(raw_env(**options)))

@@ -22,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..cells import MOVES, STAY
+from ..errors import InputError
 from ..swarm.params import SwarmParams
 from ..swarm.reference import step
 from ..swarm.state import Arena2D, SwarmState, init_swarm
@@ -56,6 +57,9 @@ class PSOPolicy:
 
     def reset(self, core) -> None:
         """Start with the environment's episode (call after its ``reset``)."""
+        if core.own_goals:
+            raise InputError(f"the PSO rule climbs one shared field; it cannot play the {core.options.task} task, "
+                             "whose robots have goals of their own", field="task")
         self.params = SwarmParams(robots=core.n, **self.pso)
         self.rng = np.random.default_rng(self.seed)
         h, w = core.shape
@@ -126,15 +130,21 @@ class RandomPolicy:
 
 def run_episode(env, policy, seed: int = 0) -> dict:
     """Run ``policy`` on a :class:`~swarmpath.env.parallel.SwarmParallelEnv` from ``reset(seed)`` to the
-    end: ``{"success", "steps", "arrived", "return", "blocked"}`` (success: the episode terminated
-    before its step limit; arrived: robots that reached the goal region; blocked: moves refused)."""
+    end: ``{"success", "steps", "arrived", "return", "blocked", "episode"}``.
+
+    ``success``: every agent terminated, none was truncated at the step limit (with
+    ``terminate="each"``: every robot arrived; ``lifelong`` episodes only end by truncation, so
+    they never succeed: read ``episode["throughput"]``); ``arrived``: robots that reached their
+    goal region; ``blocked``: moves refused; ``episode``: the episode's figures
+    (:meth:`~swarmpath.env.core.SwarmCore.metrics`).
+    """
     env.reset(seed=seed)
     policy.reset(env.core)
-    total, blocked, terminated = 0.0, 0, False
+    total, blocked, truncated = 0.0, 0, False
     while env.agents:
-        _, rewards, terms, _, infos = env.step(policy.act(env))
+        _, rewards, _, truncs, infos = env.step(policy.act(env))
         total += sum(rewards.values())
         blocked += sum(i["outcome"].startswith("blocked") for i in infos.values())
-        terminated |= any(terms.values())
-    return {"success": bool(terminated), "steps": env.core.t, "arrived": int(env.core.arrived.sum()),
-            "return": total, "blocked": blocked}
+        truncated |= any(truncs.values())
+    return {"success": not truncated, "steps": env.core.t, "arrived": int(env.core.arrived.sum()),
+            "return": total, "blocked": blocked, "episode": env.core.metrics()}

@@ -24,6 +24,10 @@ class Rendered:
     def render(self):
         if self.render_mode is None:
             return None
+        if self.core.problem is None:
+            from gymnasium.error import ResetNeeded
+
+            raise ResetNeeded("nothing to draw yet: call reset() before render()")
         from .render import SwarmRenderer
 
         if self._renderer is None:
