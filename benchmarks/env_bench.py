@@ -13,6 +13,8 @@ step moves all robots and builds every robot's ``(5, 11, 11)`` window and vector
   what a vectorised learner reads), full knowledge;
 * ``env core N sensing 5``: the same with a line-of-sight sensor of R = 5 (the shared map,
   its field repaired every step);
+* ``env core N mapf`` and ``env core N lifelong``: the tasks with own goals (starts and goals
+  drawn in the map's largest free region; lifelong: a new goal on arrival);
 * ``env parallel N``: the PettingZoo ``ParallelEnv.step`` with dicts of actions, observations,
   rewards and infos, one entry per agent.
 
@@ -43,6 +45,8 @@ def _map():
 
 
 def _options(robots: int, **extra):
+    if extra.get("task") in ("mapf", "lifelong"):  # starts and goals drawn from the reset's seed
+        return dict(world=_map(), robots=robots, view=VIEW, max_steps=10**9, **extra)
     return dict(world=_map(), start=(8, 8), goal=(SIZE - 2, SIZE - 2), robots=robots, view=VIEW,
                 max_steps=10**9, goal_tolerance=0, **extra)
 
@@ -63,7 +67,8 @@ def core_figure(robots: int, steps: int, **extra) -> dict:
         core.step(acts[k])
         observe_all(core, buf)
     dt, dc = time.perf_counter() - t, time.process_time() - c
-    label = f"env core {robots}" + (f" sensing {extra['sensing']:g}" if extra.get("sensing") else "")
+    label = f"env core {robots}" + (f" sensing {extra['sensing']:g}" if extra.get("sensing") else "") + (
+        f" {extra['task']}" if extra.get("task") else "")
     return {"figure": label, "value": robots * steps / dt, "unit": "agent-steps/s",
             "detail": f"{steps} steps in {dt:.3f} s ({robots * steps / dc / 1e6:.2f} M agent-steps per CPU second)"}
 
@@ -91,6 +96,8 @@ def figures(quick: bool = False) -> list[dict]:
         steps = steps // (10 if quick else 1)
         rows.append(core_figure(robots, steps))
         rows.append(core_figure(robots, steps, sensing=5))
+        rows.append(core_figure(robots, steps, task="mapf"))
+        rows.append(core_figure(robots, steps, task="lifelong"))
         rows.append(parallel_figure(robots, max(steps // 4, 10)))
     return rows
 

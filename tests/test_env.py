@@ -212,25 +212,15 @@ def test_pso_policy_reproduces_swarmpath_run(arena, robots, seed, field):
     assert np.array_equal(np.stack(cells), res.frames)
 
 
-def test_run_episode_and_steered_leader():
+def test_run_episode():
     env = parallel_env(world=ARENAS / "open_field.toml", robots=10, terminate="leader")
     out = run_episode(env, PSOPolicy(seed=1), seed=1)
     assert out["success"] and out["blocked"] == 0 and out["steps"] < env.core.step_limit
-    # a learner that copies the rule's leader move gives the rule's episode
-    g = gymnasium.make("swarmpath/Swarm-v0", world=ARENAS / "open_field.toml", robots=10).unwrapped
-    g.reset(seed=1)
-    shadow = PSOPolicy(seed=1)
-    core2 = SwarmCore(g.env_options)
-    core2.reset(1)
-    shadow.reset(core2)
-    done = False
-    while not done:
-        a = shadow.actions(core2)
-        core2.step(a)
-        _, _, term, trunc, _ = g.step(int(a[g.core.leader]))
-        done = term or trunc
-        assert np.array_equal(g.core.positions, core2.positions)
-    assert term and g.core.t == out["steps"]
+    assert out["episode"]["steps"] == out["steps"]
+    # an episode cut at its step limit is no success, whatever robots arrived before
+    short = parallel_env(world=ARENAS / "open_field.toml", robots=10, terminate="each", max_steps=30)
+    cut = run_episode(short, PSOPolicy(seed=1), seed=1)
+    assert cut["steps"] == 30 and not cut["success"] and cut["episode"]["csr"] == 0.0
 
 
 def test_each_robot_terminates_in_the_goal_region_and_is_parked():

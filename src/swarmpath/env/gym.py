@@ -3,13 +3,15 @@
 ``gymnasium.make("swarmpath/Swarm-v0", control=..., **options)`` (options:
 :class:`~swarmpath.env.options.EnvOptions`, and ``render_mode``):
 
-``control="leader"`` (the default)
-    One learner steers the leader, the robot on the highest power (it may change from step
-    to step); every other robot follows the paper's PSO rule (:class:`~swarmpath.env.policies.PSOPolicy`,
-    seeded by the reset's seed). Action ``Discrete(9)`` (:data:`swarmpath.cells.MOVES` order:
-    0 stay, then N, NE, E, SE, S, SW, W, NW); the observation is the leader's (:mod:`.observations`);
-    the reward is the leader's (:mod:`.rewards`). The episode terminates when the leader is within
-    the goal tolerance (``swarmpath run``'s stopping rule) and is truncated at the step limit.
+``control="leader"`` (the default; ``task="swarm"`` only)
+    One learner steers one robot, the *steered* robot: the leader at reset (the robot on the
+    highest power), the same robot for the whole episode. Every other robot follows the
+    paper's PSO rule (:class:`~swarmpath.env.policies.PSOPolicy`, seeded by the reset's seed)
+    and is parked when it arrives. Action ``Discrete(9)`` (:data:`swarmpath.cells.MOVES` order:
+    0 stay, then N, NE, E, SE, S, SW, W, NW); the observation and the reward are the steered
+    robot's (:mod:`.observations`, :mod:`.rewards`). The episode terminates when the steered
+    robot enters the goal region, and is truncated at the step limit: the followers cannot
+    finish the task for it.
 ``control="swarm"``
     One centralised controller moves every robot: action ``MultiDiscrete([9] * n)``; the
     observation holds every robot's, stacked (``window`` ``(n, C, S, S)`` and ``vector``
@@ -17,7 +19,10 @@
     terminates as ``terminate`` says (``each``: once every robot has arrived and is parked).
 
 ``info`` holds ``outcome`` (int8 codes ``(n,)``: 0 stayed, 1 moved, 2 blocked by a rule, 3 by
-a robot), ``leader`` and ``arrived`` (robots in the goal region so far).
+a robot), ``leader``, ``steered`` (the steered robot; ``control="leader"``) and ``arrived``
+(robots in the goal region so far); at the end of an episode also ``episode``, its figures
+(:meth:`~swarmpath.env.core.SwarmCore.metrics`), and with ``control="leader"`` ``success``,
+whether the steered robot arrived.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from ..errors import InputError
 from .core import SwarmCore
 from .observations import VECTOR, observation_space, observe_all, window_side
 from .options import EnvOptions
+from .parallel import with_max_cycles
 from .policies import PSOPolicy
 from .rendered import Rendered
 
@@ -49,9 +55,10 @@ class SwarmGymEnv(Rendered, gymnasium.Env):
             raise InputError(f"must be one of {', '.join(CONTROLS)}, got {control!r}", field="control")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InputError(f"must be rgb_array, human or None, got {render_mode!r}", field="render_mode")
-        if control == "leader":
-            kwargs.setdefault("terminate", "leader")
-        self.env_options = EnvOptions.from_kwargs(**kwargs)
+        self.env_options = EnvOptions.from_kwargs(**with_max_cycles(kwargs))
+        if control == "leader" and (self.env_options.task != "swarm" or self.env_options.terminate != "each"):
+            raise InputError("the leader view steers one robot of the swarm task, whose followers are parked "
+                             "on arrival: leave task and terminate unset", field="control")
         self.control = control
         self.render_mode = render_mode
         self.core = SwarmCore(self.env_options)
@@ -79,19 +86,20 @@ class SwarmGymEnv(Rendered, gymnasium.Env):
         if self.control == "leader":
             self._policy = PSOPolicy(seed=episode)
             self._policy.reset(self.core)
+            self.steered = int(self.core.leader)
         self._rendered_reset()
         return self._obs(), self._info(np.zeros(self.core.n, dtype=np.int8))
 
     def step(self, action):
         core = self.core
         if self.control == "leader":
-            steered = core.leader
-            actions = self._policy.actions(core, leader_action=int(action))
+            steered = self.steered
+            actions = self._policy.actions(core)
             actions[steered] = int(action)
             res = core.step(actions)
             reward = float(res.rewards[steered])
-            terminated = bool(res.terminated.any())
-            truncated = bool(res.truncated.any()) and not terminated
+            terminated = bool(core.arrived[steered])
+            truncated = bool(core.t >= core.step_limit) and not terminated
         else:
             res = core.step(np.asarray(action, dtype=np.int64))
             reward = float(res.rewards.sum())
@@ -101,12 +109,17 @@ class SwarmGymEnv(Rendered, gymnasium.Env):
                 terminated = bool(res.terminated.any())
             truncated = bool(res.truncated.any()) and not terminated
         self._rendered_step()
-        return self._obs(), reward, terminated, truncated, self._info(res.outcome)
+        info = self._info(res.outcome)
+        if terminated or truncated:
+            info["episode"] = core.metrics()
+            if self.control == "leader":
+                info["success"] = terminated
+        return self._obs(), reward, terminated, truncated, info
 
     def _obs(self):
         win, vec = observe_all(self.core)
         if self.control == "leader":
-            i = self.core.leader
+            i = self.steered
             if self.env_options.observation == "dict":
                 return {"window": win[i].copy(), "vector": vec[i].copy()}
             return np.concatenate([win[i].reshape(-1), vec[i]])
@@ -115,7 +128,10 @@ class SwarmGymEnv(Rendered, gymnasium.Env):
         return np.concatenate([win.reshape(len(win), -1), vec], axis=1)
 
     def _info(self, outcome: np.ndarray) -> dict:
-        return {"outcome": outcome.copy(), "leader": int(self.core.leader), "arrived": int(self.core.arrived.sum())}
+        info = {"outcome": outcome.copy(), "leader": int(self.core.leader), "arrived": int(self.core.arrived.sum())}
+        if self.control == "leader":
+            info["steered"] = self.steered
+        return info
 
 
 def register() -> None:
