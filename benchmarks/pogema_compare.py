@@ -10,12 +10,14 @@ the script runs in both, and the maps go from one to the other as ``.npy`` files
 ``pogema`` builds POGEMA's random maps (``GridConfig(size=64, density=0.3, seed=1)``), saves
 each obstacle grid, and times ``env.step`` with random actions (5 moves) for 64, 256 and 1,000
 agents, ``obs_radius=5``, ``on_target="finish"`` (POGEMA's multi-agent pathfinding) and
-``"restart"`` (its lifelong mode). ``swarmpath`` loads the same grids and times the ``mapf`` and
+``"restart"`` (its lifelong mode), through its own interface (lists, one entry per agent) and
+its PettingZoo ``ParallelEnv`` (``pogema.integrations.pettingzoo``, dicts per agent). ``swarmpath`` loads the same grids and times the ``mapf`` and
 ``lifelong`` tasks with the same agent counts, view R = 5 and random actions (9 moves), in
 two ways: ``core`` (:meth:`SwarmCore.step` and every agent's window and vector in one array,
 what a batched learner reads) and ``parallel`` (the PettingZoo ``ParallelEnv.step``, a dict
-entry per agent). Every figure counts a step's observations; wall time after a warm-up, the
-CPU time of the process beside it (the machine is shared).
+entry per agent). Every figure counts a step's observations. The ratios are of agent-steps per
+CPU second of the process (the machine is shared: wall time counts the others' load; it is
+printed too): ``core`` against POGEMA's own interface, ``parallel`` against its ``ParallelEnv``.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ def _steps(agents: int) -> int:
 
 def pogema(out: Path) -> None:
     from pogema import GridConfig, pogema_v0
+    from pogema.integrations.pettingzoo import parallel_env
 
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -58,8 +61,20 @@ def pogema(out: Path) -> None:
             dt, dc = time.perf_counter() - t, time.process_time() - c
             row = {"who": "pogema", "mode": mode, "agents": n, "steps": steps, "wall": n * steps / dt,
                    "cpu": n * steps / dc}
+            par = parallel_env(cfg)  # POGEMA's PettingZoo ParallelEnv, dicts per agent
+            par.reset(seed=1)
+            names = par.possible_agents
+            for k in range(10):
+                par.step(dict(zip(names, acts[k])))
+            t, c = time.perf_counter(), time.process_time()
+            for k in range(10, steps + 10):
+                par.step(dict(zip(names, acts[k])))
+            dt, dc = time.perf_counter() - t, time.process_time() - c
+            row.update(parallel_wall=n * steps / dt, parallel_cpu=n * steps / dc)
             rows.append(row)
-            print(f"pogema {mode:8s} {n:5d} agents: {row['wall']:12,.0f} agent-steps/s wall, {row['cpu']:12,.0f} per CPU s")
+            print(f"pogema {mode:8s} {n:5d} agents: native {row['wall']:10,.0f} agent-steps/s wall "
+                  f"({row['cpu']:,.0f} per CPU s), parallel {row['parallel_wall']:10,.0f} wall "
+                  f"({row['parallel_cpu']:,.0f} per CPU s)")
     (out / "pogema.json").write_text(json.dumps(rows, indent=1))
 
 
@@ -102,10 +117,13 @@ def swarmpath(maps: Path) -> None:
             dt, dc = time.perf_counter() - t, time.process_time() - c
             par_wall, par_cpu = n * steps / dt, n * steps / dc
             ref = base.get((mode, n))
-            ratio = (lambda v: f" = {v / ref['wall']:.1f}x" if ref else "")
-            print(f"swarmpath {task:8s} {n:5d} agents: core {core_wall:12,.0f}{ratio(core_wall)} wall "
-                  f"({core_cpu:,.0f} per CPU s), parallel {par_wall:10,.0f}{ratio(par_wall)} wall ({par_cpu:,.0f} per CPU s)"
-                  + (f"; pogema {ref['wall']:,.0f}" if ref else ""))
+
+            def vs(value, key):
+                return f" ({value / ref[key]:.1f}x pogema's {ref[key]:,.0f})" if ref else ""
+
+            print(f"swarmpath {task:8s} {n:5d} agents: core {core_cpu:10,.0f} per CPU s{vs(core_cpu, 'cpu')}, "
+                  f"parallel {par_cpu:10,.0f} per CPU s{vs(par_cpu, 'parallel_cpu')}; wall: core {core_wall:,.0f}, "
+                  f"parallel {par_wall:,.0f}")
 
 
 def main() -> None:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-ARENA = Path(__file__).resolve().parent / "arenas" / "open_field.toml"
+ARENA = Path(__file__).resolve().parent / "arenas" / "cluttered.toml"
 
 
 def make_env(args, seed: int = 0):
@@ -118,31 +118,30 @@ def plot(curve, window: int, path: Path, lines: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--world", default=str(ARENA), help="arena file (default: examples/arenas/open_field.toml)")
+    p.add_argument("--world", default=str(ARENA), help="arena file (default: examples/arenas/cluttered.toml)")
     p.add_argument("--robots", type=int, default=6, help="robots in the swarm, the steered one included")
     p.add_argument("--view", type=int, default=3, help="observation window radius R, cells")
     p.add_argument("--max-steps", type=int, default=200, help="step limit of an episode")
-    p.add_argument("--timesteps", type=int, default=40_000, help="PPO training steps")
+    p.add_argument("--timesteps", type=int, default=20_000, help="PPO training steps")
     p.add_argument("--episodes", type=int, default=50, help="evaluation episodes per leader")
     p.add_argument("--seed", type=int, default=0, help="seed of the training (PPO, episodes)")
-    p.add_argument("--window", type=int, default=25, help="episodes per point of the learning curve")
+    p.add_argument("--window", type=int, default=10, help="episodes per point of the learning curve")
     p.add_argument("--plot", type=Path, default=None, help="write the learning curve here (PNG)")
     args = p.parse_args(argv)
-    try:
-        from stable_baselines3 import PPO
-    except ImportError:
-        print("error: needs stable-baselines3: pip install -e '.[rl]'", file=sys.stderr)
-        return 2
-    import torch
-
     from swarmpath.errors import InputError
 
-    torch.set_num_threads(1)
     try:
         env = make_env(args, seed=args.seed)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    try:
+        import torch
+        from stable_baselines3 import PPO
+    except ImportError:
+        print("error: needs stable-baselines3: pip install -e '.[rl]'", file=sys.stderr)
+        return 2
+    torch.set_num_threads(1)
     t0 = time.perf_counter()
     model = PPO("MlpPolicy", env, n_steps=1024, batch_size=256, learning_rate=1e-3, gamma=0.98, ent_coef=0.01,
                 seed=args.seed, verbose=0, device="cpu")

@@ -270,3 +270,46 @@ def test_leader_view_keeps_its_robot_and_needs_a_policy():
             wins.append(info["success"])
         rates[name] = np.mean(wins)
     assert rates["random"] <= 0.2 and rates["descend"] == 1.0, rates
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_leader_ppo.py"
+
+
+def test_ppo_example_refuses_bad_input_in_one_line():
+    import subprocess
+    import sys
+
+    bad = subprocess.run([sys.executable, str(EXAMPLE), "--robots", "0"], check=False, capture_output=True,
+                         text=True, timeout=600)
+    assert bad.returncode == 2 and "robots" in bad.stderr and "Traceback" not in bad.stderr
+
+
+@pytest.mark.slow
+def test_ppo_example_trains_and_compares(tmp_path):
+    """A short run of the PPO example (needs the rl extra): three leaders, a learning curve."""
+    pytest.importorskip("stable_baselines3")
+    import subprocess
+    import sys
+
+    png = tmp_path / "curve.png"
+    out = subprocess.run([sys.executable, str(EXAMPLE), "--world", str(ARENAS / "open_field.toml"), "--timesteps",
+                          "2048", "--episodes", "2", "--max-steps", "60", "--plot", str(png)], check=False,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    leaders = [line.split()[0] for line in out.stdout.splitlines()[1:4]]
+    assert leaders == ["ppo", "random", "pso"] and png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("task", ["mapf", "lifelong"])
+def test_centralised_gymnasium_view_of_own_goal_tasks(task):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make("swarmpath/Swarm-v0", control="swarm", task=task, robots=4, view=2, max_steps=30)
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, term, trunc, info = env.step(env.action_space.sample())
+        done = term or trunc
+    assert set(info["episode"]) >= {"isr", "csr", "soc", "makespan"}
+    assert ("throughput" in info["episode"]) == (task == "lifelong")

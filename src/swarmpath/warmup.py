@@ -211,8 +211,8 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
 
 
 def _env_episode():
-    """Tiny episodes of the learning environments (issue 17), with full knowledge and with
-    sensing and a mover: the kernels of :mod:`swarmpath.kernels.env_moves`, and with the ``env``
+    """Tiny episodes of the learning environments, with full knowledge, with sensing and a mover,
+    and of the mapf task: the kernels of :mod:`swarmpath.kernels.env_moves`, and with the ``env``
     extra installed (gymnasium, PettingZoo) those of the observations
     (:mod:`~swarmpath.kernels.env_windows`), through the PettingZoo environment."""
     import importlib.util
@@ -220,9 +220,9 @@ def _env_episode():
     if all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "pettingzoo")):
         from .env import parallel_env
 
-        for sensing, movers in ((0.0, 0), (4.0, 1)):
+        for sensing, movers, task in ((0.0, 0, "swarm"), (4.0, 1, "swarm"), (0.0, 0, "mapf")):
             env = parallel_env(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
-                               movers=movers, max_steps=4)
+                               movers=movers, max_steps=4, task=task)
             env.reset(seed=0)
             for k in range(3):
                 env.step({a: (k + i) % 9 for i, a in enumerate(env.agents)})
@@ -230,9 +230,9 @@ def _env_episode():
     from .env.core import SwarmCore
     from .env.options import EnvOptions
 
-    for sensing, movers in ((0.0, 0), (4.0, 1)):
+    for sensing, movers, task in ((0.0, 0, "swarm"), (4.0, 1, "swarm"), (0.0, 0, "mapf")):
         core = SwarmCore(EnvOptions(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
-                                    movers=movers, max_steps=4))
+                                    movers=movers, max_steps=4, task=task))
         core.reset(0)
         for _ in range(2):
             core.step(np.arange(4, dtype=np.int64) % 9)

@@ -1,11 +1,17 @@
-"""The simulator as PettingZoo and Gymnasium environments (issue 17), for people who learn swarm policies.
+"""The simulator as PettingZoo and Gymnasium environments, for people who learn swarm and multi-agent policies.
 
-* :func:`parallel_env`: a PettingZoo ``ParallelEnv``, every robot an agent (:mod:`.parallel`);
+* :func:`parallel_env`, :func:`raw_env`, :func:`env`: PettingZoo's ``ParallelEnv``, its AEC view,
+  and the AEC view with PettingZoo's checks, every robot an agent (:mod:`.parallel`); each works
+  with no argument (a generated default world) and takes ``max_cycles``;
+* tasks (:mod:`.tasks`): ``swarm`` (every robot to one goal region), ``mapf`` (each robot its own
+  start and goal), ``lifelong`` (a new goal on arrival), with the episode figures ``isr``,
+  ``csr``, ``soc``, ``makespan`` and ``throughput``;
 * ``gymnasium.make("swarmpath/Swarm-v0", control="leader" | "swarm", ...)``: one learner steering
-  the leader, or one centralised ``MultiDiscrete`` over all robots (:mod:`.gym`); importing
-  this package registers it (``gymnasium.make("swarmpath.env:swarmpath/Swarm-v0")`` imports it);
+  one robot of the swarm, or one centralised ``MultiDiscrete`` over all robots (:mod:`.gym`);
+  importing this package registers it (``gymnasium.make("swarmpath.env:swarmpath/Swarm-v0")``
+  imports it);
 * :mod:`.policies`: the paper's leader + PSO rule and a random policy, to set beside a learner;
-* :mod:`.core`: the vectorised simulator both are views of; :mod:`.observations`, :mod:`.rewards`
+* :mod:`.core`: the vectorised simulator every view steps; :mod:`.observations`, :mod:`.rewards`
   and :mod:`.options` document what an agent sees, earns and may set.
 
 The page ``docs/environment.md`` has the channel table, the rewards, a comparison with POGEMA
