@@ -51,6 +51,10 @@ from .options import EnvOptions
 from .rendered import Rendered
 
 
+#: The outcome names by code, as an object array (one gather names every robot's outcome).
+_OUTCOME_NAMES = np.array([OUTCOMES[c] for c in range(len(OUTCOMES))], dtype=object)
+
+
 class SwarmParallelEnv(Rendered, ParallelEnv):
     """The swarm as a PettingZoo parallel environment (module docstring).
 
@@ -140,14 +144,18 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
         buf = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
         win, vec = observe_all(self.core, buf)
         idx = self._live_indices(agents) if idx is None else idx
+        # views of the buffer, one a robot (no copy of the live robots' rows)
+        rows, wins, vecs = list(buf), list(win), list(vec)
+        if not isinstance(idx, slice):
+            rows, wins, vecs = ([x[i] for i in idx] for x in (rows, wins, vecs))
         if self.env_options.observation == "flat":
-            return dict(zip(agents, buf[idx]))
-        return {a: {"window": w, "vector": v} for a, w, v in zip(agents, win[idx], vec[idx])}
+            return dict(zip(agents, rows))
+        return {a: {"window": w, "vector": v} for a, w, v in zip(agents, wins, vecs)}
 
     def _infos(self, agents: list[str], idx: list[int], outcome: np.ndarray) -> dict:
         core = self.core
         pos = core.positions[idx].tolist()
-        names = [OUTCOMES[c] for c in outcome[idx].tolist()]
+        names = _OUTCOME_NAMES[outcome[idx]].tolist()
         arrived = core.arrived[idx].tolist()
         lead = self.possible_agents[core.leader]
         goals = core.goals[idx].tolist()
