@@ -20,7 +20,7 @@ Observations, rewards and terminations: :mod:`.observations`, :mod:`.rewards`,
 :class:`~swarmpath.env.options.EnvOptions`; the tasks (``swarm``, ``mapf``, ``lifelong``):
 :mod:`.tasks`. ``state()`` is the centralised critic's global state
 (:func:`~swarmpath.env.observations.global_state`); ``state_space`` is known before the first
-reset. ``infos[agent]`` holds ``outcome``, ``cell`` ``[x, y]``, ``goal`` ``[x, y]``, ``arrived``
+reset. ``infos[agent]`` holds ``outcome``, ``cell`` ``(x, y)``, ``goal`` ``(x, y)`` (tuples), ``arrived``
 and ``leader`` (whether the robot is the swarm's leader; robot 0 in the tasks with own goals);
 at the step an agent terminates or is truncated, also ``episode``: the episode's figures
 (:meth:`~swarmpath.env.core.SwarmCore.metrics`) as they stand at that step, the final ones for
@@ -154,11 +154,13 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
 
     def _infos(self, agents: list[str], idx: list[int], outcome: np.ndarray) -> dict:
         core = self.core
-        pos = core.positions[idx].tolist()
+        # cells as tuples: per-agent lists would be containers the garbage collector tracks, and
+        # its collections cost as much as the rest of the step at 256 agents
+        pos = list(zip(*core.positions[idx].T.tolist()))
         names = _OUTCOME_NAMES[outcome[idx]].tolist()
         arrived = core.arrived[idx].tolist()
         lead = self.possible_agents[core.leader]
-        goals = core.goals[idx].tolist()
+        goals = list(zip(*core.goals[idx].T.tolist()))
         return {a: {"outcome": o, "cell": c, "goal": g, "arrived": r, "leader": a == lead}
                 for a, o, c, g, r in zip(agents, names, pos, goals, arrived)}
 
