@@ -22,6 +22,10 @@ screen from north). The environments of :mod:`swarmpath.env.parallel` and
 
 Full knowledge of a static map needs no LocalWorld: the goal distance is the problem's and
 the legal bits are the map's, computed once.
+
+In the tasks with own goals (``mapf``, ``lifelong``; :mod:`.tasks`) the robots start on drawn
+cells, each reads its own goal distance (:class:`~swarmpath.env.tasks.GoalDistances`) for its
+reward and its window, arrives on its goal cell, and in ``lifelong`` is given a new goal there.
 """
 
 from __future__ import annotations
