@@ -313,3 +313,19 @@ def test_centralised_gymnasium_view_of_own_goal_tasks(task):
         done = term or trunc
     assert set(info["episode"]) >= {"isr", "csr", "soc", "makespan"}
     assert ("throughput" in info["episode"]) == (task == "lifelong")
+
+
+def test_mapf_frames_mark_every_goal():
+    from swarmpath.viz.colours import IDX, PALETTE
+
+    env = parallel_env(task="mapf", robots=6, view=2, render_mode="rgb_array")
+    env.reset(seed=3)
+    env.step({a: 0 for a in env.agents})
+    img = env.render()
+    painter = env._renderer._painter
+    plain = np.take(PALETTE, painter.frame, axis=0)
+    changed = np.any(img != plain, axis=2)
+    assert changed.any() and (img[changed] == PALETTE[IDX["goal"]]).all()
+    ys, xs = np.nonzero(changed)
+    for gx, gy in np.asarray(painter.layout.to_pixel(env.core.goals)).astype(int).tolist():  # a mark round each goal
+        assert np.any((np.abs(xs - gx) <= painter.layout.scale) & (np.abs(ys - gy) <= painter.layout.scale))

@@ -2,7 +2,8 @@
 
 ``render_mode="rgb_array"`` returns the frame as ``(H, W, 3)`` uint8: the map, the zones, the
 robots, the ringed leader and the path its trail drew so far, as ``swarm.gif`` shows a run; with
-sensing the cells not known yet under the fog, and the moving obstacles (:mod:`swarmpath.viz.fog`).
+sensing the cells not known yet under the fog, and the moving obstacles (:mod:`swarmpath.viz.fog`);
+in the tasks with own goals every robot's goal cell as a hollow square in the goal colour.
 ``"human"`` shows the same frame in a matplotlib window; on a machine without a display
 (a non-interactive backend) it draws nothing and does not fail.
 """
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..viz.colours import PALETTE
+from ..viz.colours import IDX, PALETTE
 from ..viz.frames import FramePainter
 
 
@@ -47,7 +48,24 @@ class SwarmRenderer:
         else:
             self._painter.follow(trail, extra.get("known_at"), extra.get("movers"))
         frame, _ = self._painter.paint(core.positions, core.t)
-        return np.take(PALETTE, frame, axis=0)  # the colours of the frame's indices; 3x faster than PALETTE[frame]
+        rgb = np.take(PALETTE, frame, axis=0)  # the colours of the frame's indices; 3x faster than PALETTE[frame]
+        if core.own_goals:
+            self._mark_goals(rgb, core.goals)
+        return rgb
+
+    def _mark_goals(self, rgb: np.ndarray, goals: np.ndarray) -> None:
+        """Every robot's goal cell (``mapf``, ``lifelong``) as a hollow square in the goal colour."""
+        layout = self._painter.layout
+        half = max(2, int(round(0.45 * layout.scale)))
+        x0, y0, x1, y1 = layout.panel
+        colour = PALETTE[IDX["goal"]]
+        for px, py in np.asarray(layout.to_pixel(goals)).astype(np.int64).tolist():
+            a, b = max(px - half, x0), min(px + half, x1 - 1)
+            c, d = max(py - half, y0), min(py + half, y1 - 1)
+            rgb[c, a:b + 1] = colour
+            rgb[d, a:b + 1] = colour
+            rgb[c:d + 1, a] = colour
+            rgb[c:d + 1, b] = colour
 
     def show(self, core) -> None:
         """Show the frame in a matplotlib window (nothing without an interactive backend)."""
