@@ -54,6 +54,7 @@ def test_module_constructors_take_no_argument_and_max_cycles():
         e.reset(seed=0)
         assert e.state().shape == e.state_space.shape
     assert env_module.parallel_env(max_cycles=7).core.options.max_steps == 7
+    assert gymnasium.make("swarmpath/Swarm-v0", max_cycles=9).unwrapped.core.options.max_steps == 9
     with pytest.raises(InputError, match="max_cycles"):
         env_module.parallel_env(max_cycles=7, max_steps=8)
 

@@ -156,6 +156,11 @@ def episode_metrics(task: str, t: int, success: np.ndarray, cost: np.ndarray, go
         ``isr`` (the share of robots with success), ``csr`` (1.0 when every robot has it,
         else 0.0), ``soc`` (the sum of costs), ``makespan`` (the largest cost), ``steps``;
         ``lifelong`` adds ``throughput``, goals reached per step.
+
+    Examples
+    --------
+    >>> episode_metrics("mapf", 10, np.array([True, False]), np.array([4, 10]))
+    {'isr': 0.5, 'csr': 0.0, 'soc': 14, 'makespan': 10, 'steps': 10}
     """
     n = len(success)
     out = {"isr": float(success.mean()) if n else 0.0, "csr": float(bool(success.all())),
