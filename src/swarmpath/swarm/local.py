@@ -176,8 +176,8 @@ class LocalSwarm:
         pos = np.asarray(cells, dtype=np.int64).reshape(-1, 2).copy()
         self.world = LocalWorld(problem, pos, validate=validate)
         if followers in TEAM_RULES and field != "geodesic":
-            raise InputError(f"{followers!r} walks the ways of the geodesic field; with the {field!r} field "
-                             "the followers' rule is paper", field="followers")
+            raise InputError(f"{followers!r} walks the ways of the geodesic field (--field geodesic); with the "
+                             f"{field!r} field use --followers paper", field="followers")
         self.field = repairable_field(field, problem, field_params)
         self.guided = isinstance(self.field, RepairableGeodesic)
         h, w = self.shape = problem.grid.shape
