@@ -260,15 +260,18 @@ def strip(out: Path, radius: float, robots: int, panels: int = 5) -> Path:
 
     from swarmpath.outputs import atomic_write_with
     from swarmpath.viz.colours import PALETTE
-    from swarmpath.viz.frames import render_frames
+    from swarmpath.viz.frames import FramePainter
 
     a = arena("comb", 1, 0)
     q = a.problem(goal_tolerance=0.0).with_world(sensor=SensorModel(radius, "los"))
     r = solve(q, "pso", {"robots": robots}, rng=0, hooks=PlanHooks(recording=Recording("all")))
     frames = r.agents.frames
     pick = np.unique(np.linspace(0, len(frames) - 1, panels).round().astype(int))
-    imgs = render_frames(q.grid, frames[pick], r.agents.frame_steps[pick], r.agents.trail, title=f"pso frontier, {robots} robots, R = {radius:g}",
-                         total=r.steps, robots=robots, known_at=r.agents.known_at, panel_side=300)
+    painter = FramePainter(q.grid, r.agents.trail, title="",
+                           total=r.steps, robots=robots, known_at=r.agents.known_at, panel_side=300)
+    right = painter.layout.panel[2] + 12  # every frame but the last without its legend
+    imgs = [painter.paint(frames[k], int(r.agents.frame_steps[k]))[0].copy() for k in pick]
+    imgs = [im[:, :right] for im in imgs[:-1]] + imgs[-1:]
     rgb = np.concatenate([PALETTE[i] for i in imgs], axis=1)
     out.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write_with(out, lambda tmp: Image.fromarray(rgb).save(tmp, format="PNG"))
@@ -291,13 +294,13 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, strip_p
          "Net ratio: the swarm's first-arrival step over one D* Lite robot's less the swarm's head start "
          "(below 1: earlier)."), "",
         *table(records, rules, args.robots, families), "",
-        *targets(records, args.robots, families),
-        *([f"- Motion-rule and sensing violations over every robot's every step (`--check`): {viol}."]
-          if args.check else []), "",
         (f"Regenerate this section, `docs/figures/local.png` and `docs/figures/local_strip.png` from the "
          f"repository root with `{cmd}` (this run: swarmpath {__version__}, Python {platform.python_version()}, "
          f"{args.jobs} processes, {elapsed / 60:.1f} minutes in all). Goal tolerance 0, the problem's default step "
          "limit, seed i for instance i, no movers."), "",
+        *targets(records, args.robots, families),
+        *([f"- Motion-rule and sensing violations over every robot's every step (`--check`): {viol}."]
+          if args.check else []), "",
         "![first arrival over one D* Lite robot's against the number of robots](figures/local.png)", "",
         *([f"![frames of one comb run](figures/{strip_path.name})", "",
            (f"Frames of the medium comb, seed 0, {args.robots} robots (`frontier`): the fog over the cells no "
