@@ -283,7 +283,7 @@ def render(records: list[dict], args, elapsed: float, figure_path: Path, strip_p
     sweep = [int(v) for v in args.sweep.split(",")]
     n_rows = len({r["label"] for r in records})
     viol = sum(int(_num(r["violations"]) or 0) for r in records if r["violations"] not in ("", None))
-    cmd = "python benchmarks/local.py --jobs 2" + (f" --instances {args.instances}" if args.instances != 4 else "") + (
+    cmd = "python benchmarks/local.py --jobs 2" + (f" --instances {args.instances}" if args.instances != 3 else "") + (
         " --check" if args.check else "")
     lines = [
         "## Local planning: the sensing swarm beside one D* Lite robot and team baselines", "",
@@ -331,7 +331,7 @@ def read_csv(path: Path) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
-    ap.add_argument("--instances", type=int, default=4, help="arenas of every family and size (default 4)")
+    ap.add_argument("--instances", type=int, default=3, help="arenas of every family and size (default 3)")
     ap.add_argument("--families", default=",".join(FAMILIES), help="families (default all)")
     ap.add_argument("--radius", type=float, default=4.0, help="sensor radius R, cells (default 4)")
     ap.add_argument("--robots", type=int, default=30, help="robots of the team runs (default 30)")
