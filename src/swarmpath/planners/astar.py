@@ -39,6 +39,7 @@ from pydantic import Field
 
 from ..cells import octile_length
 from ..kernels import astar as ka
+from ..kernels import jps as kj
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit
 from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
@@ -61,6 +62,11 @@ class AStarOptions(PlannerOptions):
     max_expansions: int = Field(0, ge=0, le=1_000_000_000,
                                 description="Budget: cells expanded at most (0: no limit; every cell is expanded "
                                             "at most once, so the search always ends).")
+    expand: Literal["jump_points", "cells"] = Field(
+        "jump_points", description="What the search expands: jump_points (jump point search, Harabor and "
+                                   "Grastien 2011: the same path lengths, far fewer nodes; expanded and "
+                                   "max_expansions count jump points) or cells (every cell it reaches). "
+                                   "Voxel worlds expand voxels either way.")
 
 
 class AStarPlanner:
@@ -83,6 +89,29 @@ class AStarPlanner:
         o = self.options
         params = o.to_dict()
         t0 = time.perf_counter()
+        search = self._jump_points if o.expand == "jump_points" else self._cells
+        outcome, path, layer, stats = search(problem)
+        t_search = time.perf_counter()
+        if self.hooks.progress is not None:
+            self.hooks.progress(1, 1)
+        stats = {"iterations": 1, "evaluations": stats["pushed"], **stats, "history": [None]}
+        if outcome == ka.EXHAUSTED:
+            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+        status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
+        limit = self._step_limit(problem, len(path) - 1)
+        if len(path) - 1 > limit:
+            path = path[: limit + 1]
+            status, reason = APPROXIMATE, "step_limit"
+        stats["history"] = [octile_length(path) if status == SOLVED else None]
+        sx, sy = problem.start_point
+        return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
+                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+
+    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
+        """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats)``."""
+        o = self.options
         grid = problem.grid
         h, w = grid.shape
         sx, sy = problem.start_point
@@ -97,25 +126,37 @@ class AStarPlanner:
         outcome, end, expanded, pushed = ka.astar(
             legal, w, sy * w + sx, gy * w + gx, mask, ka.HEURISTICS[o.heuristic], slack, float(o.weight),
             o.tie_break == "deep", int(o.max_expansions), g, parent, order, ka.cell_bits(h * w), ka.tie_scale(h * w))
-        t_search = time.perf_counter()
-        if self.hooks.progress is not None:
-            self.hooks.progress(1, 1)
         layer = np.where(order.reshape(h, w) > 0, g.reshape(h, w), np.nan)
-        stats = {"iterations": 1, "evaluations": int(pushed), "expanded": int(expanded), "pushed": int(pushed),
-                 "history": [None]}
-        if outcome == ka.EXHAUSTED:
-            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
-        path = ka.walk_back(parent, w, end)
-        status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
-        limit = self._step_limit(problem, len(path) - 1)
-        if len(path) - 1 > limit:
-            path = path[: limit + 1]
-            status, reason = APPROXIMATE, "step_limit"
-        stats["history"] = [octile_length(path) if status == SOLVED else None]
-        return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
-                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+        path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
+        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}
+
+    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
+        """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
+        layer, stats)``; the layer holds the path length of the expanded jump points."""
+        o = self.options
+        grid = problem.grid
+        h, w = grid.shape
+        w2 = w + 2
+        n = (h + 2) * w2
+        sx, sy = problem.start_point
+        gx, gy = problem.goal_cell
+        bits = kj.boards(grid.blocked, np.nonzero(problem.goal_mask()))
+        index = np.int32 if n < 2**31 else np.int64
+        # g and parent are read only where came says they are set: their pages are touched only there
+        g = np.empty(n)
+        parent = np.empty(n, dtype=index)
+        came = np.zeros(n, dtype=np.uint8)
+        closed = np.empty(n, dtype=index)
+        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        outcome, end, expanded, pushed, scanned = kj.jump_point_search(
+            *bits, w2, (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1, ka.HEURISTICS[o.heuristic], slack,
+            float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, came, closed,
+            ka.cell_bits(n), ka.tie_scale(n))
+        nodes = closed[:expanded]
+        layer = np.full((h, w), np.nan)
+        layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
+        path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
+        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
 
     @staticmethod
     def _step_limit(problem: Problem, moves: int) -> int:

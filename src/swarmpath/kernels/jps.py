@@ -1,0 +1,424 @@
+"""Jump point search over the 8-connected grid without corner cutting (Harabor and Grastien 2011).
+
+:func:`jump_point_search` is A* (:mod:`.astar`: the same heuristics, weight,
+tie-break, open list and budget) over the *jump points* of the grid instead of
+its cells. From a node reached moving in direction ``(dx, dy)`` only the
+*pruned* neighbours are followed, and each of them is not pushed but *jumped*:
+walked in its direction until a cell that must be expanded (a jump point), a
+wall or the border. With ``weight`` 1 every path it finds is a shortest one
+(the canonical paths of the grid pass through jump points only), so the path
+*length* is that of cell-by-cell A*; the path itself may be another of equal
+length, and far fewer nodes are expanded.
+
+The rules, for moves that may not cut a corner (a diagonal needs both
+orthogonal cells free; the variant of the grid pathfinding competition):
+
+* a node reached diagonally has no forced neighbours (a diagonal move beside a
+  wall is not legal); its pruned neighbours are ``(dx, 0)``, ``(0, dy)`` and
+  ``(dx, dy)``;
+* a node ``n`` reached straight, east say, from ``c``, has a forced side ``s``
+  (north or south) when the cell beside ``n`` on that side is free and the cell
+  beside ``c`` on that side is blocked: then the side cell and the diagonal
+  ``(dx, s)`` are reached well only through ``n``. Its pruned neighbours are
+  ``(dx, 0)`` and, for each forced side, ``(0, s)`` and ``(dx, s)``;
+* a straight jump stops at a cell with a forced side; a diagonal jump stops at
+  a cell from which one of its two straight jumps ``(dx, 0)``, ``(0, dy)``
+  stops somewhere; both stop at a goal cell (any cell of the goal mask, so a
+  goal disc works as a goal cell does).
+
+Straight jumps read the grid 64 cells at a time (the block-based jumps of
+Harabor and Grastien 2014): :class:`Boards` holds the free cells as bit rows
+and, transposed, as bit columns, so a jump east, west, south or north is a few
+word operations and a count of trailing or leading zeros: the forced cells of a
+line are ``side & ~(side << 1)`` (free beside the cell, blocked beside the one
+before). Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
+wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
+jump points of a path the moves are all straight or all diagonal, which
+:func:`jps_walk_back` fills back in.
+
+Written by hand: no library of the project's stack (scipy, scikit-image,
+networkx) has jump point search, and pyastar2d's A* cuts corners and costs a
+diagonal move 1. The tests check the lengths against the bucket-queue Dijkstra
+(:mod:`.search`) and the cell-by-cell A* on random grids and on MovingAI
+scenarios, and the bit boards against the grid they pack.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
+
+from .astar import _PAD, BUDGET, EXHAUSTED, FOUND, _grow, _pop, _push, heuristic, tie_key
+
+_SQRT2 = float(np.sqrt(2.0))
+#: Direction codes of a node's ``came`` byte (its low nibble): 0 the start (every
+#: neighbour), then ``(dx, dy)`` of :data:`DIRECTIONS` ``[k]``.
+DIRECTIONS = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]],
+                      dtype=np.int64)
+#: Flags of the ``came`` byte: the node's ``g`` and ``parent`` are set; the node is expanded.
+REACHED, CLOSED = 16, 32
+_DX = np.ascontiguousarray(DIRECTIONS[:, 0])
+_DY = np.ascontiguousarray(DIRECTIONS[:, 1])
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+_ONE = np.uint64(1)
+_ZERO = np.uint64(0)
+
+
+class Boards(NamedTuple):
+    """The padded grid as bits, for :func:`jump_point_search`.
+
+    Attributes
+    ----------
+    rows : uint64 (H + 2, R)
+        Bit ``x % 64`` of word ``x // 64`` of line ``y`` set when the padded cell ``(x, y)`` is free
+        (``R = ceil((W + 2) / 64)``; bits past ``W + 1`` clear).
+    cols : uint64 (64 R, C)
+        The transpose: bit ``y % 64`` of word ``y // 64`` of line ``x`` set when ``(x, y)`` is free
+        (``C = ceil((H + 2) / 64)``; lines past ``W + 1`` clear).
+    goal_rows, goal_cols : uint64, the shapes of ``rows`` and ``cols``
+        The same for the goal cells.
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    goal_rows: np.ndarray
+    goal_cols: np.ndarray
+
+
+@njit(cache=True, nogil=True)
+def _shift_in(packed, rows):
+    """``rows[y + 1]`` = the words of ``packed[y]`` moved up one bit (the padding column 0)."""
+    h, r0 = packed.shape
+    r = rows.shape[1]
+    for y in range(h):
+        carry = _ZERO
+        for k in range(r):
+            v = packed[y, k] if k < r0 else _ZERO
+            rows[y + 1, k] = (v << _ONE) | carry
+            carry = v >> np.uint64(63)
+
+
+@njit(cache=True, nogil=True)
+def _transpose64(a):
+    """Transpose the 64 x 64 bit matrix ``a`` (word ``i`` bit ``j``) in place, anti-diagonally
+    (Hacker's Delight 7-3): bit ``j`` of word ``i`` goes to bit ``63 - i`` of word ``63 - j``."""
+    j = 32
+    m = np.uint64(0x00000000FFFFFFFF)
+    while j != 0:
+        uj = np.uint64(j)
+        k = 0
+        while k < 64:
+            t = (a[k] ^ (a[k + j] >> uj)) & m
+            a[k] ^= t
+            a[k + j] ^= t << uj
+            k = (k + j + 1) & ~j
+        j >>= 1
+        m ^= m << np.uint64(j)
+
+
+@njit(cache=True, nogil=True)
+def transpose_board(rows, cols):
+    """Fill ``cols`` ``(64 R, C)`` with the bit transpose of ``rows`` ``(L, R)``, 64 x 64 blocks at a time."""
+    lines, r = rows.shape
+    c = cols.shape[1]
+    buf = np.empty(64, dtype=np.uint64)
+    for bi in range(c):
+        for bj in range(r):
+            for i in range(64):  # reversed in and out: the anti-transpose becomes the transpose
+                y = 64 * bi + 63 - i
+                buf[i] = rows[y, bj] if y < lines else _ZERO
+            _transpose64(buf)
+            for i in range(64):
+                cols[64 * bj + i, bi] = buf[63 - i]
+
+
+def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Boards:
+    """The :class:`Boards` of the obstacle grid ``blocked`` ``(H, W)`` and the goal cells ``(ys, xs)``."""
+    free = ~np.asarray(blocked, dtype=bool)
+    h, w = free.shape
+    r = (w + 2 + 63) // 64
+    c = (h + 2 + 63) // 64
+    packed = np.packbits(free, axis=1, bitorder="little")
+    nbytes = -(-packed.shape[1] // 8) * 8
+    if nbytes != packed.shape[1]:
+        packed = np.concatenate([packed, np.zeros((h, nbytes - packed.shape[1]), np.uint8)], axis=1)
+    rows = np.zeros((h + 2, r), dtype=np.uint64)
+    _shift_in(packed.view(np.uint64), rows)
+    cols = np.zeros((64 * r, c), dtype=np.uint64)
+    transpose_board(rows, cols)
+    ys, xs = (np.asarray(v, dtype=np.int64) + 1 for v in goal_cells)
+    goal_rows = np.zeros_like(rows)
+    goal_cols = np.zeros_like(cols)
+    np.bitwise_or.at(goal_rows, (ys, xs >> 6), np.left_shift(np.uint64(1), (xs & 63).astype(np.uint64)))
+    np.bitwise_or.at(goal_cols, (xs, ys >> 6), np.left_shift(np.uint64(1), (ys & 63).astype(np.uint64)))
+    return Boards(rows, cols, goal_rows, goal_cols)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bit(board, line, pos):
+    return (board[line, pos >> 6] >> np.uint64(pos & 63)) & _ONE
+
+
+@njit(cache=True, nogil=True)
+def jump_forward(board, goals, line, pos):
+    """Jump from cell ``pos`` of ``line`` towards larger ``pos``: ``(p, moves)`` with ``p`` the jump
+    point (a goal cell, or a cell with a forced side), or ``(-1, moves)`` when a wall comes first."""
+    above = board[line - 1]
+    below = board[line + 1]
+    cur = board[line]
+    gl = goals[line]
+    start = pos + 1
+    k = start >> 6
+    m = _ALL << np.uint64(start & 63)
+    while True:
+        a = above[k]
+        b = below[k]
+        if k > 0:
+            ca = above[k - 1] >> np.uint64(63)
+            cb = below[k - 1] >> np.uint64(63)
+        else:
+            ca = _ZERO
+            cb = _ZERO
+        stop = (a & ~((a << _ONE) | ca)) | (b & ~((b << _ONE) | cb)) | gl[k]
+        wall = ~cur[k]
+        hit = (stop | wall) & m
+        if hit != _ZERO:
+            t = trailing_zeros(hit)
+            p = (k << 6) + t
+            if (wall >> np.uint64(t)) & _ONE:
+                return -1, p - 1 - pos
+            return p, p - pos
+        k += 1
+        m = _ALL
+
+
+@njit(cache=True, nogil=True)
+def jump_backward(board, goals, line, pos):
+    """:func:`jump_forward` towards smaller ``pos``."""
+    above = board[line - 1]
+    below = board[line + 1]
+    cur = board[line]
+    gl = goals[line]
+    nw = cur.shape[0]
+    start = pos - 1
+    k = start >> 6
+    m = _ALL >> np.uint64(63 - (start & 63))
+    while True:
+        a = above[k]
+        b = below[k]
+        if k + 1 < nw:
+            ca = above[k + 1] << np.uint64(63)
+            cb = below[k + 1] << np.uint64(63)
+        else:
+            ca = _ZERO
+            cb = _ZERO
+        stop = (a & ~((a >> _ONE) | ca)) | (b & ~((b >> _ONE) | cb)) | gl[k]
+        wall = ~cur[k]
+        hit = (stop | wall) & m
+        if hit != _ZERO:
+            t = 63 - leading_zeros(hit)
+            p = (k << 6) + t
+            if (wall >> np.uint64(t)) & _ONE:
+                return -1, pos - p - 1
+            return p, pos - p
+        k -= 1
+        m = _ALL
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _jump_line(board, goals, line, pos, step):
+    if step > 0:
+        return jump_forward(board, goals, line, pos)
+    return jump_backward(board, goals, line, pos)
+
+
+@njit(cache=True, nogil=True)
+def jump_diagonal(rows, cols, goal_rows, goal_cols, x, y, dx, dy):
+    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)``: ``(x, y, moves)`` of the jump point,
+    or ``x = -1`` when the diagonal is blocked (its target or either orthogonal cell) first."""
+    k = 0
+    while True:
+        if _bit(rows, y, x + dx) == _ZERO or _bit(rows, y + dy, x) == _ZERO or _bit(rows, y + dy, x + dx) == _ZERO:
+            return -1, -1, k
+        x += dx
+        y += dy
+        k += 1
+        if _bit(goal_rows, y, x) != _ZERO:
+            return x, y, k
+        p, _ = _jump_line(rows, goal_rows, y, x, dx)
+        if p >= 0:
+            return x, y, k
+        p, _ = _jump_line(cols, goal_cols, x, y, dy)
+        if p >= 0:
+            return x, y, k
+
+
+@njit(cache=True, nogil=True)
+def jump_point_search(rows, cols, goal_rows, goal_cols, w2, src, goal, kind, slack, weight, deep, budget, g, parent,
+                      came, closed, shift, scale):
+    """A* over jump points from ``src`` until a goal cell is expanded.
+
+    Parameters
+    ----------
+    rows, cols, goal_rows, goal_cols : uint64
+        The :class:`Boards` of the grid.
+    w2 : int
+        Padded width ``W + 2``; cell ``(x, y)`` of the padded grid is ``y * w2 + x``.
+    src, goal : int
+        Start cell and the cell the heuristic aims at (padded flat indices).
+    kind, slack, weight, deep, budget, shift, scale
+        As :func:`swarmpath.kernels.astar.astar` (``budget``: jump points expanded).
+    g : float64 (N,)
+        Any values on entry; on return the best known path length of each reached node, cells.
+    parent : int32 or int64 (N,)
+        Any values on entry; on return the previous jump point of each reached node (-1 at ``src``).
+    came : uint8 (N,)
+        0 on entry; on return each reached node's :data:`DIRECTIONS` code, ``| REACHED``, and
+        ``| CLOSED`` once expanded.
+    closed : int32 or int64 (N,)
+        On return its first ``expanded`` entries are the expanded nodes, in order.
+
+    Returns
+    -------
+    outcome : int
+        ``FOUND``, ``EXHAUSTED`` or ``BUDGET`` (of :mod:`.astar`).
+    end : int
+        The goal cell expanded (``FOUND``), else the expanded node of least heuristic.
+    expanded, pushed, scanned : int
+        Nodes expanded, heap entries pushed, and the moves of the jumps that were followed.
+    """
+    gx = goal % w2
+    gy = goal // w2
+    heap = np.empty((1024 + _PAD, 2), dtype=np.float64)
+    mask = (1 << shift) - 1
+    tie_max = (1 << (53 - shift)) - 1
+    g[src] = 0.0
+    parent[src] = -1
+    came[src] = REACHED
+    h0 = heuristic(kind, src % w2, src // w2, gx, gy, slack)
+    _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
+    n = 1
+    pushed = 1
+    expanded = 0
+    scanned = 0
+    best = src
+    best_h = h0
+    outcome = EXHAUSTED
+    dirs = np.empty(8, dtype=np.int64)
+    while n > 0:
+        v, n = _pop(heap, n, mask)
+        cv = came[v]
+        if cv & CLOSED:
+            continue
+        if budget > 0 and expanded >= budget:
+            outcome = BUDGET
+            break
+        came[v] = cv | CLOSED
+        closed[expanded] = v
+        expanded += 1
+        x = v % w2
+        y = v // w2
+        hc = heuristic(kind, x, y, gx, gy, slack)
+        if hc < best_h:
+            best_h = hc
+            best = v
+        if _bit(goal_rows, y, x) != _ZERO:
+            best = v
+            outcome = FOUND
+            break
+        d = cv & 15
+        nd = 0
+        if d == 0:
+            for k in range(1, 9):
+                dirs[nd] = k
+                nd += 1
+        else:
+            dx = _DX[d]
+            dy = _DY[d]
+            if dx != 0 and dy != 0:
+                dirs[0] = 1 if dx > 0 else 5
+                dirs[1] = 3 if dy > 0 else 7
+                dirs[2] = d
+                nd = 3
+            else:
+                dirs[0] = d
+                nd = 1
+                for s in (-1, 1):
+                    ox = s if dx == 0 else 0
+                    oy = s if dy == 0 else 0
+                    if _bit(rows, y + oy, x + ox) != _ZERO and _bit(rows, y + oy - dy, x + ox - dx) == _ZERO:
+                        for e in range(1, 9):
+                            if _DX[e] == ox and _DY[e] == oy:
+                                dirs[nd] = e
+                            if _DX[e] == dx + ox and _DY[e] == dy + oy:
+                                dirs[nd + 1] = e
+                        nd += 2
+        gv = g[v]
+        for i in range(nd):
+            e = dirs[i]
+            ex = _DX[e]
+            ey = _DY[e]
+            if ex != 0 and ey != 0:
+                jx, jy, k = jump_diagonal(rows, cols, goal_rows, goal_cols, x, y, ex, ey)
+                j = -1 if jx < 0 else jy * w2 + jx
+                cost = k * _SQRT2
+            elif ex != 0:
+                p, k = _jump_line(rows, goal_rows, y, x, ex)
+                j = -1 if p < 0 else y * w2 + p
+                cost = float(k)
+            else:
+                p, k = _jump_line(cols, goal_cols, x, y, ey)
+                j = -1 if p < 0 else p * w2 + x
+                cost = float(k)
+            if j < 0:
+                continue
+            scanned += k
+            cj = came[j]
+            if cj & CLOSED:
+                continue
+            gj = gv + cost
+            if not (cj & REACHED) or gj < g[j]:
+                g[j] = gj
+                parent[j] = v
+                came[j] = REACHED | e
+                f = gj + weight * heuristic(kind, j % w2, j // w2, gx, gy, slack)
+                if n + _PAD == heap.shape[0]:
+                    heap = _grow(heap)
+                _push(heap, n, f, tie_key(gj, deep, j, shift, scale, tie_max))
+                n += 1
+                pushed += 1
+    return outcome, best, expanded, pushed, scanned
+
+
+@njit(cache=True, nogil=True)
+def jps_walk_back(parent, w2, end):
+    """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of ``parent`` to
+    ``end``, every move between two jump points filled in (all straight or all diagonal)."""
+    moves = 0
+    v = end
+    while parent[v] >= 0:
+        p = parent[v]
+        moves += max(abs(v % w2 - p % w2), abs(v // w2 - p // w2))
+        v = p
+    out = np.empty((moves + 1, 2), dtype=np.int64)
+    i = moves
+    v = end
+    out[i, 0] = v % w2 - 1
+    out[i, 1] = v // w2 - 1
+    while parent[v] >= 0:
+        p = parent[v]
+        x = v % w2
+        y = v // w2
+        sx = np.sign(p % w2 - x)
+        sy = np.sign(p // w2 - y)
+        for _ in range(max(abs(p % w2 - x), abs(p // w2 - y))):
+            x += sx
+            y += sy
+            i -= 1
+            out[i, 0] = x - 1
+            out[i, 1] = y - 1
+        v = p
+    return out
