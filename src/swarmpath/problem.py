@@ -161,23 +161,38 @@ class Problem:
         """bool ``(H, W)``: the cells where :meth:`at_goal` holds."""
         return disc_mask(self.grid.shape, self.grid.goal_cell, self.goal_tolerance)
 
+    def goal_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(ys, xs)`` int64: the cells of :meth:`goal_mask`, row-major, without a pass over the grid."""
+        return disc_cells(self.grid.shape, self.grid.goal_cell, self.goal_tolerance)
+
+
+def _disc_box(shape: tuple[int, int], centre: tuple[int, int], radius: float):
+    """``(y0, x0, inside)``: the box of the disc (cells farther than radius + 1 along an axis are
+    outside) and which of its cells lie in the disc, bool ``(y1 - y0, x1 - x0)``."""
+    h, w = shape
+    cx, cy = int(centre[0]), int(centre[1])
+    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
+    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
+    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
+    dx = np.arange(x0, max(x1, x0), dtype=np.float64) - cx
+    dy = np.arange(y0, max(y1, y0), dtype=np.float64) - cy
+    return y0, x0, (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+
 
 def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> np.ndarray:
     """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
     evaluated as :meth:`Problem.at_goal` does."""
-    h, w = shape
-    cx, cy = int(centre[0]), int(centre[1])
-    out = np.zeros((h, w), dtype=bool)
-    # cells farther than radius + 1 along an axis are outside: only the box is evaluated
-    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
-    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
-    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
-    if x0 >= x1 or y0 >= y1:
-        return out
-    dx = np.arange(x0, x1, dtype=np.float64) - cx
-    dy = np.arange(y0, y1, dtype=np.float64) - cy
-    out[y0:y1, x0:x1] = (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+    out = np.zeros(shape, dtype=bool)
+    y0, x0, inside = _disc_box(shape, centre, radius)
+    out[y0:y0 + inside.shape[0], x0:x0 + inside.shape[1]] = inside
     return out
+
+
+def disc_cells(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(ys, xs)`` int64: the cells of :func:`disc_mask`, row-major."""
+    y0, x0, inside = _disc_box(shape, centre, radius)
+    ys, xs = np.nonzero(inside)
+    return ys.astype(np.int64) + y0, xs.astype(np.int64) + x0
 
 
 def reachable_cells(blocked: np.ndarray, cell: tuple[int, int]) -> np.ndarray:

@@ -28,10 +28,12 @@ orthogonal cells free; the variant of the grid pathfinding competition):
 
 Straight jumps read the grid 64 cells at a time (the block-based jumps of
 Harabor and Grastien 2014): :class:`Boards` holds the free cells as bit rows
-and, transposed, as bit columns, so a jump east, west, south or north is a few
-word operations and a count of trailing or leading zeros: the forced cells of a
-line are ``side & ~(side << 1)`` (free beside the cell, blocked beside the one
-before). Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
+and, transposed, as bit columns, and for each of the four straight directions
+the cells where a jump stops (walls, goal cells, and the cells with a forced
+side: ``side & ~(side << 1)``, free beside the cell and blocked beside the one
+before), built once a search in a few word operations a line. A jump east,
+west, south or north is then a scan for the next set bit (a count of trailing
+or leading zeros). Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
 wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
 jump points of a path the moves are all straight or all diagonal, which
 :func:`jps_walk_back` fills back in.
@@ -78,14 +80,22 @@ class Boards(NamedTuple):
     cols : uint64 (64 R, C)
         The transpose: bit ``y % 64`` of word ``y // 64`` of line ``x`` set when ``(x, y)`` is free
         (``C = ceil((H + 2) / 64)``; lines past ``W + 1`` clear).
-    goal_rows, goal_cols : uint64, the shapes of ``rows`` and ``cols``
-        The same for the goal cells.
+    goal_rows : uint64, the shape of ``rows``
+        The goal cells.
+    east, west : uint64, the shape of ``rows``
+        The cells where a jump along a row, east or west, stops: walls, goal cells and the cells
+        with a forced side (free beside, blocked beside the cell before).
+    south, north : uint64, the shape of ``cols``
+        The same for jumps along a column, south (``y`` growing) or north.
     """
 
     rows: np.ndarray
     cols: np.ndarray
     goal_rows: np.ndarray
-    goal_cols: np.ndarray
+    east: np.ndarray
+    west: np.ndarray
+    south: np.ndarray
+    north: np.ndarray
 
 
 @njit(cache=True, nogil=True)
@@ -135,6 +145,25 @@ def transpose_board(rows, cols):
                 cols[64 * bj + i, bi] = buf[63 - i]
 
 
+@njit(cache=True, nogil=True)
+def stop_boards(free, goals, lines, fwd, bwd):
+    """Fill lines ``1 .. lines - 1`` of ``fwd`` and ``bwd`` with the stops of the jumps along the
+    lines of ``free`` towards larger and smaller positions (see :class:`Boards`)."""
+    r = free.shape[1]
+    top = np.uint64(63)
+    for line in range(1, lines):
+        for k in range(r):
+            a = free[line - 1, k]
+            b = free[line + 1, k]
+            a_lo = free[line - 1, k - 1] >> top if k > 0 else _ZERO
+            b_lo = free[line + 1, k - 1] >> top if k > 0 else _ZERO
+            a_hi = free[line - 1, k + 1] << top if k + 1 < r else _ZERO
+            b_hi = free[line + 1, k + 1] << top if k + 1 < r else _ZERO
+            base = goals[line, k] | ~free[line, k]
+            fwd[line, k] = base | (a & ~((a << _ONE) | a_lo)) | (b & ~((b << _ONE) | b_lo))
+            bwd[line, k] = base | (a & ~((a >> _ONE) | a_hi)) | (b & ~((b >> _ONE) | b_hi))
+
+
 def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Boards:
     """The :class:`Boards` of the obstacle grid ``blocked`` ``(H, W)`` and the goal cells ``(ys, xs)``."""
     free = ~np.asarray(blocked, dtype=bool)
@@ -154,7 +183,11 @@ def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Bo
     goal_cols = np.zeros_like(cols)
     np.bitwise_or.at(goal_rows, (ys, xs >> 6), np.left_shift(np.uint64(1), (xs & 63).astype(np.uint64)))
     np.bitwise_or.at(goal_cols, (xs, ys >> 6), np.left_shift(np.uint64(1), (ys & 63).astype(np.uint64)))
-    return Boards(rows, cols, goal_rows, goal_cols)
+    east, west = np.zeros_like(rows), np.zeros_like(rows)
+    south, north = np.zeros_like(cols), np.zeros_like(cols)
+    stop_boards(rows, goal_rows, h + 1, east, west)
+    stop_boards(cols, goal_cols, w + 1, south, north)
+    return Boards(rows, cols, goal_rows, east, west, south, north)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -163,82 +196,51 @@ def _bit(board, line, pos):
 
 
 @njit(cache=True, nogil=True)
-def jump_forward(board, goals, line, pos):
+def jump_forward(free, stops, line, pos):
     """Jump from cell ``pos`` of ``line`` towards larger ``pos``: ``(p, moves)`` with ``p`` the jump
-    point (a goal cell, or a cell with a forced side), or ``(-1, moves)`` when a wall comes first."""
-    above = board[line - 1]
-    below = board[line + 1]
-    cur = board[line]
-    gl = goals[line]
+    point (the first cell of ``stops`` after ``pos``), or ``(-1, moves)`` when that cell is a wall."""
     start = pos + 1
     k = start >> 6
-    m = _ALL << np.uint64(start & 63)
-    while True:
-        a = above[k]
-        b = below[k]
-        if k > 0:
-            ca = above[k - 1] >> np.uint64(63)
-            cb = below[k - 1] >> np.uint64(63)
-        else:
-            ca = _ZERO
-            cb = _ZERO
-        stop = (a & ~((a << _ONE) | ca)) | (b & ~((b << _ONE) | cb)) | gl[k]
-        wall = ~cur[k]
-        hit = (stop | wall) & m
-        if hit != _ZERO:
-            t = trailing_zeros(hit)
-            p = (k << 6) + t
-            if (wall >> np.uint64(t)) & _ONE:
-                return -1, p - 1 - pos
-            return p, p - pos
+    hit = stops[line, k] & (_ALL << np.uint64(start & 63))
+    while hit == _ZERO:
         k += 1
-        m = _ALL
+        hit = stops[line, k]
+    t = trailing_zeros(hit)
+    p = (k << 6) + t
+    if (free[line, k] >> np.uint64(t)) & _ONE:
+        return p, p - pos
+    return -1, p - 1 - pos
 
 
 @njit(cache=True, nogil=True)
-def jump_backward(board, goals, line, pos):
+def jump_backward(free, stops, line, pos):
     """:func:`jump_forward` towards smaller ``pos``."""
-    above = board[line - 1]
-    below = board[line + 1]
-    cur = board[line]
-    gl = goals[line]
-    nw = cur.shape[0]
     start = pos - 1
     k = start >> 6
-    m = _ALL >> np.uint64(63 - (start & 63))
-    while True:
-        a = above[k]
-        b = below[k]
-        if k + 1 < nw:
-            ca = above[k + 1] << np.uint64(63)
-            cb = below[k + 1] << np.uint64(63)
-        else:
-            ca = _ZERO
-            cb = _ZERO
-        stop = (a & ~((a >> _ONE) | ca)) | (b & ~((b >> _ONE) | cb)) | gl[k]
-        wall = ~cur[k]
-        hit = (stop | wall) & m
-        if hit != _ZERO:
-            t = 63 - leading_zeros(hit)
-            p = (k << 6) + t
-            if (wall >> np.uint64(t)) & _ONE:
-                return -1, pos - p - 1
-            return p, pos - p
+    hit = stops[line, k] & (_ALL >> np.uint64(63 - (start & 63)))
+    while hit == _ZERO:
         k -= 1
-        m = _ALL
+        hit = stops[line, k]
+    t = 63 - leading_zeros(hit)
+    p = (k << 6) + t
+    if (free[line, k] >> np.uint64(t)) & _ONE:
+        return p, pos - p
+    return -1, pos - p - 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _jump_line(board, goals, line, pos, step):
+def _jump_line(free, fwd, bwd, line, pos, step):
     if step > 0:
-        return jump_forward(board, goals, line, pos)
-    return jump_backward(board, goals, line, pos)
+        return jump_forward(free, fwd, line, pos)
+    return jump_backward(free, bwd, line, pos)
 
 
 @njit(cache=True, nogil=True)
-def jump_diagonal(rows, cols, goal_rows, goal_cols, x, y, dx, dy):
-    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)``: ``(x, y, moves)`` of the jump point,
-    or ``x = -1`` when the diagonal is blocked (its target or either orthogonal cell) first."""
+def jump_diagonal(b, x, y, dx, dy):
+    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)`` over the :class:`Boards` ``b``:
+    ``(x, y, moves)`` of the jump point, or ``x = -1`` when the diagonal is blocked (its target or
+    either orthogonal cell) first."""
+    rows = b.rows
     k = 0
     while True:
         if _bit(rows, y, x + dx) == _ZERO or _bit(rows, y + dy, x) == _ZERO or _bit(rows, y + dy, x + dx) == _ZERO:
@@ -246,25 +248,25 @@ def jump_diagonal(rows, cols, goal_rows, goal_cols, x, y, dx, dy):
         x += dx
         y += dy
         k += 1
-        if _bit(goal_rows, y, x) != _ZERO:
+        if _bit(b.goal_rows, y, x) != _ZERO:
             return x, y, k
-        p, _ = _jump_line(rows, goal_rows, y, x, dx)
+        p, _ = _jump_line(rows, b.east, b.west, y, x, dx)
         if p >= 0:
             return x, y, k
-        p, _ = _jump_line(cols, goal_cols, x, y, dy)
+        p, _ = _jump_line(b.cols, b.south, b.north, x, y, dy)
         if p >= 0:
             return x, y, k
 
 
 @njit(cache=True, nogil=True)
-def jump_point_search(rows, cols, goal_rows, goal_cols, w2, src, goal, kind, slack, weight, deep, budget, g, parent,
+def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, parent,
                       came, closed, shift, scale):
     """A* over jump points from ``src`` until a goal cell is expanded.
 
     Parameters
     ----------
-    rows, cols, goal_rows, goal_cols : uint64
-        The :class:`Boards` of the grid.
+    b : Boards
+        The bits of the grid.
     w2 : int
         Padded width ``W + 2``; cell ``(x, y)`` of the padded grid is ``y * w2 + x``.
     src, goal : int
@@ -290,6 +292,7 @@ def jump_point_search(rows, cols, goal_rows, goal_cols, w2, src, goal, kind, sla
     expanded, pushed, scanned : int
         Nodes expanded, heap entries pushed, and the moves of the jumps that were followed.
     """
+    rows = b.rows
     gx = goal % w2
     gy = goal // w2
     heap = np.empty((1024 + _PAD, 2), dtype=np.float64)
@@ -325,7 +328,7 @@ def jump_point_search(rows, cols, goal_rows, goal_cols, w2, src, goal, kind, sla
         if hc < best_h:
             best_h = hc
             best = v
-        if _bit(goal_rows, y, x) != _ZERO:
+        if _bit(b.goal_rows, y, x) != _ZERO:
             best = v
             outcome = FOUND
             break
@@ -362,15 +365,15 @@ def jump_point_search(rows, cols, goal_rows, goal_cols, w2, src, goal, kind, sla
             ex = _DX[e]
             ey = _DY[e]
             if ex != 0 and ey != 0:
-                jx, jy, k = jump_diagonal(rows, cols, goal_rows, goal_cols, x, y, ex, ey)
+                jx, jy, k = jump_diagonal(b, x, y, ex, ey)
                 j = -1 if jx < 0 else jy * w2 + jx
                 cost = k * _SQRT2
             elif ex != 0:
-                p, k = _jump_line(rows, goal_rows, y, x, ex)
+                p, k = _jump_line(rows, b.east, b.west, y, x, ex)
                 j = -1 if p < 0 else y * w2 + p
                 cost = float(k)
             else:
-                p, k = _jump_line(cols, goal_cols, x, y, ey)
+                p, k = _jump_line(b.cols, b.south, b.north, x, y, ey)
                 j = -1 if p < 0 else p * w2 + x
                 cost = float(k)
             if j < 0:

@@ -140,7 +140,7 @@ class AStarPlanner:
         n = (h + 2) * w2
         sx, sy = problem.start_point
         gx, gy = problem.goal_cell
-        bits = kj.boards(grid.blocked, np.nonzero(problem.goal_mask()))
+        bits = kj.boards(grid.blocked, problem.goal_cells())
         index = np.int32 if n < 2**31 else np.int64
         # g and parent are read only where came says they are set: their pages are touched only there
         g = np.empty(n)
@@ -149,7 +149,7 @@ class AStarPlanner:
         closed = np.empty(n, dtype=index)
         slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
         outcome, end, expanded, pushed, scanned = kj.jump_point_search(
-            *bits, w2, (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1, ka.HEURISTICS[o.heuristic], slack,
+            bits, w2, (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1, ka.HEURISTICS[o.heuristic], slack,
             float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, came, closed,
             ka.cell_bits(n), ka.tie_scale(n))
         nodes = closed[:expanded]
