@@ -91,7 +91,7 @@ def test_solved_paths_are_shortest_valid_and_from_start_to_goal(case):
 def test_the_kernel_expands_what_a_plain_astar_expands(case, heuristic, weight, deep):
     blocked, start, goal, _ = case
     p = problem_from_blocked(blocked, start, goal, goal_tolerance=0.0)
-    res = plan(p, heuristic=heuristic, weight=weight, tie_break="deep" if deep else "shallow")
+    res = plan(p, heuristic=heuristic, weight=weight, tie_break="deep" if deep else "shallow", expand="cells")
     length, expanded = reference_astar(blocked, start, goal, heuristic, weight, deep)
     assert res.stats["expanded"] == expanded
     assert res.path_length == pytest.approx(length, abs=1e-9)
@@ -122,7 +122,7 @@ def test_the_octile_heuristic_expands_fewer_cells_than_weaker_ones():
     blocked = np.zeros((40, 60), bool)
     blocked[5:35, 30] = True
     p = problem_from_blocked(blocked, (5, 20), (55, 20), goal_tolerance=0.0)
-    expanded = {h: plan(p, heuristic=h).stats["expanded"] for h in ("octile", "euclidean", "zero")}
+    expanded = {h: plan(p, heuristic=h, expand="cells").stats["expanded"] for h in ("octile", "euclidean", "zero")}
     assert expanded["octile"] < expanded["euclidean"] < expanded["zero"]
     lengths = {h: plan(p, heuristic=h).path_length for h in ("octile", "euclidean", "zero")}
     assert len({round(v, 9) for v in lengths.values()}) == 1
@@ -132,16 +132,30 @@ def test_an_unreachable_goal_fails_after_the_search_runs_out():
     blocked = np.zeros((9, 9), bool)
     blocked[3:6, 3] = blocked[3:6, 5] = blocked[3, 3:6] = blocked[5, 3:6] = True
     p = problem_from_blocked(blocked, (0, 0), (4, 4), goal_tolerance=0.0, check_reachable=False)
-    res = plan(p)
+    res = plan(p, expand="cells")
     assert res.status == "failed" and res.reason == "unreachable" and res.path.tolist() == [[0, 0]]
     assert res.stats["expanded"] == int((~blocked).sum()) - 1  # every cell outside the box
+    jumps = plan(p)
+    assert jumps.status == "failed" and jumps.reason == "unreachable" and jumps.path.tolist() == [[0, 0]]
+    assert 0 < jumps.stats["expanded"] < res.stats["expanded"]
 
 
 def test_out_of_expansions_it_returns_the_path_to_the_cell_nearest_the_goal():
     p = problem_from_blocked(np.zeros((10, 30), bool), (1, 5), (28, 5), goal_tolerance=0.0)
-    res = plan(p, max_expansions=6)
+    res = plan(p, max_expansions=6, expand="cells")
     assert res.status == "approximate" and res.reason == "budget" and res.stats["expanded"] == 6
     assert is_valid_path(res.path, p.grid.blocked) and res.path[-1].tolist() == [6, 5]
+
+
+def test_out_of_jump_points_it_returns_the_path_to_the_jump_point_nearest_the_goal():
+    blocked = np.zeros((30, 40), bool)
+    blocked[5:25, 10] = blocked[5:25, 20] = blocked[5:25, 30] = True
+    p = problem_from_blocked(blocked, (1, 15), (38, 15), goal_tolerance=0.0)
+    res = plan(p, max_expansions=3)
+    assert res.status == "approximate" and res.reason == "budget" and res.stats["expanded"] == 3
+    assert is_valid_path(res.path, blocked) and tuple(res.path[0]) == (1, 15)
+    reached = res.layers["expanded"]
+    assert np.isfinite(reached).sum() == 3 and np.isfinite(reached[res.path[-1][1], res.path[-1][0]])
 
 
 def test_a_path_longer_than_the_step_limit_is_cut_there():

@@ -194,7 +194,10 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
                 return solve(problem, planner, options, rng=np.random.default_rng(0), hooks=hooks)
         return call
 
-    if planner in ("astar", "apf"):  # the baselines that also move in voxel worlds
+    if planner == "astar":  # jump points by default, cells on request; also in voxel worlds
+        return [("planner astar: jump points", run()), ("planner astar: cells", run({"expand": "cells"})),
+                ("voxel worlds: astar on 26 moves", lambda: _voxel_baseline(planner))]
+    if planner == "apf":  # the other baseline that also moves in voxel worlds
         return [(f"planner {planner}", run()),
                 (f"voxel worlds: {planner} on 26 moves", lambda: _voxel_baseline(planner))]
     if planner != "pso":
