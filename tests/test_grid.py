@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from swarmpath.errors import InputError
 from swarmpath.world.arena import ArenaBuilder
@@ -81,3 +83,17 @@ def test_min_gap_measured_in_units():
     with pytest.raises(InputError, match="3 units apart"):
         build_grid(ok.with_changes(min_gap=3.5))
     assert build_grid(ok.with_changes(min_gap=0)) is not None
+
+
+@given(st.lists(st.integers(1, 40), min_size=2, max_size=3), st.integers(0, 70), st.integers(0, 2**32 - 1),
+       st.floats(0.0, 0.3))
+def test_the_vicinity_is_scipys_box_maximum_filter_in_any_dimension(shape, depth, seed, density):
+    from scipy import ndimage
+
+    blocked = np.random.default_rng(seed).random(shape) < density
+    if depth == 0 or not blocked.any():
+        expected = np.zeros(blocked.shape, bool)
+    else:
+        expected = ndimage.maximum_filter(blocked.astype(np.uint8), size=2 * depth + 1, mode="constant").astype(bool)
+        expected &= ~blocked
+    assert np.array_equal(vicinity_mask(blocked, depth), expected)
