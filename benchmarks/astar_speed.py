@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"load average {load}")
     print(f"astar 1024 end to end (solve)    median {1e3 * np.median(ends):7.1f} ms   (min {1e3 * min(ends):.1f}, "
-          f"max {1e3 * max(ends):.1f}; {int(np.median(expanded))} cells expanded median)   target <= 40 ms: "
+          f"max {1e3 * max(ends):.1f}; {int(np.median(expanded))} nodes expanded median: jump points)   target <= 40 ms: "
           f"{'met' if np.median(ends) <= 0.040 else 'NOT MET'}")
     print(f"problem set-up (not in the above) median {1e3 * np.median(setups):7.1f} ms")
     print(f"one-to-all Dijkstra, same grid   median {1e3 * np.median(yard):7.1f} ms   A* / Dijkstra {ratio:.2f} "
