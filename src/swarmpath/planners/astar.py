@@ -16,17 +16,24 @@ tie-break that keeps A* from expanding whole plateaus in open space. With a goal
 consistent (a disc of Euclidean radius ``r`` reaches octile ``1.082 r``).
 
 The planner has ``knowledge="full"``: an exact search of the problem is what
-it is. It draws no random numbers (the same result for every seed). The
-search is the compiled kernel :func:`swarmpath.kernels.astar.astar`; see its
-module for why it is hand-written.
+it is. It draws no random numbers (the same result for every seed). By default
+(``expand="jump_points"``) the search is jump point search,
+:func:`swarmpath.kernels.jps.jump_point_search` (Harabor and Grastien 2011, the
+variant without corner cutting): the same ordering over the jump points of
+the grid only, with the same path length (another path of that length may
+come out) and far fewer nodes expanded; ``expand="cells"`` is the cell-by-cell
+kernel :func:`swarmpath.kernels.astar.astar`. See the kernels' modules for
+why they are hand-written.
 
 Results: ``solved`` with the path; ``failed`` / ``unreachable`` when the
 search runs out of cells; ``approximate`` / ``budget`` when ``max_expansions``
-runs out (the path to the expanded cell nearest the goal by the heuristic) and
+runs out (the path to the expanded node nearest the goal by the heuristic) and
 ``approximate`` / ``step_limit`` when the path has more moves than the
 problem's step limit (cut there, as the robot walking it would stop). The
-layer ``expanded`` is the path length from the start of every expanded cell,
-cells (NaN where not expanded): the search's footprint.
+layer ``expanded`` is the path length from the start of every expanded node,
+cells (NaN elsewhere): the search's footprint, the jump points alone by default.
+The stats count the nodes ``expanded`` and ``pushed``, and with jump points the
+moves ``scanned`` by the jumps that reached one.
 """
 
 from __future__ import annotations
@@ -60,8 +67,8 @@ class AStarOptions(PlannerOptions):
         "deep", description="Equal f go to the cell of larger g (deep, the usual choice: fewer expansions) "
                             "or smaller g (shallow).")
     max_expansions: int = Field(0, ge=0, le=1_000_000_000,
-                                description="Budget: cells expanded at most (0: no limit; every cell is expanded "
-                                            "at most once, so the search always ends).")
+                                description="Budget: nodes expanded at most, cells or jump points (0: no limit; "
+                                            "every node is expanded at most once, so the search always ends).")
     expand: Literal["jump_points", "cells"] = Field(
         "jump_points", description="What the search expands: jump_points (jump point search, Harabor and "
                                    "Grastien 2011: the same path lengths, far fewer nodes; expanded and "
