@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from swarmpath.errors import InputError, PlannerNotFoundError, UnreachableGoalError
 from swarmpath.path import is_valid_path
@@ -88,3 +90,16 @@ def test_pso_options_are_validated_with_their_ranges():
     with pytest.raises(InputError, match="unknown field 'magnetic'; allowed: ring, geodesic"):
         make_planner("pso", {"field": "magnetic"})
     assert make_planner("pso", {"robots": "12", "field": "ring"}).swarm.robots == 12  # text from a CLI converts
+
+
+@given(st.integers(0, 80), st.sampled_from(["all", "leader", "none", "every:1", "every:3", "every:50"]))
+def test_a_walked_path_keeps_the_frames_its_recording_keeps(moves, mode):
+    from swarmpath.planners import AgentRecord
+    from swarmpath.swarm.simulate import Recording
+
+    path = np.random.default_rng(moves).integers(0, 40, size=(moves + 1, 2))
+    rec = Recording.parse(mode)
+    walk = AgentRecord.walk(path, rec)
+    keep = [s for s in range(moves + 1) if rec.keeps(s, s == moves)] if rec.mode in ("all", "every") else []
+    assert walk.frame_steps.tolist() == keep and np.array_equal(walk.trail, path)
+    assert (walk.frames is None) if not keep else np.array_equal(walk.frames[:, 0], path[keep])

@@ -123,8 +123,13 @@ class AgentRecord:
         """One robot walking ``path`` ``(k, 2)``, one cell a step: the record of a path planner."""
         cells = np.asarray(path, dtype=np.int64).reshape(-1, 2)
         k = len(cells) - 1
-        keep = [s for s in range(k + 1) if recording.keeps(s, s == k)] if recording.mode in ("all", "every") else []
-        frames = cells[keep].astype(np.int32).reshape(-1, 1, 2) if keep else None
+        if recording.mode == "all":  # the steps recording.keeps keeps, without a call a step
+            keep = np.arange(k + 1)
+        elif recording.mode == "every":
+            keep = np.unique(np.append(np.arange(0, k + 1, recording.every), k))
+        else:
+            keep = np.zeros(0, dtype=np.int64)
+        frames = cells[keep].astype(np.int32).reshape(-1, 1, 2) if len(keep) else None
         visited = None
         return cls(trail=cells.copy(), leader=np.zeros(len(cells), dtype=np.int64), robots=1, frames=frames,
                    frame_steps=np.asarray(keep, dtype=np.int64), visited=visited)
