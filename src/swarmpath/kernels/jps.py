@@ -11,7 +11,7 @@ wall or the border. With ``weight`` 1 every path it finds is a shortest one
 length, and far fewer nodes are expanded.
 
 The rules, for moves that may not cut a corner (a diagonal needs both
-orthogonal cells free; the variant of the grid pathfinding competition):
+orthogonal cells free, as in the MovingAI benchmarks):
 
 * a node reached diagonally has no forced neighbours (a diagonal move beside a
   wall is not legal); its pruned neighbours are ``(dx, 0)``, ``(0, dy)`` and
