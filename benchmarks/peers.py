@@ -164,9 +164,12 @@ def single_pair(scens: list[Path], rows: int, repeat: int) -> list[Line]:
             res = ours()
             assert res.success and abs(res.path_length - r.optimal) < 1e-4, (scen, r)
             expanded.append(res.stats["expanded"])
+            def same_length(p, best=res.path_length):
+                return p is not None and abs(octile_length(p) - best) < 1e-6
+
             peers = {
                 "swarmpath goal-stopping Dijkstra": (lambda r=r: shortest_path(~blocked, r.start, r.goal),
-                                                     lambda p: p is not None and abs(octile_length(p) - res.path_length) < 1e-6),
+                                                     same_length),
                 "swarmpath A*, cell by cell": (lambda r=r: swarmpath.plan(blocked, r.start, r.goal, expand="cells"),
                                                lambda p: abs(p.path_length - res.path_length) < 1e-6),
                 "scipy dijkstra": (lambda r=r: dijkstra(graph, directed=False, indices=r.start[1] * w + r.start[0]),
