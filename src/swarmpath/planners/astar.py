@@ -16,17 +16,24 @@ tie-break that keeps A* from expanding whole plateaus in open space. With a goal
 consistent (a disc of Euclidean radius ``r`` reaches octile ``1.082 r``).
 
 The planner has ``knowledge="full"``: an exact search of the problem is what
-it is. It draws no random numbers (the same result for every seed). The
-search is the compiled kernel :func:`swarmpath.kernels.astar.astar`; see its
-module for why it is hand-written.
+it is. It draws no random numbers (the same result for every seed). By default
+(``expand="jump_points"``) the search is jump point search,
+:func:`swarmpath.kernels.jps.jump_point_search` (Harabor and Grastien 2011, the
+variant without corner cutting): the same ordering over the jump points of
+the grid only, with the same path length (another path of that length may
+come out) and far fewer nodes expanded; ``expand="cells"`` is the cell-by-cell
+kernel :func:`swarmpath.kernels.astar.astar`. See the kernels' modules for
+why they are hand-written.
 
 Results: ``solved`` with the path; ``failed`` / ``unreachable`` when the
 search runs out of cells; ``approximate`` / ``budget`` when ``max_expansions``
-runs out (the path to the expanded cell nearest the goal by the heuristic) and
+runs out (the path to the expanded node nearest the goal by the heuristic) and
 ``approximate`` / ``step_limit`` when the path has more moves than the
 problem's step limit (cut there, as the robot walking it would stop). The
-layer ``expanded`` is the path length from the start of every expanded cell,
-cells (NaN where not expanded): the search's footprint.
+layer ``expanded`` is the path length from the start of every expanded node,
+cells (NaN elsewhere): the search's footprint, the jump points alone by default.
+The stats count the nodes ``expanded`` and ``pushed``, and with jump points the
+moves ``scanned`` by the jumps that reached one.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from pydantic import Field
 
 from ..cells import octile_length
 from ..kernels import astar as ka
+from ..kernels import jps as kj
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit
 from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
@@ -59,8 +67,13 @@ class AStarOptions(PlannerOptions):
         "deep", description="Equal f go to the cell of larger g (deep, the usual choice: fewer expansions) "
                             "or smaller g (shallow).")
     max_expansions: int = Field(0, ge=0, le=1_000_000_000,
-                                description="Budget: cells expanded at most (0: no limit; every cell is expanded "
-                                            "at most once, so the search always ends).")
+                                description="Budget: nodes expanded at most, cells or jump points (0: no limit; "
+                                            "every node is expanded at most once, so the search always ends).")
+    expand: Literal["jump_points", "cells"] = Field(
+        "jump_points", description="What the search expands: jump_points (jump point search, Harabor and "
+                                   "Grastien 2011: the same path lengths, far fewer nodes; expanded and "
+                                   "max_expansions count jump points) or cells (every cell it reaches). "
+                                   "Voxel worlds expand voxels either way.")
 
 
 class AStarPlanner:
@@ -83,6 +96,29 @@ class AStarPlanner:
         o = self.options
         params = o.to_dict()
         t0 = time.perf_counter()
+        search = self._jump_points if o.expand == "jump_points" else self._cells
+        outcome, path, layer, stats = search(problem)
+        t_search = time.perf_counter()
+        if self.hooks.progress is not None:
+            self.hooks.progress(1, 1)
+        stats = {"iterations": 1, "evaluations": stats["pushed"], **stats, "history": [None]}
+        if outcome == ka.EXHAUSTED:
+            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+        status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
+        limit = self._step_limit(problem, len(path) - 1)
+        if len(path) - 1 > limit:
+            path = path[: limit + 1]
+            status, reason = APPROXIMATE, "step_limit"
+        stats["history"] = [octile_length(path) if status == SOLVED else None]
+        sx, sy = problem.start_point
+        return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
+                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+
+    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
+        """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats)``."""
+        o = self.options
         grid = problem.grid
         h, w = grid.shape
         sx, sy = problem.start_point
@@ -97,25 +133,37 @@ class AStarPlanner:
         outcome, end, expanded, pushed = ka.astar(
             legal, w, sy * w + sx, gy * w + gx, mask, ka.HEURISTICS[o.heuristic], slack, float(o.weight),
             o.tie_break == "deep", int(o.max_expansions), g, parent, order, ka.cell_bits(h * w), ka.tie_scale(h * w))
-        t_search = time.perf_counter()
-        if self.hooks.progress is not None:
-            self.hooks.progress(1, 1)
         layer = np.where(order.reshape(h, w) > 0, g.reshape(h, w), np.nan)
-        stats = {"iterations": 1, "evaluations": int(pushed), "expanded": int(expanded), "pushed": int(pushed),
-                 "history": [None]}
-        if outcome == ka.EXHAUSTED:
-            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
-        path = ka.walk_back(parent, w, end)
-        status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
-        limit = self._step_limit(problem, len(path) - 1)
-        if len(path) - 1 > limit:
-            path = path[: limit + 1]
-            status, reason = APPROXIMATE, "step_limit"
-        stats["history"] = [octile_length(path) if status == SOLVED else None]
-        return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
-                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+        path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
+        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}
+
+    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
+        """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
+        layer, stats)``; the layer holds the path length of the expanded jump points."""
+        o = self.options
+        grid = problem.grid
+        h, w = grid.shape
+        w2 = w + 2
+        n = (h + 2) * w2
+        sx, sy = problem.start_point
+        gx, gy = problem.goal_cell
+        bits = kj.boards(grid.blocked, problem.goal_cells())
+        index = np.int32 if n < 2**31 else np.int64
+        # g and parent are read only where came says they are set: their pages are touched only there
+        g = np.empty(n)
+        parent = np.empty(n, dtype=index)
+        came = np.zeros(n, dtype=np.uint8)
+        closed = np.empty(n, dtype=index)
+        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        outcome, end, expanded, pushed, scanned = kj.jump_point_search(
+            bits, w2, (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1, ka.HEURISTICS[o.heuristic], slack,
+            float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, came, closed,
+            ka.cell_bits(n), ka.tie_scale(n))
+        nodes = closed[:expanded]
+        layer = np.full((h, w), np.nan)
+        layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
+        path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
+        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
 
     @staticmethod
     def _step_limit(problem: Problem, moves: int) -> int:
