@@ -63,6 +63,8 @@ from numba import njit
 
 from ..cells import MOVES, SQRT2
 from .grids import padded
+from .heap import pop as _pop
+from .heap import push as _push
 from .paths import shortcut_kernel
 from .rng import rng_draw, rng_load, rng_save
 
@@ -160,45 +162,6 @@ def goal_length(scr, path):
         elif path[i + 1, 0] != path[i, 0] or path[i + 1, 1] != path[i, 1]:
             total += 1.0
     return total
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _push(keys, cells, n, key, cell):
-    i = n
-    while i > 0:
-        p = (i - 1) >> 1
-        if keys[p] <= key:
-            break
-        keys[i] = keys[p]
-        cells[i] = cells[p]
-        i = p
-    keys[i] = key
-    cells[i] = cell
-    return n + 1
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _pop(keys, cells, n):
-    top = cells[0]
-    n -= 1
-    key = keys[n]
-    cell = cells[n]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= n:
-            break
-        if c + 1 < n and keys[c + 1] < keys[c]:
-            c += 1
-        if keys[c] >= key:
-            break
-        keys[i] = keys[c]
-        cells[i] = cells[c]
-        i = c
-    if n > 0:
-        keys[i] = key
-        cells[i] = cell
-    return top, n
 
 
 @njit(cache=True, nogil=True)

@@ -11,9 +11,9 @@ exploration), and from a robot within a bound (the frontier cells it can reach).
 
 Written by hand rather than with :func:`scipy.sparse.csgraph.dijkstra`: these
 searches stop after a small part of the grid, where scipy builds the whole
-graph first. A binary heap, since the searches are small and their sources
-start at arbitrary offsets (the bucket queue of :mod:`.search` needs integral
-bucket starts).
+graph first. A binary heap (:mod:`.heap`), since the searches are small and their
+sources start at arbitrary offsets (the bucket queue of :mod:`.search` needs
+integral bucket starts).
 """
 
 from __future__ import annotations
@@ -24,46 +24,11 @@ import numpy as np
 from numba import njit
 
 from ..cells import MOVES
+from .heap import pop, push
 
 _DX = np.ascontiguousarray(MOVES[1:, 0])
 _DY = np.ascontiguousarray(MOVES[1:, 1])
 _SQRT2 = math.sqrt(2.0)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _push(hd, hv, n, d, v):
-    i = n
-    while i > 0:
-        p = (i - 1) >> 1
-        if hd[p] <= d:
-            break
-        hd[i] = hd[p]
-        hv[i] = hv[p]
-        i = p
-    hd[i] = d
-    hv[i] = v
-    return n + 1
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _pop(hd, hv, n):
-    n -= 1
-    d, v = hd[n], hv[n]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= n:
-            break
-        if c + 1 < n and hd[c + 1] < hd[c]:
-            c += 1
-        if hd[c] >= d:
-            break
-        hd[i] = hd[c]
-        hv[i] = hv[c]
-        i = c
-    hd[i] = d
-    hv[i] = v
-    return n
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -130,10 +95,10 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
             cap *= 2
             hd = np.concatenate((hd, np.empty(cap - n, dtype=np.float64)))
             hv = np.concatenate((hv, np.empty(cap - n, dtype=np.int64)))
-        n = _push(hd, hv, n, offsets[i] + (_h(s, w, sx, sy) if aim else 0.0), s)
+        n = push(hd, hv, n, offsets[i] + (_h(s, w, sx, sy) if aim else 0.0), s)
     while n > 0:
-        k, v = hd[0], hv[0]
-        n = _pop(hd, hv, n)
+        k = hd[0]
+        v, n = pop(hd, hv, n)
         d = dist[v]
         if k > d + (_h(v, w, sx, sy) if aim else 0.0) + 1e-9:
             continue
@@ -169,7 +134,7 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
                     cap *= 2
                     hd = np.concatenate((hd, np.empty(cap - n, dtype=np.float64)))
                     hv = np.concatenate((hv, np.empty(cap - n, dtype=np.int64)))
-                n = _push(hd, hv, n, nd + (_h(u, w, sx, sy) if aim else 0.0), u)
+                n = push(hd, hv, n, nd + (_h(u, w, sx, sy) if aim else 0.0), u)
     return count
 
 
