@@ -32,6 +32,15 @@ _SQRT2 = math.sqrt(2.0)
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _room(hd, hv, n):
+    """The heap's arrays with room for one more entry (twice as large when full)."""
+    if n < len(hd):
+        return hd, hv
+    return (np.concatenate((hd, np.empty(len(hd), dtype=np.float64))),
+            np.concatenate((hv, np.empty(len(hv), dtype=np.int64))))
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _h(v, w, sx, sy):
     dx = abs(v % w - sx)
     dy = abs(v // w - sy)
@@ -78,9 +87,8 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
     flat = blocked.reshape(-1)
     aim = aim and stop >= 0
     sy, sx = (stop // w, stop % w) if stop >= 0 else (0, 0)
-    cap = 8 * len(sources) + 64
-    hd = np.empty(cap, dtype=np.float64)
-    hv = np.empty(cap, dtype=np.int64)
+    hd = np.empty(8 * len(sources) + 64, dtype=np.float64)
+    hv = np.empty(len(hd), dtype=np.int64)
     n = 0
     count = 0
     for i in range(len(sources)):
@@ -91,10 +99,7 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
             touched[count] = s
             count += 1
         dist[s] = offsets[i]
-        if n == cap:
-            cap *= 2
-            hd = np.concatenate((hd, np.empty(cap - n, dtype=np.float64)))
-            hv = np.concatenate((hv, np.empty(cap - n, dtype=np.int64)))
+        hd, hv = _room(hd, hv, n)
         n = push(hd, hv, n, offsets[i] + (_h(s, w, sx, sy) if aim else 0.0), s)
     while n > 0:
         k = hd[0]
@@ -130,10 +135,7 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
                     touched[count] = u
                     count += 1
                 dist[u] = nd
-                if n == cap:
-                    cap *= 2
-                    hd = np.concatenate((hd, np.empty(cap - n, dtype=np.float64)))
-                    hv = np.concatenate((hv, np.empty(cap - n, dtype=np.int64)))
+                hd, hv = _room(hd, hv, n)
                 n = push(hd, hv, n, nd + (_h(u, w, sx, sy) if aim else 0.0), u)
     return count
 
