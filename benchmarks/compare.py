@@ -210,7 +210,7 @@ def render(cells: list[Cell], variants: list[str], args, elapsed: float, figure_
         "Time: median wall time of a row (problem set-up, planning, path), one process a row. Iterations: the "
         "planner's own (generations, colony iterations, temperature steps), median. Violations: motion rules "
         "broken between consecutive frames of planners whose agents move (path planners' paths are checked "
-        "for validity by the planners' checker). Targets (issue 13): `astar` 100% success, ratio 1.000 and at "
+        "for validity by the planners' checker). Targets: `astar` 100% success, ratio 1.000 and at "
         "most 5 ms a row on the real map; `aco`, `ga`, `sa` at least 99% success on the real map and 95% on "
         "every family, median ratio at most 1.05, 95th percentile at most 1.15, median time at most 1 s a row "
         "of the real map. `apf` and `pso-ring` (the paper's field) are reported as they are.",

@@ -163,7 +163,7 @@ def run(
                       DeprecationWarning, stacklevel=2)
         vicinity_depth = sensor_range
     source = as_source(source)
-    if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world (issue 15)
+    if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world
         from .run3d import run_voxels
 
         for name, given in (("sensing", bool(sensing)), ("movers", bool(movers))):

@@ -184,7 +184,7 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
             local: bool = False):
         def call():
             problem = problem_from_blocked(blocked, (1, 1), (14, 14))
-            if local:  # sensing, the repaired field and a moving obstacle (issue 14)
+            if local:  # sensing, the repaired field and a moving obstacle
                 from .sensing import SensorModel
                 from .world.movers import random_walkers
 
@@ -244,7 +244,7 @@ def _env_episode():
 
 
 def _voxel_run():
-    """A tiny 3D run (issue 15): the voxel search, the compiled 3D step, the retrace, and the
+    """A tiny 3D run: the voxel search, the compiled 3D step, the retrace, and the
     threads' whole-volume search of big volumes."""
     from .planners import get_spec
     from .planners.pso3d import plan_voxels

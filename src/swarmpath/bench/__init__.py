@@ -177,7 +177,7 @@ def bench(
     """
     names = [planners] if isinstance(planners, str) else list(planners)
     voxel = [str(p).lower().endswith(".3dscen") for p in scen_paths]
-    if any(voxel):  # voxel worlds (issue 15): bench.voxel
+    if any(voxel):  # voxel worlds: bench.voxel
         from .voxel import bench_voxels
 
         from ..planners.voxels import VOXEL_PLANNERS

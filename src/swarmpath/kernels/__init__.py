@@ -19,7 +19,7 @@ The swarm step and what it runs on:
 * :mod:`.swarm_step`: the swarm step, one kernel for one thread and one for several,
   both built from the helpers above.
 
-The other planners (issue 13):
+The other planners:
 
 * :mod:`.astar`: A* with a binary heap;
 * :mod:`.descent`: a robot descending a potential (the classic potential field);
@@ -27,14 +27,14 @@ The other planners (issue 13):
 * :mod:`.path_moves`, :mod:`.ga`, :mod:`.sa`: path operators, the genetic algorithm, annealing;
 * :mod:`.paths`: loop removal and shortcutting of a found path.
 
-Local planning (issue 14):
+Local planning:
 
 * :mod:`.sensing`: the cells a sensor sees; :mod:`.belief`: the shared map's update;
 * :mod:`.repair`: repairing the goal distance and the fields as cells change;
 * :mod:`.movers`: one step of the moving obstacles;
 * :mod:`.dstar_lite`: D* Lite, the one-robot baseline.
 
-The environment (issue 17): :mod:`.env_moves` (every robot's requested move at once),
-:mod:`.env_windows` (egocentric windows). 3D (issue 15): :mod:`.voxel_search`, :mod:`.voxel_astar`,
+The environment: :mod:`.env_moves` (every robot's requested move at once),
+:mod:`.env_windows` (egocentric windows). 3D: :mod:`.voxel_search`, :mod:`.voxel_astar`,
 :mod:`.voxel_fields`; the swarm step of any dimension, 2D and 3D: :mod:`.table_swarm`.
 """

@@ -1,4 +1,4 @@
-"""Resolving the moves every robot asks for at once (the environment's step, issue 17).
+"""Resolving the moves every robot asks for at once (the environment's step).
 
 One compiled pass computes what :func:`swarmpath.env.core.resolve_moves_reference`
 computes in plain Python (``tests/test_env.py`` says so on random swarms). The

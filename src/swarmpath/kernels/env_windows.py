@@ -1,4 +1,4 @@
-"""The egocentric windows of every robot at once (the environment's observations, issue 17).
+"""The egocentric windows of every robot at once (the environment's observations).
 
 The map's channels are kept as float32 planes padded by ``R`` cells (:class:`swarmpath.env.observations.Planes`,
 updated only where something changed), so a window is a few contiguous row copies: one

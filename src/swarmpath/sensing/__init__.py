@@ -1,4 +1,4 @@
-"""Local planning (issue 14): what robots sense, the map they share, and fields repaired on it.
+"""Local planning: what robots sense, the map they share, and fields repaired on it.
 
 * :mod:`.sensors`: :class:`SensorModel` (radius ``R`` in cells, ``los`` or ``disc``)
   and its cached footprint tables;

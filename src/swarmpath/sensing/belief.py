@@ -1,4 +1,4 @@
-"""The swarm's shared map of what any robot has sensed (issue 14, local planning).
+"""The swarm's shared map of what any robot has sensed (local planning).
 
 Every step each robot senses the cells its :class:`~.sensors.SensorModel`
 gives it; the swarm pools them into one :class:`Belief`:

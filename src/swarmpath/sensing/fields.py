@@ -1,4 +1,4 @@
-"""Power fields on the believed map, repaired as cells become known (issue 14).
+"""Power fields on the believed map, repaired as cells become known.
 
 A swarm that senses (:mod:`swarmpath.sensing.belief`) plans on its believed
 map: unknown cells are free. :class:`RepairableGeodesic` and

@@ -1,4 +1,4 @@
-"""The world a local planner moves in (issue 14): the true map, the movers, and what robots sense.
+"""The world a local planner moves in: the true map, the movers, and what robots sense.
 
 Every local planner (D* Lite, the sensing swarm) runs its robots in a
 :class:`LocalWorld`: it holds the true map (never shown to the planner), the

@@ -1,4 +1,4 @@
-"""Moving obstacles (issue 14): discs and rectangles of cells on waypoint tracks, and random walkers.
+"""Moving obstacles: discs and rectangles of cells on waypoint tracks, and random walkers.
 
 *Specs* are frozen values, validated on construction, in cells (:mod:`swarmpath.cells`):
 
