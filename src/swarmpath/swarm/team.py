@@ -10,14 +10,17 @@ cell free) instead, and differ in where each robot goes:
     The leader (the robot of highest power, i.e. least believed goal distance)
     walks down the repaired goal field, as one D* Lite robot would. Every other
     robot is sent to a *frontier cell* (a known free cell beside an unknown one)
-    of its own: the frontier cells are ranked by the believed length of the way
-    to the goal through them (the path length from the leader plus the believed
-    goal distance from the cell), and taken best first, no two within
-    :data:`SPACING` cells (path length) of each other, each by the free robot
-    nearest it (path length). So the robots look, at once, into the ways that a single robot
-    would try one after the other: a dead end is seen closed by the robot sent
-    there while the others go on, and a robot that finds a better way becomes
-    the leader. A robot keeps its frontier cell while it is still a frontier
+    of its own. Half the robots are *seekers*: for them the frontier cells are
+    ranked by the believed length of the way to the goal through them (the path
+    length from the nearest free seeker plus the believed goal distance from the
+    cell). The other half are *scouts*, ranked by the path length alone (the
+    nearest frontier cells, Yamauchi's rule), so that some robots always look
+    beyond the most promising ways, for the way round a comb's far end. Cells are
+    taken best first, no two within :data:`SPACING` cells (path length) of each
+    other, each by the free robot nearest it (path length). So the robots look,
+    at once, into the ways that a single robot would try one after the other: a
+    dead end is seen closed by the robot sent there while the others go on, and
+    a robot that finds a better way becomes the leader. A robot keeps its frontier cell while it is still a frontier
     cell and its way there is open; its way is re-planned when a wall is found
     on it. Robots left without a frontier cell walk down the goal field.
 ``dstar``
@@ -67,6 +70,9 @@ CANDIDATES = 4
 #: ``frontier``: rounds of dealing frontier cells at a review (a robot whose nearest frontier
 #: cells went to others is dealt one in the next round).
 PASSES = 3
+#: ``frontier``: every second robot is a scout (odd indices): it is dealt the frontier cells nearest it
+#: whatever their goal distance, while the others, the seekers, are dealt the most promising ones.
+SCOUT_EVERY = 2
 #: A way to a frontier cell is kept to at most this many cells (walked, then re-planned).
 MAX_WAY = 4096
 
@@ -200,20 +206,24 @@ class Team:
             taken[self.covers[i]] = True
         n_frontier = int(np.count_nonzero(fr))
         goal_flat = goal_distance.reshape(-1)
-        for _ in range(PASSES):
-            free = [i for i in np.flatnonzero(self.target < 0).tolist() if i != leader]
-            if not free or n_frontier == 0:
+        scout = np.arange(self.n) % SCOUT_EVERY == SCOUT_EVERY - 1
+        for p in range(2 * PASSES):  # the seekers' round, then the scouts'
+            seekers = p % 2 == 0
+            free = [i for i in np.flatnonzero(self.target < 0).tolist() if i != leader and scout[i] != seekers]
+            if n_frontier == 0:
                 return
+            if not free:
+                continue
             robot_at = {int(flat_pos[i]): i for i in free}
             # path length from the nearest free robot, as far as enough frontier cells
             d = self._search(blocked, flat_pos[free], np.zeros(len(free)), marks=fr,
                              need=min(CANDIDATES * len(free), n_frontier))
             t = self._touched[0][:self._count[0]]
             cf = t[fr[t]]
-            cost = d[cf] + goal_flat[cf]
-            ok = np.isfinite(cost)
+            cost = d[cf] + (goal_flat[cf] if seekers else 0.0)
+            ok = np.isfinite(cost) & np.isfinite(goal_flat[cf])
             if not ok.any():
-                return
+                continue
             cf, cost = cf[ok], cost[ok]
             dealt = False
             for j in np.lexsort((cf, cost)).tolist():
@@ -230,7 +240,7 @@ class Team:
                 if not robot_at:
                     break
             if not dealt:
-                return
+                continue
 
     def _way_blocked(self, way: np.ndarray, blocked: np.ndarray) -> bool:
         return bool(blocked.reshape(-1)[way].any())
