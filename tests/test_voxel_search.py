@@ -104,11 +104,13 @@ def test_depth_one_volume_is_the_2d_grid(seed, density):
     assert np.allclose(d2[f], d3[f], rtol=0, atol=1e-9)
 
 
-@given(st.integers(0, 2**31), st.floats(0.0, 0.45), st.integers(2, 3))
-def test_team_search_equals_one_thread_and_scipy(seed, density, nt):
+@given(st.integers(0, 2**31), st.floats(0.0, 0.45), st.integers(2, 3), st.sampled_from([1, 3, 256]))
+def test_team_search_equals_one_thread_and_scipy(seed, density, nt, chunk):
     """The threads' whole-volume search (issue 15's speed) gives the one-thread distances
-    bit for bit, whatever the number of threads, and scipy's within rounding."""
+    bit for bit, whatever the number of threads and the voxels they take at a time (1 and
+    3 interleave the threads within every bucket), and scipy's within rounding."""
     import swarmpath.search.voxel as sv
+    from swarmpath.kernels.voxel_search import compact
 
     b = _world(seed, (6, 7, 9), density)
     src = (int(seed % 9), int(seed // 9 % 7), int(seed // 63 % 6))
@@ -116,12 +118,10 @@ def test_team_search_equals_one_thread_and_scipy(seed, density, nt):
         return
     one = voxel_distance(b, src, threads=1)
     sv.compile_team_search()
-    team = sv._team_search(b, src, nt)
+    team = sv._team_search(b, src, nt, chunk)
     assert team is not None
-    out = np.empty(b.shape)
-    from swarmpath.kernels.voxel_search import unpad
-
-    unpad(team, out)
+    out = compact(team, b.shape[::-1])
+    assert out.shape == b.shape and out.flags.c_contiguous
     assert np.array_equal(out, one)
     o = voxel_distance_oracle(b, src)
     f = np.isfinite(o)

@@ -44,6 +44,18 @@ def _atomic_add(typingctx, arr, idx):
 
 
 @intrinsic
+def _atomic_fetch_add(typingctx, arr, idx, val):
+    """``old = arr[idx]; arr[idx] = old + val`` (int64 array) as one atomic; returns ``old``."""
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        return builder.atomic_rmw("add", ptr, args[2], "monotonic")
+
+    return sig, codegen
+
+
+@intrinsic
 def _atomic_min2(typingctx, arr, y, x, val):
     """``arr[y, x] = min(arr[y, x], val)`` (int32 2-d array) as one atomic."""
     sig = types.void(arr, types.intp, types.intp, types.int32)

@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from .grids import box_offsets
-from .sync import _atomic_min, _ctz, barrier
+from .sync import _atomic_fetch_add, _atomic_min, _ctz, barrier
 
 from ..cells import MOVE_COST3, MOVES3
 
@@ -60,22 +60,27 @@ OPEN, SETTLED, WALL = 0, 1, 2
 @njit(cache=True, nogil=True)
 def init_padded_planes(z0, z1, passable, corners, dist, cor, settled):
     """:func:`init_padded` for the voxel planes ``z0 .. z1 - 1`` (and the padding plane next
-    to an end of the volume), so that threads can share the pass (:func:`swarmpath.kernels.rows.by_rows`)."""
+    to an end of the volume), so that threads can share the pass (:func:`swarmpath.kernels.rows.by_rows`).
+    An empty ``settled`` is not written (the threads' search keeps no marks)."""
     zs, ys, xs = passable.shape
     x2, y2 = xs + 2, ys + 2
+    marks = settled.shape[0] > 0
     lo = z0 + 1 if z0 > 0 else 0
     hi = z1 + 1 if z1 < zs else zs + 2
     for k in range(lo * x2 * y2, hi * x2 * y2):
         dist[k] = WALL_DIST
         cor[k] = 0
-        settled[k] = WALL
+    if marks:
+        for k in range(lo * x2 * y2, hi * x2 * y2):
+            settled[k] = WALL
     for z in range(z0, z1):
         for y in range(ys):
             base = ((z + 1) * y2 + y + 1) * x2 + 1
             for x in range(xs):
                 if passable[z, y, x]:
                     dist[base + x] = np.inf
-                    settled[base + x] = OPEN
+                    if marks:
+                        settled[base + x] = OPEN
                 if corners[z, y, x]:
                     cor[base + x] = 1
 
@@ -89,23 +94,33 @@ def init_padded(passable, corners, dist, cor, settled):
 
 
 @njit(cache=True, nogil=True)
-def unpad_planes(z0, z1, dist, out):
-    """:func:`unpad` for the planes ``z0 .. z1 - 1`` of ``out``."""
-    zs, ys, xs = out.shape
+def compact_padded(dist, xs, ys, zs):
+    """Move the distances of the voxels of flat padded ``dist`` (a volume of ``(xs, ys, zs)``)
+    to its first ``zs * ys * xs`` items, in place, laid out ``(Z, Y, X)``; walls (negative)
+    become ``inf``.
+
+    A voxel's place in the compact layout is never after its padded place, so one pass
+    in increasing order reads every distance before anything overwrites it (one thread:
+    the threads' parts would overlap). The search's buffer becomes the caller's array,
+    so no second volume is allocated (on 256^3 each fresh volume is 134 MB of pages
+    touched for the first time).
+    """
     x2, y2 = xs + 2, ys + 2
-    for z in range(z0, z1):
+    for z in range(zs):
         for y in range(ys):
             base = ((z + 1) * y2 + y + 1) * x2 + 1
+            dst = (z * ys + y) * xs
             for x in range(xs):
                 d = dist[base + x]
-                out[z, y, x] = d if d >= 0.0 else np.inf
+                dist[dst + x] = d if d >= 0.0 else np.inf
 
 
-@njit(cache=True, nogil=True)
-def unpad(dist, out):
-    """``out`` ``(Z, Y, X)``: the distances of flat padded ``dist``, ``inf`` on walls."""
-    unpad_planes(0, out.shape[0], dist, out)
-    return out
+def compact(dist: np.ndarray, dims) -> np.ndarray:
+    """The distances ``(Z, Y, X)`` of flat padded ``dist`` of a volume of ``dims`` ``(X, Y, Z)``,
+    ``inf`` on walls: :func:`compact_padded`, then a view of ``dist``'s first items."""
+    xs, ys, zs = dims
+    compact_padded(dist, xs, ys, zs)
+    return dist[: xs * ys * zs].reshape(zs, ys, xs)
 
 
 @njit(cache=True, nogil=True)
@@ -220,20 +235,26 @@ def walk_back(dist, corners, settled, offset, cost, box, box_len, src, dst):
 TEAM_ROW = 16
 
 
+#: Items of a bucket a thread of :func:`voxel_search_team` takes at a time (about 0.1 ms of work).
+TEAM_CHUNK = 256
+
+
 @njit(cache=True, nogil=True)
-def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_len, buckets, count, bar, over):
+def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_len, buckets, count, take, bar,
+                      over, chunk):
     """The whole-volume search of :func:`voxel_search` on ``nt`` threads; this call is thread ``t``.
 
     Every move costs at least 1, so the voxels of bucket ``k`` (distance in ``[k, k + 1)``)
-    are final together and relax only voxels of later buckets: the threads split the
-    bucket evenly (the items of all threads' lists for ``k``, in order), relax at the
-    same time and meet at a barrier before bucket ``k + 1``. A relaxation lowers
-    ``dist[v]`` with an atomic minimum on ``bits`` (the int64 view of ``dist``: for
-    non-negative floats the bit patterns order as the numbers), and the thread that
-    lowered it into a new bucket pushes ``v`` onto its own list, so a voxel enters each
-    bucket once and a popped voxel is current exactly when ``int(dist) == k`` (no
-    ``settled`` marks). The distances are the serial search's bit for bit: each is the
-    minimum of ``dist[u] + cost`` over its final legal neighbours, whatever the order.
+    are final together and relax only voxels of later buckets: the threads share the
+    bucket (the items of all threads' lists for ``k``, in order) in chunks of
+    ``chunk`` items taken from a shared counter, relax at the same time and meet
+    at a barrier before bucket ``k + 1``. A relaxation lowers ``dist[v]`` with an atomic
+    minimum on ``bits`` (the int64 view of ``dist``: for non-negative floats the bit
+    patterns order as the numbers), and the thread that lowered it into a new bucket
+    pushes ``v`` onto its own list, so a voxel enters each bucket once and a popped voxel
+    is current exactly when ``int(dist) == k`` (no ``settled`` marks). The distances are
+    the serial search's bit for bit: each is the minimum of ``dist[u] + cost`` over its
+    final legal neighbours, whatever the order and whichever thread relaxes it.
 
     Parameters
     ----------
@@ -245,17 +266,24 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
         Each thread's bucket lists.
     count : int64 (nt, TEAM_ROW)
         Zeros on entry; each thread's list sizes in its row (written back once a bucket).
+    take : int64 (16,)
+        Zeros on entry: the chunk counters of even and odd buckets (``take[0]``, ``take[8]``,
+        apart by a cache line).
     bar : int64 (16,)
         The barrier's counters (:func:`swarmpath.kernels.sync.barrier`), zeros on entry.
     over : int64 (nt * 8,)
         ``over[8 * t]`` becomes 1 when thread ``t``'s list was full and a voxel was dropped:
         the distances are then not to be used (the caller searches again with more room).
+    chunk : int
+        Items a thread takes at a time (:data:`TEAM_CHUNK`; the result does not depend on it).
 
     A thread's list sizes live in registers while it relaxes and go back to ``count``
     once a bucket: counting into the shared rows halved the speed at 128^3 (two cores
     writing one cache line). The neighbours a voxel would lower are first collected
     as bits in one loop without branches (15-20% less time on 256^3 pillars, two
-    threads, in an A/B of the two forms), then visited.
+    threads, in an A/B of the two forms), then visited. The chunks let a thread that
+    runs take over the work of one the machine has descheduled: with fixed halves of
+    each bucket, the other waited at the barrier for the rest of its half.
     """
     nm = offset.shape[0]
     cap = buckets.shape[2]
@@ -271,48 +299,54 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
         total = 0
         for w in range(nt):
             total += count[w, b]
-        lo = total * t // nt
-        w = 0
-        start = 0
-        while w < nt - 1 and start + count[w, b] <= lo:  # the list and place of item ``lo``
-            start += count[w, b]
-            w += 1
-        j = lo - start
+        ctr = 8 * (k & 1)
+        if t == 0:
+            take[8 - ctr] = 0  # the next bucket's counter (last taken from in bucket k - 1)
         for q in range(NBUCKETS):
             mine[q] = count[t, q]
-        for _ in range(lo, total * (t + 1) // nt):
-            while j >= count[w, b]:
-                j = 0
+        while True:
+            lo = _atomic_fetch_add(take, ctr, chunk)
+            if lo >= total:
+                break
+            w = 0
+            start = 0
+            while w < nt - 1 and start + count[w, b] <= lo:  # the list and place of item ``lo``
+                start += count[w, b]
                 w += 1
-            u = buckets[w, b, j]
-            j += 1
-            du = dist[u]
-            if int(du) != k:  # lowered into an earlier bucket since: settled there
-                continue
-            better = np.uint64(0)  # the moves that would lower a neighbour, found without branches
-            for m in range(1, nm):  # (settled voxels and walls, negative, never qualify)
-                if du + cost[m] < dist[u + offset[m]]:
-                    better |= np.uint64(1) << np.uint64(m)
-            while better != 0:
-                m = _ctz(better)
-                better &= better - np.uint64(1)
-                if not box_free(corners, u, m, box, box_len):
+            j = lo - start
+            for _ in range(lo, min(lo + chunk, total)):
+                while j >= count[w, b]:
+                    j = 0
+                    w += 1
+                u = buckets[w, b, j]
+                j += 1
+                du = dist[u]
+                if int(du) != k:  # lowered into an earlier bucket since: settled there
                     continue
-                v = u + offset[m]
-                nd = du + cost[m]
-                ndb = np.float64(nd).view(np.int64)
-                oldb = _atomic_min(bits, v, ndb)
-                if ndb >= oldb:
-                    continue  # another thread got there first with less
-                old = np.int64(oldb).view(np.float64)
-                if old < np.inf and int(old) == int(nd):
-                    continue  # queued in this bucket already
-                nb = int(nd) & (NBUCKETS - 1)
-                if mine[nb] == cap:
-                    over[8 * t] = 1
-                    continue
-                buckets[t, nb, mine[nb]] = v
-                mine[nb] += 1
+                better = np.uint64(0)  # the moves that would lower a neighbour, found without branches
+                for m in range(1, nm):  # (settled voxels and walls, negative, never qualify)
+                    if du + cost[m] < dist[u + offset[m]]:
+                        better |= np.uint64(1) << np.uint64(m)
+                while better != 0:
+                    m = _ctz(better)
+                    better &= better - np.uint64(1)
+                    if not box_free(corners, u, m, box, box_len):
+                        continue
+                    v = u + offset[m]
+                    nd = du + cost[m]
+                    ndb = np.float64(nd).view(np.int64)
+                    oldb = _atomic_min(bits, v, ndb)
+                    if ndb >= oldb:
+                        continue  # another thread got there first with less
+                    old = np.int64(oldb).view(np.float64)
+                    if old < np.inf and int(old) == int(nd):
+                        continue  # queued in this bucket already
+                    nb = int(nd) & (NBUCKETS - 1)
+                    if mine[nb] == cap:
+                        over[8 * t] = 1
+                        continue
+                    buckets[t, nb, mine[nb]] = v
+                    mine[nb] += 1
         for q in range(NBUCKETS):
             if q != b:
                 count[t, q] = mine[q]

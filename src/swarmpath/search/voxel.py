@@ -54,13 +54,14 @@ def padded_voxels(flat: np.ndarray, dims) -> np.ndarray:
 PARALLEL_VOXELS = 1 << 21
 
 
-def _padded(b: np.ndarray, corners: np.ndarray | None):
-    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows."""
+def _padded(b: np.ndarray, corners: np.ndarray | None, marks: bool = True):
+    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows
+    (``state`` empty without ``marks``: the threads' search keeps none)."""
     zs, ys, xs = b.shape
     n = (zs + 2) * (ys + 2) * (xs + 2)
     dist = np.empty(n)
     cor = np.empty(n, dtype=np.uint8)
-    state = np.empty(n, dtype=np.uint8)
+    state = np.empty(n if marks else 0, dtype=np.uint8)
     free = ~b
     by_rows(kv.init_padded_planes, zs, b.size, free,
             free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
@@ -89,16 +90,19 @@ def compile_team_search() -> None:
         _team_search(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), 1)
 
 
-def _team_search(b: np.ndarray, src, nt: int) -> np.ndarray | None:
-    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads, or
-    None when a thread's bucket list ran full (the caller then searches on one thread)."""
-    dims, dist, cor, _ = _padded(b, None)
+def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.ndarray | None:
+    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads taking
+    ``chunk`` voxels at a time, or None when a thread's bucket list ran full (the caller then
+    searches on one thread)."""
+    dims, dist, cor, _ = _padded(b, None, marks=False)
     table = kv.move_offsets(dims)
     buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
     count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
+    take = np.zeros(16, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, bar, over)
+    args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, take, bar, over,
+            int(chunk))
     helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
                                 name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
     for h in helpers:
@@ -133,9 +137,7 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
         dist = _team_search(b, src, nt)
     if dist is None:
         dist = _search(b, src)[2]
-    out = np.empty(b.shape)
-    by_rows(kv.unpad_planes, b.shape[0], b.size, dist, out)  # walls hold WALL_DIST: inf
-    return out
+    return kv.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
 
 
 def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
