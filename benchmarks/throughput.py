@@ -65,8 +65,8 @@ HERE = Path(__file__).resolve()
 TARGETS = {
     "swarm geodesic 10000": (20e6, "robot-steps/s", True),
     "swarm ring 10000": (20e6, "robot-steps/s", True),
-    "swarm geodesic 100000": (10e6, "robot-steps/s", True),
-    "swarm ring 100000": (10e6, "robot-steps/s", True),
+    "swarm geodesic 100000": (30e6, "robot-steps/s", True),
+    "swarm ring 100000": (30e6, "robot-steps/s", True),
     "field geodesic 1024": (0.05, "s", False),
     "field geodesic 4096": (1.0, "s", False),
     "field ring 4096": (0.05, "s", False),
@@ -76,12 +76,15 @@ TARGETS = {
     "animation mp4": (3.0, "s", False),
     "figures 1024 cost ratio": (1.5, "x", False),
     "env core 1000": (1e6, "agent-steps/s", True),
-    "3d field geodesic 256": (1.5, "s", False),
+    "3d field geodesic 256": (1.0, "s", False),
+    "3d field geodesic 256 spread": (1.5, "x", False),
     "3d run 30 robots 128": (0.5, "s", False),
 }
 SWARM_STEPS = {30: 40_000, 1000: 4_000, 10_000: 600, 100_000: 100}
 #: Field builds are timed this many times, the best kept (a shared machine's noise only adds).
 FIELD_REPEATS = 5
+#: The 3D field is built this many times: its median and its spread (slowest over fastest).
+FIELD3_REPEATS = 5
 
 
 # --- the arenas -------------------------------------------------------------------
@@ -277,13 +280,19 @@ def fig_3d(args) -> list[dict]:
     problem = problem_from_voxels(blocked, s, g)
     build_voxel_field(problem_from_voxels(np.zeros((8, 8, 8), bool), (0, 0, 0), (7, 7, 7)).grid, "geodesic",
                       FieldParams())  # warm-up: the compiled search loaded
-    best = np.inf
-    for _ in range(2 if args.quick else 3):
+    times, sys_times = [], []
+    for _ in range(2 if args.quick else FIELD3_REPEATS):
+        r0 = resource.getrusage(resource.RUSAGE_SELF).ru_stime
         t = time.perf_counter()
         build_voxel_field(problem.grid, "geodesic", FieldParams())  # the search and the power
-        best = min(best, time.perf_counter() - t)
-    out = [{"figure": f"3d field geodesic {n}", "value": best, "unit": "s",
-            "detail": f"26-neighbour distance + power on {n}^3 pillars ({blocked.mean():.0%} blocked), best of runs"}]
+        times.append(time.perf_counter() - t)
+        sys_times.append(resource.getrusage(resource.RUSAGE_SELF).ru_stime - r0)
+    shown = ", ".join(f"{x:.2f}" for x in times)
+    out = [{"figure": f"3d field geodesic {n}", "value": float(np.median(times)), "unit": "s",
+            "detail": (f"26-neighbour distance + power on {n}^3 pillars ({blocked.mean():.0%} blocked), median of "
+                       f"{len(times)} builds in one process: {shown} s (system time {', '.join(f'{x:.2f}' for x in sys_times)})")},
+           {"figure": f"3d field geodesic {n} spread", "value": max(times) / min(times), "unit": "x",
+            "detail": "the slowest of those builds over the fastest"}]
     blocked, s, g = generate_voxels("pillars", 128, np.random.default_rng(1))
     plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(), np.random.default_rng(0))  # warm-up
     times, steps, ok = [], [], 0
