@@ -246,9 +246,10 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
 
     Every move costs at least 1, so the voxels of bucket ``k`` (distance in ``[k, k + 1)``)
     are final together and relax only voxels of later buckets: the threads share the
-    bucket (the items of all threads' lists for ``k``, in order) in chunks of
-    ``chunk`` items taken from a shared counter, relax at the same time and meet
-    at a barrier before bucket ``k + 1``. A relaxation lowers ``dist[v]`` with an atomic
+    bucket's items (every thread's list for ``k``) in chunks of ``chunk`` items, each
+    list's chunks taken from a counter of its own, a thread its own list first and then
+    what is left of the others'; they relax at the same time and meet at a barrier
+    before bucket ``k + 1``. A relaxation lowers ``dist[v]`` with an atomic
     minimum on ``bits`` (the int64 view of ``dist``: for non-negative floats the bit
     patterns order as the numbers), and the thread that lowered it into a new bucket
     pushes ``v`` onto its own list, so a voxel enters each bucket once and a popped voxel
@@ -266,9 +267,9 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
         Each thread's bucket lists.
     count : int64 (nt, TEAM_ROW)
         Zeros on entry; each thread's list sizes in its row (written back once a bucket).
-    take : int64 (16,)
-        Zeros on entry: the chunk counters of even and odd buckets (``take[0]``, ``take[8]``,
-        apart by a cache line).
+    take : int64 (16 * nt,)
+        Zeros on entry: the chunk counter of thread ``w``'s list in buckets of parity ``p``
+        is ``take[(p * nt + w) * 8]`` (each on a cache line of its own).
     bar : int64 (16,)
         The barrier's counters (:func:`swarmpath.kernels.sync.barrier`), zeros on entry.
     over : int64 (nt * 8,)
@@ -282,8 +283,10 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
     writing one cache line). The neighbours a voxel would lower are first collected
     as bits in one loop without branches (15-20% less time on 256^3 pillars, two
     threads, in an A/B of the two forms), then visited. The chunks let a thread that
-    runs take over the work of one the machine has descheduled: with fixed halves of
-    each bucket, the other waited at the barrier for the rest of its half.
+    runs take over the work of one the machine has descheduled (with fixed halves of
+    each bucket, the other waited at the barrier for the rest of its half); a thread
+    takes its own list first because it pushed those voxels, whose neighbours are in
+    its core's cache.
     """
     nm = offset.shape[0]
     cap = buckets.shape[2]
@@ -296,57 +299,48 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
     k = 0
     while True:
         b = k & (NBUCKETS - 1)
-        total = 0
-        for w in range(nt):
-            total += count[w, b]
-        ctr = 8 * (k & 1)
+        par = k & 1
         if t == 0:
-            take[8 - ctr] = 0  # the next bucket's counter (last taken from in bucket k - 1)
+            for w in range(nt):
+                take[((1 - par) * nt + w) * 8] = 0  # the next bucket's counters (last used in bucket k - 1)
         for q in range(NBUCKETS):
             mine[q] = count[t, q]
-        while True:
-            lo = _atomic_fetch_add(take, ctr, chunk)
-            if lo >= total:
-                break
-            w = 0
-            start = 0
-            while w < nt - 1 and start + count[w, b] <= lo:  # the list and place of item ``lo``
-                start += count[w, b]
-                w += 1
-            j = lo - start
-            for _ in range(lo, min(lo + chunk, total)):
-                while j >= count[w, b]:
-                    j = 0
-                    w += 1
-                u = buckets[w, b, j]
-                j += 1
-                du = dist[u]
-                if int(du) != k:  # lowered into an earlier bucket since: settled there
-                    continue
-                better = np.uint64(0)  # the moves that would lower a neighbour, found without branches
-                for m in range(1, nm):  # (settled voxels and walls, negative, never qualify)
-                    if du + cost[m] < dist[u + offset[m]]:
-                        better |= np.uint64(1) << np.uint64(m)
-                while better != 0:
-                    m = _ctz(better)
-                    better &= better - np.uint64(1)
-                    if not box_free(corners, u, m, box, box_len):
+        for step in range(nt):  # its own list first, then the others' (taking what is left of them)
+            w = (t + step) % nt
+            cnt = count[w, b]
+            while True:
+                lo = _atomic_fetch_add(take, (par * nt + w) * 8, chunk)
+                if lo >= cnt:
+                    break
+                for j in range(lo, min(lo + chunk, cnt)):
+                    u = buckets[w, b, j]
+                    du = dist[u]
+                    if int(du) != k:  # lowered into an earlier bucket since: settled there
                         continue
-                    v = u + offset[m]
-                    nd = du + cost[m]
-                    ndb = np.float64(nd).view(np.int64)
-                    oldb = _atomic_min(bits, v, ndb)
-                    if ndb >= oldb:
-                        continue  # another thread got there first with less
-                    old = np.int64(oldb).view(np.float64)
-                    if old < np.inf and int(old) == int(nd):
-                        continue  # queued in this bucket already
-                    nb = int(nd) & (NBUCKETS - 1)
-                    if mine[nb] == cap:
-                        over[8 * t] = 1
-                        continue
-                    buckets[t, nb, mine[nb]] = v
-                    mine[nb] += 1
+                    better = np.uint64(0)  # the moves that would lower a neighbour, found without branches
+                    for m in range(1, nm):  # (settled voxels and walls, negative, never qualify)
+                        if du + cost[m] < dist[u + offset[m]]:
+                            better |= np.uint64(1) << np.uint64(m)
+                    while better != 0:
+                        m = _ctz(better)
+                        better &= better - np.uint64(1)
+                        if not box_free(corners, u, m, box, box_len):
+                            continue
+                        v = u + offset[m]
+                        nd = du + cost[m]
+                        ndb = np.float64(nd).view(np.int64)
+                        oldb = _atomic_min(bits, v, ndb)
+                        if ndb >= oldb:
+                            continue  # another thread got there first with less
+                        old = np.int64(oldb).view(np.float64)
+                        if old < np.inf and int(old) == int(nd):
+                            continue  # queued in this bucket already
+                        nb = int(nd) & (NBUCKETS - 1)
+                        if mine[nb] == cap:
+                            over[8 * t] = 1
+                            continue
+                        buckets[t, nb, mine[nb]] = v
+                        mine[nb] += 1
         for q in range(NBUCKETS):
             if q != b:
                 count[t, q] = mine[q]

@@ -98,7 +98,7 @@ def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.
     table = kv.move_offsets(dims)
     buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
     count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
-    take = np.zeros(16, dtype=np.int64)
+    take = np.zeros(16 * nt, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
     args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, take, bar, over,
