@@ -53,6 +53,17 @@ def box_free(corners, u, m, box, box_len):
     return True
 
 
+@njit(cache=True, nogil=True, inline="always")
+def box_open(dist, u, m, box, box_len):
+    """:func:`box_free` with the free voxels read off the distances (walls are negative; a
+    free voxel's distance, ``inf`` or a length, never is, whichever thread lowers it): the box
+    voxels are neighbours of ``u``, whose distances the search has just read."""
+    for j in range(box_len[m] - 1):
+        if dist[u + box[m, j]] < 0.0:
+            return False
+    return True
+
+
 #: ``settled`` of a voxel: not yet settled, settled, a wall (never entered).
 OPEN, SETTLED, WALL = 0, 1, 2
 
@@ -61,15 +72,18 @@ OPEN, SETTLED, WALL = 0, 1, 2
 def init_padded_planes(z0, z1, passable, corners, dist, cor, settled):
     """:func:`init_padded` for the voxel planes ``z0 .. z1 - 1`` (and the padding plane next
     to an end of the volume), so that threads can share the pass (:func:`swarmpath.kernels.rows.by_rows`).
-    An empty ``settled`` is not written (the threads' search keeps no marks)."""
+    An empty ``cor`` or ``settled`` is not written (the threads' search keeps neither)."""
     zs, ys, xs = passable.shape
     x2, y2 = xs + 2, ys + 2
     marks = settled.shape[0] > 0
+    boxes = cor.shape[0] > 0
     lo = z0 + 1 if z0 > 0 else 0
     hi = z1 + 1 if z1 < zs else zs + 2
     for k in range(lo * x2 * y2, hi * x2 * y2):
         dist[k] = WALL_DIST
-        cor[k] = 0
+    if boxes:
+        for k in range(lo * x2 * y2, hi * x2 * y2):
+            cor[k] = 0
     if marks:
         for k in range(lo * x2 * y2, hi * x2 * y2):
             settled[k] = WALL
@@ -81,7 +95,7 @@ def init_padded_planes(z0, z1, passable, corners, dist, cor, settled):
                     dist[base + x] = np.inf
                     if marks:
                         settled[base + x] = OPEN
-                if corners[z, y, x]:
+                if boxes and corners[z, y, x]:
                     cor[base + x] = 1
 
 
@@ -240,8 +254,8 @@ TEAM_CHUNK = 256
 
 
 @njit(cache=True, nogil=True)
-def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_len, buckets, count, take, bar,
-                      over, chunk):
+def voxel_search_team(t, nt, dist, bits, src, offset, cost, box, box_len, buckets, count, take, bar, over,
+                      chunk):
     """The whole-volume search of :func:`voxel_search` on ``nt`` threads; this call is thread ``t``.
 
     Every move costs at least 1, so the voxels of bucket ``k`` (distance in ``[k, k + 1)``)
@@ -261,8 +275,9 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
     ----------
     dist, bits : float64 (N,) and its int64 view
         :func:`init_padded`'s distances on entry; the distances on return.
-    corners, offset, cost, box, box_len
-        As for :func:`voxel_search`.
+    offset, cost, box, box_len
+        As for :func:`voxel_search`; a move's box may span the free voxels (those whose
+        distance is not negative: :func:`box_open`).
     buckets : int32 (nt, NBUCKETS, cap)
         Each thread's bucket lists.
     count : int64 (nt, TEAM_ROW)
@@ -324,7 +339,7 @@ def voxel_search_team(t, nt, dist, bits, corners, src, offset, cost, box, box_le
                     while better != 0:
                         m = _ctz(better)
                         better &= better - np.uint64(1)
-                        if not box_free(corners, u, m, box, box_len):
+                        if not box_open(dist, u, m, box, box_len):
                             continue
                         v = u + offset[m]
                         nd = du + cost[m]

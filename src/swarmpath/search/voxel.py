@@ -56,11 +56,11 @@ PARALLEL_VOXELS = 1 << 21
 
 def _padded(b: np.ndarray, corners: np.ndarray | None, marks: bool = True):
     """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows
-    (``state`` empty without ``marks``: the threads' search keeps none)."""
+    (``cor`` and ``state`` empty without ``marks``: the threads' search keeps neither)."""
     zs, ys, xs = b.shape
     n = (zs + 2) * (ys + 2) * (xs + 2)
     dist = np.empty(n)
-    cor = np.empty(n, dtype=np.uint8)
+    cor = np.empty(n if marks else 0, dtype=np.uint8)
     state = np.empty(n if marks else 0, dtype=np.uint8)
     free = ~b
     by_rows(kv.init_padded_planes, zs, b.size, free,
@@ -94,15 +94,14 @@ def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.
     """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads taking
     ``chunk`` voxels at a time, or None when a thread's bucket list ran full (the caller then
     searches on one thread)."""
-    dims, dist, cor, _ = _padded(b, None, marks=False)
+    dims, dist, _, _ = _padded(b, None, marks=False)
     table = kv.move_offsets(dims)
     buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
     count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
     take = np.zeros(16 * nt, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, take, bar, over,
-            int(chunk))
+    args = (dist, dist.view(np.int64), padded_index(src, dims), *table, buckets, count, take, bar, over, int(chunk))
     helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
                                 name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
     for h in helpers:
