@@ -150,3 +150,17 @@ def test_team_search_full_lists_fall_back(monkeypatch):
     assert sv._team_search(b, (0, 0, 0), 2) is None
     monkeypatch.setattr(sv, "PARALLEL_VOXELS", 1)
     assert np.allclose(voxel_distance(b, (0, 0, 0), threads=2), voxel_distance_oracle(b, (0, 0, 0)), rtol=0, atol=1e-9)
+
+
+def test_box_moves_are_the_boxes():
+    """The threads' legality masks name, for every move, exactly the voxels of the move table's
+    box (the target included): the same voxels, as neighbours of the start."""
+    from swarmpath.cells import MOVES3
+    from swarmpath.kernels.voxel_search import box_moves, move_offsets
+
+    dims = (5, 6, 7)
+    offset, _, box, box_len = move_offsets(dims)
+    need = box_moves()
+    for m in range(len(MOVES3)):
+        named = {int(offset[j]) for j in range(len(MOVES3)) if need[m] >> j & 1}
+        assert named == {int(v) for v in box[m, : box_len[m]]}

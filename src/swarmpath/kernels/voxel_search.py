@@ -43,23 +43,27 @@ def move_offsets(dims: tuple[int, int, int]) -> tuple[np.ndarray, np.ndarray, np
     return flat.astype(np.int64), MOVE_COST3.astype(np.float64), box, box_len
 
 
+def box_moves() -> np.ndarray:
+    """``need`` int64 ``(27,)``: bit ``m'`` of ``need[m]`` is set when the voxel of move
+    ``MOVES3[m']`` is in the box move ``MOVES3[m]`` spans (besides the start; the target
+    included): the move is legal from a voxel when all those neighbours are free."""
+    index = {tuple(v): i for i, v in enumerate(MOVES3.tolist())}
+    need = np.zeros(len(MOVES3), dtype=np.int64)
+    for m, (dx, dy, dz) in enumerate(MOVES3.tolist()):
+        for ex in {0, dx}:
+            for ey in {0, dy}:
+                for ez in {0, dz}:
+                    if (ex, ey, ez) != (0, 0, 0):
+                        need[m] |= 1 << index[(ex, ey, ez)]
+    return need
+
+
 @njit(cache=True, nogil=True, inline="always")
 def box_free(corners, u, m, box, box_len):
     """Whether the voxels that move ``m`` from flat voxel ``u`` spans besides its target are all
     ``corners`` (the target, the last box voxel, is the caller's to test)."""
     for j in range(box_len[m] - 1):
         if corners[u + box[m, j]] == 0:
-            return False
-    return True
-
-
-@njit(cache=True, nogil=True, inline="always")
-def box_open(dist, u, m, box, box_len):
-    """:func:`box_free` with the free voxels read off the distances (walls are negative; a
-    free voxel's distance, ``inf`` or a length, never is, whichever thread lowers it): the box
-    voxels are neighbours of ``u``, whose distances the search has just read."""
-    for j in range(box_len[m] - 1):
-        if dist[u + box[m, j]] < 0.0:
             return False
     return True
 
@@ -254,8 +258,7 @@ TEAM_CHUNK = 256
 
 
 @njit(cache=True, nogil=True)
-def voxel_search_team(t, nt, dist, bits, src, offset, cost, box, box_len, buckets, count, take, bar, over,
-                      chunk):
+def voxel_search_team(t, nt, dist, bits, src, offset, cost, need, buckets, count, take, bar, over, chunk):
     """The whole-volume search of :func:`voxel_search` on ``nt`` threads; this call is thread ``t``.
 
     Every move costs at least 1, so the voxels of bucket ``k`` (distance in ``[k, k + 1)``)
@@ -275,9 +278,12 @@ def voxel_search_team(t, nt, dist, bits, src, offset, cost, box, box_len, bucket
     ----------
     dist, bits : float64 (N,) and its int64 view
         :func:`init_padded`'s distances on entry; the distances on return.
-    offset, cost, box, box_len
-        As for :func:`voxel_search`; a move's box may span the free voxels (those whose
-        distance is not negative: :func:`box_open`).
+    offset, cost
+        As for :func:`voxel_search`.
+    need : int64 (27,)
+        :func:`box_moves`: a move is legal when the neighbours its box spans are free
+        (their distances are not negative: walls are, a free voxel's never is, whichever
+        thread lowers it).
     buckets : int32 (nt, NBUCKETS, cap)
         Each thread's bucket lists.
     count : int64 (nt, TEAM_ROW)
@@ -295,9 +301,11 @@ def voxel_search_team(t, nt, dist, bits, src, offset, cost, box, box_len, bucket
 
     A thread's list sizes live in registers while it relaxes and go back to ``count``
     once a bucket: counting into the shared rows halved the speed at 128^3 (two cores
-    writing one cache line). The neighbours a voxel would lower are first collected
-    as bits in one loop without branches (15-20% less time on 256^3 pillars, two
-    threads, in an A/B of the two forms), then visited. The chunks let a thread that
+    writing one cache line). The neighbours a voxel would lower, and its free neighbours,
+    are first collected as bits in one loop without branches over the 26 distances (15-20%
+    less time on 256^3 pillars, two threads, in an A/B of the two forms), then the lowered
+    ones visited, a move's legality one mask test of the free bits (``need``) instead of a
+    loop over the voxels of its box. The chunks let a thread that
     runs take over the work of one the machine has descheduled (with fixed halves of
     each bucket, the other waited at the barrier for the rest of its half); a thread
     takes its own list first because it pushed those voxels, whose neighbours are in
@@ -332,14 +340,18 @@ def voxel_search_team(t, nt, dist, bits, src, offset, cost, box, box_len, bucket
                     du = dist[u]
                     if int(du) != k:  # lowered into an earlier bucket since: settled there
                         continue
-                    better = np.uint64(0)  # the moves that would lower a neighbour, found without branches
+                    better = np.int64(0)  # the moves that would lower a neighbour, found without branches
+                    free = np.int64(0)  # the free neighbours
                     for m in range(1, nm):  # (settled voxels and walls, negative, never qualify)
-                        if du + cost[m] < dist[u + offset[m]]:
-                            better |= np.uint64(1) << np.uint64(m)
+                        dv = dist[u + offset[m]]
+                        if du + cost[m] < dv:
+                            better |= np.int64(1) << m
+                        if dv >= 0.0:
+                            free |= np.int64(1) << m
                     while better != 0:
-                        m = _ctz(better)
-                        better &= better - np.uint64(1)
-                        if not box_open(dist, u, m, box, box_len):
+                        m = _ctz(np.uint64(better))
+                        better &= better - 1
+                        if (free & need[m]) != need[m]:
                             continue
                         v = u + offset[m]
                         nd = du + cost[m]

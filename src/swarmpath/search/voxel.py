@@ -101,7 +101,8 @@ def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.
     take = np.zeros(16 * nt, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), padded_index(src, dims), *table, buckets, count, take, bar, over, int(chunk))
+    args = (dist, dist.view(np.int64), padded_index(src, dims), table[0], table[1], kv.box_moves(), buckets, count,
+            take, bar, over, int(chunk))
     helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
                                 name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
     for h in helpers:
