@@ -170,20 +170,33 @@ def voxel_path_length(cells: np.ndarray) -> float:
 
 
 def voxel_graph(blocked: np.ndarray) -> csr_matrix:
-    """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs."""
+    """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs.
+
+    Built as CSR directly, without a list of all edges: a voxel's row holds its legal moves
+    in :data:`MOVES3` order, so move ``m``'s edge sits at ``indptr[v]`` plus the voxel's
+    legal moves below ``m``; indices are int32 when the volume allows (int64 beyond 2**31 voxels).
+    """
     b = check_volume(blocked)
-    bits = legal_move_bits3(b)
-    idx = np.arange(b.size, dtype=np.int64).reshape(b.shape)
-    rows, cols, vals = [], [], []
+    bits = legal_move_bits3(b).ravel() & ~np.uint32(1)  # (staying is no edge)
+    itype = np.int32 if b.size < 2**31 else np.int64
+    below = np.zeros(b.size, dtype=np.uint8)  # legal moves of each voxel before move m
+    counts = np.zeros(b.size, dtype=np.uint8)
+    for m in range(1, len(MOVES3)):
+        counts += ((bits >> np.uint32(m)) & 1).astype(np.uint8)
+    indptr = np.zeros(b.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    indices = np.empty(int(indptr[-1]), dtype=itype)
+    data = np.empty(int(indptr[-1]), dtype=np.float64)
+    _, ys, xs = b.shape
     for m in range(1, len(MOVES3)):
         dx, dy, dz = (int(v) for v in MOVES3[m])
-        ok = (bits >> np.uint32(m)) & 1 == 1
-        z, y, x = np.nonzero(ok)
-        rows.append(idx[z, y, x])
-        cols.append(idx[z + dz, y + dy, x + dx])
-        vals.append(np.full(len(z), MOVE_COST3[m]))
-    r, c, v = (np.concatenate(a) for a in (rows, cols, vals))
-    return csr_matrix((v, (r, c)), shape=(b.size, b.size))
+        ok = ((bits >> np.uint32(m)) & 1).astype(bool)
+        v = np.flatnonzero(ok)
+        at = indptr[v] + below[v]
+        indices[at] = v + (dz * ys + dy) * xs + dx
+        data[at] = MOVE_COST3[m]
+        below += ok
+    return csr_matrix((data, indices, indptr.astype(itype)), shape=(b.size, b.size))
 
 
 def voxel_distance_oracle(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
