@@ -116,7 +116,8 @@ def test_team_search_equals_one_thread_and_scipy(seed, density, nt, chunk):
     src = (int(seed % 9), int(seed // 9 % 7), int(seed // 63 % 6))
     if b[src[2], src[1], src[0]]:
         return
-    one = voxel_distance(b, src, threads=1)
+    one = compact(sv._search(b, src)[2], b.shape[::-1])  # the one-thread kernel, voxel_search
+    assert np.array_equal(voxel_distance(b, src, threads=1), one)
     sv.compile_team_search()
     team = sv._team_search(b, src, nt, chunk)
     assert team is not None

@@ -119,8 +119,10 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     """Shortest path length ``(Z, Y, X)`` float from ``source`` ``(x, y, z)`` to every voxel.
 
     Blocked and unreachable voxels get ``inf``. Volumes of :data:`PARALLEL_VOXELS` voxels
-    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`);
-    the distances are the same bit for bit.
+    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`),
+    smaller ones by the same kernel on one thread; the distances are the same bit for bit, and
+    those of the one-thread :func:`~swarmpath.kernels.voxel_search.voxel_search` (taken when a
+    thread's bucket list runs full).
 
     >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
     >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
@@ -131,10 +133,8 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
     nt = (team_threads() if threads is None else int(threads)) if b.size >= PARALLEL_VOXELS else 1
-    dist = None
-    if nt > 1:
-        compile_team_search()
-        dist = _team_search(b, src, nt)
+    compile_team_search()
+    dist = _team_search(b, src, nt)
     if dist is None:
         dist = _search(b, src)[2]
     return kv.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
