@@ -349,3 +349,6 @@ def test_geodesic_kernel_equals_numpy():
         a = geodesic_field3(problem.grid, problem.goal_distance)
         b = geodesic_field3_reference(problem.grid, problem.goal_distance)
         assert np.array_equal(a, b)
+        # the field that searches its own distances (its power's pages touched before the search)
+        power, guide = build_voxel_field(problem.grid, "geodesic", FieldParams())
+        assert np.array_equal(guide.distance, problem.goal_distance) and np.array_equal(power, b)

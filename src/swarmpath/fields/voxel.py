@@ -46,14 +46,16 @@ def ring_field3(grid: VoxelGrid, params: FieldParams = FieldParams()) -> np.ndar
     return power
 
 
-def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams()) -> np.ndarray:
+def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams(),
+                    out: np.ndarray | None = None) -> np.ndarray:
     """The geodesic power ``(Z, Y, X)`` from the goal distances ``distance`` (voxels), in one
     compiled pass (:func:`swarmpath.kernels.voxel_fields.geodesic_power3`), equal to
-    :func:`geodesic_field3_reference`."""
+    :func:`geodesic_field3_reference`; written into ``out`` (float64 ``(Z, Y, X)``) when given."""
     from ..kernels.rows import by_rows
     from ..kernels.voxel_fields import geodesic_power3_planes
 
-    out = np.empty(grid.shape, dtype=np.float64)
+    if out is None:
+        out = np.empty(grid.shape, dtype=np.float64)
     by_rows(geodesic_power3_planes, grid.shape[0], out.size, np.ascontiguousarray(distance, dtype=np.float64),
             grid.goal, grid.blocked, float(params.source_power), float(grid.values.goal),
             float(grid.values.obstacle), out)
@@ -84,8 +86,16 @@ def build_voxel_field(grid: VoxelGrid, name: str, params: FieldParams, distance:
                          field="field")
     if params.vicinity_cost != 0:
         raise InputError("vicinity_cost is not supported in voxel worlds; allowed: 0", field="vicinity_cost")
+    out = None
     if distance is None:
+        from ..kernels.rows import by_rows
+        from ..kernels.voxel_fields import touch_planes
         from ..search.voxel import voxel_distance
 
+        # the power's pages are touched before the search, while the memory a process freed
+        # lately is still there to reuse: a virtual machine may hand memory left free for a
+        # second or two back to its host, and touching it again then costs far more
+        out = np.empty(grid.shape, dtype=np.float64)
+        by_rows(touch_planes, grid.shape[0], out.size, out)
         distance = voxel_distance(grid.blocked, grid.goal_cell)
-    return geodesic_field3(grid, distance, params), LeaderGuide(np.asarray(distance, dtype=np.float64), None)
+    return geodesic_field3(grid, distance, params, out), LeaderGuide(np.asarray(distance, dtype=np.float64), None)

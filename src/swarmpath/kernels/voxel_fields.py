@@ -37,3 +37,15 @@ def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_valu
     """Fill ``out`` ``(Z, Y, X)`` with the geodesic power of distances ``dist`` (voxels)."""
     geodesic_power3_planes(0, dist.shape[0], dist, goal, blocked, source_power, goal_value, obstacle_value, out)
     return out
+
+
+@njit(cache=True, nogil=True)
+def touch_planes(z0, z1, out):
+    """Write 0 to the planes ``z0 .. z1 - 1`` of ``out`` ``(Z, Y, X)``: its pages touched, by the
+    threads that share the pass (:func:`swarmpath.kernels.rows.by_rows`)."""
+    zs, ys, xs = out.shape
+    for z in range(z0, z1):
+        for y in range(ys):
+            for x in range(xs):
+                out[z, y, x] = 0.0
+
