@@ -54,13 +54,14 @@ def padded_voxels(flat: np.ndarray, dims) -> np.ndarray:
 PARALLEL_VOXELS = 1 << 21
 
 
-def _padded(b: np.ndarray, corners: np.ndarray | None):
-    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows."""
+def _padded(b: np.ndarray, corners: np.ndarray | None, marks: bool = True):
+    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows
+    (``cor`` and ``state`` empty without ``marks``: the threads' search keeps neither)."""
     zs, ys, xs = b.shape
     n = (zs + 2) * (ys + 2) * (xs + 2)
     dist = np.empty(n)
-    cor = np.empty(n, dtype=np.uint8)
-    state = np.empty(n, dtype=np.uint8)
+    cor = np.empty(n if marks else 0, dtype=np.uint8)
+    state = np.empty(n if marks else 0, dtype=np.uint8)
     free = ~b
     by_rows(kv.init_padded_planes, zs, b.size, free,
             free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
@@ -89,16 +90,19 @@ def compile_team_search() -> None:
         _team_search(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), 1)
 
 
-def _team_search(b: np.ndarray, src, nt: int) -> np.ndarray | None:
-    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads, or
-    None when a thread's bucket list ran full (the caller then searches on one thread)."""
-    dims, dist, cor, _ = _padded(b, None)
+def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.ndarray | None:
+    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads taking
+    ``chunk`` voxels at a time, or None when a thread's bucket list ran full (the caller then
+    searches on one thread)."""
+    dims, dist, _, _ = _padded(b, None, marks=False)
     table = kv.move_offsets(dims)
     buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
     count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
+    take = np.zeros(16 * nt, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), cor, padded_index(src, dims), *table, buckets, count, bar, over)
+    args = (dist, dist.view(np.int64), padded_index(src, dims), table[0], table[1], kv.box_moves(), buckets, count,
+            take, bar, over, int(chunk))
     helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
                                 name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
     for h in helpers:
@@ -115,8 +119,10 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     """Shortest path length ``(Z, Y, X)`` float from ``source`` ``(x, y, z)`` to every voxel.
 
     Blocked and unreachable voxels get ``inf``. Volumes of :data:`PARALLEL_VOXELS` voxels
-    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`);
-    the distances are the same bit for bit.
+    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`),
+    smaller ones by the same kernel on one thread; the distances are the same bit for bit, and
+    those of the one-thread :func:`~swarmpath.kernels.voxel_search.voxel_search` (taken when a
+    thread's bucket list runs full).
 
     >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
     >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
@@ -127,15 +133,11 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
     nt = (team_threads() if threads is None else int(threads)) if b.size >= PARALLEL_VOXELS else 1
-    dist = None
-    if nt > 1:
-        compile_team_search()
-        dist = _team_search(b, src, nt)
+    compile_team_search()
+    dist = _team_search(b, src, nt)
     if dist is None:
         dist = _search(b, src)[2]
-    out = np.empty(b.shape)
-    by_rows(kv.unpad_planes, b.shape[0], b.size, dist, out)  # walls hold WALL_DIST: inf
-    return out
+    return kv.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
 
 
 def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
@@ -168,20 +170,33 @@ def voxel_path_length(cells: np.ndarray) -> float:
 
 
 def voxel_graph(blocked: np.ndarray) -> csr_matrix:
-    """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs."""
+    """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs.
+
+    Built as CSR directly, without a list of all edges: a voxel's row holds its legal moves
+    in :data:`MOVES3` order, so move ``m``'s edge sits at ``indptr[v]`` plus the voxel's
+    legal moves below ``m``; indices are int32 when the volume allows (int64 beyond 2**31 voxels).
+    """
     b = check_volume(blocked)
-    bits = legal_move_bits3(b)
-    idx = np.arange(b.size, dtype=np.int64).reshape(b.shape)
-    rows, cols, vals = [], [], []
+    bits = legal_move_bits3(b).ravel() & ~np.uint32(1)  # (staying is no edge)
+    itype = np.int32 if b.size < 2**31 else np.int64
+    below = np.zeros(b.size, dtype=np.uint8)  # legal moves of each voxel before move m
+    counts = np.zeros(b.size, dtype=np.uint8)
+    for m in range(1, len(MOVES3)):
+        counts += ((bits >> np.uint32(m)) & 1).astype(np.uint8)
+    indptr = np.zeros(b.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    indices = np.empty(int(indptr[-1]), dtype=itype)
+    data = np.empty(int(indptr[-1]), dtype=np.float64)
+    _, ys, xs = b.shape
     for m in range(1, len(MOVES3)):
         dx, dy, dz = (int(v) for v in MOVES3[m])
-        ok = (bits >> np.uint32(m)) & 1 == 1
-        z, y, x = np.nonzero(ok)
-        rows.append(idx[z, y, x])
-        cols.append(idx[z + dz, y + dy, x + dx])
-        vals.append(np.full(len(z), MOVE_COST3[m]))
-    r, c, v = (np.concatenate(a) for a in (rows, cols, vals))
-    return csr_matrix((v, (r, c)), shape=(b.size, b.size))
+        ok = ((bits >> np.uint32(m)) & 1).astype(bool)
+        v = np.flatnonzero(ok)
+        at = indptr[v] + below[v]
+        indices[at] = v + (dz * ys + dy) * xs + dx
+        data[at] = MOVE_COST3[m]
+        below += ok
+    return csr_matrix((data, indices, indptr.astype(itype)), shape=(b.size, b.size))
 
 
 def voxel_distance_oracle(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
