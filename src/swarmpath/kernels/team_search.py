@@ -41,6 +41,22 @@ def _room(hd, hv, n):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _move(flat, h, w, v, m):
+    """Move ``m`` (of the eight neighbours) from flat cell ``v``: ``(target, cost)``, or ``(-1, 0)``
+    when it leaves the grid, enters a blocked cell or cuts a blocked corner."""
+    y, x = v // w, v % w
+    dx, dy = _DX[m], _DY[m]
+    nx, ny = x + dx, y + dy
+    if nx < 0 or nx >= w or ny < 0 or ny >= h or flat[ny * w + nx]:
+        return -1, 0.0
+    if dx != 0 and dy != 0:
+        if flat[y * w + nx] or flat[ny * w + x]:
+            return -1, 0.0
+        return ny * w + nx, _SQRT2
+    return ny * w + nx, 1.0
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _h(v, w, sx, sy):
     dx = abs(v % w - sx)
     dy = abs(v // w - sy)
@@ -115,20 +131,10 @@ def team_search(blocked, sources, offsets, stop, bound, aim, marks, need, dist, 
             need -= 1
             if need == 0:
                 break
-        y, x = v // w, v % w
         for m in range(8):
-            dx, dy = _DX[m], _DY[m]
-            nx, ny = x + dx, y + dy
-            if nx < 0 or nx >= w or ny < 0 or ny >= h:
+            u, c = _move(flat, h, w, v, m)
+            if u < 0:
                 continue
-            u = ny * w + nx
-            if flat[u]:
-                continue
-            c = 1.0
-            if dx != 0 and dy != 0:
-                if flat[y * w + nx] or flat[ny * w + x]:
-                    continue
-                c = _SQRT2
             nd = d + c
             if nd < dist[u]:
                 if dist[u] == np.inf:
@@ -153,21 +159,11 @@ def descend(blocked, dist, start, goal_count, out):
     while k < goal_count:
         out[k] = v
         k += 1
-        y, x = v // w, v % w
         best, bu = dist[v], -1
         for m in range(8):
-            dx, dy = _DX[m], _DY[m]
-            nx, ny = x + dx, y + dy
-            if nx < 0 or nx >= w or ny < 0 or ny >= h:
+            u, c = _move(flat, h, w, v, m)
+            if u < 0 or dist[u] == np.inf:
                 continue
-            u = ny * w + nx
-            if flat[u] or dist[u] == np.inf:
-                continue
-            c = 1.0
-            if dx != 0 and dy != 0:
-                if flat[y * w + nx] or flat[ny * w + x]:
-                    continue
-                c = _SQRT2
             # on a shortest way back: dist[u] + c == dist[v]; take the least dist[u] + c
             if dist[u] + c <= best + 1e-9 and dist[u] < dist[v]:
                 if bu < 0 or dist[u] + c < best - 1e-12 or dist[u] < dist[bu]:
