@@ -207,12 +207,16 @@ class Team:
         n_frontier = int(np.count_nonzero(fr))
         goal_flat = goal_distance.reshape(-1)
         scout = np.arange(self.n) % SCOUT_EVERY == SCOUT_EVERY - 1
+        if n_frontier == 0:
+            return
+        done = [False, False]  # the seekers, the scouts: no cell to deal them any more
         for p in range(2 * PASSES):  # the seekers' round, then the scouts'
             seekers = p % 2 == 0
+            if done[1 - seekers]:
+                continue
             free = [i for i in np.flatnonzero(self.target < 0).tolist() if i != leader and scout[i] != seekers]
-            if n_frontier == 0:
-                return
             if not free:
+                done[1 - seekers] = True
                 continue
             robot_at = {int(flat_pos[i]): i for i in free}
             # path length from the nearest free robot, as far as enough frontier cells
@@ -223,6 +227,7 @@ class Team:
             cost = d[cf] + (goal_flat[cf] if seekers else 0.0)
             ok = np.isfinite(cost) & np.isfinite(goal_flat[cf])
             if not ok.any():
+                done[1 - seekers] = True
                 continue
             cf, cost = cf[ok], cost[ok]
             dealt = False
@@ -239,8 +244,7 @@ class Team:
                 dealt = True
                 if not robot_at:
                     break
-            if not dealt:
-                continue
+            done[1 - seekers] = not dealt
 
     def _way_blocked(self, way: np.ndarray, blocked: np.ndarray) -> bool:
         return bool(blocked.reshape(-1)[way].any())
