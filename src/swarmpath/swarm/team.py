@@ -214,11 +214,14 @@ class Team:
             seekers = p % 2 == 0
             if done[1 - seekers]:
                 continue
-            free = [i for i in np.flatnonzero(self.target < 0).tolist() if i != leader and scout[i] != seekers]
-            if not free:
+            group = (self.target < 0) & (scout != seekers)
+            if 0 <= leader < self.n:
+                group[leader] = False
+            free = np.flatnonzero(group)
+            if len(free) == 0:
                 done[1 - seekers] = True
                 continue
-            robot_at = {int(flat_pos[i]): i for i in free}
+            robot_at = dict(zip(flat_pos[free].tolist(), free.tolist()))
             # path length from the nearest free robot, as far as enough frontier cells
             d = self._search(blocked, flat_pos[free], np.zeros(len(free)), marks=fr,
                              need=min(CANDIDATES * len(free), n_frontier))
