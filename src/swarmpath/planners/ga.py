@@ -38,7 +38,7 @@ searches, and the goal distance is never asked for (see
 
 Why not DEAP: DEAP's operators and loops (``tools.selTournament``,
 ``algorithms.eaSimple``...) draw from Python's global :mod:`random` module;
-no generator can be passed in (DEAP issues #75 and #349, open), so a run
+no generator can be passed in (DEAP tracker items #75 and #349, open), so a run
 would not depend on the ``rng`` it is given alone, breaking the rule that one
 seed gives one result whatever else runs in the process. Its machinery is
 also a Python call per individual and operator, while the individuals here
