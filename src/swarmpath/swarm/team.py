@@ -73,14 +73,15 @@ PASSES = 3
 #: ``frontier``: every second robot is a scout (odd indices): it is dealt the frontier cells nearest it
 #: whatever their goal distance, while the others, the seekers, are dealt the most promising ones.
 SCOUT_EVERY = 2
-#: A way to a frontier cell is kept to at most this many cells (walked, then re-planned).
+#: A way to a frontier cell has at most this many cells (a farther frontier cell is not dealt).
 MAX_WAY = 4096
 
 _SQRT2 = math.sqrt(2.0)
 
 
 def frontier_mask(known: np.ndarray, blocked: np.ndarray) -> np.ndarray:
-    """bool ``(H, W)``: known, believed free cells with an unknown 4-neighbour.
+    """bool ``(H, W)``: known, believed free cells with an unknown 4-neighbour (the definition that
+    :attr:`Team.frontier`, kept step by step, is held to).
 
     >>> k = np.array([[1, 1, 0], [1, 1, 0]], bool)
     >>> frontier_mask(k, np.zeros((2, 3), bool)).astype(int).tolist()
@@ -105,7 +106,7 @@ class Team:
 
     Parameters
     ----------
-    rule : {"explore", "dstar", "nearest"}
+    rule : {"frontier", "dstar", "nearest"}
     shape : (H, W)
     n : int
         Robots.
@@ -127,7 +128,6 @@ class Team:
         self.at = np.zeros(n, dtype=np.int64)  # index into the robot's way of its cell
         self._reviewed = -REVIEW_EVERY
         self._occ = np.full((h, w), -1, dtype=np.int32)
-        self.searches = 0
         #: bool ``(H * W,)``: the frontier cells of the shared map (known, believed free, beside an
         #: unknown 4-neighbour), renewed by :meth:`observe`
         self.frontier = np.zeros(h * w, dtype=bool)
@@ -160,7 +160,6 @@ class Team:
                                            np.asarray(offsets, dtype=np.float64), int(stop), float(bound),
                                            bool(aim), self._no_marks if marks is None else marks, int(need),
                                            d, t)
-        self.searches += 1
         return d
 
     def _cover(self, blocked, cell: int) -> np.ndarray:
@@ -170,14 +169,15 @@ class Team:
         return t[d[t] <= SPACING]
 
     def _way(self, blocked, target: int, cell: int) -> np.ndarray | None:
-        """The cells from ``cell`` to ``target`` (flat), both included, on the believed map; None if cut off."""
+        """The cells from ``cell`` to ``target`` (flat), both included, on the believed map; None if cut
+        off or longer than :data:`MAX_WAY` cells."""
         d = self._search(blocked, [target], [0.0], stop=cell, aim=True, scratch=1)
         if not math.isfinite(d[cell]):
             return None
         k = descend(blocked, d, cell, MAX_WAY, self._way_buf)
-        return self._way_buf[:k].copy()
+        return self._way_buf[:k].copy() if self._way_buf[k - 1] == target else None
 
-    # --- the explore rule's assignment ---------------------------------------------------------
+    # --- the frontier rule's deal ------------------------------------------------------------
     def review(self, step: int, pos: np.ndarray, leader: int, blocked: np.ndarray,
                goal_distance: np.ndarray) -> None:
         """``frontier``: keep the frontier cells still frontier, deal the others' (module docstring)."""
