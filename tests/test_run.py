@@ -188,6 +188,17 @@ def test_planner_options_by_flag_and_by_set_are_the_same(tmp_path):
     assert a == b and a["parameters"]["robots"] == 12 and a["field"] == "ring"
 
 
+def test_version_and_python_m(capsys):
+    import subprocess
+    import sys
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"swarmpath {swarmpath.__version__}"
+    done = subprocess.run([sys.executable, "-m", "swarmpath", "--version"], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 0 and done.stdout.strip() == f"swarmpath {swarmpath.__version__}"
+
+
 def test_planners_lists_every_planner_and_its_schema(capsys):
     assert main(["planners"]) == 0
     text = capsys.readouterr().out

@@ -347,10 +347,24 @@ def serve_command(
     serve_app(host, port, data_dir=data_dir, echo=lambda s: out.print(s, highlight=False, soft_wrap=True))
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        out.print(f"swarmpath {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                        help="Print the version and exit.")) -> None:
+    """Path planning for robot swarms with PSO on potential fields, and other planners."""
+
+
 def build_app() -> typer.Typer:
     """The command line, with a flag for every option of the planners registered now."""
     app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                       help="Path planning for robot swarms with PSO on potential fields, and other planners.")
+    app.callback()(_root)
     flags = planner_flag_params()
     app.command("run")(_with_params(run_command, flags))
     app.command("planners")(planners_command)
