@@ -618,6 +618,20 @@ def test_serve_command_and_host_check(capsys):
         serve(port=70000)
 
 
+def test_a_busy_port_is_one_line_before_the_url(capsys):
+    import socket
+
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        port = held.getsockname()[1]
+        assert main(["serve", "--port", str(port)]) == 2
+    out, err = capsys.readouterr()
+    assert "http://" not in out  # no URL of a server that never started
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and f"127.0.0.1:{port}" in lines[0] and "--port" in lines[0]
+
+
 def test_allowed_hosts_refuse_other_host_names(tmp_path):
     s = WebSettings(data_dir=tmp_path, allowed_hosts=("127.0.0.1", "localhost"))
     with TestClient(create_app(s), base_url="http://127.0.0.1:8000") as client:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ipaddress
 import os
+import socket
 from pathlib import Path
 
 from ..errors import InputError, SwarmpathError
@@ -21,6 +22,19 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host.strip("[]")).is_loopback
     except ValueError:
         return False
+
+
+def check_port(host: str, port: int) -> None:
+    """Raise one :class:`~swarmpath.errors.InputError` naming ``--port`` when nothing can listen on
+    ``host``:``port`` now (another server holds it, or the address is not this machine's)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+        try:
+            s.bind((host.strip("[]"), port))
+        except OSError as e:
+            raise InputError(f"cannot listen on {host}:{port}: {e.strerror or e}; give another --port "
+                             "(or --host)", source="--port") from None
 
 
 def serve(host: str = "127.0.0.1", port: int = 8000, *, data_dir: str | os.PathLike | None = None,
@@ -47,6 +61,7 @@ def serve(host: str = "127.0.0.1", port: int = 8000, *, data_dir: str | os.PathL
                              "pip install 'swarmpath[web]'") from None
     if not (isinstance(port, int) and 1 <= port <= 65535):
         raise InputError(f"must be an integer 1..65535, got {port!r}", source="--port")
+    check_port(host, port)
     settings = settings or WebSettings()
     if data_dir is not None:
         settings = settings.with_changes(data_dir=Path(data_dir))
