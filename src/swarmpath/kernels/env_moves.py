@@ -155,6 +155,22 @@ def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, w, outcome,
     return moved
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _reward(gain, now, arrived, outcome, wp, wa, ws, wb):
+    """One robot's reward of a step: ``wp`` times its gain in goal distance (0 when not finite),
+    ``wa`` on arriving, ``-ws`` while not arrived, ``-wb`` when its move was refused."""
+    if not math.isfinite(gain):
+        gain = 0.0
+    r = wp * gain
+    if now:
+        r += wa
+    if not arrived:
+        r -= ws
+    if outcome == BLOCKED_RULE or outcome == BLOCKED_ROBOT:
+        r -= wb
+    return r
+
+
 @njit(cache=True, nogil=True)
 def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights, rewards, arrived_now):
     """Every robot's reward of the step from ``before`` to ``pos`` (n, 2), as
@@ -176,16 +192,7 @@ def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights
                 arrived[i] = True
             continue
         gain = dist[before[i, 1] * w + before[i, 0]] - dist[f]
-        if not math.isfinite(gain):
-            gain = 0.0
-        r = wp * gain
-        if now:
-            r += wa
-        if not arrived[i]:
-            r -= ws
-        if outcome[i] == BLOCKED_RULE or outcome[i] == BLOCKED_ROBOT:
-            r -= wb
-        rewards[i] = r
+        rewards[i] = _reward(gain, now, arrived[i], outcome[i], wp, wa, ws, wb)
         if now:
             arrived[i] = True
 
@@ -210,16 +217,7 @@ def settle_own_rewards(before, pos, dists, r, goals, arrived, active, outcome, w
                 arrived[i] = True
             continue
         gain = np.float64(dists[i, before[i, 1] + r, before[i, 0] + r]) - np.float64(dists[i, y + r, x + r])
-        if not math.isfinite(gain):
-            gain = 0.0
-        rw = wp * gain
-        if now:
-            rw += wa
-        if not arrived[i]:
-            rw -= ws
-        if outcome[i] == BLOCKED_RULE or outcome[i] == BLOCKED_ROBOT:
-            rw -= wb
-        rewards[i] = rw
+        rewards[i] = _reward(gain, now, arrived[i], outcome[i], wp, wa, ws, wb)
         if now:
             arrived[i] = True
 
