@@ -102,7 +102,7 @@ def test_the_kernel_expands_what_a_plain_astar_expands(case, heuristic, weight, 
 def test_weighted_astar_is_within_its_weight_of_the_shortest(case, weight):
     blocked, start, goal, _ = case
     p = problem_from_blocked(blocked, start, goal, goal_tolerance=0.0)
-    res = plan(p, weight=weight)
+    res = plan(p, weight=weight, expand="cells")  # jump points: tests/test_jps.py
     best = geodesic_distance(blocked, start)[goal[1], goal[0]]
     assert res.success and is_valid_path(res.path, blocked)
     assert best - 1e-9 <= res.path_length <= weight * best + 1e-9
