@@ -20,6 +20,7 @@ from numba import njit
 
 from ..cells import SQRT2
 from .grids import padded
+from .heap import pop, push
 from .rows import by_rows
 
 QUEUED, SETTLED, WALL = 1, 2, 3
@@ -247,42 +248,6 @@ def _octile_rows(y0, y1, dist, diag, w2):
 
 
 @njit(cache=True, nogil=True)
-def _heap_push(hd, hv, n, d, v):
-    i = n
-    hd[i] = d
-    hv[i] = v
-    while i > 0:
-        p = (i - 1) >> 1
-        if hd[p] <= hd[i]:
-            break
-        hd[p], hd[i] = hd[i], hd[p]
-        hv[p], hv[i] = hv[i], hv[p]
-        i = p
-    return n + 1
-
-
-@njit(cache=True, nogil=True)
-def _heap_pop(hd, hv, n):
-    v = hv[0]
-    n -= 1
-    hd[0] = hd[n]
-    hv[0] = hv[n]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= n:
-            break
-        if c + 1 < n and hd[c + 1] < hd[c]:
-            c += 1
-        if hd[i] <= hd[c]:
-            break
-        hd[c], hd[i] = hd[i], hd[c]
-        hv[c], hv[i] = hv[i], hv[c]
-        i = c
-    return v, n
-
-
-@njit(cache=True, nogil=True)
 def weighted_search(state, vic, w2, src, vcost, dist):
     """Dijkstra with vicinity costs over a padded grid (``state`` as in :func:`octile_search`,
     corners = passable cells). A move costs ``base + vcost * (v_u + v_v) / 2``
@@ -299,7 +264,7 @@ def weighted_search(state, vic, w2, src, vcost, dist):
     if use_heap:
         hd = np.empty(1024, dtype=np.float64)
         hv = np.empty(1024, dtype=np.int64)
-        hn = _heap_push(hd, hv, 0, 0.0, src)
+        hn = push(hd, hv, 0, 0.0, src)
         buckets = np.empty((1, 1), dtype=np.int64)
         cnt = np.zeros(1, dtype=np.int64)
     else:
@@ -319,7 +284,7 @@ def weighted_search(state, vic, w2, src, vcost, dist):
             if use_heap:
                 if hn == 0:
                     break
-                u, hn = _heap_pop(hd, hv, hn)
+                u, hn = pop(hd, hv, hn)
                 live -= 1
             else:
                 if i >= cnt[b]:
@@ -367,7 +332,7 @@ def weighted_search(state, vic, w2, src, vcost, dist):
                         hd2[:hn] = hd
                         hv2[:hn] = hv
                         hd, hv = hd2, hv2
-                    hn = _heap_push(hd, hv, hn, nd, v)
+                    hn = push(hd, hv, hn, nd, v)
                 else:
                     nb = int(nd) % nbk
                     if cnt[nb] == buckets.shape[1]:
