@@ -54,7 +54,7 @@ def test_same_seed_identical_outputs(tmp_path):
     for k in ta.files:
         assert (ta[k] == tb[k]).all()
     c = tmp_path / "c"
-    assert run_cli(ex, "--out", c, "--seed", "12", "--field", "ring", "--no-figures") == 0
+    assert run_cli(ex, "--out", c, "--seed", "12", "--field", "ring", "--no-figures") == 1  # stops short
     assert not (np.load(c / "trajectory.npz")["positions"].shape == ta["positions"].shape
                 and (np.load(c / "trajectory.npz")["positions"] == ta["positions"]).all())
 
@@ -118,16 +118,30 @@ height = 10
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--robots", "0"], "robots"),
-    (["--c1", "5"], "c1"),
-    (["--inertia", "2"], "inertia"),
+    (["--robots", "0"], "--robots: must be an integer 1..1000000"),
+    (["--c1", "5"], "--c1: must be in [1, 4]"),
+    (["--inertia", "2"], "--inertia"),
     (["--start", "3"], "--start"),
     (["--start", "999,1", "--goal", "1,1"], "outside the grid"),
     (["--field", "magnetic"], "unknown field"),
     (["--planner", "ants"], "unknown planner"),
-    (["--record", "sometimes"], "record"),
-    (["--goal-tolerance", "-1"], "goal_tolerance"),
-    (["--steps", "0"], "steps"),
+    (["--record", "sometimes"], "--record: must be all, leader, none or every:K"),
+    (["--goal-tolerance", "-1"], "--goal-tolerance: must be in [0, 1e+06]"),
+    (["--goal-tolerance", "1e308"], "--goal-tolerance: must be in [0, 1e+06]"),
+    (["--goal-tolerance", "nan"], "--goal-tolerance"),
+    (["--sensing", "1e9"], "--sensing: must be in [0, 1e+06]"),
+    (["--sensing", "inf"], "--sensing"),
+    (["--sensing", "0.5"], "--sensing: must be a range in cells >= 1"),
+    (["--movers", "1000000000"], "--movers: must be an integer 0..1000000"),
+    (["--movers", "100000"], "--movers"),
+    (["--vicinity", "100000"], "--vicinity: must be an integer 0..64"),
+    (["--steps", "0"], "--steps: must be an integer 1..10000000"),
+    (["--steps", "1000000000000"], "--steps: must be an integer 1..10000000"),
+    (["--seed", "-1"], "--seed"),
+    (["--fps", "1e308", "--animate"], "--fps: must be a number > 0 and <= 100"),
+    (["--frame-size", "big", "--animate"], "--frame-size: must be WIDTHxHEIGHT"),
+    (["--v-max", "1e308"], "--v-max"),
+    (["--init-speed", "1e308"], "--init-speed"),
 ])
 def test_bad_options(tmp_path, capsys, args, words):
     assert run_cli(ROOT / "examples/arenas/open_field.toml", "--out", tmp_path / "o", *args) == 2

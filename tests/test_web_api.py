@@ -196,10 +196,12 @@ def test_any_mangled_arena_is_a_422_or_fine_never_a_500(shared_client, key, valu
     ({"inertia": -0.5}, "params.inertia", "[0, 1]"),
     ({"field": "magnetic"}, "params.field", "allowed: ring, geodesic"),
     ({"planner": "ants"}, "params.planner", "allowed: pso"),
-    ({"seed": -1}, "params.seed", "greater than or equal to 0"),
+    ({"seed": -1}, "params.seed", "must be an integer 0..18446744073709551615"),
     ({"sensor_range": 99}, "params.sensor_range", "0..64"),
-    ({"ring_spacing": 0.5}, "params.ring_spacing", ">= 1"),
-    ({"goal_tolerance": -2}, "params.goal_tolerance", "greater than or equal"),
+    ({"ring_spacing": 0.5}, "params.ring_spacing", "in [1, 1e+06]"),
+    ({"sensing": 1e308}, "params.sensing", "in [0, 1e+06]"),
+    ({"goal_tolerance": 1e308}, "params.goal_tolerance", "in [0, 1e+06]"),
+    ({"goal_tolerance": -2}, "params.goal_tolerance", "must be in [0, 1e+06], got -2"),
     ({"wings": 2}, "params.wings", "unknown field"),
 ])
 def test_invalid_params_name_the_field(client, params, field, words):
@@ -448,9 +450,9 @@ def test_a_run_without_sensing_streams_no_fog(client):
 
 @pytest.mark.parametrize("params, field, words", [
     ({"planner": "dstar-lite", "sensing": 0.5}, "params.sensing", ">= 1"),
-    ({"planner": "dstar-lite", "sensing": -1}, "params.sensing", "greater than or equal"),
+    ({"planner": "dstar-lite", "sensing": -1}, "params.sensing", "must be in [0, 1e+06], got -1"),
     ({"planner": "dstar-lite", "sensing": 4, "sensor_model": "radar"}, "params.sensor_model", "los"),
-    ({"planner": "dstar-lite", "movers": -1}, "params.movers", "greater than or equal"),
+    ({"planner": "dstar-lite", "movers": -1}, "params.movers", "must be an integer 0..1000000, got -1"),
     ({"planner": "dstar-lite", "movers": 201}, "params.movers", "at most 200"),
     ({"planner": "astar", "sensing": 4}, "params.sensing", "full knowledge"),
 ])

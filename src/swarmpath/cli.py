@@ -44,7 +44,10 @@ def _flag(name: str) -> str:
 
 
 def _label(name: str) -> str:
-    return _flag(name) if name else name
+    """An option as the command line spells it: ``goal_tolerance`` is ``--goal-tolerance``."""
+    from .run_options import CLI_FLAGS
+
+    return CLI_FLAGS.get(name) or (_flag(name) if name else name)
 
 
 # --------------------------------------------------------------------------- generated planner flags
@@ -76,9 +79,14 @@ def planner_flag_params() -> list[inspect.Parameter]:
 
 
 def _given_options(kwargs: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
-    """The planner options given on the command line: the generated flags, then ``--set``."""
+    """The planner options given on the command line: the generated flags and ``--set``. An
+    option given both ways is an error: it is set once."""
     given = {k[4:]: v for k, v in kwargs.items() if k.startswith("opt_") and v is not None}
-    given.update(parse_assignments(assignments or []))
+    for key, value in parse_assignments(assignments or []).items():
+        if key in given:
+            raise InputError(f"given twice, as {_flag(key)} {given[key]} and as --set {key}={value}; give it once",
+                             field=_flag(key))
+        given[key] = value
     return given
 
 
@@ -112,19 +120,21 @@ def run_command(
     vicinity: Optional[int] = typer.Option(None, "--vicinity", help=f"Vicinity depth around obstacles in the obstacle matrix, cells (default {MatrixValues.vicinity_depth})."),
     sensor_range: Optional[int] = typer.Option(None, "--sensor-range", hidden=True, help="Deprecated: --vicinity."),
     sensing: Optional[float] = typer.Option(None, "--sensing", help="Local planning: each robot senses the cells within R cells (0 or absent: the whole map is known)."),
-    sensor_model: str = typer.Option("los", "--sensor-model", help="los: only cells in line of sight (a lidar); disc: every cell in range."),
+    sensor_model: Optional[str] = typer.Option(None, "--sensor-model", help="With --sensing: los (the default): only cells in line of sight (a lidar); disc: every cell in range."),
     movers: int = typer.Option(0, "--movers", help="Add K random walkers of one cell (besides the arena's own moving obstacles)."),
-    record: str = typer.Option("all", help="Positions to record: all, leader, none or every:K."),
+    record: Optional[str] = typer.Option(None, help="Positions to record: all (the default), leader, none or every:K."),
     figures: bool = typer.Option(True, help="Write the PNG figures."),
     animate: bool = typer.Option(False, "--animate", help="Also write swarm.gif."),
     video: Optional[str] = typer.Option(None, "--video", help="Also write the animation as gif (swarm.gif), mp4 (swarm.mp4, needs the video extra) or both."),
-    fps: float = typer.Option(20.0, "--fps", help="Frames a second of the animation."),
+    fps: Optional[float] = typer.Option(None, "--fps", help="Frames a second of the animation (default 20)."),
     frame_size: Optional[str] = typer.Option(None, "--frame-size", help="Frame size of the animation, WIDTHxHEIGHT pixels (default: sized to the map)."),
-    animate_obstacles: bool = typer.Option(True, help="Draw obstacles in the animation."),
+    animate_obstacles: Optional[bool] = typer.Option(None, "--animate-obstacles/--no-animate-obstacles", help="Draw obstacles in the animation (the default)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     **planner_flags: Any,
 ) -> None:
-    """Run a planner on an arena or a map and write the results into --out."""
+    """Run a planner on an arena or a map and write the results into --out.
+
+    Exit status: 0 the goal was reached, 1 the run ended without reaching it (result.json is written, with success false), 2 bad input (one line on stderr, nothing written)."""  # noqa: E501
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .run import run as run_job
@@ -154,13 +164,17 @@ def run_command(
 
             res = run_job(input, progress=progress, **kwargs)
     r = res.result
-    extra = "".join(f", {k} {v}" for k, v in r.summary.items() if isinstance(v, (str, int, float)))
+    for note in getattr(res, "notes", ()):
+        err.print(f"note: {note}", highlight=False, soft_wrap=True)
+    extra = "".join(f", {k} {v:.4g}" if isinstance(v, float) else f", {k} {v}" for k, v in r.summary.items()
+                    if isinstance(v, (str, int, float)) and not isinstance(v, bool))
     out.print(
         f"{'reached the goal' if r.success else 'stopped: ' + r.reason} in {r.steps} steps; "
         f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.planner}, {r.robots} robot{'' if r.robots == 1 else 's'}{extra}, "
         f"seed {seed}; {res.wall_time_s:.2f} s; wrote {out_dir}/",
         highlight=False, soft_wrap=True,
     )
+    return 0 if r.success else 1
 
 
 def compile_first(planner: str, options: dict[str, Any], *, spinner: bool = True) -> None:
@@ -287,7 +301,7 @@ def bench_command(
     scheduler: Optional[str] = typer.Option(None, help="Run on the Dask cluster with this scheduler address."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted --out file, skipping rows in it."),
     sensing: Optional[float] = typer.Option(None, "--sensing", help="Local planning: each robot senses the cells within R cells (0 or absent: the whole map is known)."),
-    sensor_model: str = typer.Option("los", "--sensor-model", help="los: only cells in line of sight (a lidar); disc: every cell in range."),
+    sensor_model: Optional[str] = typer.Option(None, "--sensor-model", help="With --sensing: los (the default): only cells in line of sight (a lidar); disc: every cell in range."),
     movers: int = typer.Option(0, "--movers", help="Add K random walkers of one cell (besides the arena's own moving obstacles)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     **planner_flags: Any,
@@ -363,7 +377,9 @@ def _root(version: bool = typer.Option(False, "--version", callback=_print_versi
 def build_app() -> typer.Typer:
     """The command line, with a flag for every option of the planners registered now."""
     app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                      help="Path planning for robot swarms with PSO on potential fields, and other planners.")
+                      help="Path planning for robot swarms with PSO on potential fields, and other planners.\n\n"
+                           "Exit status: 0 done (run: the goal reached), 1 a run that ended without reaching the "
+                           "goal, 2 bad input (one line on stderr).")
     app.callback()(_root)
     flags = planner_flag_params()
     app.command("run")(_with_params(run_command, flags))

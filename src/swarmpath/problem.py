@@ -233,6 +233,8 @@ def _finish(grid: Grid, start_cell, goal_tolerance, step_limit, source, check_re
         goal_tolerance = default_goal_tolerance(grid)
     if not (math.isfinite(goal_tolerance) and goal_tolerance >= 0):
         raise InputError(f"must be a number of cells >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    # a tolerance past the diagonal takes in every cell, as the diagonal does
+    goal_tolerance = min(goal_tolerance, max(1.0, grid.diagonal))
     if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
         raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
     problem = Problem(grid, start_cell, float(goal_tolerance), None if step_limit is None else int(step_limit),

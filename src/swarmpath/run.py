@@ -27,9 +27,10 @@ from .outputs import write_json, write_npz
 from .planners import DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec
 from .planners.contract import result_document
 from .planners.solve import solve
-from .sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
+from .sensing.setup import local_problem
 from .planners.contract import trajectory_arrays as _trajectory_arrays
 from .problem import Problem, problem_from_arena, problem_from_blocked
+from .run_options import labelled, parse_run_options
 from .swarm.simulate import Recording
 from .world.arena import Arena
 from .world.grid import MatrixValues
@@ -48,6 +49,7 @@ class RunOutput:
     record: dict[str, Any]
     files: list[Path] = field(default_factory=list)
     options: PlannerOptions | None = None
+    notes: list[str] = field(default_factory=list)
 
 
 def make_problem(source: Source | Arena, *, robots: int | None, values: MatrixValues,
@@ -102,14 +104,14 @@ def run(
     vicinity_depth: int = MatrixValues.vicinity_depth,
     sensor_range: int | None = None,
     sensing: float | None = None,
-    sensor_model: str = DEFAULT_SENSOR_MODEL,
+    sensor_model: str | None = None,
     movers: int = 0,
-    record: str = "all",
+    record: str | None = None,
     figures: bool = True,
     animate: bool = False,
-    animate_obstacles: bool = True,
+    animate_obstacles: bool | None = None,
     video: str | None = None,
-    fps: float = 20.0,
+    fps: float | None = None,
     frame_size: str | tuple[int, int] | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_step: Callable[[AgentFrame], None] | None = None,
@@ -154,6 +156,13 @@ def run(
         ``on_step(frame)`` (:class:`~swarmpath.planners.base.AgentFrame`) after every step of moving agents.
     option_label : callable
         How option names appear in error messages (the CLI passes ``--name``).
+
+    Every option is checked against its bounds (:mod:`swarmpath.run_options`) before
+    anything is read. An option the run would not use is an error naming it and why:
+    ``sensor_model`` without ``sensing``, ``fps``, ``frame_size`` or ``animate_obstacles``
+    without an animation, a planner option the chosen run ignores (such as ``followers``
+    without sensing or movers). ``sensor_model``, ``record``, ``fps`` and
+    ``animate_obstacles`` default to ``los``, ``all``, 20 and True.
     before_plan : callable, optional
         Called once the input, the options and the problem are checked, before
         planning (the CLI compiles the engine there, saying so).
@@ -162,49 +171,96 @@ def run(
         warnings.warn("run(sensor_range=...) is deprecated: it is the vicinity depth, vicinity_depth=...",
                       DeprecationWarning, stacklevel=2)
         vicinity_depth = sensor_range
+    with labelled(option_label):
+        return _run(source, out=out, planner=planner, options=options, seed=seed, steps=steps,
+                    goal_tolerance=goal_tolerance, start=start, goal=goal, vicinity_depth=vicinity_depth,
+                    sensing=sensing, sensor_model=sensor_model, movers=movers, record=record, figures=figures,
+                    animate=animate, animate_obstacles=animate_obstacles, video=video, fps=fps,
+                    frame_size=frame_size, progress=progress, on_step=on_step, option_label=option_label,
+                    before_plan=before_plan, planner_kwargs=planner_kwargs)
+
+
+def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animate_obstacles, voxels: bool) -> None:
+    """Refuse a run option the run would not use, naming it and why."""
+    if sensor_model is not None and not sensing:
+        raise InputError("is used only with --sensing R (robots that sense); without it the map is known",
+                         field="sensor_model")
+    for name, value in (("fps", fps), ("frame_size", frame_size), ("animate_obstacles", animate_obstacles)):
+        if value is not None and not movie:
+            raise InputError("is used only when an animation is written (--animate or --video)", field=name)
+    if voxels and frame_size is not None:
+        raise InputError("is not used in voxel worlds: their animation is sized to the world", field="frame_size")
+
+
+def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, goal, vicinity_depth, sensing,
+         sensor_model, movers, record, figures, animate, animate_obstacles, video, fps, frame_size, progress,
+         on_step, option_label, before_plan, planner_kwargs) -> RunOutput:
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+        raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
+    size = frame_size if not isinstance(frame_size, tuple) else "x".join(str(v) for v in frame_size)
+    checked = parse_run_options(dict(seed=seed, steps=steps, goal_tolerance=goal_tolerance,
+                                     vicinity_depth=vicinity_depth, sensing=sensing, sensor_model=sensor_model,
+                                     movers=movers, record=record, fps=fps, frame_size=size))
+    seed, sensing = int(checked.seed), checked.sensing
+    movie = animation_options(animate, video, checked.fps, frame_size)
     source = as_source(source)
-    if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world
+    voxels = source.blocked is not None and np.ndim(source.blocked) == 3
+    _unused_run_options(sensing=sensing, sensor_model=sensor_model, movie=movie, fps=fps, frame_size=frame_size,
+                        animate_obstacles=animate_obstacles, voxels=voxels)
+    sensor_model, record, fps = checked.sensor_model, checked.record, checked.fps
+    animate_obstacles = True if animate_obstacles is None else animate_obstacles
+    if movie and Recording.parse(record).mode in ("none", "leader"):
+        raise InputError("an animation needs recorded frames; use --record all or every:K", field="record")
+    given = {**dict(options.to_dict() if isinstance(options, PlannerOptions) else options or {}), **planner_kwargs}
+    if voxels:  # a voxel world
         from .run3d import run_voxels
 
-        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers))):
-            if given:
+        for name, used in (("sensing", bool(sensing)), ("movers", bool(movers))):
+            if used:
                 raise InputError(f"--{name} is not supported in voxel worlds yet", field=name)
-        movie = animation_options(animate, video, fps, frame_size, label=option_label)
-        if movie and Recording.parse(record).mode in ("none", "leader"):
-            raise InputError("an animation needs recorded frames; use --record all or every:K", field="record")
-        return run_voxels(source, out=out, planner=planner, options={**dict(options or {}), **planner_kwargs},
+        return run_voxels(source, out=out, planner=planner, options=given,
                           seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
                           vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
                           videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan)
     for name, cell in (("start", start), ("goal", goal)):
         if cell is not None and len(cell) != 2:
             raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
     spec = get_spec(planner)
     opts = planner_options(spec, options, planner_kwargs, label=option_label)
     values = MatrixValues(vicinity_depth=vicinity_depth)
     recording = Recording.parse(record)
-    movie = animation_options(animate, video, fps, frame_size, label=option_label)  # checked before planning
-    if movie and recording.mode in ("none", "leader"):
-        raise InputError("an animation needs recorded frames; use --record all or every:K", field="record")
     t0 = time.perf_counter()
     problem = make_problem(source, robots=spec.agents_of(opts) if start is None else None, values=values,
                            start=start, goal=goal, goal_tolerance=goal_tolerance, steps=steps)
     problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
                             arena_movers=source.arena.mover_specs() if source.arena is not None else (), seed=seed)
+    spec.check_used(opts, problem, given, label=option_label)
     hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step)
     if before_plan is not None:  # the input and the problem are known to be good now
         before_plan()
     result = solve(problem, spec, opts, rng=np.random.default_rng(seed), hooks=hooks)
     wall = time.perf_counter() - t0
-    output = RunOutput(problem, result, int(seed), wall, source, {}, options=opts)
+    output = RunOutput(problem, result, int(seed), wall, source, {}, options=opts,
+                       notes=_clamp_notes(problem, goal_tolerance, sensing, option_label))
     output.record.update(result_record(output))
     if out is not None:
         output.files.extend(write_outputs(Path(out), output, figures=figures, animate=animate,
                                           animate_obstacles=animate_obstacles, video=video, fps=fps,
                                           frame_size=frame_size))
     return output
+
+
+def _clamp_notes(problem: Problem, goal_tolerance: float | None, sensing: float,
+                 label: Callable[[str], str]) -> list[str]:
+    """What the grid changed of the options given: a range past its diagonal is the diagonal."""
+    notes = []
+    if goal_tolerance is not None and goal_tolerance > problem.goal_tolerance:
+        notes.append(f"{label('goal_tolerance')} {goal_tolerance:g} is past the grid's diagonal; the diagonal, "
+                     f"{problem.goal_tolerance:.4g}, takes in every cell just as well")
+    if sensing and problem.sensor is not None and sensing > problem.sensor.radius:
+        notes.append(f"{label('sensing')} {sensing:g} is past the grid's diagonal; the diagonal, "
+                     f"{problem.sensor.radius:.4g}, senses every cell in reach just as well")
+    return notes
 
 
 def animation_options(animate: bool, video: str | None, fps: float, frame_size, *,

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fields import FIELDS
+from ..run_options import ProblemOptions, parse_run_options
 from ..sensing.sensors import SENSOR_MODELS
 from ..world.generate import GENERATORS
 from .tasks import OWN_GOALS, TASKS
@@ -35,6 +36,16 @@ def _number(value, name: str, *, low: float = 0.0) -> float:
             math.isfinite(value) and value >= low):
         raise InputError(f"must be a finite number >= {low:g}, got {value!r}", field=name)
     return float(value)
+
+
+def _run_option(value, name: str, as_name: str | None = None):
+    """``value`` checked against the bounds every front end shares (:mod:`swarmpath.run_options`);
+    ``as_name`` is the run option whose bounds apply when the environment calls it otherwise."""
+    if isinstance(value, bool):
+        raise InputError(f"must be a number, got {value!r}", field=name)
+    key = as_name or name
+    checked = parse_run_options({key: value}, cls=ProblemOptions, label=lambda _: name)
+    return getattr(checked, key)
 
 
 def _integer(value, name: str, low: int, high: int) -> int:
@@ -163,21 +174,21 @@ class EnvOptions:
                     raise InputError(f"must be a cell (x, y) of two integers, got {v!r}", field=name)
                 object.__setattr__(self, name, (int(v[0]), int(v[1])))
         if self.goal_tolerance is not None:
-            object.__setattr__(self, "goal_tolerance", _number(self.goal_tolerance, "goal_tolerance"))
+            object.__setattr__(self, "goal_tolerance", _run_option(self.goal_tolerance, "goal_tolerance"))
         object.__setattr__(self, "robots", _integer(self.robots, "robots", 1, 100_000))
         object.__setattr__(self, "view", _integer(self.view, "view", 1, 32))
         if self.sensing is not None and self.sensing != 0:
-            object.__setattr__(self, "sensing", _number(self.sensing, "sensing", low=1.0))
+            object.__setattr__(self, "sensing", _number(_run_option(self.sensing, "sensing"), "sensing", low=1.0))
         else:
             object.__setattr__(self, "sensing", None)
         if self.sensor_model not in SENSOR_MODELS:
             raise InputError(f"must be one of {', '.join(SENSOR_MODELS)}, got {self.sensor_model!r}",
                              field="sensor_model")
-        object.__setattr__(self, "movers", _integer(self.movers, "movers", 0, 100_000))
+        object.__setattr__(self, "movers", _run_option(self.movers, "movers"))
         if self.field not in FIELDS:
             raise InputError(f"must be one of {', '.join(FIELDS)}, got {self.field!r}", field="field")
         if self.max_steps is not None:
-            object.__setattr__(self, "max_steps", _integer(self.max_steps, "max_steps", 1, 10**9))
+            object.__setattr__(self, "max_steps", _run_option(self.max_steps, "max_steps", "steps"))
         if isinstance(self.rewards, dict):
             try:
                 object.__setattr__(self, "rewards", RewardWeights(**self.rewards))

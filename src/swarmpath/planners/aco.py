@@ -432,6 +432,17 @@ class ACOPlanner:
         )
 
 
+def unused_options(o: ACOOptions, problem) -> dict[str, str]:
+    """The options a run of ``o`` does not use, and why: each pheromone rule has its own."""
+    idle = {}
+    if o.variant != "elitist":
+        idle["elitist_weight"] = "used only with {variant} elitist"
+    if o.variant != "mmas":
+        idle.update({k: "used only with {variant} mmas"
+                     for k in ("p_best", "first_trail", "best_every")})
+    return idle
+
+
 SPEC = register(PlannerSpec(
     name="aco",
     options=ACOOptions,
@@ -441,4 +452,5 @@ SPEC = register(PlannerSpec(
     knowledge="grid",
     moves_agents=True,
     agents_option="ants",
+    unused=unused_options,
 ))

@@ -57,10 +57,18 @@ def allowed_text(info: FieldInfo) -> str:
     """What a field allows, in words: ``an integer 1..1000000``, ``in [0, 1]``, ``> 0``, ``one of a, b``."""
     from typing import Literal, get_args, get_origin
 
+    import types
+    from typing import Union
+
     ann = info.annotation
+    if get_origin(ann) in (Union, types.UnionType):  # Optional[X]: what X allows
+        rest = [a for a in get_args(ann) if a is not type(None)]
+        ann = rest[0] if len(rest) == 1 else ann
     if get_origin(ann) is Literal:
         return "one of " + ", ".join(str(a) for a in get_args(ann))
     extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    if "allowed" in extra:
+        return str(extra["allowed"])
     if "enum" in extra:
         return "one of " + ", ".join(str(a) for a in extra["enum"])
     bounds = {k: None for k in ("ge", "gt", "le", "lt")}
@@ -117,6 +125,13 @@ def parse_options(planner: str, cls: type[PlannerOptions], values: Mapping[str, 
         allowed = ", ".join(cls.model_fields) or "none"
         raise InputError(f"unknown field: planner {planner!r} has no option {unknown[0]!r}; its options: {allowed}",
                          field=label(unknown[0]), source=source)
+    return build_model(cls, data, label=label, source=source)
+
+
+def build_model(cls: type[BaseModel], data: Mapping[str, Any], *, label: Callable[[str], str] = str,
+                source: str | None = None) -> BaseModel:
+    """``cls(**data)``, a pydantic error turned into one :class:`~swarmpath.errors.InputError`
+    naming the field through ``label`` and what it allows."""
     try:
         return cls(**data)
     except ValidationError as e:

@@ -62,15 +62,15 @@ class PSOOptions(PlannerOptions):
     inertia: float = Field(_S.inertia, ge=0, le=1, description="PSO inertia weight w.")
     c1: float = Field(_S.c1, ge=1, le=4, description="PSO cognitive factor C1 (paper section 5.1).")
     c2: float = Field(_S.c2, ge=1, le=4, description="PSO social factor C2 (paper section 5.1).")
-    v_max: float = Field(_S.v_max, gt=0, description="Largest PSO speed, cells/step.")
-    init_speed: float = Field(_S.init_speed, ge=0,
+    v_max: float = Field(_S.v_max, gt=0, le=1000, description="Largest PSO speed, cells/step.")
+    init_speed: float = Field(_S.init_speed, ge=0, le=1000,
                               description="Initial velocities are uniform in [-init_speed, init_speed] per axis, cells/step.")
     rounds: int = Field(_S.rounds, ge=1, le=16, description="Conflict resolution rounds per step.")
     field: str = Field(DEFAULT_FIELD, description="Power field: geodesic (obstacle-aware) or ring (the paper's).",
                        json_schema_extra={"enum": list(FIELDS)})
-    source_power: float = Field(_F.source_power, gt=0, description="Power P0 of the goal source.")
-    ring_spacing: float = Field(_F.ring_spacing, ge=1, description="Spacing of the ring field's circles, cells.")
-    vicinity_cost: float = Field(_F.vicinity_cost, ge=0,
+    source_power: float = Field(_F.source_power, gt=0, le=1e12, description="Power P0 of the goal source.")
+    ring_spacing: float = Field(_F.ring_spacing, ge=1, le=1e6, description="Spacing of the ring field's circles, cells.")
+    vicinity_cost: float = Field(_F.vicinity_cost, ge=0, le=1e6,
                                  description="Extra path cost of a move touching a vicinity cell (geodesic field).")
     engine: Literal["fast", "table", "reference"] = Field(
         DEFAULT_ENGINE, description="The compiled engine, the compiled step of any dimension (the 3D engine; "
@@ -255,6 +255,22 @@ class PSOPlanner:
         )
 
 
+def unused_options(o: PSOOptions, problem: Problem) -> dict[str, str]:
+    """The options a run of ``o`` on ``problem`` does not use, and why."""
+    idle = {}
+    if o.field != "ring":
+        idle["ring_spacing"] = "used only with {field} ring"
+    if o.field != "geodesic":
+        idle["vicinity_cost"] = "used only with {field} geodesic"
+    if not problem.local:
+        idle["followers"] = "used only with {sensing} R or moving obstacles (robots that sense)"
+    elif o.followers != "paper":
+        why = (f"with {{followers}} {o.followers} the robots walk the shared map, not by PSO; "
+               "used only with {followers} paper or without sensing")
+        idle.update(dict.fromkeys(("inertia", "c1", "c2", "v_max", "init_speed", "engine"), why))
+    return idle
+
+
 SPEC = register(PlannerSpec(
     name="pso",
     options=PSOOptions,
@@ -264,4 +280,5 @@ SPEC = register(PlannerSpec(
     moves_agents=True,
     agents_option="robots",
     local=True,
+    unused=unused_options,
 ))

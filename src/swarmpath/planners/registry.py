@@ -28,6 +28,17 @@ from .options import RESERVED, PlannerOptions, parse_options
 KNOWLEDGE = ("full", "grid")
 
 
+class _Labels(dict):
+    """``{name}`` in a reason, spelled as the front end spells options."""
+
+    def __init__(self, label: Callable[[str], str]):
+        super().__init__()
+        self.label = label
+
+    def __missing__(self, key: str) -> str:
+        return self.label(key)
+
+
 @dataclass(frozen=True)
 class PlannerSpec:
     """A registered planner.
@@ -52,6 +63,10 @@ class PlannerSpec:
         True when it plans locally: it takes problems whose robots sense only
         part of the map (``problem.sensor``) or whose obstacles move; others
         refuse such problems with a clear error.
+    unused : callable or None
+        ``unused(options, problem) -> {name: why}``: the options a run with these
+        options on this problem does not use, and why (one phrase; ``{name}`` in it is an option,
+        spelled as the front end spells it: "used only with {field} ring"). Giving one of them is an error (:meth:`check_used`).
     agents_option : str or None
         The option that sets how many agents it places in the start zone
         (checked against the zone's free cells and a server's cap before
@@ -66,6 +81,7 @@ class PlannerSpec:
     moves_agents: bool = False
     agents_option: str | None = None
     local: bool = False
+    unused: Callable[[PlannerOptions, Problem], Mapping[str, str]] | None = None
 
     def __post_init__(self) -> None:
         if not self.name or not all(c.isalnum() or c in "-_" for c in self.name):
@@ -89,6 +105,18 @@ class PlannerSpec:
               hooks: PlanHooks | None = None) -> Planner:
         """A planner with these options and hooks."""
         return self.factory(self.parse(options), hooks or PlanHooks())
+
+    def check_used(self, options: PlannerOptions, problem: Problem, given, *,
+                   label: Callable[[str], str] = str) -> None:
+        """Raise an :class:`~swarmpath.errors.InputError` when an option in ``given`` (the names the
+        user set) is one this run does not use, naming it (through ``label``) and why."""
+        if self.unused is None:
+            return
+        idle = self.unused(options, problem)
+        for name in given:
+            if name in idle:
+                why = idle[name].format_map(_Labels(label))
+                raise InputError(f"{self.name} does not use it in this run: {why}", field=label(name))
 
     def agents_of(self, options: PlannerOptions) -> int:
         """How many agents these options place in the start zone."""

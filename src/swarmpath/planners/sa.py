@@ -184,10 +184,16 @@ def _length(scr, path: np.ndarray) -> float:
     return float(goal_length(scr, path))
 
 
+def unused_options(o: SAOptions, problem) -> dict[str, str]:
+    """The options a run of ``o`` does not use, and why."""
+    return {"cooling": "used only with {schedule} geometric"} if o.schedule != "geometric" else {}
+
+
 SPEC = register(PlannerSpec(
     name="sa",
     options=SAOptions,
     factory=SAPlanner,
     description="Simulated annealing over one path: segment re-routing, Metropolis acceptance, geometric cooling.",
     knowledge="grid",
+    unused=unused_options,
 ))

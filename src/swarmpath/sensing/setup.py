@@ -50,6 +50,9 @@ def local_problem(problem: Problem, *, sensing: float | None = None, sensor_mode
         raise InputError(f"must be a number of random walkers >= 0, got {movers!r}", field="movers")
     if sensor is None and not movers and not arena_movers:
         return problem
+    if sensor is not None and sensor.radius > max(1.0, problem.grid.diagonal):
+        # a range past the grid's diagonal senses what the diagonal senses: every cell it could
+        sensor = SensorModel(max(1.0, problem.grid.diagonal), sensor.model)
     seed_m = mover_seed(seed)
     walkers: tuple = ()
     if movers:

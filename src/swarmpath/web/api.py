@@ -52,7 +52,9 @@ from .. import __version__
 from ..errors import InputError
 from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_field
 from ..planners import DEFAULT_PLANNER, PlannerOptions, PlannerSpec, get_spec, specs
+from ..planners.options import allowed_text
 from ..run import make_problem
+from ..run_options import ProblemOptions
 from ..sensing.sensors import SENSOR_MODELS
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
 from ..world.arena import Arena
@@ -84,25 +86,16 @@ _MEDIA = {".json": "application/json", ".npz": "application/octet-stream", ".gif
 
 
 # --------------------------------------------------------------------------- request documents
-class RunParams(BaseModel):
+class RunParams(ProblemOptions):
     """Run parameters, as the options of ``swarmpath run``: the planner, the run's own
-    settings, and the planner's options, either nested in ``options`` or as further
-    keys; the planner's declaration checks those (:mod:`swarmpath.planners.options`)."""
+    settings (their bounds are :class:`~swarmpath.run_options.ProblemOptions`', the same as
+    the command line's), and the planner's options, either nested in ``options`` or as
+    further keys; the planner's declaration checks those (:mod:`swarmpath.planners.options`)."""
 
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", frozen=False)
     planner: str = DEFAULT_PLANNER
-    seed: int = Field(0, ge=0)
-    steps: int | None = Field(None, ge=1, description="step limit; default scales with the map")
-    goal_tolerance: float | None = Field(None, ge=0, allow_inf_nan=False,
-                                         description="cells from the goal point that count as arrived")
-    vicinity_depth: int = Field(MatrixValues.vicinity_depth, description="depth of the obstacle matrix's vicinity, cells")
-    sensor_range: int | None = Field(None, description="deprecated: the old name of vicinity_depth")
-    delay_ms: float = Field(25.0, ge=0, allow_inf_nan=False, description="viewing delay per step, ms")
-    sensing: float = Field(0.0, ge=0, allow_inf_nan=False,
-                           description="local planning: robots sense the cells within this range, cells (0: full knowledge)")
-    sensor_model: Literal["los", "disc"] = Field(DEFAULT_SENSOR_MODEL,
-                                                 description="los: cells in line of sight; disc: every cell in range")
-    movers: int = Field(0, ge=0, description="random walkers of one cell besides the arena's moving obstacles")
+    sensor_range: int | None = Field(None, ge=0, le=64, description="deprecated: the old name of vicinity_depth")
+    delay_ms: float = Field(25.0, ge=0, le=60_000, allow_inf_nan=False, description="viewing delay per step, ms")
     options: dict[str, Any] = Field(default_factory=dict, description="the planner's options")
 
     def planner_values(self) -> dict[str, Any]:
@@ -337,6 +330,9 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
         got = err.get("input")
         if err.get("type") not in ("missing", "extra_forbidden") and got is not None and len(repr(got)) <= 80:
             msg = f"{msg} (got {got!r})"
+        info = RunParams.model_fields.get(str(loc[1])) if len(loc) == 2 and loc[0] == "params" else None
+        if info is not None and err.get("type") not in ("missing", "extra_forbidden", "value_error"):
+            msg = f"must be {allowed_text(info)}, got {got!r}"  # as the command line says it
         if err.get("type") == "extra_forbidden":
             msg = "unknown field"
         if err.get("type") == "missing":
