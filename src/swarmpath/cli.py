@@ -354,11 +354,15 @@ def serve_command(
     host: str = typer.Option("127.0.0.1", help="Address to bind; the default accepts only local connections."),
     port: int = typer.Option(8000, help="TCP port."),
     data_dir: Optional[Path] = typer.Option(None, help="Folder for run outputs (default: a temporary one, removed on exit)."),
+    max_run_memory: int = typer.Option(1024, "--max-run-memory", min=16, max=1 << 20,
+                                       help="MiB a run may take; a run whose estimate passes it is refused."),
 ) -> None:
     """Start the web app: draw an arena, run a planner and watch it live in the browser."""
+    from .web import WebSettings
     from .web.server import serve as serve_app
 
-    serve_app(host, port, data_dir=data_dir, echo=lambda s: out.print(s, highlight=False, soft_wrap=True))
+    serve_app(host, port, data_dir=data_dir, settings=WebSettings(max_run_memory=max_run_memory << 20),
+              echo=lambda s: out.print(s, highlight=False, soft_wrap=True))
 
 
 def _print_version(value: bool) -> None:

@@ -16,13 +16,14 @@ from __future__ import annotations
 import os
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
 from .errors import InputError
+from .memory import check_memory, default_cap
 from .outputs import write_json, write_npz
 from .planners import DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec
 from .planners.contract import result_document
@@ -117,6 +118,7 @@ def run(
     on_step: Callable[[AgentFrame], None] | None = None,
     option_label: Callable[[str], str] = str,
     before_plan: Callable[[], None] | None = None,
+    memory_cap: int | None = None,
     **planner_kwargs: Any,
 ) -> RunOutput:
     """Plan on ``source`` (a path, an :class:`Arena` or a :class:`Source`) and,
@@ -166,6 +168,10 @@ def run(
     before_plan : callable, optional
         Called once the input, the options and the problem are checked, before
         planning (the CLI compiles the engine there, saying so).
+    memory_cap : int, optional
+        Bytes the run may take (default: half the machine's memory). A run whose
+        estimate passes it is refused before it starts, naming the option to change
+        (:mod:`swarmpath.memory`), and its recorded frames are held to it as it runs.
     """
     if sensor_range is not None:
         warnings.warn("run(sensor_range=...) is deprecated: it is the vicinity depth, vicinity_depth=...",
@@ -177,7 +183,7 @@ def run(
                     sensing=sensing, sensor_model=sensor_model, movers=movers, record=record, figures=figures,
                     animate=animate, animate_obstacles=animate_obstacles, video=video, fps=fps,
                     frame_size=frame_size, progress=progress, on_step=on_step, option_label=option_label,
-                    before_plan=before_plan, planner_kwargs=planner_kwargs)
+                    before_plan=before_plan, memory_cap=memory_cap, planner_kwargs=planner_kwargs)
 
 
 def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animate_obstacles, voxels: bool) -> None:
@@ -194,7 +200,7 @@ def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animat
 
 def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, goal, vicinity_depth, sensing,
          sensor_model, movers, record, figures, animate, animate_obstacles, video, fps, frame_size, progress,
-         on_step, option_label, before_plan, planner_kwargs) -> RunOutput:
+         on_step, option_label, before_plan, memory_cap, planner_kwargs) -> RunOutput:
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
     size = frame_size if not isinstance(frame_size, tuple) else "x".join(str(v) for v in frame_size)
@@ -235,6 +241,10 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
                             arena_movers=source.arena.mover_specs() if source.arena is not None else (), seed=seed)
     spec.check_used(opts, problem, given, label=option_label)
+    cap = default_cap() if memory_cap is None else int(memory_cap)
+    parts = check_memory(problem, spec, opts, recording, cap=cap, label=option_label,
+                         cap_name="the cap" if memory_cap is not None else "the cap of half this machine's memory")
+    recording = replace(recording, max_bytes=max(1, cap - sum(v for k, v in parts.items() if k != "frames")))
     hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step)
     if before_plan is not None:  # the input and the problem are known to be good now
         before_plan()

@@ -370,6 +370,7 @@ class ACOPlanner:
         rs = link.load()
         every = rec.every if rec.mode == "every" else 1
         pending = None  # the last frame of a block, kept in case it is the run's last
+        kept = sum(f.nbytes for f in frames)
         while sv["status"] == ks.RUNNING:
             first = int(sv["step"]) + 1
             k = int(ka.colony_steps(c, log, rs, block))
@@ -381,6 +382,8 @@ class ACOPlanner:
                 keep = steps % every == 0
                 frames.append(log.frames[:k][keep].copy())
                 frame_steps.append(steps[keep])
+                kept += frames[-1].nbytes
+                rec.account(kept, int(steps[-1]))
                 pending = None if keep[-1] else (log.frames[k - 1].copy(), steps[-1])
             if hooks.on_step is not None and k:
                 hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"])))
@@ -432,6 +435,17 @@ class ACOPlanner:
         )
 
 
+def memory_needs(o: ACOOptions, problem) -> dict[str, int]:
+    """The colony's part of a run's memory estimate: 72 bytes a cell plus each ant's tabu list
+    and walk (8 bytes a cell an ant), and the steps of ``iterations`` tours of the depth-first
+    walk through the free cells (at most the run's step limit, when it sets one)."""
+    cells = int(problem.grid.blocked.size)
+    steps = o.iterations * max(1, int((~problem.grid.blocked).sum()))
+    if problem.given_step_limit is not None:
+        steps = min(steps, int(problem.given_step_limit))
+    return {"grid": cells * (72 + 8 * o.ants), "steps": steps}
+
+
 def unused_options(o: ACOOptions, problem) -> dict[str, str]:
     """The options a run of ``o`` does not use, and why: each pheromone rule has its own."""
     idle = {}
@@ -445,6 +459,7 @@ def unused_options(o: ACOOptions, problem) -> dict[str, str]:
 
 SPEC = register(PlannerSpec(
     name="aco",
+    memory=memory_needs,
     options=ACOOptions,
     factory=ACOPlanner.from_options,
     description="Ant colony optimisation: the robots are ants shuttling between start and goal under the motion "

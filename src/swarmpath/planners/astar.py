@@ -179,6 +179,7 @@ class AStarPlanner:
 
 SPEC = register(PlannerSpec(
     name="astar",
+    bytes_per_cell=48,
     options=AStarOptions,
     factory=AStarPlanner,
     description="A* with the octile heuristic: shortest paths, the optimal baseline (Hart, Nilsson, Raphael 1968).",

@@ -159,6 +159,7 @@ class GAPlanner:
 
 SPEC = register(PlannerSpec(
     name="ga",
+    bytes_per_cell=72,
     options=GAOptions,
     factory=GAPlanner,
     description="A genetic algorithm over paths: crossover at shared cells, segment re-routing, tournaments, "

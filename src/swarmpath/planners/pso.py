@@ -273,6 +273,7 @@ def unused_options(o: PSOOptions, problem: Problem) -> dict[str, str]:
 
 SPEC = register(PlannerSpec(
     name="pso",
+    bytes_per_cell=72,
     options=PSOOptions,
     factory=PSOPlanner.from_options,
     description="The paper's swarm: a leader climbing a power field, PSO followers (Sarma, Lohit, Jayaraj).",

@@ -63,6 +63,14 @@ class PlannerSpec:
         True when it plans locally: it takes problems whose robots sense only
         part of the map (``problem.sensor``) or whose obstacles move; others
         refuse such problems with a clear error.
+    bytes_per_cell : int
+        Memory a run keeps per grid cell at its peak, bytes (its fields, searches and
+        marks; recorded frames are counted apart): the estimate of
+        :func:`swarmpath.memory.estimate`, which refuses a run past the cap.
+    memory : callable or None
+        ``memory(options, problem) -> {"grid": bytes, "steps": steps}``: either part of the
+        estimate of a planner whose needs are not ``bytes_per_cell`` a cell and the problem's
+        step limit (the ants of ACO keep a tabu list each and walk tours of their own length).
     unused : callable or None
         ``unused(options, problem) -> {name: why}``: the options a run with these
         options on this problem does not use, and why (one phrase; ``{name}`` in it is an option,
@@ -82,6 +90,8 @@ class PlannerSpec:
     agents_option: str | None = None
     local: bool = False
     unused: Callable[[PlannerOptions, Problem], Mapping[str, str]] | None = None
+    bytes_per_cell: int = 128
+    memory: Callable[[PlannerOptions, Problem], Mapping[str, int]] | None = None
 
     def __post_init__(self) -> None:
         if not self.name or not all(c.isalnum() or c in "-_" for c in self.name):

@@ -191,6 +191,7 @@ def unused_options(o: SAOptions, problem) -> dict[str, str]:
 
 SPEC = register(PlannerSpec(
     name="sa",
+    bytes_per_cell=72,
     options=SAOptions,
     factory=SAPlanner,
     description="Simulated annealing over one path: segment re-routing, Metropolis acceptance, geometric cooling.",

@@ -369,6 +369,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
         if recording.keeps(k, done or k == limit):
             frames.append(pos.astype(np.int32))
             frame_steps.append(k)
+            recording.account(len(frames) * frames[0].nbytes, k)
         if on_step is not None:
             on_step(k, pos, swarm.leader, world)
         if progress is not None and (k % 64 == 0 or done):

@@ -45,10 +45,19 @@ FRAME_BUFFER_BYTES = 64 << 20
 
 @dataclass(frozen=True)
 class Recording:
-    """Which frames of robot positions to keep: ``all``, ``leader``, ``none`` or ``every:K``."""
+    """Which frames of robot positions to keep: ``all``, ``leader``, ``none`` or ``every:K``;
+    ``max_bytes`` (0: no cap) is the memory the kept frames may take (:meth:`account`)."""
 
     mode: str = "all"
     every: int = 1
+    max_bytes: int = 0
+
+    def account(self, kept_bytes: int, step: int) -> None:
+        """Stop the run with an :class:`~swarmpath.errors.InputError` naming ``record`` once the kept
+        frames take more than ``max_bytes``."""
+        if self.max_bytes and kept_bytes > self.max_bytes:
+            raise InputError(f"the recorded frames passed the memory cap of {self.max_bytes / 2**20:.3g} MiB at "
+                             f"step {step}; record fewer frames (every:K, leader or none)", field="record")
 
     @classmethod
     def parse(cls, text: str) -> "Recording":
@@ -198,6 +207,7 @@ def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable
         if recording.keeps(k, done or k == step_limit):
             frames.append(pos.copy())
             frame_steps.append(k)
+            recording.account(len(frames) * frames[0].nbytes, k)
         if on_step is not None:
             on_step(state)
         if progress is not None and (k % 64 == 0 or done):
@@ -259,6 +269,7 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
         leaders.append(leader_buf[:steps].copy())
         if nf:
             frames.extend(frame_buf[:nf].copy())
+            recording.account(len(frames) * frame_buf[0].nbytes, k)
             first = (start // every + 1) * every
             frame_steps.append(np.arange(first, first + every * nf, every, dtype=np.int64))
         if status == GOAL:

@@ -54,7 +54,9 @@ from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_field
 from ..planners import DEFAULT_PLANNER, PlannerOptions, PlannerSpec, get_spec, specs
 from ..planners.options import allowed_text
 from ..run import make_problem
+from ..memory import check_memory
 from ..run_options import ProblemOptions
+from ..swarm.simulate import Recording
 from ..sensing.sensors import SENSOR_MODELS
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
 from ..world.arena import Arena
@@ -197,6 +199,8 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
     except InputError as e:
         root = re.split(r"[.\[]", e.field or "")[0]
         raise _prefixed("params" if root in _WORLD_FIELDS else "arena", e) from None
+    check_memory(problem, spec, options, Recording("all"), cap=settings.max_run_memory,
+                 cap_name="this server's cap a run (max_run_memory)", label=lambda k: f"params.{k}")
     return RunSpec(arena, problem, spec.name, options, int(p.seed), p.delay_ms / 1000.0)
 
 

@@ -286,7 +286,8 @@ class Run:
         self._t0 = time.perf_counter()
         try:
             pspec = get_spec(spec.planner)
-            hooks = PlanHooks(recording=Recording("all"), on_step=self.on_step)
+            hooks = PlanHooks(recording=Recording("all", max_bytes=self.settings.max_run_memory),
+                              on_step=self.on_step)
             result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
             if not pspec.moves_agents:
                 self._replay(result)

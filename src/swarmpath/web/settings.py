@@ -42,6 +42,9 @@ class WebSettings:
         A run paused longer than this is cancelled, seconds.
     max_delay_ms : float
         Largest viewing delay between two steps, milliseconds.
+    max_run_memory : int
+        Bytes a run may take: a run whose estimate passes it is refused (422, naming the
+        option to change) and its recorded frames are held to it as it runs.
     max_concurrent_runs : int
         Runs that may be running, paused or writing their files at once.
     max_kept_runs : int
@@ -68,6 +71,7 @@ class WebSettings:
     max_pause_seconds: float = 900.0
     max_delay_ms: float = 1000.0
     max_concurrent_runs: int = 2
+    max_run_memory: int = 1 << 30
     max_kept_runs: int = 50
     max_upload_files: int = 4
     figures: bool = True
@@ -79,7 +83,7 @@ class WebSettings:
         if self.allowed_hosts is not None:
             object.__setattr__(self, "allowed_hosts", tuple(self.allowed_hosts))
         for name in ("max_body_bytes", "max_cells", "max_robots", "max_movers", "max_steps", "max_concurrent_runs",
-                     "max_kept_runs", "max_upload_files"):
+                     "max_kept_runs", "max_upload_files", "max_run_memory"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise InputError(f"must be an integer >= 1, got {v!r}", field=name)
@@ -95,6 +99,7 @@ class WebSettings:
             "max_movers": self.max_movers,
             "max_steps": self.max_steps, "max_run_seconds": self.max_run_seconds,
             "max_delay_ms": self.max_delay_ms, "max_concurrent_runs": self.max_concurrent_runs,
+            "max_run_memory": self.max_run_memory,
         }
 
     def with_changes(self, **changes) -> "WebSettings":
