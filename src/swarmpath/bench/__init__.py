@@ -44,6 +44,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import InputError
 from ..planners import DEFAULT_PLANNER, get_spec
+from ..run_options import ProblemOptions, labelled, parse_run_options
 from .execute import BenchSettings, check_jobs, connect, default_jobs, execute, row_seed, run_row
 from .results import (COLUMNS, HEADER, UNREACHABLE, BenchMap, BenchRow, BenchSummary, RowResult, _append,
                       read_results, summarise, summarise_by_planner)
@@ -162,7 +163,7 @@ def bench(
     progress: Callable[[int, int], None] | None = None,
     option_label: Callable[[str], str] = str,
     sensing: float | None = None,
-    sensor_model: str = "los",
+    sensor_model: str | None = None,
     movers: int = 0,
     **planner_options: Any,
 ) -> BenchSummary:
@@ -175,6 +176,13 @@ def bench(
     planner only. The other parameters as in :class:`BenchSettings` and
     :func:`bench_maps`.
     """
+    with labelled(option_label):  # the bounds every front end shares
+        parse_run_options(dict(seed=seed, steps=steps, sensing=sensing, sensor_model=sensor_model, movers=movers),
+                          cls=ProblemOptions)
+        if sensor_model is not None and sensor_model != "los" and not sensing:
+            raise InputError("is used only with --sensing R (robots that sense); without it the map is known",
+                             field="sensor_model")
+    sensor_model = sensor_model or "los"
     names = [planners] if isinstance(planners, str) else list(planners)
     voxel = [str(p).lower().endswith(".3dscen") for p in scen_paths]
     if any(voxel):  # voxel worlds: bench.voxel
