@@ -427,8 +427,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(e.code or 0)
     except Exception as e:  # click usage errors
         usage, abort = _click_errors()
-        if isinstance(e, usage):
-            e.show()
+        if isinstance(e, usage):  # one line, as every other error
+            ctx = getattr(e, "ctx", None)
+            where = ctx.command_path if ctx is not None else "swarmpath"
+            message = " ".join(e.format_message().split())
+            err.print(f"error: {message} (see '{where} --help')", highlight=False, soft_wrap=True)
             return e.exit_code
         if isinstance(e, abort):
             err.print("aborted")
