@@ -83,3 +83,61 @@ def test_the_first_run_says_so_once_and_warmup_leaves_nothing_to_compile(tmp_pat
     assert out.returncode == 0, out.stderr
     compiled, loaded = out.stdout.strip().splitlines()
     assert compiled == "[]" and int(loaded) > 20  # nothing compiled, and the kernels were loaded
+
+
+def _without_env_extra(monkeypatch):
+    """As on a machine without the ``env`` extra: gymnasium cannot be imported, nor swarmpath.env."""
+    monkeypatch.setitem(sys.modules, "gymnasium", None)  # ``import gymnasium`` raises ImportError
+    for name in [m for m in sys.modules if m == "swarmpath.env" or m.startswith("swarmpath.env.")]:
+        monkeypatch.delitem(sys.modules, name)
+
+
+def test_a_part_whose_extra_is_absent_is_skipped_named_and_the_rest_recorded(monkeypatch, tmp_path):
+    import swarmpath.warmup as w
+
+    _without_env_extra(monkeypatch)
+    manifest = tmp_path / w.MANIFEST
+    monkeypatch.setattr(w, "_manifest_file", lambda found: manifest)
+    env_parts = [p for p in w.tasks("pso") if p.extra == "env"]
+    assert [p.absent() for p in env_parts] == [("gymnasium",)]
+    with pytest.raises(ImportError):  # what the warm-up met before it looked at the extra
+        env_parts[0].call()
+
+    done = w.warmup(["pso"])
+    assert not done.failed, done.failed
+    assert [(s.planner, s.label, s.extra, s.absent) for s in done.skipped] == [
+        ("pso", env_parts[0].label, "env", ("gymnasium",))]
+    assert "pip install -e '.[env]'" in done.skipped[0].describe()
+    doc = w.record()
+    assert "pso" in doc["planners"] and doc["skipped"] == {"pso": [env_parts[0].label]}
+    assert doc["compiled"] == list(done.compiled_names)
+    assert w.engine_cached("pso")  # a run now says nothing: the swarm engine is recorded
+
+
+def test_a_part_that_fails_is_named_and_its_planner_not_recorded(monkeypatch, tmp_path):
+    import swarmpath.warmup as w
+
+    manifest = tmp_path / w.MANIFEST
+    monkeypatch.setattr(w, "_manifest_file", lambda found: manifest)
+
+    def broken():
+        raise RuntimeError("kernel under construction")
+
+    monkeypatch.setattr(w, "tasks", lambda planner: [w.Part("a part", broken)] if planner == "astar"
+                        else [w.Part("planner apf", lambda: None)])
+    done = w.warmup(["astar", "apf"])
+    assert [(f.planner, f.label) for f in done.failed] == [("astar", "a part")]
+    assert "kernel under construction" in done.failed[0].error
+    assert set(w.record()["planners"]) == {"apf"}
+
+
+def test_warmup_names_the_parts_it_skipped(monkeypatch, tmp_path, capsys):
+    import swarmpath.warmup as w
+    from swarmpath.cli import main
+
+    _without_env_extra(monkeypatch)
+    monkeypatch.setattr(w, "_manifest_file", lambda found: tmp_path / w.MANIFEST)
+    assert main(["warmup"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-1] == ("skipped environments: moves, rewards, windows: needs the env extra "
+                         "(gymnasium not installed; pip install -e '.[env]')")

@@ -214,6 +214,11 @@ def warmup_command(
     else:
         out.print(f"{what} was compiled already: loaded from the cache in {done.seconds:.1f} s",
                   highlight=False, soft_wrap=True)
+    for part in done.skipped:
+        out.print(f"skipped {part.describe()}", markup=False, highlight=False, soft_wrap=True)
+    for part in done.failed:
+        err.print(f"warning: {part.planner}: {part.label} failed ({part.error}); its runs will compile on first use",
+                  markup=False, highlight=False, soft_wrap=True)
 
 
 def planners_command(

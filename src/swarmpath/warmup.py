@@ -17,6 +17,11 @@ kernels a planner's run calls is learnt by :func:`warmup`, which runs the
 planner on a tiny problem and records the kernels that were loaded in
 ``swarmpath-warmup.json`` beside the cache; a planner not recorded there yet
 counts as not compiled.
+
+A part of the warm-up that needs an extra which is not installed (the learning
+environments need the ``env`` extra: gymnasium and PettingZoo) is skipped and
+named, and the rest is recorded: a run of the planner never calls those kernels.
+The record also says which parts were skipped and which kernels were compiled.
 """
 
 from __future__ import annotations
@@ -41,6 +46,24 @@ from .outputs import atomic_write_text
 NOTICE = "compiling the swarm engine once, about a minute"
 #: The file, beside numba's cache of the kernels, that records which kernels each planner calls.
 MANIFEST = "swarmpath-warmup.json"
+#: The modules each optional extra of the package installs, as far as the warm-up needs them.
+EXTRAS: dict[str, tuple[str, ...]] = {"env": ("gymnasium", "pettingzoo")}
+
+
+@dataclass(frozen=True)
+class Part:
+    """One part of the warm-up: ``label`` (said while it runs), ``call`` (runs a tiny problem)
+    and the optional ``extra`` it needs (a key of :data:`EXTRAS`; None: the core install)."""
+
+    label: str
+    call: Callable[[], object]
+    extra: str | None = None
+
+    def absent(self) -> tuple[str, ...]:
+        """The modules of :attr:`extra` that are not installed (empty: the part can run)."""
+        import importlib.util
+
+        return tuple(m for m in EXTRAS.get(self.extra, ()) if importlib.util.find_spec(m) is None)
 
 
 @dataclass(frozen=True)
@@ -92,17 +115,20 @@ def _manifest_file(found: list[Kernel]) -> Path | None:
     return found[0].cache_dir / MANIFEST if found else None
 
 
-def _read_manifest(path: Path | None) -> dict[str, list[str]]:
-    """``{planner: [kernel names]}`` recorded for this numba, ``{}`` when there is none."""
+def _read_doc(path: Path | None) -> dict:
+    """The record at ``path`` when it was written with this numba, else ``{}``."""
     import numba
 
     try:
         doc = json.loads(path.read_text()) if path is not None else {}
     except (OSError, ValueError):
         return {}
-    if not isinstance(doc, dict) or doc.get("numba") != numba.__version__:
-        return {}
-    planners = doc.get("planners", {})
+    return doc if isinstance(doc, dict) and doc.get("numba") == numba.__version__ else {}
+
+
+def _read_manifest(path: Path | None) -> dict[str, list[str]]:
+    """``{planner: [kernel names]}`` recorded for this numba, ``{}`` when there is none."""
+    planners = _read_doc(path).get("planners", {})
     return {k: list(v) for k, v in planners.items() if isinstance(v, list)} if isinstance(planners, dict) else {}
 
 
@@ -168,11 +194,11 @@ def _threads(count: int) -> Iterator[None]:
             os.environ["SWARMPATH_THREADS"] = old
 
 
-def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
-    """What a run of ``planner`` calls, on a tiny problem, as ``(label, call)`` pairs: the
+def tasks(planner: str) -> list[Part]:
+    """What a run of ``planner`` calls, on a tiny problem, as :class:`Part` values: the
     problem (reachability, goal distance), the planner, and for ``pso`` both fields, the
     swarm step on one thread and on two, the local loop (sensing, repaired fields, movers),
-    a voxel world's run and an episode of the learning environments."""
+    a voxel world's run and (with the ``env`` extra) an episode of the learning environments."""
     from .planners.base import PlanHooks
     from .planners.solve import solve
     from .problem import problem_from_blocked
@@ -195,52 +221,39 @@ def tasks(planner: str) -> list[tuple[str, Callable[[], object]]]:
         return call
 
     if planner == "astar":  # jump points by default, cells on request; also in voxel worlds
-        return [("planner astar: jump points", run()), ("planner astar: cells", run({"expand": "cells"})),
-                ("voxel worlds: astar on 26 moves", lambda: _voxel_baseline(planner))]
+        return [Part("planner astar: jump points", run()), Part("planner astar: cells", run({"expand": "cells"})),
+                Part("voxel worlds: astar on 26 moves", lambda: _voxel_baseline(planner))]
     if planner == "apf":  # the other baseline that also moves in voxel worlds
-        return [(f"planner {planner}", run()),
-                (f"voxel worlds: {planner} on 26 moves", lambda: _voxel_baseline(planner))]
+        return [Part(f"planner {planner}", run()),
+                Part(f"voxel worlds: {planner} on 26 moves", lambda: _voxel_baseline(planner))]
     if planner != "pso":
-        return [(f"planner {planner}", run())]
+        return [Part(f"planner {planner}", run())]
     from .swarm.simulate import Recording
 
-    return [("fields, searches, swarm step, path", run({"field": "geodesic", "robots": 8}, 1)),
-            ("ring field", run({"field": "ring", "robots": 8}, 1, PlanHooks(recording=Recording("none")))),
-            ("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
-            ("local: sensing, repaired fields, movers, the team's searches",
-             run({"field": "geodesic", "robots": 8}, 1, local=True)),
-            ("local: the repaired ring field", run({"field": "ring", "robots": 8, "followers": "paper"}, 1,
-                                                   local=True)),
-            ("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run),
-            ("environments: moves, rewards, windows", _env_episode)]
+    return [Part("fields, searches, swarm step, path", run({"field": "geodesic", "robots": 8}, 1)),
+            Part("ring field", run({"field": "ring", "robots": 8}, 1, PlanHooks(recording=Recording("none")))),
+            Part("swarm step on two threads", run({"field": "geodesic", "robots": 8}, 2)),
+            Part("local: sensing, repaired fields, movers, the team's searches",
+                 run({"field": "geodesic", "robots": 8}, 1, local=True)),
+            Part("local: the repaired ring field", run({"field": "ring", "robots": 8, "followers": "paper"}, 1,
+                                                       local=True)),
+            Part("voxel worlds: 26-neighbour search, 3D swarm step", _voxel_run),
+            Part("environments: moves, rewards, windows", _env_episode, extra="env")]
 
 
 def _env_episode():
-    """Tiny episodes of the learning environments, with full knowledge, with sensing and a mover,
-    and of the mapf task: the kernels of :mod:`swarmpath.kernels.env_moves`, and with the ``env``
-    extra installed (gymnasium, PettingZoo) those of the observations
-    (:mod:`~swarmpath.kernels.env_windows`), through the PettingZoo environment."""
-    import importlib.util
-
-    if all(importlib.util.find_spec(m) is not None for m in ("gymnasium", "pettingzoo")):
-        from .env import parallel_env
-
-        for sensing, movers, task in ((0.0, 0, "swarm"), (4.0, 1, "swarm"), (0.0, 0, "mapf")):
-            env = parallel_env(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
-                               movers=movers, max_steps=4, task=task)
-            env.reset(seed=0)
-            for k in range(3):
-                env.step({a: (k + i) % 9 for i, a in enumerate(env.agents)})
-        return
-    from .env.core import SwarmCore
-    from .env.options import EnvOptions
+    """Tiny episodes of the learning environments through the PettingZoo environment, with full
+    knowledge, with sensing and a mover, and of the mapf task: the kernels of
+    :mod:`swarmpath.kernels.env_moves` and :mod:`~swarmpath.kernels.env_windows`. Needs the
+    ``env`` extra (importing :mod:`swarmpath.env` imports gymnasium and PettingZoo)."""
+    from .env import parallel_env
 
     for sensing, movers, task in ((0.0, 0, "swarm"), (4.0, 1, "swarm"), (0.0, 0, "mapf")):
-        core = SwarmCore(EnvOptions(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
-                                    movers=movers, max_steps=4, task=task))
-        core.reset(0)
-        for _ in range(2):
-            core.step(np.arange(4, dtype=np.int64) % 9)
+        env = parallel_env(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
+                           movers=movers, max_steps=4, task=task)
+        env.reset(seed=0)
+        for k in range(3):
+            env.step({a: (k + i) % 9 for i, a in enumerate(env.agents)})
 
 
 def _voxel_run():
@@ -276,11 +289,38 @@ def _nothing() -> Iterator[None]:
 
 
 @dataclass(frozen=True)
+class Skipped:
+    """A part of the warm-up not run: its ``label``, the ``extra`` it needs and the ``absent`` modules."""
+
+    planner: str
+    label: str
+    extra: str
+    absent: tuple[str, ...]
+
+    def describe(self) -> str:
+        return (f"{self.label}: needs the {self.extra} extra ({', '.join(self.absent)} not installed; "
+                f"pip install -e '.[{self.extra}]')")
+
+
+@dataclass(frozen=True)
+class Failed:
+    """A part of the warm-up that raised: its planner is not recorded (a run says it compiles)."""
+
+    planner: str
+    label: str
+    error: str
+
+
+@dataclass(frozen=True)
 class Warmed:
-    """What :func:`warmup` did: ``seconds`` it took, ``compiled`` kernels (the others were loaded)."""
+    """What :func:`warmup` did: ``seconds`` it took, ``compiled`` kernels (the others were loaded),
+    their ``compiled_names``, the parts ``skipped`` for an absent extra and the parts that ``failed``."""
 
     seconds: float
     compiled: int
+    compiled_names: tuple[str, ...] = ()
+    skipped: tuple[Skipped, ...] = ()
+    failed: tuple[Failed, ...] = ()
 
 
 def warmup(planners: Iterable[str] = ("pso",),
@@ -289,7 +329,9 @@ def warmup(planners: Iterable[str] = ("pso",),
     ``progress(done, total, label)`` is called before each part.
 
     The kernels each planner loaded are recorded beside the cache (for
-    :func:`engine_cached`). A planner that fails on the tiny problem is not
+    :func:`engine_cached`), with the kernels compiled and the parts skipped. A part
+    whose extra is not installed is skipped and named in the result; the planner is
+    still recorded. A planner with a part that fails on the tiny problem is not
     recorded (its own tests say why); the others still are.
     """
     from numba.core import event
@@ -299,7 +341,9 @@ def warmup(planners: Iterable[str] = ("pso",),
 
     class Count(event.Listener):
         def on_start(self, ev):
-            compiled.add(getattr(ev.data.get("dispatcher"), "__qualname__", "?"))
+            dispatcher = ev.data.get("dispatcher")
+            name = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+            compiled.add(f"{name.rsplit('.', 1)[-1]}.{getattr(dispatcher, '__qualname__', '?')}")
 
         def on_end(self, ev):
             pass
@@ -307,47 +351,67 @@ def warmup(planners: Iterable[str] = ("pso",),
     listener = Count()
     event.register("numba:compile", listener)
     try:
-        learnt, failed, found = _run(planners, progress)
+        learnt, failed, skipped, found = _run(planners, progress)
     finally:
         event.unregister("numba:compile", listener)
-    _record(found, {p: names for p, names in learnt.items() if p not in failed})
-    return Warmed(time.perf_counter() - t0, len(compiled))
+    bad = {f.planner for f in failed}
+    _record(found, {p: names for p, names in learnt.items() if p not in bad},
+            {p: [s.label for s in skipped if s.planner == p] for p in learnt if p not in bad}, sorted(compiled))
+    return Warmed(time.perf_counter() - t0, len(compiled), tuple(sorted(compiled)), tuple(skipped), tuple(failed))
 
 
-def _run(planners: Iterable[str], progress) -> tuple[dict[str, list[str]], set[str], list[Kernel]]:
-    work = [(p, label, call) for p in planners for label, call in tasks(p)]
+def _run(planners: Iterable[str], progress):
+    work = [(p, part) for p in planners for part in tasks(p)]
     found = kernels()
     seen = {k.name for k in found if k.loaded()}
     learnt: dict[str, list[str]] = {}
-    failed: set[str] = set()
-    for i, (planner, label, call) in enumerate(work):
-        if progress:
-            progress(i, len(work), label)
-        try:
-            call()
-        except Exception:  # a planner under construction must not stop the others' warm-up
-            failed.add(planner)
-        now = {k.name for k in found if k.loaded()}
+    failed: list[Failed] = []
+    skipped: list[Skipped] = []
+    for i, (planner, part) in enumerate(work):
         learnt.setdefault(planner, [])
+        absent = part.absent()
+        if absent:
+            skipped.append(Skipped(planner, part.label, part.extra, absent))
+            continue
+        if progress:
+            progress(i, len(work), part.label)
+        try:
+            part.call()
+        except Exception as e:  # a planner under construction must not stop the others' warm-up
+            failed.append(Failed(planner, part.label, f"{type(e).__name__}: {e}"))
+        now = {k.name for k in found if k.loaded()}
         learnt[planner] += sorted(now - seen)
         seen = now
     if progress:
         progress(len(work), len(work), "done")
-    return learnt, failed, found
+    return learnt, failed, skipped, found
 
 
-def _record(found: list[Kernel], learnt: dict[str, list[str]]) -> None:
+def _record(found: list[Kernel], learnt: dict[str, list[str]], skipped: dict[str, list[str]],
+            compiled: list[str]) -> None:
+    """Write the record: ``planners`` (the kernels each planner's run loads), ``skipped`` (the
+    parts each planner's warm-up left out for an absent extra) and ``compiled`` (the kernels
+    the last warm-up compiled rather than loaded)."""
     import numba
 
     path = _manifest_file(found)
     if path is None or not learnt:
         return
     planners = _read_manifest(path)
+    old_skipped = _read_doc(path).get("skipped", {})
     for planner, names in learnt.items():
         # with several planners, a kernel the first loaded is not seen again by the next: keep what was known
         keep = set(planners.get(planner, [])) if len(learnt) > 1 else set()
         planners[planner] = sorted(set(names) | keep)
+    skips = {k: v for k, v in (old_skipped if isinstance(old_skipped, dict) else {}).items() if k not in learnt}
+    skips.update({p: labels for p, labels in skipped.items() if labels})
+    doc = {"numba": numba.__version__, "planners": planners, "skipped": skips, "compiled": compiled}
     try:
-        atomic_write_text(path, json.dumps({"numba": numba.__version__, "planners": planners}, indent=1) + "\n")
+        atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
     except OSError:  # a read-only cache: the notice may show again, nothing worse
         pass
+
+
+def record() -> dict:
+    """The warm-up's record (``{}`` when there is none for this numba): ``planners``, ``skipped``, ``compiled``."""
+    return _read_doc(_manifest_file(kernels()))
