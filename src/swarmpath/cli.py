@@ -280,6 +280,36 @@ def convert_command(
     out.print(f"wrote {', '.join(str(f) for f in files)}", highlight=False, soft_wrap=True)
 
 
+def _generator_help() -> str:
+    from .world.generate_files import families, generator_parameters
+
+    fams = families()
+    text = "; ".join(f"{f}: " + ", ".join(f"{k}={v}" for k, v in generator_parameters(f).items())
+                     for f, d in fams.items() if d == 2)
+    return f"A generator parameter KEY=VALUE of a 2D family (repeatable); with their defaults: {text}."
+
+
+def generate_command(
+    family: str = typer.Argument(..., help="2D: cavity, wall_gap, rings, comb, rooms, maze, cups, office, spiral; "
+                                          "3D: cup, floors, pillars, blobs."),
+    out_path: Path = typer.Argument(..., metavar="OUT", help="The map file (.map, or .3dmap for a 3D family; "
+                                                           "appended when missing); the scenario file goes beside it."),
+    size: Optional[str] = typer.Option(None, "--size", help="WxH (comb, cups), N (cavity, wall_gap, rings, spiral, "
+                                                            "and the 3D cube's side, default 32)."),
+    seed: int = typer.Option(0, help="Seed of the arena and of the drawn problems; the same seed writes the same files."),
+    problems: int = typer.Option(1, "--problems", help="Rows of the scenario file: the family's own start and goal, "
+                                                       "then pairs drawn by the seed (1..10000)."),
+    assignments: list[str] = typer.Option([], "--set", help=_generator_help()),
+) -> None:
+    """Generate a hard arena and write it as a benchmark map with a scenario file of optimal lengths
+    (MovingAI .map + .map.scen in 2D, .3dmap + .3dmap.3dscen in 3D)."""
+    from .world.generate_files import generate_files
+
+    made = generate_files(family, out_path, seed=seed, size=size, params=parse_assignments(assignments or []),
+                          problems=problems)
+    out.print(made.line(), highlight=False, soft_wrap=True)
+
+
 def bench_command(
     scen: list[Path] = typer.Argument(..., help="MovingAI .scen files; each map is found beside its .scen file."),
     out_csv: Path = typer.Option(..., "--out", "-o", help="CSV file of results, one row appended per problem."),
@@ -377,6 +407,7 @@ def build_app() -> typer.Typer:
     app.command("convert")(convert_command)
     app.command("bench")(_with_params(bench_command, flags))
     app.command("bench-sim")(bench_sim_command)
+    app.command("generate")(generate_command)
     app.command("serve")(serve_command)
     app.command("warmup")(warmup_command)
     return app

@@ -26,8 +26,10 @@ from .movingai import (
     parse_movingai,
     parse_scen,
     read_movingai,
+    dump_scen,
     read_scen,
     scen_map_path,
+    write_scen,
     write_movingai,
 )
 from .voxel import (
@@ -93,6 +95,6 @@ def detect_kind(path: str | os.PathLike) -> str:
 
 __all__ = ["MAP_EXTENSIONS", "KINDS", "detect_kind", "read_image", "write_image", "MOVINGAI_BLOCKED",
            "MOVINGAI_PASSABLE", "Scenario", "dump_movingai", "parse_movingai", "parse_scen", "read_movingai",
-           "read_scen", "scen_map_path", "write_movingai", "ROS_MODES", "ROS_REQUIRED", "RosMap", "read_ros",
+           "read_scen", "scen_map_path", "dump_scen", "write_scen", "write_movingai", "ROS_MODES", "ROS_REQUIRED", "RosMap", "read_ros",
            "ros_occupancy", "write_ros", "SCEN3D_SUFFIXES", "VOXEL_EXTENSIONS", "VoxelScenario", "is_3dscen",
            "read_3dmap", "read_3dscen", "read_voxels", "write_3dmap", "write_3dscen", "write_voxels"]

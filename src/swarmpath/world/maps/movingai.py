@@ -259,6 +259,19 @@ def read_scen(path: str | os.PathLike) -> list[Scenario]:
     return parse_scen(text, source=str(p))
 
 
+def dump_scen(problems: list[Scenario]) -> str:
+    """The MovingAI ``.scen`` text of ``problems`` (``version 1``, then one tab-separated row each;
+    lengths with 8 decimals, as the benchmark files print them)."""
+    rows = [f"{p.bucket}\t{p.map_name}\t{p.width}\t{p.height}\t{p.start[0]}\t{p.start[1]}\t"
+            f"{p.goal[0]}\t{p.goal[1]}\t{p.optimal:.8f}" for p in problems]
+    return "version 1\n" + "".join(r + "\n" for r in rows)
+
+
+def write_scen(path: str | os.PathLike, problems: list[Scenario]) -> Path:
+    """Write a MovingAI ``.scen`` file, atomically."""
+    return atomic_write_text(path, dump_scen(problems))
+
+
 def scen_map_path(scen_path: str | os.PathLike, scenario: Scenario) -> Path:
     """The map file of ``scenario``, looked for beside the ``.scen`` file.
 
