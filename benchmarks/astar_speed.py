@@ -87,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"problem set-up (not in the above) median {1e3 * np.median(setups):7.1f} ms")
     print(f"one-to-all Dijkstra, same grid   median {1e3 * np.median(yard):7.1f} ms   A* / Dijkstra {ratio:.2f} "
           "(paired median)")
-    scen = ROOT.parent / "shared" / "maps"
-    maps = sorted(scen.glob("*.map.scen")) if scen.is_dir() else []
+    scen = ROOT / "examples" / "maps"
+    maps = sorted(scen.glob("rmtst01.map.scen")) if scen.is_dir() else []
     if maps:
         from swarmpath.bench import BenchSettings, load_scenarios
         from swarmpath.bench.execute import run_row

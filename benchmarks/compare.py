@@ -8,7 +8,7 @@ Every planner variant (``--planners``, default all registered: ``astar``, ``pso`
 with the ``geodesic`` field, ``pso-ring`` with the paper's field, ``apf``,
 ``aco``, ``ga``, ``sa``) runs with its default options and budget on:
 
-* every row of the shipped MovingAI map (``../shared/maps/rmtst01.map.scen``);
+* every row of the shipped MovingAI map (``examples/maps/rmtst01.map.scen``);
 * the generated families of :mod:`swarmpath.world.generate` at the default size
   (10 seeds each) and large (3 seeds each), as ``benchmarks/report.py`` makes them;
 * 100 random 20 x 30 grids with 20% of the cells blocked, from the top-left to

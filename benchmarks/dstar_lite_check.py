@@ -47,7 +47,7 @@ from swarmpath.world.maps import read_scen, scen_map_path
 from swarmpath.world.movers import random_walkers
 from swarmpath.world.sources import load_source
 
-SCEN = Path("/work/shared/maps/rmtst01.map.scen")
+SCEN = Path(__file__).resolve().parents[1] / "examples" / "maps" / "rmtst01.map.scen"
 
 
 def rows_of_scen(path: Path, sample: int | None) -> list[tuple[str, np.ndarray, tuple, tuple, float]]:

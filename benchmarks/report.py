@@ -5,7 +5,7 @@ Run from anywhere (paths default to this repository)::
     python benchmarks/report.py --jobs 2
 
 It benches every row of the MovingAI scenario file(s) (default
-``../shared/maps/rmtst01.map.scen``, relative to the repository) and a suite of
+``examples/maps/rmtst01.map.scen``, relative to the repository) and a suite of
 generated hard arenas (:mod:`swarmpath.generate`, optimal lengths from
 :func:`swarmpath.search.geodesic.geodesic_distance`), for the fields ``ring`` and
 ``geodesic``, with goal tolerance 0. Every run records all frames and is
@@ -44,7 +44,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from page import write_section  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_SCEN = "../shared/maps/rmtst01.map.scen"
+DEFAULT_SCEN = "examples/maps/rmtst01.map.scen"
 FIELDS = ("ring", "geodesic")
 #: Targets of the geodesic field on every map and family (issue 3).
 TARGET_SUCCESS, TARGET_MEDIAN, TARGET_P95 = 1.0, 1.0005, 1.01
@@ -216,7 +216,7 @@ def render(cells: list[Cell], args, elapsed: float, scen_names: list[str], arena
         "### What is run",
         "",
         f"- Every row of {', '.join(f'`{n}`' for n in scen_names)} (MovingAI benchmark, see "
-        "`../shared/maps/README.md`): start and goal cells, optimal length from the `.scen` file.",
+        "`examples/maps/README.md`): start and goal cells, optimal length from the `.scen` file.",
     ]
     if unreachable:
         out.append(
@@ -299,7 +299,7 @@ def run_suite(name_maps: list[BenchMap], kind: str, field: str, csv: Path, args,
 
 
 def _relative(path: Path) -> str:
-    """``path`` relative to the repository when it can be (``../shared/...``), else absolute."""
+    """``path`` relative to the repository when it can be (``examples/maps/...``), else absolute."""
     import os
 
     full = os.path.abspath(path)  # keeps symbolic links, as the user named the path

@@ -4,7 +4,7 @@ Run from a checkout (needs only swarmpath and its ``env`` extra, no learning lib
 
     python examples/env_policies.py                                   # the shipped paper_figure1 arena
     python examples/env_policies.py examples/arenas/cluttered.toml --robots 20 --seed 3
-    python examples/env_policies.py ../shared/maps/rmtst01.map --start 1,23 --goal 172,41 --sensing 8
+    python examples/env_policies.py examples/maps/rmtst01.map --start 1,23 --goal 172,41 --sensing 8
 
 Each policy runs one episode from ``reset(seed)`` with ``terminate="leader"`` (the episode ends
 when the swarm's leader is within the goal tolerance, the stopping rule of ``swarmpath run``)

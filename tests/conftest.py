@@ -10,13 +10,13 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 
 def shared_maps():
-    """The folder of the shared benchmark maps: ``shared/maps`` beside the repository
-    (as laid for CI), else ``/work/shared/maps``. Tests that need it skip when it is
-    missing, except under CI, where its absence is an error."""
+    """The folder of the benchmark map rmtst01: the repository's ``examples/maps``, else
+    ``shared/maps`` beside the repository (as laid for CI), else ``/work/shared/maps``. Tests
+    that need it skip when it is missing, except under CI, where its absence is an error."""
     from pathlib import Path
 
     here = Path(__file__).resolve().parents[1]
-    for folder in (here.parent / "shared" / "maps", Path("/work/shared/maps")):
+    for folder in (here / "examples" / "maps", here.parent / "shared" / "maps", Path("/work/shared/maps")):
         if (folder / "rmtst01.map").exists():
             return folder
     if os.environ.get("CI"):

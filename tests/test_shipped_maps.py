@@ -40,10 +40,10 @@ def test_every_optimal_length_is_the_shortest_path_length(scen):
 
 
 def test_the_shipped_copy_is_the_shared_map():
-    from conftest import SHARED_MAPS
-
-    shared = SHARED_MAPS / "rmtst01.map"
-    if not shared.exists():
+    root = Path(__file__).resolve().parents[1]
+    shared = next((f for f in (root.parent / "shared" / "maps", Path("/work/shared/maps"))
+                   if (f / "rmtst01.map").exists()), None)
+    if shared is None:
         pytest.skip("no shared copy to compare with")
     for name in ("rmtst01.map", "rmtst01.map.scen"):
-        assert (MAPS / name).read_bytes() == (SHARED_MAPS / name).read_bytes()
+        assert (MAPS / name).read_bytes() == (shared / name).read_bytes()
