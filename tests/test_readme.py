@@ -169,7 +169,7 @@ def test_readme_sh_block(block, workspace, capsys, monkeypatch):
                 argv = [*argv, "--sample", "2", "--jobs", "1"]
             rc, text = cli(argv, capsys)
             assert rc == 0, f"{shlex.join(cmd)}:\n{text}"
-            if argv[0] == "run":
+            if argv[0] == "run" and "--help" not in argv:
                 assert re.search(r"(reached the goal|stopped: \w+) in \d+ steps; path \d+ cells, length [\d.]+", text)
         else:  # a script of the repository
             out = subprocess.run([sys.executable, *cmd[1:]], capture_output=True, text=True, cwd=workspace,

@@ -7,7 +7,9 @@ Planner options are not listed here: every option of every registered
 planner becomes a flag of ``run`` and ``bench`` (``--robots``, ``--c1``, ...;
 booleans as ``--name/--no-name``), generated from the planners' declarations
 when the command line is built, and ``--set KEY=VALUE`` reaches any option,
-also of a planner registered after import. ``swarmpath planners`` lists them.
+also of a planner registered after import. ``swarmpath planners`` lists them;
+the help of ``run`` and ``bench`` shows only the options of the planners
+``--planner`` names (the default planner when none), each with its own help.
 """
 
 from __future__ import annotations
@@ -73,6 +75,75 @@ def planner_flag_params() -> list[inspect.Parameter]:
             f"opt_{name}", inspect.Parameter.KEYWORD_ONLY, annotation=Optional[kind],
             default=typer.Option(None, *decls, help=help_text, show_default=False, rich_help_panel=PANEL)))
     return params
+
+
+def _help_planners(args: list[str]) -> list[str]:
+    """The planners a command line names with ``--planner X`` (or ``--planner=X``; commas
+    separate several, as ``bench`` takes them), else the default planner."""
+    chosen: list[str] = []
+    for i, word in enumerate(args):
+        if word == "--planner" and i + 1 < len(args):
+            chosen = args[i + 1].split(",")
+        elif word.startswith("--planner="):
+            chosen = word.split("=", 1)[1].split(",")
+    return [p.strip() for p in chosen if p.strip()] or [DEFAULT_PLANNER]
+
+
+def planner_help_params(params: list, planners: list[str]) -> list:
+    """The command's ``params`` as its help shows them for ``planners``: the generated
+    planner flags of those planners only, each with the help of its own declaration
+    (description, default, what is allowed); the other flags as they are."""
+    import copy
+
+    from .planners import get_spec
+    from .planners.options import allowed_text
+
+    chosen = [get_spec(name) for name in planners]  # an unknown name: one line naming the allowed ones
+    panel = (f"Options of {', '.join(planners)} (--planner NAME --help: another planner's; "
+             "swarmpath planners lists them all)")
+    own: dict[str, str] = {}
+    for spec in chosen:
+        defaults = spec.options().to_dict()
+        for name, info in spec.options.model_fields.items():
+            text = f"{info.description} Default {defaults[name]!r}; allowed: {allowed_text(info)}."
+            own.setdefault(name, text if len(chosen) == 1 else f"[{spec.name}] {text}")
+    shown = []
+    for param in params:
+        name = param.name[4:] if param.name and param.name.startswith("opt_") else None
+        if name is None:
+            shown.append(param)
+        elif name in own:
+            param = copy.copy(param)
+            param.help = own[name]
+            param.rich_help_panel = panel
+            shown.append(param)
+    return shown
+
+
+def _planner_help_command():
+    """The command class of ``run`` and ``bench``: parsing sees every planner's flags; the help
+    shows only those of the planners ``--planner`` names (the default planner when none)."""
+    from typer.core import TyperCommand
+
+    class PlannerHelpCommand(TyperCommand):
+        def parse_args(self, ctx, args):
+            ctx.meta["swarmpath.args"] = list(args)
+            return super().parse_args(ctx, args)
+
+        def format_help(self, ctx, formatter):
+            ctx.meta["swarmpath.help"] = True
+            try:
+                return super().format_help(ctx, formatter)
+            finally:
+                ctx.meta.pop("swarmpath.help", None)
+
+        def get_params(self, ctx):
+            params = super().get_params(ctx)
+            if not ctx.meta.get("swarmpath.help"):
+                return params
+            return planner_help_params(params, _help_planners(ctx.meta.get("swarmpath.args", [])))
+
+    return PlannerHelpCommand
 
 
 def _given_options(kwargs: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
@@ -158,7 +229,7 @@ def run_command(
     out.print(
         f"{'reached the goal' if r.success else 'stopped: ' + r.reason} in {r.steps} steps; "
         f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.planner}, {r.robots} robot{'' if r.robots == 1 else 's'}{extra}, "
-        f"seed {seed}; {res.wall_time_s:.2f} s; wrote {out_dir}/",
+        f"seed {seed}; wall time {res.wall_time_s:.2f} s; wrote {out_dir}/",
         highlight=False, soft_wrap=True,
     )
 
@@ -401,11 +472,11 @@ def build_app() -> typer.Typer:
                       help="Path planning for robot swarms with PSO on potential fields, and other planners.")
     app.callback()(_root)
     flags = planner_flag_params()
-    app.command("run")(_with_params(run_command, flags))
+    app.command("run", cls=_planner_help_command())(_with_params(run_command, flags))
     app.command("planners")(planners_command)
     app.command("schema")(schema_command)
     app.command("convert")(convert_command)
-    app.command("bench")(_with_params(bench_command, flags))
+    app.command("bench", cls=_planner_help_command())(_with_params(bench_command, flags))
     app.command("bench-sim")(bench_sim_command)
     app.command("generate")(generate_command)
     app.command("serve")(serve_command)
