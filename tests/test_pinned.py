@@ -5,7 +5,12 @@ commit 40ed458, before the reorganisation).
 What changed on purpose, and only that: ``matrix.sensor_range`` is called
 ``matrix.vicinity_depth``; ``result.json`` gained ``stats`` and the PSO
 parameters ``engine``; bench rows gained the columns ``planner`` and
-``iterations``.
+``iterations``. On an arena with a start zone (``paper_figure1``,
+``paper_figure1_ring``, ``cluttered_every5``, ``cavity_vicinity``) the swarm's
+path runs from the zone's one start cell, ``Problem.start_point``, the cell
+every planner starts from, instead of from the first leader's cell: ``start``,
+``path``, ``path_length`` and the trajectory's ``path`` were pinned anew for
+that, the swarm's motion (steps, positions, trail) is main's.
 """
 
 from __future__ import annotations

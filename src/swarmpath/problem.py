@@ -41,6 +41,8 @@ class Problem:
     start_cell : tuple of int or None
         ``(x, y)`` when the start is a single cell (robots on the free cells
         nearest it); ``None`` when robots fill the start zone ``grid.start``.
+        Either way every planner plans from one cell, :attr:`start_point`,
+        so that path lengths compare.
     goal_tolerance : float
         The run succeeds when the leader is within this Euclidean distance, in
         cells, of ``grid.goal_cell``; 0 means the exact goal cell.
@@ -128,13 +130,16 @@ class Problem:
             raise KnowledgeError(f"{who} may not see the exact goal distance of the problem it solves")
         return self.goal_distance
 
-    @property
+    @cached_property
     def start_point(self) -> tuple[int, int]:
-        """The one start cell: ``start_cell``, or the start zone's cell nearest its centroid."""
+        """The one start cell every planner plans from: ``start_cell``, or the start zone
+        resolved to one cell (:func:`zone_start_cell`: the zone's free cell nearest its
+        centroid among those that reach the goal). A swarm fills the zone around it
+        (:func:`swarmpath.swarm.state.formation`), and its path, like every planner's,
+        runs from it, so the lengths of all planners on one problem compare."""
         if self.start_cell is not None:
             return self.start_cell
-        ys, xs = np.nonzero(self.grid.start)
-        return zone_cell_nearest(self.grid.start, (xs.mean() + 0.5, ys.mean() + 0.5))
+        return zone_start_cell(self.grid.start, self.grid.blocked, self.grid.goal_cell)
 
     def start_cells(self) -> list[tuple[int, int]]:
         """The start cells: ``[start_cell]``, or every cell of the start zone (row-major)."""
@@ -211,6 +216,27 @@ def reachable_cells(blocked: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
         return np.zeros(free.shape, dtype=bool)
     labels, _ = ndimage.label(free)
     return labels == labels[y, x]
+
+
+def zone_start_cell(zone: np.ndarray, blocked: np.ndarray, goal: tuple[int, int]) -> tuple[int, int]:
+    """The one start cell of a start ``zone`` (bool ``(H, W)``): its free cell nearest the
+    centroid of the zone's cells, among those from which ``goal`` can be reached (among all
+    its free cells when none can). Deterministic: the same for every seed and every planner.
+
+    >>> z = np.zeros((3, 5), bool); z[:, :3] = True
+    >>> zone_start_cell(z, np.zeros((3, 5), bool), (4, 1))
+    (1, 1)
+    >>> b = np.zeros((3, 5), bool); b[:, 1] = True   # a wall through the zone: column 0 is cut off
+    >>> zone_start_cell(z, b, (4, 1))
+    (2, 1)
+    """
+    free = np.asarray(zone, dtype=bool) & ~blocked
+    if not free.any():
+        raise InputError("the start zone covers no free cell", field="start")
+    ys, xs = np.nonzero(free)
+    centroid = (xs.mean() + 0.5, ys.mean() + 0.5)
+    pool = free & reachable_cells(blocked, goal)
+    return zone_cell_nearest(pool if pool.any() else free, centroid)
 
 
 def default_goal_tolerance(grid: Grid) -> float:
@@ -303,9 +329,8 @@ def problem_from_arena(
             raise e.with_source(source) if source else e from None
         return _finish(grid, None, goal_tolerance, step_limit, source)
     blocked, szone, gzone = rasterise(arena)
-    if start is None:
-        cx, cy = arena.start.centre()
-        start = zone_cell_nearest(szone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
+    if start is None:  # the zone resolved as Problem.start_point resolves it
+        start = zone_start_cell(szone, blocked, _check_cell(goal, blocked, "goal", source))
     if goal is None:
         cx, cy = arena.goal.centre()
         goal = zone_cell_nearest(gzone & ~blocked, (cx * arena.resolution, cy * arena.resolution))

@@ -247,6 +247,6 @@ class Planner(Protocol):
 
 def failed(planner: str, problem: Problem, reason: str, parameters: dict | None = None, **extra) -> PlanResult:
     """The result of a planner that found no path: the path is the start cell alone."""
-    start = tuple(int(v) for v in problem.start_cell) if problem.start_cell is not None else problem.start_cells()[0]
+    start = tuple(int(v) for v in problem.start_point)
     return PlanResult(planner=planner, status=FAILED, reason=reason, path=np.array([start], dtype=np.int64),
                       start=start, end=start, parameters=dict(parameters or {}), **extra)

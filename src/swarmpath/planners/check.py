@@ -158,16 +158,17 @@ def _check_result(where: str, problem: Problem, res: Any, report: CheckReport, n
             p.append(f"{where}: the path is not a valid path over free cells (one cell a step, no corner cut)")
         elif tuple(path[0]) != tuple(res.start) or tuple(path[-1]) != tuple(res.end):
             p.append(f"{where}: the path does not run from start to end")
-    if problem.start_cell is not None and tuple(res.start) != tuple(problem.start_cell):
-        p.append(f"{where}: the start {tuple(res.start)} is not the problem's {problem.start_cell}")
-    if problem.start_cell is None and not problem.grid.start[res.start[1], res.start[0]]:
-        p.append(f"{where}: the start {tuple(res.start)} is not in the start zone")
+    if tuple(res.start) != tuple(problem.start_point):  # one start cell for every planner: lengths compare
+        p.append(f"{where}: the start {tuple(res.start)} is not the problem's start cell {problem.start_point}")
     if res.status == SOLVED:
         if not problem.at_goal(path[-1]):
             p.append(f"{where}: solved, but the path ends at {tuple(path[-1])}, not at the goal")
-        if problem.goal_distance is not None and problem.start_cell is not None:
-            best = float(problem.goal_distance[problem.start_cell[1], problem.start_cell[0]])
-            if res.path_length < best - max(problem.goal_tolerance, 0) - 1e-9:
+        if problem.knows_distance:  # the shortest path from the start cell into the goal region
+            from ..search.geodesic import geodesic_distance
+
+            ys, xs = problem.goal_cells()
+            best = float(geodesic_distance(problem.grid.blocked, problem.start_point)[ys, xs].min())
+            if res.path_length < best - 1e-9:
                 p.append(f"{where}: the path ({res.path_length:.4f}) is shorter than the optimal ({best:.4f})")
     walked = res.with_walk(Recording("all"))
     ag = walked.agents

@@ -189,7 +189,7 @@ class PSOPlanner:
             progress=progress, on_step=on_step, engine=self.engine, goal_mask=problem.goal_mask(),
         )
         t_sim = time.perf_counter()
-        start = tuple(int(v) for v in (problem.start_cell or sim.trail[0]))
+        start = tuple(int(v) for v in problem.start_point)  # every planner's start cell (Problem.start_point)
         end = tuple(int(v) for v in sim.trail[-1])
         path = retrace(sim.visited, start, end, grid.blocked)
         t_end = time.perf_counter()
@@ -227,7 +227,7 @@ class PSOPlanner:
                               on_step=on_step, progress=progress)
         t_sim = time.perf_counter()
         world = run.world
-        start = tuple(int(v) for v in (problem.start_cell or run.trail[0]))
+        start = tuple(int(v) for v in problem.start_point)
         if run.reason == "goal":
             _, robot = run.arrival
             end = tuple(int(v) for v in run.final.positions[robot])
