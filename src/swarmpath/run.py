@@ -261,11 +261,15 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
         from .viz.fog import mover_offsets
 
         offsets = mover_offsets(p.movers) if len(p.movers) == np.shape(track)[1] else None
+    # one robot walking the planner's path (a path planner's record): its trail is the path
+    trail_is_path = r.robots == 1 and np.array_equal(np.asarray(r.trail), np.asarray(r.path))
     if figures:
         from .viz.fog import mover_cells
         from .viz.stills import save_figures
 
-        title = f"{'goal reached' if r.success else r.reason}: {r.steps} steps, path {r.path_length:.2f}"
+        from .viz.words import run_title
+
+        title = run_title(r.success, r.reason, r.steps, r.path_length)
         swarm = r.robots > 1
         files += save_figures(out, p.grid, r.power, r.path, r.trail, arena=arena, title=title, layers=r.layers,
                               history=r.stats.get("history"), leader=r.leader, frames=r.frames,
@@ -273,7 +277,8 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                               goal_distance=p.goal_distance if swarm and p.knows_distance else None,
                               known_at=known_at, movers=None if track is None else mover_cells(
                                   track, r.steps, offsets, p.grid.shape),
-                              mover_count=None if track is None else int(np.shape(track)[1]))
+                              mover_count=None if track is None else int(np.shape(track)[1]),
+                              trail_is_path=trail_is_path)
     if movie and r.frames is not None:
         from .viz.animate import write_animation
 
@@ -281,5 +286,5 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                                  r.frame_steps, r.trail, r.leader, obstacles=animate_obstacles, fps=movie["fps"],
                                  frame_size=movie["frame_size"], goal_tolerance=p.goal_tolerance, arena=arena,
                                  title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}",
-                                 known_at=known_at, movers=track, mover_offsets=offsets)
+                                 known_at=known_at, movers=track, mover_offsets=offsets, trail_is_path=trail_is_path)
     return files

@@ -76,7 +76,7 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
                     max_frames: int = MAX_FRAMES, fps: float = 20.0, frame_size: tuple[int, int] | None = None,
                     title: str = "", goal_tolerance: float | None = None, size: int = PANEL_SIDE,
                     arena: Arena | None = None, known_at: np.ndarray | None = None,
-                    movers: np.ndarray | None = None, mover_offsets=None) -> list[Path]:
+                    movers: np.ndarray | None = None, mover_offsets=None, trail_is_path: bool = False) -> list[Path]:
     """Paint the recorded ``frames`` ``(F, n, 2)`` (at steps ``frame_steps``) once and write them to
     every one of ``paths`` (``.gif`` or ``.mp4``).
 
@@ -102,6 +102,8 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
     movers, mover_offsets : int array ``(steps + 1, K, 2)``, list of ``(c, 2)``, optional
         The moving obstacles' anchor cells at every step, and each one's footprint as offsets
         from its anchor (None: one cell); drawn in every frame.
+    trail_is_path : bool
+        The trail is the planner's path (one robot walking it), for the legend's words.
     """
     if not 0 < fps <= 100:
         raise InputError(f"must be in (0, 100] frames a second, got {fps!r}", field="fps")
@@ -116,7 +118,7 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
     painter = FramePainter(grid, trail, title=title, total=len(trail) - 1, frame_size=frame_size,
                            obstacles=obstacles, goal_tolerance=goal_tolerance, robots=int(frames.shape[1]),
                            panel_side=size, arena=arena, known_at=known_at, movers=movers,
-                           mover_offsets=mover_offsets)
+                           mover_offsets=mover_offsets, trail_is_path=trail_is_path)
     with ExitStack() as stack:
         writers = []
         for p, kind in zip(paths, kinds):

@@ -51,6 +51,7 @@ from .colours import IDX
 from .fog import FOG_LUT, FogLifter, mover_cells, mover_stencil, pixel_known_at
 from .layout import MapLayout, draw_map_axes, fit_layout, map_layout
 from .raster import has_shapes, layer_indices, scaled_indices, shape_indices
+from .words import mover_name, trail_name
 
 #: The longer side, pixels, of the map panel of an animation whose frame size is not given.
 PANEL_SIDE = 640
@@ -112,17 +113,21 @@ class FramePainter:
     movers : int array ``(T + 1, K, 2)`` or None
         The moving obstacles' anchor cells at every step; ``mover_offsets`` each one's
         footprint (offsets ``(c, 2)`` from its anchor; None: one cell).
+    trail_is_path : bool
+        The trail is the planner's path (one robot walking it): the legend calls the growing
+        line the path so far, else the leaders' (or the robot's) trail so far (:mod:`.words`).
     """
 
     def __init__(self, grid: Grid, trail: np.ndarray, *, title: str = "", total: int | None = None,
                  frame_size: tuple[int, int] | None = None, obstacles: bool = True,
                  goal_tolerance: float | None = None, robots: int = 1, panel_side: int = PANEL_SIDE,
                  arena: Arena | None = None, known_at: np.ndarray | None = None,
-                 movers: np.ndarray | None = None, mover_offsets=None):
+                 movers: np.ndarray | None = None, mover_offsets=None, trail_is_path: bool = False):
         cells = (grid.shape[1], grid.shape[0])
         legend = [Entry("box", "obstacle", "obstacle"), Entry("box", "start", "start zone"),
                   Entry("box", "goal", "goal zone"), Entry("disc", "robot", "robot" if robots == 1 else f"robots ({robots})"),
-                  Entry("leader", "leader", "leader"), Entry("line", "path", "path so far")]
+                  Entry("leader", "leader", mover_name(robots)),
+                  Entry("line", "path", f"{trail_name(robots, trail_is_path)} so far")]
         if known_at is not None:
             legend += [Entry("box", "unseen", "obstacle not seen yet"), Entry("box", "fog", "not known yet")]
         if movers is not None and np.shape(movers)[1]:

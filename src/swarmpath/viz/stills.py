@@ -51,6 +51,7 @@ from .fog import belief_indices, mover_stencil
 from .layout import MapLayout, draw_map_axes, map_layout, whole_scale
 from .raster import has_shapes, layer_indices, scaled_indices, shape_indices
 from .series import leader_changes, path_distance, straight_distance, swarm_spread
+from .words import mover_name, path_label, trail_name
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 _ZONES = [Entry("box", "start", "start zone"), Entry("box", "goal", "goal zone")]
@@ -194,20 +195,27 @@ def _polyline(c: Canvas, layout: MapLayout, cells: np.ndarray, colour: str, widt
 def path_figure(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, *, leader: np.ndarray | None = None,
                 final: np.ndarray | None = None, goal_tolerance: float | None = None,
                 title: str = "Path planning solution", movers: np.ndarray | None = None,
-                mover_count: int | None = None) -> Canvas:
+                mover_count: int | None = None, robots: int | None = None,
+                trail_is_path: bool = False) -> Canvas:
     """The solution (figure 7 / 8d): the path, the leaders' trail, the final swarm (``final``
     ``(n, 2)``), the leader at the end, a cross where the leader changed (from ``leader``,
     the leader index at every step of ``trail``) and the cells ``movers`` ``(m, 2)`` the moving
-    obstacles cover at the end (``mover_count`` of them)."""
+    obstacles cover at the end (``mover_count`` of them). ``robots`` and ``trail_is_path`` choose
+    the words (:mod:`.words`; None: a swarm's); a trail that is the path is not drawn twice."""
     path = np.asarray(path).reshape(-1, 2)
+    n = robots if robots is not None else (len(final) if final is not None else 2)
+    if trail_is_path:
+        trail, leader = None, None
+    end = None if trail is None else trail
+    end = end if end is not None else (path if trail_is_path and len(path) else None)
     changes = leader_changes(leader) if leader is not None and trail is not None and len(leader) == len(trail) else np.zeros(0, int)
-    legend = [Entry("line", "path", f"path ({_length(path)} cells)")]
+    legend = [Entry("line", "path", _path_words(path))]
     if trail is not None and len(trail):
-        legend.append(Entry("dots", "trail", "leaders' trail"))
+        legend.append(Entry("dots", "trail", trail_name(n)))
     if final is not None and len(final) > 1:
         legend.append(Entry("disc", "robot", f"final swarm ({len(final)} robots)"))
-    if trail is not None and len(trail):
-        legend.append(Entry("leader", "leader", "leader at the end"))
+    if end is not None and len(end):
+        legend.append(Entry("leader", "leader", f"{mover_name(n)} at the end"))
     if len(changes):
         legend.append(Entry("cross", "leader", f"leader changed ({len(changes)}x)"))
     legend += [Entry("disc", "start", "start"), Entry("star", "goal", "goal"), Entry("box", "obstacle", "obstacle")]
@@ -235,8 +243,8 @@ def path_figure(grid: Grid, path: np.ndarray, trail: np.ndarray | None = None, *
     if final is not None and len(final) > 1:
         pts = np.round(layout.to_px(final)).astype(int)
         stamp(c.px, pts[:, 1], pts[:, 0], disc_offsets(r), IDX["robot"], box)
-    if trail is not None and len(trail):
-        p = layout.to_px(np.asarray(trail)[-1:])[0]
+    if end is not None and len(end):
+        p = layout.to_px(np.asarray(end)[-1:])[0]
         marker(c, "leader", p[0], p[1], r + 1, IDX["leader"], box=box)
     if len(path):
         p = layout.to_px(path[:1])[0]
@@ -276,7 +284,7 @@ def belief_figure(grid: Grid, known_at: np.ndarray, path: np.ndarray | None = No
               *_ZONES]
     path = None if path is None else np.asarray(path).reshape(-1, 2)
     if path is not None and len(path):
-        legend.append(Entry("line", "path", f"path ({_length(path)} cells)"))
+        legend.append(Entry("line", "path", _path_words(path)))
     if final is not None and len(final) > 1:
         legend.append(Entry("disc", "robot", f"final swarm ({len(final)} robots)"))
     if movers is not None:
@@ -296,10 +304,10 @@ def belief_figure(grid: Grid, known_at: np.ndarray, path: np.ndarray | None = No
     return c
 
 
-def _length(path: np.ndarray) -> str:
+def _path_words(path: np.ndarray) -> str:
     from ..cells import octile_length
 
-    return f"{octile_length(path):.1f}"
+    return path_label(len(path), octile_length(path))
 
 
 # --------------------------------------------------------------------------- convergence
@@ -435,14 +443,15 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
                  frames: np.ndarray | None = None, frame_steps: np.ndarray | None = None, robots: int = 1,
                  goal_tolerance: float | None = None, goal_distance: np.ndarray | None = None,
                  known_at: np.ndarray | None = None, movers: np.ndarray | None = None,
-                 mover_count: int | None = None) -> list[Path]:
+                 mover_count: int | None = None, trail_is_path: bool = False) -> list[Path]:
     """Write ``arena.png``, ``obstacle_matrix.png``, ``power_matrix.png`` (when there is a
     power matrix), ``path.png``, a ``<name>.png`` for every other grid layer of the planner
     (``pheromone.png``...), ``convergence.png``: the planner's ``history`` when it has one,
     and, for more than one robot, the leader's distance to the goal and the swarm's spread;
     and ``belief.png`` when the run sensed (``known_at`` ``(H, W)``: the step each cell became
     known, -1 never). ``movers`` ``(m, 2)``: the cells ``mover_count`` moving obstacles cover
-    at the end, drawn in ``path.png`` and ``belief.png``."""
+    at the end, drawn in ``path.png`` and ``belief.png``. ``trail_is_path``: the trail is the
+    path (one robot walking it), drawn and named once."""
     out = Path(out)
     files = [arena_figure(arena, grid).save(out / "arena.png"),
              obstacle_matrix_figure(grid).save(out / "obstacle_matrix.png")]
@@ -454,7 +463,8 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
         final = frames[-1]
     files.append(path_figure(grid, path, trail, leader=leader, final=final, goal_tolerance=goal_tolerance,
                              title=title or "Path planning solution", movers=movers,
-                             mover_count=mover_count).save(out / "path.png"))
+                             mover_count=mover_count, robots=robots,
+                             trail_is_path=trail_is_path).save(out / "path.png"))
     if known_at is not None and np.shape(known_at) == grid.shape:
         files.append(belief_figure(grid, known_at, path, movers=movers, mover_count=mover_count, final=final)
                      .save(out / "belief.png"))

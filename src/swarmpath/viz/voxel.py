@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..outputs import atomic_write_text, atomic_write_with
+from .words import run_title
 
 #: Surface voxels drawn at most in a static view or the HTML view.
 MAX_POINTS = 20000
@@ -57,13 +58,13 @@ def draw_view3d(blocked: np.ndarray, *, path=None, swarm=None, start=None, goal=
         ax = fig.add_subplot(projection="3d")
     obs = surface_voxels(blocked, max_points)
     if len(obs):
-        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], s=4, c="0.35", alpha=0.35, depthshade=True, label="obstacles")
+        ax.scatter(obs[:, 0], obs[:, 1], obs[:, 2], s=4, c="0.35", alpha=0.35, depthshade=True, label="obstacle")
     if path is not None and len(path):
         p = np.asarray(path)
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:red", lw=2, label="path")
     if swarm is not None and len(swarm):
         s = np.asarray(swarm)
-        ax.scatter(s[:, 0], s[:, 1], s[:, 2], s=14, c="tab:blue", label="swarm")
+        ax.scatter(s[:, 0], s[:, 1], s[:, 2], s=14, c="tab:blue", label=f"final swarm ({len(s)} robots)")
     for cell, colour, name in ((start, "tab:green", "start"), (goal, "gold", "goal")):
         if cell is not None:
             ax.scatter([cell[0]], [cell[1]], [cell[2]], s=80, c=colour, edgecolors="k", label=name)
@@ -129,8 +130,7 @@ def save_voxel_figures(out: Path, problem, result) -> list[Path]:
     matplotlib.use("Agg", force=False)
     sim = result.sim
     swarm = sim.final.positions if sim is not None else None
-    title = f"{'goal reached' if result.success else result.reason}: {result.steps} steps, " \
-            f"path {result.path_length:.2f}"
+    title = run_title(result.success, result.reason, result.steps, result.path_length)
     ax = draw_view3d(problem.grid.blocked, path=result.path, swarm=swarm, start=problem.start_cell,
                      goal=problem.goal_cell, title=title)
     files = [_save(ax.figure, out / "view3d.png")]
@@ -171,7 +171,7 @@ def view_html(out: str | Path, blocked: np.ndarray, *, path=None, frames=None, f
         raise InputError("the HTML view needs plotly: pip install 'swarmpath[3d]'", field="html") from None
     cells = path
     obs = surface_voxels(blocked, max_points)
-    data = [go.Scatter3d(x=obs[:, 0], y=obs[:, 1], z=obs[:, 2], mode="markers", name="obstacles",
+    data = [go.Scatter3d(x=obs[:, 0], y=obs[:, 1], z=obs[:, 2], mode="markers", name="obstacle",
                          marker={"size": 2, "color": "grey", "opacity": 0.3})]
     if cells is not None and len(cells):
         c = np.asarray(cells)
@@ -187,8 +187,8 @@ def view_html(out: str | Path, blocked: np.ndarray, *, path=None, frames=None, f
         steps = np.arange(len(f)) if frame_steps is None else np.asarray(frame_steps)
         pick = np.unique(np.r_[np.linspace(0, len(f) - 1, min(max_frames, len(f))).round().astype(int), len(f) - 1])
         swarm_at = len(data)
-        data.append(go.Scatter3d(x=f[0, :, 0], y=f[0, :, 1], z=f[0, :, 2], mode="markers", name="swarm",
-                                 marker={"size": 4, "color": "blue"}))
+        data.append(go.Scatter3d(x=f[0, :, 0], y=f[0, :, 1], z=f[0, :, 2], mode="markers",
+                                 name=f"robots ({f.shape[1]})", marker={"size": 4, "color": "blue"}))
         for k in pick:
             plot_frames.append(go.Frame(name=str(int(steps[k])), traces=[swarm_at],
                                         data=[go.Scatter3d(x=f[k, :, 0], y=f[k, :, 1], z=f[k, :, 2])]))
