@@ -361,7 +361,7 @@ def _generator_help() -> str:
 
 
 def generate_command(
-    family: str = typer.Argument(..., help="2D: cavity, wall_gap, rings, comb, rooms, maze, cups, office, spiral; "
+    family: str = typer.Argument(..., metavar="FAMILY", help="2D: cavity, wall_gap, rings, comb, rooms, maze, cups, office, spiral; "
                                           "3D: cup, floors, pillars, blobs."),
     out_path: Path = typer.Argument(..., metavar="OUT", help="The map file (.map, or .3dmap for a 3D family; "
                                                            "appended when missing); the scenario file goes beside it."),
