@@ -7,7 +7,9 @@ Planner options are not listed here: every option of every registered
 planner becomes a flag of ``run`` and ``bench`` (``--robots``, ``--c1``, ...;
 booleans as ``--name/--no-name``), generated from the planners' declarations
 when the command line is built, and ``--set KEY=VALUE`` reaches any option,
-also of a planner registered after import. ``swarmpath planners`` lists them.
+also of a planner registered after import. ``swarmpath planners`` lists them;
+the help of ``run`` and ``bench`` shows only the options of the planners
+``--planner`` names (the default planner when none), each with its own help.
 """
 
 from __future__ import annotations
@@ -76,6 +78,75 @@ def planner_flag_params() -> list[inspect.Parameter]:
             f"opt_{name}", inspect.Parameter.KEYWORD_ONLY, annotation=Optional[kind],
             default=typer.Option(None, *decls, help=help_text, show_default=False, rich_help_panel=PANEL)))
     return params
+
+
+def _help_planners(args: list[str]) -> list[str]:
+    """The planners a command line names with ``--planner X`` (or ``--planner=X``; commas
+    separate several, as ``bench`` takes them), else the default planner."""
+    chosen: list[str] = []
+    for i, word in enumerate(args):
+        if word == "--planner" and i + 1 < len(args):
+            chosen = args[i + 1].split(",")
+        elif word.startswith("--planner="):
+            chosen = word.split("=", 1)[1].split(",")
+    return [p.strip() for p in chosen if p.strip()] or [DEFAULT_PLANNER]
+
+
+def planner_help_params(params: list, planners: list[str]) -> list:
+    """The command's ``params`` as its help shows them for ``planners``: the generated
+    planner flags of those planners only, each with the help of its own declaration
+    (description, default, what is allowed); the other flags as they are."""
+    import copy
+
+    from .planners import get_spec
+    from .planners.options import allowed_text
+
+    chosen = [get_spec(name) for name in planners]  # an unknown name: one line naming the allowed ones
+    panel = (f"Options of {', '.join(planners)} (--planner NAME --help: another planner's; "
+             "swarmpath planners lists them all)")
+    own: dict[str, str] = {}
+    for spec in chosen:
+        defaults = spec.options().to_dict()
+        for name, info in spec.options.model_fields.items():
+            text = f"{info.description} Default {defaults[name]!r}; allowed: {allowed_text(info)}."
+            own.setdefault(name, text if len(chosen) == 1 else f"[{spec.name}] {text}")
+    shown = []
+    for param in params:
+        name = param.name[4:] if param.name and param.name.startswith("opt_") else None
+        if name is None:
+            shown.append(param)
+        elif name in own:
+            param = copy.copy(param)
+            param.help = own[name]
+            param.rich_help_panel = panel
+            shown.append(param)
+    return shown
+
+
+def _planner_help_command():
+    """The command class of ``run`` and ``bench``: parsing sees every planner's flags; the help
+    shows only those of the planners ``--planner`` names (the default planner when none)."""
+    from typer.core import TyperCommand
+
+    class PlannerHelpCommand(TyperCommand):
+        def parse_args(self, ctx, args):
+            ctx.meta["swarmpath.args"] = list(args)
+            return super().parse_args(ctx, args)
+
+        def format_help(self, ctx, formatter):
+            ctx.meta["swarmpath.help"] = True
+            try:
+                return super().format_help(ctx, formatter)
+            finally:
+                ctx.meta.pop("swarmpath.help", None)
+
+        def get_params(self, ctx):
+            params = super().get_params(ctx)
+            if not ctx.meta.get("swarmpath.help"):
+                return params
+            return planner_help_params(params, _help_planners(ctx.meta.get("swarmpath.args", [])))
+
+    return PlannerHelpCommand
 
 
 def _given_options(kwargs: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
@@ -171,7 +242,7 @@ def run_command(
     out.print(
         f"{'reached the goal' if r.success else 'stopped: ' + r.reason} in {r.steps} steps; "
         f"path {len(r.path)} cells, length {r.path_length:.3f}; {r.planner}, {r.robots} robot{'' if r.robots == 1 else 's'}{extra}, "
-        f"seed {seed}; {res.wall_time_s:.2f} s; wrote {out_dir}/",
+        f"seed {seed}; wall time {res.wall_time_s:.2f} s; wrote {out_dir}/",
         highlight=False, soft_wrap=True,
     )
     return 0 if r.success else 1
@@ -228,6 +299,11 @@ def warmup_command(
     else:
         out.print(f"{what} was compiled already: loaded from the cache in {done.seconds:.1f} s",
                   highlight=False, soft_wrap=True)
+    for part in done.skipped:
+        out.print(f"skipped {part.describe()}", markup=False, highlight=False, soft_wrap=True)
+    for part in done.failed:
+        err.print(f"warning: {part.planner}: {part.label} failed ({part.error}); its runs will compile on first use",
+                  markup=False, highlight=False, soft_wrap=True)
 
 
 def planners_command(
@@ -287,6 +363,36 @@ def convert_command(
     files = convert_file(input, output, start=_point(start, "--start"), goal=_point(goal, "--goal"),
                          resolution=resolution, threshold=threshold, to=to)
     out.print(f"wrote {', '.join(str(f) for f in files)}", highlight=False, soft_wrap=True)
+
+
+def _generator_help() -> str:
+    from .world.generate_files import families, generator_parameters
+
+    fams = families()
+    text = "; ".join(f"{f}: " + ", ".join(f"{k}={v}" for k, v in generator_parameters(f).items())
+                     for f, d in fams.items() if d == 2)
+    return f"A generator parameter KEY=VALUE of a 2D family (repeatable); with their defaults: {text}."
+
+
+def generate_command(
+    family: str = typer.Argument(..., metavar="FAMILY", help="2D: cavity, wall_gap, rings, comb, rooms, maze, cups, office, spiral; "
+                                          "3D: cup, floors, pillars, blobs."),
+    out_path: Path = typer.Argument(..., metavar="OUT", help="The map file (.map, or .3dmap for a 3D family; "
+                                                           "appended when missing); the scenario file goes beside it."),
+    size: Optional[str] = typer.Option(None, "--size", help="WxH (comb, cups), N (cavity, wall_gap, rings, spiral, "
+                                                            "and the 3D cube's side, default 32)."),
+    seed: int = typer.Option(0, help="Seed of the arena and of the drawn problems; the same seed writes the same files."),
+    problems: int = typer.Option(1, "--problems", help="Rows of the scenario file: the family's own start and goal, "
+                                                       "then pairs drawn by the seed (1..10000)."),
+    assignments: list[str] = typer.Option([], "--set", help=_generator_help()),
+) -> None:
+    """Generate a hard arena and write it as a benchmark map with a scenario file of optimal lengths
+    (MovingAI .map + .map.scen in 2D, .3dmap + .3dmap.3dscen in 3D)."""
+    from .world.generate_files import generate_files
+
+    made = generate_files(family, out_path, seed=seed, size=size, params=parse_assignments(assignments or []),
+                          problems=problems)
+    out.print(made.line(), highlight=False, soft_wrap=True)
 
 
 def bench_command(
@@ -386,12 +492,13 @@ def build_app() -> typer.Typer:
                            "goal, 2 bad input (one line on stderr).")
     app.callback()(_root)
     flags = planner_flag_params()
-    app.command("run")(_with_params(run_command, flags))
+    app.command("run", cls=_planner_help_command())(_with_params(run_command, flags))
     app.command("planners")(planners_command)
     app.command("schema")(schema_command)
     app.command("convert")(convert_command)
-    app.command("bench")(_with_params(bench_command, flags))
+    app.command("bench", cls=_planner_help_command())(_with_params(bench_command, flags))
     app.command("bench-sim")(bench_sim_command)
+    app.command("generate")(generate_command)
     app.command("serve")(serve_command)
     app.command("warmup")(warmup_command)
     return app
