@@ -315,7 +315,7 @@ def fig_3d(args) -> list[dict]:
 
 
 def _table_engine_on_a_grid(args) -> dict:
-    """The step of any dimension (the 3D engine) on a 2D grid beside the tuned 2D engine: the same
+    """The step of any dimension (the 3D engine) on a 2D grid beside the optimised 2D engine: the same
     run (checked), their speeds alternating in one process, best of each."""
     from swarmpath.fields import build_field
     from swarmpath.swarm.params import SwarmParams
@@ -336,9 +336,9 @@ def _table_engine_on_a_grid(args) -> dict:
         best[engine] = min(best.get(engine, np.inf), time.perf_counter() - t)
         finals[engine] = sim.final.positions
     assert np.array_equal(finals["fast"], finals["table"])
-    return {"figure": "2d swarm 1000 table step / tuned", "value": best["table"] / best["fast"], "unit": "x",
+    return {"figure": "2d swarm 1000 table step / optimised", "value": best["table"] / best["fast"], "unit": "x",
             "detail": (f"ring, {steps} steps on 1024^2: the step of any dimension {robots * steps / best['table'] / 1e6:.1f}"
-                       f" M robot-steps/s, the tuned 2D engine {robots * steps / best['fast'] / 1e6:.1f} M; the same run")}
+                       f" M robot-steps/s, the optimised 2D engine {robots * steps / best['fast'] / 1e6:.1f} M; the same run")}
 
 
 def fig_memory(args) -> list[dict]:

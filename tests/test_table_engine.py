@@ -59,7 +59,7 @@ def test_table_step_is_the_2d_reference_step(case, seed):
 @settings(max_examples=30, deadline=None)
 @given(worlds(), st.integers(0, 2**32 - 1), st.sampled_from(["all", "every:3", "none"]))
 def test_table_engine_runs_the_2d_loop(case, seed, record):
-    """``engine="table"`` in the 2D loop gives the tuned engine's run."""
+    """``engine="table"`` in the 2D loop gives the optimised engine's run."""
     problem, world, params, cells = case
     init = init_swarm(cells, world, params, np.random.default_rng(seed))
     sims = [simulate(world, init, params, np.random.default_rng(seed), step_limit=problem.step_limit,
@@ -70,7 +70,7 @@ def test_table_engine_runs_the_2d_loop(case, seed, record):
 
 def test_table_engine_in_a_packed_room():
     """A crowd at a door (many claims lost and retried): the planner with the table engine gives the
-    tuned engine's frames and path, every step legal."""
+    optimised engine's frames and path, every step legal."""
     blocked = np.zeros((18, 40), bool)
     blocked[:, 20] = True
     blocked[8:10, 20] = False

@@ -104,11 +104,8 @@ conflicts and the pheromone update run in one compiled loop
 (:func:`swarmpath.kernels.aco.colony_steps`), as no library has ants that are
 robots under these rules. Defaults: ``p_best`` is Stützle and Hoos's, ``e``
 Dorigo et al.'s order of magnitude, ``tidy_window`` that of
-:func:`swarmpath.path.tidy`; the others were tuned on rows of ``rmtst01`` and
-generated arenas of seeds >= 1000 (each option's help says which). On those,
-the tidied tours of the first iterations were already within 1% of the
-optimal length (most of them optimal), so the budget was set by time: more
-ants or iterations gave the same paths.
+:func:`swarmpath.path.tidy`; how the others were chosen is recorded in
+``docs/history/tuning.md``.
 
 Layers: ``pheromone`` (NaN on blocked cells) and ``visits`` (ant entries a
 cell). ``stats``: ``iterations``, ``evaluations`` (tours ended),
@@ -165,34 +162,33 @@ class ACOOptions(PlannerOptions):
     """Options of the ant colony: the colony, its budget, the choice rule and the pheromone rule."""
 
     ants: int = Field(10, ge=1, le=1000,
-                      description="Number of ants (robots); also the tours of an iteration. Tuned: 5 lost up to "
-                                  "14% on large arenas, 20 and 30 gave the same paths at 2 and 3 times the time.")
+                      description="Number of ants (robots); also the tours of an iteration. More ants explore "
+                                  "more per iteration, in proportionally more time.")
     iterations: int = Field(20, ge=1, le=100_000,
-                            description="Budget: iterations of `ants` tours each (failed tours included). Tuned: "
-                                        "5 to 100 gave the same paths on rmtst01; 20 leaves room on large arenas.")
+                            description="Budget: iterations of `ants` tours each (failed tours included).")
     variant: Literal["mmas", "elitist", "as"] = Field(
         "mmas", description="Pheromone rule: MAX-MIN Ant System (Stuetzle and Hoos 2000), elitist Ant System or "
                             "Ant System (Dorigo, Maniezzo and Colorni 1996).")
     alpha: float = Field(2.0, ge=0, le=10,
-                         description="Weight alpha of the pheromone in the choice (literature: 1). Tuned: a trail "
-                                     "that leads away from the goal must outweigh the heuristic's 3^beta; 1 took "
-                                     "up to 50% more steps.")
+                         description="Weight alpha of the pheromone in the choice (literature: 1); larger follows "
+                                     "trails more strictly. A trail that leads away from the goal must outweigh the "
+                                     "heuristic's 3^beta.")
     beta: float = Field(3.0, ge=0, le=50,
-                        description="Weight beta of the heuristic 1 / (1 + detour of the move, cells). Tuned: "
-                                    "2 to 5 alike.")
+                        description="Weight beta of the heuristic 1 / (1 + detour of the move, cells); larger "
+                                    "keeps the ants nearer a shortest line.")
     rho: float = Field(0.3, gt=0, le=1,
                        description="Evaporation rate rho per iteration (literature: 0.02-0.2 for MMAS over long "
-                                   "runs, 0.5 for AS). Tuned for a budget of some 20 iterations (0.1 and 0.3 alike "
-                                   "with first_trail=best).")
+                                   "runs, 0.5 for AS); larger forgets old trails faster, as a "
+                                   "budget of some tens of iterations needs.")
     deposit: float = Field(1.0, gt=0, le=1e9,
                            description="Deposit constant Q: a tour of length L lays Q / L on its cells (with the "
                                        "automatic initial pheromone it only scales the layer).")
     q0: float = Field(0.5, ge=0, le=1,
                       description="Probability of taking the best free candidate outright (Ant Colony System's "
-                                  "q0; 0: always the proportional draw). Tuned: 0 to 0.8 alike.")
+                                  "q0; 0: always the proportional draw).")
     elitist_weight: float = Field(5.0, ge=0, le=1e6,
                                   description="elitist: weight e of the best tour's deposit (Dorigo et al. 1996 used "
-                                              "a few elitist ants; not tuned).")
+                                              "a few elitist ants).")
     p_best: float = Field(0.05, gt=0, lt=1,
                           description="mmas: probability of building the best tour again at convergence, which "
                                       "sets tau_min / tau_max (Stuetzle and Hoos 2000: 0.05).")
@@ -200,27 +196,27 @@ class ACOOptions(PlannerOptions):
         "best", description="mmas: the first update lays the best tour at tau_max and every other cell at tau_min "
                             "(best), or sets every cell to tau_max to evaporate from there (max: Stuetzle and Hoos "
                             "2000). The first tours are long depth-first walks; best lets the next ones follow "
-                            "the trail at once. Tuned.")
+                            "the trail at once.")
     best_every: int = Field(1, ge=0, le=100_000,
                             description="mmas: the best tour so far lays pheromone every k-th iteration, the "
-                                        "iteration's best otherwise (1: always the best so far; 0: always the "
-                                        "iteration's). Tuned: the best so far keeps one sharp trail.")
+                                        "iteration's best otherwise (1: always the best so far, which keeps one "
+                                        "sharp trail; 0: always the iteration's).")
     walk_steps: int = Field(0, ge=0, le=1_000_000_000,
                             description="Steps a walk may take before it is given up (0: 4 per free cell "
                                         "connected to the start plus 4 (W + H): a depth-first walk enters a cell at "
                                         "most twice).")
     patience: int = Field(2, ge=0, le=1000,
                           description="Steps an ant waits for a cell held by another ant before it may give way "
-                                      "or step aside. Tuned: 1 to 4 alike.")
+                                      "or step aside.")
     give_way: float = Field(0.5, gt=0, le=1,
                             description="Probability a step that an ant held up `patience` steps gives way "
-                                        "(a random back-off breaks every deadlock). Tuned: 0.25 to 1 alike.")
+                                        "(a random back-off breaks every deadlock).")
     tidy_window: int = Field(64, ge=0, le=1_000_000,
                              description="Every tour is pulled taut over free cells looking this many cells ahead "
                                          "(0: only its loops are cut), as swarmpath.path.tidy does by default.")
     best_window: int = Field(256, ge=0, le=1_000_000,
-                             description="A new best tour is pulled taut again looking this many cells ahead. "
-                                         "Tuned: 64 to 1024 alike.")
+                             description="A new best tour is pulled taut again looking this many cells ahead "
+                                         "(larger straightens more, in more time).")
 
 
 def nest_cells(problem: Problem, n: int) -> np.ndarray:

@@ -48,18 +48,11 @@ times the robot entered each cell, all tries included). ``stats``:
 None, and the path length at the last once the goal is reached.
 
 Defaults. ``xi = 1`` (only ``eta / xi`` matters); ``eta = 2``, ``rho0 = 2``,
-``n = 2``, ``d* = 10`` are plain round values, kept because a sweep of each
-(``eta`` 0-8, ``rho0`` 1.5-5, ``n`` 0-2, ``d*`` 3 to pure quadratic; with a
-budget of 100 moves a cell) on the 470 rows of ``rmtst01`` and 78 generated
-arenas of seeds >= 1000 (10 of each family, 3 large) moved the success count
-by at most 3 of 546: on a grid, with moves that are legal by construction,
-the escapes matter and the shape of the potential hardly does. The walk (32 moves,
-growth 1.1; 16-64 and 1.05-1.2 tried, as flat; walks of one length, growth
-1, solved 16 of the 78 generated arenas), the move budget (at least 3
-million and 300 moves a cell: 100 H W alone left 4 of the 60 default-size
-arenas unsolved, 100 a cell 3 of the 18 large ones that 300 solves, and
-1000 solved no more) and the tidy window (256: 64 left 1.14-1.64 ratios on
-the large wall gaps, 1024 gained nothing) were tuned on the same rows.
+``n = 2``, ``d* = 10`` are plain round values: on a grid, with moves that
+are legal by construction, the escapes matter and the shape of the potential
+hardly does. The walk is 32 moves with growth 1.1, the move budget at least 3
+million and 300 moves a cell, the tidy window 256; how these values were
+chosen is recorded in ``docs/history/tuning.md``.
 
 Written by hand: the descent and the walk are short sequential loops
 (:mod:`swarmpath.kernels.descent`); the potential is numpy and scipy's
@@ -84,8 +77,7 @@ from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
 
-#: The default move budget: this many per cell of the grid, and at least ``MIN_MOVES``
-#: (tuned on generated arenas of seeds >= 1000, see the module docstring).
+#: The default move budget: this many per cell of the grid, and at least ``MIN_MOVES``.
 MOVES_PER_CELL, MIN_MOVES = 300, 3_000_000
 
 
@@ -97,12 +89,12 @@ class APFOptions(PlannerOptions):
                                                "attractive_gain matters).")
     conic_distance: float = Field(10.0, gt=0, le=1e6,
                                   description="d*: attraction is quadratic within this distance of the goal and "
-                                              "conic beyond, cells (Choset et al. 2005). Swept, flat.")
+                                              "conic beyond, cells (Choset et al. 2005).")
     repulsive_gain: float = Field(2.0, ge=0, le=1e6,
-                                  description="Repulsive gain eta, cells^2 (0: no repulsion). Swept, flat.")
+                                  description="Repulsive gain eta, cells^2 (0: no repulsion).")
     influence: float = Field(2.0, ge=1, le=1000,
                              description="rho0: obstacles repel within this distance, cells (cells next to a wall "
-                                         "are at 1, diagonal ones at 1.41). Swept, flat.")
+                                         "are at 1, diagonal ones at 1.41).")
     goal_power: float = Field(2.0, ge=0, le=4,
                               description="n of Ge and Cui's factor d^n on the repulsion (0: Khatib's original; "
                                           "> 0 makes the goal the global minimum).")
@@ -110,19 +102,19 @@ class APFOptions(PlannerOptions):
         "random_walk", description="At a local minimum: random walks and descents (Barraquand and Latombe's RPP), "
                                    "or stop there (none: the classic method).")
     walk_moves: int = Field(32, ge=1, le=1_000_000,
-                            description="Moves of the first random walk from a minimum. Tuned (16-64 as good).")
+                            description="Moves of the first random walk from a minimum.")
     walk_growth: float = Field(1.1, ge=1, le=4,
                                description="Each walk that fails to leave a minimum makes the next one from it "
-                                           "this many times longer (1: all walks walk_moves long). Tuned.")
+                                           "this many times longer (1: all walks walk_moves long).")
     max_escapes: int = Field(100_000, ge=0, le=100_000_000,
                              description="Random walks at most (a second bound that ends every run; "
                                          "max_moves is usually reached first).")
     max_moves: int = Field(0, ge=0, le=1_000_000_000,
                            description="Budget: moves tried at most, walks and thrown-away tries included "
-                                       "(0: max(3 000 000, 300 H W)). Tuned.")
+                                       "(0: max(3 000 000, 300 H W)).")
     tidy_window: int = Field(256, ge=0, le=1_000_000,
                              description="Cut the path's loops and pull it taut over free cells, looking this many "
-                                         "cells ahead (0: the path as walked, loops included). Tuned.")
+                                         "cells ahead (0: the path as walked, loops included).")
 
 
 def attractive_potential(shape: tuple[int, ...], goal: tuple[int, ...], gain: float, conic: float) -> np.ndarray:

@@ -66,32 +66,26 @@ class GAOptions(RouteOptions):
 
     waypoint_rate: float = Field(0.5, ge=0, le=1,
                                  description="Share of the first generation routed through a random waypoint (the "
-                                             "waypoint picks the side of the obstacles a path passes). Tuned on "
-                                             "rmtst01 rows and generated arenas (seeds >= 1000): 0.25-0.75 gave "
-                                             "the same lengths.")
+                                             "waypoint picks the side of the obstacles a path passes).")
     spread: float = Field(0.5, ge=0, le=10,
                           description="A first path's waypoint is drawn in the box of start and goal grown by "
-                                      "spread times their octile distance (+2 cells) on every side. Chosen on "
-                                      "rmtst01 rows.")
+                                      "spread times their octile distance (+2 cells) on every side.")
 
     population: int = Field(24, ge=2, le=10_000,
                             description="Paths in a generation (Grefenstette 1986 found 30 best for online "
-                                        "performance; tuned: 16-32 gave the same lengths on rmtst01 rows and "
-                                        "generated arenas, 24 keeps a margin).")
+                                        "performance).")
     generations: int = Field(40, ge=1, le=1_000_000,
-                             description="Budget: generations at most (each run ends); with patience 10 most "
-                                         "runs on the tuning rows stop well before 40.")
+                             description="Budget: generations at most (each run ends); patience usually "
+                                         "stops a run earlier.")
     patience: int = Field(10, ge=0, le=1_000_000,
                           description="Stop after this many generations without a shorter best path (0: never; "
-                                      "run every generation). Tuned on rmtst01 rows and generated arenas.")
+                                      "run every generation).")
     crossover_rate: float = Field(0.8, ge=0, le=1,
                                   description="Probability a child is crossed with a second parent at a shared "
-                                              "cell (0.6 in De Jong 1975, 0.95 in Grefenstette 1986; 0.5 and 0.8 "
-                                              "gave the same lengths on the tuning rows).")
+                                              "cell (0.6 in De Jong 1975, 0.95 in Grefenstette 1986).")
     mutation_rate: float = Field(0.6, ge=0, le=1,
                                  description="Probability a child has a segment re-routed (per child, not per "
-                                             "cell: one move changes a whole segment). Tuned: 0.3-0.9 gave the "
-                                             "same lengths on rmtst01 rows and generated arenas.")
+                                             "cell: one move changes a whole segment).")
     tournament: int = Field(2, ge=1, le=100,
                             description="Individuals drawn per tournament, the shortest wins (binary tournament, "
                                         "Goldberg & Deb 1991).")

@@ -48,21 +48,19 @@ class RouteOptions(PlannerOptions):
     noise: float = Field(0.5, ge=0, le=10,
                          description="Randomness of the greedy routes: a cell's key is its octile distance to the "
                                      "target times 1 + noise u, u uniform in [0, 1) (0: plain greedy best-first "
-                                     "search). Tuned on rmtst01 rows.")
+                                     "search; larger spreads the routes wider).")
     window: int = Field(32, ge=2, le=1_000_000,
-                        description="Largest segment a move re-routes, steps along the path. Tuned on rmtst01 rows "
-                                    "and generated arenas (seeds >= 1000).")
+                        description="Largest segment a move re-routes, steps along the path (longer "
+                                    "moves reach further, at more cost).")
     spans: Literal["uniform", "log"] = Field(
         "uniform", description="How a move's segment length is drawn in 2..window: uniform, or log-uniform "
                                "(as many short as long moves per doubling of the length).")
     margin: int = Field(8, ge=0, le=1_000_000,
                         description="A re-routed segment's waypoint and new route stay in its bounding box grown "
-                                    "by margin + margin_per_step * (segment steps) cells: the bounded window. "
-                                    "Tuned like window.")
+                                    "by margin + margin_per_step * (segment steps) cells: the bounded window.")
     margin_per_step: float = Field(0.0, ge=0, le=100,
                                    description="Cells of margin added per step of the re-routed segment (long "
-                                               "segments get room to pass an obstacle on its other side). Tuned "
-                                               "like window.")
+                                               "segments get room to pass an obstacle on its other side).")
     tidy_window: int = Field(64, ge=2, le=100_000,
                              description="Cells looked ahead when a re-routed part is pulled taut "
                                          "(swarmpath.path.tidy's default; a new first path always uses 64).")

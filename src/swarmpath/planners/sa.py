@@ -62,43 +62,37 @@ class SAOptions(RouteOptions):
     defaults differ: one path must find the other side of an obstacle by itself, so its moves reach far)."""
 
     window: int = Field(1024, ge=2, le=1_000_000,
-                        description="Largest segment a move re-routes, steps along the path. Tuned on rmtst01 rows "
-                                    "and generated arenas (seeds >= 1000): 32 left rings and rooms arenas on the "
-                                    "wrong side of a wall, 256 some large rings arenas (1.09 times optimal).")
+                        description="Largest segment a move re-routes, steps along the path (long "
+                                    "moves let the one path reach the other side of a wall).")
     spans: Literal["uniform", "log"] = Field(
         "log", description="How a move's segment length is drawn in 2..window: uniform, or log-uniform "
                            "(as many short as long moves per doubling of the length). Log: most moves polish, "
-                           "a few re-route far; uniform spans up to the window gave the same lengths in 1.5-2 "
-                           "times the time.")
+                           "a few re-route far.")
     margin_per_step: float = Field(0.25, ge=0, le=100,
                                    description="Cells of margin added per step of the re-routed segment (long "
-                                               "segments get room to pass an obstacle on its other side). Tuned "
-                                               "on generated arenas (seeds >= 1000): 0.25 and 0.5 gave the same "
-                                               "lengths, 0.25 is cheaper.")
+                                               "segments get room to pass an obstacle on its other side; "
+                                               "larger is dearer).")
     tidy_window: int = Field(16, ge=2, le=100_000,
-                             description="Cells looked ahead when a re-routed part is pulled taut. Tuned: 16 makes "
-                                         "a move 4 times cheaper than swarmpath.path.tidy's 64, lengths within 2% "
-                                         "of optimal on every tuning arena.")
+                             description="Cells looked ahead when a re-routed part is pulled taut (smaller is cheaper: "
+                                         "16 makes a move about 4 times cheaper than swarmpath.path.tidy's 64).")
 
     temperatures: int = Field(60, ge=1, le=1_000_000,
                               description="Budget: temperature steps at most (each run ends); 60 steps of cooling "
                                           "0.9 take T0 down 500-fold.")
     moves: int = Field(40, ge=1, le=1_000_000,
-                       description="Moves tried at each temperature (the Markov chain's length). Tuned: 25 and 40 "
-                                   "gave the same lengths on rmtst01 rows and generated arenas; 40 keeps a margin.")
+                       description="Moves tried at each temperature (the Markov chain's length).")
     schedule: Literal["geometric", "linear"] = Field(
         "geometric", description="Cooling schedule: geometric T_k = T0 cooling^k (Kirkpatrick et al. 1983) or "
                                  "linear T_k = T0 (1 - k / temperatures).")
     cooling: float = Field(0.9, gt=0, lt=1,
-                           description="Factor of the geometric schedule (Johnson et al. 1989 use 0.95; 0.85 and "
-                                       "0.9 gave the same lengths on the tuning rows, 0.9 kept).")
+                           description="Factor of the geometric schedule (Johnson et al. 1989 use 0.95; closer "
+                                       "to 1 cools more slowly).")
     initial_acceptance: float = Field(0.3, gt=0, lt=1,
                                       description="Probability an average lengthening move is accepted at the "
                                                   "first temperature, which sets T0 (Johnson et al. 1989 use 0.4; "
-                                                  "0.1-0.5 gave the same lengths on rmtst01 rows and generated "
-                                                  "arenas, lower is cheaper; 0.3 tuned).")
+                                                  "lower is cheaper).")
     probes: int = Field(20, ge=1, le=100_000,
-                        description="Neighbours of the start measured to set T0 (their mean increase; 20 chosen).")
+                        description="Neighbours of the start measured to set T0 (their mean increase).")
     patience: int = Field(5, ge=0, le=1_000_000,
                           description="Stop once this many temperature steps in a row were frozen (0: never; run "
                                       "every temperature). Johnson et al. 1989 use 5.")

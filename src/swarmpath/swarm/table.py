@@ -30,7 +30,7 @@ coincide: in 2D that is a swap or the two diagonals of one 2 x 2 block, in 3D
 also two face diagonals of one square or two space diagonals of one cube.
 
 In 2D this is :func:`swarmpath.swarm.reference.step` (a property test holds the
-two equal): the 2D reference is the vectorised form the tuned 2D engine was
+two equal): the 2D reference is the vectorised form the optimised 2D engine was
 written against, and this one, plain Python over the robots, is the form every
 dimension shares. ``cap`` is the one rule that is not the 2D one: with a guide in
 3D no follower enters a cell of as much power as the leader's new cell or more
