@@ -111,7 +111,7 @@ optimal length (most of them optimal), so the budget was set by time: more
 ants or iterations gave the same paths.
 
 Layers: ``pheromone`` (NaN on blocked cells) and ``visits`` (ant entries a
-cell). ``stats``: ``iterations``, ``evaluations`` (tours ended),
+cell); live frames carry the pheromone as it is laid (on blocked cells too). ``stats``: ``iterations``, ``evaluations`` (tours ended),
 ``tours_found`` (tours that reached their end), ``steps``, ``history`` (best
 tour length after each iteration, None before one), ``ant_steps`` (how many
 ant-steps went forward, back, giving way, squeezing, waiting, and how many
@@ -383,7 +383,7 @@ class ACOPlanner:
                 frame_steps.append(steps[keep])
                 pending = None if keep[-1] else (log.frames[k - 1].copy(), steps[-1])
             if hooks.on_step is not None and k:
-                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"])))
+                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"]), layers={"pheromone": c.tau}))
             if hooks.progress is not None:
                 hooks.progress(int(sv["iters"]), int(sv["iter_budget"]))
         if pending is not None:

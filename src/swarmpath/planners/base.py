@@ -44,6 +44,11 @@ class AgentFrame:
         are settled). None: full knowledge.
     movers : int array ``(m, 2)`` or None
         Local planning: the cells the moving obstacles cover now (None: no movers).
+    layers : dict of str to float array ``(H, W)``, or None
+        The grids the planner is building, by name, as :attr:`PlanResult.layers` names them
+        (``expanded``: the cells its search has expanded, NaN elsewhere; ``pheromone``...):
+        what it has explored so far. Arrays the planner may keep updating; a viewer copies
+        what it keeps. None: the planner reports none.
     """
 
     step: int
@@ -51,15 +56,19 @@ class AgentFrame:
     leader: int = 0
     known_at: np.ndarray | None = None
     movers: np.ndarray | None = None
+    layers: dict[str, np.ndarray] | None = None
 
     @classmethod
-    def local(cls, step: int, positions: np.ndarray, leader: int, world) -> "AgentFrame":
+    def local(cls, step: int, positions: np.ndarray, leader: int, world,
+              layers: dict[str, np.ndarray] | None = None) -> "AgentFrame":
         """The frame of a local planner after ``step``: the agents' cells (copied), what its
-        :class:`~swarmpath.sensing.world.LocalWorld` ``world`` knows (with sensing) and the
-        cells its movers cover now; what the web app draws live as the fog and the movers."""
+        :class:`~swarmpath.sensing.world.LocalWorld` ``world`` knows (with sensing), the
+        cells its movers cover now and the planner's ``layers``; what the web app draws live
+        as the fog, the movers and the search."""
         movers = np.concatenate(world.movers.cells()) if world.movers is not None else None
         known = world.known_at if world.sensor is not None else None
-        return cls(int(step), np.array(positions, copy=True), int(leader), known_at=known, movers=movers)
+        return cls(int(step), np.array(positions, copy=True), int(leader), known_at=known, movers=movers,
+                   layers=layers)
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,9 @@ without one). The path is the robot's walk without its loops
 ``repair_time_s`` ``{"total", "max"}`` (seconds: timings, so they differ from run
 to run). ``stats``: ``iterations`` (searches: the first and every replan),
 ``evaluations`` (vertices expanded), ``history`` (the believed distance to the goal
-at every step, None while there is none). The planner draws no random numbers;
+at every step, None while there is none). The layer ``expanded`` is the believed
+distance to the goal of every cell the search has expanded, cells (NaN elsewhere):
+the search's footprint; live frames carry it too, as it grows. The planner draws no random numbers;
 the movers draw from their own stream (``problem.mover_seed``).
 """
 
@@ -174,7 +176,7 @@ class DStarLitePlanner:
             if hooks.progress is not None:
                 hooks.progress(step + 1, limit)
             if hooks.on_step is not None:
-                hooks.on_step(AgentFrame.local(step + 1, pos, 0, world))
+                hooks.on_step(AgentFrame.local(step + 1, pos, 0, world, layers={"expanded": expanded_layer(search)}))
         if len(history) < len(walk):
             history.append(None if status != SOLVED else 0.0)
         trail = np.array(walk, dtype=np.int64)
@@ -191,9 +193,10 @@ class DStarLitePlanner:
             path = trail[:1]
         else:
             path = remove_loops(trail, problem.grid.shape)
+        layers = {"expanded": expanded_layer(search)} if search is not None else {}
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=start,
                           end=tuple(int(v) for v in path[-1]), parameters=params, timings=timings, agents=agents,
-                          stats=stats, summary=summary)
+                          layers=layers, stats=stats, summary=summary)
 
     def _start(self, problem: Problem, world: LocalWorld, cell: np.ndarray) -> kd.DStarArrays:
         """The search over the believed map after the first sensing, the robot at ``cell``."""
@@ -238,6 +241,19 @@ class DStarLitePlanner:
         local = problem.local
         return replace(walked, visited=visited, known_at=np.array(world.known_at, dtype=np.int32) if local else None,
                        movers=world.mover_track())
+
+
+def expanded_layer(search: kd.DStarArrays | None) -> np.ndarray | None:
+    """float ``(H, W)``: the believed distance to the goal of the cells ``search`` has expanded
+    (those with a finite ``g``), cells; NaN elsewhere. None before the first search."""
+    if search is None:
+        return None
+    sc = search.scalars[0]
+    g = search.g.reshape(int(sc["h"]) + 2, int(sc["w"]) + 2)[1:-1, 1:-1]
+    out = np.full(g.shape, np.nan)
+    done = g < kd.NO_PATH
+    out[done] = (g[done] >> 32).astype(np.float64) + (g[done] & ((1 << 32) - 1)).astype(np.float64) * math.sqrt(2)
+    return out
 
 
 SPEC = register(PlannerSpec(

@@ -151,3 +151,30 @@ def magma_r(t: np.ndarray) -> np.ndarray:
     i = np.minimum(t.astype(int), len(_MAGMA) - 2)
     f = (t - i)[..., None]
     return _MAGMA[i] * (1 - f) + _MAGMA[i + 1] * f
+
+
+#: Colours of a planner's search layers drawn over the arena (:func:`search_overlay`).
+SEARCH_COLOURS = {"expanded": (120, 60, 220), "pheromone": (230, 110, 0), "visits": (0, 150, 120)}
+
+
+def search_overlay(layer: np.ndarray, name: str) -> np.ndarray:
+    """RGBA ``(H, W, 4)`` uint8 image of a planner's layer ``name`` (``expanded``, ``pheromone``...)
+    for drawing over the arena: transparent where the layer is NaN or not above 0 (``expanded``:
+    where NaN), else the layer's colour of :data:`SEARCH_COLOURS`, more opaque for larger values
+    on a log scale (``expanded``: one opacity, every expanded cell alike)."""
+    values = np.asarray(layer, dtype=np.float64)
+    img = np.zeros((*values.shape, 4), dtype=np.uint8)
+    img[..., :3] = SEARCH_COLOURS.get(name, COLOURS["trail"])
+    finite = np.isfinite(values)
+    if name == "expanded":
+        img[..., 3] = np.where(finite, 110, 0)
+        return img
+    on = finite & (values > 0)
+    if on.any():
+        lv = np.log10(values[on])
+        lo, span = float(lv.min()), float(np.ptp(lv))
+        t = (lv - lo) / span if span > 1e-12 else np.zeros_like(lv)  # uniform: faint everywhere
+        alpha = np.zeros(values.shape)
+        alpha[on] = 25 + 200 * t
+        img[..., 3] = alpha.astype(np.uint8)
+    return img
