@@ -9,7 +9,9 @@ Endpoints (all JSON unless said otherwise):
 * ``GET /api/schema``: the JSON Schema of arena documents;
 * ``POST /api/arena/check``: validate ``{arena, params}`` as a run would; grid size, zone cells, step limit;
 * ``POST /api/arena/export?format=toml|json|yaml``: the arena as an arena file to download;
-* ``POST /api/import``: multipart ``files``: an arena file, or a map as the obstacle layer;
+* ``POST /api/arena/flatten``: ``{arena}`` with every obstacle turned into one raster layer of cells;
+* ``POST /api/import``: multipart ``files``: an arena file, a map as the obstacle layer, or a
+  MovingAI ``.scen`` file (its rows);
 * ``POST /api/overlays/obstacle``: PNG ``(H, W)`` of the obstacle matrix (vicinity cyan, free transparent);
 * ``POST /api/overlays/power``: PNG ``(H, W)`` of the power matrix of the chosen field;
 * ``POST /api/runs``: start a run of ``{arena, params}``; 201 with its state;
@@ -18,6 +20,9 @@ Endpoints (all JSON unless said otherwise):
   index, new trail cells; with sensing the cells newly known, as runs of flat cell indices, and
   the cells the movers cover), ..., ``done``;
 * ``POST /api/runs/{id}/pause``, ``.../resume``, ``.../cancel``: control a run;
+* ``GET /api/runs/{id}/layers/{name}``: PNG ``(H, W)`` of a planner's grid (``expanded``,
+  ``pheromone``...), as it is now while the run goes on;
+* ``GET /api/runs/{id}/replay``: a finished run step by step (every agent's cell, the fog);
 * ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`.
 
 Errors are JSON ``{"detail", "field", "message"}``: invalid input 422 (with the
@@ -103,6 +108,8 @@ class RunParams(BaseModel):
     sensor_model: Literal["los", "disc"] = Field(DEFAULT_SENSOR_MODEL,
                                                  description="los: cells in line of sight; disc: every cell in range")
     movers: int = Field(0, ge=0, description="random walkers of one cell besides the arena's moving obstacles")
+    start: tuple[int, int] | None = Field(None, description="start cell (x, y) instead of the start zone, as --start")
+    goal: tuple[int, int] | None = Field(None, description="goal cell (x, y) instead of the goal zone, as --goal")
     options: dict[str, Any] = Field(default_factory=dict, description="the planner's options")
 
     def planner_values(self) -> dict[str, Any]:
@@ -189,11 +196,12 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
     spec, options, values = _params(job.params, settings)
     p = job.params
     try:
-        problem = make_problem(arena, robots=spec.agents_of(options), values=values, start=None, goal=None,
+        problem = make_problem(arena, robots=spec.agents_of(options), values=values, start=p.start, goal=p.goal,
                                goal_tolerance=p.goal_tolerance, steps=p.steps)
     except InputError as e:
         root = re.split(r"[.\[]", e.field or "")[0]
-        raise _prefixed("params" if root in _PROBLEM_FIELDS else "arena", e) from None
+        given = root in ("start", "goal") and getattr(p, root) is not None
+        raise _prefixed("params" if root in _PROBLEM_FIELDS or given else "arena", e) from None
     if problem.step_limit > settings.max_steps:
         raise InputError(f"the default step limit of this map is {problem.step_limit}, over this server's cap of "
                          f"{settings.max_steps}; set a lower step limit", field="params.steps")
@@ -384,7 +392,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
                                           "local": sp.local, "schema": sp.options.json_schema()}
                                 for sp in specs()},
             "sensor_models": list(SENSOR_MODELS),
-            "defaults": {**{k: v for k, v in RunParams().model_dump().items() if k not in ("options", "sensor_range")},
+            "defaults": {**{k: v for k, v in RunParams().model_dump().items() if k not in ("options", "sensor_range", "start", "goal")},
                          **get_spec(DEFAULT_PLANNER).options().to_dict()},
             "formats": ["toml", "json", "yaml"], "upload_extensions": list(upload_extensions()),
             "run_files": list(RUN_FILES),
@@ -412,6 +420,15 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
         stem = re.sub(r"[^A-Za-z0-9_-]+", "_", arena.name).strip("_") or "arena"
         return Response(dump_arena_text(arena, format), media_type="application/json" if format == "json" else "text/plain",
                         headers={"Content-Disposition": f'attachment; filename="{stem}.{format}"'})
+
+    @app.post("/api/arena/flatten")
+    def flatten(job: Job) -> dict:
+        from ..world.shapes import Raster
+
+        arena = parse_arena(job.arena, settings)
+        doc = arena_to_dict(arena)
+        doc["obstacles"] = [{"type": "raster", "rows": list(Raster.from_mask(rasterise(arena)[0]).rows)}]
+        return {"arena": doc}
 
     @app.post("/api/import")
     def import_file(files: list[UploadFile] = File(...)) -> dict:
@@ -483,6 +500,24 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
 
         return StreamingResponse(stream(), media_type="text/event-stream",
                                  headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
+
+    @app.get("/api/runs/{run_id}/layers/{name}", responses={200: {"content": {"image/png": {}}}})
+    def run_layer(run_id: str, name: str) -> Response:
+        from ..viz.colours import search_overlay
+
+        run = get_run(run_id)
+        layer = run.layer(name)
+        if layer is None:
+            raise StarletteHTTPException(404, f"run {run_id!r} has no layer {name!r}")
+        return Response(png_bytes(search_overlay(layer, name)), media_type="image/png",
+                        headers={"Cache-Control": "no-store"})
+
+    @app.get("/api/runs/{run_id}/replay")
+    def run_replay(run_id: str) -> dict:
+        doc = get_run(run_id).replay()
+        if doc is None:
+            raise RunStateError("the run has not finished planning; its replay comes when it has")
+        return doc
 
     @app.get("/api/runs/{run_id}/files/{name}")
     def run_file(run_id: str, name: str) -> FileResponse:

@@ -152,6 +152,9 @@ class Run:
         self.known_at: np.ndarray | None = None  # the planner's live known_at (read-only), then the final one
         self.known_settled = -1  # the cells with known_at <= this are settled
         self.movers: list[list[int]] = []  # the cells the movers cover now
+        self.progress: tuple[int, int] | None = None  # the planner's (done, total) of its own budget
+        self.layers: dict[str, np.ndarray] = {}  # the planner's grids: live views while it runs, then its result's
+        self.result: PlanResult | None = None
         self.version = 0  # bumped on every change a viewer should see
         self.summary: dict[str, Any] | None = None
         self.path: list[list[int]] = []
@@ -201,6 +204,7 @@ class Run:
                 "positions": self.positions.tolist() if self.positions is not None else [],
                 "leader": self.leader, "trail_from": trail_from, "trail": self.trail[trail_from:],
                 "trail_len": len(self.trail), "movers": list(self.movers), "known_to": self.known_settled,
+                "progress": list(self.progress) if self.progress else None, "layers": sorted(self.layers),
             }
 
     def known_runs(self, after: int, upto: int) -> tuple[list[int], int]:
@@ -231,8 +235,10 @@ class Run:
 
     # ------------------------------------------------------------------ worker side
     def _publish(self, step: int, positions: np.ndarray, leader: int, known_at: np.ndarray | None = None,
-                 movers: np.ndarray | None = None) -> None:
+                 movers: np.ndarray | None = None, layers: dict[str, np.ndarray] | None = None) -> None:
         with self._lock:
+            if layers:
+                self.layers.update({k: v for k, v in layers.items() if v is not None})
             self.step = step
             self.positions = positions.copy()
             self.leader = int(leader)
@@ -255,7 +261,8 @@ class Run:
 
     def on_step(self, frame: AgentFrame) -> None:
         """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
-        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers)
+        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers,
+                      frame.layers)
         if self._cancel.is_set():
             raise _Cancelled
         if self._running_time() > self.settings.max_run_seconds:
@@ -274,11 +281,44 @@ class Run:
         if self.spec.delay_s > 0 and self._cancel.wait(self.spec.delay_s):
             raise _Cancelled
 
+    def on_progress(self, done: int, total: int) -> None:
+        """The planner's progress hook: ``done`` of ``total`` in its own budget's unit."""
+        with self._lock:
+            self.progress = (int(done), int(total))
+
     def _replay(self, result: PlanResult) -> None:
-        """Walk a path planner's path through :meth:`on_step`, so the page shows it move."""
+        """Walk a path planner's path through :meth:`on_step`, so the page shows it move, with the
+        layers its search left (the cells it expanded...)."""
         agents = result.agents
         for k, cell in enumerate(agents.trail):
-            self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0))
+            self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0, layers=result.layers))
+
+    def layer(self, name: str) -> np.ndarray | None:
+        """A copy of the planner's grid ``name`` as it is now (live while the run goes on)."""
+        with self._lock:
+            layer = self.layers.get(name)
+        return None if layer is None else np.array(layer, dtype=np.float64, copy=True)
+
+    def replay(self) -> dict[str, Any] | None:
+        """A finished run, step by step, for a replay: ``steps`` (the recorded steps), ``frames``
+        (every agent's cell at each of them), ``leader`` and ``trail`` (a step each), ``known_at``
+        (flat, row by row; None without sensing) and ``movers`` (a step each, or None). None
+        before the planner has finished."""
+        with self._lock:
+            result = self.result
+        if result is None:
+            return None
+        a = result.with_walk().agents
+        frames, steps = a.frames, a.frame_steps
+        if frames is None or not len(steps):
+            frames, steps = a.trail[:, None, :], np.arange(len(a.trail))
+        return {
+            "steps": np.asarray(steps).tolist(), "frames": np.asarray(frames).tolist(),
+            "leader": np.asarray(a.leader).tolist(), "trail": np.asarray(a.trail).tolist(),
+            "known_at": None if a.known_at is None else np.asarray(a.known_at).reshape(-1).tolist(),
+            "movers": None if a.movers is None else np.asarray(a.movers).tolist(),
+            "path": result.path.tolist(),
+        }
 
     def work(self) -> None:
         """Plan, stream, and write the outputs (runs in the run's own thread)."""
@@ -286,7 +326,7 @@ class Run:
         self._t0 = time.perf_counter()
         try:
             pspec = get_spec(spec.planner)
-            hooks = PlanHooks(recording=Recording("all"), on_step=self.on_step)
+            hooks = PlanHooks(recording=Recording("all"), on_step=self.on_step, progress=self.on_progress)
             result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
             if not pspec.moves_agents:
                 self._replay(result)
@@ -305,6 +345,8 @@ class Run:
                     self.known_settled = int(np.iinfo(np.int32).max)
                 self.summary = summary
                 self.path = result.path.tolist()
+                self.result = result
+                self.layers = {k: v for k, v in result.layers.items() if np.ndim(v) == 2}
                 self.state = "writing"
                 self.version += 1
             with _WRITE_LOCK:

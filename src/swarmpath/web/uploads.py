@@ -1,4 +1,5 @@
-"""Uploaded files: an arena file, or a map read as the obstacle layer of a new arena.
+"""Uploaded files: an arena file, a map read as the obstacle layer of a new arena, or a
+MovingAI scenario file (``.scen``: its rows, the start and goal cells of problems on a map).
 
 Arena files (``.toml``, ``.json``, ``.yaml``) are parsed from their text and
 come back whole. Maps (MovingAI ``.map``, ROS map YAML + image, PNG and other
@@ -31,6 +32,8 @@ from ..world.shapes import Raster
 #: Image extensions a map may come as (alone, or as the image of a ROS YAML).
 #: Image extensions of maps when :mod:`swarmpath.maps` does not list its own.
 IMAGE_EXTENSIONS = (".png", ".pgm", ".bmp")
+#: The extension of MovingAI scenario files.
+SCEN_EXTENSION = ".scen"
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._ -]{0,99}$")
 
 
@@ -46,7 +49,7 @@ def map_extensions() -> tuple[str, ...]:
 
 def upload_extensions() -> tuple[str, ...]:
     """Every extension an upload may have."""
-    return tuple(dict.fromkeys((*FORMATS, *map_extensions())))
+    return tuple(dict.fromkeys((*FORMATS, *map_extensions(), SCEN_EXTENSION)))
 
 
 def safe_name(name: str, index: int) -> str:
@@ -108,15 +111,21 @@ def read_upload(files: list[tuple[str, bytes]], folder: Path, *, max_cells: int)
         ``{"kind": "arena", "name", "arena"}`` for an arena file, or
         ``{"kind": <map kind>, "name", "layer": {"width", "height", "resolution",
         "raster", "start", "goal"}}`` for a map (width and height in units, the
-        zones suggested in free space, or None when the map has no free cell).
+        zones suggested in free space, or None when the map has no free cell), or
+        :func:`read_scen_upload`'s document for a ``.scen`` file.
     """
     if not files:
         raise InputError("no file was uploaded", field="files")
     names = [safe_name(n, i) for i, (n, _) in enumerate(files)]
     if len(set(names)) != len(names):
         raise InputError("two uploaded files have the same name", field="files")
-    primary = _pick_primary(names)
     data = dict(zip(names, (d for _, d in files)))
+    scen = [n for n in names if n.lower().endswith(SCEN_EXTENSION)]
+    if scen:
+        if len(names) > 1:
+            raise InputError("upload a .scen file on its own, once its map is loaded", field="files")
+        return read_scen_upload(data[scen[0]], scen[0])
+    primary = _pick_primary(names)
     ext = Path(primary).suffix.lower()
     if ext in FORMATS:
         text = _text(data[primary], primary)
@@ -130,6 +139,18 @@ def read_upload(files: list[tuple[str, bytes]], folder: Path, *, max_cells: int)
         arena = parse_arena_text(text, FORMATS[ext], source=primary)
         return {"kind": "arena", "name": primary, "arena": arena_to_dict(arena)}
     return _read_map(data, primary, folder, max_cells)
+
+
+def read_scen_upload(data: bytes, name: str) -> dict[str, Any]:
+    """The rows of a MovingAI ``.scen`` file: ``{"kind": "scen", "name", "scenarios": [{"row",
+    "bucket", "map", "width", "height", "start", "goal", "optimal"}, ...]}`` (cells ``[x, y]``,
+    the optimal length in cells)."""
+    from ..world.maps import parse_scen
+
+    rows = parse_scen(_text(data, name), source=name)
+    return {"kind": "scen", "name": name, "scenarios": [
+        {"row": s.row, "bucket": s.bucket, "map": s.map_name, "width": s.width, "height": s.height,
+         "start": list(s.start), "goal": list(s.goal), "optimal": s.optimal} for s in rows]}
 
 
 def _read_map(data: dict[str, bytes], primary: str, folder: Path, max_cells: int) -> dict[str, Any]:
