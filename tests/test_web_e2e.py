@@ -312,7 +312,7 @@ def wheel_at(page, point, delta: float, times: int = 1) -> None:
     """Turn the mouse wheel over arena ``point`` (units): negative ``delta`` zooms in."""
     for _ in range(times):
         x, y = page.evaluate("([x, y]) => window.swarmpath.unitsToClient(x, y)", list(point))
-        page.mouse.move(x, y)
+        page.mouse.move(round(x), round(y))  # chromium's wheel events carry whole pixels
         page.mouse.wheel(0, delta)
 
 
@@ -474,6 +474,7 @@ def test_a_sensing_run_shows_the_fog_lifting_and_the_movers(browser, base_url):
     page.get_by_test_id("param-sensor-model").select_option("disc")
     set_number(page, "param-movers", 3)
     set_number(page, "param-delay", 40)
+    page.get_by_test_id("show-search").uncheck()  # the fog's colours alone (the search drawn over them: test_workbench_e2e)
     expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
     page.get_by_test_id("run-button").click()
     page.wait_for_function("() => window.swarmpath.fog() && window.swarmpath.fog().known > 0", timeout=30_000)

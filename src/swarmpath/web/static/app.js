@@ -17,6 +17,7 @@
   const FOG_RGBA = [200, 200, 204, 170]; // cells not known yet: the figures' fog grey, the truth faintly through
   const STORAGE_KEY = "swarmpath.arena.v1";
   const HANDLE = 5; // half size of a resize handle, px
+  const MARKER_PX = 14; // a zone smaller than this on screen is drawn (and grabbed) as a ring this wide
   const FILE_LABELS = {
     "result.json": "Result", "trajectory.npz": "Trajectory", "swarm.gif": "Animation",
     "path.png": "Path figure", "arena.png": "Arena figure", "obstacle_matrix.png": "Obstacle matrix",
@@ -31,7 +32,13 @@
     polygon: "Drag for a regular polygon, or click vertex by vertex and double-click / Enter to close (Esc cancels).",
     start: "Drag to place the green start zone; the robots start there.",
     goal: "Drag to place the red goal zone the swarm must reach.",
+    paint: "Drag to block cells (the brush size is beside the tool); works on drawn arenas and loaded maps alike.",
+    erase: "Drag to free cells; shapes under the eraser are turned into cells first (Ctrl+Z undoes).",
+    view: "Drag to pan the view; nothing is edited. The wheel zooms.",
   };
+  //: the colours of the planners' paths in a comparison, in the order of the table
+  const COMPARE_COLOURS = ["#ff8c00", "#7a3cdc", "#0a8f7a", "#d6246e", "#2d6fd6", "#8a6d00", "#5a5a5a", "#b0440c", "#2aa0c8"];
+  const plural = (n, one, many = one + "s") => `${n} ${n === 1 ? one : many}`;
 
   const DEFAULT_ARENA = () => ({
     version: 1, name: "my arena", width: 60, height: 40, resolution: 1, min_gap: 2,
@@ -75,6 +82,10 @@
     minimap: { key: "", base: null, scale: 1 }, // the mini-map's layers, drawn once an arena
     minimapDrag: false,
     run: null,
+    points: { start: null, goal: null }, // cells that replace the zones (a .scen row), or null
+    scen: null, // the rows of a loaded .scen file
+    compare: null, // {rows: [{planner, colour, path, result}], ...} of the last comparison
+    check: null, // the last check of the arena: goal cell and tolerance
     overlay: { obstacle: null, power: null },
     raster: { rows: null, image: null },
     info: null,
@@ -321,6 +332,12 @@
       shapePath(A[name], c, v);
       c.fillStyle = colour; c.globalAlpha = 0.75; c.fill(); c.globalAlpha = 1;
       c.strokeStyle = colour; c.lineWidth = 1.5; c.stroke();
+      const [x0, y0, x1, y1] = bounds(A[name]);
+      if (v === S.view && Math.max(x1 - x0, y1 - y0) * v.scale < MARKER_PX) { // too small to see or grab: a ring
+        const [px, py] = toPx((x0 + x1) / 2, (y0 + y1) / 2, v);
+        c.beginPath(); c.arc(px, py, MARKER_PX / 2, 0, 2 * Math.PI);
+        c.lineWidth = 2.5; c.stroke();
+      }
     }
   }
 
@@ -394,46 +411,83 @@
     fog.ctx.putImageData(fog.img, 0, 0, 0, y0, fog.w, y1 - y0 + 1);
   }
 
+  /** The dashed circle of the goal tolerance round the goal cell (cells), when it is over 0. */
+  function drawTolerance(goalCell, tolerance) {
+    S.drawnTolerance = null;
+    if (!goalCell || !(tolerance > 0)) return;
+    const cellPx = S.view.scale / S.arena.resolution, [gx, gy] = cellCentrePx(goalCell), r = tolerance * cellPx;
+    ctx.save(); ctx.setLineDash([4, 4]); ctx.strokeStyle = COLOURS.goal; ctx.lineWidth = 1.5;
+    ctx.beginPath(); ctx.arc(gx, gy, r, 0, 2 * Math.PI); ctx.stroke(); ctx.restore();
+    S.drawnTolerance = { x: gx, y: gy, r, cell: goalCell.slice() };
+  }
+
+  /** What the canvas shows of run R: live, or at the replay's step. */
+  function runFrame(R) {
+    const P = R.replay;
+    if (!P || P.at === null || P.at === undefined) {
+      return { positions: R.positions, leader: R.leader, trail: R.trail, fog: R.fog, movers: R.movers, path: R.path, step: R.step };
+    }
+    const k = P.at, step = P.data.steps[k];
+    const trail = P.data.trail.slice(0, step + 1);
+    const last = k === P.data.steps.length - 1;
+    return {
+      positions: P.data.frames[k], leader: P.data.leader[step] || 0, trail,
+      fog: P.fog, movers: P.data.movers ? P.data.movers[step] || [] : [], path: last ? R.path : null, step,
+    };
+  }
+
   function drawRun() {
     const R = S.run;
-    if (!R) return;
+    if (!R) {
+      drawCompare();
+      if (S.check) drawTolerance(S.check.goal_cell, S.check.goal_tolerance);
+      return;
+    }
     const cellPx = S.view.scale / S.arena.resolution;
-    if (R.fog) drawImageOverArena(R.fog.canvas, 1);
-    if (R.movers && R.movers.length) {
+    const F = runFrame(R);
+    if (R.search && R.search.img && $("show-search").checked) drawImageOverArena(R.search.img, 1);
+    if (F.fog) drawImageOverArena(F.fog.canvas, 1);
+    if (F.movers && F.movers.length) {
       const side = Math.max(3, cellPx);
       ctx.fillStyle = COLOURS.mover;
-      for (const c of R.movers) {
+      for (const c of F.movers) {
         const [x, y] = cellCentrePx(c);
         ctx.fillRect(x - side / 2, y - side / 2, side, side);
       }
     }
-    if (R.goalCell && R.tolerance > 0) {
-      const [gx, gy] = cellCentrePx(R.goalCell);
-      ctx.save(); ctx.setLineDash([4, 4]); ctx.strokeStyle = COLOURS.goal; ctx.lineWidth = 1.5;
-      ctx.beginPath(); ctx.arc(gx, gy, R.tolerance * cellPx, 0, 2 * Math.PI); ctx.stroke(); ctx.restore();
-    }
-    if (R.path && R.path.length) {
-      drawPolyline(R.trail, COLOURS.trail, Math.max(1, cellPx * 0.15), [2, 3]);
-      drawPolyline(R.path, COLOURS.path, Math.max(2.5, cellPx * 0.35));
+    drawTolerance(R.goalCell, R.tolerance);
+    if (F.path && F.path.length) {
+      drawPolyline(F.trail, COLOURS.trail, Math.max(1, cellPx * 0.15), [2, 3]);
+      drawPolyline(F.path, COLOURS.path, Math.max(2.5, cellPx * 0.35));
     } else {
-      drawPolyline(R.trail, COLOURS.path, Math.max(2, cellPx * 0.3));
+      drawPolyline(F.trail, COLOURS.path, Math.max(2, cellPx * 0.3));
     }
     const rr = Math.max(1.8, cellPx * 0.38);
     ctx.fillStyle = COLOURS.robot;
     ctx.beginPath();
-    R.positions.forEach((c, i) => {
-      if (i === R.leader) return;
+    (F.positions || []).forEach((c, i) => {
+      if (i === F.leader) return;
       const [x, y] = cellCentrePx(c);
       ctx.moveTo(x + rr, y); ctx.arc(x, y, rr, 0, 2 * Math.PI);
     });
     ctx.fill();
-    const L = R.positions[R.leader];
+    const L = (F.positions || [])[F.leader];
     if (L) {
       const [x, y] = cellCentrePx(L);
       ctx.beginPath(); ctx.arc(x, y, rr * 1.7, 0, 2 * Math.PI);
       ctx.fillStyle = COLOURS.leader; ctx.fill();
       ctx.lineWidth = 2; ctx.strokeStyle = "#fff"; ctx.stroke();
     }
+  }
+
+  /** The paths of the last comparison, each in its planner's colour. */
+  function drawCompare() {
+    const C = S.compare;
+    if (!C) return;
+    const cellPx = S.view.scale / S.arena.resolution;
+    C.rows.forEach((row, i) => {
+      if (row.path && row.path.length) drawPolyline(row.path, row.colour, Math.max(2, cellPx * (0.45 - 0.06 * Math.min(i, 4))));
+    });
   }
 
   function selectedShape() {
@@ -563,6 +617,7 @@
       $("downloads-title").textContent = "Files of the last run";
     }
     if (S.selected && !selectedShape()) S.selected = null;
+    if (S.compare && !S.comparing) clearCompare();
     syncInputs();
     try { localStorage.setItem(STORAGE_KEY, JSON.stringify(S.arena)); } catch (e) { /* private mode */ }
     layout();
@@ -725,7 +780,8 @@
         return;
       }
     }
-    if (ev.button === 1 || (ev.button === 0 && S.spaceHeld)) { // pan: the middle button, or space and drag
+    const viewing = S.tool === "view" || isRunning(); // the view tool, and any tool while a run goes on
+    if (ev.button === 1 || (ev.button === 0 && (S.spaceHeld || viewing))) { // pan: the middle button, space and drag, view
       ev.preventDefault();
       S.pan = { x: ev.clientX, y: ev.clientY, cx: S.cam.cx, cy: S.cam.cy };
       canvas.classList.add("panning");
@@ -738,12 +794,27 @@
     const [ux, uy] = toUnits(ev);
     const p = [snap(clampX(ux)), snap(clampY(uy))];
     const before = JSON.stringify(S.arena);
+    const zone = zoneAt(ev, ux, uy);
+    if (zone && !["select", "start", "goal"].includes(S.tool)) { // the drawing tools drag the start and the goal (the zone tools place them anew)
+      S.selected = { kind: zone };
+      syncSelection();
+      S.drag = { mode: "move", start: [ux, uy], before, orig: clone(S.arena[zone]) };
+      canvas.setPointerCapture?.(ev.pointerId);
+      draw();
+      return;
+    }
+    if (S.tool === "paint" || S.tool === "erase") {
+      S.drag = { mode: "paint", before, value: S.tool === "paint", last: null, queue: [], pending: false, finished: false };
+      paintTo(S.drag, ux, uy);
+      canvas.setPointerCapture?.(ev.pointerId);
+      return;
+    }
     if (S.tool === "select") {
       const h = handleAt(ev);
       if (h) {
         S.drag = { mode: "resize", handle: h, before, orig: clone(selectedShape()), box: bounds(selectedShape()) };
       } else {
-        const hit = hitTest(ux, uy);
+        const hit = zone ? { kind: zone } : hitTest(ux, uy);
         S.selected = hit;
         syncSelection();
         if (hit) S.drag = { mode: "move", start: [ux, uy], before, orig: clone(selectedShape()) };
@@ -777,7 +848,9 @@
       if (S.draft) draw();
       return;
     }
-    if (D.mode === "draw") {
+    if (D.mode === "paint") {
+      paintTo(D, ux, uy);
+    } else if (D.mode === "draw") {
       if (Math.hypot(ev.clientX - D.startPx[0], ev.clientY - D.startPx[1]) > 4) D.moved = true;
       if (!D.moved) return;
       const sh = dragShape(S.tool, D.start, S.hover);
@@ -804,6 +877,108 @@
     }
   }
 
+  /** The start or goal zone under the pointer ("start", "goal" or null); a zone too small to
+   * see is grabbed within its ring. */
+  function zoneAt(ev, ux, uy) {
+    const r = canvas.getBoundingClientRect(), px = ev.clientX - r.left, py = ev.clientY - r.top;
+    for (const name of ["goal", "start"]) {
+      const z = S.arena[name];
+      if (!z) continue;
+      if (contains(z, ux, uy)) return name;
+      const [x0, y0, x1, y1] = bounds(z), [cx, cy] = toPx((x0 + x1) / 2, (y0 + y1) / 2);
+      if (Math.hypot(px - cx, py - cy) <= MARKER_PX / 2 + 2) return name;
+    }
+    return null;
+  }
+
+  // ------------------------------------------------------------------ painting cells
+  const gridCells = () => [Math.round(S.arena.width * S.arena.resolution), Math.round(S.arena.height * S.arena.resolution)];
+  /** The arena's raster layer, made (all free) when it has none. */
+  function ensureRaster() {
+    let ras = S.arena.obstacles.find((o) => o.type === "raster");
+    if (!ras) {
+      const [w, h] = gridCells();
+      ras = { type: "raster", rows: Array.from({ length: h }, () => ".".repeat(w)) };
+      S.arena.obstacles.unshift(ras);
+      if (S.selected && S.selected.kind === "obstacle") S.selected = { kind: "obstacle", index: S.selected.index + 1 };
+    }
+    return ras;
+  }
+  /** Whether a shape other than the raster may cover cell (x, y). */
+  function shapeOver(x, y) {
+    const r = S.arena.resolution, a = x / r, b = y / r, c = (x + 1) / r, d = (y + 1) / r;
+    return S.arena.obstacles.some((o) => {
+      if (o.type === "raster") return false;
+      const [x0, y0, x1, y1] = bounds(o);
+      return x0 < c && x1 > a && y0 < d && y1 > b;
+    });
+  }
+  /** The cells a brush stroke from the last point to (ux, uy) covers (units). */
+  function strokeCells(D, ux, uy) {
+    const r = S.arena.resolution, [w, h] = gridCells();
+    const size = Math.min(25, Math.max(1, parseInt($("brush-size").value, 10) || 1)), lo = Math.floor((size - 1) / 2);
+    const to = [Math.floor(ux * r), Math.floor(uy * r)], from = D.last || to;
+    D.last = to;
+    const n = Math.max(Math.abs(to[0] - from[0]), Math.abs(to[1] - from[1]), 1), out = [], seen = new Set();
+    for (let k = 0; k <= n; k++) {
+      const cx = Math.round(from[0] + ((to[0] - from[0]) * k) / n), cy = Math.round(from[1] + ((to[1] - from[1]) * k) / n);
+      for (let y = cy - lo; y < cy - lo + size; y++) {
+        for (let x = cx - lo; x < cx - lo + size; x++) {
+          if (x < 0 || y < 0 || x >= w || y >= h || seen.has(y * w + x)) continue;
+          seen.add(y * w + x); out.push([x, y]);
+        }
+      }
+    }
+    return out;
+  }
+  function paintTo(D, ux, uy) {
+    const cells = strokeCells(D, ux, uy);
+    if (cells.length) paintCells(D, cells);
+  }
+  function paintCells(D, cells) {
+    if (D.pending) { D.queue.push(...cells); return; }
+    if (!D.value && S.arena.obstacles.some((o) => o.type !== "raster") && cells.some(([x, y]) => shapeOver(x, y))) {
+      D.pending = true; D.queue = cells.slice();
+      flattenArena().then(() => {
+        setStatus("notice", "The shapes were turned into cells so that they can be erased; Ctrl+Z brings them back.", "ok");
+      }).catch((e) => {
+        setStatus("notice", `Cannot erase the shapes: ${e.message}`, "bad");
+      }).finally(() => {
+        D.pending = false;
+        const q = D.queue; D.queue = [];
+        if (q.length) paintCells(D, q);
+        if (D.finished) finishPaint(D);
+      });
+      return;
+    }
+    const ras = ensureRaster(), ch = D.value ? "@" : ".";
+    const img = S.raster.rows === ras.rows ? S.raster.image : null, c = img && img.getContext("2d");
+    if (c) c.fillStyle = COLOURS.obstacle;
+    for (const [x, y] of cells) {
+      const row = ras.rows[y];
+      if (row[x] === ch) continue;
+      ras.rows[y] = row.slice(0, x) + ch + row.slice(x + 1);
+      if (c) { if (D.value) c.fillRect(x, y, 1, 1); else c.clearRect(x, y, 1, 1); }
+    }
+    draw();
+  }
+  function finishPaint(D) {
+    const ras = S.arena.obstacles.find((o) => o.type === "raster");
+    if (ras && !ras.rows.join("").includes("@") && !JSON.parse(D.before).obstacles.some((o) => o.type === "raster")) {
+      S.arena.obstacles = S.arena.obstacles.filter((o) => o !== ras); // a stroke that blocked nothing leaves no layer
+    }
+    commit(D.before);
+    S.raster.rows = null; // the layer's image is drawn again from its rows
+    draw();
+  }
+  /** Every obstacle as one raster layer of cells, as the server rasterises them. */
+  async function flattenArena() {
+    const j = await (await api("/api/arena/flatten", { arena: S.arena, params: params() })).json();
+    S.arena.obstacles = j.arena.obstacles;
+    S.selected = null;
+    syncSelection();
+  }
+
   function setSelected(sh) {
     const s = S.selected;
     if (s.kind === "obstacle") S.arena.obstacles[s.index] = sh;
@@ -816,6 +991,16 @@
     const D = S.drag;
     S.drag = null;
     if (!D) return;
+    if (D.mode === "paint") {
+      D.finished = true;
+      if (!D.pending) finishPaint(D);
+      return;
+    }
+    if (D.mode === "move" && S.selected && S.points[S.selected.kind]) { // a point moves with its zone
+      const [a, b, c, d] = bounds(S.arena[S.selected.kind]), r = S.arena.resolution;
+      S.points[S.selected.kind] = [Math.floor(((a + c) / 2) * r), Math.floor(((b + d) / 2) * r)];
+      syncScen();
+    }
     if (D.mode === "draw") {
       S.preview = null;
       if (!D.moved) {
@@ -828,6 +1013,7 @@
       if (S.tool === "start" || S.tool === "goal") {
         S.arena[S.tool] = sh;
         S.selected = { kind: S.tool };
+        if (S.points[S.tool]) { S.points[S.tool] = null; syncScen(); } // a new zone replaces the scenario's cell
       } else {
         S.arena.obstacles.push(sh);
         S.selected = { kind: "obstacle", index: S.arena.obstacles.length - 1 };
@@ -867,13 +1053,14 @@
     S.tool = tool;
     S.draft = null;
     for (const b of document.querySelectorAll(".tool")) b.classList.toggle("active", b.dataset.tool === tool);
-    setCursor(tool === "select" ? "tool-select" : "drawing");
+    setCursor(tool === "select" ? "tool-select" : tool === "view" ? "tool-view" : "drawing");
+    for (const b of document.querySelectorAll(".tool")) b.setAttribute("aria-pressed", String(b.dataset.tool === tool));
     setHint(TOOL_HINTS[tool]);
     draw();
   }
   const setHint = (t) => { $("tool-hint").textContent = t; };
   function setCursor(name) { // the tool's cursor; panning and a held space bar keep theirs
-    canvas.classList.remove("tool-select", "drawing", "moving", "resizing");
+    canvas.classList.remove("tool-select", "tool-view", "drawing", "moving", "resizing");
     canvas.classList.add(name);
   }
 
@@ -898,7 +1085,15 @@
     if (ev.key === "Delete" || ev.key === "Backspace") { ev.preventDefault(); deleteSelected(); return; }
     if (ev.key === "Escape") { S.draft = null; S.selected = null; setHint(TOOL_HINTS[S.tool]); syncSelection(); draw(); return; }
     if (ev.key === "Enter" && S.draft) { closePolygon(); return; }
-    const tools = { v: "select", r: "rectangle", c: "circle", t: "triangle", p: "polygon", s: "start", g: "goal" };
+    if (document.activeElement === canvas && ev.key.startsWith("Arrow")) { // the arrow keys pan the focused canvas
+      ev.preventDefault();
+      const d = 60, k = { ArrowLeft: [d, 0], ArrowRight: [-d, 0], ArrowUp: [0, d], ArrowDown: [0, -d] }[ev.key];
+      stopFollowing();
+      panBy(k[0], k[1]);
+      return;
+    }
+    const tools = { v: "select", r: "rectangle", c: "circle", t: "triangle", p: "polygon", s: "start", g: "goal",
+      b: "paint", e: "erase", h: "view" };
     if (tools[ev.key.toLowerCase()]) setTool(tools[ev.key.toLowerCase()]);
     if (ev.key === "+" || ev.key === "=") zoomCentre(1.5);
     else if (ev.key === "-") zoomCentre(1 / 1.5);
@@ -1008,6 +1203,7 @@
     const defaults = S.info ? S.info.defaults : {};
     for (const k of Object.keys(p)) if (p[k] === null && !["steps", "goal_tolerance"].includes(k) && k in defaults) p[k] = defaults[k];
     for (const k of ["steps", "goal_tolerance"]) if (p[k] === null) delete p[k];
+    for (const k of ["start", "goal"]) if (S.points[k]) p[k] = S.points[k];
     return p;
   }
 
@@ -1022,11 +1218,16 @@
       const res = await api("/api/arena/check", { arena: S.arena, params: params() });
       const j = await res.json();
       if (seq !== checkSeq) return;
-      setStatus("arena-status", `Ready to run: ${j.grid.width} × ${j.grid.height} cells, ${j.start_cells} start cells, step limit ${j.step_limit}.`, "ok");
+      S.check = j;
+      const tol = j.goal_tolerance > 0 ? `goal tolerance ${+j.goal_tolerance.toFixed(2)} cells (the dashed circle)` : "the exact goal cell";
+      const start = S.points.start ? "a start cell" : plural(j.start_cells, "start cell");
+      setStatus("arena-status", `Ready to run: ${j.grid.width} × ${j.grid.height} cells, ${start}, step limit ${j.step_limit}, ${tol}.`, "ok");
     } catch (e) {
       if (seq !== checkSeq) return;
+      S.check = null;
       setStatus("arena-status", e.message, "bad");
     }
+    if (!S.run) draw();
     refreshOverlays();
   }
 
@@ -1071,7 +1272,9 @@
     setStatus("notice", `Reading ${[...files].map((f) => f.name).join(", ")}…`, "busy");
     try {
       const j = await (await api("/api/import", fd)).json();
-      if (j.arena) {
+      if (j.kind === "scen") {
+        loadScen(j);
+      } else if (j.arena) {
         replaceArena(j.arena);
         setStatus("notice", `Loaded the arena ${j.name}.`, "ok");
       } else {
@@ -1089,6 +1292,151 @@
     }
   }
 
+  // ------------------------------------------------------------------ MovingAI scenarios
+  /** A .scen file's rows for the loaded map: a row picker that sets the start and goal cells. */
+  function loadScen(j) {
+    const [w, h] = gridCells(), rows = j.scenarios;
+    if (!rows.length) { setStatus("notice", `${j.name} holds no problem.`, "bad"); return; }
+    const bad = rows.find((r) => r.width !== w || r.height !== h);
+    if (bad) {
+      setStatus("notice", `${j.name} is for a ${bad.width} × ${bad.height} map (${bad.map}); the arena here is ${w} × ${h} cells: load its map first.`, "bad");
+      return;
+    }
+    S.scen = { name: j.name, rows };
+    const sel = $("scen-row");
+    sel.replaceChildren();
+    const none = document.createElement("option");
+    none.value = ""; none.textContent = "choose a problem…";
+    sel.appendChild(none);
+    for (const r of rows) {
+      const o = document.createElement("option");
+      o.value = String(r.row);
+      o.textContent = `row ${r.row} · bucket ${r.bucket} · (${r.start}) → (${r.goal}) · optimal ${r.optimal.toFixed(2)}`;
+      sel.appendChild(o);
+    }
+    $("scen-label").textContent = `Row of ${j.name}`;
+    $("scen-section").hidden = false;
+    setStatus("notice", `Loaded ${plural(rows.length, "problem")} from ${j.name}: pick one in Scenario.`, "ok");
+    syncScen();
+  }
+  /** Set the start and goal cells of scenario row `i`; their zones become those cells. */
+  function pickScen(i) {
+    const r = S.scen && S.scen.rows.find((q) => q.row === i);
+    if (!r) return;
+    const res = S.arena.resolution, cell = ([x, y]) => ({ type: "rectangle", x: x / res, y: y / res, width: 1 / res, height: 1 / res });
+    S.points = { start: r.start.slice(), goal: r.goal.slice() };
+    S.scenRow = r;
+    $("p-goal_tolerance").value = "0"; // a benchmark's goal is its cell
+    edit((a) => { a.start = cell(r.start); a.goal = cell(r.goal); });
+    syncScen();
+  }
+  function clearPoints() {
+    S.points = { start: null, goal: null };
+    S.scenRow = null;
+    $("scen-row").value = "";
+    syncScen();
+    scheduleCheck();
+  }
+  function syncScen() {
+    const P = S.points, r = S.scenRow;
+    const parts = [];
+    if (P.start) parts.push(`start cell (${P.start.join(", ")})`);
+    if (P.goal) parts.push(`goal cell (${P.goal.join(", ")})`);
+    let note = parts.length ? `Runs from the ${parts.join(" to the ")}; drag them to move them.` : "The start and goal zones are used.";
+    if (r && P.start && P.goal && P.start[0] === r.start[0] && P.start[1] === r.start[1] && P.goal[0] === r.goal[0] && P.goal[1] === r.goal[1]) {
+      note += ` Optimal length ${r.optimal.toFixed(2)} cells.`;
+    }
+    $("scen-note").textContent = note;
+    $("scen-clear").hidden = !(P.start || P.goal);
+    if (!S.scen) $("scen-section").hidden = !(P.start || P.goal);
+  }
+
+  // ------------------------------------------------------------------ comparison of planners
+  function buildComparePlanners() {
+    const box = $("compare-planners");
+    for (const el of box.querySelectorAll("label")) el.remove();
+    const names = S.info ? S.info.planners : [];
+    for (const name of names) {
+      const pi = S.info.planner_options[name] || {};
+      const lab = document.createElement("label");
+      lab.className = "check";
+      lab.title = pi.description || name;
+      const box2 = document.createElement("input");
+      box2.type = "checkbox"; box2.value = name; box2.dataset.testid = `compare-${name}`;
+      box2.checked = ["pso", "astar", "dstar-lite"].includes(name);
+      lab.append(box2, document.createTextNode(" " + name));
+      box.appendChild(lab);
+    }
+  }
+  async function waitForRun(id) {
+    for (;;) {
+      const info = await (await api(`/api/runs/${id}`)).json();
+      if (["done", "cancelled", "failed"].includes(info.state)) return info;
+      await new Promise((r) => setTimeout(r, 150));
+    }
+  }
+  /** Run every ticked planner on the arena, one after another, with the same run parameters. */
+  async function runCompare() {
+    const names = [...$("compare-planners").querySelectorAll("input:checked")].map((el) => el.value);
+    if (!names.length) { setStatus("compare-status", "Tick at least one planner.", "bad"); return; }
+    if (isRunning() || S.comparing) return;
+    clearRun();
+    S.comparing = true; S.compare = null;
+    $("compare").disabled = true; $("run").disabled = true;
+    const base = params(), chosen = base.planner, rows = [];
+    try {
+      for (const [i, name] of names.entries()) {
+        setStatus("compare-status", `Running ${name} (${i + 1} of ${names.length})…`, "busy");
+        const p = { ...base, planner: name, delay_ms: 0, options: name === chosen ? base.options : {} };
+        const row = { planner: name, colour: COMPARE_COLOURS[i % COMPARE_COLOURS.length], path: null, result: null, error: null };
+        try {
+          const started = await (await api("/api/runs", { arena: S.arena, params: p })).json();
+          const info = await waitForRun(started.id);
+          if (info.state === "done") { row.result = info.result; row.path = info.path; } else row.error = info.error || info.state;
+        } catch (e) { row.error = e.message; }
+        rows.push(row);
+        S.compare = { rows };
+        showCompare();
+        draw();
+      }
+      const ok = rows.filter((r) => r.result && r.result.success).length;
+      setStatus("compare-status", `Compared ${plural(rows.length, "planner")}: ${ok} reached the goal.`, "ok");
+    } finally {
+      S.comparing = false;
+      $("compare").disabled = false;
+      runControls();
+    }
+  }
+  function showCompare() {
+    const C = S.compare, table = $("compare-table"), body = table.querySelector("tbody");
+    body.replaceChildren();
+    $("compare-clear").hidden = !C;
+    table.hidden = !C;
+    if (!C) return;
+    for (const row of C.rows) {
+      const tr = document.createElement("tr");
+      tr.dataset.testid = `compare-row-${row.planner}`;
+      const r = row.result;
+      const cells = r
+        ? [r.success ? "goal" : r.reason, String(r.steps), r.path_length.toFixed(2), `${r.wall_time_s.toFixed(2)} s`]
+        : [`failed: ${row.error}`, "", "", ""];
+      const th = document.createElement("th");
+      th.scope = "row";
+      const sw = document.createElement("span");
+      sw.className = "swatch"; sw.style.background = row.colour; sw.setAttribute("aria-hidden", "true");
+      th.append(sw, document.createTextNode(row.planner));
+      tr.appendChild(th);
+      for (const c of cells) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
+      body.appendChild(tr);
+    }
+  }
+  function clearCompare() {
+    S.compare = null;
+    showCompare();
+    $("compare-status").hidden = true;
+    draw();
+  }
+
   // ------------------------------------------------------------------ runs
   const isActive = (R) => R && ["starting", "running", "paused", "writing"].includes(R.state);
   const isRunning = () => !!(S.run && ["starting", "running", "paused"].includes(S.run.state));
@@ -1097,13 +1445,15 @@
     if (S.run && S.run.es) S.run.es.close();
     S.run = null;
     $("clear-run").hidden = true;
+    $("replay-box").hidden = true;
     $("progress-bar").style.width = "0";
     draw();
   }
 
   function runControls() {
     const R = S.run, running = isRunning();
-    $("run").disabled = running || (R && R.state === "writing");
+    $("run").disabled = running || (R && R.state === "writing") || !!S.comparing;
+    $("compare").disabled = running || !!S.comparing;
     $("pause").disabled = !(R && ["running", "paused"].includes(R.state));
     $("cancel").disabled = !(R && ["running", "paused"].includes(R.state));
     $("pause").innerHTML = R && R.state === "paused" ? "&#x25b6; Resume" : "&#10074;&#10074; Pause";
@@ -1113,12 +1463,27 @@
     canvas.classList.toggle("locked", running);
   }
 
-  function describeResult(res, steps) {
+  function describeResult(res) {
     if (!res) return "";
-    const len = res.path_length.toFixed(2);
-    if (res.success) return `Goal reached in ${res.steps} steps; path ${len} cells long (${res.robots} robots, seed ${res.seed}).`;
+    const len = res.path_length.toFixed(2), robots = plural(res.robots, "robot");
+    const wall = Number.isFinite(res.wall_time_s) ? `, ${res.wall_time_s.toFixed(2)} s` : "";
+    if (res.success) return `Goal reached in ${plural(res.steps, "step")}; path ${len} cells long (${robots}, seed ${res.seed}${wall}).`;
     const why = res.reason === "step_limit" ? "at the step limit" : `(${res.reason})`;
-    return `Stopped ${why} after ${res.steps} steps without reaching the goal; path so far ${len} cells. Try other planner options, more steps or a larger goal tolerance.`;
+    return `Stopped ${why} after ${plural(res.steps, "step")} without reaching the goal; path so far ${len} cells (${robots}${wall}). Try other planner options, more steps or a larger goal tolerance.`;
+  }
+
+  /** How far run R is: its step, against the step limit when that is the planner's budget, else
+   * the planner's own progress (an ant colony counts iterations: its steps may pass the map's limit). */
+  function progressText(R, step) {
+    const P = R.progress, own = P && P[1] > 0 && P[1] !== R.limit;
+    if (own) return `step ${step}, ${Math.min(100, Math.round((100 * P[0]) / P[1]))}% of the planner's budget`;
+    if (R.limit && step <= R.limit) return `step ${step} of at most ${R.limit}`;
+    return `step ${step}`;
+  }
+  function progressFraction(R, step) {
+    const P = R.progress;
+    if (P && P[1] > 0 && P[1] !== R.limit) return P[0] / P[1];
+    return step / (R.limit || 1);
   }
 
   async function startRun() {
@@ -1126,7 +1491,7 @@
     clearRun();
     S.selected = null; syncSelection();
     S.run = { id: null, state: "starting", positions: [], leader: 0, trail: [], path: null, goalCell: null, tolerance: 0,
-      fog: null, movers: [] };
+      fog: null, movers: [], progress: null, search: null, replay: null };
     runControls();
     setStatus("run-status", "Starting…", "busy");
     $("downloads-section").hidden = true;
@@ -1142,12 +1507,30 @@
     draw();
   }
 
+  /** The planner's search layer of run R (expanded cells, pheromone), fetched again at most every
+   * SEARCH_MS while it runs, once more when it ends. */
+  const SEARCH_ORDER = ["expanded", "pheromone", "visits"], SEARCH_MS = 400;
+  async function refreshSearch(R, names, final = false) {
+    const name = SEARCH_ORDER.find((n) => names.includes(n));
+    if (!name || !R.id) return;
+    const now = performance.now();
+    if (R.searchBusy || (!final && R.searchAt && now - R.searchAt < SEARCH_MS)) return;
+    R.searchBusy = true; R.searchAt = now;
+    try {
+      const blob = await (await api(`/api/runs/${R.id}/layers/${name}`)).blob();
+      const img = await createImageBitmap(blob);
+      if (S.run === R) { R.search = { name, img, count: (R.search ? R.search.count : 0) + 1 }; draw(); }
+    } catch (e) { /* the next step asks again */ }
+    R.searchBusy = false;
+  }
+
   function listen(R) {
     const es = new EventSource(`/api/runs/${R.id}/events`);
     R.es = es;
     es.addEventListener("hello", (ev) => {
       const h = JSON.parse(ev.data);
       R.limit = h.step_limit; R.goalCell = h.goal_cell; R.tolerance = h.goal_tolerance;
+      R.grid = h.grid;
       R.fog = h.sensing ? makeFog(h.grid.width, h.grid.height) : null;
     });
     es.addEventListener("step", (ev) => {
@@ -1160,15 +1543,17 @@
       if (R.fog && s.known) liftFog(R.fog, s.known);
       R.movers = s.movers || [];
       R.step = s.step;
+      if (s.progress) R.progress = s.progress;
+      if (s.layers && s.layers.length) { R.layers = s.layers; refreshSearch(R, s.layers); }
       followSwarm(R);
-      $("progress-bar").style.width = `${Math.min(100, (100 * s.step) / (R.limit || 1))}%`;
+      $("progress-bar").style.width = `${Math.min(100, 100 * progressFraction(R, s.step))}%`;
       if (s.state === "writing" && s.result) {
         setStatus("run-status", describeResult(s.result) + " Writing the result files…", s.result.success ? "ok" : "bad");
       } else if (s.state === "paused") {
-        setStatus("run-status", `Paused at step ${s.step} of at most ${R.limit}.`, "busy");
+        setStatus("run-status", `Paused at ${progressText(R, s.step)}.`, "busy");
       } else if (s.state === "running") {
         const known = R.fog ? ` ${((100 * R.fog.known) / (R.fog.w * R.fog.h)).toFixed(1)}% of the map known.` : "";
-        setStatus("run-status", `Running: step ${s.step} of at most ${R.limit}.${known}`, "busy");
+        setStatus("run-status", `Running: ${progressText(R, s.step)}.${known}`, "busy");
       }
       runControls();
       draw();
@@ -1180,9 +1565,11 @@
       R.state = info.state;
       if (info.path && info.path.length) R.path = info.path;
       if (info.state === "done") {
-        if (info.result.success) $("progress-bar").style.width = "100%";
+        $("progress-bar").style.width = "100%";
         setStatus("run-status", describeResult(info.result), info.result.success ? "ok" : "bad");
         showDownloads(info);
+        if (R.layers) refreshSearch(R, R.layers, true);
+        loadReplay(R);
       } else if (info.state === "cancelled") {
         setStatus("run-status", `Cancelled at step ${info.step}.${info.error ? " " + info.error : ""}`, "bad");
       } else {
@@ -1201,6 +1588,45 @@
     };
   }
 
+  // ------------------------------------------------------------------ replay of a finished run
+  async function loadReplay(R) {
+    try {
+      const data = await (await api(`/api/runs/${R.id}/replay`)).json();
+      if (S.run !== R || !data.steps.length) return;
+      R.replay = { data, at: null, fog: null };
+      const slider = $("replay"), last = data.steps.length - 1;
+      slider.max = String(last); slider.value = String(last);
+      $("replay-box").hidden = false;
+      showReplayStep(R, last, false);
+    } catch (e) { /* a run without a replay keeps its last frame */ }
+  }
+  /** Show frame k of the replay (the last frame shows the run as it ended). */
+  function showReplayStep(R, k, redraw = true) {
+    const P = R.replay;
+    if (!P) return;
+    const last = P.data.steps.length - 1;
+    k = Math.min(Math.max(0, k | 0), last);
+    P.at = k === last ? null : k;
+    const step = P.data.steps[k];
+    if (P.data.known_at && R.grid) {
+      if (!P.fog) P.fog = makeFog(R.grid.width, R.grid.height);
+      const d = P.fog.img.data, known = P.data.known_at;
+      let n = 0;
+      for (let i = 0; i < known.length; i++) {
+        const on = known[i] >= 0 && known[i] <= step;
+        d[4 * i + 3] = on ? 0 : FOG_RGBA[3];
+        n += on;
+      }
+      P.fog.known = n;
+      P.fog.ctx.putImageData(P.fog.img, 0, 0);
+      if (P.at === null) R.fog = R.fog || P.fog; // the end: the live fog as it was
+    }
+    const total = P.data.steps[last];
+    $("replay-step").textContent = `step ${step} of ${total}`;
+    $("replay").setAttribute("aria-valuetext", `step ${step} of ${total}`);
+    if (redraw) draw();
+  }
+
   async function control(action) {
     const R = S.run;
     if (!R || !R.id) return;
@@ -1209,7 +1635,7 @@
       const info = await (await api(`/api/runs/${R.id}/${action}`, {})).json();
       if (action !== "cancel" && S.run === R && ["running", "paused"].includes(R.state)) {
         R.state = info.state;
-        if (info.state === "paused") setStatus("run-status", `Paused at step ${info.step} of at most ${R.limit}.`, "busy");
+        if (info.state === "paused") setStatus("run-status", `Paused at ${progressText(R, info.step)}.`, "busy");
         runControls();
       }
     } catch (e) {
@@ -1270,6 +1696,7 @@
     if (d.planner) sel.value = d.planner;
     sel.addEventListener("change", () => { S.optionValues = {}; buildPlannerForm(); scheduleCheck(); });
     buildPlannerForm();
+    buildComparePlanners();
     if (S.info) {
       $("file-input").accept = S.info.upload_extensions.join(",");
       $("p-steps").max = S.info.limits.max_steps;
@@ -1290,6 +1717,13 @@
     $("remove-map").addEventListener("click", () => edit((a) => { a.obstacles = a.obstacles.filter((o) => o.type !== "raster"); }));
     $("save-arena").addEventListener("click", saveArena);
     $("file-input").addEventListener("change", (ev) => { loadFiles(ev.target.files); ev.target.value = ""; });
+    $("load-file").addEventListener("click", () => $("file-input").click());
+    $("scen-row").addEventListener("change", () => { if ($("scen-row").value !== "") pickScen(parseInt($("scen-row").value, 10)); });
+    $("scen-clear").addEventListener("click", clearPoints);
+    $("compare").addEventListener("click", runCompare);
+    $("compare-clear").addEventListener("click", clearCompare);
+    $("show-search").addEventListener("change", draw);
+    $("replay").addEventListener("input", () => { if (S.run) showReplayStep(S.run, parseInt($("replay").value, 10)); });
     $("run").addEventListener("click", startRun);
     $("pause").addEventListener("click", () => control("toggle"));
     $("cancel").addEventListener("click", () => control("cancel"));
@@ -1333,6 +1767,20 @@
     arena: () => clone(S.arena),
     fog: () => (S.run && S.run.fog ? { known: S.run.fog.known, cells: S.run.fog.w * S.run.fog.h } : null),
     movers: () => (S.run ? S.run.movers.length : 0),
+    tolerance: () => { // the goal tolerance's circle as drawn, in client pixels
+      if (!S.drawnTolerance) return null;
+      const r = canvas.getBoundingClientRect(), t = S.drawnTolerance;
+      return { x: r.left + t.x, y: r.top + t.y, r: t.r, cell: t.cell, cellPx: S.view.scale / S.arena.resolution };
+    },
+    points: () => clone(S.points),
+    search: () => (S.run && S.run.search ? { name: S.run.search.name, fetched: S.run.search.count } : null),
+    frame: () => {
+      if (!S.run) return null;
+      const F = runFrame(S.run);
+      return { step: F.step, positions: clone(F.positions || []), leader: F.leader, trail: F.trail.length,
+        known: F.fog ? F.fog.known : null, path: !!(F.path && F.path.length) };
+    },
+    compare: () => (S.compare ? S.compare.rows.map((r) => ({ planner: r.planner, colour: r.colour, path: r.path, result: r.result, error: r.error })) : null),
     view: () => ({ zoom: S.cam.zoom, cx: S.cam.cx, cy: S.cam.cy, scale: S.view.scale, cellPx: S.view.scale / S.arena.resolution }),
     unitsToClient: (x, y) => {
       const r = canvas.getBoundingClientRect(), [px, py] = toPx(x, y);
