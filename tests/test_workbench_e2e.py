@@ -251,11 +251,14 @@ def test_the_goal_tolerance_is_drawn(page):
 def test_step_counters_never_pass_the_limit(page):
     """An ant colony walks more steps than the map's step limit: the page counts its own budget."""
     page.get_by_test_id("param-planner").select_option("aco")
-    set_number(page, "param-delay", 0)
+    set_number(page, "param-delay", 2)
     ready(page)
+    limit = int(re.search(r"step limit (\d+)", page.get_by_test_id("arena-status").text_content()).group(1))
     record_statuses(page)
     run_and_wait(page, "Goal reached", timeout=90_000)
     statuses = page.evaluate("window.__statuses")
+    steps = int(re.search(r"Goal reached in (\d+) steps", statuses[-1]).group(1))
+    assert steps > limit  # the colony walks past the map's step limit: its budget is its own
     pairs = [(int(a), int(b)) for t in statuses for a, b in re.findall(r"step (\d+) of at most (\d+)", t)]
     assert all(a <= b for a, b in pairs), pairs
     assert any("of the planner's budget" in t for t in statuses), statuses[:5]

@@ -46,7 +46,7 @@ without one). The path is the robot's walk without its loops
 to run). ``stats``: ``iterations`` (searches: the first and every replan),
 ``evaluations`` (vertices expanded), ``history`` (the believed distance to the goal
 at every step, None while there is none). The layer ``expanded`` is the believed
-distance to the goal of every cell the search has expanded, cells (NaN elsewhere):
+distance to the goal of every cell the search has expanded and believes free, cells (NaN elsewhere):
 the search's footprint; live frames carry it too, as it grows. The planner draws no random numbers;
 the movers draw from their own stream (``problem.mover_seed``).
 """
@@ -245,13 +245,15 @@ class DStarLitePlanner:
 
 def expanded_layer(search: kd.DStarArrays | None) -> np.ndarray | None:
     """float ``(H, W)``: the believed distance to the goal of the cells ``search`` has expanded
-    (those with a finite ``g``), cells; NaN elsewhere. None before the first search."""
+    (those with a finite ``g``) and believes free, cells; NaN elsewhere (a cell sensed blocked
+    may keep the ``g`` of before). None before the first search."""
     if search is None:
         return None
     sc = search.scalars[0]
-    g = search.g.reshape(int(sc["h"]) + 2, int(sc["w"]) + 2)[1:-1, 1:-1]
+    shape = (int(sc["h"]) + 2, int(sc["w"]) + 2)
+    g = search.g.reshape(shape)[1:-1, 1:-1]
     out = np.full(g.shape, np.nan)
-    done = g < kd.NO_PATH
+    done = (g < kd.NO_PATH) & (search.free.reshape(shape)[1:-1, 1:-1] != 0)
     out[done] = (g[done] >> 32).astype(np.float64) + (g[done] & ((1 << 32) - 1)).astype(np.float64) * math.sqrt(2)
     return out
 

@@ -1337,13 +1337,18 @@
     syncScen();
     scheduleCheck();
   }
+  /** Whether the start and goal cells are those of the picked .scen row. */
+  function scenMatches() {
+    const P = S.points, r = S.scenRow, same = (a, b) => a && b && a[0] === b[0] && a[1] === b[1];
+    return !!(r && same(P.start, r.start) && same(P.goal, r.goal));
+  }
   function syncScen() {
     const P = S.points, r = S.scenRow;
     const parts = [];
     if (P.start) parts.push(`start cell (${P.start.join(", ")})`);
     if (P.goal) parts.push(`goal cell (${P.goal.join(", ")})`);
-    let note = parts.length ? `Runs from the ${parts.join(" to the ")}; drag them to move them.` : "The start and goal zones are used.";
-    if (r && P.start && P.goal && P.start[0] === r.start[0] && P.start[1] === r.start[1] && P.goal[0] === r.goal[0] && P.goal[1] === r.goal[1]) {
+    let note = parts.length ? `Uses the ${parts.join(" and the ")}; drag them to move them.` : "The start and goal zones are used.";
+    if (scenMatches()) {
       note += ` Optimal length ${r.optimal.toFixed(2)} cells.`;
     }
     $("scen-note").textContent = note;
@@ -1400,7 +1405,10 @@
         draw();
       }
       const ok = rows.filter((r) => r.result && r.result.success).length;
-      setStatus("compare-status", `Compared ${plural(rows.length, "planner")}: ${ok} reached the goal.`, "ok");
+      const starts = new Set(rows.filter((r) => r.result).map((r) => String(r.result.start)));
+      const fair = starts.size <= 1 ? "" : " They started from different cells of the start zone, so their lengths do not compare: give them one start cell (a .scen row).";
+      const opt = scenMatches() ? ` The optimal length is ${S.scenRow.optimal.toFixed(2)} cells.` : "";
+      setStatus("compare-status", `Compared ${plural(rows.length, "planner")}: ${ok} reached the goal.${opt}${fair}`, fair ? "bad" : "ok");
     } finally {
       S.comparing = false;
       $("compare").disabled = false;
@@ -1467,7 +1475,12 @@
     if (!res) return "";
     const len = res.path_length.toFixed(2), robots = plural(res.robots, "robot");
     const wall = Number.isFinite(res.wall_time_s) ? `, ${res.wall_time_s.toFixed(2)} s` : "";
-    if (res.success) return `Goal reached in ${plural(res.steps, "step")}; path ${len} cells long (${robots}, seed ${res.seed}${wall}).`;
+    if (res.success) {
+      const off = res.end && res.goal ? Math.hypot(res.end[0] - res.goal[0], res.end[1] - res.goal[1]) : 0;
+      const where = off > 0 && S.run && S.run.tolerance > 0
+        ? ` It ended ${off.toFixed(1)} cells from the goal cell, inside the goal tolerance of ${+S.run.tolerance.toFixed(2)} (the dashed circle).` : "";
+      return `Goal reached in ${plural(res.steps, "step")}; path ${len} cells long (${robots}, seed ${res.seed}${wall}).${where}`;
+    }
     const why = res.reason === "step_limit" ? "at the step limit" : `(${res.reason})`;
     return `Stopped ${why} after ${plural(res.steps, "step")} without reaching the goal; path so far ${len} cells (${robots}${wall}). Try other planner options, more steps or a larger goal tolerance.`;
   }
