@@ -154,7 +154,7 @@ def magma_r(t: np.ndarray) -> np.ndarray:
 
 
 #: Colours of a planner's search layers drawn over the arena (:func:`search_overlay`).
-SEARCH_COLOURS = {"expanded": (120, 60, 220), "pheromone": (230, 110, 0), "visits": (0, 150, 120)}
+SEARCH_COLOURS = {"expanded": (120, 60, 220), "pheromone": (0, 150, 110), "visits": (150, 110, 40)}
 
 
 def search_overlay(layer: np.ndarray, name: str) -> np.ndarray:

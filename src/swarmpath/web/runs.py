@@ -294,10 +294,17 @@ class Run:
             self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0, layers=result.layers))
 
     def layer(self, name: str) -> np.ndarray | None:
-        """A copy of the planner's grid ``name`` as it is now (live while the run goes on)."""
+        """A copy of the planner's grid ``name`` as it is now (live while the run goes on), NaN on
+        blocked cells."""
         with self._lock:
             layer = self.layers.get(name)
-        return None if layer is None else np.array(layer, dtype=np.float64, copy=True)
+        if layer is None:
+            return None
+        out = np.array(layer, dtype=np.float64, copy=True)
+        blocked = self.spec.problem.grid.blocked
+        if out.shape == blocked.shape:
+            out[blocked] = np.nan
+        return out
 
     def replay(self) -> dict[str, Any] | None:
         """A finished run, step by step, for a replay: ``steps`` (the recorded steps), ``frames``
