@@ -18,6 +18,13 @@ row), never the whole map again. The movers' cells come with every step.
 The stream of :mod:`swarmpath.web.api` reads the snapshot; it never blocks the
 worker, so a slow viewer cannot slow a run down.
 
+*What the planner explores.* A frame's ``layers`` (the cells a search expanded, an ant
+colony's pheromone) are kept as the planner's live arrays and drawn on request
+(:meth:`Run.layer`); a path planner's result layers come with its walk. The planner's
+``progress(done, total)`` hook says how far it is through its own budget (an ant colony counts
+iterations, and may walk more steps than the map's step limit). A finished run's
+:meth:`Run.replay` is its record step by step, for a replay in the page.
+
 A finished run writes ``result.json``, ``trajectory.npz``, the figures,
 ``swarm.gif`` and its ``arena.toml`` into its own folder below the server's
 data directory; files are served only by run id and a name of
