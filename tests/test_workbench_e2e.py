@@ -358,6 +358,8 @@ def test_scen_upload_sets_start_and_goal_from_a_row(page):
     run_and_wait(page)
     status = page.get_by_test_id("run-status").text_content()
     assert f"path {row.optimal:.2f} cells long" in status, status
+    expect(page.get_by_test_id("replay-box")).to_be_visible(timeout=10_000)
+    assert [v for v in axe_violations(page) if v["impact"] in ("serious", "critical")] == []  # the scenario, the replay
     # the start point is dragged with its zone (a ring on screen), by whole cells
     page.get_by_test_id("clear-run").click()
     page.get_by_test_id("tool-select").click()
@@ -393,6 +395,7 @@ def test_compare_planners_on_one_problem(page):
     assert all(r["result"]["path_length"] >= astar["path_length"] - 1e-6 for r in rows if r["result"]["start"] == astar["start"])
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "workbench-compare.png"))
+    assert [v for v in axe_violations(page) if v["impact"] in ("serious", "critical")] == []  # the table
     page.get_by_test_id("compare-clear").click()
     assert page.evaluate("window.swarmpath.compare()") is None
 
