@@ -422,7 +422,7 @@ def test_replay_scrubber_of_a_finished_sensing_run(page):
     start = arena_on_page(page)["start"]
     x, y = first["positions"][0]
     assert start["x"] <= x < start["x"] + start["width"] and start["y"] <= y < start["y"] + start["height"]
-    expect(page.get_by_test_id("replay-step")).to_have_text(f"step 0 of {total}")
+    expect(page.get_by_test_id("replay-step")).to_contain_text(f"step 0 of {total}")
     for _ in range(5):
         page.keyboard.press("ArrowRight")
     five = page.evaluate("window.swarmpath.frame()")

@@ -1635,7 +1635,8 @@
       if (P.at === null) R.fog = R.fog || P.fog; // the end: the live fog as it was
     }
     const total = P.data.steps[last];
-    $("replay-step").textContent = `step ${step} of ${total}`;
+    const searchNote = R.search && P.at !== null && $("show-search").checked ? " (the search as it ended)" : "";
+    $("replay-step").textContent = `step ${step} of ${total}${searchNote}`;
     $("replay").setAttribute("aria-valuetext", `step ${step} of ${total}`);
     if (redraw) draw();
   }
