@@ -215,3 +215,38 @@ def test_bad_scen_uploads_are_one_clear_422(client):
     assert r.status_code == 422 and "start x" in r.json()["message"] and r.json()["field"] == "line 2", r.json()
     r = client.post("/api/import", files=[("files", ("x.scen", b"version 1\n")), ("files", ("x.map", b"type octile\n"))])
     assert r.status_code == 422 and r.json()["field"] == "files"
+
+
+# --------------------------------------------------------------------------- the order of a search
+@pytest.mark.parametrize("expand", ["cells", "jump_points"])
+def test_astar_says_the_order_it_expanded_in(expand):
+    from swarmpath.kernels import astar as ka
+
+    p = problem_from_arena(arena_from_dict(small_arena()), robots=1, goal_tolerance=0)
+    res = solve(p, "astar", {"expand": expand})
+    order, g = res.explored, res.layers["expanded"]
+    assert order.shape == p.grid.shape
+    assert np.array_equal(order > 0, np.isfinite(g))  # the expanded nodes, and only those
+    ranks = np.sort(order[order > 0])
+    assert np.array_equal(ranks, np.arange(1, res.stats["expanded"] + 1))
+    ys, xs = np.nonzero(order)
+    by_rank = np.argsort(order[ys, xs])
+    gx, gy = p.goal_cell
+    f = [g[y, x] + ka.heuristic(0, x, y, gx, gy, 0.0) for x, y in zip(xs[by_rank], ys[by_rank])]
+    assert all(b >= a - 1e-9 for a, b in zip(f, f[1:]))  # A* expands in order of f = g + h
+
+
+def test_a_path_planners_search_is_shown_spreading_before_its_walk(client):
+    r = client.post("/api/runs", json=job(planner="astar", expand="cells", delay_ms=30))
+    run_id = r.json()["id"]
+    counts = []
+    while True:
+        got = client.get(f"/api/runs/{run_id}/layers/expanded")
+        if got.status_code == 200:
+            counts.append(int((np.asarray(Image.open(io.BytesIO(got.content)))[..., 3] > 0).sum()))
+        if client.get(f"/api/runs/{run_id}").json()["state"] in ("done", "cancelled", "failed"):
+            break
+        time.sleep(0.01)
+    lib = solve(problem_from_arena(arena_from_dict(small_arena()), robots=1), "astar", {"expand": "cells"})
+    assert counts[-1] == lib.stats["expanded"]
+    assert counts == sorted(counts) and 0 < counts[0] < counts[-1]  # it grows, from a few cells to all

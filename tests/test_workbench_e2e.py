@@ -446,10 +446,15 @@ def test_the_search_is_shown_live(page):
     page.get_by_test_id("param-expand").select_option("cells")
     set_number(page, "param-delay", 30)
     ready(page)
+    record_statuses(page)
     page.get_by_test_id("run-button").click()
-    page.wait_for_function("() => { const s = window.swarmpath.search(); return s && s.name === 'expanded'; }", timeout=20_000)
+    # first the search spreads in the order A* expanded the cells, then the path is walked over it
+    page.wait_for_function("""() => { const s = window.swarmpath.search(), f = window.swarmpath.frame();
+        return s && s.name === 'expanded' && f && f.positions.length > 0; }""", timeout=20_000)
+    fetched = page.evaluate("window.swarmpath.search().fetched")
+    page.wait_for_function("n => window.swarmpath.search().fetched > n", arg=fetched, timeout=10_000)
     expect(page.get_by_test_id("run-status")).to_contain_text("Running")
-    page.wait_for_timeout(200)
+    assert any("the search spreads" in t for t in page.evaluate("window.__statuses"))
     shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
     violet = np.array([120, 60, 220])
     # expanded cells are tinted violet: the pixels of free cells near the start are

@@ -33,7 +33,8 @@ problem's step limit (cut there, as the robot walking it would stop). The
 layer ``expanded`` is the path length from the start of every expanded node,
 cells (NaN elsewhere): the search's footprint, the jump points alone by default.
 The stats count the nodes ``expanded`` and ``pushed``, and with jump points the
-moves ``scanned`` by the jumps that reached one.
+moves ``scanned`` by the jumps that reached one. ``explored`` is the order of the search:
+the rank in which each node was expanded.
 """
 
 from __future__ import annotations
@@ -97,14 +98,14 @@ class AStarPlanner:
         params = o.to_dict()
         t0 = time.perf_counter()
         search = self._jump_points if o.expand == "jump_points" else self._cells
-        outcome, path, layer, stats = search(problem)
+        outcome, path, layer, stats, order = search(problem)
         t_search = time.perf_counter()
         if self.hooks.progress is not None:
             self.hooks.progress(1, 1)
         stats = {"iterations": 1, "evaluations": stats["pushed"], **stats, "history": [None]}
         if outcome == ka.EXHAUSTED:
             return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
         status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
         limit = self._step_limit(problem, len(path) - 1)
         if len(path) - 1 > limit:
@@ -114,10 +115,11 @@ class AStarPlanner:
         sx, sy = problem.start_point
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
                           end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0})
+                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
 
-    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
-        """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats)``."""
+    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
+        """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats,
+        order)``, ``order`` the rank in which each cell was expanded (0: never)."""
         o = self.options
         grid = problem.grid
         h, w = grid.shape
@@ -135,11 +137,12 @@ class AStarPlanner:
             o.tie_break == "deep", int(o.max_expansions), g, parent, order, ka.cell_bits(h * w), ka.tie_scale(h * w))
         layer = np.where(order.reshape(h, w) > 0, g.reshape(h, w), np.nan)
         path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
-        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}
+        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}, order.reshape(h, w)
 
-    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict]:
+    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
-        layer, stats)``; the layer holds the path length of the expanded jump points."""
+        layer, stats, order)``; the layer holds the path length of the expanded jump points,
+        ``order`` the rank in which each was expanded (0: not a jump point expanded)."""
         o = self.options
         grid = problem.grid
         h, w = grid.shape
@@ -162,8 +165,11 @@ class AStarPlanner:
         nodes = closed[:expanded]
         layer = np.full((h, w), np.nan)
         layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
+        order = np.zeros((h, w), dtype=np.int64)
+        order[nodes // w2 - 1, nodes % w2 - 1] = np.arange(1, len(nodes) + 1)
         path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
-        return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
+        stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
+        return outcome, path, layer, stats, order
 
     @staticmethod
     def _step_limit(problem: Problem, moves: int) -> int:

@@ -175,6 +175,10 @@ class PlanResult:
         ``history``: the best length per iteration...).
     summary : dict
         Keys the planner adds to the top level of ``result.json``, JSON-ready.
+    explored : int array ``(H, W)`` or None
+        The order of the planner's search: the rank (1, 2, ...) in which it expanded each
+        cell, 0 for a cell it never expanded; what a viewer replays to show the search
+        spreading. None: the planner does not say.
     """
 
     planner: str
@@ -189,6 +193,7 @@ class PlanResult:
     layers: dict[str, np.ndarray] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
+    explored: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

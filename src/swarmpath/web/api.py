@@ -483,7 +483,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
             sent_version, trail_sent, known_sent, last = -1, 0, -1, time.monotonic()
             while True:
                 snap = run.snapshot(trail_sent)
-                started = bool(snap["positions"]) or snap["state"] != "running"  # the planner has published
+                started = bool(snap["positions"] or snap["layers"]) or snap["state"] != "running"  # the planner has published
                 if snap["version"] != sent_version and started:
                     sent_version, trail_sent, last = snap["version"], snap["trail_len"], time.monotonic()
                     snap["result"] = run.summary

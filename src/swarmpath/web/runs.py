@@ -63,6 +63,8 @@ RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "belief.p
              "obstacle_matrix.png", "power_matrix.png", "arena.toml")
 #: Further files a run folder may serve: the figures of a planner's own grid layers (``pheromone.png``...).
 LAYER_FILE = re.compile(r"^[a-z][a-z0-9_]{0,40}\.png$")
+#: Frames in which a path planner's search is shown spreading before its path is walked.
+SEARCH_FRAMES = 40
 #: States of a run that still hold a slot of ``max_concurrent_runs``.
 ACTIVE = ("running", "paused", "writing")
 #: States of a finished run.
@@ -270,6 +272,10 @@ class Run:
         """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
         self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers,
                       frame.layers)
+        self._wait()
+
+    def _wait(self) -> None:
+        """Honour cancel, the time cap, pause and the viewing delay (the worker's side)."""
         if self._cancel.is_set():
             raise _Cancelled
         if self._running_time() > self.settings.max_run_seconds:
@@ -294,11 +300,26 @@ class Run:
             self.progress = (int(done), int(total))
 
     def _replay(self, result: PlanResult) -> None:
-        """Walk a path planner's path through :meth:`on_step`, so the page shows it move, with the
-        layers its search left (the cells it expanded...)."""
+        """Show a path planner's search spreading in the order it went (when the planner says,
+        :attr:`~swarmpath.planners.PlanResult.explored`), then walk its path through
+        :meth:`on_step`, so the page shows it move, with the layers its search left."""
+        explored = result.explored
+        if explored is not None and np.shape(explored) == self.spec.problem.grid.shape and explored.max() > 0:
+            ranks = np.asarray(explored)
+            last = int(ranks.max())
+            for k in range(1, SEARCH_FRAMES + 1):
+                upto = -(-last * k // SEARCH_FRAMES)
+                self._show_layers({"expanded": np.where((ranks > 0) & (ranks <= upto), ranks, np.nan)})
         agents = result.agents
         for k, cell in enumerate(agents.trail):
             self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0, layers=result.layers))
+
+    def _show_layers(self, layers: dict[str, np.ndarray]) -> None:
+        """Publish grids alone (no step), then honour cancel, time cap, pause and delay."""
+        with self._lock:
+            self.layers.update(layers)
+            self.version += 1
+        self._wait()
 
     def layer(self, name: str) -> np.ndarray | None:
         """A copy of the planner's grid ``name`` as it is now (live while the run goes on), NaN on

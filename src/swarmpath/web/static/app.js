@@ -1522,7 +1522,7 @@
 
   /** The planner's search layer of run R (expanded cells, pheromone), fetched again at most every
    * SEARCH_MS while it runs, once more when it ends. */
-  const SEARCH_ORDER = ["expanded", "pheromone", "visits"], SEARCH_MS = 400;
+  const SEARCH_ORDER = ["expanded", "pheromone", "visits"], SEARCH_MS = 150;
   async function refreshSearch(R, names, final = false) {
     const name = SEARCH_ORDER.find((n) => names.includes(n));
     if (!name || !R.id) return;
@@ -1564,6 +1564,8 @@
         setStatus("run-status", describeResult(s.result) + " Writing the result files…", s.result.success ? "ok" : "bad");
       } else if (s.state === "paused") {
         setStatus("run-status", `Paused at ${progressText(R, s.step)}.`, "busy");
+      } else if (s.state === "running" && !s.positions.length && s.layers && s.layers.length) {
+        setStatus("run-status", "Running: the search spreads, in the order the planner expanded the cells.", "busy");
       } else if (s.state === "running") {
         const known = R.fog ? ` ${((100 * R.fog.known) / (R.fog.w * R.fog.h)).toFixed(1)}% of the map known.` : "";
         setStatus("run-status", `Running: ${progressText(R, s.step)}.${known}`, "busy");
