@@ -367,6 +367,15 @@ def test_scen_upload_sets_start_and_goal_from_a_row(page):
     assert page.evaluate("window.swarmpath.points()")["start"] == [row.start[0] + 2, row.start[1]]
     page.get_by_test_id("scen-clear").click()
     assert page.evaluate("window.swarmpath.points()") == {"start": None, "goal": None}
+    # a row's cells are kept with the arena over a reload, and dropped with the map
+    page.get_by_test_id("scen-row").select_option(str(row.row))
+    page.reload()
+    page.wait_for_selector("body[data-ready=true]")
+    assert page.evaluate("window.swarmpath.points()") == {"start": list(row.start), "goal": list(row.goal)}
+    ready(page)
+    page.get_by_test_id("new-arena").click()
+    assert page.evaluate("window.swarmpath.points()") == {"start": None, "goal": None}
+    expect(page.get_by_test_id("scen-section")).to_be_hidden()
 
 
 # --------------------------------------------------------------------------- comparison

@@ -16,6 +16,7 @@
   };
   const FOG_RGBA = [200, 200, 204, 170]; // cells not known yet: the figures' fog grey, the truth faintly through
   const STORAGE_KEY = "swarmpath.arena.v1";
+  const POINTS_KEY = "swarmpath.points.v1"; // the start and goal cells that replace the zones, if any
   const HANDLE = 5; // half size of a resize handle, px
   const MARKER_PX = 14; // a zone smaller than this on screen is drawn (and grabbed) as a ring this wide
   const FILE_LABELS = {
@@ -619,7 +620,10 @@
     if (S.selected && !selectedShape()) S.selected = null;
     if (S.compare && !S.comparing) clearCompare();
     syncInputs();
-    try { localStorage.setItem(STORAGE_KEY, JSON.stringify(S.arena)); } catch (e) { /* private mode */ }
+    try {
+      localStorage.setItem(STORAGE_KEY, JSON.stringify(S.arena));
+      localStorage.setItem(POINTS_KEY, JSON.stringify(S.points));
+    } catch (e) { /* private mode */ }
     layout();
     scheduleCheck();
   }
@@ -644,6 +648,10 @@
     const before = JSON.stringify(S.arena);
     S.arena = doc;
     S.selected = null;
+    S.points = { start: null, goal: null }; // a scenario's cells belong to the map it was loaded for
+    S.scen = null; S.scenRow = null;
+    $("scen-section").hidden = true;
+    syncScen();
     commit(before);
     layout();
   }
@@ -1691,7 +1699,12 @@
   async function init() {
     try {
       const saved = JSON.parse(localStorage.getItem(STORAGE_KEY) || "null");
-      if (saved && typeof saved === "object" && saved.width && saved.start && saved.goal) S.arena = saved;
+      if (saved && typeof saved === "object" && saved.width && saved.start && saved.goal) {
+        S.arena = saved;
+        const pts = JSON.parse(localStorage.getItem(POINTS_KEY) || "null");
+        const cell = (c) => (Array.isArray(c) && c.length === 2 && c.every(Number.isInteger) ? c : null);
+        if (pts && typeof pts === "object") S.points = { start: cell(pts.start), goal: cell(pts.goal) };
+      }
     } catch (e) { /* ignore a broken store */ }
     try {
       S.info = await (await api("/api/info")).json();
@@ -1772,6 +1785,7 @@
 
     setTool("rectangle");
     syncInputs();
+    syncScen();
     layout();
     runControls();
     scheduleCheck();
