@@ -108,7 +108,7 @@ Dorigo et al.'s order of magnitude, ``tidy_window`` that of
 ``docs/history/tuning.md``.
 
 Layers: ``pheromone`` (NaN on blocked cells) and ``visits`` (ant entries a
-cell). ``stats``: ``iterations``, ``evaluations`` (tours ended),
+cell); live frames carry the pheromone as it is laid (on blocked cells too). ``stats``: ``iterations``, ``evaluations`` (tours ended),
 ``tours_found`` (tours that reached their end), ``steps``, ``history`` (best
 tour length after each iteration, None before one), ``ant_steps`` (how many
 ant-steps went forward, back, giving way, squeezing, waiting, and how many
@@ -382,7 +382,7 @@ class ACOPlanner:
                 rec.account(kept, int(steps[-1]))
                 pending = None if keep[-1] else (log.frames[k - 1].copy(), steps[-1])
             if hooks.on_step is not None and k:
-                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"])))
+                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"]), layers={"pheromone": c.tau}))
             if hooks.progress is not None:
                 hooks.progress(int(sv["iters"]), int(sv["iter_budget"]))
         if pending is not None:

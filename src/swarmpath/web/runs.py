@@ -18,6 +18,13 @@ row), never the whole map again. The movers' cells come with every step.
 The stream of :mod:`swarmpath.web.api` reads the snapshot; it never blocks the
 worker, so a slow viewer cannot slow a run down.
 
+*What the planner explores.* A frame's ``layers`` (the cells a search expanded, an ant
+colony's pheromone) are kept as the planner's live arrays and drawn on request
+(:meth:`Run.layer`); a path planner's result layers come with its walk. The planner's
+``progress(done, total)`` hook says how far it is through its own budget (an ant colony counts
+iterations, and may walk more steps than the map's step limit). A finished run's
+:meth:`Run.replay` is its record step by step, for a replay in the page.
+
 A finished run writes ``result.json``, ``trajectory.npz``, the figures,
 ``swarm.gif`` and its ``arena.toml`` into its own folder below the server's
 data directory; files are served only by run id and a name of
@@ -56,6 +63,8 @@ RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "belief.p
              "obstacle_matrix.png", "power_matrix.png", "arena.toml")
 #: Further files a run folder may serve: the figures of a planner's own grid layers (``pheromone.png``...).
 LAYER_FILE = re.compile(r"^[a-z][a-z0-9_]{0,40}\.png$")
+#: Frames in which a path planner's search is shown spreading before its path is walked.
+SEARCH_FRAMES = 40
 #: States of a run that still hold a slot of ``max_concurrent_runs``.
 ACTIVE = ("running", "paused", "writing")
 #: States of a finished run.
@@ -152,6 +161,9 @@ class Run:
         self.known_at: np.ndarray | None = None  # the planner's live known_at (read-only), then the final one
         self.known_settled = -1  # the cells with known_at <= this are settled
         self.movers: list[list[int]] = []  # the cells the movers cover now
+        self.progress: tuple[int, int] | None = None  # the planner's (done, total) of its own budget
+        self.layers: dict[str, np.ndarray] = {}  # the planner's grids: live views while it runs, then its result's
+        self.result: PlanResult | None = None
         self.version = 0  # bumped on every change a viewer should see
         self.summary: dict[str, Any] | None = None
         self.path: list[list[int]] = []
@@ -201,6 +213,7 @@ class Run:
                 "positions": self.positions.tolist() if self.positions is not None else [],
                 "leader": self.leader, "trail_from": trail_from, "trail": self.trail[trail_from:],
                 "trail_len": len(self.trail), "movers": list(self.movers), "known_to": self.known_settled,
+                "progress": list(self.progress) if self.progress else None, "layers": sorted(self.layers),
             }
 
     def known_runs(self, after: int, upto: int) -> tuple[list[int], int]:
@@ -231,8 +244,10 @@ class Run:
 
     # ------------------------------------------------------------------ worker side
     def _publish(self, step: int, positions: np.ndarray, leader: int, known_at: np.ndarray | None = None,
-                 movers: np.ndarray | None = None) -> None:
+                 movers: np.ndarray | None = None, layers: dict[str, np.ndarray] | None = None) -> None:
         with self._lock:
+            if layers:
+                self.layers.update({k: v for k, v in layers.items() if v is not None})
             self.step = step
             self.positions = positions.copy()
             self.leader = int(leader)
@@ -255,7 +270,12 @@ class Run:
 
     def on_step(self, frame: AgentFrame) -> None:
         """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
-        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers)
+        self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers,
+                      frame.layers)
+        self._wait()
+
+    def _wait(self) -> None:
+        """Honour cancel, the time cap, pause and the viewing delay (the worker's side)."""
         if self._cancel.is_set():
             raise _Cancelled
         if self._running_time() > self.settings.max_run_seconds:
@@ -274,11 +294,66 @@ class Run:
         if self.spec.delay_s > 0 and self._cancel.wait(self.spec.delay_s):
             raise _Cancelled
 
+    def on_progress(self, done: int, total: int) -> None:
+        """The planner's progress hook: ``done`` of ``total`` in its own budget's unit."""
+        with self._lock:
+            self.progress = (int(done), int(total))
+
     def _replay(self, result: PlanResult) -> None:
-        """Walk a path planner's path through :meth:`on_step`, so the page shows it move."""
+        """Show a path planner's search spreading in the order it went (when the planner says,
+        :attr:`~swarmpath.planners.PlanResult.explored`), then walk its path through
+        :meth:`on_step`, so the page shows it move, with the layers its search left."""
+        explored = result.explored
+        if explored is not None and np.shape(explored) == self.spec.problem.grid.shape and explored.max() > 0:
+            ranks = np.asarray(explored)
+            last = int(ranks.max())
+            for k in range(1, SEARCH_FRAMES + 1):
+                upto = -(-last * k // SEARCH_FRAMES)
+                self._show_layers({"expanded": np.where((ranks > 0) & (ranks <= upto), ranks, np.nan)})
         agents = result.agents
         for k, cell in enumerate(agents.trail):
-            self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0))
+            self.on_step(AgentFrame(k, np.asarray(cell).reshape(1, 2), 0, layers=result.layers))
+
+    def _show_layers(self, layers: dict[str, np.ndarray]) -> None:
+        """Publish grids alone (no step), then honour cancel, time cap, pause and delay."""
+        with self._lock:
+            self.layers.update(layers)
+            self.version += 1
+        self._wait()
+
+    def layer(self, name: str) -> np.ndarray | None:
+        """A copy of the planner's grid ``name`` as it is now (live while the run goes on), NaN on
+        blocked cells."""
+        with self._lock:
+            layer = self.layers.get(name)
+        if layer is None:
+            return None
+        out = np.array(layer, dtype=np.float64, copy=True)
+        blocked = self.spec.problem.grid.blocked
+        if out.shape == blocked.shape:
+            out[blocked] = np.nan
+        return out
+
+    def replay(self) -> dict[str, Any] | None:
+        """A finished run, step by step, for a replay: ``steps`` (the recorded steps), ``frames``
+        (every agent's cell at each of them), ``leader`` and ``trail`` (a step each), ``known_at``
+        (flat, row by row; None without sensing) and ``movers`` (a step each, or None). None
+        before the planner has finished."""
+        with self._lock:
+            result = self.result
+        if result is None:
+            return None
+        a = result.with_walk().agents
+        frames, steps = a.frames, a.frame_steps
+        if frames is None or not len(steps):
+            frames, steps = a.trail[:, None, :], np.arange(len(a.trail))
+        return {
+            "steps": np.asarray(steps).tolist(), "frames": np.asarray(frames).tolist(),
+            "leader": np.asarray(a.leader).tolist(), "trail": np.asarray(a.trail).tolist(),
+            "known_at": None if a.known_at is None else np.asarray(a.known_at).reshape(-1).tolist(),
+            "movers": None if a.movers is None else np.asarray(a.movers).tolist(),
+            "path": result.path.tolist(),
+        }
 
     def work(self) -> None:
         """Plan, stream, and write the outputs (runs in the run's own thread)."""
@@ -287,7 +362,7 @@ class Run:
         try:
             pspec = get_spec(spec.planner)
             hooks = PlanHooks(recording=Recording("all", max_bytes=self.settings.max_run_memory),
-                              on_step=self.on_step)
+                              on_step=self.on_step, progress=self.on_progress)
             result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
             if not pspec.moves_agents:
                 self._replay(result)
@@ -306,6 +381,8 @@ class Run:
                     self.known_settled = int(np.iinfo(np.int32).max)
                 self.summary = summary
                 self.path = result.path.tolist()
+                self.result = result
+                self.layers = {k: v for k, v in result.layers.items() if np.ndim(v) == 2}
                 self.state = "writing"
                 self.version += 1
             with _WRITE_LOCK:
