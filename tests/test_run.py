@@ -8,6 +8,7 @@ import pytest
 
 import swarmpath
 from swarmpath.cli import main
+from swarmpath.outputs import MANIFEST
 from swarmpath.path import is_valid_path
 from swarmpath.swarm.motion import check_transition
 
@@ -222,7 +223,8 @@ def test_video_formats_fps_and_frame_size(tmp_path):
         assert im.size == (480, 360) and im.info["duration"] == 100
     assert (out / "swarm.mp4").stat().st_size > 1000 and (out / "convergence.png").stat().st_size > 1000
     res = swarmpath.run(ex, out=tmp_path / "m", robots=8, video="mp4", figures=False)
-    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["result.json", "swarm.mp4", "trajectory.npz"]
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == [MANIFEST, "result.json", "swarm.mp4",
+                                                                   "trajectory.npz"]
     assert any(f.name == "swarm.mp4" for f in res.files)
 
 

@@ -21,6 +21,7 @@ from PIL import Image  # noqa: E402
 import swarmpath  # noqa: E402
 from swarmpath.cli import main  # noqa: E402
 from swarmpath.web import WebSettings, create_app  # noqa: E402
+from swarmpath.outputs import MANIFEST  # noqa: E402
 from swarmpath.web.runs import RUN_FILES  # noqa: E402
 from swarmpath.web.server import is_loopback, serve  # noqa: E402
 from swarmpath.web.uploads import suggest_zones  # noqa: E402
@@ -382,7 +383,7 @@ def test_run_streams_steps_and_matches_the_library(client, settings):
     # files: only in the run's folder below the data directory
     assert set(done["files"]) == {"result.json", "trajectory.npz", "arena.toml"}
     folder = settings.data_dir / "runs" / info["id"]
-    assert sorted(p.name for p in folder.iterdir()) == sorted(done["files"])
+    assert sorted(p.name for p in folder.iterdir()) == sorted([*done["files"], MANIFEST])  # and the file list
     npz = np.load(io.BytesIO(client.get(f"/api/runs/{info['id']}/files/trajectory.npz").content))
     assert npz["positions"].shape == (result["steps"] + 1, 8, 2)
     saved = tomllib.loads(client.get(f"/api/runs/{info['id']}/files/arena.toml").text)

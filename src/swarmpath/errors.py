@@ -49,5 +49,21 @@ class PlannerNotFoundError(InputError):
     """No planner or field is registered under the requested name."""
 
 
+class Stopped(SwarmpathError):
+    """A run stopped before it finished: cancelled, or past its time limit (:class:`swarmpath.stop.Stop`).
+
+    Parameters
+    ----------
+    reason : str
+        ``"cancelled"`` or ``"time_limit"``.
+    message : str
+        One line saying why.
+    """
+
+    def __init__(self, reason: str, message: str):
+        self.reason = reason
+        super().__init__(message)
+
+
 class KnowledgeError(SwarmpathError):
     """A planner asked for what it may not know (an exact distance, an unsensed cell)."""

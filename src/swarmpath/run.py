@@ -23,13 +23,14 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from .errors import InputError
-from .outputs import write_json, write_npz
+from .outputs import run_folder, write_json, write_npz
 from .planners import DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec
 from .planners.contract import result_document
 from .planners.solve import solve
 from .sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
 from .planners.contract import trajectory_arrays as _trajectory_arrays
 from .problem import Problem, problem_from_arena, problem_from_blocked
+from .stop import NEVER, Stop
 from .swarm.simulate import Recording
 from .world.arena import Arena
 from .world.grid import MatrixValues
@@ -115,6 +116,8 @@ def run(
     on_step: Callable[[AgentFrame], None] | None = None,
     option_label: Callable[[str], str] = str,
     before_plan: Callable[[], None] | None = None,
+    time_limit: float | None = None,
+    stop: Stop | None = None,
     **planner_kwargs: Any,
 ) -> RunOutput:
     """Plan on ``source`` (a path, an :class:`Arena` or a :class:`Source`) and,
@@ -157,6 +160,13 @@ def run(
     before_plan : callable, optional
         Called once the input, the options and the problem are checked, before
         planning (the CLI compiles the engine there, saying so).
+    time_limit : float, optional
+        Seconds the planning and the writing may take (from the end of ``before_plan``);
+        past it the run raises :class:`~swarmpath.errors.Stopped` within a second and
+        writes nothing (an earlier run's files in ``out`` stay as they were).
+    stop : Stop, optional
+        A stop signal to cancel the run from another thread (:mod:`swarmpath.stop`);
+        ``time_limit`` makes one when none is given.
     """
     if sensor_range is not None:
         warnings.warn("run(sensor_range=...) is deprecated: it is the vicinity depth, vicinity_depth=...",
@@ -166,7 +176,8 @@ def run(
     if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world
         from .run3d import run_voxels
 
-        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers))):
+        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers)),
+                            ("time-limit", time_limit is not None or stop is not None)):
             if given:
                 raise InputError(f"--{name} is not supported in voxel worlds yet", field=name)
         movie = animation_options(animate, video, fps, frame_size, label=option_label)
@@ -193,9 +204,12 @@ def run(
                            start=start, goal=goal, goal_tolerance=goal_tolerance, steps=steps)
     problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
                             arena_movers=source.arena.mover_specs() if source.arena is not None else (), seed=seed)
-    hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step)
+    stop = _stop_of(time_limit, stop, option_label)
     if before_plan is not None:  # the input and the problem are known to be good now
         before_plan()
+    if time_limit is not None:  # the clock starts now, after any compiling
+        stop = Stop(time_limit=time_limit)
+    hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step, stop=stop)
     result = solve(problem, spec, opts, rng=np.random.default_rng(seed), hooks=hooks)
     wall = time.perf_counter() - t0
     output = RunOutput(problem, result, int(seed), wall, source, {}, options=opts)
@@ -203,8 +217,21 @@ def run(
     if out is not None:
         output.files.extend(write_outputs(Path(out), output, figures=figures, animate=animate,
                                           animate_obstacles=animate_obstacles, video=video, fps=fps,
-                                          frame_size=frame_size))
+                                          frame_size=frame_size, stop=stop))
     return output
+
+
+def _stop_of(time_limit: float | None, stop: Stop | None, label: Callable[[str], str]) -> Stop:
+    """The run's stop from ``time_limit`` and ``stop`` (checked: one clear error names the option)."""
+    if time_limit is not None and stop is not None:
+        raise InputError("give a time limit or a stop, not both (Stop(time_limit=...) has both)",
+                         field=label("time_limit"))
+    if time_limit is not None:
+        try:
+            return Stop(time_limit=time_limit)
+        except InputError as e:
+            raise InputError(e.message, field=label("time_limit")) from None
+    return NEVER if stop is None else stop
 
 
 def animation_options(animate: bool, video: str | None, fps: float, frame_size, *,
@@ -243,13 +270,32 @@ def trajectory_arrays(output: RunOutput) -> dict[str, np.ndarray]:
     return _trajectory_arrays(output.problem, output.result)
 
 
+#: The files a run writes by these names (besides a figure per planner layer, ``<layer>.png``).
+RUN_OUTPUTS = ("result.json", "trajectory.npz", "arena.png", "obstacle_matrix.png", "power_matrix.png", "path.png",
+               "belief.png", "convergence.png", "swarm.gif", "swarm.mp4")
+
+
 def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate: bool = False,
                   animate_obstacles: bool = True, video: str | None = None, fps: float = 20.0,
-                  frame_size: str | tuple[int, int] | None = None) -> list[Path]:
-    """Write every output file of a run into ``out`` (each atomically): ``result.json``,
-    ``trajectory.npz``, the figures, and ``swarm.gif`` / ``swarm.mp4`` as ``animate`` and ``video`` ask."""
+                  frame_size: str | tuple[int, int] | None = None, stop: Stop = NEVER) -> list[Path]:
+    """Write every output file of a run into ``out``: ``result.json``, ``trajectory.npz``, the
+    figures, and ``swarm.gif`` / ``swarm.mp4`` as ``animate`` and ``video`` ask.
+
+    The files are written into a temporary folder and then take the place of the earlier run's
+    files in ``out`` (:func:`swarmpath.outputs.run_folder`): a folder used again holds the files of
+    the last run only, and a run stopped while writing (``stop``, checked before every figure and
+    frame) leaves ``out`` as it was."""
+    out = Path(out)
+    with run_folder(out, RUN_OUTPUTS) as tmp:
+        names = [p.name for p in _write_files(tmp, output, figures=figures, animate=animate,
+                                              animate_obstacles=animate_obstacles, video=video, fps=fps,
+                                              frame_size=frame_size, stop=stop)]
+    return [out / n for n in names]
+
+
+def _write_files(out: Path, output: RunOutput, *, figures: bool, animate: bool, animate_obstacles: bool,
+                 video: str | None, fps: float, frame_size, stop: Stop) -> list[Path]:
     movie = animation_options(animate, video, fps, frame_size)
-    out.mkdir(parents=True, exist_ok=True)
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz", trajectory_arrays(output))]
     r, p = output.result, output.problem
     arena = output.source.arena if output.source else None
@@ -273,7 +319,7 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                               goal_distance=p.goal_distance if swarm and p.knows_distance else None,
                               known_at=known_at, movers=None if track is None else mover_cells(
                                   track, r.steps, offsets, p.grid.shape),
-                              mover_count=None if track is None else int(np.shape(track)[1]))
+                              mover_count=None if track is None else int(np.shape(track)[1]), stop=stop)
     if movie and r.frames is not None:
         from .viz.animate import write_animation
 
@@ -281,5 +327,5 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                                  r.frame_steps, r.trail, r.leader, obstacles=animate_obstacles, fps=movie["fps"],
                                  frame_size=movie["frame_size"], goal_tolerance=p.goal_tolerance, arena=arena,
                                  title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}",
-                                 known_at=known_at, movers=track, mover_offsets=offsets)
+                                 known_at=known_at, movers=track, mover_offsets=offsets, stop=stop)
     return files

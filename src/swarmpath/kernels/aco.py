@@ -198,11 +198,12 @@ def leader_of(c):
 
 
 @njit(cache=True, nogil=True)
-def colony_steps(c, log, rs, max_steps):
+def colony_steps(c, log, rs, max_steps, until_event):
     """Run up to ``max_steps`` steps of the colony ``c`` (a :class:`Colony`), writing a row of
     ``log`` (an :class:`AntLog`) per step, drawing from ``rs`` (a PCG64 state array or a
-    Generator); stops early when the scalars' ``status`` leaves :data:`RUNNING`. Returns the
-    steps run.
+    Generator); stops early when the scalars' ``status`` leaves :data:`RUNNING`, and with
+    ``until_event`` after a step with events (tidying a tour and laying pheromone are the long
+    steps). Returns the steps run; a colony run in calls of any length does the same steps.
 
     A step moves every ant once, in index order (see the module docstring), and notes the
     events: :data:`ARRIVED` (the ant stands on its target), :data:`GAVE_UP` (its walk is too
@@ -408,5 +409,7 @@ def colony_steps(c, log, rs, max_steps):
                 sv.status = DONE_STEPS
             elif sv.step >= sv.step_cap:
                 sv.status = DONE_CAP
+        if until_event and ne > 0:
+            break
     rng_save(st, rs)
     return done

@@ -47,6 +47,8 @@ _COST = np.ascontiguousarray(MOVE_COST, dtype=np.float64)
 HEURISTICS = {"octile": 0, "euclidean": 1, "zero": 2}
 #: Outcomes of :func:`astar`: a goal cell expanded; the open list ran empty; the budget ran out.
 FOUND, EXHAUSTED, BUDGET = 0, 1, 2
+#: The outcome of a search that stopped after its ``pause`` expansions and may be resumed.
+PAUSED = 3
 #: Largest octile distance to the goal cell of a cell within Euclidean distance 1 of it
 #: (``sqrt(1 + (sqrt 2 - 1)**2)``): the octile heuristic to a goal disc of radius ``r``
 #: subtracts ``r`` times this, and stays admissible and consistent.
@@ -196,21 +198,49 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
     expanded, pushed : int
         Cells expanded, and heap entries pushed (heuristic evaluations).
     """
-    gx = goal % w
-    gy = goal // w
+    heap, counts, best_h = astar_begin(w, src, goal, kind, slack, weight, deep, g, shift, scale)
+    outcome, heap = astar_resume(legal, w, goal, goal_mask, kind, slack, weight, deep, budget, g, parent, order,
+                                 shift, scale, heap, counts, best_h, 0)
+    return outcome, counts[3], counts[2], counts[1]
+
+
+@njit(cache=True, nogil=True)
+def astar_begin(w, src, goal, kind, slack, weight, deep, g, shift, scale):
+    """The state of an A* search from ``src`` before its first expansion (arguments as :func:`astar`):
+    ``(heap, counts, best_h)``, the open list, ``counts`` int64 ``[open entries, pushed, expanded,
+    best cell]`` and ``best_h`` float64 ``[heuristic of the best cell]``."""
     heap = np.empty((1024 + _PAD, 2), dtype=np.float64)  # rows (f, tie << shift | cell)
-    mask = (1 << shift) - 1
     tie_max = (1 << (53 - shift)) - 1
     g[src] = 0.0
-    h0 = heuristic(kind, src % w, src // w, gx, gy, slack)
+    h0 = heuristic(kind, src % w, src // w, goal % w, goal // w, slack)
     _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
-    n = 1
-    pushed = 1
-    expanded = 0
-    best = src
-    best_h = h0
+    counts = np.array([1, 1, 0, src], dtype=np.int64)
+    best_h = np.array([h0])
+    return heap, counts, best_h
+
+
+@njit(cache=True, nogil=True)
+def astar_resume(legal, w, goal, goal_mask, kind, slack, weight, deep, budget, g, parent, order, shift, scale, heap,
+                 counts, best_h, pause):
+    """Go on with the A* search of :func:`astar_begin`'s state for ``pause`` more expansions at most
+    (0: to the end). Returns ``(outcome, heap)``: :data:`PAUSED` when the pause came first (the
+    state in ``heap``, ``counts``, ``best_h``, ``g``, ``parent``, ``order`` to resume from),
+    else :func:`astar`'s outcome; a search run in pauses does exactly what one call does."""
+    gx = goal % w
+    gy = goal // w
+    mask = (1 << shift) - 1
+    tie_max = (1 << (53 - shift)) - 1
+    n = counts[0]
+    pushed = counts[1]
+    expanded = counts[2]
+    best = counts[3]
+    bh = best_h[0]
+    until = expanded + pause if pause > 0 else -1
     outcome = EXHAUSTED
     while n > 0:
+        if expanded == until:
+            outcome = PAUSED
+            break
         v, n = _pop(heap, n, mask)
         if order[v] != 0:  # stale: expanded already
             continue
@@ -222,8 +252,8 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
         x = v % w
         y = v // w
         hc = heuristic(kind, x, y, gx, gy, slack)
-        if hc < best_h:
-            best_h = hc
+        if hc < bh:
+            bh = hc
             best = v
         if goal_mask[v] != 0:
             best = v
@@ -247,7 +277,12 @@ def astar(legal, w, src, goal, goal_mask, kind, slack, weight, deep, budget, g, 
                 _push(heap, n, f, tie_key(gu, deep, u, shift, scale, tie_max))
                 n += 1
                 pushed += 1
-    return outcome, best, expanded, pushed
+    counts[0] = n
+    counts[1] = pushed
+    counts[2] = expanded
+    counts[3] = best
+    best_h[0] = bh
+    return outcome, heap
 
 
 @njit(cache=True, nogil=True)

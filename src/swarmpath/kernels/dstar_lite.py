@@ -306,8 +306,12 @@ def start_consistent(a):
 
 
 @njit(cache=True, nogil=True)
-def compute(a):
-    """ComputeShortestPath() of the paper's figure 4; returns the cells expanded (made consistent)."""
+def compute(a, budget):
+    """ComputeShortestPath() of the paper's figure 4; returns the cells expanded (made consistent).
+
+    At most ``budget`` cells are expanded (0: no limit); the state stays in ``a``, so a further call
+    goes on where this one stopped, and calls until one expands fewer than ``budget`` cells do
+    exactly what one call without a limit does."""
     g, rhs, free, goal, key, heap, pos = a.g, a.rhs, a.free, a.goal, a.key, a.heap, a.pos
     sc = a.scalars[0]
     w2 = sc.w + 2
@@ -317,7 +321,7 @@ def compute(a):
     km = sc.km
     n = sc.size
     done = 0
-    while n > 0:
+    while n > 0 and (budget == 0 or done < budget):
         k1s, k2s = _key(g, rhs, s, s, km, kind, w2)
         top1 = key[0, 0]
         top2 = key[0, 1]

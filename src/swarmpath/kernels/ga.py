@@ -22,19 +22,36 @@ from .path_moves import below, construct, crossover, goal_length, reroute, unifo
 
 
 @njit(cache=True, nogil=True)
-def first_generation(scr, rs, size, sx, sy, gx, gy, noise, waypoint_rate, spread, tries):
-    """``size`` paths from ``s`` to ``g`` by :func:`~swarmpath.kernels.path_moves.construct`, and their
-    lengths; the first is made without a waypoint. No lengths when no route exists."""
+def first_generation(scr, rs, size, count, sx, sy, gx, gy, noise, waypoint_rate, spread, tries):
+    """The first ``count`` (>= 1) of the ``size`` paths from ``s`` to ``g`` of the first generation, by
+    :func:`~swarmpath.kernels.path_moves.construct`, and the lengths array ``(size,)`` (the first
+    ``count`` set); the first path is made without a waypoint. :func:`more_paths` makes the rest.
+    No lengths when no route exists."""
     pop = List()
     lengths = np.empty(size, dtype=np.float64)
-    for i in range(size):
-        path = construct(scr, rs, sx, sy, gx, gy, noise, 0.0 if i == 0 else waypoint_rate, spread, tries)
-        if path.shape[0] == 0:  # the list keeps its type; no lengths say no route
-            pop.append(path)
-            return pop, lengths[:0].copy()
-        pop.append(path)
-        lengths[i] = goal_length(scr, path)
+    path = construct(scr, rs, sx, sy, gx, gy, noise, 0.0, spread, tries)
+    pop.append(path)
+    if path.shape[0] == 0:  # the list keeps its type; no lengths say no route
+        return pop, lengths[:0].copy()
+    lengths[0] = goal_length(scr, path)
+    if not more_paths(scr, rs, pop, lengths, 1, min(count, size), sx, sy, gx, gy, noise, waypoint_rate, spread,
+                      tries):
+        return pop, lengths[:0].copy()
     return pop, lengths
+
+
+@njit(cache=True, nogil=True)
+def more_paths(scr, rs, pop, lengths, lo, hi, sx, sy, gx, gy, noise, waypoint_rate, spread, tries):
+    """Paths ``lo`` to ``hi - 1`` (``lo >= 1``) of the first generation appended to ``pop``, their
+    lengths into ``lengths[lo:hi]``; False when no route exists. Made in pieces, the paths are the
+    ones :func:`first_generation` makes in one call."""
+    for i in range(lo, hi):
+        path = construct(scr, rs, sx, sy, gx, gy, noise, waypoint_rate, spread, tries)
+        pop.append(path)
+        if path.shape[0] == 0:
+            return False
+        lengths[i] = goal_length(scr, path)
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -50,9 +67,10 @@ def tournament(rs, lengths, size):
 
 
 @njit(cache=True, nogil=True)
-def next_generation(scr, rs, pop, lengths, elites, tsize, crossover_rate, mutation_rate, window, log_spans, margin,
-                    margin_per_step, noise, tidy_window, tries):
-    """The next population and its lengths, and the number of children evaluated (see the module docstring).
+def next_generation(scr, rs, pop, lengths, elites, count, tsize, crossover_rate, mutation_rate, window, log_spans,
+                    margin, margin_per_step, noise, tidy_window, tries):
+    """The next population begun: the elites and ``count`` children, the lengths array, and the
+    number of children evaluated (see the module docstring); :func:`more_children` adds the rest.
 
     Parameters
     ----------
@@ -64,6 +82,8 @@ def next_generation(scr, rs, pop, lengths, elites, tsize, crossover_rate, mutati
         Their lengths up to the goal (:func:`~swarmpath.kernels.path_moves.goal_length`), cells.
     elites : int
         The shortest ones copied unchanged (ties: the earlier first).
+    count : int
+        Children made in this call (at most the ``P - elites`` there are).
     tsize : int
         Tournament size.
     crossover_rate, mutation_rate : float
@@ -79,17 +99,41 @@ def next_generation(scr, rs, pop, lengths, elites, tsize, crossover_rate, mutati
     for e in range(keep):
         new.append(pop[order[e]])
         new_len[e] = lengths[order[e]]
-    evaluated = 0
-    for n in range(keep, size):
-        a = tournament(rs, lengths, tsize)
-        child = pop[a]
-        if uniform(rs) < crossover_rate:
-            b = tournament(rs, lengths, tsize)
-            if b != a:
-                child = crossover(scr, rs, pop[a], pop[b], tidy_window)
-        if uniform(rs) < mutation_rate:
-            child = reroute(scr, rs, child, window, log_spans, margin, margin_per_step, noise, tidy_window, tries)
+    hi = min(size, keep + count)
+    for n in range(keep, hi):
+        child = _child(scr, rs, pop, lengths, tsize, crossover_rate, mutation_rate, window, log_spans, margin,
+                       margin_per_step, noise, tidy_window, tries)
         new.append(child)
         new_len[n] = goal_length(scr, child)
-        evaluated += 1
-    return new, new_len, evaluated
+    return new, new_len, hi - keep
+
+
+@njit(cache=True, nogil=True)
+def more_children(scr, rs, pop, lengths, new, new_len, count, tsize, crossover_rate, mutation_rate, window,
+                  log_spans, margin, margin_per_step, noise, tidy_window, tries):
+    """Up to ``count`` more children of ``pop`` appended to ``new`` (begun by :func:`next_generation`),
+    their lengths into ``new_len``; returns the children made. Made in pieces, the generation is the
+    one a single call makes."""
+    lo = len(new)
+    hi = min(len(pop), lo + count)
+    for n in range(lo, hi):
+        child = _child(scr, rs, pop, lengths, tsize, crossover_rate, mutation_rate, window, log_spans, margin,
+                       margin_per_step, noise, tidy_window, tries)
+        new.append(child)
+        new_len[n] = goal_length(scr, child)
+    return hi - lo
+
+
+@njit(cache=True, nogil=True)
+def _child(scr, rs, pop, lengths, tsize, crossover_rate, mutation_rate, window, log_spans, margin, margin_per_step,
+           noise, tidy_window, tries):
+    """One child: a parent by tournament, maybe crossed with a second, maybe re-routed."""
+    a = tournament(rs, lengths, tsize)
+    child = pop[a]
+    if uniform(rs) < crossover_rate:
+        b = tournament(rs, lengths, tsize)
+        if b != a:
+            child = crossover(scr, rs, pop[a], pop[b], tidy_window)
+    if uniform(rs) < mutation_rate:
+        child = reroute(scr, rs, child, window, log_spans, margin, margin_per_step, noise, tidy_window, tries)
+    return child

@@ -53,7 +53,7 @@ import numpy as np
 from numba import njit
 from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 
-from .astar import _PAD, BUDGET, EXHAUSTED, FOUND, _grow, _pop, _push, heuristic, tie_key
+from .astar import _PAD, BUDGET, EXHAUSTED, FOUND, PAUSED, _grow, _pop, _push, heuristic, tie_key
 
 _SQRT2 = float(np.sqrt(2.0))
 #: Direction codes of a node's ``came`` byte (its low nibble): 0 the start (every
@@ -292,26 +292,53 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
     expanded, pushed, scanned : int
         Nodes expanded, heap entries pushed, and the moves of the jumps that were followed.
     """
-    rows = b.rows
-    gx = goal % w2
-    gy = goal // w2
+    heap, counts, best_h = jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale)
+    outcome, heap = jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale,
+                               heap, counts, best_h, 0)
+    return outcome, counts[4], counts[2], counts[1], counts[3]
+
+
+@njit(cache=True, nogil=True)
+def jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale):
+    """The state of a jump point search from ``src`` before its first expansion (arguments as
+    :func:`jump_point_search`): ``(heap, counts, best_h)``, the open list, ``counts`` int64
+    ``[open entries, pushed, expanded, scanned, best node]`` and ``best_h`` float64 ``[its heuristic]``."""
     heap = np.empty((1024 + _PAD, 2), dtype=np.float64)
-    mask = (1 << shift) - 1
     tie_max = (1 << (53 - shift)) - 1
     g[src] = 0.0
     parent[src] = -1
     came[src] = REACHED
-    h0 = heuristic(kind, src % w2, src // w2, gx, gy, slack)
+    h0 = heuristic(kind, src % w2, src // w2, goal % w2, goal // w2, slack)
     _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
-    n = 1
-    pushed = 1
-    expanded = 0
-    scanned = 0
-    best = src
-    best_h = h0
+    counts = np.array([1, 1, 0, 0, src], dtype=np.int64)
+    best_h = np.array([h0])
+    return heap, counts, best_h
+
+
+@njit(cache=True, nogil=True)
+def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale, heap, counts,
+               best_h, pause):
+    """Go on with the search of :func:`jps_begin`'s state for ``pause`` more expansions at most (0: to
+    the end); returns ``(outcome, heap)``, :data:`~swarmpath.kernels.astar.PAUSED` when the pause came
+    first (as :func:`swarmpath.kernels.astar.astar_resume`)."""
+    rows = b.rows
+    gx = goal % w2
+    gy = goal // w2
+    mask = (1 << shift) - 1
+    tie_max = (1 << (53 - shift)) - 1
+    n = counts[0]
+    pushed = counts[1]
+    expanded = counts[2]
+    scanned = counts[3]
+    best = counts[4]
+    bh = best_h[0]
+    until = expanded + pause if pause > 0 else -1
     outcome = EXHAUSTED
     dirs = np.empty(8, dtype=np.int64)
     while n > 0:
+        if expanded == until:
+            outcome = PAUSED
+            break
         v, n = _pop(heap, n, mask)
         cv = came[v]
         if cv & CLOSED:
@@ -325,8 +352,8 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
         x = v % w2
         y = v // w2
         hc = heuristic(kind, x, y, gx, gy, slack)
-        if hc < best_h:
-            best_h = hc
+        if hc < bh:
+            bh = hc
             best = v
         if _bit(b.goal_rows, y, x) != _ZERO:
             best = v
@@ -393,7 +420,13 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
                 _push(heap, n, f, tie_key(gj, deep, j, shift, scale, tie_max))
                 n += 1
                 pushed += 1
-    return outcome, best, expanded, pushed, scanned
+    counts[0] = n
+    counts[1] = pushed
+    counts[2] = expanded
+    counts[3] = scanned
+    counts[4] = best
+    best_h[0] = bh
+    return outcome, heap
 
 
 @njit(cache=True, nogil=True)

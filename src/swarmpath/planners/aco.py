@@ -134,6 +134,7 @@ from ..kernels.grids import legal_bits, padded
 from ..kernels.rng import RngLink
 from ..path import tidy
 from ..problem import Problem, reachable_cells
+from ..stop import NEVER, Chunks
 from .base import (
     APPROXIMATE,
     SOLVED,
@@ -235,10 +236,13 @@ def nest_cells(problem: Problem, n: int) -> np.ndarray:
     ys, xs = np.nonzero(cand)
     dx, dy = np.abs(xs - sx), np.abs(ys - sy)
     d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
-    order = np.lexsort((xs, ys, d))
-    if len(order) < n:
+    order = np.arange(len(d))
+    if len(d) > n:  # only the n nearest are sorted (with every cell tied with the n-th)
+        order = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])
+    order = order[np.lexsort((xs[order], ys[order], d[order]))]
+    if len(d) < n:
         where = "in the start zone" if problem.start_cell is None else "connected to the start cell"
-        raise InputError(f"only {len(order)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
+        raise InputError(f"only {len(d)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
     return np.stack([xs[order[:n]], ys[order[:n]]], axis=1).astype(np.int64)
 
 
@@ -250,7 +254,8 @@ class ACOPlanner:
     options : ACOOptions
     hooks : PlanHooks, optional
         ``recording`` (which frames to keep), ``progress(iterations done, iterations)``
-        after every call of the kernel, ``on_step(AgentFrame)`` after every step.
+        after every call of the kernel, ``on_step(AgentFrame)`` after every step; ``stop``
+        checked between calls of the kernel (a fraction of a second each).
     """
 
     name = "aco"
@@ -329,8 +334,10 @@ class ACOPlanner:
             return failed(self.name, problem, "unreachable", params, stats=empty_stats,
                           timings={"plan_s": time.perf_counter() - t0})
         nest = nest_cells(problem, o.ants)
+        self.hooks.stop.check()
         start = tuple(int(v) for v in problem.start_point)
         c = self.colony(problem, nest)
+        self.hooks.stop.check()
         if problem.at_goal(start):
             return self._result(problem, c, params, t0, t0, [], [], [], [], done=True)
         trails, leaders, frames, frame_steps = self._run(problem, c, rng)
@@ -370,9 +377,16 @@ class ACOPlanner:
         rs = link.load()
         every = rec.every if rec.mode == "every" else 1
         pending = None  # the last frame of a block, kept in case it is the run's last
+        chunks = Chunks(first=min(block, 16), cap=block)  # calls a fraction of a second long
         while sv["status"] == ks.RUNNING:
+            hooks.stop.check()
             first = int(sv["step"]) + 1
-            k = int(ka.colony_steps(c, log, rs, block))
+            t = time.perf_counter()
+            if hooks.stop is NEVER:
+                k = int(ka.colony_steps(c, log, rs, block, False))
+            else:  # a stop check after every long step, and a fraction of a second of short ones
+                k = int(ka.colony_steps(c, log, rs, chunks.size, True))
+            chunks.done(k, time.perf_counter() - t)
             link.store(rs)
             trails.append(log.trail[:k].copy())
             leaders.append(log.leaders[:k].copy())

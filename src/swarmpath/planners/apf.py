@@ -80,6 +80,7 @@ from ..kernels import descent as kd
 from ..kernels.grids import legal_bits
 from ..path import tidy
 from ..problem import Problem
+from ..stop import NEVER, Stop
 from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
@@ -188,7 +189,8 @@ class APFPlanner:
     ----------
     options : APFOptions
     hooks : PlanHooks, optional
-        Only ``progress`` is used: ``progress(moves tried, move budget)`` after every descent.
+        ``progress(moves tried, move budget)`` after every descent; ``stop`` checked before every
+        random walk.
     """
 
     name = "apf"
@@ -228,7 +230,8 @@ class APFPlanner:
             if self.hooks.progress is not None:
                 self.hooks.progress(run.moves, budget)
 
-        reason = run.to_the_end(o, rng, after_escape)
+        self.hooks.stop.check()
+        reason = run.to_the_end(o, rng, after_escape, self.hooks.stop)
         t_walk = time.perf_counter()
         cells = np.concatenate(run.kept)
         path = np.stack([cells % w, cells // w], axis=1).astype(np.int64)
@@ -284,11 +287,13 @@ class _Run:
         self.moves += len(cells)
         np.add.at(self.visits, cells, 1)
 
-    def to_the_end(self, o: APFOptions, rng: np.random.Generator, after_escape=None) -> str:
+    def to_the_end(self, o: APFOptions, rng: np.random.Generator, after_escape=None, stop: Stop = NEVER) -> str:
         """The first descent, then (``escape="random_walk"``) walks and descents until the goal,
-        the budget or ``max_escapes``; ``after_escape()`` after each walk. Returns the reason."""
+        the budget or ``max_escapes``; ``after_escape()`` after each walk, ``stop`` checked before
+        each. Returns the reason."""
         reason = self.descend_from_anchor()
         while reason == "local_minimum" and o.escape == "random_walk" and self.escapes < o.max_escapes:
+            stop.check()
             reason = self.escape(rng.random(self.walk_length(o.walk_moves, o.walk_growth)))
             if after_escape is not None:
                 after_escape()

@@ -49,6 +49,7 @@ from ..kernels import astar as ka
 from ..kernels import jps as kj
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit
+from ..stop import NEVER, Chunks
 from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
@@ -83,7 +84,8 @@ class AStarPlanner:
     ----------
     options : AStarOptions
     hooks : PlanHooks, optional
-        Only ``progress`` is used: called once, ``(1, 1)``, when the search ends.
+        ``progress`` is called once, ``(1, 1)``, when the search ends; ``stop`` is checked between
+        chunks of expansions.
     """
 
     name = "astar"
@@ -130,9 +132,16 @@ class AStarPlanner:
         parent = np.full(h * w, -1, dtype=index)
         order = np.zeros(h * w, dtype=index)
         slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
-        outcome, end, expanded, pushed = ka.astar(
-            legal, w, sy * w + sx, gy * w + gx, mask, ka.HEURISTICS[o.heuristic], slack, float(o.weight),
-            o.tie_break == "deep", int(o.max_expansions), g, parent, order, ka.cell_bits(h * w), ka.tie_scale(h * w))
+        kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(h * w), ka.tie_scale(h * w)
+        heap, counts, best_h = ka.astar_begin(w, sy * w + sx, gy * w + gx, kind, slack, float(o.weight), deep, g,
+                                              shift, scale)
+
+        def resume(heap, pause):
+            return ka.astar_resume(legal, w, gy * w + gx, mask, kind, slack, float(o.weight), deep,
+                                   int(o.max_expansions), g, parent, order, shift, scale, heap, counts, best_h, pause)
+
+        outcome = self._search(resume, heap)
+        end, expanded, pushed = counts[3], counts[2], counts[1]
         layer = np.where(order.reshape(h, w) > 0, g.reshape(h, w), np.nan)
         path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
         return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}
@@ -155,15 +164,37 @@ class AStarPlanner:
         came = np.zeros(n, dtype=np.uint8)
         closed = np.empty(n, dtype=index)
         slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
-        outcome, end, expanded, pushed, scanned = kj.jump_point_search(
-            bits, w2, (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1, ka.HEURISTICS[o.heuristic], slack,
-            float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, came, closed,
-            ka.cell_bits(n), ka.tie_scale(n))
+        src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
+        kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
+        heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, g, parent, came,
+                                            shift, scale)
+
+        def resume(heap, pause):
+            return kj.jps_resume(bits, w2, goal, kind, slack, float(o.weight), deep, int(o.max_expansions), g,
+                                 parent, came, closed, shift, scale, heap, counts, best_h, pause)
+
+        outcome = self._search(resume, heap)
+        end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
         nodes = closed[:expanded]
         layer = np.full((h, w), np.nan)
         layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
         path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
         return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
+
+    def _search(self, resume, heap) -> int:
+        """Run a search to its end by ``resume(heap, pause) -> (outcome, heap)``: in chunks of
+        expansions with the run's stop checked between two (one call when nothing can stop it)."""
+        stop = self.hooks.stop
+        if stop is NEVER:
+            return int(resume(heap, 0)[0])
+        chunks = Chunks(first=16384)
+        while True:
+            size, t = chunks.size, time.perf_counter()
+            outcome, heap = resume(heap, size)
+            if outcome != ka.PAUSED:
+                return int(outcome)
+            chunks.done(size, time.perf_counter() - t)
+            stop.check()
 
     @staticmethod
     def _step_limit(problem: Problem, moves: int) -> int:

@@ -6,8 +6,8 @@ result: :class:`Planner` is a name and ``plan(problem, rng) -> PlanResult``.
 start, end, parameters, timings) and, for planners whose agents move on the
 grid, an :class:`AgentRecord` (the leader's trail, the leader index, recorded
 frames, the cells visited). What a planner is told while it runs, and may
-report back, is :class:`PlanHooks`: which frames to keep, a progress callback
-and a per-step callback for live viewers.
+report back, is :class:`PlanHooks`: which frames to keep, a progress callback,
+a per-step callback for live viewers and the run's stop signal.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 
 from ..cells import octile_length
 from ..problem import Problem
+from ..stop import NEVER, Stop
 from ..swarm.simulate import Recording
 
 #: The result statuses: reached the goal; stopped elsewhere with a valid path; found nothing.
@@ -75,11 +76,17 @@ class PlanHooks:
     on_step : callable or None
         ``on_step(frame)`` with an :class:`AgentFrame` after every step of
         moving agents; it may raise to stop the run (the exception propagates).
+    stop : Stop
+        The run's stop signal (cancel, time limit): every planner calls its
+        ``check()`` between bounded chunks of work, well under a second apart,
+        which raises :class:`~swarmpath.errors.Stopped` (:data:`~swarmpath.stop.NEVER`:
+        no stop).
     """
 
     recording: Recording = field(default_factory=Recording)
     progress: Callable[[int, int], None] | None = None
     on_step: Callable[[AgentFrame], None] | None = None
+    stop: Stop = NEVER
 
 
 @dataclass(frozen=True, eq=False)

@@ -65,6 +65,7 @@ from ..kernels.grids import padded
 from ..path import remove_loops
 from ..problem import Problem, default_step_limit
 from ..search.geodesic import geodesic_distance
+from ..stop import Chunks
 from ..sensing.world import LocalWorld
 from .base import (
     APPROXIMATE,
@@ -131,9 +132,11 @@ class DStarLitePlanner:
         walk, history = [pos[0].copy()], []
         search = None
         repairs, repair_s, wall_steps, status = [], 0.0, 0, None
+        chunks = Chunks(first=4096)
         if hooks.on_step is not None:
             hooks.on_step(AgentFrame.local(0, pos, 0, world))
         while True:
+            hooks.stop.check()
             step = len(walk) - 1
             changes = world.sense(pos, step)
             if problem.at_goal(pos[0]):
@@ -145,15 +148,15 @@ class DStarLitePlanner:
             t = time.perf_counter()
             if search is None:
                 search = self._start(problem, world, pos[0])
-                kd.compute(search)
+                self._compute(search, chunks)
                 repair_s = time.perf_counter() - t
             elif changes:
                 kd.update_cells(search, changes.blocked, changes.freed, int(pos[0, 0]), int(pos[0, 1]))
-                kd.compute(search)
+                self._compute(search, chunks)
                 repairs.append(time.perf_counter() - t)
             elif not kd.start_consistent(search):  # a safeguard: the paper's walk never enters such a cell
                 kd.update_cells(search, _NONE, _NONE, int(pos[0, 0]), int(pos[0, 1]))
-                kd.compute(search)
+                self._compute(search, chunks)
             g = float(kd.start_distance(search))
             history.append(g if math.isfinite(g) else None)
             bits = world.legal_bits_at(pos)
@@ -194,6 +197,17 @@ class DStarLitePlanner:
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=start,
                           end=tuple(int(v) for v in path[-1]), parameters=params, timings=timings, agents=agents,
                           stats=stats, summary=summary)
+
+    def _compute(self, search: kd.DStarArrays, chunks: Chunks) -> None:
+        """The search made consistent (:func:`swarmpath.kernels.dstar_lite.compute`) in chunks of
+        expansions, the run's stop checked between two."""
+        while True:
+            size, t = chunks.size, time.perf_counter()
+            done = int(kd.compute(search, size))
+            if done < size:
+                return
+            chunks.done(done, time.perf_counter() - t)
+            self.hooks.stop.check()
 
     def _start(self, problem: Problem, world: LocalWorld, cell: np.ndarray) -> kd.DStarArrays:
         """The search over the believed map after the first sensing, the robot at ``cell``."""

@@ -56,6 +56,7 @@ from pydantic import Field
 
 from ..kernels import ga as kga
 from ..problem import Problem
+from ..stop import Chunks
 from .base import PlanHooks, PlanResult
 from .path_moves import WAYPOINT_TRIES, RouteOptions, Stream, cell_counts, finish, path_task, unreachable
 from .registry import PlannerSpec, register
@@ -107,7 +108,7 @@ class GAPlanner:
     ----------
     options : GAOptions
     hooks : PlanHooks, optional
-        ``progress(generation, generations)`` after each generation.
+        ``progress(generation, generations)`` after each generation; ``stop`` checked before each.
     """
 
     name = "ga"
@@ -126,9 +127,21 @@ class GAPlanner:
         (sx, sy), (gx, gy) = task.start, task.goal
         scr = task.scratch
         history: list[float | None] = []
+        stop = self.hooks.stop
+        chunks = Chunks(first=2)  # paths a call of a kernel makes: a fraction of a second between two stop checks
         with Stream(rng) as rs:
-            pop, lengths = kga.first_generation(scr, rs, o.population, sx, sy, gx, gy, o.noise, o.waypoint_rate,
-                                                o.spread, WAYPOINT_TRIES)
+            t = time.perf_counter()
+            pop, lengths = kga.first_generation(scr, rs, o.population, chunks.size, sx, sy, gx, gy, o.noise,
+                                                o.waypoint_rate, o.spread, WAYPOINT_TRIES)
+            chunks.done(len(pop), time.perf_counter() - t)
+            while len(lengths) and len(pop) < o.population:  # the rest of the first generation in chunks
+                stop.check()
+                t, lo = time.perf_counter(), len(pop)
+                hi = min(o.population, lo + chunks.size)
+                if not kga.more_paths(scr, rs, pop, lengths, lo, hi, sx, sy, gx, gy, o.noise, o.waypoint_rate,
+                                      o.spread, WAYPOINT_TRIES):
+                    lengths = lengths[:0]
+                chunks.done(hi - lo, time.perf_counter() - t)
             if len(lengths) == 0:  # pragma: no cover - the region says the goal is connected
                 return unreachable(self.name, problem, params, t0)
             t_init = time.perf_counter()
@@ -136,9 +149,19 @@ class GAPlanner:
             initial = best = float(lengths.min())
             winner = pop[int(np.argmin(lengths))]
             stall = 0
+            move = (o.tournament, o.crossover_rate, o.mutation_rate, *o.move_args())
             for g in range(o.generations):
-                pop, lengths, n = kga.next_generation(scr, rs, pop, lengths, o.elites, o.tournament,
-                                                      o.crossover_rate, o.mutation_rate, *o.move_args())
+                stop.check()
+                t = time.perf_counter()
+                pop2, lengths2, n = kga.next_generation(scr, rs, pop, lengths, o.elites, chunks.size, *move)
+                chunks.done(n, time.perf_counter() - t)
+                while len(pop2) < len(pop):  # the rest of the generation in chunks (the same children)
+                    stop.check()
+                    t = time.perf_counter()
+                    k = kga.more_children(scr, rs, pop, lengths, pop2, lengths2, chunks.size, *move)
+                    chunks.done(k, time.perf_counter() - t)
+                    n += k
+                pop, lengths = pop2, lengths2
                 evaluations += n
                 now = float(lengths.min())
                 stall = stall + 1

@@ -187,6 +187,7 @@ class PSOPlanner:
             world, state, self.swarm, rng,
             step_limit=problem.step_limit, at_goal=problem.at_goal, recording=self.recording,
             progress=progress, on_step=on_step, engine=self.engine, goal_mask=problem.goal_mask(),
+            stop=(self.hooks or PlanHooks()).stop,
         )
         t_sim = time.perf_counter()
         start = tuple(int(v) for v in (problem.start_cell or sim.trail[0]))
@@ -224,7 +225,7 @@ class PSOPlanner:
                 hooks.on_step(AgentFrame.local(k, pos, lead, world))
         run = run_local_swarm(problem, cells, self.swarm, rng, field=self.field, field_params=self.field_params,
                               engine=self.engine, followers=self.followers, recording=self.recording,
-                              on_step=on_step, progress=progress)
+                              on_step=on_step, progress=progress, stop=hooks.stop)
         t_sim = time.perf_counter()
         world = run.world
         start = tuple(int(v) for v in (problem.start_cell or run.trail[0]))

@@ -52,6 +52,7 @@ from pydantic import Field
 from ..kernels import sa as ksa
 from ..kernels.path_moves import construct, goal_length
 from ..problem import Problem
+from ..stop import Chunks
 from .base import PlanHooks, PlanResult
 from .path_moves import WAYPOINT_TRIES, RouteOptions, Stream, finish, path_task, unreachable
 from .registry import PlannerSpec, register
@@ -115,7 +116,8 @@ class SAPlanner:
     ----------
     options : SAOptions
     hooks : PlanHooks, optional
-        ``progress(step, temperatures)`` after each temperature step.
+        ``progress(step, temperatures)`` after each temperature step; ``stop`` checked
+        between chunks of moves.
     """
 
     name = "sa"
@@ -157,9 +159,16 @@ class SAPlanner:
             start_t = float(-worse.mean() / math.log(o.initial_acceptance)) if len(worse) else 1.0
             t_init = time.perf_counter()
             stall = 0
+            chunks = Chunks(first=min(o.moves, 64))
             for k in range(o.temperatures):
                 temp = self.temperature(start_t, k)
-                current, best, n = ksa.anneal(scr, rs, current, best, temp, o.moves, *move)
+                n, left = 0, o.moves
+                while left:  # the chain in chunks, a stop check between (the same chain as in one call)
+                    self.hooks.stop.check()
+                    size, t = min(left, chunks.size), time.perf_counter()
+                    current, best, a = ksa.anneal(scr, rs, current, best, temp, size, *move)
+                    n, left = n + a, left - size
+                    chunks.done(size, time.perf_counter() - t)
                 evaluations += o.moves
                 np.add.at(visits, (current[:, 1], current[:, 0]), 1.0)
                 now = _length(scr, best)

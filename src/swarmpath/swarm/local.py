@@ -69,6 +69,7 @@ from ..errors import InputError
 from ..fields.params import FieldParams, LeaderGuide
 from ..problem import Problem
 from ..search.geodesic import geodesic_distance
+from ..stop import NEVER, Stop
 from ..sensing.belief import Changes
 from ..sensing.fields import RepairableGeodesic, repairable_field
 from ..sensing.world import LocalWorld
@@ -330,11 +331,12 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
                     field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
                     followers: str = FOLLOWERS[0], recording: Recording = _ALL, validate: bool = False,
                     on_step: Callable[[int, np.ndarray, int, LocalWorld], None] | None = None,
-                    progress: Callable[[int], None] | None = None) -> LocalRun:
+                    progress: Callable[[int], None] | None = None, stop: Stop = NEVER) -> LocalRun:
     """Run the sensing swarm on ``problem`` from ``cells`` until the first arrival or the step limit.
 
     Parameters as :class:`LocalSwarm`, plus ``recording`` (the frames kept), ``on_step(step,
-    positions, leader, world)`` after every step (and at step 0) and ``progress(step)`` every 64 steps.
+    positions, leader, world)`` after every step (and at step 0), ``progress(step)`` every 64 steps
+    and ``stop`` (:mod:`swarmpath.stop`), checked before every step (its sensing and field repair).
     The step limit is ``problem.step_limit``.
     """
     swarm = LocalSwarm(problem, cells, params, rng, field=field, field_params=field_params, engine=engine,
@@ -356,6 +358,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
     reason = "goal" if world.first_arrival is not None else "step_limit"
     k = 0
     while reason != "goal" and k < limit:
+        stop.check()
         if swarm.unreachable():
             reason = "unreachable"
             break

@@ -22,12 +22,14 @@ at once).
 from __future__ import annotations
 
 import re
+import time
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from ..errors import InputError
+from ..stop import NEVER, Chunks, Stop
 from .fast import ASK_GOAL, GOAL, FastSwarm
 from .params import SwarmParams
 from .reference import step
@@ -111,6 +113,7 @@ def simulate(
     step_fn: StepFn | None = None,
     engine: str = DEFAULT_ENGINE,
     goal_mask: np.ndarray | None = None,
+    stop: Stop = NEVER,
 ) -> Simulation:
     """Step the swarm until the leader satisfies ``at_goal(cell)`` or ``step_limit`` steps.
 
@@ -138,11 +141,14 @@ def simulate(
     goal_mask : bool (H, W), optional
         ``at_goal`` evaluated on every cell, if the caller has it (see
         :meth:`~swarmpath.problem.Problem.goal_mask`); it must agree with ``at_goal``.
+    stop : Stop
+        Checked between blocks of steps (:mod:`swarmpath.stop`); a block takes a fraction of a second.
     """
     check_engine(engine)
     if step_fn is None and engine == "fast":
         return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
-                              recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask)
+                              recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask,
+                              stop=stop)
     n = len(state.positions)
     if step_fn is None and engine == "table":  # the compiled step keeps its own occupancy
         table = TableEngine(TableWorld.of_arena(world), state.positions)
@@ -157,17 +163,17 @@ def simulate(
         def advance(st):
             return fn(st, world, params, rng, occupancy)
     return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
-                     recording=recording, progress=progress, on_step=on_step)
+                     recording=recording, progress=progress, on_step=on_step, stop=stop)
 
 
 def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable[[SwarmState], SwarmState], *,
               step_limit: int, at_goal: Callable[[np.ndarray], bool], recording: Recording = Recording(),
               progress: Callable[[int], None] | None = None,
-              on_step: Callable[[SwarmState], None] | None = None) -> Simulation:
+              on_step: Callable[[SwarmState], None] | None = None, stop: Stop = NEVER) -> Simulation:
     """The loop of every engine that steps from Python, on a grid or a volume: ``advance(state)``
     makes one step; the leader of each new state (highest ``power``, ties nearest ``goal_cell``)
-    is the trail's next cell; stops as :func:`simulate` does. Cells are ``(x, y)`` or ``(x, y, z)``,
-    ``power`` is indexed by the cell reversed."""
+    is the trail's next cell; stops as :func:`simulate` does (``stop`` checked every step).
+    Cells are ``(x, y)`` or ``(x, y, z)``, ``power`` is indexed by the cell reversed."""
     pos = state.positions
     n, dim = pos.shape
 
@@ -185,6 +191,7 @@ def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable
     reason = "goal" if at_goal(trail[0]) else "step_limit"
     k = 0
     while reason != "goal" and k < step_limit:
+        stop.check()
         state = advance(state)
         k += 1
         pos = state.positions
@@ -214,7 +221,8 @@ def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable
     )
 
 
-def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording, progress, on_step, goal_mask):
+def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording, progress, on_step, goal_mask,
+                   stop=NEVER):
     """:func:`simulate` with :class:`swarmpath.swarm.fast.FastSwarm` (the same loop, in blocks)."""
     h, w = world.shape
     n = len(state.positions)
@@ -243,18 +251,22 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
     if every:
         frame_cap = max(1, min(block_cap // every + 1, FRAME_BUFFER_BYTES // max(8 * n, 1)))
     frame_buf = np.zeros((frame_cap, n, 2), dtype=np.int32) if every else None
+    chunks = Chunks(first=16, cap=block_cap)  # blocks a fraction of a second long between two checks
     k = 0
     while reason != "goal" and k < step_limit:
-        block = min(step_limit - k, block_cap)
+        stop.check()
+        block = min(step_limit - k, block_cap if stop is NEVER else chunks.size)
         if on_step is not None:
             block = 1
         if progress is not None:
             block = min(block, 64 - k % 64)
+        t = time.perf_counter()
         steps, status, nf = fast.advance(rng, block, trail=trail_buf, leaders=leader_buf,
                                          goal_status=goal_status, visited=visited,
                                          frames=frame_buf, frame_every=every)
         start = k
         k += steps
+        chunks.done(steps, time.perf_counter() - t)
         trails.append(trail_buf[:steps].copy())
         leaders.append(leader_buf[:steps].copy())
         if nf:

@@ -19,6 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..stop import NEVER, Stop
 from ..world.arena import Arena
 from ..world.grid import Grid
 from .colours import IDX, PALETTE  # noqa: F401  (the frames' palette, re-exported)
@@ -76,9 +77,10 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
                     max_frames: int = MAX_FRAMES, fps: float = 20.0, frame_size: tuple[int, int] | None = None,
                     title: str = "", goal_tolerance: float | None = None, size: int = PANEL_SIDE,
                     arena: Arena | None = None, known_at: np.ndarray | None = None,
-                    movers: np.ndarray | None = None, mover_offsets=None) -> list[Path]:
+                    movers: np.ndarray | None = None, mover_offsets=None, stop: Stop = NEVER) -> list[Path]:
     """Paint the recorded ``frames`` ``(F, n, 2)`` (at steps ``frame_steps``) once and write them to
-    every one of ``paths`` (``.gif`` or ``.mp4``).
+    every one of ``paths`` (``.gif`` or ``.mp4``); ``stop`` (:mod:`swarmpath.stop`) is checked
+    before every frame, and a stopped animation leaves no file.
 
     Parameters
     ----------
@@ -125,6 +127,7 @@ def write_animation(paths: Sequence[str | Path], grid: Grid, frames: np.ndarray,
             else:
                 writers.append(GifWriter(p, painter.size, fps=fps))
         for frame, box in paint_all(painter, frames[pick], np.asarray(frame_steps)[pick]):
+            stop.check()
             for w in writers:
                 w.add(frame, box)
         for w in writers:

@@ -18,6 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..stop import NEVER, Stop
 from ..world.arena import Arena
 from ..world.grid import Grid
 from .canvas import (
@@ -435,19 +436,24 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
                  frames: np.ndarray | None = None, frame_steps: np.ndarray | None = None, robots: int = 1,
                  goal_tolerance: float | None = None, goal_distance: np.ndarray | None = None,
                  known_at: np.ndarray | None = None, movers: np.ndarray | None = None,
-                 mover_count: int | None = None) -> list[Path]:
+                 mover_count: int | None = None, stop: Stop = NEVER) -> list[Path]:
     """Write ``arena.png``, ``obstacle_matrix.png``, ``power_matrix.png`` (when there is a
     power matrix), ``path.png``, a ``<name>.png`` for every other grid layer of the planner
     (``pheromone.png``...), ``convergence.png``: the planner's ``history`` when it has one,
     and, for more than one robot, the leader's distance to the goal and the swarm's spread;
     and ``belief.png`` when the run sensed (``known_at`` ``(H, W)``: the step each cell became
     known, -1 never). ``movers`` ``(m, 2)``: the cells ``mover_count`` moving obstacles cover
-    at the end, drawn in ``path.png`` and ``belief.png``."""
+    at the end, drawn in ``path.png`` and ``belief.png``. ``stop`` (:mod:`swarmpath.stop`) is
+    checked before every figure."""
     out = Path(out)
-    files = [arena_figure(arena, grid).save(out / "arena.png"),
-             obstacle_matrix_figure(grid).save(out / "obstacle_matrix.png")]
+    stop.check()
+    files = [arena_figure(arena, grid).save(out / "arena.png")]
+    stop.check()
+    files.append(obstacle_matrix_figure(grid).save(out / "obstacle_matrix.png"))
+    stop.check()
     if power is not None:
         files.append(power_matrix_figure(power, grid).save(out / "power_matrix.png"))
+        stop.check()
     steps = len(trail) - 1 if trail is not None else -1
     final = None
     if frames is not None and len(frames) and frame_steps is not None and int(frame_steps[-1]) == steps:
@@ -455,11 +461,13 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
     files.append(path_figure(grid, path, trail, leader=leader, final=final, goal_tolerance=goal_tolerance,
                              title=title or "Path planning solution", movers=movers,
                              mover_count=mover_count).save(out / "path.png"))
+    stop.check()
     if known_at is not None and np.shape(known_at) == grid.shape:
         files.append(belief_figure(grid, known_at, path, movers=movers, mover_count=mover_count, final=final)
                      .save(out / "belief.png"))
     for name, layer in (layers or {}).items():
         if name != "power" and np.shape(layer) == grid.shape:
+            stop.check()
             files.append(layer_figure(layer, grid, name, path).save(out / f"{name}.png"))
     charts = []
     if history is not None and any(v is not None and np.isfinite(v) for v in history):
@@ -468,6 +476,7 @@ def save_figures(out: str | Path, grid: Grid, power: np.ndarray | None, path: np
         charts += swarm_charts(trail, grid.goal_cell, leader=leader, frames=frames, frame_steps=frame_steps,
                                goal_tolerance=goal_tolerance, goal_distance=goal_distance)
     if charts:
+        stop.check()
         files.append(convergence_figure(charts, f"Convergence: {title}" if title else "Convergence")
                      .save(out / "convergence.png"))
     return files

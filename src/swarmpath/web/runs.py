@@ -4,8 +4,11 @@ A run is planned exactly as ``swarmpath run`` plans it (the same problem, the
 same planner, the same seed, so the same path), through the library's lower
 pieces so that every step can be watched: the planner's ``on_step`` hook
 publishes the agents' cells and the leader into the run's snapshot, waits
-while the run is paused, sleeps the viewing delay, and raises a private
-exception to stop the simulation when the run is cancelled or out of time.
+while the run is paused and sleeps the viewing delay. Cancel and the time cap
+(``max_run_seconds`` of running time, pauses excluded) are the run's
+:class:`~swarmpath.stop.Stop`, which the planner and the figure writers check
+between bounded chunks of work: a run stops within a second in any phase, and
+its slot is free as soon as it has stopped.
 A planner whose agents do not move (a path planner) is replayed: one robot
 walks its path through the same hook, step by step.
 
@@ -38,11 +41,12 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SwarmpathError
+from ..errors import Stopped, SwarmpathError
 from ..planners import AgentFrame, PlanHooks, PlannerOptions, PlanResult, get_spec
 from ..planners.solve import solve
 from ..problem import Problem
 from ..run import RunOutput, result_record, write_outputs
+from ..stop import Stop
 from ..swarm.simulate import Recording
 from ..world.arena import Arena
 from ..world.arena_file import save_arena
@@ -86,14 +90,6 @@ def cell_runs(flat: np.ndarray) -> list[int]:
     starts = np.r_[0, breaks]
     lengths = np.diff(np.r_[starts, len(flat)])
     return np.stack([flat[starts], lengths], axis=1).reshape(-1).tolist()
-
-
-class _Cancelled(Exception):
-    """Raised from ``on_step`` to stop a cancelled run."""
-
-
-class _OutOfTime(Exception):
-    """Raised from ``on_step`` to stop a run past ``max_run_seconds``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +153,7 @@ class Run:
         self.path: list[list[int]] = []
         self.files: list[str] = []
         self.error: str | None = None
-        self._cancel = threading.Event()
+        self.stop = Stop(time_limit=settings.max_run_seconds)  # cancel and the time cap, checked in every phase
         self._resume = threading.Event()
         self._resume.set()
         self._t0 = 0.0
@@ -183,9 +179,9 @@ class Run:
 
     def cancel(self) -> None:
         with self._lock:
-            if self.state not in ("running", "paused"):
-                raise RunStateError(f"only a running or paused run can be cancelled; this one is {self.state}")
-            self._cancel.set()
+            if self.state not in ACTIVE:
+                raise RunStateError(f"only a running, paused or writing run can be cancelled; this one is {self.state}")
+            self.stop.cancel()
 
     # ------------------------------------------------------------------ views
     @property
@@ -250,29 +246,24 @@ class Run:
                 setattr(self, k, v)
             self.version += 1
 
-    def _running_time(self) -> float:
-        return time.perf_counter() - self._t0 - self._paused_s
-
     def on_step(self, frame: AgentFrame) -> None:
         """The planner's hook after every step: publish, then honour cancel, time cap, pause and delay."""
         self._publish(int(frame.step), np.asarray(frame.positions), int(frame.leader), frame.known_at, frame.movers)
-        if self._cancel.is_set():
-            raise _Cancelled
-        if self._running_time() > self.settings.max_run_seconds:
-            raise _OutOfTime
+        self.stop.check()
         if not self._resume.is_set():
             t = time.perf_counter()
             while not self._resume.wait(0.05):
-                if self._cancel.is_set():
-                    raise _Cancelled
+                if self.stop.cancelled:
+                    break
                 if time.perf_counter() - t > self.settings.max_pause_seconds:
                     self._set(error=f"paused longer than {self.settings.max_pause_seconds:g} s")
-                    raise _Cancelled
-            self._paused_s += time.perf_counter() - t
-            if self._cancel.is_set():
-                raise _Cancelled
-        if self.spec.delay_s > 0 and self._cancel.wait(self.spec.delay_s):
-            raise _Cancelled
+                    self.stop.cancel()
+            paused = time.perf_counter() - t
+            self._paused_s += paused
+            self.stop.exclude(paused)
+            self.stop.check()
+        if self.spec.delay_s > 0:
+            self.stop.wait(self.spec.delay_s)
 
     def _replay(self, result: PlanResult) -> None:
         """Walk a path planner's path through :meth:`on_step`, so the page shows it move."""
@@ -286,7 +277,7 @@ class Run:
         self._t0 = time.perf_counter()
         try:
             pspec = get_spec(spec.planner)
-            hooks = PlanHooks(recording=Recording("all"), on_step=self.on_step)
+            hooks = PlanHooks(recording=Recording("all"), on_step=self.on_step, stop=self.stop)
             result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
             if not pspec.moves_agents:
                 self._replay(result)
@@ -307,18 +298,25 @@ class Run:
                 self.path = result.path.tolist()
                 self.state = "writing"
                 self.version += 1
-            with _WRITE_LOCK:
-                write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures)
+            while not _WRITE_LOCK.acquire(timeout=0.05):  # waiting for another run's figures: still stoppable
+                self.stop.check()
+            try:
+                write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures,
+                              stop=self.stop)
                 save_arena(spec.arena, self.folder / "arena.toml")
+            finally:
+                _WRITE_LOCK.release()
             files = [n for n in RUN_FILES if (self.folder / n).is_file()]
             files += sorted(p.name for p in self.folder.glob("*.png") if LAYER_FILE.match(p.name) and p.name not in files)
             self._set(state="done", files=files)
-        except _Cancelled:
-            self._set(state="cancelled")
-        except _OutOfTime:
-            self._set(state="failed", error=(
-                f"stopped at step {self.step}: the run time cap of {self.settings.max_run_seconds:g} s was "
-                "reached; lower the step limit, the delay or the grid size"))
+        except Stopped as e:
+            if e.reason == "cancelled":
+                self._set(state="cancelled")
+            else:
+                where = f"at step {self.step}" if self.state != "writing" else "while writing the figures"
+                self._set(state="failed", error=(
+                    f"stopped {where}: the run time cap of {self.settings.max_run_seconds:g} s was "
+                    "reached; lower the step limit, the delay or the grid size"))
         except SwarmpathError as e:
             self._set(state="failed", error=str(e))
         except Exception as e:  # a bug: report it on the page, keep the server up
