@@ -21,9 +21,13 @@ import typer
 from rich.console import Console
 
 from .cells import parse_cell, parse_point
-from .errors import InputError, SwarmpathError
+from .errors import InputError, Stopped, SwarmpathError
 from .planners import DEFAULT_PLANNER, parse_assignments, specs
+from .stop import Stop
 from .world.grid import MatrixValues
+
+#: The exit status of a run stopped by --time-limit (as timeout(1) exits).
+EXIT_STOPPED = 124
 
 err = Console(stderr=True)
 out = Console()
@@ -122,6 +126,9 @@ def run_command(
     frame_size: Optional[str] = typer.Option(None, "--frame-size", help="Frame size of the animation, WIDTHxHEIGHT pixels (default: sized to the map)."),
     animate_obstacles: bool = typer.Option(True, help="Draw obstacles in the animation."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=(
+        "Stop the run after SECONDS of planning and writing (compiling excluded), within a second; nothing is "
+        f"written and the exit status is {EXIT_STOPPED}.")),
     **planner_flags: Any,
 ) -> None:
     """Run a planner on an arena or a map and write the results into --out."""
@@ -140,6 +147,8 @@ def run_command(
         animate=animate, animate_obstacles=animate_obstacles, video=video, fps=fps, frame_size=frame_size,
         option_label=_label, sensing=sensing, sensor_model=sensor_model, movers=movers,
     )
+    # a stop is checked between bounded chunks of work: Ctrl-C and --time-limit take effect within a second
+    kwargs.update({"time_limit": time_limit} if time_limit is not None else {"stop": Stop()})
     # bad input is said before anything is compiled
     kwargs["before_plan"] = lambda: compile_first(planner, kwargs["options"], spinner=not quiet)
     if quiet or not err.is_terminal:
@@ -290,6 +299,9 @@ def bench_command(
     sensor_model: str = typer.Option("los", "--sensor-model", help="los: only cells in line of sight (a lidar); disc: every cell in range."),
     movers: int = typer.Option(0, "--movers", help="Add K random walkers of one cell (besides the arena's own moving obstacles)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=(
+        "Stop the run after SECONDS of planning and writing (compiling excluded), within a second; nothing is "
+        f"written and the exit status is {EXIT_STOPPED}.")),
     **planner_flags: Any,
 ) -> None:
     """Run planners on benchmark scenarios (goal tolerance 0) and compare with the optimal lengths."""
@@ -400,6 +412,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True)
         return 2
+    except Stopped as e:
+        err.print(f"stopped: {e}; nothing written", highlight=False, soft_wrap=True)
+        return EXIT_STOPPED
     except SwarmpathError as e:
         err.print(f"error: {e}", highlight=False, soft_wrap=True)
         return 2
@@ -415,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
             return 130
         raise
     if rc == 130:  # Ctrl-C: typer returns the status instead of raising
-        err.print("interrupted; files already written are complete")
+        err.print("interrupted; nothing written (files of an earlier run in --out are as they were)")
     return rc if isinstance(rc, int) else 0
 
 

@@ -176,17 +176,18 @@ def run(
     if source.blocked is not None and np.ndim(source.blocked) == 3:  # a voxel world
         from .run3d import run_voxels
 
-        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers)),
-                            ("time-limit", time_limit is not None or stop is not None)):
+        for name, given in (("sensing", bool(sensing)), ("movers", bool(movers))):
             if given:
                 raise InputError(f"--{name} is not supported in voxel worlds yet", field=name)
+        stop = _stop_of(time_limit, stop, option_label)
         movie = animation_options(animate, video, fps, frame_size, label=option_label)
         if movie and Recording.parse(record).mode in ("none", "leader"):
             raise InputError("an animation needs recorded frames; use --record all or every:K", field="record")
         return run_voxels(source, out=out, planner=planner, options={**dict(options or {}), **planner_kwargs},
                           seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
                           vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
-                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan)
+                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan,
+                          stop=stop, time_limit=time_limit)
     for name, cell in (("start", start), ("goal", goal)):
         if cell is not None and len(cell) != 2:
             raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)

@@ -19,10 +19,11 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .outputs import write_json, write_npz
+from .outputs import run_folder, write_json, write_npz
 from .planners import get_spec
 from .planners.pso3d import VoxelPlanResult
 from .planners.voxels import check_voxel_planner, plan_in_voxels
+from .stop import NEVER, Stop
 from .swarm.simulate import Recording
 from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
 from .world.grid import MatrixValues
@@ -95,7 +96,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                goal_tolerance: float | None = None, start=None, goal=None,
                vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
                option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0,
-               before_plan=None) -> VoxelRunOutput:
+               before_plan=None, stop: Stop = NEVER, time_limit: float | None = None) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     The planners of :data:`~swarmpath.planners.voxels.VOXEL_PLANNERS` move in 3D (the swarm,
@@ -105,6 +106,8 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     (``gif``, ``mp4``) writes ``swarm.gif`` / ``swarm.mp4`` at ``fps``
     (:func:`swarmpath.viz.voxel.write_voxel_animation`). ``before_plan`` is called once the
     options and the voxels are checked, before anything is searched (the CLI compiles there).
+    ``stop`` (or ``time_limit``, seconds from the end of ``before_plan``) stops the run as in
+    :func:`swarmpath.run.run`: between the swarm's steps and the files written.
     """
     check_voxel_planner(planner)
     zones = source.arena is not None  # a 3D arena file
@@ -124,6 +127,8 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
             check_voxel(cell, source.blocked, name, source.path or None)
     if before_plan is not None:
         before_plan()
+    if time_limit is not None:  # the clock starts now, after any compiling
+        stop = Stop(time_limit=time_limit)
     t0 = time.perf_counter()
     values = MatrixValues(vicinity_depth=vicinity_depth)
     if zones:
@@ -132,27 +137,42 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     else:
         problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                       step_limit=steps, resolution=source.resolution, source=source.path)
-    result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording)
+    result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording, stop=stop)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)
     output.record.update(result_document3(problem, result, seed=seed, wall_time_s=wall, source_path=source.path,
                                           source_kind=source.kind))
     if out is not None:
-        output.files.extend(write_outputs3(Path(out), output, figures=figures, videos=videos, fps=fps))
+        output.files.extend(write_outputs3(Path(out), output, figures=figures, videos=videos, fps=fps, stop=stop))
     return output
 
 
+#: The files a voxel run writes by these names (besides ``<layer>_slices.png``).
+RUN_OUTPUTS3 = ("result.json", "trajectory.npz", "view3d.png", "obstacles_slices.png", "power_slices.png",
+                "view.html", "swarm.gif", "swarm.mp4")
+
+
 def write_outputs3(out: Path, output, *, figures: bool = True, videos: tuple[str, ...] = (),
-                   fps: float = 20.0) -> list[Path]:
-    """``result.json``, ``trajectory.npz``, (``figures``) the 3D figures and the ``videos``, each atomically."""
-    out.mkdir(parents=True, exist_ok=True)
+                   fps: float = 20.0, stop: Stop = NEVER) -> list[Path]:
+    """``result.json``, ``trajectory.npz``, (``figures``) the 3D figures and the ``videos``, in place
+    of an earlier run's files in ``out`` (:func:`swarmpath.outputs.run_folder`); ``stop`` is checked
+    between files, and a stopped run leaves ``out`` as it was."""
+    out = Path(out)
+    with run_folder(out, RUN_OUTPUTS3) as tmp:
+        names = [f.name for f in _write_files3(tmp, output, figures=figures, videos=videos, fps=fps, stop=stop)]
+    return [out / n for n in names]
+
+
+def _write_files3(out: Path, output, *, figures: bool, videos: tuple[str, ...], fps: float, stop: Stop) -> list[Path]:
     p, r = output.problem, output.result
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz",
                                                                       trajectory_arrays3(p, r))]
+    stop.check()
     if figures:
         from .viz.voxel import save_voxel_figures
 
         files += save_voxel_figures(out, p, r)
+        stop.check()
     if videos and r.sim is not None and r.sim.frames is not None:
         from .viz.voxel import write_voxel_animation
 

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..stop import NEVER, Stop
 from ..errors import InputError
 from ..fields.params import FieldParams
 from ..fields.voxel import VOXEL_FIELDS, build_voxel_field
@@ -75,8 +76,8 @@ def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray
 
 
 def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Generator, *,
-                recording: Recording = Recording()) -> VoxelPlanResult:
-    """Run the swarm on ``problem`` with the ``pso`` planner's ``options``."""
+                recording: Recording = Recording(), stop: Stop = NEVER) -> VoxelPlanResult:
+    """Run the swarm on ``problem`` with the ``pso`` planner's ``options`` (``stop`` checked every step)."""
     o = options
     if o.field not in VOXEL_FIELDS:
         raise InputError(f"unknown field {o.field!r} for a voxel world; allowed: {', '.join(VOXEL_FIELDS)}",
@@ -97,7 +98,7 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
     world = World3D(power, grid.blocked, grid.goal_cell, None if guide is None else guide.distance)
     state = init_swarm3(cells, world, swarm, rng)
     sim = simulate3(world, state, swarm, rng, step_limit=problem.step_limit, at_goal=problem.at_goal,
-                    recording=recording, engine=o.engine)
+                    recording=recording, engine=o.engine, stop=stop)
     t_sim = time.perf_counter()
     end = tuple(int(v) for v in sim.trail[-1])
     path = retrace3(sim.visited, start, end, grid.blocked)

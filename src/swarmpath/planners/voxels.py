@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..stop import NEVER, Stop
 from ..errors import InputError
 from ..swarm.simulate import Recording
 from ..voxel_problem import VoxelProblem
@@ -27,17 +28,24 @@ def check_voxel_planner(name: str) -> None:
 
 
 def plan_in_voxels(name: str, problem: VoxelProblem, options, rng: np.random.Generator, *,
-                   recording: Recording = Recording()) -> VoxelPlanResult:
-    """Run planner ``name`` (its parsed ``options``) on the voxel ``problem``."""
+                   recording: Recording = Recording(), stop: Stop = NEVER) -> VoxelPlanResult:
+    """Run planner ``name`` (its parsed ``options``) on the voxel ``problem``; ``stop`` is checked
+    every step of the swarm (``pso``) and before and after the others' one search or descent."""
+    stop.check()
     check_voxel_planner(name)
     if name == "astar":
         from .astar3d import plan_voxels_astar
 
-        return plan_voxels_astar(problem, options)
+        return _checked(plan_voxels_astar(problem, options), stop)
     if name == "apf":
         from .apf3d import plan_voxels_apf
 
-        return plan_voxels_apf(problem, options, rng)
+        return _checked(plan_voxels_apf(problem, options, rng), stop)
     from .pso3d import plan_voxels
 
-    return plan_voxels(problem, options, rng, recording=recording)
+    return plan_voxels(problem, options, rng, recording=recording, stop=stop)
+
+
+def _checked(result: VoxelPlanResult, stop: Stop) -> VoxelPlanResult:
+    stop.check()
+    return result

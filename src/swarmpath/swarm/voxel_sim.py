@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..stop import NEVER, Stop
 from ..world.voxel import legal_move_bits3
 from .params import SwarmParams
 from .simulate import Recording, Simulation, check_engine, run_steps
@@ -31,9 +32,10 @@ Simulation3 = Simulation
 
 def simulate3(world: World3D, state: SwarmState3, params: SwarmParams, rng: np.random.Generator, *,
               step_limit: int, at_goal: Callable[[np.ndarray], bool], recording: Recording = Recording(),
-              engine: str = "fast", on_step: Callable[[SwarmState3], None] | None = None) -> Simulation3:
+              engine: str = "fast", on_step: Callable[[SwarmState3], None] | None = None,
+              stop: Stop = NEVER) -> Simulation3:
     """Step the swarm until the leader is at the goal or ``step_limit`` steps were made
-    (the loop of :func:`swarmpath.swarm.simulate.run_steps`)."""
+    (the loop of :func:`swarmpath.swarm.simulate.run_steps`, ``stop`` checked every step)."""
     check_engine(engine)
     n = len(state.positions)
     if engine == "reference":
@@ -47,7 +49,7 @@ def simulate3(world: World3D, state: SwarmState3, params: SwarmParams, rng: np.r
         def advance(st):
             return fast.step(st, params, *draws3(rng, n))
     return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
-                     recording=recording, on_step=on_step)
+                     recording=recording, on_step=on_step, stop=stop)
 
 
 def walk_simulation(path: np.ndarray, shape, reason: str) -> Simulation3:
