@@ -302,3 +302,55 @@ def test_time_limit_in_the_library(tmp_path):
         swarmpath.run(arena, out=None, time_limit=1.0, stop=Stop())
     res = swarmpath.run(arena, out=None, robots=8, time_limit=60.0)
     assert res.result.success
+
+
+# --------------------------------------------------------------------------- the web app
+
+
+def _web_job(**params) -> dict:
+    arena = {"version": 1, "name": "stop", "width": 40, "height": 30, "resolution": 1, "min_gap": 2,
+             "start": {"type": "rectangle", "x": 1, "y": 18, "width": 8, "height": 8},
+             "goal": {"type": "circle", "cx": 35, "cy": 4, "radius": 2},
+             "obstacles": [{"type": "rectangle", "x": 15, "y": 0, "width": 3, "height": 22}]}
+    return {"arena": arena, "params": {"delay_ms": 0, **params}}
+
+
+#: a run that evolves for many seconds with no step to hook: the time cap and cancel must reach inside
+_LONG_GA = {"planner": "ga", "generations": 1000000, "patience": 0, "population": 300}
+
+
+def _wait_finished(client, run_id: str, timeout: float = 20.0) -> tuple[dict, float]:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        info = client.get(f"/api/runs/{run_id}").json()
+        if info["state"] in ("done", "cancelled", "failed"):
+            return info, time.perf_counter()
+        time.sleep(0.01)
+    raise AssertionError(f"run {run_id} did not finish in {timeout} s: {info}")
+
+
+@pytest.mark.slow
+def test_web_cancel_and_time_cap_reach_inside_a_phase_and_free_the_slot(tmp_path):
+    from fastapi.testclient import TestClient
+
+    from swarmpath.web import WebSettings, create_app
+
+    warm("ga", {}, None)
+    cap = 1.0
+    web = WebSettings(data_dir=tmp_path / "data", figures=False, max_concurrent_runs=1, max_run_seconds=cap)
+    with TestClient(create_app(web)) as client:
+        run_id = client.post("/api/runs", json=_web_job(**_LONG_GA)).json()["id"]
+        time.sleep(0.3)
+        assert client.post("/api/runs", json=_web_job()).status_code == 429  # the one slot is taken
+        t = time.perf_counter()
+        assert client.post(f"/api/runs/{run_id}/cancel").status_code == 200
+        info, end = _wait_finished(client, run_id)
+        assert info["state"] == "cancelled" and end - t < LATENCY and info["files"] == []
+        # the time cap, mid-evolution
+        t = time.perf_counter()
+        r = client.post("/api/runs", json=_web_job(**_LONG_GA))
+        assert r.status_code == 201, r.text  # the slot is free again
+        info, end = _wait_finished(client, r.json()["id"])
+        assert info["state"] == "failed" and f"run time cap of {cap:g} s" in info["error"]
+        assert cap <= end - t < cap + LATENCY
+        assert client.post("/api/runs", json=_web_job()).status_code == 201

@@ -14,6 +14,7 @@ Endpoints (all JSON unless said otherwise):
 * ``POST /api/overlays/power``: PNG ``(H, W)`` of the power matrix of the chosen field;
 * ``POST /api/runs``: start a run of ``{arena, params}``; 201 with its state;
 * ``GET /api/runs``, ``GET /api/runs/{id}``: the runs; one run's state, result and files;
+* ``GET /api/runs/{id}/arena``: the arena a run plans on (a page reloaded while it runs shows it);
 * ``GET /api/runs/{id}/events``: server-sent events ``hello``, ``step`` (robot cells, leader
   index, new trail cells; with sensing the cells newly known, as runs of flat cell indices, and
   the cells the movers cover), ..., ``done``;
@@ -448,6 +449,10 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     @app.get("/api/runs/{run_id}")
     def run_info(run_id: str) -> dict:
         return get_run(run_id).info()
+
+    @app.get("/api/runs/{run_id}/arena")
+    def run_arena(run_id: str) -> dict:
+        return arena_to_dict(get_run(run_id).spec.arena)
 
     @app.post("/api/runs/{run_id}/{action}")
     def control(run_id: str, action: Literal["pause", "resume", "cancel"]) -> dict:

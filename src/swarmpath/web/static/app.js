@@ -1201,6 +1201,19 @@
     };
   }
 
+  // watch a run the server already has (runs.js lists them): its arena, then its stream from the start
+  function watchRun(info, arena) {
+    clearRun();
+    if (arena) replaceArena(arena);
+    S.run = { id: info.id, state: info.state, positions: [], leader: 0, trail: [], path: null, goalCell: info.goal_cell,
+      tolerance: info.goal_tolerance, limit: info.step_limit, fog: null, movers: [] };
+    $("downloads-section").hidden = true;
+    setStatus("run-status", `Watching run ${info.id.slice(0, 8)}…`, "busy");
+    listen(S.run);
+    runControls();
+    draw();
+  }
+
   async function control(action) {
     const R = S.run;
     if (!R || !R.id) return;
@@ -1331,6 +1344,8 @@
   // a small hook for tests and the curious: the arena document and the view transform
   window.swarmpath = {
     arena: () => clone(S.arena),
+    watchRun,
+    watching: () => (S.run ? S.run.id : null),
     fog: () => (S.run && S.run.fog ? { known: S.run.fog.known, cells: S.run.fog.w * S.run.fog.h } : null),
     movers: () => (S.run ? S.run.movers.length : 0),
     view: () => ({ zoom: S.cam.zoom, cx: S.cam.cx, cy: S.cam.cy, scale: S.view.scale, cellPx: S.view.scale / S.arena.resolution }),
