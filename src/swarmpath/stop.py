@@ -15,13 +15,21 @@ Traceback (most recent call last):
 swarmpath.errors.Stopped: the run was cancelled
 
 :data:`NEVER` is a stop that is never asked for, the default of every hook.
+
+The stop of the run in progress is also the context's (:func:`active`, set by
+:func:`swarmpath.planners.solve.solve`): a search called deep below a planner,
+such as a problem's goal distance, reads it with :func:`current_stop` and goes
+in chunks too, without a stop argument through every layer between.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 import threading
 import time
+from typing import Iterator
 
 from .errors import InputError, Stopped
 
@@ -131,3 +139,21 @@ class Chunks:
             rate = units / max(seconds, 1e-6)
             self.size = int(min(self.cap, max(1, min(4 * self.size, rate * CHUNK_SECONDS))))
         return self.size
+
+
+_CURRENT: contextvars.ContextVar[Stop] = contextvars.ContextVar("swarmpath_stop", default=NEVER)
+
+
+def current_stop() -> Stop:
+    """The stop of the run in progress in this thread (:func:`active`), :data:`NEVER` outside one."""
+    return _CURRENT.get()
+
+
+@contextlib.contextmanager
+def active(stop: Stop) -> Iterator[Stop]:
+    """Make ``stop`` the :func:`current_stop` inside the block (in this thread)."""
+    token = _CURRENT.set(stop)
+    try:
+        yield stop
+    finally:
+        _CURRENT.reset(token)

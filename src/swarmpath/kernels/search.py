@@ -15,10 +15,13 @@ Written by hand: scipy's general Dijkstra (kept as the tests' oracle in
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from numba import njit
 
 from ..cells import SQRT2
+from ..stop import NEVER, Chunks, current_stop
 from .grids import padded
 from .heap import pop, push
 from .rows import by_rows
@@ -103,25 +106,58 @@ def octile_search(dist, corners, w2, src, target, min_count, diag, cap):
         Number of settled cells, or -1 when a bucket overflowed (search again
         with a larger ``cap``).
     """
+    buf, state = octile_begin(dist, diag, src, cap)
+    return octile_resume(dist, corners, w2, src, target, min_count, diag, cap, buf, state, 0)
+
+
+@njit(cache=True, nogil=True)
+def octile_begin(dist, diag, src, cap):
+    """The state of an :func:`octile_search` from ``src`` before its first bucket: ``(buf, state)``,
+    the three buckets and ``state`` int64 ``[o0, o1, o2, c0, c1, c2, settled, k]`` (the buckets'
+    offsets and counts, the cells settled, the current bucket)."""
+    buf = np.empty(3 * cap, dtype=np.uint64)
+    dist[src] = 0.0
+    diag[src] = 0
+    buf[0] = np.uint64(src)
+    state = np.array([0, cap, 2 * cap, 1, 0, 0, 0, 0], dtype=np.int64)
+    return buf, state
+
+
+#: What :func:`octile_resume` returns when it paused (the search goes on with another call).
+PAUSED = -2
+
+
+@njit(cache=True, nogil=True)
+def octile_resume(dist, corners, w2, src, target, min_count, diag, cap, buf, state, buckets):
+    """Go on with the search of :func:`octile_begin`'s state for ``buckets`` more buckets at most (0:
+    to the end). Returns what :func:`octile_search` returns, or :data:`PAUSED` when the pause came
+    first (the state in ``dist``, ``diag``, ``buf``, ``state``); a search run in pauses settles the
+    same cells at the same distances as one call."""
     W = np.uint64(w2)
     inc = np.uint64(1)
-    buf = np.empty(3 * cap, dtype=np.uint64)
-    o0 = np.uint64(0)
-    o1 = np.uint64(cap)
-    o2 = np.uint64(2 * cap)
+    o0 = np.uint64(state[0])
+    o1 = np.uint64(state[1])
+    o2 = np.uint64(state[2])
     lim = np.uint64(cap - 8)
-    s = np.uint64(src)
     tgt = np.uint64(src if target < 0 else target)
     has_target = target >= 0
-    dist[s] = 0.0
-    diag[s] = 0
-    buf[o0] = s
-    c0 = np.uint64(1)
-    c1 = np.uint64(0)
-    c2 = np.uint64(0)
-    settled = 0
-    k = 0
+    c0 = np.uint64(state[3])
+    c1 = np.uint64(state[4])
+    c2 = np.uint64(state[5])
+    settled = state[6]
+    k = state[7]
+    until = k + buckets if buckets > 0 else -1
     while c0 + c1 > 0:
+        if k == until:
+            state[0] = np.int64(o0)
+            state[1] = np.int64(o1)
+            state[2] = np.int64(o2)
+            state[3] = np.int64(c0)
+            state[4] = np.int64(c1)
+            state[5] = np.int64(c2)
+            state[6] = settled
+            state[7] = k
+            return PAUSED
         i = np.uint64(0)
         while i < c0:
             u = buf[o0 + i]
@@ -395,14 +431,29 @@ def octile_walk_back(dist, corners, diag, w2, src, dst):
 def run_octile_search(passable: np.ndarray, src: int, target: int = -1, min_count: int = 0,
                       corners: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`octile_search` from flat padded cell ``src`` over ``passable`` ``(H, W)``;
-    returns ``(dist, diag, corners)`` (flat padded), growing the buckets until they fit."""
+    returns ``(dist, diag, corners)`` (flat padded), growing the buckets until they fit. Under a
+    run's stop (:func:`swarmpath.stop.current_stop`) the search goes in chunks of buckets with
+    the stop checked between two."""
     h, w = passable.shape
     cor = padded(passable if corners is None else corners).reshape(-1)
     cap = 8 * (h + w) + 4096
+    stop = current_stop()
     while True:
         dist = search_grid(passable)
         diag = np.empty(dist.shape, dtype=np.int32)
-        if octile_search(dist, cor, w + 2, src, target, min_count, diag, cap) >= 0:
+        if stop is NEVER:
+            done = octile_search(dist, cor, w + 2, src, target, min_count, diag, cap)
+        else:  # in chunks of buckets, the run's stop checked between two
+            buf, state = octile_begin(dist, diag, src, cap)
+            chunks = Chunks(first=64)
+            while True:
+                size, t = chunks.size, time.perf_counter()
+                done = octile_resume(dist, cor, w + 2, src, target, min_count, diag, cap, buf, state, size)
+                if done != PAUSED:
+                    break
+                chunks.done(size, time.perf_counter() - t)
+                stop.check()
+        if done >= 0:
             return dist, diag, cor
         cap *= 4
 

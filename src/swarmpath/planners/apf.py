@@ -212,6 +212,7 @@ class APFPlanner:
         h, w = grid.shape
         sx, sy = problem.start_point
         u2 = potential_field(grid.blocked, problem.goal_cell, o)
+        self.hooks.stop.check()
         layers = {"potential": np.where(grid.blocked, np.nan, u2)}
         if not problem.reachable:
             return failed(self.name, problem, "unreachable", params, layers=layers,
@@ -235,6 +236,7 @@ class APFPlanner:
         t_walk = time.perf_counter()
         cells = np.concatenate(run.kept)
         path = np.stack([cells % w, cells // w], axis=1).astype(np.int64)
+        self.hooks.stop.check()
         if o.tidy_window:
             path = tidy(path, grid.blocked, window=o.tidy_window)
         limit = problem.given_step_limit  # the default derives from the goal distance: not to be seen

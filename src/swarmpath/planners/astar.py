@@ -132,7 +132,8 @@ class AStarPlanner:
         parent = np.full(h * w, -1, dtype=index)
         order = np.zeros(h * w, dtype=index)
         slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
-        kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(h * w), ka.tie_scale(h * w)
+        kind, deep = ka.HEURISTICS[o.heuristic], o.tie_break == "deep"
+        shift, scale = ka.cell_bits(h * w), ka.tie_scale(h * w)
         heap, counts, best_h = ka.astar_begin(w, sy * w + sx, gy * w + gx, kind, slack, float(o.weight), deep, g,
                                               shift, scale)
 

@@ -11,6 +11,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..stop import active
 from .base import PlanHooks, PlanResult
 from .options import PlannerOptions
 from .registry import PlannerSpec, get_spec
@@ -30,10 +31,12 @@ def solve(problem, planner: str | PlannerSpec, options: Mapping[str, Any] | Plan
     rng : np.random.Generator or int
         The run's random stream, or a seed for one.
     hooks : PlanHooks, optional
-        Recording, progress and live-step callbacks.
+        Recording, progress and live-step callbacks, and the run's stop (also the
+        :func:`~swarmpath.stop.current_stop` while the planner runs).
     """
     spec = get_spec(planner) if isinstance(planner, str) else planner
     hooks = hooks or PlanHooks()
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    result = spec.build(options, hooks).plan(spec.problem_for(problem), gen)
+    with active(hooks.stop):  # searches deep below the planner (a goal distance) see the stop too
+        result = spec.build(options, hooks).plan(spec.problem_for(problem), gen)
     return result.with_walk(hooks.recording)

@@ -69,7 +69,7 @@ from ..errors import InputError
 from ..fields.params import FieldParams, LeaderGuide
 from ..problem import Problem
 from ..search.geodesic import geodesic_distance
-from ..stop import NEVER, Stop
+from ..stop import NEVER, Stop, current_stop
 from ..sensing.belief import Changes
 from ..sensing.fields import RepairableGeodesic, repairable_field
 from ..sensing.world import LocalWorld
@@ -175,11 +175,14 @@ class LocalSwarm:
         self.problem, self.params, self.rng = problem, params, rng
         self.engine, self.followers = engine, followers
         pos = np.asarray(cells, dtype=np.int64).reshape(-1, 2).copy()
+        stop = current_stop()  # the set-up is a few whole-map passes: the run's stop checked between them
         self.world = LocalWorld(problem, pos, validate=validate)
+        stop.check()
         if followers in TEAM_RULES and field != "geodesic":
             raise InputError(f"{followers!r} walks the ways of the geodesic field (--field geodesic); with the "
                              f"{field!r} field use --followers paper", field="followers")
         self.field = repairable_field(field, problem, field_params)
+        stop.check()
         self.guided = isinstance(self.field, RepairableGeodesic)
         h, w = self.shape = problem.grid.shape
         self.goal_cell = tuple(problem.grid.goal_cell)
@@ -189,6 +192,7 @@ class LocalSwarm:
         self.legal = np.zeros((h, w), dtype=np.uint16)
         guide = LeaderGuide(self.distance) if self.guided else None
         self.arena = Arena2D(self.power, self.legal, self.goal_cell, guide)
+        stop.check()
         self.repair_seconds: list[float] = []
         #: seconds spent, by part of the step: ``sense`` (the world's sensing), ``repair`` (the field's
         #: repairs and the arena's patches), ``prepare`` (re-reading powers, legal bits, attractors),
