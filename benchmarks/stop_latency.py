@@ -54,7 +54,7 @@ CASES = {
     "pso-sensing": ({"robots": 30}, 8.0),
     "astar": ({"expand": "cells", "heuristic": "zero"}, None),
     "astar-jps": ({"heuristic": "zero"}, None),
-    "apf": ({"max_escapes": 100000}, None),
+    "apf": ({"max_escapes": 1000000, "walk_moves": 2, "walk_growth": 1.0}, None),
     "aco": ({"ants": 20, "iterations": 100000}, None),
     "ga": ({"generations": 100000, "patience": 0, "population": 200}, None),
     "sa": ({"temperatures": 100000, "patience": 0, "moves": 2000}, None),

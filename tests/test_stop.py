@@ -35,7 +35,7 @@ LATENCY = 1.5
 LONG = {
     "pso": ({"field": "ring", "robots": 100}, None, 1024),
     "astar": ({"expand": "cells", "heuristic": "zero"}, None, 3072),
-    "apf": ({"max_escapes": 100000}, None, 2048),
+    "apf": ({"max_escapes": 1000000, "walk_moves": 2, "walk_growth": 1.0}, None, 1024),
     "aco": ({"ants": 20, "iterations": 100000}, None, 1024),
     "ga": ({"generations": 100000, "patience": 0, "population": 200}, None, 1024),
     "sa": ({"temperatures": 100000, "patience": 0, "moves": 2000}, None, 1024),
@@ -354,3 +354,30 @@ def test_web_cancel_and_time_cap_reach_inside_a_phase_and_free_the_slot(tmp_path
         assert info["state"] == "failed" and f"run time cap of {cap:g} s" in info["error"]
         assert cap <= end - t < cap + LATENCY
         assert client.post("/api/runs", json=_web_job()).status_code == 201
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), side=st.integers(4, 90), density=st.floats(0, 0.6), ants=st.integers(1, 80))
+def test_the_nest_found_near_the_start_is_the_nest_of_the_whole_map(seed, side, density, ants):
+    """ACO's nest cells are looked for in a box around the start (so a large map costs no
+    whole-map sort before the first stop check); they are the nearest of the whole map."""
+    from swarmpath.errors import InputError as Bad
+    from swarmpath.planners.aco import nest_cells
+    from swarmpath.problem import reachable_cells
+
+    rng = np.random.default_rng(seed)
+    b = rng.random((side, side)) < density
+    sx, sy = (int(v) for v in rng.integers(0, side, 2))
+    b[sy, sx] = False
+    p = problem_from_blocked(b, (sx, sy), (side - 1 - sx, side - 1 - sy), check_reachable=False) \
+        if not b[side - 1 - sy, side - 1 - sx] else None
+    if p is None:
+        return
+    ys, xs = np.nonzero(reachable_cells(b, (sx, sy)))
+    dx, dy = np.abs(xs - sx), np.abs(ys - sy)
+    order = np.lexsort((xs, ys, np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)))
+    if len(order) < ants:
+        with pytest.raises(Bad, match=f"only {len(order)} free cells"):
+            nest_cells(p, ants)
+        return
+    assert np.array_equal(nest_cells(p, ants), np.stack([xs[order[:ants]], ys[order[:ants]]], axis=1))

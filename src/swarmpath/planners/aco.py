@@ -233,9 +233,18 @@ def nest_cells(problem: Problem, n: int) -> np.ndarray:
     cand = reachable_cells(grid.blocked, (sx, sy))
     if problem.start_cell is None:
         cand &= grid.start
-    ys, xs = np.nonzero(cand)
-    dx, dy = np.abs(xs - sx), np.abs(ys - sy)
-    d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
+    h, w = cand.shape
+    r = 8
+    while True:  # a box around the start large enough to hold the n nearest (a cell outside is farther)
+        y0, x0 = max(sy - r, 0), max(sx - r, 0)
+        ys, xs = np.nonzero(cand[y0:sy + r + 1, x0:sx + r + 1])
+        ys, xs = ys + y0, xs + x0
+        dx, dy = np.abs(xs - sx), np.abs(ys - sy)
+        d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
+        whole = y0 == 0 and x0 == 0 and sy + r + 1 >= h and sx + r + 1 >= w
+        if whole or (len(d) >= n and np.partition(d, n - 1)[n - 1] <= r):
+            break
+        r *= 2
     order = np.arange(len(d))
     if len(d) > n:  # only the n nearest are sorted (with every cell tied with the n-th)
         order = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])

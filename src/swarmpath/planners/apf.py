@@ -68,6 +68,7 @@ distance transform.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Literal
 
@@ -80,7 +81,7 @@ from ..kernels import descent as kd
 from ..kernels.grids import legal_bits
 from ..path import tidy
 from ..problem import Problem
-from ..stop import NEVER, Stop
+from ..stop import NEVER, Stop, current_stop
 from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
@@ -134,8 +135,14 @@ def attractive_potential(shape: tuple[int, ...], goal: tuple[int, ...], gain: fl
     >>> attractive_potential((1, 4), (0, 0), 1.0, 2.0).tolist()
     [[0.0, 0.5, 2.0, 4.0]]
     """
-    d = _goal_distance(shape, goal)
-    return np.where(d <= conic, 0.5 * gain * d * d, gain * conic * d - 0.5 * gain * conic * conic)
+    out = np.empty(shape)
+    stop = current_stop()
+    band = max(1, (1 << 20) // max(1, math.prod(shape[1:])))  # about a million cells, then a stop check
+    for a in range(0, shape[0], band):
+        d = _goal_distance(shape, goal, a, min(a + band, shape[0]))
+        out[a:a + band] = np.where(d <= conic, 0.5 * gain * d * d, gain * conic * d - 0.5 * gain * conic * conic)
+        stop.check()
+    return out
 
 
 def obstacle_distance(blocked: np.ndarray) -> np.ndarray:
@@ -156,10 +163,13 @@ def repulsive_potential(blocked: np.ndarray, goal: tuple[int, ...], gain: float,
                         goal_power: float) -> np.ndarray:
     """``U_rep`` (the shape of ``blocked``): ``gain (1 / rho - 1 / influence)^2 / 2 * d^goal_power`` where
     ``rho <= influence`` (see :func:`obstacle_distance`), 0 farther; ``inf`` on blocked cells."""
+    stop = current_stop()  # whole-grid passes: a run's stop is checked between them
     rho = obstacle_distance(blocked)
+    stop.check()
     with np.errstate(divide="ignore"):
         inv = np.where(rho > 0, 1.0 / np.maximum(rho, 1e-300), np.inf)
     core = np.where(rho <= influence, 0.5 * gain * (inv - 1.0 / influence) ** 2, 0.0)
+    stop.check()
     if goal_power > 0:
         core = np.where(core > 0, core * _goal_distance(blocked.shape, goal) ** goal_power, core)
     return np.where(rho > 0, core, np.inf)
@@ -170,15 +180,18 @@ def potential_field(blocked: np.ndarray, goal: tuple[int, ...], options: APFOpti
     blocked = np.asarray(blocked, dtype=bool)
     o = options
     u = attractive_potential(blocked.shape, goal, o.attractive_gain, o.conic_distance)
+    current_stop().check()
     if o.repulsive_gain > 0:
         u = u + repulsive_potential(blocked, goal, o.repulsive_gain, o.influence, o.goal_power)
     return np.where(blocked, np.inf, u)
 
 
-def _goal_distance(shape: tuple[int, ...], goal: tuple[int, ...]) -> np.ndarray:
+def _goal_distance(shape: tuple[int, ...], goal: tuple[int, ...], first: int = 0, end: int | None = None) -> np.ndarray:
     """Straight-line distance (``shape``) of every cell centre to the goal cell's, cells; ``goal``
-    is ``(x, y)`` or ``(x, y, z)``, ``shape`` ``(H, W)`` or ``(Z, Y, X)``."""
-    axes = np.ogrid[tuple(slice(0, n) for n in shape)]
+    is ``(x, y)`` or ``(x, y, z)``, ``shape`` ``(H, W)`` or ``(Z, Y, X)``; only the rows (or
+    layers) ``first`` to ``end`` of the first axis when given."""
+    spans = (slice(first, shape[0] if end is None else end), *(slice(0, n) for n in shape[1:]))
+    axes = np.ogrid[spans]
     return np.sqrt(sum((a.astype(np.float64) - c) ** 2 for a, c in zip(axes, tuple(goal)[::-1])))
 
 

@@ -153,6 +153,7 @@ class SAPlanner:
                 return unreachable(self.name, problem, params, t0)
             best = current
             initial = best_len = _length(scr, current)
+            self.hooks.stop.check()
             deltas = ksa.probe(scr, rs, current, o.probes, *move)
             evaluations = 1 + o.probes
             worse = deltas[deltas > 1e-9]

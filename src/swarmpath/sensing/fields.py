@@ -68,6 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from ..stop import current_stop
 from ..errors import InputError, PlannerNotFoundError
 from ..fields.params import FieldParams, LeaderGuide
 from ..kernels import fields as field_kernels
@@ -213,6 +214,7 @@ class RepairableGeodesic(_BelievedField):
         self.version = 0
         self.changed = _EMPTY
         self.guide = LeaderGuide(read_only(self._distance))
+        current_stop().check()  # whole-map passes: a run's stop is checked between them
         self.rebuild(blocked)
 
     @classmethod
@@ -243,6 +245,7 @@ class RepairableGeodesic(_BelievedField):
                 dist, diag = np.zeros(free.shape), np.zeros(free.shape, dtype=np.int32)
             else:
                 dist, diag, _ = run_octile_search(~b, (gy + 1) * (w + 2) + gx + 1)
+        current_stop().check()
         by_rows(kr.init_rows, h, h * w, a, free, dist, diag)
         self.version += 1
         self.changed = np.arange(h * w, dtype=np.int64)

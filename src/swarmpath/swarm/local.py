@@ -201,7 +201,9 @@ class LocalSwarm:
         self.step = 0
         self._watch_pbest = pos  # before the swarm exists, the personal bests are the start cells
         self.team = Team(followers, self.shape, len(pos), params.rounds) if followers in TEAM_RULES else None
+        stop.check()
         self._sense_and_repair(pos)
+        stop.check()
         state = init_swarm(pos, self.arena, params, rng)
         self.fast = FastSwarm(self.arena, state, params) if engine == "fast" and self.team is None else None
         self.state = state
