@@ -194,7 +194,7 @@ def test_a_stop_changes_no_result():
 # --------------------------------------------------------------------------- figures and animations
 
 
-def finished_output(side: int = 1024) -> RunOutput:
+def finished_output(side: int = 2048) -> RunOutput:
     problem = problem_of(side, None, 10**6)
     spec = get_spec("astar")
     opts = spec.parse({})
@@ -213,8 +213,8 @@ def test_writing_stops_within_a_second_and_leaves_the_folder_as_it_was(tmp_path,
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     stop = Stop()
     th, box = run_in_thread(lambda: write_outputs(tmp_path, output, figures=phase == "figures",
-                                                  animate=phase == "animation", stop=stop))
-    th.join(0.3)
+                                                  animate=phase == "animation", frame_size="1600x1600", stop=stop))
+    th.join(0.1)
     assert th.is_alive(), f"writing the {phase} ended before it was cancelled"
     t = time.perf_counter()
     stop.cancel()
