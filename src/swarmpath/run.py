@@ -24,7 +24,7 @@ import numpy as np
 
 from .errors import InputError
 from .memory import check_memory, default_cap
-from .outputs import write_json, write_npz
+from .outputs import run_folder, write_json, write_npz
 from .planners import DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec
 from .planners.contract import result_document
 from .planners.solve import solve
@@ -32,6 +32,7 @@ from .sensing.setup import local_problem
 from .planners.contract import trajectory_arrays as _trajectory_arrays
 from .problem import Problem, problem_from_arena, problem_from_blocked
 from .run_options import labelled, parse_run_options
+from .stop import NEVER, Stop
 from .swarm.simulate import Recording
 from .world.arena import Arena
 from .world.grid import MatrixValues
@@ -119,6 +120,8 @@ def run(
     option_label: Callable[[str], str] = str,
     before_plan: Callable[[], None] | None = None,
     memory_cap: int | None = None,
+    time_limit: float | None = None,
+    stop: Stop | None = None,
     **planner_kwargs: Any,
 ) -> RunOutput:
     """Plan on ``source`` (a path, an :class:`Arena` or a :class:`Source`) and,
@@ -172,6 +175,13 @@ def run(
         Bytes the run may take (default: half the machine's memory). A run whose
         estimate passes it is refused before it starts, naming the option to change
         (:mod:`swarmpath.memory`), and its recorded frames are held to it as it runs.
+    time_limit : float, optional
+        Seconds the planning and the writing may take (from the end of ``before_plan``);
+        past it the run raises :class:`~swarmpath.errors.Stopped` within a second and
+        writes nothing (an earlier run's files in ``out`` stay as they were).
+    stop : Stop, optional
+        A stop signal to cancel the run from another thread (:mod:`swarmpath.stop`);
+        ``time_limit`` makes one when none is given.
     """
     if sensor_range is not None:
         warnings.warn("run(sensor_range=...) is deprecated: it is the vicinity depth, vicinity_depth=...",
@@ -183,7 +193,8 @@ def run(
                     sensing=sensing, sensor_model=sensor_model, movers=movers, record=record, figures=figures,
                     animate=animate, animate_obstacles=animate_obstacles, video=video, fps=fps,
                     frame_size=frame_size, progress=progress, on_step=on_step, option_label=option_label,
-                    before_plan=before_plan, memory_cap=memory_cap, planner_kwargs=planner_kwargs)
+                    before_plan=before_plan, memory_cap=memory_cap, time_limit=time_limit, stop=stop,
+                    planner_kwargs=planner_kwargs)
 
 
 def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animate_obstacles, voxels: bool) -> None:
@@ -200,7 +211,7 @@ def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animat
 
 def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, goal, vicinity_depth, sensing,
          sensor_model, movers, record, figures, animate, animate_obstacles, video, fps, frame_size, progress,
-         on_step, option_label, before_plan, memory_cap, planner_kwargs) -> RunOutput:
+         on_step, option_label, before_plan, memory_cap, time_limit, stop, planner_kwargs) -> RunOutput:
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
     size = frame_size if not isinstance(frame_size, tuple) else "x".join(str(v) for v in frame_size)
@@ -224,10 +235,12 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
         for name, used in (("sensing", bool(sensing)), ("movers", bool(movers))):
             if used:
                 raise InputError(f"--{name} is not supported in voxel worlds yet", field=name)
+        stop = _stop_of(time_limit, stop, option_label)
         return run_voxels(source, out=out, planner=planner, options=given,
                           seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
                           vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
-                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan)
+                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan,
+                          stop=stop, time_limit=time_limit)
     for name, cell in (("start", start), ("goal", goal)):
         if cell is not None and len(cell) != 2:
             raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)
@@ -245,9 +258,12 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     parts = check_memory(problem, spec, opts, recording, cap=cap, label=option_label,
                          cap_name="the cap" if memory_cap is not None else "the cap of half this machine's memory")
     recording = replace(recording, max_bytes=max(1, cap - sum(v for k, v in parts.items() if k != "frames")))
-    hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step)
+    stop = _stop_of(time_limit, stop, option_label)
     if before_plan is not None:  # the input and the problem are known to be good now
         before_plan()
+    if time_limit is not None:  # the clock starts now, after any compiling
+        stop = Stop(time_limit=time_limit)
+    hooks = PlanHooks(recording=recording, progress=progress, on_step=on_step, stop=stop)
     result = solve(problem, spec, opts, rng=np.random.default_rng(seed), hooks=hooks)
     wall = time.perf_counter() - t0
     output = RunOutput(problem, result, int(seed), wall, source, {}, options=opts,
@@ -256,7 +272,7 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     if out is not None:
         output.files.extend(write_outputs(Path(out), output, figures=figures, animate=animate,
                                           animate_obstacles=animate_obstacles, video=video, fps=fps,
-                                          frame_size=frame_size))
+                                          frame_size=frame_size, stop=stop))
     return output
 
 
@@ -271,6 +287,17 @@ def _clamp_notes(problem: Problem, goal_tolerance: float | None, sensing: float,
         notes.append(f"{label('sensing')} {sensing:g} is past the grid's diagonal; the diagonal, "
                      f"{problem.sensor.radius:.4g}, senses every cell in reach just as well")
     return notes
+def _stop_of(time_limit: float | None, stop: Stop | None, label: Callable[[str], str]) -> Stop:
+    """The run's stop from ``time_limit`` and ``stop`` (checked: one clear error names the option)."""
+    if time_limit is not None and stop is not None:
+        raise InputError("give a time limit or a stop, not both (Stop(time_limit=...) has both)",
+                         field=label("time_limit"))
+    if time_limit is not None:
+        try:
+            return Stop(time_limit=time_limit)
+        except InputError as e:
+            raise InputError(e.message, field=label("time_limit")) from None
+    return NEVER if stop is None else stop
 
 
 def animation_options(animate: bool, video: str | None, fps: float, frame_size, *,
@@ -309,13 +336,32 @@ def trajectory_arrays(output: RunOutput) -> dict[str, np.ndarray]:
     return _trajectory_arrays(output.problem, output.result)
 
 
+#: The files a run writes by these names (besides a figure per planner layer, ``<layer>.png``).
+RUN_OUTPUTS = ("result.json", "trajectory.npz", "arena.png", "obstacle_matrix.png", "power_matrix.png", "path.png",
+               "belief.png", "convergence.png", "swarm.gif", "swarm.mp4")
+
+
 def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate: bool = False,
                   animate_obstacles: bool = True, video: str | None = None, fps: float = 20.0,
-                  frame_size: str | tuple[int, int] | None = None) -> list[Path]:
-    """Write every output file of a run into ``out`` (each atomically): ``result.json``,
-    ``trajectory.npz``, the figures, and ``swarm.gif`` / ``swarm.mp4`` as ``animate`` and ``video`` ask."""
+                  frame_size: str | tuple[int, int] | None = None, stop: Stop = NEVER) -> list[Path]:
+    """Write every output file of a run into ``out``: ``result.json``, ``trajectory.npz``, the
+    figures, and ``swarm.gif`` / ``swarm.mp4`` as ``animate`` and ``video`` ask.
+
+    The files are written into a temporary folder and then take the place of the earlier run's
+    files in ``out`` (:func:`swarmpath.outputs.run_folder`): a folder used again holds the files of
+    the last run only, and a run stopped while writing (``stop``, checked before every figure and
+    frame) leaves ``out`` as it was."""
+    out = Path(out)
+    with run_folder(out, RUN_OUTPUTS) as tmp:
+        names = [p.name for p in _write_files(tmp, output, figures=figures, animate=animate,
+                                              animate_obstacles=animate_obstacles, video=video, fps=fps,
+                                              frame_size=frame_size, stop=stop)]
+    return [out / n for n in names]
+
+
+def _write_files(out: Path, output: RunOutput, *, figures: bool, animate: bool, animate_obstacles: bool,
+                 video: str | None, fps: float, frame_size, stop: Stop) -> list[Path]:
     movie = animation_options(animate, video, fps, frame_size)
-    out.mkdir(parents=True, exist_ok=True)
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz", trajectory_arrays(output))]
     r, p = output.result, output.problem
     arena = output.source.arena if output.source else None
@@ -344,7 +390,7 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                               known_at=known_at, movers=None if track is None else mover_cells(
                                   track, r.steps, offsets, p.grid.shape),
                               mover_count=None if track is None else int(np.shape(track)[1]),
-                              trail_is_path=trail_is_path)
+                              trail_is_path=trail_is_path, stop=stop)
     if movie and r.frames is not None:
         from .viz.animate import write_animation
 
@@ -352,5 +398,6 @@ def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate
                                  r.frame_steps, r.trail, r.leader, obstacles=animate_obstacles, fps=movie["fps"],
                                  frame_size=movie["frame_size"], goal_tolerance=p.goal_tolerance, arena=arena,
                                  title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}",
-                                 known_at=known_at, movers=track, mover_offsets=offsets, trail_is_path=trail_is_path)
+                                 known_at=known_at, movers=track, mover_offsets=offsets, trail_is_path=trail_is_path,
+                                 stop=stop)
     return files

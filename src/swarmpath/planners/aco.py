@@ -131,6 +131,7 @@ from ..kernels.grids import legal_bits, padded
 from ..kernels.rng import RngLink
 from ..path import tidy
 from ..problem import Problem, reachable_cells
+from ..stop import NEVER, Chunks
 from .base import (
     APPROXIMATE,
     SOLVED,
@@ -228,13 +229,25 @@ def nest_cells(problem: Problem, n: int) -> np.ndarray:
     cand = reachable_cells(grid.blocked, (sx, sy))
     if problem.start_cell is None:
         cand &= grid.start
-    ys, xs = np.nonzero(cand)
-    dx, dy = np.abs(xs - sx), np.abs(ys - sy)
-    d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
-    order = np.lexsort((xs, ys, d))
-    if len(order) < n:
+    h, w = cand.shape
+    r = 8
+    while True:  # a box around the start large enough to hold the n nearest (a cell outside is farther)
+        y0, x0 = max(sy - r, 0), max(sx - r, 0)
+        ys, xs = np.nonzero(cand[y0:sy + r + 1, x0:sx + r + 1])
+        ys, xs = ys + y0, xs + x0
+        dx, dy = np.abs(xs - sx), np.abs(ys - sy)
+        d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
+        whole = y0 == 0 and x0 == 0 and sy + r + 1 >= h and sx + r + 1 >= w
+        if whole or (len(d) >= n and np.partition(d, n - 1)[n - 1] <= r):
+            break
+        r *= 2
+    order = np.arange(len(d))
+    if len(d) > n:  # only the n nearest are sorted (with every cell tied with the n-th)
+        order = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])
+    order = order[np.lexsort((xs[order], ys[order], d[order]))]
+    if len(d) < n:
         where = "in the start zone" if problem.start_cell is None else "connected to the start cell"
-        raise InputError(f"only {len(order)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
+        raise InputError(f"only {len(d)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
     return np.stack([xs[order[:n]], ys[order[:n]]], axis=1).astype(np.int64)
 
 
@@ -246,7 +259,8 @@ class ACOPlanner:
     options : ACOOptions
     hooks : PlanHooks, optional
         ``recording`` (which frames to keep), ``progress(iterations done, iterations)``
-        after every call of the kernel, ``on_step(AgentFrame)`` after every step.
+        after every call of the kernel, ``on_step(AgentFrame)`` after every step; ``stop``
+        checked between calls of the kernel (a fraction of a second each).
     """
 
     name = "aco"
@@ -325,8 +339,10 @@ class ACOPlanner:
             return failed(self.name, problem, "unreachable", params, stats=empty_stats,
                           timings={"plan_s": time.perf_counter() - t0})
         nest = nest_cells(problem, o.ants)
+        self.hooks.stop.check()
         start = tuple(int(v) for v in problem.start_point)
         c = self.colony(problem, nest)
+        self.hooks.stop.check()
         if problem.at_goal(start):
             return self._result(problem, c, params, t0, t0, [], [], [], [], done=True)
         trails, leaders, frames, frame_steps = self._run(problem, c, rng)
@@ -367,9 +383,16 @@ class ACOPlanner:
         every = rec.every if rec.mode == "every" else 1
         pending = None  # the last frame of a block, kept in case it is the run's last
         kept = sum(f.nbytes for f in frames)
+        chunks = Chunks(first=min(block, 16), cap=block)  # calls a fraction of a second long
         while sv["status"] == ks.RUNNING:
+            hooks.stop.check()
             first = int(sv["step"]) + 1
-            k = int(ka.colony_steps(c, log, rs, block))
+            t = time.perf_counter()
+            if hooks.stop is NEVER:
+                k = int(ka.colony_steps(c, log, rs, block, False))
+            else:  # a stop check after every long step, and a fraction of a second of short ones
+                k = int(ka.colony_steps(c, log, rs, chunks.size, True))
+            chunks.done(k, time.perf_counter() - t)
             link.store(rs)
             trails.append(log.trail[:k].copy())
             leaders.append(log.leaders[:k].copy())

@@ -69,6 +69,7 @@ from ..errors import InputError
 from ..fields.params import FieldParams, LeaderGuide
 from ..problem import Problem
 from ..search.geodesic import geodesic_distance
+from ..stop import NEVER, Stop, current_stop
 from ..sensing.belief import Changes
 from ..sensing.fields import RepairableGeodesic, repairable_field
 from ..sensing.world import LocalWorld
@@ -174,11 +175,14 @@ class LocalSwarm:
         self.problem, self.params, self.rng = problem, params, rng
         self.engine, self.followers = engine, followers
         pos = np.asarray(cells, dtype=np.int64).reshape(-1, 2).copy()
+        stop = current_stop()  # the set-up is a few whole-map passes: the run's stop checked between them
         self.world = LocalWorld(problem, pos, validate=validate)
+        stop.check()
         if followers in TEAM_RULES and field != "geodesic":
             raise InputError(f"{followers!r} walks the ways of the geodesic field (--field geodesic); with the "
                              f"{field!r} field use --followers paper", field="followers")
         self.field = repairable_field(field, problem, field_params)
+        stop.check()
         self.guided = isinstance(self.field, RepairableGeodesic)
         h, w = self.shape = problem.grid.shape
         self.goal_cell = tuple(problem.grid.goal_cell)
@@ -188,6 +192,7 @@ class LocalSwarm:
         self.legal = np.zeros((h, w), dtype=np.uint16)
         guide = LeaderGuide(self.distance) if self.guided else None
         self.arena = Arena2D(self.power, self.legal, self.goal_cell, guide)
+        stop.check()
         self.repair_seconds: list[float] = []
         #: seconds spent, by part of the step: ``sense`` (the world's sensing), ``repair`` (the field's
         #: repairs and the arena's patches), ``prepare`` (re-reading powers, legal bits, attractors),
@@ -196,7 +201,9 @@ class LocalSwarm:
         self.step = 0
         self._watch_pbest = pos  # before the swarm exists, the personal bests are the start cells
         self.team = Team(followers, self.shape, len(pos), params.rounds) if followers in TEAM_RULES else None
+        stop.check()
         self._sense_and_repair(pos)
+        stop.check()
         state = init_swarm(pos, self.arena, params, rng)
         self.fast = FastSwarm(self.arena, state, params) if engine == "fast" and self.team is None else None
         self.state = state
@@ -330,11 +337,12 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
                     field: str = "geodesic", field_params: FieldParams = _FIELD, engine: str = "fast",
                     followers: str = FOLLOWERS[0], recording: Recording = _ALL, validate: bool = False,
                     on_step: Callable[[int, np.ndarray, int, LocalWorld], None] | None = None,
-                    progress: Callable[[int], None] | None = None) -> LocalRun:
+                    progress: Callable[[int], None] | None = None, stop: Stop = NEVER) -> LocalRun:
     """Run the sensing swarm on ``problem`` from ``cells`` until the first arrival or the step limit.
 
     Parameters as :class:`LocalSwarm`, plus ``recording`` (the frames kept), ``on_step(step,
-    positions, leader, world)`` after every step (and at step 0) and ``progress(step)`` every 64 steps.
+    positions, leader, world)`` after every step (and at step 0), ``progress(step)`` every 64 steps
+    and ``stop`` (:mod:`swarmpath.stop`), checked before every step (its sensing and field repair).
     The step limit is ``problem.step_limit``.
     """
     swarm = LocalSwarm(problem, cells, params, rng, field=field, field_params=field_params, engine=engine,
@@ -356,6 +364,7 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
     reason = "goal" if world.first_arrival is not None else "step_limit"
     k = 0
     while reason != "goal" and k < limit:
+        stop.check()
         if swarm.unreachable():
             reason = "unreachable"
             break

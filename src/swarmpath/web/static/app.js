@@ -1651,6 +1651,19 @@
     if (redraw) draw();
   }
 
+  // watch a run the server already has (runs.js lists them): its arena, then its stream from the start
+  function watchRun(info, arena) {
+    clearRun();
+    if (arena) replaceArena(arena);
+    S.run = { id: info.id, state: info.state, positions: [], leader: 0, trail: [], path: null, goalCell: info.goal_cell,
+      tolerance: info.goal_tolerance, limit: info.step_limit, fog: null, movers: [], progress: null, search: null, replay: null };
+    $("downloads-section").hidden = true;
+    setStatus("run-status", `Watching run ${info.id.slice(0, 8)}…`, "busy");
+    listen(S.run);
+    runControls();
+    draw();
+  }
+
   async function control(action) {
     const R = S.run;
     if (!R || !R.id) return;
@@ -1795,6 +1808,8 @@
   // a small hook for tests and the curious: the arena document and the view transform
   window.swarmpath = {
     arena: () => clone(S.arena),
+    watchRun,
+    watching: () => (S.run ? S.run.id : null),
     fog: () => (S.run && S.run.fog ? { known: S.run.fog.known, cells: S.run.fog.w * S.run.fog.h } : null),
     movers: () => (S.run ? S.run.movers.length : 0),
     tolerance: () => { // the goal tolerance's circle as drawn, in client pixels
