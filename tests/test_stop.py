@@ -280,9 +280,11 @@ def test_time_limit_on_the_command_line(tmp_path, capsys):
     assert main([*args, "--time-limit", "0.5"]) == EXIT_STOPPED
     assert time.perf_counter() - t < 30  # compiling included
     err = capsys.readouterr().err
-    assert "stopped: the run reached its time limit of 0.5 s; nothing written" in err
+    assert "stopped: the run reached its time limit of 0.5 s" in err and "result.json (success false)" in err
     assert len(err.strip().splitlines()) == 1
-    assert sorted(p.name for p in out.iterdir()) == ["result.json"] and "earlier" in (out / "result.json").read_text()
+    assert [p.name for p in out.iterdir() if not p.name.startswith(".")] == ["result.json"]
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["success"] is False and doc["reason"] == "time_limit" and "earlier" not in doc
     assert main([*args, "--time-limit", "0"]) == 2
     assert "--time-limit: must be a number of seconds > 0" in capsys.readouterr().err
 

@@ -29,7 +29,7 @@ from .stop import Stop
 from .world.grid import MatrixValues
 
 #: The exit status of a run stopped by --time-limit (as timeout(1) exits).
-EXIT_STOPPED = 124
+EXIT_STOPPED = 1
 
 err = Console(stderr=True)
 out = Console()
@@ -206,8 +206,8 @@ def run_command(
     animate_obstacles: Optional[bool] = typer.Option(None, "--animate-obstacles/--no-animate-obstacles", help="Draw obstacles in the animation (the default)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=(
-        "Stop the run after SECONDS of planning and writing (compiling excluded), within a second; nothing is "
-        f"written and the exit status is {EXIT_STOPPED}.")),
+        "Stop the run after SECONDS of planning and writing (compiling excluded), within a second; result.json "
+        "says so (success false) and the exit status is 1.")),
     **planner_flags: Any,
 ) -> None:
     """Run a planner on an arena or a map and write the results into --out.
@@ -232,17 +232,26 @@ def run_command(
     kwargs.update({"time_limit": time_limit} if time_limit is not None else {"stop": Stop()})
     # bad input is said before anything is compiled
     kwargs["before_plan"] = lambda: compile_first(planner, kwargs["options"], spinner=not quiet)
-    if quiet or not err.is_terminal:
-        res = run_job(input, **kwargs)
-    else:
-        with Progress(TextColumn("[bold]steps"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=err, transient=True) as bar:
-            task = bar.add_task("run", total=None)
+    try:
+        if quiet or not err.is_terminal:
+            res = run_job(input, **kwargs)
+        else:
+            with Progress(TextColumn("[bold]steps"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                          console=err, transient=True) as bar:
+                task = bar.add_task("run", total=None)
 
-            def progress(k: int, limit: int) -> None:
-                bar.update(task, completed=k, total=limit)
+                def progress(k: int, limit: int) -> None:
+                    bar.update(task, completed=k, total=limit)
 
-            res = run_job(input, progress=progress, **kwargs)
+                res = run_job(input, progress=progress, **kwargs)
+    except Stopped as e:
+        if e.reason != "time_limit":
+            raise
+        from .run import write_stopped
+
+        write_stopped(out_dir, planner=planner, seed=seed, reason=e.reason, message=str(e))
+        err.print(f"stopped: {e}; wrote {out_dir}/result.json (success false)", highlight=False, soft_wrap=True)
+        return 1
     r = res.result
     for note in getattr(res, "notes", ()):
         err.print(f"note: {note}", highlight=False, soft_wrap=True)
@@ -419,9 +428,6 @@ def bench_command(
     sensor_model: Optional[str] = typer.Option(None, "--sensor-model", help="With --sensing: los (the default): only cells in line of sight (a lidar); disc: every cell in range."),
     movers: int = typer.Option(0, "--movers", help="Add K random walkers of one cell (besides the arena's own moving obstacles)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
-    time_limit: Optional[float] = typer.Option(None, "--time-limit", metavar="SECONDS", help=(
-        "Stop the run after SECONDS of planning and writing (compiling excluded), within a second; nothing is "
-        f"written and the exit status is {EXIT_STOPPED}.")),
     **planner_flags: Any,
 ) -> None:
     """Run planners on benchmark scenarios (goal tolerance 0) and compare with the optimal lengths."""

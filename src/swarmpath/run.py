@@ -337,6 +337,15 @@ def trajectory_arrays(output: RunOutput) -> dict[str, np.ndarray]:
 
 
 #: The files a run writes by these names (besides a figure per planner layer, ``<layer>.png``).
+def write_stopped(out: str | os.PathLike, *, planner: str, seed: int, reason: str, message: str) -> Path:
+    """The ``result.json`` of a run stopped before it finished (``reason`` ``time_limit`` or
+    ``cancelled``): success false, the reason and why, in place of the earlier run's files in ``out``."""
+    with run_folder(Path(out), RUN_OUTPUTS) as tmp:
+        write_json(tmp / "result.json", {"success": False, "status": "stopped", "reason": reason,
+                                         "message": message, "planner": planner, "seed": int(seed)})
+    return Path(out) / "result.json"
+
+
 RUN_OUTPUTS = ("result.json", "trajectory.npz", "arena.png", "obstacle_matrix.png", "power_matrix.png", "path.png",
                "belief.png", "convergence.png", "swarm.gif", "swarm.mp4")
 
