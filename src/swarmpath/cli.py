@@ -254,7 +254,7 @@ def run_command(
         return 1
     r = res.result
     for note in getattr(res, "notes", ()):
-        err.print(f"note: {note}", highlight=False, soft_wrap=True)
+        err.print(f"note: {note}", highlight=False, soft_wrap=True, markup=False)
     extra = "".join(f", {k} {v:.4g}" if isinstance(v, float) else f", {k} {v}" for k, v in r.summary.items()
                     if isinstance(v, (str, int, float)) and not isinstance(v, bool))
     out.print(
@@ -543,13 +543,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rc = build_app()(args=argv, standalone_mode=False)
     except InputError as e:
-        err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True)
+        err.print(f"error: {e.describe()}", highlight=False, soft_wrap=True, markup=False)
         return 2
     except Stopped as e:
         err.print(f"stopped: {e}; nothing written", highlight=False, soft_wrap=True)
         return EXIT_STOPPED
     except SwarmpathError as e:
-        err.print(f"error: {e}", highlight=False, soft_wrap=True)
+        err.print(f"error: {e}", highlight=False, soft_wrap=True, markup=False)
         return 2
     except SystemExit as e:  # typer/click exits (e.g. --help)
         return int(e.code or 0)
@@ -559,7 +559,7 @@ def main(argv: list[str] | None = None) -> int:
             ctx = getattr(e, "ctx", None)
             where = ctx.command_path if ctx is not None else "swarmpath"
             message = " ".join(e.format_message().split())
-            err.print(f"error: {message} (see '{where} --help')", highlight=False, soft_wrap=True)
+            err.print(f"error: {message} (see '{where} --help')", highlight=False, soft_wrap=True, markup=False)
             return e.exit_code
         if isinstance(e, abort):
             err.print("aborted")

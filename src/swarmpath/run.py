@@ -243,7 +243,8 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
                           stop=stop, time_limit=time_limit)
     for name, cell in (("start", start), ("goal", goal)):
         if cell is not None and len(cell) != 2:
-            raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}", field=name)
+            raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}",
+                             field=option_label(name))
     spec = get_spec(planner)
     opts = planner_options(spec, options, planner_kwargs, label=option_label)
     values = MatrixValues(vicinity_depth=vicinity_depth)

@@ -83,7 +83,7 @@ def parse_run_options(values: Mapping[str, Any], *, label: Callable[[str], str] 
 
 
 #: The names of the run's own options, as the library spells them.
-NAMES = frozenset(RunOptions.model_fields) | {"animate_obstacles", "animate", "video"}
+NAMES = frozenset(RunOptions.model_fields) | {"animate_obstacles", "animate", "video", "planner", "time_limit"}
 
 
 @contextmanager

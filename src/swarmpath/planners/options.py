@@ -122,7 +122,7 @@ def parse_options(planner: str, cls: type[PlannerOptions], values: Mapping[str, 
     data = dict(values or {})
     unknown = [k for k in data if k not in cls.model_fields]
     if unknown:
-        allowed = ", ".join(cls.model_fields) or "none"
+        allowed = ", ".join(label(k) for k in cls.model_fields) or "none"
         raise InputError(f"unknown field: planner {planner!r} has no option {unknown[0]!r}; its options: {allowed}",
                          field=label(unknown[0]), source=source)
     return build_model(cls, data, label=label, source=source)
