@@ -7,6 +7,8 @@ traceback.
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class SwarmpathError(Exception):
     """Base class of every error raised on purpose by swarmpath."""
@@ -51,3 +53,16 @@ class PlannerNotFoundError(InputError):
 
 class KnowledgeError(SwarmpathError):
     """A planner asked for what it may not know (an exact distance, an unsensed cell)."""
+
+
+def short_repr(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to about ``limit`` characters with ``...`` (for error messages).
+
+    >>> short_repr("x" * 100, 10)
+    "'xxxxxxx..."
+    """
+    try:
+        text = repr(value)
+    except RecursionError:  # a structure that contains itself
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."

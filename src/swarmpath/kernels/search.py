@@ -257,10 +257,10 @@ def weighted_search(state, vic, w2, src, vcost, dist):
     heap otherwise; ``dist`` (float64 (N,)) holds the distances on return.
     """
     offs = np.array([-w2, -w2 + 1, 1, w2 + 1, w2, w2 - 1, -1, -w2 - 1], dtype=np.int64)
-    nbk = int(SQRT2 + vcost) + 2
+    use_heap = SQRT2 + vcost >= 15.0  # a move costs up to SQRT2 + vcost: over 16 buckets, the heap
+    nbk = 1 if use_heap else int(SQRT2 + vcost) + 2  # (tested before the cast: a huge vcost overflows int64)
     dist[src] = 0.0
     state[src] = QUEUED
-    use_heap = nbk > 16
     if use_heap:
         hd = np.empty(1024, dtype=np.float64)
         hv = np.empty(1024, dtype=np.int64)

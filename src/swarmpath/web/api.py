@@ -150,6 +150,9 @@ def parse_arena(doc: dict[str, Any], settings: WebSettings) -> Arena:
         arena = arena_from_dict(doc, source="arena")
     except InputError as e:
         raise _prefixed("arena", e) from None
+    if not isinstance(arena, Arena):  # an Arena3D: the page draws and runs 2D arenas
+        raise InputError("the web app plans on 2D arenas; run a 3D arena (one with a depth) with swarmpath run",
+                         field="arena.depth")
     h, w = arena.grid_shape
     if w * h > settings.max_cells:
         raise InputError(f"the grid would have {w} x {h} = {w * h} cells; this server allows at most "

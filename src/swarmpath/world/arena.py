@@ -75,6 +75,10 @@ class Arena:
                 raise InputError(f"must be a positive number, got {v!r}", field=name)
         if not (isinstance(self.min_gap, (int, float)) and math.isfinite(self.min_gap) and self.min_gap >= 0):
             raise InputError(f"must be a number >= 0, got {self.min_gap!r}", field="min_gap")
+        sides = (self.width * self.resolution, self.height * self.resolution)  # inf when the product overflows
+        if max(sides) > MAX_SIDE:
+            raise InputError(f"the grid would have {sides[0]:.6g} x {sides[1]:.6g} cells; at most {MAX_CELLS} cells "
+                             f"and {MAX_SIDE} per side are allowed", field="resolution")
         h, w = self.grid_shape
         if w < 1 or h < 1:
             raise InputError(f"the grid would have {w} x {h} cells; it needs at least 1 x 1", field="resolution")

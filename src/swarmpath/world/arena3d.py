@@ -51,7 +51,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..errors import InputError
+from ..errors import InputError, short_repr
 from .grid import MatrixValues, check_zones, rasterise, too_close
 from .shapes3d import (
     Box,
@@ -63,7 +63,7 @@ from .shapes3d import (
     Voxels,
     shape3d_from_dict,
 )
-from .voxel import VoxelGrid, check_volume_size, make_voxel_grid, nearest_voxel
+from .voxel import MAX_VOXEL_SIDE, VoxelGrid, check_volume_size, make_voxel_grid, nearest_voxel
 
 Number = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -185,7 +185,14 @@ class Arena3D:
                 raise InputError(f"must be a number > 0, got {v!r}", field=f)
         if not (math.isfinite(self.min_gap) and self.min_gap >= 0):
             raise InputError(f"must be a number >= 0, got {self.min_gap!r}", field="min_gap")
+        sides = tuple(v * self.resolution for v in (self.width, self.height, self.depth))
+        if max(sides) > MAX_VOXEL_SIDE:  # inf when the product overflows
+            raise InputError(f"the volume would have {' x '.join(f'{v:.6g}' for v in sides)} voxels; at most "
+                             f"{MAX_VOXEL_SIDE} per side are allowed", field="resolution")
         x, y, z = self.grid_dims
+        if min(x, y, z) < 1:
+            raise InputError(f"the volume would have {x} x {y} x {z} voxels; it needs at least 1 x 1 x 1",
+                             field="resolution")
         check_volume_size(x, y, z, None, "resolution")
         for name, zone in (("start", self.start), ("goal", self.goal)):
             if not isinstance(zone, (Box, Sphere)) or (isinstance(zone, Box) and zone.rotation):
@@ -307,7 +314,7 @@ def _explain(err: dict) -> str:
         return f"unknown type {got!r}; allowed: {allowed}"
     if kind == "union_tag_not_found":
         return "needs a 'type' field"
-    return f"{err['msg']} (got {err.get('input')!r})"
+    return f"{err['msg']} (got {short_repr(err.get('input'))})"
 
 
 def arena3d_from_dict(data: Any, *, source: str = "arena") -> Arena3D:

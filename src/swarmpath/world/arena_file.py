@@ -49,7 +49,7 @@ from typing import Annotated, Any, Literal, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..errors import InputError
+from ..errors import InputError, short_repr
 from .arena import Arena
 from .arena3d import Arena3D, arena3d_from_dict, arena3d_to_dict
 from .movers import MODES, Movers, arena_mover_from_dict
@@ -203,7 +203,7 @@ def _explain(err: dict) -> str:
         return f"unknown type {err.get('input', {}).get('type')!r}; allowed: {allowed}" if isinstance(err.get("input"), dict) else f"allowed types: {allowed}"
     if kind == "union_tag_not_found":
         return "needs a 'type' field"
-    return f"{err['msg']} (got {err.get('input')!r})"
+    return f"{err['msg']} (got {short_repr(err.get('input'))})"
 
 
 def _arena_from_model(m: ArenaModel) -> Arena:
@@ -233,9 +233,45 @@ def _with_field(prefix: str, fn, value):
         raise InputError(e.message, field=f"{prefix}.{e.field}" if e.field else prefix) from None
 
 
+#: Most values (numbers, strings, lists, tables) an arena document may hold; a YAML alias
+#: counts each time it is used, so a few aliases cannot make a small file a huge document.
+MAX_DOCUMENT_VALUES = 1 << 24
+#: Deepest nesting of an arena document (the schema itself needs 4: ``obstacles[i].vertices[j][k]``).
+MAX_DOCUMENT_DEPTH = 32
+
+
+def check_document_size(data: Any, *, source: str | None = None) -> None:
+    """Refuse a parsed document with more than :data:`MAX_DOCUMENT_VALUES` values or nested deeper
+    than :data:`MAX_DOCUMENT_DEPTH` (a YAML alias that contains itself is infinitely deep).
+
+    >>> check_document_size({"width": 10, "obstacles": [{"vertices": [[0, 0], [1, 0], [0, 1]]}]})
+    >>> loop = []; loop.append(loop)
+    >>> check_document_size({"obstacles": loop})
+    Traceback (most recent call last):
+    ...
+    swarmpath.errors.InputError: the document nests deeper than 32 levels; an arena needs at most 4
+    """
+    stack = [(data, 1)]
+    count = 0
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_DOCUMENT_VALUES:
+            raise InputError(f"the document holds more than {MAX_DOCUMENT_VALUES} values (a YAML alias counts "
+                             "each time it is used)", source=source)
+        if depth > MAX_DOCUMENT_DEPTH:
+            raise InputError(f"the document nests deeper than {MAX_DOCUMENT_DEPTH} levels; an arena needs at most 4",
+                             source=source)
+        if isinstance(node, dict):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, (list, tuple)):
+            stack.extend((v, depth + 1) for v in node)
+
+
 def arena_from_dict(data: Any, *, source: str = "arena") -> Arena | Arena3D:
     """Validate a parsed arena document and build the :class:`Arena` (an :class:`Arena3D` when the
     document has a ``depth``: :mod:`swarmpath.world.arena3d`)."""
+    check_document_size(data, source=source)
     if isinstance(data, dict) and "depth" in data:
         return arena3d_from_dict(data, source=source)
     if not isinstance(data, dict):
@@ -297,10 +333,34 @@ def parse_arena_text(text: str, fmt: str, *, source: str = "arena") -> Arena:
     except json.JSONDecodeError as e:
         raise InputError(f"malformed JSON: {e.msg} at line {e.lineno} column {e.colno}", source=source) from None
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-        raise InputError(f"malformed YAML{where}: {getattr(e, 'problem', e)}", source=source) from None
+        raise InputError(f"malformed YAML{yaml_error_text(e)}", source=source) from None
+    except RecursionError:
+        raise InputError(f"malformed {fmt.upper()}: nested too deeply; an arena needs at most 4 levels",
+                         source=source) from None
+    except ValueError as e:  # Python's cap on the digits of an integer
+        what = "a number has too many digits" if "digits" in str(e) else str(e).split("\n")[0]
+        raise InputError(f"malformed {fmt.upper()}: {what}", source=source) from None
     return arena_from_dict(data, source=source)
+
+
+def yaml_error_text(e: Exception) -> str:
+    """A YAML error as one line: `` at line L column C: problem`` (the place when known).
+
+    >>> try:
+    ...     yaml.safe_load("a: [1,\n b: 2")
+    ... except yaml.YAMLError as e:
+    ...     print("malformed YAML" + yaml_error_text(e))
+    malformed YAML at line 2 column 3: expected ',' or ']', but got ':'
+    """
+    mark = getattr(e, "problem_mark", None)
+    where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
+    if isinstance(e, yaml.reader.ReaderError):  # a character YAML does not allow
+        where = f" at character {e.position + 1}"
+        code = ord(e.character) if isinstance(e.character, str) else e.character
+        problem = f"{e.reason} (character #x{code:04x})" if isinstance(code, int) else e.reason
+    else:
+        problem = getattr(e, "problem", None) or str(e)
+    return f"{where}: {' '.join(str(problem).split())}"
 
 
 def load_arena(path: str | os.PathLike) -> Arena:

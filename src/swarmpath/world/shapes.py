@@ -54,6 +54,24 @@ def _points_in_polygon(px: np.ndarray, py: np.ndarray, verts: np.ndarray) -> np.
     return inside | on_edge
 
 
+def polygon_area(vertices: np.ndarray) -> float:
+    """Area of a simple polygon ``(n, 2)`` (shoelace formula), units squared.
+
+    The vertices are scaled to at most 1 in magnitude first, so coordinates near the
+    largest float give a finite area or ``inf``, never an overflow.
+
+    >>> polygon_area(np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]]))
+    6.0
+    >>> polygon_area(np.array([[0.0, 0.0], [1e308, 0.0], [0.0, 1e308]]))
+    inf
+    """
+    a = np.asarray(vertices, dtype=float)
+    scale = float(np.abs(a).max(initial=0.0)) or 1.0
+    b = a / scale
+    twice = abs(float(np.dot(b[:, 0], np.roll(b[:, 1], -1)) - np.dot(b[:, 1], np.roll(b[:, 0], -1))))
+    return 0.5 * twice * scale * scale
+
+
 @dataclass(frozen=True)
 class Circle:
     """A disc of centre ``(cx, cy)`` and ``radius``, in units."""
@@ -102,9 +120,7 @@ class Polygon:
         for i, (x, y) in enumerate(verts):
             _check_finite(f"vertices[{i}][0]", x)
             _check_finite(f"vertices[{i}][1]", y)
-        a = np.asarray(verts)
-        area = 0.5 * abs(np.dot(a[:, 0], np.roll(a[:, 1], -1)) - np.dot(a[:, 1], np.roll(a[:, 0], -1)))
-        if area <= _EPS:
+        if polygon_area(np.asarray(verts)) <= _EPS:
             raise InputError("vertices enclose no area (they are collinear or repeated)", field="vertices")
 
     def polygon(self) -> np.ndarray:

@@ -61,12 +61,16 @@ def _parse_pgm(data: bytes, source: str) -> np.ndarray:
         if len(words) < n:
             raise InputError(f"the PGM data ends after {len(words)} of {n} pixels ({w} x {h}); "
                              "the file is truncated", source=source)
-        try:
-            samples = np.array([int(v) for v in words[:n]], dtype=np.int64)
-        except ValueError:
-            bad = next(v for v in words[:n] if not v.isdigit())
-            raise InputError(f"PGM pixel: expected an integer 0..{maxval}, got {bad[:20].decode('latin-1')!r}",
-                             source=source) from None
+        bad = next((k for k, v in enumerate(words[:n]) if not v.isdigit()), None)
+        if bad is not None:
+            raise InputError(f"PGM pixel ({bad % w}, {bad // w}): expected an integer 0..{maxval}, "
+                             f"got {words[bad][:20].decode('latin-1')!r}", source=source)
+        samples = np.array([min(int(v), 65536) for v in words[:n]], dtype=np.int64)  # 65536: over any maxval
+        over = np.flatnonzero(samples > maxval)
+        if len(over):
+            k = int(over[0])
+            raise InputError(f"PGM pixel ({k % w}, {k // w}) is {words[k][:20].decode('latin-1')}, above maxval "
+                             f"{maxval}", source=source)
     if samples.max(initial=0) > maxval:
         k = int(np.argmax(samples > maxval))
         raise InputError(f"PGM pixel ({k % w}, {k // w}) is {samples[k]}, above maxval {maxval}", source=source)
