@@ -343,24 +343,31 @@ def parse_arena_text(text: str, fmt: str, *, source: str = "arena") -> Arena:
     return arena_from_dict(data, source=source)
 
 
+def yaml_error_parts(e: Exception) -> tuple[str | None, str]:
+    """``(where, problem)`` of a YAML error, each on one line: ``"line L, column C"`` (or
+    ``"character N"`` for a character YAML does not allow; None when not known) and what is wrong."""
+    mark = getattr(e, "problem_mark", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
+    if isinstance(e, yaml.reader.ReaderError):
+        where = f"character {e.position + 1}"
+        code = ord(e.character) if isinstance(e.character, str) else e.character
+        problem = f"{e.reason} (character #x{code:04x})" if isinstance(code, int) else e.reason
+    else:
+        problem = getattr(e, "problem", None) or str(e)
+    return where, " ".join(str(problem).split())
+
+
 def yaml_error_text(e: Exception) -> str:
-    """A YAML error as one line: `` at line L column C: problem`` (the place when known).
+    """A YAML error as one line: `` at line L, column C: problem`` (the place when known).
 
     >>> try:
     ...     yaml.safe_load("a: [1,\n b: 2")
     ... except yaml.YAMLError as e:
     ...     print("malformed YAML" + yaml_error_text(e))
-    malformed YAML at line 2 column 3: expected ',' or ']', but got ':'
+    malformed YAML at line 2, column 3: expected ',' or ']', but got ':'
     """
-    mark = getattr(e, "problem_mark", None)
-    where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-    if isinstance(e, yaml.reader.ReaderError):  # a character YAML does not allow
-        where = f" at character {e.position + 1}"
-        code = ord(e.character) if isinstance(e.character, str) else e.character
-        problem = f"{e.reason} (character #x{code:04x})" if isinstance(code, int) else e.reason
-    else:
-        problem = getattr(e, "problem", None) or str(e)
-    return f"{where}: {' '.join(str(problem).split())}"
+    where, problem = yaml_error_parts(e)
+    return f"{' at ' + where if where else ''}: {problem}"
 
 
 def load_arena(path: str | os.PathLike) -> Arena:

@@ -64,7 +64,7 @@ def _is_int(v) -> bool:
 
 def _cell(value, where: str) -> tuple[int, int]:
     if not (isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2 and all(_is_int(v) for v in value)):
-        raise InputError(f"must be a cell [x, y] of two integers, got {value!r}", field=where)
+        raise InputError(f"must be a cell of two integers x, y; got {value!r}", field=where)
     return int(value[0]), int(value[1])
 
 
@@ -80,7 +80,7 @@ def _points(waypoints) -> tuple[tuple[float, float], ...]:
     for j, p in enumerate(waypoints):
         if not (isinstance(p, (tuple, list)) and len(p) == 2 and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)):
-            raise InputError(f"must be a point [x, y] of two finite numbers, got {p!r}", field=f"waypoints[{j}]")
+            raise InputError(f"must be a point of two finite numbers x, y; got {p!r}", field=f"waypoints[{j}]")
         out.append((float(p[0]), float(p[1])))
     if not out:
         raise InputError("needs at least one waypoint", field="waypoints")

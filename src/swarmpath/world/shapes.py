@@ -115,7 +115,7 @@ class Polygon:
         object.__setattr__(self, "vertices", verts)
         if len(verts) < self.min_vertices or any(len(v) != 2 for v in verts):
             raise InputError(
-                f"needs at least {self.min_vertices} vertices [x, y], got {len(verts)}", field="vertices"
+                f"needs at least {self.min_vertices} vertices, each two numbers x, y; got {len(verts)}", field="vertices"
             )
         for i, (x, y) in enumerate(verts):
             _check_finite(f"vertices[{i}][0]", x)

@@ -184,7 +184,7 @@ class Tetrahedron(Shape3D):
     def __post_init__(self):
         v = np.asarray(self.vertices, dtype=float)
         if v.shape != (4, 3):
-            raise InputError(f"needs four vertices [x, y, z], got {v.shape[0]}", field="vertices")
+            raise InputError(f"needs four vertices, each three numbers x, y, z; got {v.shape[0]}", field="vertices")
         if abs(np.linalg.det(v[1:] - v[0])) < 1e-12:
             raise InputError("the four vertices lie in one plane", field="vertices")
         object.__setattr__(self, "vertices", tuple(tuple(float(c) for c in p) for p in v))

@@ -8,6 +8,7 @@ transparent pixels count as white (free).
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...outputs import atomic_write_bytes, atomic_write_with
+from ..arena import MAX_CELLS, MAX_SIDE
 from .files import _as_blocked, _check_grid_size, _read_bytes
 
 
@@ -103,7 +105,11 @@ def _image_samples(path: Path, source: str | None = None) -> np.ndarray:
         raise
     except UnidentifiedImageError:
         raise InputError("not an image file (expected PNG, BMP or PGM data)", source=src) from None
-    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as e:
+    except Image.DecompressionBombError as e:  # a header of more pixels than Pillow opens at all
+        pixels = re.search(r"\((\d+) pixels\)", str(e))
+        raise InputError(f"the image has {pixels.group(1) if pixels else 'too many'} pixels; at most {MAX_CELLS} "
+                         f"cells and {MAX_SIDE} per side are allowed", source=src) from None
+    except (OSError, SyntaxError, ValueError) as e:
         raise InputError(f"cannot decode the image: {e}; the file is damaged or truncated", source=src) from None
     mode = img.mode
     if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):

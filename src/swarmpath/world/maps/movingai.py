@@ -207,13 +207,22 @@ def _scen_int(value: str, column: str, source: str, where: str, low: int = 0) ->
 
 
 def parse_scen(text: str, *, source: str = "scen") -> list[Scenario]:
-    """Parse MovingAI scenario text (``version 1`` then tab-separated rows)."""
+    """Parse MovingAI scenario text (``version 1`` then tab-separated rows).
+
+    The file holds no count of its rows, so one cut exactly at a line end reads as a
+    scenario with fewer problems; one cut inside a line is refused (every line, the last
+    one too, must end with a line end, and every row needs its nine columns).
+    """
     lines = text.split("\n")
     if not text.strip():
         raise InputError("the file is empty; expected 'version 1' and then one problem a line", source=source)
     head = lines[0].strip().split()
     if len(head) != 2 or head[0] != "version" or head[1] not in ("1", "1.0"):
         raise InputError(f"expected 'version 1', got {lines[0].strip()[:60]!r}", source=source, field="line 1")
+    if not text.endswith("\n"):  # the file has no count of its rows: a cut inside the last one shows only here
+        raise InputError(f"the last line ({lines[-1].strip()[:40]!r}) has no line end: the file is cut short; a "
+                         "complete file ends every line, the last one too, with a line end", source=source,
+                         field=f"line {len(lines)}")
     out: list[Scenario] = []
     for lineno, raw in enumerate(lines[1:], start=2):
         line = raw.rstrip("\r")

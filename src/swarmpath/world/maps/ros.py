@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import InputError, short_repr
 from ...outputs import atomic_write_bytes, atomic_write_text
 from .files import _as_blocked, _read_bytes
 from .image import _image_samples, _pgm_bytes
@@ -111,7 +111,7 @@ def _ros_fields(doc, source: str) -> dict:
         raise InputError(f"expected a number > 0 (metres per cell), got {res!r}", source=source, field="resolution")
     origin = doc["origin"]
     if not (isinstance(origin, list) and len(origin) == 3 and all(_is_number(v) for v in origin)):
-        raise InputError(f"expected [x, y, yaw], three numbers (metres, metres, radians), got {origin!r}",
+        raise InputError(f"expected a list of three numbers: x, y (metres) and yaw (radians), got {short_repr(origin)}",
                          source=source, field="origin")
     negate = doc["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
@@ -184,9 +184,15 @@ def _load_yaml(path: Path):
     except UnicodeDecodeError as e:
         raise InputError(f"not a text file (byte {e.start} is not UTF-8); expected YAML", source=str(path)) from None
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        raise InputError(f"malformed YAML: {getattr(e, 'problem', None) or e}", source=str(path), field=where) from None
+        from ..arena_file import yaml_error_parts
+
+        where, problem = yaml_error_parts(e)
+        raise InputError(f"malformed YAML: {problem}", source=str(path), field=where) from None
+    except RecursionError:
+        raise InputError("malformed YAML: nested too deeply", source=str(path)) from None
+    except ValueError as e:  # Python's cap on the digits of an integer
+        what = "a number has too many digits" if "digits" in str(e) else str(e).split("\n")[0]
+        raise InputError(f"malformed YAML: {what}", source=str(path)) from None
 
 
 def read_ros(yaml_path: str | os.PathLike) -> RosMap:

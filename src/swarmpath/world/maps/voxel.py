@@ -13,6 +13,13 @@ A scenario file::
     tiny.3dmap           <- the map file
     0 1 0 3 2 1 4.8637 1.05   <- sx sy sz gx gy gz optimal-length ratio
 
+*Truncation.* Neither file says how many lines it holds, so a file cut exactly at the
+end of a line reads as a valid map with fewer blocked voxels (or a scenario with fewer
+problems): no reader can tell it from a smaller file. What can be told is refused: the
+text must end with a line end (a file cut inside its last line does not; every writer
+of these files, ours included, ends each line with one), every voxel line must hold
+three integers inside the header's size, and every scenario line its eight columns.
+
 The optimal length is over 26-connected moves (costs 1, sqrt 2, sqrt 3) whose box
 is free (:mod:`swarmpath.search.voxel`); the ratio is the benchmark's
 heuristic ratio, read and written but not used. A volume is a boolean ``.npy``
@@ -36,6 +43,8 @@ import io
 import math
 import os
 import re
+import tokenize
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,7 +52,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...outputs import atomic_write_bytes, atomic_write_text
-from ..voxel import check_volume, check_volume_size
+from ..voxel import MAX_VOXELS, check_volume, check_volume_size
 from .files import _read_bytes
 
 #: Extensions of the voxel formats and their kinds.
@@ -60,6 +69,14 @@ def _text(path: Path) -> str:
         raise InputError(f"not a text file (byte {e.start} is not UTF-8)", source=str(path)) from None
 
 
+def _check_line_end(text: str, source: str, what: str) -> None:
+    """Refuse text whose last line has no line end: the file was cut inside that line."""
+    if text and not text.endswith("\n"):
+        last = text.count("\n") + 1
+        raise InputError(f"the last line ({text.rsplit(chr(10), 1)[-1].strip()[:40]!r}) has no line end: the file "
+                         f"is cut short; {what}", source=source, field=f"line {last}")
+
+
 def _ints(parts: list[str], names: tuple[str, ...], source: str, where: str) -> list[int]:
     out = []
     for word, name in zip(parts, names):
@@ -71,7 +88,13 @@ def _ints(parts: list[str], names: tuple[str, ...], source: str, where: str) -> 
 
 
 def parse_3dmap(text: str, *, source: str = "3dmap") -> np.ndarray:
-    """Parse ``.3dmap`` text into a blocked volume bool ``(Z, Y, X)``."""
+    """Parse ``.3dmap`` text into a blocked volume bool ``(Z, Y, X)``.
+
+    Refused with one :class:`~swarmpath.errors.InputError`: a header other than
+    ``voxel X Y Z`` with positive sizes (within :data:`~swarmpath.world.voxel.MAX_VOXELS`,
+    checked before anything is allocated), a voxel line that is not three integers inside
+    the size, and text whose last line has no line end (see *Truncation* in the module notes).
+    """
     lines = text.split("\n")
     if not text.strip():
         raise InputError("the file is empty; expected the header 'voxel X Y Z'", source=source)
@@ -83,6 +106,7 @@ def parse_3dmap(text: str, *, source: str = "3dmap") -> np.ndarray:
         if v < 1:
             raise InputError(f"{name} must be a positive integer, got {v}", source=source, field="line 1")
     check_volume_size(xs, ys, zs, source, "line 1")
+    _check_line_end(text, source, "a complete file ends every line, the last one too, with a line end")
     body = [ln.strip() for ln in lines[1:]]
     rows = [(k + 2, ln) for k, ln in enumerate(body) if ln]
     blocked = np.zeros((zs, ys, xs), dtype=bool)
@@ -137,10 +161,29 @@ def read_volume(path: str | os.PathLike) -> np.ndarray:
     """Read a boolean ``.npy`` volume ``(Z, Y, X)`` (0/1 integers are accepted)."""
     p = Path(path)
     data = _read_bytes(p)
-    try:
-        arr = np.load(io.BytesIO(data), allow_pickle=False)
-    except (ValueError, OSError, EOFError) as e:
-        raise InputError(f"not a NumPy .npy array ({str(e)[:80]})", source=str(p)) from None
+    fmt = np.lib.format
+    buf = io.BytesIO(data)
+    try:  # the header first: its shape is checked before the array is allocated
+        version = fmt.read_magic(buf)
+        with warnings.catch_warnings():  # a header as Python 2 wrote it is read all the same
+            warnings.simplefilter("ignore", UserWarning)
+            read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            shape, fortran, dtype = read_header(buf)
+    except (ValueError, OSError, EOFError, SyntaxError, TypeError, RecursionError, tokenize.TokenError) as e:
+        raise InputError(f"not a NumPy .npy array ({' '.join(str(e).split())[:80]})", source=str(p)) from None
+    if len(shape) == 3:
+        check_volume_size(shape[2], shape[1], shape[0], str(p), "array")
+    count = math.prod(shape)
+    if count > MAX_VOXELS:
+        raise InputError(f"the array has shape {shape}, {count} values; a volume has at most {MAX_VOXELS}",
+                         source=str(p), field="array")
+    if dtype.hasobject:
+        raise InputError("not a NumPy .npy array of numbers: it holds Python objects", source=str(p))
+    if len(data) - buf.tell() < count * dtype.itemsize:
+        raise InputError(f"the data ends after {len(data) - buf.tell()} of {count * dtype.itemsize} bytes of the "
+                         f"{shape} array; the file is truncated", source=str(p))
+    flat = np.frombuffer(data, dtype=dtype, count=count, offset=buf.tell())
+    arr = flat.reshape(shape, order="F" if fortran else "C").copy()
     return check_volume(arr, name="array", source=str(p))
 
 
@@ -226,6 +269,7 @@ def parse_3dscen(text: str, *, source: str = "3dscen") -> tuple[str, list[VoxelS
         got = lines[1].strip()[:60] if len(lines) > 1 else ""
         raise InputError(f"expected the map file name, got {got!r}", source=source, field="line 2")
     map_name = lines[1].strip()
+    _check_line_end(text, source, "a complete file ends every line, the last one too, with a line end")
     out: list[VoxelScenario] = []
     for lineno, line in enumerate(lines[2:], start=3):
         if not line.strip():
