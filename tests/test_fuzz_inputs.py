@@ -15,6 +15,7 @@ line on stderr, the same line the library gave, and nothing written into ``--out
 from __future__ import annotations
 
 import io
+import os
 import re
 import shutil
 import tracemalloc
@@ -34,6 +35,9 @@ from swarmpath.world.maps import read_movingai, write_image
 from swarmpath.world.maps.voxel import write_volume
 from swarmpath.world.sources import load_source
 
+#: The same examples every run (a failure is the code's, not the draw's); ``SWARMPATH_FUZZ_EXPLORE=1``
+#: draws new ones each run.
+DERANDOMIZE = not os.environ.get("SWARMPATH_FUZZ_EXPLORE")
 ROOT = Path(__file__).parent.parent
 DATA = ROOT / "tests" / "data"
 
@@ -147,13 +151,14 @@ TARGETS = ["paper_figure1.toml", "cavity.toml", "cluttered.toml", "cavity.json",
 FIGURES: dict[str, list[int]] = {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target", TARGETS)
 def test_damaged_file_is_read_or_refused_in_one_line(target, seeds, tmp_path_factory, capsys):
     original = seeds[target]
     data = original.read_bytes()
     figures = FIGURES.setdefault(target, [0, 0])
 
-    @settings(max_examples=FUZZ_EXAMPLES, deadline=None, database=None,
+    @settings(max_examples=FUZZ_EXAMPLES, deadline=None, database=None, derandomize=DERANDOMIZE,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                      HealthCheck.data_too_large])
     @given(mutations(data))
@@ -260,3 +265,10 @@ def test_a_cut_at_a_line_end_of_a_3dmap_reads_as_a_smaller_map(seeds):
     assert parse_3dmap(_cut_lines(text, 500)).sum() == 499
     with pytest.raises(InputError, match="no line end"):
         parse_3dmap(text[:-1])
+
+
+def test_zz_print_figures():
+    """The fuzz's figures (``pytest -s tests/test_fuzz_inputs.py``): cases per file, and how many were refused."""
+    for target, (cases, refused) in FIGURES.items():
+        print(f"{target}: {cases} damaged copies, {refused} refused in one line, {cases - refused} read")
+    assert all(refused <= cases for cases, refused in FIGURES.values())

@@ -170,7 +170,10 @@ def read_volume(path: str | os.PathLike) -> np.ndarray:
             read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
             shape, fortran, dtype = read_header(buf)
     except (ValueError, OSError, EOFError, SyntaxError, TypeError, RecursionError, tokenize.TokenError) as e:
-        raise InputError(f"not a NumPy .npy array ({' '.join(str(e).split())[:80]})", source=str(p)) from None
+        why = re.sub(r" at 0x[0-9a-fA-F]+", "", " ".join(str(e).split()))  # no object address: one line a file
+        raise InputError(f"not a NumPy .npy array ({why[:80]})", source=str(p)) from None
+    if any(d < 0 for d in shape):
+        raise InputError(f"not a NumPy .npy array (its header gives the shape {shape})", source=str(p))
     if len(shape) == 3:
         check_volume_size(shape[2], shape[1], shape[0], str(p), "array")
     count = math.prod(shape)
