@@ -49,6 +49,17 @@ def test_distances_with_vicinity_costs_are_scipys(g, cost, density):
                    scipy_geodesic_distance(blocked, source, vicinity=vicinity, vicinity_cost=cost))
 
 
+@given(grids(max_side=8), st.sampled_from([13.5, 13.6, 1e19, 1e300]))
+def test_huge_vicinity_costs_take_the_heap(g, cost):
+    # at the bucket/heap boundary, and costs whose bucket count overflows int64
+    blocked, source, _, rng = g
+    vicinity = rng.random(blocked.shape) < 0.3
+    a = geodesic_distance(blocked, source, vicinity=vicinity, vicinity_cost=cost)
+    b = scipy_geodesic_distance(blocked, source, vicinity=vicinity, vicinity_cost=cost)
+    assert np.array_equal(np.isinf(a), np.isinf(b))
+    assert np.allclose(a[np.isfinite(b)], b[np.isfinite(b)], rtol=1e-12, atol=1e-9)
+
+
 @given(grids(), st.booleans())
 def test_shortest_paths_are_optimal_and_legal(g, restrict):
     blocked, a, b, rng = g

@@ -59,7 +59,7 @@ def short_repr(value: Any, limit: int = 60) -> str:
     """``repr(value)``, cut to about ``limit`` characters with ``...`` (for error messages).
 
     >>> short_repr("x" * 100, 10)
-    "'xxxxxxx..."
+    "'xxxxxx..."
     """
     try:
         text = repr(value)

@@ -361,10 +361,10 @@ def yaml_error_text(e: Exception) -> str:
     """A YAML error as one line: `` at line L, column C: problem`` (the place when known).
 
     >>> try:
-    ...     yaml.safe_load("a: [1,\n b: 2")
+    ...     yaml.safe_load("a: [1, b: 2")
     ... except yaml.YAMLError as e:
     ...     print("malformed YAML" + yaml_error_text(e))
-    malformed YAML at line 2, column 3: expected ',' or ']', but got ':'
+    malformed YAML at line 1, column 12: expected ',' or ']', but got '<stream end>'
     """
     where, problem = yaml_error_parts(e)
     return f"{' at ' + where if where else ''}: {problem}"
