@@ -8,6 +8,7 @@ transparent pixels count as white (free).
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...outputs import atomic_write_bytes, atomic_write_with
+from ..arena import MAX_CELLS, MAX_SIDE
 from .files import _as_blocked, _check_grid_size, _read_bytes
 
 
@@ -61,12 +63,16 @@ def _parse_pgm(data: bytes, source: str) -> np.ndarray:
         if len(words) < n:
             raise InputError(f"the PGM data ends after {len(words)} of {n} pixels ({w} x {h}); "
                              "the file is truncated", source=source)
-        try:
-            samples = np.array([int(v) for v in words[:n]], dtype=np.int64)
-        except ValueError:
-            bad = next(v for v in words[:n] if not v.isdigit())
-            raise InputError(f"PGM pixel: expected an integer 0..{maxval}, got {bad[:20].decode('latin-1')!r}",
-                             source=source) from None
+        bad = next((k for k, v in enumerate(words[:n]) if not v.isdigit()), None)
+        if bad is not None:
+            raise InputError(f"PGM pixel ({bad % w}, {bad // w}): expected an integer 0..{maxval}, "
+                             f"got {words[bad][:20].decode('latin-1')!r}", source=source)
+        samples = np.array([min(int(v), 65536) for v in words[:n]], dtype=np.int64)  # 65536: over any maxval
+        over = np.flatnonzero(samples > maxval)
+        if len(over):
+            k = int(over[0])
+            raise InputError(f"PGM pixel ({k % w}, {k // w}) is {words[k][:20].decode('latin-1')}, above maxval "
+                             f"{maxval}", source=source)
     if samples.max(initial=0) > maxval:
         k = int(np.argmax(samples > maxval))
         raise InputError(f"PGM pixel ({k % w}, {k // w}) is {samples[k]}, above maxval {maxval}", source=source)
@@ -99,7 +105,11 @@ def _image_samples(path: Path, source: str | None = None) -> np.ndarray:
         raise
     except UnidentifiedImageError:
         raise InputError("not an image file (expected PNG, BMP or PGM data)", source=src) from None
-    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as e:
+    except Image.DecompressionBombError as e:  # a header of more pixels than Pillow opens at all
+        pixels = re.search(r"\((\d+) pixels\)", str(e))
+        raise InputError(f"the image has {pixels.group(1) if pixels else 'too many'} pixels; at most {MAX_CELLS} "
+                         f"cells and {MAX_SIDE} per side are allowed", source=src) from None
+    except (OSError, SyntaxError, ValueError) as e:
         raise InputError(f"cannot decode the image: {e}; the file is damaged or truncated", source=src) from None
     mode = img.mode
     if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):
