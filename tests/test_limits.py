@@ -208,3 +208,9 @@ def test_frames_past_the_cap_stop_the_run_while_it_records():
     with pytest.raises(InputError, match="recorded frames passed the memory cap"):
         solve(problem, spec, opts, rng=np.random.default_rng(0),
               hooks=PlanHooks(recording=Recording("all", max_bytes=1 << 20)))
+
+
+@pytest.mark.parametrize("planner, name", [("pso", "robots"), ("pso", "c1"), ("aco", "ants"), ("astar", "weight")])
+def test_true_or_false_is_not_a_number_of_an_option(planner, name):
+    with pytest.raises(InputError, match=f"{name}: must be .*got True"):
+        get_spec(planner).parse({name: True})

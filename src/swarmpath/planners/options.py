@@ -128,10 +128,25 @@ def parse_options(planner: str, cls: type[PlannerOptions], values: Mapping[str, 
     return build_model(cls, data, label=label, source=source)
 
 
+def _numeric(annotation) -> bool:
+    """Whether a field of this annotation holds a number (``int``, ``float``, or one of them or None)."""
+    import types
+    from typing import Union, get_args, get_origin
+
+    if get_origin(annotation) in (Union, types.UnionType):
+        return any(_numeric(a) for a in get_args(annotation) if a is not type(None))
+    return annotation in (int, float)
+
+
 def build_model(cls: type[BaseModel], data: Mapping[str, Any], *, label: Callable[[str], str] = str,
                 source: str | None = None) -> BaseModel:
     """``cls(**data)``, a pydantic error turned into one :class:`~swarmpath.errors.InputError`
-    naming the field through ``label`` and what it allows."""
+    naming the field through ``label`` and what it allows. A true or false is not a number here
+    (pydantic would take it as 1 or 0)."""
+    for name, value in data.items():
+        info = cls.model_fields.get(name)
+        if isinstance(value, bool) and info is not None and _numeric(info.annotation):
+            raise InputError(f"must be {allowed_text(info)}, got {value!r}", field=label(name), source=source)
     try:
         return cls(**data)
     except ValidationError as e:
