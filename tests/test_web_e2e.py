@@ -13,68 +13,27 @@ $CHROMIUM). Without a browser the test is skipped, or fails when ``CI`` is set.
 from __future__ import annotations
 
 import json
-import os
-import socket
-import threading
-import time
 from pathlib import Path
 
 import pytest
 
+from browser_support import ARTIFACTS, chromium, served
 from swarmpath.world.arena_file import arena_from_dict, load_arena
 
 ROOT = Path(__file__).parent.parent
-ARTIFACTS = ROOT / "test-artifacts"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def _missing(what: str) -> None:
-    message = f"{what}; run `bash scripts/install-browser.sh` and `pip install -e '.[test]'`"
-    if os.environ.get("CI"):
-        pytest.fail(message, pytrace=False)
-    pytest.skip(message)
 
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory):
     """The web app served by uvicorn on a free loopback port, in a thread."""
-    try:
-        import uvicorn
-
-        from swarmpath.web import WebSettings, create_app
-    except ImportError as e:
-        _missing(f"the web extra is not installed ({e.name} is missing)")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    app = create_app(WebSettings(data_dir=tmp_path_factory.mktemp("web-data")))
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 30
-    while not server.started:
-        if time.monotonic() > deadline or not thread.is_alive():
-            pytest.fail("the web app did not start", pytrace=False)
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    server.should_exit = True
-    thread.join(10)
+    with served(tmp_path_factory.mktemp("web-data")) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
 def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _missing("playwright is not installed")
-    if not Path(CHROMIUM).is_file():
-        _missing(f"chromium is not installed at {CHROMIUM}")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+    with chromium() as b:
         yield b
-        b.close()
 
 
 def drag(page, a: tuple[float, float], b: tuple[float, float]) -> None:

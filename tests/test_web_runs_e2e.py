@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import time
 
-from test_web_e2e import ARTIFACTS, base_url, browser, set_number  # noqa: F401  (fixtures)
+from browser_support import ARTIFACTS, open_page
+from test_web_e2e import base_url, browser, set_number  # noqa: F401  (fixtures)
 
 
 def run_ids(page, base_url) -> dict[str, str]:  # noqa: F811
@@ -16,12 +17,8 @@ def run_ids(page, base_url) -> dict[str, str]:  # noqa: F811
 def test_runs_are_listed_after_a_reload_and_can_be_watched_and_cancelled(browser, base_url):  # noqa: F811
     from playwright.sync_api import expect
 
-    page = browser.new_page(viewport={"width": 1440, "height": 900})
     errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(base_url + "/")
-    page.wait_for_selector("body[data-ready=true]")
-    page.get_by_test_id("new-arena").click()
+    page = open_page(browser, base_url, errors)
     expect(page.get_by_test_id("arena-status")).to_contain_text("Ready to run", timeout=10_000)
     arena = page.evaluate("window.swarmpath.arena()")
 

@@ -30,19 +30,9 @@ from swarmpath.world.arena_file import arena_from_dict  # noqa: E402
 from swarmpath.world.grid import rasterise  # noqa: E402
 from swarmpath.world.maps import read_scen  # noqa: E402
 
+from test_web_api import small_arena  # noqa: E402
+
 DATA = Path(__file__).parent / "data"
-
-
-def small_arena(**changes) -> dict:
-    """A 24 x 14 arena with one wall."""
-    doc = {
-        "version": 1, "name": "workbench test", "width": 24, "height": 14, "resolution": 1, "min_gap": 2,
-        "start": {"type": "rectangle", "x": 1, "y": 8, "width": 4, "height": 4},
-        "goal": {"type": "circle", "cx": 21, "cy": 3, "radius": 2},
-        "obstacles": [{"type": "rectangle", "x": 10, "y": 0, "width": 3, "height": 9}],
-    }
-    doc.update(changes)
-    return doc
 
 
 def job(arena=None, **params) -> dict:

@@ -17,78 +17,35 @@ from __future__ import annotations
 
 import os
 import re
-import socket
-import threading
 import time
 from pathlib import Path
 
 import pytest
+from browser_support import ARTIFACTS, chromium, missing, open_page, served  # noqa: F401
 
 ROOT = Path(__file__).parent.parent
 DATA = Path(__file__).parent / "data"
-ARTIFACTS = ROOT / "test-artifacts"
-CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 AXE = Path(os.environ.get("SWARMPATH_TEST_NODE", ROOT / "build" / "test-node")) / "node_modules" / "axe-core" / "axe.min.js"
-
-
-def _missing(what: str) -> None:
-    message = f"{what}; run `bash scripts/install-browser.sh` and `pip install -e '.[test]'`"
-    if os.environ.get("CI"):
-        pytest.fail(message, pytrace=False)
-    pytest.skip(message)
 
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory):
-    """The web app served by uvicorn on a free loopback port, in a thread."""
-    try:
-        import uvicorn
-
-        from swarmpath.web import WebSettings, create_app
-    except ImportError as e:
-        _missing(f"the web extra is not installed ({e.name} is missing)")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    app = create_app(WebSettings(data_dir=tmp_path_factory.mktemp("web-data"), figures=False))
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 30
-    while not server.started:
-        if time.monotonic() > deadline or not thread.is_alive():
-            pytest.fail("the web app did not start", pytrace=False)
-        time.sleep(0.05)
-    yield f"http://127.0.0.1:{port}"
-    server.should_exit = True
-    thread.join(10)
+    """The web app served by uvicorn on a free loopback port, in a thread (no figures: quicker runs)."""
+    with served(tmp_path_factory.mktemp("web-data"), figures=False) as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
 def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _missing("playwright is not installed")
-    if not Path(CHROMIUM).is_file():
-        _missing(f"chromium is not installed at {CHROMIUM}")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+    with chromium() as b:
         yield b
-        b.close()
 
 
 @pytest.fixture
 def page(browser, base_url):
     """A fresh page on the app, ready, with a new 60 x 40 arena; page errors fail the test."""
-    pg = browser.new_page(viewport={"width": 1440, "height": 900})
     errors: list[str] = []
-    pg.on("pageerror", lambda e: errors.append(str(e)))
-    pg.goto(base_url + "/")
-    pg.wait_for_selector("body[data-ready=true]")
-    pg.get_by_test_id("new-arena").click()
+    pg = open_page(browser, base_url, errors)
     yield pg
     pg.close()
     assert errors == []
@@ -161,7 +118,7 @@ def small_map(tmp_path):
 # --------------------------------------------------------------------------- fixes and accessibility
 def axe_violations(page) -> list[dict]:
     if not AXE.is_file():
-        _missing(f"axe-core is not installed at {AXE}")
+        missing(f"axe-core is not installed at {AXE}")
     page.add_script_tag(path=str(AXE))
     return page.evaluate("""async () => {
         const r = await axe.run(document, {resultTypes: ['violations']});
