@@ -103,3 +103,36 @@ def test_a_walked_path_keeps_the_frames_its_recording_keeps(moves, mode):
     keep = [s for s in range(moves + 1) if rec.keeps(s, s == moves)] if rec.mode in ("all", "every") else []
     assert walk.frame_steps.tolist() == keep and np.array_equal(walk.trail, path)
     assert (walk.frames is None) if not keep else np.array_equal(walk.frames[:, 0], path[keep])
+
+
+def test_each_planner_declares_its_dimensions_and_the_3d_list_is_the_registrys(capsys):
+    import json
+
+    from swarmpath.cli import main
+    from swarmpath.planners.voxels import voxel_planners
+
+    assert main(["planners", "--json"]) == 0
+    listed = {d["name"]: d["dims"] for d in json.loads(capsys.readouterr().out)}
+    assert all(2 in dims for dims in listed.values())
+    assert voxel_planners() == [name for name, dims in listed.items() if 3 in dims]
+    assert {"pso", "astar", "apf"} <= set(voxel_planners())
+
+
+def test_a_planner_registered_in_3d_plans_in_voxel_worlds():
+    from dataclasses import replace
+
+    from swarmpath.planners import register, unregister
+    from swarmpath.planners.registry import register_3d
+    from swarmpath.planners.voxels import check_voxel_planner, plan_in_voxels
+
+    spec = get_spec("astar")
+    toy = register(replace(spec, name="toy-3d", plan3d=None))
+    try:
+        with pytest.raises(InputError, match="has no 3D form"):
+            check_voxel_planner("toy-3d")
+        seen = []
+        register_3d("toy-3d", lambda problem, options, rng, **kw: seen.append(problem) or "planned")
+        assert 3 in get_spec("toy-3d").dims
+        assert plan_in_voxels("toy-3d", "a voxel problem", toy.parse({}), None) == "planned" and seen
+    finally:
+        unregister("toy-3d")

@@ -337,11 +337,13 @@ def planners_command(
     chosen = [get_spec(name)] if name else specs()
     if json_out:
         doc = [{"name": s.name, "description": s.description, "knowledge": s.knowledge,
-                "moves_agents": s.moves_agents, "options": s.options.json_schema()} for s in chosen]
+                "moves_agents": s.moves_agents, "dims": list(s.dims), "options": s.options.json_schema()}
+               for s in chosen]
         sys.stdout.write(json.dumps(doc if name is None else doc[0], indent=2) + "\n")
         return
     for s in chosen:
-        out.print(f"[bold]{s.name}[/bold]: {s.description} (knows: {s.knowledge})", soft_wrap=True)
+        out.print(f"[bold]{s.name}[/bold]: {s.description} (knows: {s.knowledge}; plans in "
+                  f"{' and '.join(f'{d}D' for d in s.dims)})", soft_wrap=True)
         defaults = s.options().to_dict()
         for key, info in s.options.model_fields.items():
             out.print(f"  {_flag(key)} {defaults[key]!r}  {info.description} Allowed: {allowed_text(info)}.",

@@ -99,7 +99,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                before_plan=None, stop: Stop = NEVER, time_limit: float | None = None) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
-    The planners of :data:`~swarmpath.planners.voxels.VOXEL_PLANNERS` move in 3D (the swarm,
+    The planners of :func:`~swarmpath.planners.voxels.voxel_planners` move in 3D (the swarm,
     ``pso``, and the A* baseline, ``astar``), with their 2D options. ``start`` and
     ``goal`` are voxels ``(x, y, z)``, required for a voxel map (it has no zones); a 3D
     arena file has its zones, which they replace when given. ``videos``

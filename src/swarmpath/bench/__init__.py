@@ -188,7 +188,9 @@ def bench(
     if any(voxel):  # voxel worlds: bench.voxel
         from .voxel import bench_voxels
 
-        from ..planners.voxels import VOXEL_PLANNERS
+        from ..planners.voxels import voxel_planners
+
+        VOXEL_PLANNERS = voxel_planners()
 
         if not all(voxel) or not set(names) <= set(VOXEL_PLANNERS) or sensing or movers or scheduler or resume:
             raise InputError(f"a .3dscen bench runs only .3dscen files with the planners {', '.join(VOXEL_PLANNERS)}, "

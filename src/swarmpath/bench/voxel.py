@@ -76,7 +76,7 @@ COLUMNS3 = tuple(f.name for f in fields(VoxelRowResult))
 
 def run_voxel_row(row: VoxelRow, options: Mapping[str, Any], seed: int, steps: int | None = None,
                   planner: str = "pso") -> VoxelRowResult:
-    """Run a 3D planner (:data:`~swarmpath.planners.voxels.VOXEL_PLANNERS`) on one row (goal
+    """Run a 3D planner (:func:`~swarmpath.planners.voxels.voxel_planners`) on one row (goal
     tolerance 0) and measure it."""
     from ..planners import get_spec
     from ..planners.voxels import plan_in_voxels

@@ -28,6 +28,7 @@ from ..voxel_problem import VoxelProblem
 from ..world.voxel import legal_move_bits3
 from .apf import APFOptions, APFPlanner, _Run, potential_field
 from .base import APPROXIMATE, FAILED, SOLVED
+from .registry import register_3d
 from .pso3d import VoxelPlanResult, retrace3
 
 
@@ -71,3 +72,11 @@ def plan_voxels_apf(problem: VoxelProblem, options: APFOptions, rng: np.random.G
                            {"plan_s": t_end - t0, "field_s": t_field - t0, "walk_s": t_walk - t_field,
                             "path_s": t_end - t_walk}, walk_simulation(path, grid.shape, reason), None, 1,
                            summary, layers)
+
+
+def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None) -> VoxelPlanResult:
+    """The registered 3D form: one search or descent (a stop is checked around it)."""
+    return plan_voxels_apf(problem, options, rng)
+
+
+register_3d("apf", _plan3d)

@@ -27,6 +27,7 @@ from ..swarm.voxel_sim import walk_simulation
 from ..voxel_problem import VoxelProblem, default_step_limit3
 from .astar import AStarOptions
 from .base import APPROXIMATE, FAILED, SOLVED
+from .registry import register_3d
 from .pso3d import VoxelPlanResult
 
 
@@ -81,3 +82,11 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
     end_cell = tuple(int(v) for v in path[-1])
     return VoxelPlanResult("astar", status, reason, path, start, end_cell, params, timings, sim, None, 1, summary,
                            {"expanded": layer})
+
+
+def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None) -> VoxelPlanResult:
+    """The registered 3D form: one search or descent (a stop is checked around it)."""
+    return plan_voxels_astar(problem, options)
+
+
+register_3d("astar", _plan3d)

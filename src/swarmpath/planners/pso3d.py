@@ -26,6 +26,7 @@ from ..swarm.voxel_sim import Simulation3, simulate3
 from ..voxel_problem import VoxelProblem
 from .base import APPROXIMATE, FAILED, SOLVED
 from .pso import PSOOptions
+from .registry import register_3d
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,3 +109,6 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
         {"plan_s": t_end - t0, "field_s": t_field - t0, "swarm_s": t_sim - t_field, "path_s": t_end - t_sim},
         sim, power, o.robots, {"field": o.field},
     )
+
+
+register_3d("pso", plan_voxels)

@@ -71,6 +71,10 @@ class PlannerSpec:
         ``memory(options, problem) -> {"grid": bytes, "steps": steps}``: either part of the
         estimate of a planner whose needs are not ``bytes_per_cell`` a cell and the problem's
         step limit (the ants of ACO keep a tabu list each and walk tours of their own length).
+    plan3d : callable or None
+        ``plan3d(problem, options, rng, *, recording, stop)``: the planner in voxel worlds
+        (a :class:`~swarmpath.voxel_problem.VoxelProblem`), given by its 3D module through
+        :func:`register_3d`; None: it plans in 2D only. :attr:`dims` says which.
     unused : callable or None
         ``unused(options, problem) -> {name: why}``: the options a run with these
         options on this problem does not use, and why (one phrase; ``{name}`` in it is an option,
@@ -92,6 +96,7 @@ class PlannerSpec:
     unused: Callable[[PlannerOptions, Problem], Mapping[str, str]] | None = None
     bytes_per_cell: int = 128
     memory: Callable[[PlannerOptions, Problem], Mapping[str, int]] | None = None
+    plan3d: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         if not self.name or not all(c.isalnum() or c in "-_" for c in self.name):
@@ -115,6 +120,11 @@ class PlannerSpec:
               hooks: PlanHooks | None = None) -> Planner:
         """A planner with these options and hooks."""
         return self.factory(self.parse(options), hooks or PlanHooks())
+
+    @property
+    def dims(self) -> tuple[int, ...]:
+        """The dimensions it plans in: ``(2,)``, or ``(2, 3)`` with a voxel form (:attr:`plan3d`)."""
+        return (2, 3) if self.plan3d is not None else (2,)
 
     def check_used(self, options: PlannerOptions, problem: Problem, given, *,
                    label: Callable[[str], str] = str) -> None:
@@ -155,6 +165,14 @@ def register(spec: PlannerSpec, *, replace: bool = False) -> PlannerSpec:
         raise ValueError(f"a planner named {spec.name!r} is registered already")
     _REGISTRY[spec.name] = spec
     return spec
+
+
+def register_3d(name: str, plan3d: Callable[..., Any]) -> PlannerSpec:
+    """Give the registered planner ``name`` its form in voxel worlds (see :attr:`PlannerSpec.plan3d`):
+    its 3D module calls this on import, so no list of 3D planners is kept by hand."""
+    from dataclasses import replace as with_changes
+
+    return register(with_changes(_REGISTRY[name], plan3d=plan3d), replace=True)
 
 
 def unregister(name: str) -> None:
