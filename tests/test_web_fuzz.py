@@ -44,7 +44,9 @@ OPERATIONS = [("GET", "/api/info"), ("GET", "/api/schema"), ("POST", "/api/arena
               ("POST", "/api/arena/export"), ("POST", "/api/import"), ("POST", "/api/overlays/{layer}"),
               ("GET", "/api/runs"), ("POST", "/api/runs"), ("GET", "/api/runs/{run_id}"),
               ("POST", "/api/runs/{run_id}/{action}"), ("GET", "/api/runs/{run_id}/events"),
-              ("GET", "/api/runs/{run_id}/files/{name}")]
+              ("GET", "/api/runs/{run_id}/files/{name}"), ("GET", "/api/runs/{run_id}/arena"),
+              ("GET", "/api/runs/{run_id}/layers/{name}"), ("GET", "/api/runs/{run_id}/replay"),
+              ("POST", "/api/arena/flatten")]
 RUN_OPERATIONS = [op for op in OPERATIONS if "{run_id}" in op[1]]
 #: Requests sent and answers by status, per operation (printed by ``pytest -s``; docs/reliability.md).
 FIGURES: dict[str, dict[int, int]] = {}
