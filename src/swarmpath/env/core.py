@@ -73,7 +73,26 @@ def as_source(world) -> Source:
         return Source("", "arena", rasterise(world)[0], world, world.resolution)
     if isinstance(world, (str, os.PathLike)):
         return load_source(world)
-    raise InputError(f"must be a path, an Arena or a Source, got {type(world).__name__}", field="world")
+    if isinstance(world, np.ndarray) and world.ndim == 3:
+        from ..world.voxel import check_volume
+
+        return Source("", "volume", check_volume(world, name="world"), None, 1.0)
+    raise InputError(f"must be a path, an Arena, a Source or a blocked volume (Z, Y, X), got "
+                     f"{type(world).__name__}{getattr(world, 'shape', '')}", field="world")
+
+
+def make_core(options: EnvOptions):
+    """The simulator of ``options``: a :class:`SwarmCore` on a 2D world, a
+    :class:`~swarmpath.env.volume.VolumeCore` on a voxel world (27 actions)."""
+    from ..world.voxel_generate import VOXEL_FAMILIES
+    from .volume import VolumeCore, volume_of
+
+    if options.world is None and options.family in VOXEL_FAMILIES:
+        return VolumeCore(options, None)
+    source = None if options.world is None else as_source(options.world)
+    if volume_of(source):
+        return VolumeCore(options, source)
+    return SwarmCore(options, source)
 
 
 def episode_problem(options: EnvOptions, source: Source | None, seed: int) -> Problem:
@@ -158,10 +177,19 @@ class SwarmCore:
         The leader's cell at every step, 0..t (the path a frame draws).
     """
 
-    def __init__(self, options: EnvOptions):
+    #: The dimension of the world, and the moves the actions index.
+    dims = 2
+    moves = MOVES
+
+    def __init__(self, options: EnvOptions, source: Source | None = None):
         self.options = options
-        self.source = None if options.world is None else as_source(options.world)
+        self.source = source if source is not None else None if options.world is None else as_source(options.world)
         src = self.source
+        if src is not None and np.asarray(src.blocked).ndim != 2:
+            raise InputError("is a voxel world: make its simulator with make_core (27 actions)", field="world")
+        if any(v is not None and len(v) != 2 for v in (options.start, options.goal)):
+            raise InputError("in a 2D world must be a cell (x, y)",
+                             field="start" if options.start is not None and len(options.start) != 2 else "goal")
         if src is not None and src.arena is None and not options.own_goals and (
                 options.start is None or options.goal is None):
             raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal",

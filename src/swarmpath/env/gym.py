@@ -17,6 +17,8 @@
     observation holds every robot's, stacked (``window`` ``(n, C, S, S)`` and ``vector``
     ``(n, 4)``, or ``(n, C * S * S + 4)`` flat); the reward is the sum of the robots'. It
     terminates as ``terminate`` says (``each``: once every robot has arrived and is parked).
+    In a voxel world (:mod:`.volume`) the only control: ``MultiDiscrete([27] * n)``, windows
+    ``(n, C, S, S, S)`` and vectors ``(n, 6)``.
 
 ``info`` holds ``outcome`` (int8 codes ``(n,)``: 0 stayed, 1 moved, 2 blocked by a rule, 3 by
 a robot), ``leader``, ``steered`` (the steered robot; ``control="leader"``) and ``arrived``
@@ -34,8 +36,8 @@ import numpy as np
 from gymnasium import spaces
 
 from ..errors import InputError
-from .core import SwarmCore
-from .observations import VECTOR, observation_space, observe_all, window_side
+from .core import make_core
+from .observations import observation_shapes, observation_space, observe_all
 from .options import EnvOptions
 from .parallel import with_max_cycles
 from .policies import PSOPolicy
@@ -61,22 +63,27 @@ class SwarmGymEnv(Rendered, gymnasium.Env):
                              "on arrival: leave task and terminate unset", field="control")
         self.control = control
         self.render_mode = render_mode
-        self.core = SwarmCore(self.env_options)
+        self.core = make_core(self.env_options)
         o = self.env_options
+        dims = self.core.dims
+        if dims != 2 and (control == "leader" or render_mode is not None):
+            raise InputError("a voxel world takes control='swarm' (the PSO followers of the leader view run on 2D "
+                             "worlds) and no render_mode", field="control" if control == "leader" else "render_mode")
         n = o.robots
-        one = observation_space(o.view, o.observation)
+        actions = len(self.core.moves)
+        one = observation_space(o.view, o.observation, dims)
         if control == "leader":
             self.observation_space = one
-            self.action_space = spaces.Discrete(9)
+            self.action_space = spaces.Discrete(actions)
         else:
-            s = window_side(o.view)
+            shape, k = observation_shapes(o.view, dims)
             if o.observation == "dict":
                 self.observation_space = spaces.Dict({
-                    "window": spaces.Box(-1.0, 1.0, (n, 5, s, s), np.float32),
-                    "vector": spaces.Box(-1.0, 1.0, (n, VECTOR), np.float32)})
+                    "window": spaces.Box(-1.0, 1.0, (n, *shape), np.float32),
+                    "vector": spaces.Box(-1.0, 1.0, (n, k), np.float32)})
             else:
-                self.observation_space = spaces.Box(-1.0, 1.0, (n, 5 * s * s + VECTOR), np.float32)
-            self.action_space = spaces.MultiDiscrete(np.full(n, 9))
+                self.observation_space = spaces.Box(-1.0, 1.0, (n, int(np.prod(shape)) + k), np.float32)
+            self.action_space = spaces.MultiDiscrete(np.full(n, actions))
         self._policy: PSOPolicy | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

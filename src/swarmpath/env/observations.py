@@ -54,17 +54,29 @@ def window_side(view: int) -> int:
     return 2 * int(view) + 1
 
 
-def observation_space(view: int, layout: str) -> spaces.Space:
-    """The space of one robot's observation."""
+def vector_length(dims: int = 2) -> int:
+    """Length of the vector part in a world of ``dims`` dimensions (the goal's offset and the
+    field's direction: 4 in 2D, 6 in 3D)."""
+    return 2 * int(dims)
+
+
+def observation_shapes(view: int, dims: int = 2) -> tuple[tuple[int, ...], int]:
+    """``(window shape, vector length)`` of one robot: ``(C, S, S)`` in 2D, ``(C, S, S, S)`` in 3D."""
     s = window_side(view)
-    window = spaces.Box(-1.0, 1.0, (len(CHANNELS), s, s), np.float32)
-    vector = spaces.Box(-1.0, 1.0, (VECTOR,), np.float32)
+    return (len(CHANNELS), *([s] * int(dims))), vector_length(dims)
+
+
+def observation_space(view: int, layout: str, dims: int = 2) -> spaces.Space:
+    """The space of one robot's observation (in a world of ``dims`` dimensions)."""
+    shape, k = observation_shapes(view, dims)
+    window = spaces.Box(-1.0, 1.0, shape, np.float32)
+    vector = spaces.Box(-1.0, 1.0, (k,), np.float32)
     if layout == "dict":
         return spaces.Dict({"window": window, "vector": vector})
-    return spaces.Box(-1.0, 1.0, (len(CHANNELS) * s * s + VECTOR,), np.float32)
+    return spaces.Box(-1.0, 1.0, (int(np.prod(shape)) + k,), np.float32)
 
 
-def state_space(shape: tuple[int, int]) -> spaces.Box:
+def state_space(shape: tuple[int, ...]) -> spaces.Box:
     return spaces.Box(-1.0, 1.0, (len(STATE_CHANNELS), *shape), np.float32)
 
 
@@ -115,7 +127,10 @@ def observe_all(core, out: np.ndarray | None = None) -> tuple[np.ndarray, np.nda
     """Every robot's window ``(n, C, S, S)`` and vector ``(n, 4)`` (float32), in one pass.
 
     With ``out`` (float32 ``(n, C * S * S + 4)``, C-contiguous) the flat layout is written into
-    it; the two returned arrays are views of it."""
+    it; the two returned arrays are views of it. In a voxel world: ``(n, C, S, S, S)`` and ``(n, 6)``
+    (:meth:`swarmpath.env.volume.VolumeCore.observe`)."""
+    if core.dims != 2:
+        return core.observe(out)
     n = core.n
     s = window_side(core.options.view)
     size = len(CHANNELS) * s * s
@@ -190,7 +205,9 @@ def windows_reference(core) -> tuple[np.ndarray, np.ndarray]:
 
 
 def global_state(core) -> np.ndarray:
-    """The ``(6, H, W)`` float32 state of the whole swarm (module docstring)."""
+    """The ``(6, H, W)`` float32 state of the whole swarm (module docstring); ``(6, Z, Y, X)`` in a voxel world."""
+    if core.dims != 2:
+        return core.state()
     known = core.known
     believed = core.believed_blocked & known
     seen = core.mover_seen

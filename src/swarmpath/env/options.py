@@ -20,13 +20,15 @@ from ..fields import FIELDS
 from ..run_options import ProblemOptions, parse_run_options
 from ..sensing.sensors import SENSOR_MODELS
 from ..world.generate import GENERATORS
+from ..world.voxel_generate import VOXEL_FAMILIES
 from .tasks import OWN_GOALS, TASKS
 
 #: How episodes end for the robots (see :class:`EnvOptions`); ``never`` is the ``lifelong`` task's.
 TERMINATIONS = ("each", "all", "leader", "never")
 #: The generated families' sizes when ``family_size`` is not given: small arenas (about 20 to 50 cells a side).
 DEFAULT_SIZES = {"rooms": {"rooms_x": 3, "rooms_y": 3, "room": 7}, "maze": {"cells": 6}, "cavity": {"size": 32},
-                 "wall_gap": {"size": 32}, "rings": {"size": 33}, "comb": {}}
+                 "wall_gap": {"size": 32}, "rings": {"size": 33}, "comb": {},
+                 **{f: {"n": 16} for f in VOXEL_FAMILIES}}
 #: How observations are laid out (see :mod:`swarmpath.env.observations`).
 LAYOUTS = ("dict", "flat")
 
@@ -89,17 +91,21 @@ class EnvOptions:
 
     Parameters
     ----------
-    world : str, path, Arena, Source or None
+    world : str, path, Arena, Source, bool array ``(Z, Y, X)`` or None
         An arena file or any map :func:`swarmpath.world.sources.load_source` reads (a map needs
-        ``start`` and ``goal``), or None for a generated ``family``.
+        ``start`` and ``goal``; a ``.3dmap``, ``.npy`` volume or 3D arena is a voxel world), a
+        blocked volume (a voxel world; needs ``start`` and ``goal``), or None for a generated
+        ``family``. In a voxel world the robots have 27 actions (:mod:`swarmpath.env.volume`).
     family : str
         With ``world`` None: a family of :data:`swarmpath.world.generate.GENERATORS`, a new arena
         of it at every reset (its seed: the reset's seed, else drawn from the environment's stream).
+        The voxel families of :data:`swarmpath.world.voxel_generate.VOXEL_FAMILIES` (``cup``,
+        ``floors``, ``pillars``, ``blobs``) give a voxel world; their ``family_size`` is ``{"n": side}``.
     family_size : dict or None
         Keyword arguments of the family's generator (e.g. ``{"cells": 6}`` for ``maze``); None:
         :data:`DEFAULT_SIZES`.
-    start, goal : (int, int) or None
-        Cells ``(x, y)`` replacing the zones (required for maps).
+    start, goal : (int, int), (int, int, int) or None
+        Cells ``(x, y)`` (voxels ``(x, y, z)`` in a voxel world) replacing the zones (required for maps).
     goal_tolerance : float or None
         Cells from the goal cell that count as arrived (None: 5% of the grid diagonal).
     robots : int
@@ -158,21 +164,30 @@ class EnvOptions:
         if self.family_size is None:
             object.__setattr__(self, "family_size", dict(DEFAULT_SIZES.get(self.family, {})))
         if self.world is None:
-            if self.family not in GENERATORS:
-                raise InputError(f"must be one of {', '.join(GENERATORS)}, got {self.family!r}", field="family")
-            allowed = [p for p in inspect.signature(GENERATORS[self.family]).parameters if p != "seed"]
+            if self.family not in GENERATORS and self.family not in VOXEL_FAMILIES:
+                raise InputError(f"must be one of {', '.join((*GENERATORS, *VOXEL_FAMILIES))}, got {self.family!r}",
+                                 field="family")
+            allowed = (["n"] if self.family in VOXEL_FAMILIES else
+                       [p for p in inspect.signature(GENERATORS[self.family]).parameters if p != "seed"])
             if not isinstance(self.family_size, dict) or set(self.family_size) - set(allowed):
                 raise InputError(f"must be a dict of the {self.family} generator's sizes ({', '.join(allowed)}), "
                                  f"got {self.family_size!r}", field="family_size")
+            if self.family in VOXEL_FAMILIES:
+                side = self.family_size.get("n", 16)
+                if isinstance(side, bool) or not isinstance(side, (int, np.integer)) or not 12 <= side <= 512:
+                    raise InputError(f"n, the side of a {self.family} world, must be an integer 12..512, got "
+                                     f"{side!r}", field="family_size")
+                object.__setattr__(self, "family_size", {"n": int(side)})
         elif isinstance(self.world, (str, os.PathLike)) and not os.path.exists(self.world):
             raise InputError("no such file", source=str(self.world), field="world")
         for name in ("start", "goal"):
             v = getattr(self, name)
             if v is not None:
-                if not (isinstance(v, (tuple, list, np.ndarray)) and len(v) == 2 and all(
+                if not (isinstance(v, (tuple, list, np.ndarray)) and len(v) in (2, 3) and all(
                         isinstance(c, (int, np.integer)) and not isinstance(c, bool) for c in v)):
-                    raise InputError(f"must be a cell (x, y) of two integers, got {v!r}", field=name)
-                object.__setattr__(self, name, (int(v[0]), int(v[1])))
+                    raise InputError(f"must be a cell (x, y), or a voxel (x, y, z) in a voxel world, of integers, "
+                                     f"got {v!r}", field=name)
+                object.__setattr__(self, name, tuple(int(c) for c in v))
         if self.goal_tolerance is not None:
             object.__setattr__(self, "goal_tolerance", _run_option(self.goal_tolerance, "goal_tolerance"))
         object.__setattr__(self, "robots", _integer(self.robots, "robots", 1, 100_000))

@@ -10,7 +10,8 @@
 'stayed'
 
 Actions are ``Discrete(9)``, indices into :data:`swarmpath.cells.MOVES`: 0 stay, 1 N, 2 NE,
-3 E, 4 SE, 5 S, 6 SW, 7 W, 8 NW (clockwise on screen from north; N is towards row 0). The
+3 E, 4 SE, 5 S, 6 SW, 7 W, 8 NW (clockwise on screen from north; N is towards row 0); in a voxel
+world ``Discrete(27)``, indices into :data:`swarmpath.cells.MOVES3` (:mod:`.volume`). The
 simulator (:class:`~swarmpath.env.core.SwarmCore`) applies the motion rules; a refused move
 leaves the robot where it is, ``infos[agent]["outcome"]`` says why (``blocked_rule``: a wall,
 the edge, a cut corner, an unsensed cell or a mover; ``blocked_robot``: another robot holds or
@@ -45,8 +46,8 @@ from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from ..errors import InputError
 
-from .core import OUTCOMES, SwarmCore
-from .observations import global_state, observation_space, observe_all, state_space
+from .core import OUTCOMES, make_core
+from .observations import global_state, observation_shapes, observation_space, observe_all, state_space
 from .options import EnvOptions
 from .rendered import Rendered
 
@@ -73,13 +74,17 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
             raise InputError(f"must be one of {', '.join(self.metadata['render_modes'])} or None, got "
                              f"{render_mode!r}", field="render_mode")
         self.render_mode = render_mode
-        self.core = SwarmCore(self.env_options)
+        self.core = make_core(self.env_options)
+        if render_mode is not None and self.core.dims != 2:
+            raise InputError("drawing a voxel world is not supported; leave render_mode unset", field="render_mode")
         n = self.env_options.robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        self._obs_space = observation_space(self.env_options.view, self.env_options.observation)
-        self._act_space = spaces.Discrete(9)
+        self._obs_space = observation_space(self.env_options.view, self.env_options.observation, self.core.dims)
+        self._act_space = spaces.Discrete(len(self.core.moves))
+        shape, k = observation_shapes(self.env_options.view, self.core.dims)
+        self._row = int(np.prod(shape)) + k
         self._rng = np.random.default_rng()
 
     def observation_space(self, agent: str) -> spaces.Space:
@@ -140,8 +145,7 @@ class SwarmParallelEnv(Rendered, ParallelEnv):
 
     def _observations(self, agents: list[str], idx: list[int] | None = None) -> dict:
         # a new buffer every step: the observations handed out are views of it, never overwritten
-        s = 2 * self.env_options.view + 1
-        buf = np.empty((self.core.n, 5 * s * s + 4), dtype=np.float32)
+        buf = np.empty((self.core.n, self._row), dtype=np.float32)
         win, vec = observe_all(self.core, buf)
         idx = self._live_indices(agents) if idx is None else idx
         # views of the buffer, one a robot (no copy of the live robots' rows)

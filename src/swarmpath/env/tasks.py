@@ -43,10 +43,10 @@ def task_rng(seed: int) -> np.random.Generator:
 
 
 def largest_region(blocked: np.ndarray) -> np.ndarray:
-    """bool ``(H, W)``: the largest set of free cells a robot can move between.
+    """bool ``(H, W)`` (or ``(Z, Y, X)``): the largest set of free cells a robot can move between.
 
-    Moves never cut a corner, so a diagonal move needs both cells beside it free: the regions
-    are the 4-connected components of the free cells."""
+    Moves never cut a corner, so a diagonal move needs the cells beside it free: the regions
+    are the face-connected (4 in 2D, 6 in 3D) components of the free cells."""
     labels, count = ndimage.label(~np.asarray(blocked, dtype=bool))
     if count == 0:
         return np.zeros(blocked.shape, dtype=bool)
@@ -55,7 +55,8 @@ def largest_region(blocked: np.ndarray) -> np.ndarray:
 
 
 def draw_cells(region: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``(starts, goals)``, int64 ``(n, 2)`` cells ``(x, y)`` of ``region``: the starts distinct,
+    """``(starts, goals)``, int64 ``(n, 2)`` cells ``(x, y)`` of ``region`` (``(n, 3)`` voxels ``(x, y, z)``
+    of a voxel region ``(Z, Y, X)``): the starts distinct,
     the goals distinct, no robot's goal its own start.
 
     Raises :class:`~swarmpath.errors.InputError` (field ``robots``) when the region has fewer
@@ -64,7 +65,6 @@ def draw_cells(region: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np
     if len(flat) < n + 1:
         raise InputError(f"at most {len(flat) - 1} robots fit the largest free region of this map "
                          f"({len(flat)} cells), got {n}", field="robots")
-    w = region.shape[1]
     starts = rng.choice(flat, size=n, replace=False)
     goals = rng.choice(flat, size=n, replace=False)
     same = np.flatnonzero(goals == starts)
@@ -76,7 +76,10 @@ def draw_cells(region: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np
         else:
             goals[i], goals[j] = goals[j], goals[i]
         same = np.flatnonzero(goals == starts)
-    to_cells = lambda f: np.stack([f % w, f // w], axis=1).astype(np.int64)  # noqa: E731
+
+    def to_cells(f):  # (x, y) or (x, y, z): the flat index's axes, last first
+        return np.stack(np.unravel_index(f, region.shape)[::-1], axis=1).astype(np.int64)
+
     return to_cells(starts), to_cells(goals)
 
 

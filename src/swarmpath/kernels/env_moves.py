@@ -239,3 +239,113 @@ def leader_of_cells(power, pos, w, goal_x, goal_y):
             lead = i
             dbest = d
     return lead
+
+
+def move_tables(moves: np.ndarray, strides: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tables :func:`resolve_moves_flat` reads for the move table ``moves`` ``(M, D)`` (columns
+    ``x, y, ...``) on a grid whose flat index is ``sum(c[k] * strides[k])``: ``(offset (M,),
+    meet_from (M, K), meet_to (M, K))`` int64.
+
+    Move ``m`` from cell ``p`` and a move ``a -> b`` of another robot *meet* (their doubled
+    midpoints coincide: two face diagonals of one square, two space diagonals of one cube)
+    exactly when ``a = p + d_S`` and ``b = p + d - d_S`` for ``d_S`` the move ``d`` kept on a
+    proper non-empty subset ``S`` of its non-zero axes (the whole set is the swap, which the
+    chains refuse). ``meet_from[m, k]`` and ``meet_to[m, k]`` are those offsets of ``a`` and ``b``
+    from ``p``, one pair a subset, padded with ``meet_from == meet_to == 0`` (never matched:
+    ``b`` is never ``a``)."""
+    moves = np.asarray(moves, dtype=np.int64)
+    st = np.asarray(strides, dtype=np.int64)
+    offset = moves @ st
+    pairs = []
+    for d in moves.tolist():
+        axes = [k for k, v in enumerate(d) if v]
+        row = []
+        for mask in range(1, (1 << len(axes)) - 1):
+            part = [0] * len(d)
+            for bit, k in enumerate(axes):
+                if mask >> bit & 1:
+                    part[k] = d[k]
+            a = int(np.dot(part, st))
+            row.append((a, int(np.dot(d, st)) - a))
+        pairs.append(row)
+    k = max(1, max(len(r) for r in pairs))
+    meet_from = np.zeros((len(moves), k), dtype=np.int64)
+    meet_to = np.zeros((len(moves), k), dtype=np.int64)
+    for m, row in enumerate(pairs):
+        for j, (a, b) in enumerate(row):
+            meet_from[m, j] = a
+            meet_to[m, j] = b
+    return offset, meet_from, meet_to
+
+
+@njit(cache=True, nogil=True)
+def resolve_moves_flat(cells, actions, active, bits, grid_bits, occ, claim, offset, meet_from, meet_to, outcome,
+                       tgt, want, state, stack):
+    """:func:`resolve_moves` on flat cells of a grid of any dimension (the rule of the module
+    docstring, with step 4 read as "two moving robots whose moves meet", the tables of
+    :func:`move_tables`); ``tests/test_env3d.py`` holds it equal to :func:`resolve_moves` on 2D
+    swarms.
+
+    ``cells`` (n,) int64 flat cells, updated in place; ``bits`` (n,) or, with ``grid_bits``,
+    the static map's flat legal bits (uint16 or uint32) read at each robot's cell; the rest as
+    in :func:`resolve_moves`. Returns the number of robots that moved.
+    """
+    n = cells.shape[0]
+    for i in range(n):
+        c = cells[i]
+        want[i] = False
+        state[i] = 0
+        a = actions[i]
+        if not active[i] or a == 0:
+            outcome[i] = STAYED
+            continue
+        b = bits[c] if grid_bits else bits[i]
+        if (b >> a) & 1 == 0:
+            outcome[i] = BLOCKED_RULE
+            continue
+        t = c + offset[a]
+        if claim[t] >= 0:
+            outcome[i] = BLOCKED_ROBOT
+            continue
+        claim[t] = i
+        tgt[i] = t
+        want[i] = True
+    k_meet = meet_from.shape[1]
+    while True:
+        _chains(n, want, tgt, occ, state, stack)
+        crossed = False
+        for i in range(n):
+            if not want[i] or state[i] != 1:
+                continue
+            a = actions[i]
+            c = cells[i]
+            for k in range(k_meet):
+                fa = meet_from[a, k]
+                fb = meet_to[a, k]
+                if fa == fb:
+                    continue
+                j = occ[c + fa]
+                if j >= 0 and want[j] and state[j] == 1 and tgt[j] == c + fb:
+                    state[max(i, j)] = 4
+                    crossed = True
+                    if state[i] != 1:
+                        break
+        if not crossed:
+            break
+    moved = 0
+    for i in range(n):
+        if want[i] and state[i] == 1:
+            occ[cells[i]] = -1
+    for i in range(n):
+        if not want[i]:
+            continue
+        t = tgt[i]
+        claim[t] = -1
+        if state[i] == 1:
+            cells[i] = t
+            occ[t] = i
+            outcome[i] = MOVED
+            moved += 1
+        else:
+            outcome[i] = BLOCKED_ROBOT
+    return moved

@@ -1,0 +1,266 @@
+"""The environments in a voxel world: 27 actions under the 3D motion rules, observations,
+rewards, tasks, determinism and the Gymnasium and PettingZoo API checkers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from swarmpath.cells import MOVES, MOVES3
+from swarmpath.env import EnvOptions, make_core, parallel_env
+from swarmpath.env.core import SwarmCore
+from swarmpath.env.gym import SwarmGymEnv
+from swarmpath.env.volume import VolumeCore
+from swarmpath.errors import InputError
+from swarmpath.kernels.env_moves import MOVED, move_tables, resolve_moves, resolve_moves_flat
+from swarmpath.swarm.motion import legal_move_bits
+from swarmpath.swarm.voxel import check_transition3, move_index3
+from swarmpath.world.maps import write_3dmap
+
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@st.composite
+def voxel_episodes(draw):
+    """A small random voxel world with two free voxels, a swarm on it and a few steps of random actions."""
+    zs, ys, xs = (draw(st.integers(2, 5)) for _ in range(3))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    blocked = rng.random((zs, ys, xs)) < draw(st.sampled_from([0.0, 0.15, 0.3]))
+    free = np.argwhere(~blocked)
+    if len(free) < 2:
+        blocked[:] = False
+        free = np.argwhere(~blocked)
+    # start and goal in one face-connected region: the goal the start's farthest reachable free voxel
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(~blocked)
+    z, y, x = free[0]
+    region = np.argwhere(labels == labels[z, y, x])
+    gz, gy, gx = region[-1]
+    robots = draw(st.integers(1, min(6, len(region))))
+    actions = rng.integers(0, 27, (draw(st.integers(1, 12)), robots))
+    return blocked, (int(x), int(y), int(z)), (int(gx), int(gy), int(gz)), robots, actions
+
+
+def _core(blocked, start, goal, robots, **kw):
+    core = make_core(EnvOptions(world=blocked, start=start, goal=goal, robots=robots, view=1, goal_tolerance=0,
+                                **kw))
+    core.reset(0)
+    return core
+
+
+@SETTINGS
+@given(voxel_episodes())
+def test_every_step_obeys_the_3d_motion_rules(episode):
+    """Every robot, every step: on a free voxel, at most one voxel moved with a free box (no corner
+    or edge cut), never two on one voxel, no swap, no meeting moves (the exact checker)."""
+    blocked, start, goal, robots, actions = episode
+    core = _core(blocked, start, goal, robots, terminate="all")
+    assert isinstance(core, VolumeCore)
+    for a in actions:
+        if core.done:
+            break
+        before = core.positions.copy()
+        res = core.step(a)
+        after = core.positions
+        assert not blocked[after[:, 2], after[:, 1], after[:, 0]].any()
+        assert check_transition3(blocked, before, after) == []
+        moved = np.any(after != before, axis=1)
+        assert np.array_equal(moved, res.outcome == MOVED)
+        # a robot moves only by the move it asked for
+        for i in np.flatnonzero(moved):
+            assert move_index3(after[i] - before[i]) == a[i]
+        assert np.array_equal(core.occ[core.flat()], np.arange(robots))
+        assert (core.occ >= 0).sum() == robots
+
+
+@st.composite
+def swarms_2d(draw):
+    h, w = draw(st.integers(2, 7)), draw(st.integers(2, 7))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    blocked = rng.random((h, w)) < 0.2
+    free = np.argwhere(~blocked)
+    n = draw(st.integers(1, max(1, min(12, len(free)))))
+    if len(free) == 0:
+        blocked[0, 0] = False
+        free = np.argwhere(~blocked)
+        n = 1
+    cells = free[rng.choice(len(free), n, replace=False)][:, ::-1].astype(np.int64)  # (x, y)
+    actions = rng.integers(0, 9, n)
+    active = rng.random(n) < 0.9
+    return blocked, cells, actions, active
+
+
+@SETTINGS
+@given(swarms_2d())
+def test_the_kernel_of_any_dimension_resolves_2d_moves_as_the_2d_kernel(swarm):
+    """:func:`resolve_moves_flat` with the 2D tables moves a 2D swarm exactly as :func:`resolve_moves`."""
+    blocked, cells, actions, active = swarm
+    h, w = blocked.shape
+    n = len(cells)
+    bits = legal_move_bits(blocked).reshape(-1)
+
+    def scratch():
+        return np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64)
+
+    occ = np.full(h * w, -1, np.int32)
+    occ[cells[:, 1] * w + cells[:, 0]] = np.arange(n, dtype=np.int32)
+    occ2, claim, claim2 = occ.copy(), np.full(h * w, -1, np.int32), np.full(h * w, -1, np.int32)
+    pos = cells.copy()
+    out = np.zeros(n, np.int8)
+    resolve_moves(pos, actions, active, bits, True, occ, claim, w, out, *scratch())
+    flat = cells[:, 1] * w + cells[:, 0]
+    out2 = np.zeros(n, np.int8)
+    resolve_moves_flat(flat, actions, active, bits, True, occ2, claim2, *move_tables(MOVES, (1, w)), out2, *scratch())
+    assert np.array_equal(out, out2)
+    assert np.array_equal(pos[:, 1] * w + pos[:, 0], flat)
+    assert np.array_equal(occ, occ2) and (claim2 == -1).all()
+
+
+def test_move_tables_name_the_meeting_moves():
+    """In 3D a space diagonal meets six moves, a face diagonal two, a face move none."""
+    offset, a, b = move_tables(MOVES3, (1, 10, 100))
+    counts = [(a[m] != b[m]).sum() for m in range(len(MOVES3))]
+    support = np.abs(MOVES3).sum(axis=1)
+    assert [counts[m] for m in range(27)] == [{0: 0, 1: 0, 2: 2, 3: 6}[int(s)] for s in support]
+    assert np.array_equal(offset, MOVES3 @ np.array([1, 10, 100]))
+
+
+def _episode(seed: int, steps: int = 30):
+    env = parallel_env(family="floors", family_size={"n": 12}, robots=5, view=1)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = [np.concatenate([obs[a]["window"].ravel() for a in env.agents])]
+    for _ in range(steps):
+        if not env.agents:
+            break
+        obs, rew, *_ = env.step({a: int(rng.integers(27)) for a in env.agents})
+        out.append(env.core.positions.copy())
+        out.append(np.array(sorted(rew.items()), dtype=object)[:, 1].astype(float))
+    return out
+
+
+def test_same_seed_same_episode():
+    a, b, c = _episode(3), _episode(3), _episode(4)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c)))
+
+
+def test_the_pettingzoo_api_test_passes_on_a_voxel_world():
+    from pettingzoo.test import parallel_api_test
+
+    parallel_api_test(parallel_env(family="pillars", family_size={"n": 12}, robots=3, view=1, max_cycles=40),
+                      num_cycles=60)
+
+
+@pytest.mark.parametrize("layout", ["dict", "flat"])
+def test_gymnasium_check_env_passes_on_a_voxel_world(layout):
+    from gymnasium.utils.env_checker import check_env
+
+    env = SwarmGymEnv(control="swarm", family="cup", family_size={"n": 12}, robots=3, view=1, observation=layout)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.nvec.tolist() == [27] * 3
+    assert env.observation_space.contains(obs)
+
+
+def test_a_3dmap_file_is_a_voxel_world(tmp_path):
+    blocked = np.zeros((3, 4, 5), bool)
+    blocked[1, 1:3, 1:4] = True
+    path = tmp_path / "w.3dmap"
+    write_3dmap(path, blocked)
+    env = parallel_env(world=str(path), start=(0, 0, 0), goal=(4, 3, 2), robots=2, view=2, observation="flat")
+    obs, _ = env.reset(seed=0)
+    assert obs["robot_0"].shape == (5 * 5 ** 3 + 6,)
+    assert env.observation_space("robot_0").contains(obs["robot_0"])
+    assert env.state().shape == (6, 3, 4, 5)
+
+
+def test_reaching_the_goal_rewards_and_terminates_as_in_2d():
+    """Two space diagonals from (0, 0, 0) to the goal (2, 2, 2): progress sqrt 3 a step less the
+    step cost, the arrival bonus on entering, and the robot terminates (``each``)."""
+    env = parallel_env(world=np.zeros((3, 3, 3), bool), start=(0, 0, 0), goal=(2, 2, 2), goal_tolerance=0,
+                       robots=1, view=1)
+    env.reset(seed=0)
+    diag = move_index3((1, 1, 1))
+    _, r, term, trunc, info = env.step({"robot_0": diag})
+    assert r["robot_0"] == pytest.approx(math.sqrt(3) - 0.01) and not term["robot_0"]
+    _, r, term, trunc, info = env.step({"robot_0": diag})
+    assert r["robot_0"] == pytest.approx(math.sqrt(3) + 10.0 - 0.01)
+    assert term["robot_0"] and not trunc["robot_0"] and info["robot_0"]["arrived"]
+    assert env.agents == [] and info["robot_0"]["episode"]["isr"] == 1.0
+
+
+def test_a_blocked_move_is_refused_and_costs_as_in_2d():
+    blocked = np.zeros((2, 2, 2), bool)
+    blocked[0, 0, 1] = True  # the box of (0,0,0) -> (1,1,1) is not free: the space diagonal cuts it
+    env = parallel_env(world=blocked, start=(0, 0, 0), goal=(1, 1, 1), goal_tolerance=0, robots=1, view=1)
+    env.reset(seed=0)
+    _, r, *_, info = env.step({"robot_0": move_index3((1, 1, 1))})
+    assert info["robot_0"]["outcome"] == "blocked_rule" and info["robot_0"]["cell"] == (0, 0, 0)
+    assert r["robot_0"] == pytest.approx(-0.01 - 0.1)
+
+
+def _descend(core, steps):
+    """Every robot takes the field's direction of its observation vector (the legal neighbour nearest its goal)."""
+    for _ in range(steps):
+        if core.done:
+            break
+        _, vec = core.observe()
+        core.step(np.array([move_index3(np.sign(v[3:]).astype(int)) for v in vec]))
+
+
+@pytest.mark.parametrize("task", ["mapf", "lifelong"])
+def test_the_tasks_with_own_goals_run_in_a_voxel_world(task):
+    core = make_core(EnvOptions(family="pillars", family_size={"n": 12}, robots=1, view=1, task=task))
+    core.reset(5)
+    assert core.positions.shape == (1, 3) and not np.array_equal(core.positions, core.goals)
+    first_goal = core.goals.copy()
+    _descend(core, 200)
+    m = core.metrics()
+    if task == "mapf":
+        assert core.done and m["csr"] == 1.0
+    else:
+        assert m["goals_reached"] >= 2 and not np.array_equal(core.goals, first_goal)
+
+
+def test_a_swarm_of_the_field_direction_reaches_a_free_goal():
+    """The vector's direction leads a robot along a shortest path: 1 robot, a cup world."""
+    core = make_core(EnvOptions(family="cup", family_size={"n": 12}, robots=1, view=1))
+    core.reset(2)
+    d0 = float(core.distance[tuple(core.positions[0][::-1])])
+    _descend(core, 200)
+    assert core.arrived.all() and core.done
+    assert core.t <= math.ceil(d0) + 1
+
+
+def test_two_d_worlds_keep_the_2d_core():
+    assert type(make_core(EnvOptions(robots=2))) is SwarmCore
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"start": (0, 0), "goal": (1, 1, 1)}, "start"),
+    ({"start": (0, 0, 0), "goal": (1, 1, 1), "sensing": 3}, "sensing"),
+    ({"start": (0, 0, 0), "goal": (1, 1, 1), "movers": 2}, "movers"),
+    ({"start": (0, 0, 0)}, "goal"),
+])
+def test_bad_input_in_a_voxel_world_is_one_clear_error(kwargs, field):
+    with pytest.raises(InputError) as e:
+        make_core(EnvOptions(world=np.zeros((2, 2, 2), bool), robots=1, **kwargs))
+    assert e.value.field == field
+
+
+def test_the_leader_view_is_refused_in_a_voxel_world():
+    with pytest.raises(InputError) as e:
+        SwarmGymEnv(control="leader", family="cup", family_size={"n": 12}, robots=2)
+    assert e.value.field == "control"
+
+
+def test_a_voxel_family_size_is_checked():
+    with pytest.raises(InputError) as e:
+        EnvOptions(family="cup", family_size={"n": 4})
+    assert e.value.field == "family_size"
