@@ -46,9 +46,9 @@ def _map():
 
 def _options(robots: int, **extra):
     if extra.get("task") in ("mapf", "lifelong"):  # starts and goals drawn from the reset's seed
-        return dict(world=_map(), robots=robots, view=VIEW, max_steps=10**9, **extra)
+        return dict(world=_map(), robots=robots, view=VIEW, max_steps=10**7, **extra)
     return dict(world=_map(), start=(8, 8), goal=(SIZE - 2, SIZE - 2), robots=robots, view=VIEW,
-                max_steps=10**9, goal_tolerance=0, **extra)
+                max_steps=10**7, goal_tolerance=0, **extra)
 
 
 def core_figure(robots: int, steps: int, **extra) -> dict:

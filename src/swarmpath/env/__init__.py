@@ -27,4 +27,5 @@ from .parallel import SwarmParallelEnv, env, parallel_env, raw_env
 
 register()
 
-__all__ = ["EnvOptions", "RewardWeights", "SwarmCore", "make_core", "SwarmParallelEnv", "env", "parallel_env", "raw_env", "register"]
+__all__ = ["EnvOptions", "RewardWeights", "SwarmCore", "SwarmParallelEnv", "env", "make_core", "parallel_env", "raw_env",
+           "register"]

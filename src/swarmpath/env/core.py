@@ -31,7 +31,6 @@ reward and its window, arrives on its goal cell, and in ``lifelong`` is given a 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -59,6 +58,7 @@ from ..world.generate import GENERATORS
 from ..world.grid import rasterise
 from ..world.sources import Source, load_source
 from .options import EnvOptions
+from .rewards import StepOutcome
 from .tasks import GoalDistances, default_own_step_limit, draw_cells, draw_goal, episode_metrics, largest_region, task_rng
 
 #: What ``infos[agent]["outcome"]`` says, by outcome code.
@@ -146,17 +146,6 @@ def start_cells(problem: Problem, n: int) -> np.ndarray:
     grid = problem.grid
     candidates = ~grid.blocked if problem.start_cell is not None else grid.start
     return formation(candidates, problem.start_point, n, grid.blocked)
-
-
-@dataclass(frozen=True, eq=False)
-class StepOutcome:
-    """What one step did, one entry a robot (arrays ``(n,)``)."""
-
-    outcome: np.ndarray  # int8 codes of OUTCOMES
-    rewards: np.ndarray  # float64
-    arrived_now: np.ndarray  # bool: entered the goal region for the first time
-    terminated: np.ndarray  # bool
-    truncated: np.ndarray  # bool
 
 
 class SwarmCore:

@@ -21,6 +21,8 @@ numpy statement of the same sum, and ``tests/test_env.py`` checks the two agree 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..kernels.env_moves import BLOCKED_ROBOT, BLOCKED_RULE
@@ -37,3 +39,14 @@ def step_rewards(weights: RewardWeights, d_before: np.ndarray, d_after: np.ndarr
     blocked = (outcome == BLOCKED_RULE) | (outcome == BLOCKED_ROBOT)
     return (weights.progress * gain + weights.arrival * arrived_now - weights.step * paying
             - weights.blocked * blocked)
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutcome:
+    """What one step did, one entry a robot (arrays ``(n,)``)."""
+
+    outcome: np.ndarray  # int8 codes of swarmpath.env.core.OUTCOMES
+    rewards: np.ndarray  # float64
+    arrived_now: np.ndarray  # bool: entered the goal region for the first time
+    terminated: np.ndarray  # bool
+    truncated: np.ndarray  # bool

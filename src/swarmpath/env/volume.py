@@ -34,7 +34,7 @@ from ..swarm.voxel import formation3
 from ..voxel_problem import problem_from_arena3d, problem_from_voxels
 from ..world.voxel import check_volume, legal_move_bits3
 from ..world.voxel_generate import generate_voxels
-from .rewards import step_rewards
+from .rewards import StepOutcome, step_rewards
 from .tasks import draw_cells, episode_metrics, largest_region, task_rng
 
 #: Robots' observation vector length in a voxel world.
@@ -216,8 +216,6 @@ class VolumeCore:
     # -- the step --------------------------------------------------------------------------------
     def step(self, actions: np.ndarray):
         """Move every robot by ``actions`` (n,) (indices into ``MOVES3``; parked robots' are ignored)."""
-        from .core import StepOutcome
-
         if self.done:
             raise RuntimeError("the episode is over: call reset()")
         a = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
