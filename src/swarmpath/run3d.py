@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -20,9 +20,10 @@ import numpy as np
 
 from .errors import InputError
 from .outputs import run_folder, write_json, write_npz
-from .planners import get_spec
+from .planners import get_spec, specs
 from .planners.pso3d import VoxelPlanResult
 from .planners.voxels import check_voxel_planner, plan_in_voxels
+from .sensing.setup import DEFAULT_SENSOR_MODEL, check_sensing
 from .stop import NEVER, Stop
 from .swarm.simulate import Recording
 from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
@@ -32,6 +33,8 @@ from .world.voxel import check_voxel
 
 #: Keys of a 3D ``result.json`` besides those of the 2D contract.
 RESULT3_EXTRA = ("dims",)
+#: The largest sensing range in a voxel world, voxels.
+MAX_SENSING3 = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +99,8 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                goal_tolerance: float | None = None, start=None, goal=None,
                vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
                option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0,
-               before_plan=None, stop: Stop = NEVER, time_limit: float | None = None) -> VoxelRunOutput:
+               before_plan=None, stop: Stop = NEVER, time_limit: float | None = None, sensing: float | None = None,
+               sensor_model: str = "los") -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     The planners of :func:`~swarmpath.planners.voxels.voxel_planners` move in 3D (the swarm,
@@ -107,7 +111,9 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     (:func:`swarmpath.viz.voxel.write_voxel_animation`). ``before_plan`` is called once the
     options and the voxels are checked, before anything is searched (the CLI compiles there).
     ``stop`` (or ``time_limit``, seconds from the end of ``before_plan``) stops the run as in
-    :func:`swarmpath.run.run`: between the swarm's steps and the files written.
+    :func:`swarmpath.run.run`: between the swarm's steps and the files written. ``sensing``
+    (voxels) and ``sensor_model`` give the robot a sensor (:func:`~swarmpath.sensing.setup.check_sensing`),
+    for the planners whose voxel form senses (``dstar-lite``).
     """
     check_voxel_planner(planner)
     zones = source.arena is not None  # a 3D arena file
@@ -120,6 +126,14 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise InputError(f"must be an integer >= 0, got {seed!r}", field="seed")
     spec = get_spec(planner)
+    sensor = check_sensing(sensing, sensor_model or DEFAULT_SENSOR_MODEL)
+    if sensor is not None and sensor.radius > MAX_SENSING3:
+        raise InputError(f"must be at most {MAX_SENSING3} voxels in a voxel world (its table of rays grows as R**3), "
+                         f"got {sensing!r}", field="sensing")
+    if sensor is not None and not spec.senses3d:
+        able = ", ".join(s.name for s in specs() if s.senses3d)
+        raise InputError(f"planner {planner!r} does not sense in voxel worlds; planners that do: {able}",
+                         field="sensing")
     opts = spec.parse(dict(options or {}), label=option_label)
     recording = Recording.parse(record)
     if not zones:
@@ -137,6 +151,8 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     else:
         problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                       step_limit=steps, resolution=source.resolution, source=source.path)
+    if sensor is not None:
+        problem = replace(problem, sensor=sensor)
     result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording, stop=stop)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)

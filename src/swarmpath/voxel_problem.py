@@ -40,6 +40,9 @@ class VoxelProblem:
         The step limit asked for; None: :func:`default_step_limit3`.
     source : str
         Where the problem came from, for messages.
+    sensor : swarmpath.sensing.SensorModel or None
+        How the robots sense (``--sensing R --sensor-model M``); None: the map is known. Only
+        planners whose 3D form senses take a problem with one.
     """
 
     grid: VoxelGrid
@@ -49,6 +52,12 @@ class VoxelProblem:
     source: str = ""
     knows_distance: bool = True
     dims: int = 3
+    sensor: object | None = None
+
+    @property
+    def local(self) -> bool:
+        """Whether the robots sense only part of the map."""
+        return self.sensor is not None
 
     @property
     def goal_cell(self) -> tuple[int, int, int]:

@@ -75,6 +75,8 @@ class PlannerSpec:
         ``plan3d(problem, options, rng, *, recording, stop)``: the planner in voxel worlds
         (a :class:`~swarmpath.voxel_problem.VoxelProblem`), given by its 3D module through
         :func:`register_3d`; None: it plans in 2D only. :attr:`dims` says which.
+    senses3d : bool
+        True when its voxel form takes a problem whose robot senses (``problem.sensor``).
     unused : callable or None
         ``unused(options, problem) -> {name: why}``: the options a run with these
         options on this problem does not use, and why (one phrase; ``{name}`` in it is an option,
@@ -97,6 +99,7 @@ class PlannerSpec:
     bytes_per_cell: int = 128
     memory: Callable[[PlannerOptions, Problem], Mapping[str, int]] | None = None
     plan3d: Callable[..., Any] | None = None
+    senses3d: bool = False
 
     def __post_init__(self) -> None:
         if not self.name or not all(c.isalnum() or c in "-_" for c in self.name):
@@ -167,12 +170,13 @@ def register(spec: PlannerSpec, *, replace: bool = False) -> PlannerSpec:
     return spec
 
 
-def register_3d(name: str, plan3d: Callable[..., Any]) -> PlannerSpec:
+def register_3d(name: str, plan3d: Callable[..., Any], *, senses: bool = False) -> PlannerSpec:
     """Give the registered planner ``name`` its form in voxel worlds (see :attr:`PlannerSpec.plan3d`):
-    its 3D module calls this on import, so no list of 3D planners is kept by hand."""
+    its 3D module calls this on import, so no list of 3D planners is kept by hand. ``senses``: the
+    form takes problems whose robot senses (:attr:`PlannerSpec.senses3d`)."""
     from dataclasses import replace as with_changes
 
-    return register(with_changes(_REGISTRY[name], plan3d=plan3d), replace=True)
+    return register(with_changes(_REGISTRY[name], plan3d=plan3d, senses3d=bool(senses)), replace=True)
 
 
 def unregister(name: str) -> None:
