@@ -223,7 +223,7 @@ def tasks(planner: str) -> list[Part]:
     if planner == "astar":  # jump points by default, cells on request; also in voxel worlds
         return [Part("planner astar: jump points", run()), Part("planner astar: cells", run({"expand": "cells"})),
                 Part("voxel worlds: astar on 26 moves", lambda: _voxel_baseline(planner))]
-    if planner == "apf":  # the other baseline that also moves in voxel worlds
+    if planner in ("apf", "dstar-lite"):  # the others that also move in voxel worlds
         return [Part(f"planner {planner}", run()),
                 Part(f"voxel worlds: {planner} on 26 moves", lambda: _voxel_baseline(planner))]
     if planner != "pso":
@@ -272,7 +272,7 @@ def _voxel_run():
 
 
 def _voxel_baseline(planner: str):
-    """A tiny 3D run of a baseline (``astar``, ``apf``): its kernels on the 26-move table."""
+    """A tiny 3D run of a planner (``astar``, ``apf``, ``dstar-lite``): its kernels on the 26-move table."""
     from .planners import get_spec
     from .planners.voxels import plan_in_voxels
     from .voxel_problem import problem_from_voxels
