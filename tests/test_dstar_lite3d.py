@@ -24,6 +24,8 @@ from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES3
 from swarmpath.cli import main
+from swarmpath.errors import Stopped
+from swarmpath.stop import Stop
 from swarmpath.kernels import dstar_lite3d as kd
 from swarmpath.planners import get_spec
 from swarmpath.planners.dstar_lite3d import plan_dstar_lite3, remove_loops3
@@ -226,3 +228,30 @@ def test_cli_bad_sensing_exit_2(flags, says, capsys):
     code = main(["run", str(CUP), "--start", "13,13,13", "--goal", "29,30,30", "--no-figures", *flags])
     err = capsys.readouterr().err
     assert code == 2 and says in err and "Traceback" not in err
+
+
+class _StopAfter(Stop):
+    """A stop asked for at the ``n``-th check."""
+
+    def __init__(self, n):
+        super().__init__()
+        self.n, self.checks = n, 0
+
+    def check(self):
+        self.checks += 1
+        if self.checks >= self.n:
+            self.cancel()
+        super().check()
+
+
+def test_stop_is_checked_every_step():
+    b = np.zeros((1, 9, 9), bool)
+    b[0, 4, :8] = True
+    from dataclasses import replace
+
+    problem = replace(problem_from_voxels(b, (0, 0, 0), (0, 8, 0), goal_tolerance=0.0), sensor=SensorModel(2.0, "los"))
+    steps = plan_dstar_lite3(problem, OPTIONS()).steps
+    stop = _StopAfter(5)
+    with pytest.raises(Stopped):
+        plan_dstar_lite3(problem, OPTIONS(), stop=stop)
+    assert stop.checks == 5 < steps

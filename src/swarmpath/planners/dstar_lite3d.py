@@ -39,6 +39,7 @@ import numpy as np
 from ..cells import MOVES3
 from ..kernels import dstar_lite3d as kd
 from ..search.voxel import padded_index, voxel_path_length
+from ..sensing.voxels import VoxelBelief
 from ..stop import NEVER, Chunks
 from ..swarm.voxel_sim import walk_simulation
 from ..voxel_problem import VoxelProblem
@@ -93,8 +94,6 @@ def remove_loops3(walk: np.ndarray) -> np.ndarray:
 
 def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=NEVER) -> VoxelPlanResult:
     """D* Lite with one sensing robot on ``problem`` (see the module docstring)."""
-    from ..sensing.voxels import VoxelBelief
-
     o = options
     t0 = time.perf_counter()
     grid = problem.grid
