@@ -33,9 +33,10 @@ import numpy as np
 from pydantic import Field
 
 from ..kernels import path_moves as kp
+from ..kernels import voxel_path_moves as kv
 from ..kernels.rng import RngLink
 from ..problem import Problem, reachable_cells
-from .base import APPROXIMATE, SOLVED, PlanResult, failed
+from .base import APPROXIMATE, FAILED, SOLVED, PlanResult, failed
 from .options import PlannerOptions
 
 #: Draws at most to find a free waypoint in a box.
@@ -156,3 +157,88 @@ def finish(name: str, problem: Problem, path: np.ndarray, parameters: dict, *, s
         status, reason = APPROXIMATE, "step_limit"
     return PlanResult(planner=name, status=status, reason=reason, path=path, start=tuple(path[0]),
                       end=tuple(path[-1]), parameters=parameters, timings=timings, layers=layers, stats=stats)
+
+
+@dataclass(frozen=True)
+class VoxelTask:
+    """A voxel problem as the 3D operators (:mod:`swarmpath.kernels.voxel_path_moves`) see it.
+
+    Attributes
+    ----------
+    scratch : Scratch3
+        Over the volume; its region the free voxels 6-connected to the start (a labelling, no
+        distances), its goal the voxels within the goal tolerance.
+    start, goal : int
+        Flat padded indices of the start voxel and the goal voxel.
+    dims : tuple of int
+        ``(X, Y, Z)``.
+    """
+
+    scratch: kv.Scratch3
+    start: int
+    goal: int
+    dims: tuple[int, int, int]
+
+
+def voxel_task(problem) -> VoxelTask | None:
+    """The voxel ``problem`` (a :class:`~swarmpath.voxel_problem.VoxelProblem`) as the 3D operators see
+    it, or None when the goal is not connected to the start."""
+    from scipy import ndimage
+
+    from ..search.voxel import padded_index
+
+    blocked = problem.grid.blocked
+    zs, ys, xs = blocked.shape
+    dims = (xs, ys, zs)
+    sx, sy, sz = (int(v) for v in problem.start_cell)
+    gx, gy, gz = (int(v) for v in problem.goal_cell)
+    labels, _ = ndimage.label(~blocked)
+    if labels[sz, sy, sx] == 0 or labels[gz, gy, gx] != labels[sz, sy, sx]:
+        return None
+    region = labels == labels[sz, sy, sx]
+    scratch = kv.make_scratch3(blocked, region, problem.goal_mask())
+    return VoxelTask(scratch, padded_index((sx, sy, sz), dims), padded_index((gx, gy, gz), dims), dims)
+
+
+def voxel_unreachable(name: str, problem, parameters: dict, t0: float):
+    """The failed 3D result of a goal not connected to the start."""
+    from .pso3d import VoxelPlanResult
+
+    start = tuple(int(v) for v in problem.start_cell)
+    return VoxelPlanResult(name, FAILED, "unreachable", np.array([start]), start, start, parameters,
+                           {"plan_s": time.perf_counter() - t0}, None, None, 1,
+                           {"iterations": 0, "evaluations": 0, "history": []}, {})
+
+
+def voxel_counts(paths: Iterable[np.ndarray], task: VoxelTask) -> np.ndarray:
+    """float ``(Z, Y, X)``: how many of ``paths`` (flat padded indices) pass each voxel."""
+    xs, ys, zs = task.dims
+    out = np.zeros((zs + 2) * (ys + 2) * (xs + 2), dtype=np.float64)
+    for p in paths:
+        np.add.at(out, p, 1.0)
+    return out.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1].copy()
+
+
+def voxel_finish(name: str, problem, task: VoxelTask, flat: np.ndarray, parameters: dict, *, stats: dict,
+                 layers: dict[str, np.ndarray], timings: dict[str, float]):
+    """The :class:`~swarmpath.planners.pso3d.VoxelPlanResult` of a path of flat padded voxels from the
+    start to the goal: cut at its first voxel within the goal tolerance (``solved`` / ``goal``), and
+    at an explicit step limit (``approximate`` / ``step_limit``; the default limit derives from the
+    goal distance, which these planners may not see), walked by one robot."""
+    from ..search.voxel import padded_voxels
+    from ..swarm.voxel_sim import walk_simulation
+    from .pso3d import VoxelPlanResult
+
+    path = padded_voxels(flat, task.dims)
+    mask = problem.goal_mask()
+    hit = np.flatnonzero(mask[path[:, 2], path[:, 1], path[:, 0]])
+    path = path[: int(hit[0]) + 1]
+    status, reason = SOLVED, "goal"
+    limit = problem.given_step_limit
+    if limit is not None and len(path) - 1 > limit:
+        path = path[: limit + 1]
+        status, reason = APPROXIMATE, "step_limit"
+    start = tuple(int(v) for v in path[0])
+    end = tuple(int(v) for v in path[-1])
+    return VoxelPlanResult(name, status, reason, path, start, end, parameters, timings,
+                           walk_simulation(path, problem.grid.shape, reason), None, 1, stats, layers)
