@@ -287,43 +287,28 @@ def _sign(v):
 
 
 @njit(cache=True, nogil=True)
-def straight_piece(scr, a, b, order, out):
-    """A straight piece from ``a`` to ``b`` of length ``octile3(b - a)`` into ``out`` (``b`` included,
-    ``a`` not), or -1 when a voxel or a box on it is blocked. ``order`` 0 moves on every axis still
-    to go first (diagonals first), 1 on one axis at a time first (diagonals last), 2 spreads the
-    axes' moves evenly along the piece (a 3D line). Returns the number of voxels written."""
+def _line(scr, a, b, spread, out):
+    """The straight piece from ``a`` to ``b`` into ``out`` (``a`` not written), moving on every axis
+    still to go (``spread`` False) or on each axis as its share of the line passes the next voxel
+    (True); -1 when a voxel or a box on it is blocked, else the voxels written."""
     ax, ay, az = _xyz(scr, a)
     bx, by, bz = _xyz(scr, b)
     rx = bx - ax
     ry = by - ay
     rz = bz - az
     total = max(abs(rx), abs(ry), abs(rz))
-    if order == 1:  # diagonals last: the reverse of diagonals first, from b back to a
-        m = straight_piece(scr, b, a, 0, out)
-        if m < 0:
-            return -1
-        # out holds b -> a without b; reverse it and put b at the end, drop a
-        for t in range(m // 2):
-            tmp = out[t]
-            out[t] = out[m - 1 - t]
-            out[m - 1 - t] = tmp
-        # now out[0] == a; shift left, append b
-        for t in range(m - 1):
-            out[t] = out[t + 1]
-        out[m - 1] = b
-        return m
     c = a
     cx, cy, cz = ax, ay, az
     for t in range(total):
-        if order == 0:
+        if spread:
+            f = (t + 1) / total
+            dx = int(math.floor(ax + rx * f + 0.5)) - cx  # rounding half up: monotone, one voxel a step
+            dy = int(math.floor(ay + ry * f + 0.5)) - cy
+            dz = int(math.floor(az + rz * f + 0.5)) - cz
+        else:
             dx = _sign(bx - cx)
             dy = _sign(by - cy)
             dz = _sign(bz - cz)
-        else:  # the axis moves when its share of the line passes the next voxel
-            f = (t + 1) / total
-            dx = int(round(ax + rx * f)) - cx
-            dy = int(round(ay + ry * f)) - cy
-            dz = int(round(az + rz * f)) - cz
         if not step_free(scr, c, dx, dy, dz):
             return -1
         cx += dx
@@ -332,6 +317,28 @@ def straight_piece(scr, a, b, order, out):
         c = c + dx + dy * scr.sy + dz * scr.sz
         out[t] = c
     return total
+
+
+@njit(cache=True, nogil=True)
+def straight_piece(scr, a, b, order, out):
+    """A straight piece from ``a`` to ``b`` into ``out`` (``b`` included, ``a`` not), or -1 when a voxel
+    or a box on it is blocked. ``order`` 0 moves on every axis still to go first (diagonals first,
+    length ``octile3(b - a)``), 1 the same from ``b`` back (diagonals last, the same length), 2
+    spreads each axis's moves evenly along the piece (a 3D line, at least that length). Returns the
+    number of voxels written."""
+    if order != 1:
+        return _line(scr, a, b, order == 2, out)
+    m = _line(scr, b, a, False, out)  # b -> a without b, a last
+    if m < 0:
+        return -1
+    for t in range(m // 2):
+        tmp = out[t]
+        out[t] = out[m - 1 - t]
+        out[m - 1 - t] = tmp
+    for t in range(m - 1):  # out[0] is a: drop it, b last
+        out[t] = out[t + 1]
+    out[m - 1] = b
+    return m
 
 
 @njit(cache=True, nogil=True)
