@@ -10,8 +10,8 @@ Endpoints (all JSON unless said otherwise):
 * ``POST /api/arena/check``: validate ``{arena, params}`` as a run would; grid size, zone cells, step limit;
 * ``POST /api/arena/export?format=toml|json|yaml``: the arena as an arena file to download;
 * ``POST /api/arena/flatten``: ``{arena}`` with every obstacle turned into one raster layer of cells;
-* ``POST /api/import``: multipart ``files``: an arena file, a map as the obstacle layer, or a
-  MovingAI ``.scen`` file (its rows);
+* ``POST /api/import``: multipart ``files``: an arena file, a map as the obstacle layer, a
+  MovingAI ``.scen`` file (its rows), or a MovingAI ``.3dmap`` (a 3D arena, start and goal voxels);
 * ``POST /api/overlays/obstacle``: PNG ``(H, W)`` of the obstacle matrix (vicinity cyan, free transparent);
 * ``POST /api/overlays/power``: PNG ``(H, W)`` of the power matrix of the chosen field;
 * ``POST /api/runs``: start a run of ``{arena, params}``; 201 with its state;
@@ -24,7 +24,14 @@ Endpoints (all JSON unless said otherwise):
 * ``GET /api/runs/{id}/layers/{name}``: PNG ``(H, W)`` of a planner's grid (``expanded``,
   ``pheromone``...), as it is now while the run goes on;
 * ``GET /api/runs/{id}/replay``: a finished run step by step (every agent's cell, the fog);
-* ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`.
+* ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`
+  (or :data:`~swarmpath.web.runs.RUN_FILES3` for a 3D run);
+* ``GET /static/vendor/plotly.min.js``: plotly.js of the installed ``plotly`` package (the page's 3D view).
+
+*3D.* A 3D arena document (one with a ``depth``, as a ``.3dmap`` upload gives) runs as
+``swarmpath run`` runs a voxel world: any planner whose ``dims`` (in ``/api/info``) include 3,
+``params.start`` / ``params.goal`` voxels ``[x, y, z]``, positions of three coordinates in the
+events; its voxels count against ``max_cells``. The overlays and the flattening take 2D arenas.
 
 Errors are JSON ``{"detail", "field", "message"}``: invalid input 422 (with the
 field path, such as ``arena.obstacles[0].radius`` or ``params.robots``), a body
@@ -58,6 +65,7 @@ from .. import __version__
 from ..errors import InputError
 from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_field
 from ..planners import DEFAULT_PLANNER, PlannerOptions, PlannerSpec, get_spec, specs
+from ..planners.voxels import voxel_planners
 from ..planners.options import allowed_text
 from ..run import make_problem
 from ..memory import check_memory
@@ -65,7 +73,9 @@ from ..run_options import ProblemOptions
 from ..swarm.simulate import Recording
 from ..sensing.sensors import SENSOR_MODELS
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
+from ..voxel_problem import problem_from_arena3d
 from ..world.arena import Arena
+from ..world.arena3d import Arena3D
 from ..world.arena_file import (
     arena_from_dict,
     arena_to_dict,
@@ -76,11 +86,13 @@ from ..world.grid import Grid, MatrixValues, make_grid, rasterise, zone_cell_nea
 from .runs import (
     FINISHED,
     RUN_FILES,
+    RUN_FILES3,
     Run,
     RunManager,
     RunSpec,
     RunStateError,
     TooManyRunsError,
+    grid_info,
 )
 from .settings import WebSettings
 from .uploads import read_upload, upload_extensions
@@ -104,8 +116,10 @@ class RunParams(ProblemOptions):
     planner: str = DEFAULT_PLANNER
     sensor_range: int | None = Field(None, ge=0, le=64, description="deprecated: the old name of vicinity_depth")
     delay_ms: float = Field(25.0, ge=0, le=60_000, allow_inf_nan=False, description="viewing delay per step, ms")
-    start: tuple[int, int] | None = Field(None, description="start cell (x, y) instead of the start zone, as --start")
-    goal: tuple[int, int] | None = Field(None, description="goal cell (x, y) instead of the goal zone, as --goal")
+    start: tuple[int, int] | tuple[int, int, int] | None = Field(
+        None, description="start cell (x, y), or voxel (x, y, z) in 3D, instead of the start zone, as --start")
+    goal: tuple[int, int] | tuple[int, int, int] | None = Field(
+        None, description="goal cell (x, y), or voxel (x, y, z) in 3D, instead of the goal zone, as --goal")
     options: dict[str, Any] = Field(default_factory=dict, description="the planner's options")
 
     def planner_values(self) -> dict[str, Any]:
@@ -147,15 +161,22 @@ def _loc_path(loc: tuple | list) -> str:
     return out
 
 
-def parse_arena(doc: dict[str, Any], settings: WebSettings) -> Arena:
-    """The :class:`Arena` of a document; errors name ``arena.<field path>``."""
+def parse_arena(doc: dict[str, Any], settings: WebSettings, *, dims: tuple[int, ...] = (2,)) -> Arena | Arena3D:
+    """The :class:`Arena` (or, when ``3`` is in ``dims``, the :class:`Arena3D`) of a document;
+    errors name ``arena.<field path>``."""
     try:
         arena = arena_from_dict(doc, source="arena")
     except InputError as e:
         raise _prefixed("arena", e) from None
-    if not isinstance(arena, Arena):  # an Arena3D: the page draws and runs 2D arenas
-        raise InputError("the web app plans on 2D arenas; run a 3D arena (one with a depth) with swarmpath run",
-                         field="arena.depth")
+    if isinstance(arena, Arena3D):
+        if 3 not in dims:
+            raise InputError("this takes a 2D arena; a 3D arena (one with a depth) is drawn and run in the 3D view",
+                             field="arena.depth")
+        x, y, z = arena.grid_dims
+        if x * y * z > settings.max_cells:
+            raise InputError(f"the volume would have {x} x {y} x {z} = {x * y * z} voxels; this server allows at "
+                             f"most {settings.max_cells}: lower the size or the resolution", field="arena.resolution")
+        return arena
     h, w = arena.grid_shape
     if w * h > settings.max_cells:
         raise InputError(f"the grid would have {w} x {h} = {w * h} cells; this server allows at most "
@@ -189,11 +210,22 @@ def _params(p: RunParams, settings: WebSettings) -> tuple[PlannerSpec, PlannerOp
     return spec, options, values
 
 
+def _cell_arity(p: RunParams, n: int) -> None:
+    for name in ("start", "goal"):
+        cell = getattr(p, name)
+        if cell is not None and len(cell) != n:
+            what = "a cell x, y" if n == 2 else "a voxel x, y, z"
+            raise InputError(f"a {n}D arena takes {what}, got {list(cell)}", field=f"params.{name}")
+
+
 def prepare(job: Job, settings: WebSettings) -> RunSpec:
     """Validate a job into a :class:`RunSpec`, as ``swarmpath run`` would build its problem."""
-    arena = parse_arena(job.arena, settings)
+    arena = parse_arena(job.arena, settings, dims=(2, 3))
+    if isinstance(arena, Arena3D):
+        return prepare3(arena, job.params, settings)
     spec, options, values = _params(job.params, settings)
     p = job.params
+    _cell_arity(p, 2)
     try:
         problem = make_problem(arena, robots=spec.agents_of(options), values=values, start=p.start, goal=p.goal,
                                goal_tolerance=p.goal_tolerance, steps=p.steps)
@@ -213,6 +245,34 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
         raise _prefixed("params" if root in _WORLD_FIELDS else "arena", e) from None
     check_memory(problem, spec, options, Recording("all"), cap=settings.max_run_memory,
                  cap_name="this server's cap a run (max_run_memory)", label=lambda k: f"params.{k}")
+    return RunSpec(arena, problem, spec.name, options, int(p.seed), p.delay_ms / 1000.0)
+
+
+def prepare3(arena: Arena3D, p: RunParams, settings: WebSettings) -> RunSpec:
+    """A job on a 3D arena as a :class:`RunSpec`, as ``swarmpath run WORLD --start X,Y,Z --goal X,Y,Z``
+    builds its problem (:func:`~swarmpath.voxel_problem.problem_from_arena3d`)."""
+    try:
+        pspec = get_spec(p.planner)
+    except InputError as e:
+        raise _prefixed("params", e) from None
+    if 3 not in pspec.dims:
+        raise InputError(f"planner {pspec.name!r} has no 3D form; allowed in 3D: {', '.join(voxel_planners())}",
+                         field="params.planner")
+    for name, off in (("sensing", not p.sensing), ("movers", not p.movers)):
+        if not off:
+            raise InputError(f"a 3D run in the web app has no {name}; set it to 0", field=f"params.{name}")
+    _cell_arity(p, 3)
+    spec, options, values = _params(p, settings)
+    try:
+        problem = problem_from_arena3d(arena, robots=spec.agents_of(options), values=values, start=p.start,
+                                       goal=p.goal, goal_tolerance=p.goal_tolerance, step_limit=p.steps)
+    except InputError as e:
+        root = re.split(r"[.\[]", e.field or "")[0]
+        given = root in ("start", "goal") and getattr(p, root) is not None
+        raise _prefixed("params" if root in _PROBLEM_FIELDS or given else "arena", e) from None
+    if problem.step_limit > settings.max_steps:
+        raise InputError(f"the default step limit of this world is {problem.step_limit}, over this server's cap of "
+                         f"{settings.max_steps}; set a lower step limit", field="params.steps")
     return RunSpec(arena, problem, spec.name, options, int(p.seed), p.delay_ms / 1000.0)
 
 
@@ -239,6 +299,16 @@ def overlay_grid(arena: Arena, values: MatrixValues) -> Grid:
     gx, gy = arena.goal.centre()
     cell = zone_cell_nearest(free_goal, (gx * arena.resolution, gy * arena.resolution))
     return make_grid(blocked, start, goal, goal_cell=cell, values=values, resolution=arena.resolution)
+
+
+def plotly_js_path() -> Path | None:
+    """The ``plotly.min.js`` the installed ``plotly`` package ships (None without plotly)."""
+    try:
+        import plotly
+    except ImportError:
+        return None
+    path = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+    return path if path.is_file() else None
 
 
 def png_bytes(img: np.ndarray) -> bytes:
@@ -383,6 +453,13 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     def index() -> FileResponse:
         return FileResponse(STATIC / "index.html", media_type="text/html")
 
+    @app.get("/static/vendor/plotly.min.js", include_in_schema=False)
+    def plotly_js() -> FileResponse:
+        path = plotly_js_path()
+        if path is None:
+            raise StarletteHTTPException(404, "plotly is not installed on this server; pip install 'swarmpath[3d]'")
+        return FileResponse(path, media_type="text/javascript", headers={"Cache-Control": "max-age=86400"})
+
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     # ------------------------------------------------------------------ arena
@@ -391,7 +468,9 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
         return {
             "name": "swarmpath", "version": __version__, "limits": settings.limits(),
             "fields": list(FIELDS), "planners": [sp.name for sp in specs()],
+            "dims": {sp.name: list(sp.dims) for sp in specs()},
             "planner_options": {sp.name: {"description": sp.description, "moves_agents": sp.moves_agents,
+                                          "dims": list(sp.dims),
                                           "knowledge": sp.knowledge, "agents_option": sp.agents_option,
                                           "local": sp.local, "schema": sp.options.json_schema()}
                                 for sp in specs()},
@@ -411,8 +490,8 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
         spec = prepare(job, settings)
         grid = spec.problem.grid
         return {
-            "ok": True, "arena": arena_to_dict(spec.arena),
-            "grid": {"width": grid.shape[1], "height": grid.shape[0], "resolution": grid.resolution},
+            "ok": True, "arena": arena_to_dict(spec.arena), "dims": grid.blocked.ndim,
+            "grid": grid_info(grid),
             "blocked_cells": int(grid.blocked.sum()), "start_cells": int(grid.start.sum()),
             "goal_cells": int(grid.goal.sum()), "goal_cell": list(grid.goal_cell),
             "goal_tolerance": spec.problem.goal_tolerance, "step_limit": spec.problem.step_limit,
@@ -420,7 +499,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
 
     @app.post("/api/arena/export")
     def export(job: Job, format: Literal["toml", "json", "yaml"] = Query("toml")) -> Response:
-        arena = parse_arena(job.arena, settings)
+        arena = parse_arena(job.arena, settings, dims=(2, 3))
         stem = re.sub(r"[^A-Za-z0-9_-]+", "_", arena.name).strip("_") or "arena"
         return Response(dump_arena_text(arena, format), media_type="application/json" if format == "json" else "text/plain",
                         headers={"Content-Disposition": f'attachment; filename="{stem}.{format}"'})
@@ -531,7 +610,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     def run_file(run_id: str, name: str) -> FileResponse:
         path = manager.file(run_id, name)
         if path is None:
-            allowed = ", ".join(RUN_FILES)
+            allowed = ", ".join(RUN_FILES3 if get_run(run_id).dims == 3 else RUN_FILES)
             raise StarletteHTTPException(404, f"no file {name!r} for run {run_id!r}; files are named {allowed}")
         return FileResponse(path, media_type=_MEDIA.get(path.suffix, "application/octet-stream"), filename=name)
 

@@ -28,6 +28,12 @@ colony's pheromone) are kept as the planner's live arrays and drawn on request
 iterations, and may walk more steps than the map's step limit). A finished run's
 :meth:`Run.replay` is its record step by step, for a replay in the page.
 
+*3D.* A run on a 3D arena plans as ``swarmpath run`` plans a voxel world
+(:func:`~swarmpath.planners.voxels.plan_in_voxels`, the same seed, so the same path) with every
+frame recorded, then shows the recorded frames step by step through the same hook (positions of
+three coordinates), with the viewing delay, pause and cancel; it writes the files of
+:data:`RUN_FILES3` (:func:`~swarmpath.run3d.write_outputs3`).
+
 A finished run writes ``result.json``, ``trajectory.npz``, the figures,
 ``swarm.gif`` and its ``arena.toml`` into its own folder below the server's
 data directory; files are served only by run id and a name of
@@ -52,10 +58,14 @@ from ..errors import Stopped, SwarmpathError
 from ..planners import AgentFrame, PlanHooks, PlannerOptions, PlanResult, get_spec
 from ..planners.solve import solve
 from ..problem import Problem
+from ..voxel_problem import VoxelProblem
+from ..planners.voxels import plan_in_voxels
 from ..run import RunOutput, result_record, write_outputs
+from ..run3d import VoxelRunOutput, result_document3, write_outputs3
 from ..stop import Stop
 from ..swarm.simulate import Recording
 from ..world.arena import Arena
+from ..world.arena3d import Arena3D
 from ..world.arena_file import save_arena
 from ..world.sources import Source
 from .settings import WebSettings
@@ -65,6 +75,9 @@ log = logging.getLogger("swarmpath.web")
 #: The only files a run folder may serve, in the order the page lists them.
 RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "belief.png", "convergence.png", "arena.png",
              "obstacle_matrix.png", "power_matrix.png", "arena.toml")
+#: The files a 3D run's folder may serve, in the order the page lists them.
+RUN_FILES3 = ("result.json", "trajectory.npz", "view.html", "view3d.png", "obstacles_slices.png", "power_slices.png",
+              "arena.toml")
 #: Further files a run folder may serve: the figures of a planner's own grid layers (``pheromone.png``...).
 LAYER_FILE = re.compile(r"^[a-z][a-z0-9_]{0,40}\.png$")
 #: Frames in which a path planner's search is shown spreading before its path is walked.
@@ -84,6 +97,15 @@ class TooManyRunsError(SwarmpathError):
 
 class RunStateError(SwarmpathError):
     """The action does not apply to the run in its present state (pause a finished run, ...)."""
+
+
+def grid_info(grid) -> dict[str, Any]:
+    """``{"width", "height", "resolution"}`` of a grid, and ``depth`` for a voxel grid."""
+    shape = grid.blocked.shape
+    out = {"width": shape[-1], "height": shape[-2], "resolution": grid.resolution}
+    if len(shape) == 3:
+        out["depth"] = shape[0]
+    return out
 
 
 def cell_runs(flat: np.ndarray) -> list[int]:
@@ -107,9 +129,9 @@ class RunSpec:
 
     Attributes
     ----------
-    arena : Arena
-        The arena as drawn (saved as the run's ``arena.toml``).
-    problem : Problem
+    arena : Arena or Arena3D
+        The arena as drawn, or a 3D arena (saved as the run's ``arena.toml``).
+    problem : Problem or VoxelProblem
         Its planning problem (grid, zones, goal tolerance, step limit).
     planner : str
         The registered planner.
@@ -121,8 +143,8 @@ class RunSpec:
         Viewing delay after every step, seconds (0 runs at full speed).
     """
 
-    arena: Arena
-    problem: Problem
+    arena: Arena | Arena3D
+    problem: Problem | VoxelProblem
     planner: str
     options: PlannerOptions
     seed: int
@@ -131,6 +153,11 @@ class RunSpec:
     @property
     def agents(self) -> int:
         return get_spec(self.planner).agents_of(self.options)
+
+    @property
+    def dims(self) -> int:
+        """2, or 3 for a voxel world."""
+        return 3 if isinstance(self.problem, VoxelProblem) else 2
 
 
 class Run:
@@ -149,10 +176,10 @@ class Run:
         self._lock = threading.Lock()
         self.state = "running"
         self.step = 0
-        self.positions: np.ndarray | None = None  # (n, 2) cells at self.step
+        self.positions: np.ndarray | None = None  # (n, dims) cells at self.step
         self.leader = 0
         self.trail: list[list[int]] = []  # leader cell at each step
-        sensor = spec.problem.sensor
+        sensor = getattr(spec.problem, "sensor", None)
         self.sensing = None if sensor is None else {"range": float(sensor.radius), "model": sensor.model}
         self.known_at: np.ndarray | None = None  # the planner's live known_at (read-only), then the final one
         self.known_settled = -1  # the cells with known_at <= this are settled
@@ -160,6 +187,7 @@ class Run:
         self.progress: tuple[int, int] | None = None  # the planner's (done, total) of its own budget
         self.layers: dict[str, np.ndarray] = {}  # the planner's grids: live views while it runs, then its result's
         self.result: PlanResult | None = None
+        self.result3 = None  # a 3D run's VoxelPlanResult, once planned
         self.version = 0  # bumped on every change a viewer should see
         self.summary: dict[str, Any] | None = None
         self.path: list[list[int]] = []
@@ -197,11 +225,15 @@ class Run:
 
     # ------------------------------------------------------------------ views
     @property
+    def dims(self) -> int:
+        return self.spec.dims
+
+    @property
     def step_limit(self) -> int:
         return self.spec.problem.step_limit
 
     def snapshot(self, trail_from: int = 0) -> dict[str, Any]:
-        """The swarm now: step, robot cells ``[[x, y], ...]``, leader index, and the
+        """The swarm now: step, robot cells ``[[x, y], ...]`` (``[[x, y, z], ...]`` in 3D), leader index, and the
         leader trail from index ``trail_from`` on."""
         with self._lock:
             return {
@@ -230,8 +262,8 @@ class Run:
                 "id": self.id, "state": self.state, "step": self.step, "step_limit": self.step_limit,
                 "robots": self.spec.agents, "seed": self.spec.seed, "planner": self.spec.planner,
                 "options": self.spec.options.to_dict(), "created": self.created, "error": self.error,
-                "sensing": self.sensing, "movers": len(self.spec.problem.movers),
-                "grid": {"width": grid.shape[1], "height": grid.shape[0], "resolution": grid.resolution},
+                "sensing": self.sensing, "movers": len(getattr(self.spec.problem, "movers", ())),
+                "dims": self.dims, "grid": grid_info(grid),
                 "goal_cell": list(self.spec.problem.goal_cell), "goal_tolerance": self.spec.problem.goal_tolerance,
                 "result": dict(self.summary) if self.summary else None,
                 "path": list(self.path),
@@ -252,7 +284,7 @@ class Run:
                 self.known_settled = step - 1  # the planner senses at `step` after this
             if movers is not None:
                 self.movers = np.asarray(movers).reshape(-1, 2).tolist()
-            self.trail.append([int(positions[leader, 0]), int(positions[leader, 1])])
+            self.trail.append([int(v) for v in positions[leader]])
             self.version += 1
 
     def _set(self, **changes) -> None:
@@ -331,7 +363,9 @@ class Run:
         (flat, row by row; None without sensing) and ``movers`` (a step each, or None). None
         before the planner has finished."""
         with self._lock:
-            result = self.result
+            result, result3 = self.result, self.result3
+        if result3 is not None:
+            return _replay3(result3)
         if result is None:
             return None
         a = result.with_walk().agents
@@ -348,45 +382,93 @@ class Run:
 
     def work(self) -> None:
         """Plan, stream, and write the outputs (runs in the run's own thread)."""
-        spec, problem = self.spec, self.spec.problem
         self._t0 = time.perf_counter()
+        if self.spec.dims == 3:
+            return self._guarded(self._work3)
+        return self._guarded(self._work2)
+
+    def _work2(self) -> None:
+        """A 2D run: plan with the live hooks, replay a path planner's walk, write the files."""
+        spec, problem = self.spec, self.spec.problem
+        pspec = get_spec(spec.planner)
+        hooks = PlanHooks(recording=Recording("all", max_bytes=self.settings.max_run_memory),
+                          on_step=self.on_step, progress=self.on_progress, stop=self.stop)
+        result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
+        if not pspec.moves_agents:
+            self._replay(result)
+        wall = time.perf_counter() - self._t0 - self._paused_s
+        source = Source("web arena", "arena", problem.grid.blocked, spec.arena, spec.arena.resolution)
+        output = RunOutput(problem, result, spec.seed, wall, source, {}, options=spec.options)
+        output.record.update(result_record(output))
+        summary = {k: output.record[k] for k in ("success", "status", "reason", "planner", "steps", "path_length",
+                                                "start", "end", "goal", "robots", "seed", "wall_time_s")}
+        summary.update(result.summary)
+        with self._lock:  # the planner's trail is the record; it matches what was streamed
+            self.trail = result.trail.tolist()
+            self.step = int(result.steps)
+            if self.sensing is not None and result.agents is not None and result.agents.known_at is not None:
+                self.known_at = np.array(result.agents.known_at)  # the last sensing included
+                self.known_settled = int(np.iinfo(np.int32).max)
+            self.summary = summary
+            self.path = result.path.tolist()
+            self.result = result
+            self.layers = {k: v for k, v in result.layers.items() if np.ndim(v) == 2}
+            self.state = "writing"
+            self.version += 1
+        while not _WRITE_LOCK.acquire(timeout=0.05):  # waiting for another run's figures: still stoppable
+            self.stop.check()
         try:
-            pspec = get_spec(spec.planner)
-            hooks = PlanHooks(recording=Recording("all", max_bytes=self.settings.max_run_memory),
-                              on_step=self.on_step, progress=self.on_progress, stop=self.stop)
-            result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
-            if not pspec.moves_agents:
-                self._replay(result)
-            wall = time.perf_counter() - self._t0 - self._paused_s
-            source = Source("web arena", "arena", problem.grid.blocked, spec.arena, spec.arena.resolution)
-            output = RunOutput(problem, result, spec.seed, wall, source, {}, options=spec.options)
-            output.record.update(result_record(output))
-            summary = {k: output.record[k] for k in ("success", "status", "reason", "planner", "steps", "path_length",
-                                                    "start", "end", "goal", "robots", "seed", "wall_time_s")}
-            summary.update(result.summary)
-            with self._lock:  # the planner's trail is the record; it matches what was streamed
-                self.trail = result.trail.tolist()
-                self.step = int(result.steps)
-                if self.sensing is not None and result.agents is not None and result.agents.known_at is not None:
-                    self.known_at = np.array(result.agents.known_at)  # the last sensing included
-                    self.known_settled = int(np.iinfo(np.int32).max)
-                self.summary = summary
-                self.path = result.path.tolist()
-                self.result = result
-                self.layers = {k: v for k, v in result.layers.items() if np.ndim(v) == 2}
-                self.state = "writing"
-                self.version += 1
-            while not _WRITE_LOCK.acquire(timeout=0.05):  # waiting for another run's figures: still stoppable
-                self.stop.check()
-            try:
-                write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures,
-                              stop=self.stop)
-                save_arena(spec.arena, self.folder / "arena.toml")
-            finally:
-                _WRITE_LOCK.release()
-            files = [n for n in RUN_FILES if (self.folder / n).is_file()]
-            files += sorted(p.name for p in self.folder.glob("*.png") if LAYER_FILE.match(p.name) and p.name not in files)
-            self._set(state="done", files=files)
+            write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures,
+                          stop=self.stop)
+            save_arena(spec.arena, self.folder / "arena.toml")
+        finally:
+            _WRITE_LOCK.release()
+        files = [n for n in RUN_FILES if (self.folder / n).is_file()]
+        files += sorted(p.name for p in self.folder.glob("*.png") if LAYER_FILE.match(p.name) and p.name not in files)
+        self._set(state="done", files=files)
+
+    def _work3(self) -> None:
+        """A 3D run: plan in the voxel world with every frame recorded, show the frames, write the files."""
+        spec, problem = self.spec, self.spec.problem
+        result = plan_in_voxels(spec.planner, problem, spec.options, np.random.default_rng(spec.seed),
+                                recording=Recording("all", max_bytes=self.settings.max_run_memory), stop=self.stop)
+        sim = result.sim
+        if sim is not None and sim.frames is not None and len(sim.frame_steps):
+            for frame, step in zip(sim.frames, sim.frame_steps):
+                self.on_step(AgentFrame(int(step), np.asarray(frame), int(sim.leader[int(step)])))
+        else:  # no frames: the leader's trail, or the path
+            cells = sim.trail if sim is not None else result.path
+            for k, cell in enumerate(np.asarray(cells).reshape(-1, 3)):
+                self.on_step(AgentFrame(k, cell.reshape(1, 3), 0))
+        wall = time.perf_counter() - self._t0 - self._paused_s
+        record = result_document3(problem, result, seed=spec.seed, wall_time_s=wall, source_path="web arena",
+                                  source_kind="arena")
+        output = VoxelRunOutput(problem, result, spec.seed, wall, None, record, options=spec.options)
+        summary = {k: record[k] for k in ("success", "status", "reason", "planner", "steps", "path_length",
+                                          "start", "end", "goal", "robots", "seed", "wall_time_s")}
+        summary.update(result.summary)
+        with self._lock:
+            if sim is not None:
+                self.trail = sim.trail.tolist()
+            self.step = int(result.steps)
+            self.summary = summary
+            self.path = result.path.tolist()
+            self.result3 = result
+            self.state = "writing"
+            self.version += 1
+        while not _WRITE_LOCK.acquire(timeout=0.05):
+            self.stop.check()
+        try:
+            write_outputs3(self.folder, output, figures=self.settings.figures, stop=self.stop)
+            save_arena(spec.arena, self.folder / "arena.toml")
+        finally:
+            _WRITE_LOCK.release()
+        self._set(state="done", files=[n for n in RUN_FILES3 if (self.folder / n).is_file()])
+
+    def _guarded(self, work) -> None:
+        """Run ``work``, turning a stop, bad input or a bug into the run's final state."""
+        try:
+            work()
         except Stopped as e:
             if e.reason == "cancelled":
                 self._set(state="cancelled")
@@ -400,6 +482,20 @@ class Run:
         except Exception as e:  # a bug: report it on the page, keep the server up
             log.exception("run %s failed", self.id)
             self._set(state="failed", error=f"internal error: {type(e).__name__}: {e}")
+
+
+def _replay3(result) -> dict[str, Any]:
+    """:meth:`Run.replay`'s document of a 3D run (cells ``[x, y, z]``; no fog, no movers)."""
+    sim = result.sim
+    if sim is None or sim.frames is None or not len(sim.frame_steps):
+        trail = np.asarray(sim.trail if sim is not None else result.path).reshape(-1, 3)
+        frames, steps = trail[:, None, :], np.arange(len(trail))
+        leader = np.zeros(len(trail), dtype=np.int64) if sim is None else sim.leader
+    else:
+        frames, steps, trail, leader = sim.frames, sim.frame_steps, sim.trail, sim.leader
+    return {"steps": np.asarray(steps).tolist(), "frames": np.asarray(frames).tolist(),
+            "leader": np.asarray(leader).tolist(), "trail": np.asarray(trail).tolist(), "known_at": None,
+            "movers": None, "path": result.path.tolist()}
 
 
 class RunManager:
@@ -452,7 +548,7 @@ class RunManager:
         """The path of file ``name`` of run ``run_id`` if the run wrote it (one of :data:`RUN_FILES`, or a
         layer figure matching :data:`LAYER_FILE`)."""
         run = self.get(run_id)
-        if run is None or not (name in RUN_FILES or LAYER_FILE.match(name)) or name not in run.files:
+        if run is None or not (name in RUN_FILES or name in RUN_FILES3 or LAYER_FILE.match(name)) or name not in run.files:
             return None
         path = run.folder / name
         return path if path.is_file() else None

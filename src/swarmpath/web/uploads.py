@@ -1,5 +1,6 @@
-"""Uploaded files: an arena file, a map read as the obstacle layer of a new arena, or a
-MovingAI scenario file (``.scen``: its rows, the start and goal cells of problems on a map).
+"""Uploaded files: an arena file, a map read as the obstacle layer of a new arena, a MovingAI
+scenario file (``.scen``: its rows, the start and goal cells of problems on a map), or a MovingAI
+voxel map (``.3dmap``: a 3D arena of one ``voxels`` obstacle, with a start and a goal voxel).
 
 Arena files (``.toml``, ``.json``, ``.yaml``) are parsed from their text and
 come back whole. Maps (MovingAI ``.map``, ROS map YAML + image, PNG and other
@@ -34,6 +35,8 @@ from ..world.shapes import Raster
 IMAGE_EXTENSIONS = (".png", ".pgm", ".bmp")
 #: The extension of MovingAI scenario files.
 SCEN_EXTENSION = ".scen"
+#: The extension of MovingAI voxel maps.
+VOXEL_EXTENSION = ".3dmap"
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._ -]{0,99}$")
 
 
@@ -49,7 +52,7 @@ def map_extensions() -> tuple[str, ...]:
 
 def upload_extensions() -> tuple[str, ...]:
     """Every extension an upload may have."""
-    return tuple(dict.fromkeys((*FORMATS, *map_extensions(), SCEN_EXTENSION)))
+    return tuple(dict.fromkeys((*FORMATS, *map_extensions(), SCEN_EXTENSION, VOXEL_EXTENSION)))
 
 
 def safe_name(name: str, index: int) -> str:
@@ -111,8 +114,9 @@ def read_upload(files: list[tuple[str, bytes]], folder: Path, *, max_cells: int)
         ``{"kind": "arena", "name", "arena"}`` for an arena file, or
         ``{"kind": <map kind>, "name", "layer": {"width", "height", "resolution",
         "raster", "start", "goal"}}`` for a map (width and height in units, the
-        zones suggested in free space, or None when the map has no free cell), or
-        :func:`read_scen_upload`'s document for a ``.scen`` file.
+        zones suggested in free space, or None when the map has no free cell),
+        :func:`read_scen_upload`'s document for a ``.scen`` file, or
+        :func:`read_voxel_upload`'s for a ``.3dmap``.
     """
     if not files:
         raise InputError("no file was uploaded", field="files")
@@ -125,6 +129,11 @@ def read_upload(files: list[tuple[str, bytes]], folder: Path, *, max_cells: int)
         if len(names) > 1:
             raise InputError("upload a .scen file on its own, once its map is loaded", field="files")
         return read_scen_upload(data[scen[0]], scen[0])
+    voxels = [n for n in names if n.lower().endswith(VOXEL_EXTENSION)]
+    if voxels:
+        if len(names) > 1:
+            raise InputError("upload a .3dmap file on its own", field="files")
+        return read_voxel_upload(data[voxels[0]], voxels[0], max_cells=max_cells)
     primary = _pick_primary(names)
     ext = Path(primary).suffix.lower()
     if ext in FORMATS:
@@ -151,6 +160,54 @@ def read_scen_upload(data: bytes, name: str) -> dict[str, Any]:
     return {"kind": "scen", "name": name, "scenarios": [
         {"row": s.row, "bucket": s.bucket, "map": s.map_name, "width": s.width, "height": s.height,
          "start": list(s.start), "goal": list(s.goal), "optimal": s.optimal} for s in rows]}
+
+
+def read_voxel_upload(data: bytes, name: str, *, max_cells: int) -> dict[str, Any]:
+    """A MovingAI ``.3dmap`` as ``{"kind": "voxelmap", "name", "arena", "start", "goal"}``: the 3D
+    arena document of one ``voxels`` obstacle (one-voxel zones at the suggested voxels) and the
+    start and goal voxels ``[x, y, z]`` :func:`suggest_voxels` suggests. The volume's voxels
+    count against ``max_cells``."""
+    from ..world.arena3d import arena3d_from_blocked
+    from ..world.maps.voxel import parse_3dmap
+
+    text = _text(data, name)
+    head = text.split("\n", 1)[0].split()
+    if len(head) == 4 and all(w.isdigit() for w in head[1:]):  # refuse a huge volume before building it
+        x, y, z = (int(w) for w in head[1:])
+        _check_voxel_count(x, y, z, max_cells, name)
+    blocked = parse_3dmap(text, source=name)
+    z, y, x = blocked.shape
+    _check_voxel_count(x, y, z, max_cells, name)
+    start, goal = suggest_voxels(blocked)
+    if start is None:
+        raise InputError("the voxel map has no free voxel", source=name)
+    arena = arena3d_from_blocked(blocked, start, goal, name=Path(name).stem)
+    return {"kind": "voxelmap", "name": name, "arena": arena_to_dict(arena), "start": list(start),
+            "goal": list(goal)}
+
+
+def _check_voxel_count(x: int, y: int, z: int, max_cells: int, name: str) -> None:
+    if x * y * z > max_cells:
+        raise InputError(f"the voxel map has {x} x {y} x {z} = {x * y * z} voxels; this server allows at most "
+                         f"{max_cells}", source=name)
+
+
+def suggest_voxels(blocked: np.ndarray) -> tuple[tuple[int, int, int] | None, tuple[int, int, int] | None]:
+    """A start and a goal voxel ``(x, y, z)`` in a blocked volume ``(Z, Y, X)``: in its largest
+    6-connected free region, the voxel nearest the corner ``(0, 0, 0)`` and the one nearest the
+    opposite corner. ``(None, None)`` when no voxel is free."""
+    free = ~np.asarray(blocked, dtype=bool)
+    if not free.any():
+        return None, None
+    labels, _ = ndimage.label(free)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    region = labels == int(np.argmax(sizes))
+    zs, ys, xs = np.nonzero(region)
+    z, y, x = free.shape
+    near = int(np.argmin(xs + ys + zs))
+    far = int(np.argmin((x - 1 - xs) + (y - 1 - ys) + (z - 1 - zs)))
+    return ((int(xs[near]), int(ys[near]), int(zs[near])), (int(xs[far]), int(ys[far]), int(zs[far])))
 
 
 def _read_map(data: dict[str, bytes], primary: str, folder: Path, max_cells: int) -> dict[str, Any]:

@@ -1282,6 +1282,9 @@
       const j = await (await api("/api/import", fd)).json();
       if (j.kind === "scen") {
         loadScen(j);
+      } else if (j.arena && j.arena.depth !== undefined && window.swarmpath3d) { // a voxel world: the 3D view
+        setStatus("notice", `Loaded the 3D world ${j.name}; it is shown and run in the 3D view.`, "ok");
+        await window.swarmpath3d.open(j);
       } else if (j.arena) {
         replaceArena(j.arena);
         setStatus("notice", `Loaded the arena ${j.name}.`, "ok");
@@ -1653,6 +1656,8 @@
 
   // watch a run the server already has (runs.js lists them): its arena, then its stream from the start
   function watchRun(info, arena) {
+    if ((info.dims === 3 || (arena && arena.depth !== undefined)) && window.swarmpath3d) return window.swarmpath3d.watch(info, arena);
+    if (window.swarmpath3d && window.swarmpath3d.isOpen()) $("v3-close").click();
     clearRun();
     if (arena) replaceArena(arena);
     S.run = { id: info.id, state: info.state, positions: [], leader: 0, trail: [], path: null, goalCell: info.goal_cell,
