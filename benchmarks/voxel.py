@@ -12,7 +12,7 @@ written as a MovingAI ``.3dmap`` with a one-row ``.3dmap.3dscen`` beside it (int
 the independent search (scipy's Dijkstra on the 26-neighbour move graph,
 :func:`swarmpath.search.voxel.voxel_distance_oracle`). The scenario files are then
 benched as ``swarmpath bench FILES.3dscen --field F`` does
-(:func:`swarmpath.bench.voxel.bench_voxels`), once for ``ring`` and once for
+(:func:`swarmpath.bench.bench_maps`, with the motion rules checked), once for ``ring`` and once for
 ``geodesic``: 30 robots, goal tolerance 0, the default step limit, the row's own
 seed; and once more with each baseline (``--planner astar``, ``--planner apf``). Figures per family, size and
 field (or baseline): success, median and 95th percentile of
@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from page import write_section
 
 from swarmpath import __version__
-from swarmpath.bench.voxel import bench_voxels
+from swarmpath.bench import BenchSettings, bench_maps, load_scenarios
 from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
@@ -45,11 +45,6 @@ ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("geodesic", "ring")
 #: What the table's third column names: the swarm on each field, then the baselines.
 METHODS = (*FIELDS, "astar", "apf")
-
-
-def method(r) -> str:
-    """A row's method: its field for the swarm, ``astar`` for the baseline."""
-    return r.field if r.planner == "pso" else r.planner
 
 
 def make_scenarios(folder: Path, sizes, instances: int) -> list[Path]:
@@ -73,17 +68,18 @@ def _fmt(v: float, digits: int = 3) -> str:
 
 
 def table(rows) -> tuple[str, dict]:
-    """The markdown table over (family, size, field) and the totals per field."""
-    keys = sorted({(r.map.split("-")[0], int(r.map.split("-")[1]), method(r)) for r in rows},
+    """The markdown table over (family, size, field) of ``(field or planner, RowResult)`` pairs, and the
+    totals per field."""
+    keys = sorted({(r.map.split("-")[0], int(r.map.split("-")[1]), m) for m, r in rows},
                   key=lambda k: (VOXEL_FAMILIES.index(k[0]), k[1], METHODS.index(k[2])))
     lines = [("| family | side | field / planner | success | ratio median | ratio p95 | steps median | time median (s) | "
               "violations |"), "|---|---:|---|---:|---:|---:|---:|---:|---:|"]
     totals = {}
     for fam, n, field in keys:
-        sel = [r for r in rows if r.map.startswith(f"{fam}-{n}-") and method(r) == field]
+        sel = [r for m, r in rows if r.map.startswith(f"{fam}-{n}-") and m == field]
         lines.append(_line(f"{fam} | {n} | {field}", sel))
     for field in METHODS:
-        sel = [r for r in rows if method(r) == field]
+        sel = [r for m, r in rows if m == field]
         if sel:
             lines.append(_line(f"**all** | | **{field}**", sel))
             totals[field] = _stats(sel)
@@ -97,7 +93,7 @@ def _stats(sel) -> dict:
             "median": float(np.median(ratios)) if len(ratios) else math.nan,
             "p95": float(np.percentile(ratios, 95)) if len(ratios) else math.nan,
             "steps": float(np.median([r.steps for r in sel])), "time": float(np.median([r.wall_time_s for r in sel])),
-            "violations": int(sum(r.violations for r in sel))}
+            "violations": int(sum(r.violations or 0 for r in sel))}
 
 
 def _line(label: str, sel) -> str:
@@ -118,24 +114,14 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.data or Path(tmp) / "voxel"
-        scens = make_scenarios(folder, args.sizes, args.instances)
+        maps = load_scenarios(make_scenarios(folder, args.sizes, args.instances))
         rows = []
         for field in METHODS:
-            plans = [(field, {})] if field in ("astar", "apf") else [("pso", {"field": field})]
-            summary = bench_voxels(scens, Path(tmp) / f"{field}.csv", plans=plans, jobs=args.jobs)
+            settings = (BenchSettings(planner=field, check_motion=True) if field in ("astar", "apf") else
+                        BenchSettings(planner="pso", options={"field": field}, check_motion=True))
+            summary = bench_maps(maps, Path(tmp) / f"{field}.csv", settings, jobs=args.jobs,
+                                 on_result=lambda r, m=field: rows.append((m, r)))
             print(f"{field}: {summary.line()}", flush=True)
-            import csv
-
-            from swarmpath.bench.voxel import VoxelRowResult
-
-            with open(Path(tmp) / f"{field}.csv") as fh:
-                for rec in csv.DictReader(fh):
-                    rows.append(VoxelRowResult(
-                        rec["map"], rec["family"], int(rec["row"]), rec["planner"], rec["field"],
-                        *(int(rec[k]) for k in ("start_x", "start_y", "start_z", "goal_x", "goal_y", "goal_z")),
-                        float(rec["optimal"]), rec["success"] == "True",
-                        float(rec["path_length"] or "nan"), float(rec["ratio"] or "nan"), int(rec["steps"]),
-                        rec["reason"], float(rec["wall_time_s"]), int(rec["violations"])))
     text, totals = table(rows)
     total = time.perf_counter() - t0
     g = totals.get("geodesic", {})

@@ -86,8 +86,9 @@ def test_csv_columns_and_values(suite, tmp_path):
     out = tmp_path / "r.csv"
     s = B.bench(scens(suite), out, robots=ROBOTS, jobs=1)
     text = out.read_text()
-    assert text.splitlines()[0] == ("map,row,planner,bucket,start_x,start_y,goal_x,goal_y,optimal,success,"
-                                    "path_length,ratio,steps,iterations,reason,wall_time_s")
+    assert text.splitlines()[0] == ("map,row,planner,dims,bucket,start_x,start_y,start_z,goal_x,goal_y,goal_z,"
+                                    "optimal,success,path_length,ratio,steps,iterations,reason,wall_time_s")
+    assert all(r.dims == 2 and r.start_z is None and r.goal_z is None for r in B.read_results(out))
     assert text.endswith("\n")
     rows = by_key(out)
     assert len(rows) == 11 and s.rows == 11 and s.ran == 11
@@ -184,7 +185,7 @@ def test_resume_refuses_a_foreign_file(suite, tmp_path):
     assert info.value.field == "line 1"
     assert out.read_text() == "a,b,c\n1,2,3"  # a foreign file is left as it was
     out.write_text(B.HEADER + "pocket.map,0,1\n")
-    with pytest.raises(InputError, match="expected 16 fields") as info:
+    with pytest.raises(InputError, match="expected 19 fields") as info:
         B.bench(scens(suite), out, robots=ROBOTS, jobs=1, resume=True)
     assert info.value.field == "line 2"
 

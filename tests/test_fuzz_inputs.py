@@ -27,7 +27,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmpath.bench.scenarios import load_scenarios
-from swarmpath.bench.voxel import scen3d_rows
 from swarmpath.cli import main
 from swarmpath.errors import InputError
 from swarmpath.world.arena_file import dump_arena_text, load_arena
@@ -78,9 +77,7 @@ def seeds(tmp_path_factory) -> dict[str, Path]:
 def load(path: Path) -> object:
     """Read ``path`` as the command line would: a scenario with its map, anything else as a source."""
     name = path.name.lower()
-    if name.endswith(".3dscen"):
-        return scen3d_rows([path])
-    if name.endswith(".scen"):
+    if name.endswith(".scen") or name.endswith(".3dscen"):
         return load_scenarios([path])
     return load_source(path)
 

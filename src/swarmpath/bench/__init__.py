@@ -2,9 +2,11 @@
 
 A bench runs planners on many problems and appends one CSV row per problem
 and planner as it finishes (:mod:`.results`: the rows and the file;
-:mod:`.scenarios`: choosing rows; :mod:`.execute`: running them). The problems come from MovingAI scenario files (``.scen``,
-their map found beside them) through :func:`bench`, or from any obstacle grids
-(for instance :mod:`swarmpath.generate`) through :func:`bench_maps`.
+:mod:`.scenarios`: choosing rows; :mod:`.execute`: running them). The problems come from MovingAI
+scenario files (``.scen`` and, for voxel worlds, ``.3dscen``, their map found beside them) through
+:func:`bench`, or from any obstacle grids or volumes (for instance :mod:`swarmpath.generate`) through
+:func:`bench_maps`. Both dimensions share the rows, the file (its ``dims`` column says which), the
+summary, the processes and ``resume``; a voxel world is benched by the planners with a 3D form.
 
 Every problem runs with goal tolerance 0 (the exact goal cell) and a seed of
 its own, :func:`row_seed`, derived from the bench seed, the map name and the
@@ -43,7 +45,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import InputError
-from ..planners import DEFAULT_PLANNER, get_spec
+from ..planners import DEFAULT_PLANNER, get_spec, specs
 from ..run_options import ProblemOptions, labelled, parse_run_options
 from .execute import BenchSettings, check_jobs, connect, default_jobs, execute, row_seed, run_row
 from .results import (COLUMNS, HEADER, UNREACHABLE, BenchMap, BenchRow, BenchSummary, RowResult, _append,
@@ -96,6 +98,7 @@ def bench_maps(
     if len(set(names)) != len(names):
         raise InputError(f"planner {next(n for i, n in enumerate(names) if n in names[:i])!r} is given twice",
                          field="--planner")
+    check_dims(maps, plan)
     rows = [r for m in maps for r in m.rows]
     keys = [r.key for r in rows]
     if len(set(keys)) != len(keys):
@@ -167,7 +170,7 @@ def bench(
     movers: int = 0,
     **planner_options: Any,
 ) -> BenchSummary:
-    """``swarmpath bench``: run the rows of MovingAI scenario files into the CSV file ``out``.
+    """``swarmpath bench``: run the rows of MovingAI scenario files (``.scen``, ``.3dscen``) into the CSV file ``out``.
 
     ``sample`` rows of each file (spread over its buckets, see
     :func:`sample_rows`), or all, for each of ``planners``. ``options`` and the
@@ -184,25 +187,25 @@ def bench(
                              field="sensor_model")
     sensor_model = sensor_model or "los"
     names = [planners] if isinstance(planners, str) else list(planners)
-    voxel = [str(p).lower().endswith(".3dscen") for p in scen_paths]
-    if any(voxel):  # voxel worlds: bench.voxel
-        from .voxel import bench_voxels
-
-        from ..planners.voxels import voxel_planners
-
-        VOXEL_PLANNERS = voxel_planners()
-
-        if not all(voxel) or not set(names) <= set(VOXEL_PLANNERS) or sensing or movers or scheduler or resume:
-            raise InputError(f"a .3dscen bench runs only .3dscen files with the planners {', '.join(VOXEL_PLANNERS)}, "
-                             "without --sensing, --movers, --scheduler or --resume", field="scen")
-        plans = [(p.planner, p.options.to_dict()) for p in settings_for(
-            names, {**dict(options or {}), **planner_options}, seed=seed, steps=steps, option_label=option_label)]
-        return bench_voxels(scen_paths, out, seed=seed, steps=steps, sample=sample, jobs=jobs, progress=progress,
-                            plans=plans)
     plan = settings_for(names, {**dict(options or {}), **planner_options}, seed=seed, steps=steps,
                         option_label=option_label, sensing=sensing, sensor_model=sensor_model, movers=movers)
     maps = load_scenarios(scen_paths, sample)
     return bench_maps(maps, out, plan, jobs=jobs, scheduler=scheduler, resume=resume, progress=progress)
+
+
+def check_dims(maps: Sequence[BenchMap], plan: Sequence[BenchSettings]) -> None:
+    """One clear error when a voxel world is benched by a planner without a 3D form, or with
+    sensing or movers (2D only)."""
+    if not any(m.blocked.ndim == 3 for m in maps):
+        return
+    voxel = [s for s in specs() if 3 in s.dims]
+    for s in plan:
+        if 3 not in get_spec(s.planner).dims:
+            raise InputError(f"planner {s.planner!r} has no 3D form; allowed for .3dscen files: "
+                             f"{', '.join(v.name for v in voxel)}", field="--planner")
+        if s.sensing or s.movers:
+            raise InputError("a .3dscen bench plans with the whole volume known: no --sensing or --movers",
+                             field="--sensing" if s.sensing else "--movers")
 
 
 def settings_for(planners: Sequence[str], options: Mapping[str, Any], *, seed: int = 0, steps: int | None = None,
@@ -230,5 +233,5 @@ def settings_for(planners: Sequence[str], options: Mapping[str, Any], *, seed: i
 
 
 __all__ = ["COLUMNS", "HEADER", "UNREACHABLE", "BenchMap", "BenchRow", "BenchSettings", "BenchSummary", "RowResult",
-           "bench", "bench_maps", "check_jobs", "connect", "default_jobs", "execute", "load_scenarios", "read_results",
+           "bench", "bench_maps", "check_dims", "check_jobs", "connect", "default_jobs", "execute", "load_scenarios", "read_results",
            "row_seed", "run_row", "sample_rows", "settings_for", "summarise", "summarise_by_planner"]

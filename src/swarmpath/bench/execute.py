@@ -1,5 +1,8 @@
 """Running the rows of a bench: one row's run, and many of them in processes or on a Dask cluster.
 
+A row of a 2D map and a row of a voxel world run the same way: the grid's number of
+dimensions chooses the planner's form (its 2D planner, or its registered 3D one).
+
 Every problem runs with goal tolerance 0 (the exact goal cell) and a seed of
 its own, :func:`row_seed`, derived from the bench seed, the map name and the
 row with :class:`numpy.random.SeedSequence`: the result of a row does not
@@ -27,9 +30,11 @@ import numpy as np
 from ..errors import InputError, UnreachableGoalError
 from ..planners import DEFAULT_PLANNER, PlanHooks, PlannerOptions, get_spec
 from ..planners.solve import solve
+from ..planners.voxels import plan_in_voxels
 from ..problem import problem_from_blocked
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, check_sensing, local_problem
 from ..swarm.simulate import Recording
+from ..voxel_problem import problem_from_voxels
 from .results import UNREACHABLE, BenchMap, BenchRow, RowResult
 
 
@@ -104,25 +109,36 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
 
     Parameters
     ----------
-    blocked : bool array ``(H, W)``
-        The obstacle grid of the row's map.
+    blocked : bool array ``(H, W)`` or ``(Z, Y, X)``
+        The obstacle grid of the row's map, or its voxel volume (the planner's
+        registered 3D form plans there, :func:`~swarmpath.planners.voxels.plan_in_voxels`).
     row : BenchRow
         The problem.
     settings : BenchSettings
         Planner, options, bench seed, motion check.
     """
-    base = dict(map=row.map, row=row.row, planner=settings.planner, bucket=row.bucket, start_x=row.start[0],
-                start_y=row.start[1], goal_x=row.goal[0], goal_y=row.goal[1], optimal=float(row.optimal))
     blocked = np.asarray(blocked, dtype=bool)
+    dims = blocked.ndim
+    base = dict(map=row.map, row=row.row, planner=settings.planner, dims=dims, bucket=row.bucket,
+                start_x=row.start[0], start_y=row.start[1], start_z=row.start[2] if dims == 3 else None,
+                goal_x=row.goal[0], goal_y=row.goal[1], goal_z=row.goal[2] if dims == 3 else None,
+                optimal=float(row.optimal))
     t0 = time.perf_counter()
+    seed = row_seed(settings.seed, row.map, row.row)
+    recording = Recording("all" if settings.check_motion else "none")
     try:
-        problem = problem_from_blocked(blocked, row.start, row.goal, goal_tolerance=0.0, step_limit=settings.steps,
-                                       source=row.map)
-        seed = row_seed(settings.seed, row.map, row.row)
-        problem = local_problem(problem, sensing=settings.sensing, sensor_model=settings.sensor_model,
-                                movers=settings.movers, seed=seed)
-        hooks = PlanHooks(recording=Recording("all" if settings.check_motion else "none"))
-        r = solve(problem, settings.planner, settings.options, rng=np.random.default_rng(seed), hooks=hooks)
+        if dims == 3:
+            problem = problem_from_voxels(blocked, row.start, row.goal, goal_tolerance=0.0,
+                                          step_limit=settings.steps, source=row.map, check_reachable=False)
+            r = plan_in_voxels(settings.planner, problem, settings.options, np.random.default_rng(seed),
+                               recording=recording)
+        else:
+            problem = problem_from_blocked(blocked, row.start, row.goal, goal_tolerance=0.0,
+                                           step_limit=settings.steps, source=row.map)
+            problem = local_problem(problem, sensing=settings.sensing, sensor_model=settings.sensor_model,
+                                    movers=settings.movers, seed=seed)
+            r = solve(problem, settings.planner, settings.options, rng=np.random.default_rng(seed),
+                      hooks=PlanHooks(recording=recording))
     except UnreachableGoalError:
         return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
                          reason=UNREACHABLE, wall_time_s=time.perf_counter() - t0)
@@ -135,13 +151,20 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
         ratio = length / row.optimal if row.optimal > 0 else (1.0 if length == 0 else math.inf)
     else:
         ratio = math.nan
+    if dims == 3 and r.reason == UNREACHABLE:  # a 3D planner that finds it out by itself
+        return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
+                         reason=UNREACHABLE, wall_time_s=wall)
     violations = None
-    if settings.check_motion:
+    if settings.check_motion and dims == 3:
+        from ..swarm.voxel import count_violations3
+
+        violations = count_violations3(blocked, r.sim.frames) if r.sim is not None else 0
+    elif settings.check_motion:
         from ..swarm.motion import check_transition
 
         frames = r.frames if r.frames is not None else np.zeros((0, 1, 2), dtype=np.int32)
         violations = sum(len(check_transition(blocked, frames[i], frames[i + 1])) for i in range(len(frames) - 1))
-    iterations = r.stats.get("iterations")
+    iterations = (r.stats if dims == 2 else r.summary).get("iterations")
     return RowResult(**base, success=r.success, path_length=length, ratio=ratio, steps=r.steps,
                      reason=r.reason, wall_time_s=wall, violations=violations,
                      iterations=None if iterations is None else int(iterations))

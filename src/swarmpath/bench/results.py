@@ -5,6 +5,9 @@ each whole line with one ``write`` call on an unbuffered file, so a killed
 bench leaves at most one partial last line. (The atomic writers of
 :mod:`swarmpath.outputs` replace whole files; a file that grows row by row
 cannot go through them.) :func:`read_results` reads the complete rows back.
+
+One format serves both dimensions: ``dims`` is 2 for a row of a 2D map and 3 for a
+row of a voxel world, whose ``start_z`` and ``goal_z`` are empty in 2D.
 """
 
 from __future__ import annotations
@@ -20,11 +23,14 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..outputs import atomic_write_text
 
 #: The columns of a bench CSV file, in order.
-COLUMNS = ("map", "row", "planner", "bucket", "start_x", "start_y", "goal_x", "goal_y", "optimal", "success",
-           "path_length", "ratio", "steps", "iterations", "reason", "wall_time_s")
+COLUMNS = ("map", "row", "planner", "dims", "bucket", "start_x", "start_y", "start_z", "goal_x", "goal_y", "goal_z",
+           "optimal", "success", "path_length", "ratio", "steps", "iterations", "reason", "wall_time_s")
 HEADER = ",".join(COLUMNS) + "\n"
+#: The columns of the 2D-only files of swarmpath before ``dims`` (read as 2D rows; rewritten on resume).
+COLUMNS_2D = tuple(c for c in COLUMNS if c not in ("dims", "start_z", "goal_z"))
 #: The header of the files of swarmpath before planners had names (refused on resume).
 OLD_HEADER = ("map,row,bucket,start_x,start_y,goal_x,goal_y,optimal,success,path_length,ratio,steps,reason,"
               "wall_time_s\n")
@@ -45,7 +51,7 @@ class BenchRow:
     bucket : int
         Difficulty bucket (MovingAI: optimal length // 4).
     start, goal : tuple of int
-        Cells ``(x, y)``.
+        Cells ``(x, y)``, or voxels ``(x, y, z)`` in a voxel world.
     optimal : float
         Optimal path length in cells (0 for an unreachable goal, as in MovingAI files).
     """
@@ -53,18 +59,22 @@ class BenchRow:
     map: str
     row: int
     bucket: int
-    start: tuple[int, int]
-    goal: tuple[int, int]
+    start: tuple[int, ...]
+    goal: tuple[int, ...]
     optimal: float
 
     @property
     def key(self) -> tuple[str, int]:
         return (self.map, self.row)
 
+    @property
+    def dims(self) -> int:
+        return len(self.start)
+
 
 @dataclass(frozen=True, eq=False)
 class BenchMap:
-    """An obstacle grid ``(H, W)`` bool and the problems to run on it."""
+    """An obstacle grid ``(H, W)`` or volume ``(Z, Y, X)`` bool and the problems to run on it."""
 
     name: str
     blocked: np.ndarray
@@ -79,7 +89,8 @@ class RowResult:
     ``path_length`` is the length of the retraced path, to the goal when
     ``success`` and to where the run stopped otherwise; ``ratio`` is
     ``path_length / optimal`` for a successful row and NaN otherwise (an empty
-    CSV field). ``violations`` is None when motion was not checked.
+    CSV field). ``violations`` is None when motion was not checked. ``start_z`` and
+    ``goal_z`` are None in 2D (``dims`` 2).
     """
 
     map: str
@@ -99,6 +110,9 @@ class RowResult:
     wall_time_s: float
     iterations: int | None = None
     violations: int | None = None
+    dims: int = 2
+    start_z: int | None = None
+    goal_z: int | None = None
 
     @property
     def key(self) -> tuple[str, int]:
@@ -121,10 +135,11 @@ class RowResult:
 
     def csv_fields(self) -> list[str]:
         """The CSV fields, as written."""
-        return [self.map, str(self.row), self.planner, str(self.bucket), str(self.start_x), str(self.start_y),
-                str(self.goal_x), str(self.goal_y), _num(self.optimal), "true" if self.success else "false",
+        return [self.map, str(self.row), self.planner, str(self.dims), str(self.bucket), str(self.start_x),
+                str(self.start_y), _opt(self.start_z), str(self.goal_x), str(self.goal_y), _opt(self.goal_z),
+                _num(self.optimal), "true" if self.success else "false",
                 _num(self.path_length), _num(self.ratio), str(self.steps),
-                "" if self.iterations is None else str(self.iterations), self.reason, f"{self.wall_time_s:.4f}"]
+                _opt(self.iterations), self.reason, f"{self.wall_time_s:.4f}"]
 
     def csv_line(self) -> str:
         buf = io.StringIO()
@@ -132,15 +147,20 @@ class RowResult:
         return buf.getvalue()
 
     @classmethod
-    def from_csv(cls, fields: Sequence[str], *, source: str = "", where: str = "") -> "RowResult":
-        """Parse the fields of one CSV row; raise :class:`InputError` when malformed."""
-        if len(fields) != len(COLUMNS):
-            raise InputError(f"expected {len(COLUMNS)} fields ({', '.join(COLUMNS)}), got {len(fields)}",
+    def from_csv(cls, fields: Sequence[str], *, source: str = "", where: str = "",
+                 columns: Sequence[str] = COLUMNS) -> "RowResult":
+        """Parse the fields of one CSV row of ``columns`` (:data:`COLUMNS`, or :data:`COLUMNS_2D`
+        of a file written before ``dims``); raise :class:`InputError` when malformed."""
+        if len(fields) != len(columns):
+            raise InputError(f"expected {len(columns)} fields ({', '.join(columns)}), got {len(fields)}",
                              source=source or None, field=where or None)
-        f = dict(zip(COLUMNS, fields))
+        f = {"dims": "2", "start_z": "", "goal_z": "", **dict(zip(columns, fields))}
         try:
             if f["success"] not in ("true", "false"):
                 raise ValueError("success must be true or false")
+            dims = int(f["dims"])
+            if dims not in (2, 3) or (f["start_z"] == "") != (dims == 2) or (f["goal_z"] == "") != (dims == 2):
+                raise ValueError("dims must be 2 (start_z and goal_z empty) or 3 (both given)")
             return cls(
                 map=f["map"], row=int(f["row"]), planner=f["planner"], bucket=int(f["bucket"]),
                 start_x=int(f["start_x"]),
@@ -148,7 +168,8 @@ class RowResult:
                 optimal=float(f["optimal"]), success=f["success"] == "true",
                 path_length=float(f["path_length"] or "nan"), ratio=float(f["ratio"] or "nan"),
                 steps=int(f["steps"]), iterations=int(f["iterations"]) if f["iterations"] else None,
-                reason=f["reason"], wall_time_s=float(f["wall_time_s"]),
+                reason=f["reason"], wall_time_s=float(f["wall_time_s"]), dims=dims,
+                start_z=int(f["start_z"]) if dims == 3 else None, goal_z=int(f["goal_z"]) if dims == 3 else None,
             )
         except ValueError as e:
             raise InputError(f"malformed bench row: {e}", source=source or None, field=where or None) from None
@@ -158,11 +179,17 @@ def _num(v: float) -> str:
     return "" if not math.isfinite(v) else repr(float(v))
 
 
+def _opt(v: int | None) -> str:
+    return "" if v is None else str(v)
+
+
 def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[RowResult]:
     """The complete rows of a bench CSV file.
 
     A last line without its newline (a bench killed while writing it) is
-    ignored, and cut off the file when ``repair`` is True.
+    ignored, and cut off the file when ``repair`` is True. A file of the 2D-only
+    columns written before ``dims`` (:data:`COLUMNS_2D`) reads as 2D rows; with
+    ``repair`` it is rewritten, atomically, in the columns of today.
 
     Raises
     ------
@@ -180,7 +207,7 @@ def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[RowRe
     complete = data[:end].decode("utf-8", errors="replace")
     out: list[RowResult] = []
     if not complete:
-        if data and not HEADER.encode().startswith(data):
+        if data and not any(h.encode().startswith(data) for h in (HEADER, ",".join(COLUMNS_2D))):
             raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}", source=str(p),
                              field="line 1")
     else:
@@ -188,11 +215,15 @@ def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[RowRe
         if lines[0] == OLD_HEADER[:-1]:
             raise InputError("was written by an older swarmpath (no planner column); start a new --out file",
                              source=str(p), field="line 1")
-        if lines[0] != HEADER[:-1]:
+        columns = COLUMNS_2D if lines[0] == ",".join(COLUMNS_2D) else COLUMNS
+        if lines[0] != ",".join(columns):
             raise InputError(f"is not a bench file: expected the header {HEADER.strip()!r}, got "
                              f"{lines[0].strip()[:80]!r}", source=str(p), field="line 1")
         for i, fields in enumerate(csv.reader(lines[1:]), start=2):
-            out.append(RowResult.from_csv(fields, source=str(p), where=f"line {i}"))
+            out.append(RowResult.from_csv(fields, source=str(p), where=f"line {i}", columns=columns))
+        if repair and columns is COLUMNS_2D:
+            atomic_write_text(p, HEADER + "".join(r.csv_line() for r in out))
+            return out
     if repair and end < len(data):  # only once the file is known to be a bench file
         os.truncate(p, end)
     return out

@@ -1,9 +1,10 @@
-"""Choosing the rows of a bench: MovingAI scenario files and spread samples of them."""
+"""Choosing the rows of a bench: MovingAI scenario files (2D ``.scen``, voxel ``.3dscen``) and spread
+samples of them."""
 
 from __future__ import annotations
 
 import os
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -11,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..world.maps import read_scen, scen_map_path
+from ..world.maps.voxel import read_3dscen, read_voxels, scen3d_map_path
 from ..world.sources import load_source
 from .results import BenchMap, BenchRow
 
@@ -62,7 +64,9 @@ def load_scenarios(scen_paths: Sequence[str | os.PathLike], sample: int | None =
     """The maps and rows of MovingAI scenario files, ``sample`` rows of each file (all if None).
 
     The map of every row is looked for beside its ``.scen`` file
-    (:func:`swarmpath.maps.scen_map_path`); the ``map`` column is its file name.
+    (:func:`swarmpath.maps.scen_map_path`); the ``map`` column is its file name. A
+    ``.3dscen`` file names one voxel map (``.3dmap`` or ``.npy``, beside it); its rows'
+    bucket is ``optimal // 4``, as MovingAI's 2D files make theirs.
 
     Raises
     ------
@@ -82,12 +86,13 @@ def load_scenarios(scen_paths: Sequence[str | os.PathLike], sample: int | None =
         sp = Path(sp)
         if sp.is_dir():
             raise InputError("is a folder; expected a .scen file", source=str(sp))
-        scenarios = read_scen(sp)
+        scenarios = _read_3dscen(sp, grids) if sp.name.lower().endswith(".3dscen") else read_scen(sp)
         if not scenarios:
             raise InputError("holds no problems; expected 'version 1' and then one problem a line", source=str(sp))
         rows_of: dict[str, list[BenchRow]] = {}
         for s in sample_rows(scenarios, sample):
-            mp = scen_map_path(sp, s)
+            voxel = isinstance(s, _Scenario3)
+            mp = s.map_path if voxel else scen_map_path(sp, s)
             name = mp.name
             if name in owner and owner[name] != str(sp):
                 raise InputError(f"rows of map {name!r} come from two scenario files ({owner[name]} and {sp}); "
@@ -97,15 +102,47 @@ def load_scenarios(scen_paths: Sequence[str | os.PathLike], sample: int | None =
                 grids[mp] = load_source(mp).blocked  # any kind: .map, ROS yaml, image, arena file
             blocked = grids[mp]
             where = f"problem {s.row}"
-            if blocked.shape != (s.height, s.width):
-                raise InputError(f"says the map is {s.width} x {s.height} cells but {mp} is "
-                                 f"{blocked.shape[1]} x {blocked.shape[0]}", source=str(sp), field=where)
-            for what, (x, y) in (("start", s.start), ("goal", s.goal)):
-                if blocked[y, x]:
-                    raise InputError(f"the {what} cell ({x}, {y}) is blocked in {mp}", source=str(sp), field=where)
+            shape = s.shape if voxel else (s.height, s.width)
+            if blocked.shape != shape:
+                raise InputError(f"says the map is {' x '.join(map(str, shape[::-1]))} cells but {mp} is "
+                                 f"{' x '.join(map(str, blocked.shape[::-1]))}", source=str(sp), field=where)
+            for what, c in (("start", s.start), ("goal", s.goal)):
+                if blocked[tuple(c[::-1])]:
+                    raise InputError(f"the {what} {'voxel' if len(c) == 3 else 'cell'} {tuple(c)} is blocked in {mp}",
+                                     source=str(sp), field=where)
             rows_of.setdefault(name, []).append(BenchRow(name, s.row, s.bucket, s.start, s.goal, s.optimal))
             if name not in maps:
                 maps[name] = BenchMap(name, blocked, (), str(mp))
         for name, rows in rows_of.items():
             maps[name] = replace(maps[name], rows=maps[name].rows + tuple(rows))
     return list(maps.values())
+
+
+@dataclass(frozen=True)
+class _Scenario3:
+    """A ``.3dscen`` problem as :func:`load_scenarios` reads the rows of both kinds."""
+
+    row: int
+    map_path: Path
+    start: tuple[int, int, int]
+    goal: tuple[int, int, int]
+    optimal: float
+    shape: tuple[int, int, int]
+
+    @property
+    def bucket(self) -> int:
+        return int(self.optimal // 4)
+
+
+def _read_3dscen(sp: Path, grids: dict[Path, np.ndarray]) -> list[_Scenario3]:
+    name, problems = read_3dscen(sp)
+    mp = scen3d_map_path(sp, name)
+    if mp not in grids:
+        grids[mp] = read_voxels(mp)
+    shape = grids[mp].shape
+    for p in problems:
+        for what, c in (("start", p.start), ("goal", p.goal)):
+            if not all(0 <= v < n for v, n in zip(c, shape[::-1])):
+                raise InputError(f"the {what} {tuple(c)} lies outside the {' x '.join(map(str, shape[::-1]))} map",
+                                 source=str(sp), field=f"problem {p.row}")
+    return [_Scenario3(p.row, mp, tuple(p.start), tuple(p.goal), float(p.optimal), shape) for p in problems]
