@@ -136,3 +136,71 @@ def test_a_planner_registered_in_3d_plans_in_voxel_worlds():
         assert plan_in_voxels("toy-3d", "a voxel problem", toy.parse({}), None) == "planned" and seen
     finally:
         unregister("toy-3d")
+
+
+# --------------------------------------------------------------------------- the checker in both dimensions
+
+def test_the_checker_plans_in_every_dimension_the_planner_declares(name):
+    spec = get_spec(name)
+    report = check_planner(name)
+    in_3d = [c for c in report.checked if c.startswith("3D ")]
+    assert report.ok, str(report)
+    assert "an undeclared option" in report.checked
+    if 3 in spec.dims:
+        assert in_3d == ["3D open box", "3D floor with a hole", "3D cluttered", "3D unreachable goal"]
+    else:
+        assert in_3d == ["3D refused (no voxel form)"]
+
+
+def _break(res, how, calls):
+    """``res`` (of astar, 2D or 3D) broken in one way, renamed ``broken``."""
+    from dataclasses import replace
+
+    path = np.asarray(res.path)
+    if len(path) < 3 and how in ("jump", "start", "short"):  # the walled-in goal's one-cell path
+        return replace(res, planner="broken")
+    if how == "jump":  # skip a cell: a move of two
+        path = np.concatenate([path[:1], path[2:]])
+        return replace(res, planner="broken", path=path)
+    if how == "start":  # start one cell along
+        return replace(res, planner="broken", path=path[1:], start=tuple(int(v) for v in path[1]))
+    if how == "short":  # claim the goal from one cell before it
+        return replace(res, planner="broken", path=path[:-1], end=tuple(int(v) for v in path[-2]))
+    if how == "seed":  # a result that changes from call to call
+        calls.append(1)
+        return replace(res, planner="broken", reason=res.reason if len(calls) % 2 else "budget")
+    if how == "unreachable":  # claims a path through the wall
+        return replace(res, planner="broken", status="solved")
+    raise AssertionError(how)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+@pytest.mark.parametrize("how, words", [
+    ("jump", "path"), ("start", "start"), ("short", "not at the goal"),
+    ("seed", "the same seed gave a different result"), ("unreachable", "unreachable goal: status 'solved'"),
+])
+def test_the_checker_catches_a_broken_planner_in_either_dimension(dims, how, words):
+    from dataclasses import replace
+
+    astar = get_spec("astar")
+    calls = []
+
+    class Broken:  # astar, renamed; broken in 2D when dims is 2
+        name = "broken"
+
+        def __init__(self, options, hooks):
+            self.inner = astar.factory(options, hooks)
+
+        def plan(self, problem, rng):
+            res = self.inner.plan(problem, rng)
+            return _break(res, how, calls) if dims == 2 else replace(res, planner="broken")
+
+    def plan3d(problem, options, rng, **kw):
+        return _break(astar.plan3d(problem, options, rng, **kw), how, calls)
+
+    spec = replace(astar, name="broken", factory=Broken, plan3d=None if dims == 2 else plan3d)
+    report = check_planner(spec, raise_errors=False)
+    found = [p for p in report.problems if words in p]
+    assert found, str(report)
+    assert all(p.startswith("3D ") for p in report.problems) == (dims == 3), str(report)
+

@@ -17,7 +17,19 @@ cluttered grid, a start zone, a walled-in goal) it checks that:
 * the same seed gives the same result;
 * an unreachable goal gives status ``failed``;
 * ``result.json`` and ``trajectory.npz`` written from the result and read back
-  satisfy :func:`swarmpath.planners.contract.check_documents`.
+  satisfy :func:`swarmpath.planners.contract.check_documents`;
+* an option it does not declare is refused with an
+  :class:`~swarmpath.errors.InputError` naming it.
+
+A planner whose ``dims`` hold 3 (a voxel form, :func:`~swarmpath.planners.registry.register_3d`)
+is checked the same way on small voxel problems (:func:`check_problems3`: an open box, a floor
+with one hole, a cluttered volume, a walled-in goal): every path is a chain of 26-neighbour
+moves over free voxels whose box is free (no corner cut, the rules of
+:func:`swarmpath.swarm.voxel.check_transition3`) from the start voxel, a solved one ends at
+the goal no shorter than the optimal length (scipy's Dijkstra on the move graph,
+:func:`swarmpath.search.voxel.voxel_distance_oracle`), every recorded step obeys the 3D
+motion rules, the same seed gives the same result and a walled-in goal gives ``failed``. A
+planner without one must refuse a voxel problem with one clear ``InputError``.
 
 It returns a :class:`CheckReport`; with ``raise_errors`` (the default) any
 problem raises :class:`PlannerCheckError` listing all of them.
@@ -29,11 +41,13 @@ import json
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
+from ..errors import InputError
 from ..outputs import write_json, write_npz
+from ..stop import NEVER
 from ..path import is_valid_path
 from ..problem import Problem, problem_from_arena, problem_from_blocked
 from ..swarm.motion import check_transition
@@ -42,6 +56,9 @@ from ..world.arena import ArenaBuilder
 from .base import FAILED, SOLVED, STATUSES, Planner, PlanHooks, PlanResult
 from .contract import check_documents, result_document, trajectory_arrays
 from .registry import PlannerSpec, get_spec
+
+if TYPE_CHECKING:
+    from ..voxel_problem import VoxelProblem
 
 
 class PlannerCheckError(AssertionError):
@@ -239,9 +256,172 @@ def check_planner(name_or_factory, *, seed: int = 0, raise_errors: bool = True,
         res = build(hooks).plan(view(problem), np.random.default_rng(seed))
         if isinstance(res, PlanResult) and res.status != FAILED:
             report.problems.append(f"unreachable goal: status {res.status!r} ({res.reason}), expected 'failed'")
+        _check_bad_options(spec, report)
+        if spec is not None and 3 in spec.dims:
+            _check_voxels(spec, report, seed)
+        elif spec is not None and _registered(spec):
+            _check_no_voxel_form(spec, report, seed)
     if raise_errors and not report.ok:
         raise PlannerCheckError(str(report))
     return report
+
+
+def _check_bad_options(spec: PlannerSpec | None, report: CheckReport) -> None:
+    if spec is None:
+        return
+    report.checked.append("an undeclared option")
+    try:
+        spec.parse({"no_such_option": 1})
+    except InputError as e:
+        if e.field != "no_such_option":
+            report.problems.append(f"an undeclared option is refused naming {e.field!r}, not 'no_such_option'")
+    else:
+        report.problems.append("an undeclared option 'no_such_option' is accepted")
+
+
+def check_problems3() -> dict[str, VoxelProblem]:
+    """The small voxel problems the checker plans on in 3D, by name (all reachable)."""
+    from ..voxel_problem import problem_from_voxels
+
+    floor = np.zeros((9, 8, 8), dtype=bool)  # (Z, Y, X)
+    floor[4] = True
+    floor[4, 6, 6] = False  # one hole, far from the straight line
+    rng = np.random.default_rng(2024)
+    clutter = rng.random((10, 10, 10)) < 0.2
+    clutter[:3, :3, :3] = False
+    clutter[-3:, -3:, -3:] = False
+    problems = {
+        "3D open box": problem_from_voxels(np.zeros((6, 7, 8), dtype=bool), (1, 1, 1), (6, 5, 4), goal_tolerance=0.0),
+        "3D floor with a hole": problem_from_voxels(floor, (1, 1, 1), (1, 1, 7), goal_tolerance=0.0),
+    }
+    try:
+        problems["3D cluttered"] = problem_from_voxels(clutter, (1, 1, 1), (8, 8, 8), goal_tolerance=0.0)
+    except InputError:  # pragma: no cover - the fixed seed makes it reachable
+        pass
+    return problems
+
+
+def unreachable_problem3() -> VoxelProblem:
+    """A goal voxel walled in on every side (the check that a 3D planner fails clearly)."""
+    from ..voxel_problem import problem_from_voxels
+
+    blocked = np.zeros((7, 7, 9), dtype=bool)
+    blocked[2:5, 2:5, 5:8] = True
+    blocked[3, 3, 6] = False
+    return problem_from_voxels(blocked, (1, 1, 1), (6, 3, 3), goal_tolerance=0.0, check_reachable=False)
+
+
+def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
+    """Why ``path`` ``(k, 3)`` is not a legal walk over free voxels (empty when it is)."""
+    from ..swarm.voxel import check_transition3
+
+    if path.ndim != 2 or path.shape[1] != 3 or not len(path):
+        return [f"the path has shape {path.shape}, not (k, 3)"]
+    x, y, z = (int(v) for v in path[0])
+    zs, ys, xs = blocked.shape
+    if not (0 <= x < xs and 0 <= y < ys and 0 <= z < zs) or blocked[z, y, x]:
+        return [f"the path starts at {(x, y, z)}, not a free voxel"]
+    for k in range(1, len(path)):
+        if (path[k] == path[k - 1]).all():
+            return [f"the path stays at {tuple(int(v) for v in path[k])} (step {k})"]
+        bad = check_transition3(blocked, path[k - 1:k], path[k:k + 1])
+        if bad:
+            return [f"the path's move {k}: {bad[0]}"]
+    return []
+
+
+def _check_voxel_result(where: str, problem: VoxelProblem, res: Any, report: CheckReport, name: str) -> bool:
+    from ..search.voxel import voxel_distance_oracle
+    from ..swarm.voxel import check_transition3
+    from .pso3d import VoxelPlanResult
+
+    p = report.problems
+    if not isinstance(res, VoxelPlanResult):
+        p.append(f"{where}: the 3D form returned {type(res).__name__}, not a VoxelPlanResult")
+        return False
+    if res.status not in STATUSES:
+        p.append(f"{where}: unknown status {res.status!r}")
+    if res.planner != name:
+        p.append(f"{where}: the result names planner {res.planner!r}, not {name!r}")
+    blocked = problem.grid.blocked
+    path = np.asarray(res.path)
+    if res.status != FAILED or len(path) > 1:
+        bad = _path_problems3(blocked, path)
+        if bad:
+            p.append(f"{where}: {bad[0]}")
+            return True
+        if tuple(path[0]) != tuple(res.start) or tuple(path[-1]) != tuple(res.end):
+            p.append(f"{where}: the path does not run from start to end")
+    if tuple(res.start) != tuple(problem.start_cell):
+        p.append(f"{where}: the start {tuple(res.start)} is not the problem's start voxel {problem.start_cell}")
+    if res.status == SOLVED:
+        if not problem.at_goal(path[-1]):
+            p.append(f"{where}: solved, but the path ends at {tuple(path[-1])}, not at the goal")
+        d = voxel_distance_oracle(blocked, problem.start_cell)
+        best = float(d[problem.goal_mask()].min())
+        if res.path_length < best - 1e-9:
+            p.append(f"{where}: the path ({res.path_length:.4f}) is shorter than the optimal ({best:.4f})")
+    sim = res.sim
+    if sim is not None and sim.frames is not None and len(sim.frames):
+        frames, steps = np.asarray(sim.frames), np.asarray(sim.frame_steps)
+        for k in range(1, len(frames)):
+            if steps[k] == steps[k - 1] + 1:
+                bad = check_transition3(blocked, frames[k - 1], frames[k])
+                if bad:
+                    p.append(f"{where}: step {steps[k]}: {bad[0]}")
+                    break
+        if not (frames[np.arange(len(frames)), sim.leader[steps]] == sim.trail[steps]).all():
+            p.append(f"{where}: the leader's recorded voxel is not the trail")
+    return True
+
+
+def _same3(a, b) -> bool:
+    def arrays(r):
+        sim = r.sim
+        return [r.path] + ([] if sim is None else [sim.trail, sim.frames if sim.frames is not None else np.zeros(0)])
+
+    return (a.status == b.status and a.reason == b.reason and a.steps == b.steps
+            and len(arrays(a)) == len(arrays(b)) and all(np.array_equal(x, y) for x, y in zip(arrays(a), arrays(b))))
+
+
+def _check_voxels(spec: PlannerSpec, report: CheckReport, seed: int) -> None:
+    from ..swarm.simulate import Recording as Rec
+
+    options = spec.parse({})
+
+    def plan(problem):
+        return spec.plan3d(problem, options, np.random.default_rng(seed), recording=Rec("all"), stop=NEVER)
+
+    for where, problem in check_problems3().items():
+        report.checked.append(where)
+        a = plan(problem)
+        if _check_voxel_result(where, problem, a, report, spec.name) and not _same3(a, plan(problem)):
+            report.problems.append(f"{where}: the same seed gave a different result")
+    report.checked.append("3D unreachable goal")
+    res = plan(unreachable_problem3())
+    if getattr(res, "status", None) != FAILED:
+        report.problems.append(f"3D unreachable goal: status {getattr(res, 'status', None)!r}, expected 'failed'")
+
+
+def _registered(spec: PlannerSpec) -> bool:
+    from .registry import names
+
+    return spec.name in names() and get_spec(spec.name) is spec
+
+
+def _check_no_voxel_form(spec: PlannerSpec, report: CheckReport, seed: int) -> None:
+    """A planner without a 3D form: a voxel problem is one clear error, not a run."""
+    from .voxels import plan_in_voxels
+
+    report.checked.append("3D refused (no voxel form)")
+    problem = next(iter(check_problems3().values()))
+    try:
+        plan_in_voxels(spec.name, problem, spec.parse({}), np.random.default_rng(seed))
+    except InputError as e:
+        if "3D" not in e.message:
+            report.problems.append(f"a voxel problem is refused, but the message does not say why: {e.message}")
+    else:
+        report.problems.append("a voxel problem ran although the planner declares no 3D form")
 
 
 def _check_files(where: str, problem: Problem, res: PlanResult, report: CheckReport, seed: int) -> None:
