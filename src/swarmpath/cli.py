@@ -416,7 +416,7 @@ def generate_command(
 
 
 def bench_command(
-    scen: list[Path] = typer.Argument(..., help="MovingAI .scen files; each map is found beside its .scen file."),
+    scen: list[Path] = typer.Argument(..., help="MovingAI .scen (2D) or .3dscen (voxel) files; each map is found beside its scenario file."),
     out_csv: Path = typer.Option(..., "--out", "-o", help="CSV file of results, one row appended per problem."),
     planner: str = typer.Option(DEFAULT_PLANNER, help="Planner name, or several separated by commas: the same rows for each."),
     assignments: list[str] = typer.Option([], "--set", help="A planner option KEY=VALUE, or PLANNER.KEY=VALUE for one planner (repeatable)."),

@@ -385,12 +385,10 @@ def _same3(a, b) -> bool:
 
 
 def _check_voxels(spec: PlannerSpec, report: CheckReport, seed: int) -> None:
-    from ..swarm.simulate import Recording as Rec
-
     options = spec.parse({})
 
     def plan(problem):
-        return spec.plan3d(problem, options, np.random.default_rng(seed), recording=Rec("all"), stop=NEVER)
+        return spec.plan3d(problem, options, np.random.default_rng(seed), recording=Recording("all"), stop=NEVER)
 
     for where, problem in check_problems3().items():
         report.checked.append(where)
