@@ -50,8 +50,12 @@ def test_runs_are_main_s(name, tmp_path):
 @NEEDS_MAPS
 @pytest.mark.parametrize("field", ["geodesic", "ring"])
 def test_bench_rows_are_main_s(field, tmp_path):
-    rows = pin_results.bench_rows(field, tmp_path)
+    from swarmpath.bench import COLUMNS
+
+    rows = [dict(zip(COLUMNS, r)) for r in pin_results.bench_rows(field, tmp_path)]
     # main's columns: map, row, bucket, ..., steps, reason (the wall time left out)
-    old = [r[:2] + r[3:13] + r[14:15] for r in rows]
-    assert {r[2] for r in rows} == {"pso"} and {r[13] for r in rows} == {""}
+    pinned = ("map", "row", "bucket", "start_x", "start_y", "goal_x", "goal_y", "optimal", "success", "path_length",
+              "ratio", "steps", "reason")
+    old = [[r[c] for c in pinned] for r in rows]
+    assert {(r["planner"], r["iterations"], r["dims"], r["start_z"], r["goal_z"]) for r in rows} == {("pso", "", "2", "", "")}
     assert old == PINNED["bench"][field]

@@ -113,7 +113,7 @@ def test_no_corner_cutting():
 
 
 def test_run_and_bench_shells(tmp_path):
-    from swarmpath.bench import bench
+    from swarmpath.bench import bench, read_results
     from swarmpath.run3d import run_voxels
     from swarmpath.world.sources import load_source
 
@@ -126,8 +126,8 @@ def test_run_and_bench_shells(tmp_path):
     assert (tmp_path / "run" / "expanded_slices.png").exists() and not (tmp_path / "run" / "power_slices.png").exists()
     assert out.result.summary["expanded"] > 0
     summary = bench(["examples/voxels/cup32.3dmap.3dscen"], tmp_path / "b.csv", planners=["pso", "astar"], jobs=1)
-    rows = (tmp_path / "b.csv").read_text().splitlines()[1:]
-    assert len(rows) == 8 and {r.split(",")[3] for r in rows} == {"pso", "astar"}
+    rows = read_results(tmp_path / "b.csv")
+    assert len(rows) == 8 and {r.planner for r in rows} == {"pso", "astar"} and {r.dims for r in rows} == {3}
     assert summary.success_rate == 1.0
 
 

@@ -47,7 +47,8 @@ from typing import Any, Callable, Mapping, Sequence
 from ..errors import InputError
 from ..planners import DEFAULT_PLANNER, get_spec, specs
 from ..run_options import ProblemOptions, labelled, parse_run_options
-from .execute import BenchSettings, check_jobs, connect, default_jobs, execute, row_seed, run_row
+from .execute import (BenchSettings, check_jobs, connect, default_jobs, execute, execute_work, row_seed,
+                      run_row)
 from .results import (COLUMNS, HEADER, UNREACHABLE, BenchMap, BenchRow, BenchSummary, RowResult, _append,
                       read_results, summarise, summarise_by_planner)
 from .scenarios import load_scenarios, sample_rows
@@ -133,22 +134,21 @@ def bench_maps(
             _append(fd, HEADER)
         if progress is not None:
             progress(len(done), total)
-        for s in plan:
-            mine = [r for t, r in todo if t is s]
-            for res in execute(maps, mine, s, jobs=jobs, scheduler=client):
-                _append(fd, res.csv_line())
-                results.append(res)
-                if on_result is not None:
-                    on_result(res)
-                if progress is not None:
-                    progress(len(results), total)
+        for res in execute_work(maps, todo, jobs=jobs, scheduler=client):  # one pool for every planner
+            _append(fd, res.csv_line())
+            results.append(res)
+            if on_result is not None:
+                on_result(res)
+            if progress is not None:
+                progress(len(results), total)
     finally:
         os.close(fd)
         if client is not None and client is not scheduler:
             client.close()
     ran = {r.run_key for r in results} - set(done)
     summary = summarise(results, ran=len(ran))
-    return replace(summary, by_planner=summarise_by_planner(results, ran))
+    by = summarise_by_planner(results, ran)
+    return replace(summary, by_planner={n: by[n] for n in names if n in by})  # in the order given
 
 
 def bench(
@@ -233,5 +233,6 @@ def settings_for(planners: Sequence[str], options: Mapping[str, Any], *, seed: i
 
 
 __all__ = ["COLUMNS", "HEADER", "UNREACHABLE", "BenchMap", "BenchRow", "BenchSettings", "BenchSummary", "RowResult",
-           "bench", "bench_maps", "check_dims", "check_jobs", "connect", "default_jobs", "execute", "load_scenarios", "read_results",
-           "row_seed", "run_row", "sample_rows", "settings_for", "summarise", "summarise_by_planner"]
+           "bench", "bench_maps", "check_dims", "check_jobs", "connect", "default_jobs", "execute", "execute_work",
+           "load_scenarios", "read_results", "row_seed", "run_row", "sample_rows", "settings_for", "summarise",
+           "summarise_by_planner"]

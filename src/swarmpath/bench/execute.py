@@ -244,11 +244,17 @@ def execute(maps: Sequence[BenchMap], rows: Sequence[BenchRow], settings: BenchS
         Run on this Dask cluster instead (an address is connected to and closed
         at the end; a client is left open). Each map is sent once to every worker.
     """
+    work = [(s, r) for s in ([settings] if isinstance(settings, BenchSettings) else settings) for r in rows]
+    yield from execute_work(maps, work, jobs=jobs, scheduler=scheduler)
+
+
+def execute_work(maps: Sequence[BenchMap], work: Sequence[tuple[BenchSettings, BenchRow]], *,
+                 jobs: int | None = None, scheduler=None) -> Iterator[RowResult]:
+    """:func:`execute` of ``(settings, row)`` pairs: rows of several planners in one pool of processes."""
     grids = {m.name: m.blocked for m in maps}
-    for r in rows:
+    for _, r in work:
         if r.map not in grids:
             raise InputError(f"row {r.row} names map {r.map!r}, which is not given", field="map")
-    work = [(s, r) for s in ([settings] if isinstance(settings, BenchSettings) else settings) for r in rows]
     if scheduler is not None:
         yield from _execute_dask(grids, work, scheduler)
         return
@@ -259,7 +265,7 @@ def execute(maps: Sequence[BenchMap], rows: Sequence[BenchRow], settings: BenchS
         return
     import multiprocessing
 
-    used = {r.map for r in rows}
+    used = {r.map for _, r in work}
     # forkserver: workers start clean, whatever threads (progress bars, clients) this process runs
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(work)), mp_context=multiprocessing.get_context("forkserver"),
                                initializer=_init_worker, initargs=({k: v for k, v in grids.items() if k in used},))
