@@ -115,7 +115,7 @@ def test_an_arena_whose_goal_is_out_of_reach_says_so():
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"colour": "red"}, None, "colour"),
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"seed": -1}, "seed", ">= 0"),
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"goal_tolerance": -1.0}, "goal_tolerance", ">= 0"),
-    ((np.zeros((3, 4, 4), bool), (0, 0, 0), (1, 1, 1)), {"planner": "ga"}, "planner", "no 3D form"),
+    ((np.zeros((3, 4, 4), bool), (0, 0, 0), (1, 1, 1)), {"planner": "aco"}, "planner", "no 3D form"),
 ])
 def test_bad_input_is_one_clear_error_naming_the_argument(args, kwargs, field, words):
     with pytest.raises(InputError) as err:

@@ -136,8 +136,12 @@ def test_planner_without_a_3d_form_is_one_clear_error():
     from swarmpath.run3d import run_voxels
     from swarmpath.world.sources import load_source
 
-    with pytest.raises(InputError, match="allowed in voxel worlds: pso, astar, apf"):
-        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="ga", start=(13, 13, 13), goal=(29, 30, 30))
+    from swarmpath.planners.voxels import voxel_planners
+
+    allowed = ", ".join(voxel_planners())
+    assert "aco" not in allowed and {"pso", "astar", "apf"} <= set(voxel_planners())
+    with pytest.raises(InputError, match=f"'aco' has no 3D form; allowed in voxel worlds: {allowed}$"):
+        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="aco", start=(13, 13, 13), goal=(29, 30, 30))
 
 
 # ---------------------------------------------------------------- the classic potential field in 3D
