@@ -27,7 +27,7 @@ from swarmpath.planners import get_spec
 from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
 from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
-from swarmpath.voxel_problem import problem_from_voxels
+from swarmpath.problem import problem_from_blocked
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
 
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
         worlds = []
         for seed in range(args.instances):
             b, s, g = generate_voxels(family, args.size, np.random.default_rng(seed))
-            p = problem_from_voxels(b, s, g, goal_tolerance=0.0)
+            p = problem_from_blocked(b, s, g, goal_tolerance=0.0)
             worlds.append((p, float(voxel_distance_oracle(b, s)[g[2], g[1], g[0]])))
         for r in args.ranges:
             for model in ("los", "disc"):

@@ -18,9 +18,9 @@ from statistics import median
 import numpy as np
 
 from swarmpath.planners import get_spec
-from swarmpath.planners.voxels import plan_in_voxels
+from swarmpath.planners.solve import solve
 from swarmpath.search.voxel import voxel_distance
-from swarmpath.voxel_problem import problem_from_voxels
+from swarmpath.problem import problem_from_blocked
 from swarmpath.world.generate_files import _problems
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
@@ -41,9 +41,9 @@ def main() -> None:
             for seed in range(a.seeds):
                 b, s, g = generate_voxels(family, a.size, np.random.default_rng(seed))
                 for start, goal, optimal in _problems(b, s, g, a.rows, seed, voxel_distance):
-                    problem = problem_from_voxels(b, start, goal, goal_tolerance=0.0)
+                    problem = problem_from_blocked(b, start, goal, goal_tolerance=0.0)
                     t = time.perf_counter()
-                    res = plan_in_voxels(name, problem, spec.parse({}), np.random.default_rng(seed))
+                    res = solve(problem, name, spec.parse({}), rng=np.random.default_rng(seed))
                     times.append(time.perf_counter() - t)
                     runs += 1
                     if res.success and optimal > 0:

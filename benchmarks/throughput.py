@@ -272,13 +272,13 @@ def fig_3d(args) -> list[dict]:
     from swarmpath.fields.voxel import build_voxel_field
     from swarmpath.planners.pso import PSOOptions
     from swarmpath.planners.pso3d import plan_voxels
-    from swarmpath.voxel_problem import problem_from_voxels
+    from swarmpath.problem import problem_from_blocked
     from swarmpath.world.voxel_generate import generate_voxels
 
     n = 128 if args.quick else 256
     blocked, s, g = generate_voxels("pillars", n, np.random.default_rng(0))
-    problem = problem_from_voxels(blocked, s, g)
-    build_voxel_field(problem_from_voxels(np.zeros((8, 8, 8), bool), (0, 0, 0), (7, 7, 7)).grid, "geodesic",
+    problem = problem_from_blocked(blocked, s, g)
+    build_voxel_field(problem_from_blocked(np.zeros((8, 8, 8), bool), (0, 0, 0), (7, 7, 7)).grid, "geodesic",
                       FieldParams())  # warm-up: the compiled search loaded
     times, sys_times = [], []
     for _ in range(2 if args.quick else FIELD3_REPEATS):
@@ -294,11 +294,11 @@ def fig_3d(args) -> list[dict]:
            {"figure": f"3d field geodesic {n} spread", "value": max(times) / min(times), "unit": "x",
             "detail": "the slowest of those builds over the fastest"}]
     blocked, s, g = generate_voxels("pillars", 128, np.random.default_rng(1))
-    plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(), np.random.default_rng(0))  # warm-up
+    plan_voxels(problem_from_blocked(blocked, s, g), PSOOptions(), np.random.default_rng(0))  # warm-up
     times, steps, ok = [], [], 0
     for seed in range(3 if args.quick else 7):
         t = time.perf_counter()
-        res = plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(), np.random.default_rng(seed))
+        res = plan_voxels(problem_from_blocked(blocked, s, g), PSOOptions(), np.random.default_rng(seed))
         times.append(time.perf_counter() - t)
         steps.append(res.steps)
         ok += res.success
@@ -306,7 +306,7 @@ def fig_3d(args) -> list[dict]:
                 "detail": (f"problem + goal distance + field + swarm + retrace on 128^3 pillars, median of "
                            f"{len(times)} seeds; {int(np.median(steps))} steps median; {ok}/{len(times)} reached")})
     n = 1000 if args.quick else 3000  # a big 3D swarm: the step's meeting test is local, not a scan of the swarm
-    res = plan_voxels(problem_from_voxels(blocked, s, g), PSOOptions(robots=n), np.random.default_rng(0))
+    res = plan_voxels(problem_from_blocked(blocked, s, g), PSOOptions(robots=n), np.random.default_rng(0))
     swarm_s = res.timings["swarm_s"]
     out.append({"figure": f"3d swarm {n} robots 128", "value": n * res.steps / swarm_s, "unit": "robot-steps/s",
                 "detail": f"{res.steps} steps in {swarm_s:.3f} s on 128^3 pillars (the swarm's loop alone)"})

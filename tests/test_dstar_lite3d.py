@@ -32,8 +32,8 @@ from swarmpath.planners.dstar_lite3d import plan_dstar_lite3, remove_loops3
 from swarmpath.search.voxel import padded_index, voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import ray_voxels, sense3, sensor_table3
-from swarmpath.voxel_problem import problem_from_voxels
-from swarmpath.world.voxel import legal_move_bits3_reference
+from swarmpath.problem import problem_from_blocked
+from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3_reference
 
 CUP = Path(__file__).resolve().parent.parent / "examples" / "voxels" / "cup32.3dmap"
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
@@ -49,7 +49,7 @@ def _world(seed, shape, density):
 
 def _problem(b, sensor):
     zs, ys, xs = b.shape
-    p = problem_from_voxels(b, (0, 0, 0), (xs - 1, ys - 1, zs - 1), goal_tolerance=0.0, check_reachable=False)
+    p = problem_from_blocked(b, (0, 0, 0), (xs - 1, ys - 1, zs - 1), goal_tolerance=0.0, check_reachable=False)
     from dataclasses import replace
 
     return replace(p, sensor=sensor)
@@ -75,7 +75,7 @@ def test_walk_reaches_legal_sensed_and_not_shorter(seed, density, model, radius,
         assert res.status == "failed" and res.reason == "unreachable"
         return
     assert res.success and res.reason == "goal"
-    trail = res.sim.trail
+    trail = res.trail
     assert tuple(trail[0]) == (0, 0, 0) and tuple(trail[-1]) == (5, 4, 3)
     bits = legal_move_bits3_reference(b)
     for p, q in zip(trail[:-1], trail[1:]):
@@ -89,7 +89,7 @@ def test_walk_reaches_legal_sensed_and_not_shorter(seed, density, model, radius,
     if sensor is None:  # full knowledge: the walk is a shortest path
         assert abs(res.path_length - optimal) < 1e-9
     again = plan_dstar_lite3(problem, options)
-    assert np.array_equal(again.sim.trail, trail) and np.array_equal(again.path, res.path)
+    assert np.array_equal(again.trail, trail) and np.array_equal(again.path, res.path)
 
 
 @settings(max_examples=40, deadline=None)
@@ -196,13 +196,13 @@ def test_replans_behind_a_wall_it_cannot_see_through():
     sees it, replans, and goes round; the map it believed at first (all free) was wrong."""
     b = np.zeros((1, 9, 9), bool)
     b[0, 4, :8] = True  # a wall across y = 4, open at x = 8
-    problem = problem_from_voxels(b, (0, 0, 0), (0, 8, 0), goal_tolerance=0.0)
+    problem = problem_from_blocked(b, (0, 0, 0), (0, 8, 0), goal_tolerance=0.0)
     from dataclasses import replace
 
     res = plan_dstar_lite3(replace(problem, sensor=SensorModel(2.0, "los")), OPTIONS())
     assert res.success and res.summary["repairs"] >= 1
     assert res.path_length >= problem.start_distance - 1e-9
-    assert not b[res.sim.trail[:, 2], res.sim.trail[:, 1], res.sim.trail[:, 0]].any()
+    assert not b[res.trail[:, 2], res.trail[:, 1], res.trail[:, 0]].any()
 
 
 def test_cli_run_with_sensing(tmp_path, capsys):
@@ -212,7 +212,11 @@ def test_cli_run_with_sensing(tmp_path, capsys):
     doc = json.loads((out / "result.json").read_text())
     assert doc["success"] and doc["dims"] == 3 and doc["planner"] == "dstar-lite"
     assert doc["sensing"] == 4.0 and doc["sensor_model"] == "disc" and doc["repairs"] >= 1
-    assert doc["path_length"] >= doc["stats"]["optimal_length"] - 2 * doc["goal_tolerance"]
+    from swarmpath.search.voxel import voxel_distance
+    from swarmpath.world.sources import load_source
+
+    optimal = float(voxel_distance(load_source(CUP).blocked, (29, 30, 30))[13, 13, 13])
+    assert doc["path_length"] >= optimal - 2 * doc["goal_tolerance"]
     assert len(doc["path"][0]) == 3 and (out / "trajectory.npz").exists()
     assert main(["run", str(CUP), "--planner", "dstar-lite", "--start", "13,13,13", "--goal", "29,30,30",
                  "--no-figures"]) == 0  # full knowledge
@@ -249,7 +253,7 @@ def test_stop_is_checked_every_step():
     b[0, 4, :8] = True
     from dataclasses import replace
 
-    problem = replace(problem_from_voxels(b, (0, 0, 0), (0, 8, 0), goal_tolerance=0.0), sensor=SensorModel(2.0, "los"))
+    problem = replace(problem_from_blocked(b, (0, 0, 0), (0, 8, 0), goal_tolerance=0.0), sensor=SensorModel(2.0, "los"))
     steps = plan_dstar_lite3(problem, OPTIONS()).steps
     stop = _StopAfter(5)
     with pytest.raises(Stopped):

@@ -15,11 +15,11 @@ from swarmpath.cells import MOVES3
 from swarmpath.kernels import voxel_path_moves as kv
 from swarmpath.planners import get_spec
 from swarmpath.planners.path_moves import Stream, voxel_task
-from swarmpath.planners.voxels import plan_in_voxels, voxel_planners
+from swarmpath.planners.solve import dims_planners, solve
 from swarmpath.search.voxel import padded_voxels, voxel_distance, voxel_distance_oracle
 from swarmpath.swarm.voxel import count_violations3
-from swarmpath.voxel_problem import problem_from_voxels
-from swarmpath.world.voxel import legal_move_bits3_reference as legal_move_bits3
+from swarmpath.problem import problem_from_blocked
+from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 from swarmpath.world.voxel_generate import generate_voxels
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
@@ -46,13 +46,13 @@ def _legal_walk(b, path):
 
 
 def _plan(name, b, start, goal, seed=0, tolerance=0.0, steps=None, **options):
-    problem = problem_from_voxels(b, start, goal, goal_tolerance=tolerance, step_limit=steps, check_reachable=False)
+    problem = problem_from_blocked(b, start, goal, goal_tolerance=tolerance, step_limit=steps, check_reachable=False)
     opts = get_spec(name).parse({**SMALL[name], **options})
-    return problem, plan_in_voxels(name, problem, opts, np.random.default_rng(seed))
+    return problem, solve(problem, name, opts, rng=np.random.default_rng(seed))
 
 
 def test_registered_in_3d():
-    assert {"ga", "sa"} <= set(voxel_planners())
+    assert {"ga", "sa"} <= set(dims_planners(3))
     assert all(get_spec(n).dims == (2, 3) for n in PLANNERS)
 
 
@@ -74,7 +74,7 @@ def test_legal_from_start_to_goal_never_below_optimal(name, seed, density, toler
     assert _legal_walk(b, res.path)
     end = res.path[-1]
     assert res.path_length >= oracle[end[2], end[1], end[0]] - 1e-9
-    assert count_violations3(b, res.sim.frames) == 0 and res.steps == len(res.path) - 1
+    assert count_violations3(b, res.frames) == 0 and res.steps == len(res.path) - 1
 
 
 @pytest.mark.parametrize("name", PLANNERS)
@@ -101,7 +101,7 @@ def test_operators_keep_paths_legal(seed, density, which):
     """Every operator maps legal paths between the same two voxels to legal paths between them, and
     pulling taut never lengthens one."""
     b = _world(seed, (6, 5, 7), density)
-    problem = problem_from_voxels(b, (0, 0, 0), (6, 4, 5), goal_tolerance=0.0, check_reachable=False)
+    problem = problem_from_blocked(b, (0, 0, 0), (6, 4, 5), goal_tolerance=0.0, check_reachable=False)
     task = voxel_task(problem)
     if task is None:
         return
@@ -134,8 +134,8 @@ def test_near_optimal_on_generated_worlds(name, family):
     ratios = []
     for seed in range(3):
         b, s, g = generate_voxels(family, 16, np.random.default_rng(seed))
-        problem = problem_from_voxels(b, s, g, goal_tolerance=0.0)
-        res = plan_in_voxels(name, problem, get_spec(name).parse({}), np.random.default_rng(seed))
+        problem = problem_from_blocked(b, s, g, goal_tolerance=0.0)
+        res = solve(problem, name, get_spec(name).parse({}), rng=np.random.default_rng(seed))
         assert res.success and _legal_walk(b, res.path)
         ratios.append(res.path_length / float(voxel_distance(b, g)[s[2], s[1], s[0]]))
     assert min(ratios) >= 1 - 1e-9 and float(np.median(ratios)) <= 1.05

@@ -35,6 +35,7 @@ def as_of_main(doc: dict) -> dict:
     doc["matrix"]["sensor_range"] = doc["matrix"].pop("vicinity_depth")
     doc.pop("stats")
     doc["parameters"].pop("engine")
+    assert doc.pop("dims") == 2  # the dimension, a key added since
     return doc
 
 

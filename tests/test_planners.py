@@ -109,13 +109,13 @@ def test_each_planner_declares_its_dimensions_and_the_3d_list_is_the_registrys(c
     import json
 
     from swarmpath.cli import main
-    from swarmpath.planners.voxels import voxel_planners
+    from swarmpath.planners.solve import dims_planners
 
     assert main(["planners", "--json"]) == 0
     listed = {d["name"]: d["dims"] for d in json.loads(capsys.readouterr().out)}
     assert all(2 in dims for dims in listed.values())
-    assert voxel_planners() == [name for name, dims in listed.items() if 3 in dims]
-    assert {"pso", "astar", "apf"} <= set(voxel_planners())
+    assert dims_planners(3) == [name for name, dims in listed.items() if 3 in dims]
+    assert {"pso", "astar", "apf"} <= set(dims_planners(3))
 
 
 def test_a_planner_registered_in_3d_plans_in_voxel_worlds():
@@ -123,17 +123,26 @@ def test_a_planner_registered_in_3d_plans_in_voxel_worlds():
 
     from swarmpath.planners import register, unregister
     from swarmpath.planners.registry import register_3d
-    from swarmpath.planners.voxels import check_voxel_planner, plan_in_voxels
+    from swarmpath.planners.base import failed
+    from swarmpath.planners.solve import check_dims, solve
+    from swarmpath.problem import problem_from_blocked
 
     spec = get_spec("astar")
     toy = register(replace(spec, name="toy-3d", plan3d=None))
     try:
         with pytest.raises(InputError, match="has no 3D form"):
-            check_voxel_planner("toy-3d")
+            check_dims("toy-3d", 3)
         seen = []
-        register_3d("toy-3d", lambda problem, options, rng, **kw: seen.append(problem) or "planned")
+        problem = problem_from_blocked(np.zeros((3, 3, 3), bool), (0, 0, 0), (2, 2, 2), goal_tolerance=0.0)
+
+        def plan3d(problem, options, rng, **kw):
+            seen.append(problem)
+            return failed("toy-3d", problem, "unreachable")
+
+        register_3d("toy-3d", plan3d)
         assert 3 in get_spec("toy-3d").dims
-        assert plan_in_voxels("toy-3d", "a voxel problem", toy.parse({}), None) == "planned" and seen
+        res = solve(problem, "toy-3d", toy.parse({}), rng=0)
+        assert res.planner == "toy-3d" and res.dims == 3 and seen and seen[0].dims == 3
     finally:
         unregister("toy-3d")
 

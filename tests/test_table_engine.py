@@ -20,7 +20,7 @@ from swarmpath.swarm.simulate import Recording, simulate
 from swarmpath.swarm.state import init_swarm
 from swarmpath.swarm.table import TableWorld, draws, table_step
 from swarmpath.swarm.table_engine import TableEngine
-from swarmpath.world.voxel import legal_move_bits3_reference
+from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3_reference
 
 
 @given(st.integers(0, 2**32 - 1), st.integers(2, 3), st.floats(0.0, 0.6))

@@ -12,11 +12,11 @@ from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES3
 from swarmpath.planners import get_spec
-from swarmpath.planners.voxels import plan_in_voxels
+from swarmpath.planners.solve import solve
 from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.swarm.voxel import count_violations3
-from swarmpath.voxel_problem import problem_from_voxels
-from swarmpath.world.voxel import legal_move_bits3_reference as legal_move_bits3
+from swarmpath.problem import problem_from_blocked
+from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 
@@ -30,8 +30,8 @@ def _world(seed, shape, density):
 
 
 def _plan(b, start, goal, tolerance=0.0, **options):
-    problem = problem_from_voxels(b, start, goal, goal_tolerance=tolerance, check_reachable=False)
-    res = plan_in_voxels("astar", problem, get_spec("astar").parse(options), np.random.default_rng(0))
+    problem = problem_from_blocked(b, start, goal, goal_tolerance=tolerance, check_reachable=False)
+    res = solve(problem, "astar", get_spec("astar").parse(options), rng=np.random.default_rng(0))
     return problem, res
 
 
@@ -59,8 +59,8 @@ def test_shortest_and_legal(seed, density, heuristic, tie):
     assert tuple(res.path[0]) == (0, 0, 0) and tuple(res.path[-1]) == goal
     assert abs(res.path_length - oracle) < 1e-9
     assert _legal_walk(b, res.path)
-    assert count_violations3(b, res.sim.frames) == 0
-    assert res.sim.frames.shape == (len(res.path), 1, 3) and res.steps == len(res.path) - 1
+    assert count_violations3(b, res.frames) == 0
+    assert res.frames.shape == (len(res.path), 1, 3) and res.steps == len(res.path) - 1
 
 
 @settings(max_examples=30, deadline=None)
@@ -91,17 +91,17 @@ def test_budget_and_step_limit():
     b = np.zeros((10, 10, 10), bool)
     _, res = _plan(b, (0, 0, 0), (9, 9, 9), max_expansions=3)
     assert res.status == "approximate" and res.reason == "budget" and _legal_walk(b, res.path)
-    problem = problem_from_voxels(b, (0, 0, 0), (9, 9, 9), goal_tolerance=0.0, step_limit=4)
-    res = plan_in_voxels("astar", problem, get_spec("astar").parse({}), np.random.default_rng(0))
+    problem = problem_from_blocked(b, (0, 0, 0), (9, 9, 9), goal_tolerance=0.0, step_limit=4)
+    res = solve(problem, "astar", get_spec("astar").parse({}), rng=np.random.default_rng(0))
     assert res.reason == "step_limit" and len(res.path) == 5
 
 
 def test_same_result_whatever_the_seed():
     b = _world(3, (8, 8, 8), 0.25)
-    problem = problem_from_voxels(b, (0, 0, 0), (7, 7, 7), goal_tolerance=0.0, check_reachable=False)
+    problem = problem_from_blocked(b, (0, 0, 0), (7, 7, 7), goal_tolerance=0.0, check_reachable=False)
     opts = get_spec("astar").parse({})
-    a = plan_in_voxels("astar", problem, opts, np.random.default_rng(1))
-    c = plan_in_voxels("astar", problem, opts, np.random.default_rng(2))
+    a = solve(problem, "astar", opts, rng=np.random.default_rng(1))
+    c = solve(problem, "astar", opts, rng=np.random.default_rng(2))
     assert np.array_equal(a.path, c.path) and a.summary == c.summary
 
 
@@ -114,15 +114,15 @@ def test_no_corner_cutting():
 
 def test_run_and_bench_shells(tmp_path):
     from swarmpath.bench import bench, read_results
-    from swarmpath.run3d import run_voxels
+    from swarmpath.run import run
     from swarmpath.world.sources import load_source
 
     src = load_source("examples/voxels/cup32.3dmap")
-    out = run_voxels(src, out=tmp_path / "run", planner="astar", start=(13, 13, 13), goal=(29, 30, 30),
+    out = run(src, out=tmp_path / "run", planner="astar", start=(13, 13, 13), goal=(29, 30, 30),
                      goal_tolerance=0.0)
     doc = json.loads((tmp_path / "run" / "result.json").read_text())
     assert doc["planner"] == "astar" and doc["success"] and doc["robots"] == 1
-    assert abs(doc["path_length"] - doc["stats"]["optimal_length"]) < 1e-9
+    assert abs(doc["path_length"] - out.problem.start_distance) < 1e-9 and doc["dims"] == 3
     assert (tmp_path / "run" / "expanded_slices.png").exists() and not (tmp_path / "run" / "power_slices.png").exists()
     assert out.result.summary["expanded"] > 0
     summary = bench(["examples/voxels/cup32.3dmap.3dscen"], tmp_path / "b.csv", planners=["pso", "astar"], jobs=1)
@@ -133,23 +133,23 @@ def test_run_and_bench_shells(tmp_path):
 
 def test_planner_without_a_3d_form_is_one_clear_error():
     from swarmpath.errors import InputError
-    from swarmpath.run3d import run_voxels
+    from swarmpath.run import run
     from swarmpath.world.sources import load_source
 
-    from swarmpath.planners.voxels import voxel_planners
+    from swarmpath.planners.solve import dims_planners
 
-    allowed = ", ".join(voxel_planners())
-    assert "aco" not in allowed and {"pso", "astar", "apf"} <= set(voxel_planners())
+    allowed = ", ".join(dims_planners(3))
+    assert "aco" not in allowed and {"pso", "astar", "apf"} <= set(dims_planners(3))
     with pytest.raises(InputError, match=f"'aco' has no 3D form; allowed in voxel worlds: {allowed}$"):
-        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="aco", start=(13, 13, 13), goal=(29, 30, 30))
+        run(load_source("examples/voxels/cup32.3dmap"), planner="aco", start=(13, 13, 13), goal=(29, 30, 30))
 
 
 # ---------------------------------------------------------------- the classic potential field in 3D
 
 
 def _apf(b, start, goal, seed=0, **options):
-    problem = problem_from_voxels(b, start, goal, goal_tolerance=0.0, check_reachable=False)
-    return plan_in_voxels("apf", problem, get_spec("apf").parse(options), np.random.default_rng(seed))
+    problem = problem_from_blocked(b, start, goal, goal_tolerance=0.0, check_reachable=False)
+    return solve(problem, "apf", get_spec("apf").parse(options), rng=np.random.default_rng(seed))
 
 
 @settings(max_examples=25, deadline=None)
@@ -163,7 +163,7 @@ def test_apf_walks_legally_and_ends_at_the_goal(seed, density):
         return
     res = _apf(b, (0, 0, 0), (7, 6, 5), seed)
     assert res.success and tuple(res.path[-1]) == (7, 6, 5) and tuple(res.path[0]) == (0, 0, 0)
-    assert _legal_walk(b, res.path) and count_violations3(b, res.sim.frames) == 0
+    assert _legal_walk(b, res.path) and count_violations3(b, res.frames) == 0
     assert res.path_length >= d - 1e-9
 
 

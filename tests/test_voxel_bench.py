@@ -17,14 +17,14 @@ from swarmpath import bench as B
 from swarmpath.bench.results import COLUMNS_2D
 from swarmpath.cli import main
 from swarmpath.errors import InputError
-from swarmpath.planners.voxels import plan_in_voxels
+from swarmpath.planners.solve import solve
 from swarmpath.search.geodesic import geodesic_distance
 from swarmpath.world import generate
 from swarmpath.world.maps import write_movingai
 from swarmpath.planners.pso import PSOOptions
 from swarmpath.planners.pso3d import plan_voxels
 from swarmpath.search.voxel import voxel_distance_oracle
-from swarmpath.voxel_problem import problem_from_voxels
+from swarmpath.problem import problem_from_blocked
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
@@ -44,7 +44,7 @@ def test_families_connected_and_seeded(family):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_geodesic_swarm_path_is_optimal(family, seed):
     blocked, s, g = generate_voxels(family, 20, np.random.default_rng(seed))
-    problem = problem_from_voxels(blocked, s, g, goal_tolerance=0)
+    problem = problem_from_blocked(blocked, s, g, goal_tolerance=0)
     res = plan_voxels(problem, PSOOptions(field="geodesic"), np.random.default_rng(seed))
     optimal = voxel_distance_oracle(blocked, s)[g[2], g[1], g[0]]
     assert res.success and res.path_length == pytest.approx(optimal, abs=1e-9)
@@ -52,7 +52,7 @@ def test_geodesic_swarm_path_is_optimal(family, seed):
 
 def test_cup_traps_ring():
     blocked, s, g = generate_voxels("cup", 20, np.random.default_rng(0))
-    problem = problem_from_voxels(blocked, s, g, goal_tolerance=0, step_limit=300)
+    problem = problem_from_blocked(blocked, s, g, goal_tolerance=0, step_limit=300)
     assert not plan_voxels(problem, PSOOptions(field="ring"), np.random.default_rng(0)).success
 
 
@@ -133,8 +133,8 @@ def test_a_3d_row_is_the_planners_run_with_the_rows_seed(tmp_path):
         settings = B.BenchSettings(seed=3, planner=planner, options=options, check_motion=True)
         got = {r.row: r for r in B.execute(maps, m.rows, settings, jobs=1)}
         for row in m.rows[:2]:
-            problem = problem_from_voxels(m.blocked, row.start, row.goal, goal_tolerance=0)
-            ref = plan_in_voxels(planner, problem, settings.options, np.random.default_rng(B.row_seed(3, "p.3dmap", row.row)))
+            problem = problem_from_blocked(m.blocked, row.start, row.goal, goal_tolerance=0)
+            ref = solve(problem, planner, settings.options, rng=np.random.default_rng(B.row_seed(3, "p.3dmap", row.row)))
             r = got[row.row]
             assert (r.success, r.steps, r.reason) == (ref.success, ref.steps, ref.reason)
             assert r.path_length == pytest.approx(ref.path_length, abs=1e-12)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from swarmpath.cells import octile_length as voxel_path_length
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -13,9 +15,8 @@ from swarmpath.search.voxel import (
     voxel_distance,
     voxel_distance_oracle,
     voxel_path,
-    voxel_path_length,
 )
-from swarmpath.world.voxel import legal_move_bits3_reference as legal_move_bits3
+from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 
 
 def _world(seed, shape, density):

@@ -25,9 +25,9 @@ from swarmpath.swarm.voxel import (
     step3,
 )
 from swarmpath.swarm.voxel_sim import simulate3
-from swarmpath.voxel_problem import problem_from_voxels
+from swarmpath.problem import problem_from_blocked
 from swarmpath.world.maps.voxel import write_3dmap
-from swarmpath.world.voxel import legal_move_bits3
+from swarmpath.kernels.grids import legal_move_bits as legal_move_bits3
 
 
 def _problem(seed, shape=(8, 9, 10), density=0.15, tolerance=0.0):
@@ -37,7 +37,7 @@ def _problem(seed, shape=(8, 9, 10), density=0.15, tolerance=0.0):
     b[0, 0, 0] = b[zs - 1, ys - 1, xs - 1] = False
     b[:2, :2, :2] = False
     try:
-        return problem_from_voxels(b, (0, 0, 0), (xs - 1, ys - 1, zs - 1), goal_tolerance=tolerance)
+        return problem_from_blocked(b, (0, 0, 0), (xs - 1, ys - 1, zs - 1), goal_tolerance=tolerance)
     except InputError:
         return None
 
@@ -165,7 +165,7 @@ def test_geodesic_leader_takes_a_shortest_path():
     state = init_swarm3(formation3(problem.grid.blocked, problem.start_cell, 1), world, params, rng)
     sim = simulate3(world, state, params, rng, step_limit=200, at_goal=problem.at_goal, engine="fast")
     assert sim.reason == "goal"
-    from swarmpath.search.voxel import voxel_path_length
+    from swarmpath.cells import octile_length as voxel_path_length
 
     assert voxel_path_length(sim.trail) == pytest.approx(problem.start_distance, abs=1e-9)
 
@@ -207,13 +207,13 @@ def test_no_follower_ties_the_leader():
     from swarmpath.bench.execute import row_seed
     from swarmpath.planners.pso import PSOOptions
     from swarmpath.planners.pso3d import plan_voxels
-    from swarmpath.search.voxel import voxel_path_length
+    from swarmpath.cells import octile_length as voxel_path_length
     from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
     b, s, g = generate_voxels("cup", 64, np.random.default_rng([3, 64, VOXEL_FAMILIES.index("cup")]))
-    problem = problem_from_voxels(b, s, g, goal_tolerance=0)
+    problem = problem_from_blocked(b, s, g, goal_tolerance=0)
     res = plan_voxels(problem, PSOOptions(), np.random.default_rng(row_seed(0, "cup-64-3.3dmap", 0)))
-    assert res.sim.reason == "goal" and (res.sim.leader == 0).all()
+    assert res.reason == "goal" and (res.leader == 0).all()
     assert voxel_path_length(res.path) == pytest.approx(problem.start_distance, abs=1e-9)
 
 
@@ -295,7 +295,7 @@ def test_count_violations_matches_checker(seed):
 
 def test_vicinity_shells_and_matrix():
     from swarmpath.world.grid import MatrixValues
-    from swarmpath.world.voxel import make_voxel_grid
+    from swarmpath.world.grid import make_grid as make_voxel_grid
 
     b = np.zeros((7, 7, 7), bool)
     b[3, 3, 3] = True
@@ -314,10 +314,10 @@ def test_reachable_both_ways():
     b = np.zeros((3, 3, 3), bool)
     b[:, 1, :] = True
     with pytest.raises(InputError, match="cannot be reached"):
-        problem_from_voxels(b, (0, 0, 0), (0, 2, 0))
+        problem_from_blocked(b, (0, 0, 0), (0, 2, 0))
     with pytest.raises(InputError, match="cannot be reached"):
-        problem_from_voxels(b, (0, 0, 0), (0, 2, 0), step_limit=10)
-    assert problem_from_voxels(b, (0, 0, 0), (2, 0, 2), step_limit=10).reachable
+        problem_from_blocked(b, (0, 0, 0), (0, 2, 0), step_limit=10)
+    assert problem_from_blocked(b, (0, 0, 0), (2, 0, 2), step_limit=10).reachable
 
 
 def test_depth_one_volume_obeys_the_2d_rules():
@@ -328,7 +328,7 @@ def test_depth_one_volume_obeys_the_2d_rules():
     b = rng.random((12, 14)) < 0.15
     b[:3, :3] = False
     b[11, 13] = False
-    problem = problem_from_voxels(b[None], (0, 0, 0), (13, 11, 0), goal_tolerance=0)
+    problem = problem_from_blocked(b[None], (0, 0, 0), (13, 11, 0), goal_tolerance=0)
     world = _world(problem, "geodesic")
     params = SwarmParams(robots=9)
     g = np.random.default_rng(0)

@@ -17,8 +17,8 @@ from scipy import ndimage
 pytest.importorskip("fastapi")
 from fastapi.testclient import TestClient  # noqa: E402
 
-from swarmpath.planners.voxels import voxel_planners  # noqa: E402
-from swarmpath.run3d import run_voxels  # noqa: E402
+from swarmpath.planners.solve import dims_planners  # noqa: E402
+from swarmpath.run import run  # noqa: E402
 from swarmpath.web import WebSettings, create_app  # noqa: E402
 from swarmpath.web.uploads import suggest_voxels  # noqa: E402
 from swarmpath.world.sources import load_source  # noqa: E402
@@ -77,12 +77,12 @@ def test_a_3dmap_upload_is_a_3d_arena_with_free_connected_start_and_goal(world):
 def test_info_lists_each_planners_dims_from_the_registry(client):
     info = client.get("/api/info").json()
     three = [n for n in info["planners"] if 3 in info["dims"][n]]
-    assert three == voxel_planners() and {"pso", "astar", "apf"} <= set(three)
+    assert three == dims_planners(3) and {"pso", "astar", "apf"} <= set(three)
     assert all(info["planner_options"][n]["dims"] == info["dims"][n] for n in info["planners"])
     assert ".3dmap" in info["upload_extensions"]
 
 
-@pytest.mark.parametrize("planner", voxel_planners())
+@pytest.mark.parametrize("planner", dims_planners(3))
 def test_every_3d_planner_runs_on_the_uploaded_world_as_the_cli_does(client, world, planner):
     params = {"planner": planner, "start": world["start"], "goal": world["goal"], "delay_ms": 0, "seed": 3}
     if planner == "pso":
@@ -98,7 +98,7 @@ def test_every_3d_planner_runs_on_the_uploaded_world_as_the_cli_does(client, wor
 
     # the same run as `swarmpath run cup32.3dmap --planner P --start .. --goal .. --seed 3`
     opts = {"robots": 10} if planner == "pso" else {}
-    cli = run_voxels(load_source(CUP), planner=planner, options=opts, seed=3, start=tuple(world["start"]),
+    cli = run(load_source(CUP), planner=planner, options=opts, seed=3, start=tuple(world["start"]),
                      goal=tuple(world["goal"]), figures=False)
     assert info["path"] == cli.result.path.tolist() and res["steps"] == cli.result.steps
 

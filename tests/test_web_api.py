@@ -465,7 +465,9 @@ def test_a_run_writes_every_file(tmp_path):
     with TestClient(create_app(WebSettings(data_dir=tmp_path))) as client:
         run_id = client.post("/api/runs", json=job()).json()["id"]
         info = wait_finished(client, run_id, timeout=60)
-        assert info["state"] == "done" and info["files"] == [n for n in RUN_FILES if n != "belief.png"]  # no sensing
+        voxel_only = ("view.html", "view3d.png", "obstacles_slices.png", "power_slices.png")
+        want = [n for n in RUN_FILES if n != "belief.png" and n not in voxel_only]  # no sensing, a 2D arena
+        assert info["state"] == "done" and info["files"] == want
         gif = client.get(f"/api/runs/{run_id}/files/swarm.gif")
         assert gif.status_code == 200 and gif.headers["content-type"] == "image/gif" and gif.content[:3] == b"GIF"
         assert 'filename="swarm.gif"' in gif.headers["content-disposition"]

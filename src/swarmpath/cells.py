@@ -102,12 +102,21 @@ def centre_grid(shape: tuple[int, int], resolution: float) -> tuple[np.ndarray, 
 
 
 def octile_length(cells: np.ndarray) -> float:
-    """Length of a path of cells ``(k, 2)``: 1 per straight move, sqrt 2 per diagonal.
+    """Length of a path of cells ``(k, 2)``: 1 per straight move, sqrt 2 per diagonal; of a
+    path of voxels ``(k, 3)``: 1, sqrt 2 or sqrt 3 per move.
 
     >>> octile_length(np.array([[0, 0], [1, 0], [2, 1]]))
     2.414213562373095
+    >>> octile_length(np.array([[0, 0, 0], [1, 1, 1]])) == SQRT3
+    True
     """
-    c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    c = np.asarray(cells, dtype=np.int64)
+    if c.ndim == 2 and c.shape[1] == 3:
+        if len(c) < 2:
+            return 0.0
+        k = np.abs(np.diff(c, axis=0)).sum(axis=1)
+        return float(np.sqrt(k.astype(np.float64)).sum())
+    c = c.reshape(-1, 2)
     if len(c) < 2:
         return 0.0
     d = np.abs(np.diff(c, axis=0))

@@ -93,8 +93,7 @@ def plan(world, start=None, goal=None, planner: str = "astar", *, goal_tolerance
     Returns
     -------
     PlanResult
-        (a :class:`~swarmpath.planners.pso3d.VoxelPlanResult` in a voxel world) with
-        ``success``, ``status`` and ``reason``, ``path`` ``(k, 2)`` or ``(k, 3)`` int cells from
+        With ``success``, ``status`` and ``reason``, ``path`` ``(k, 2)`` or ``(k, 3)`` int cells from
         the start, ``path_length`` (cells; moves 1, sqrt 2, sqrt 3) and the planner's ``stats``.
         A goal that cannot be reached from the start is a result with ``success`` False; an
         arena is checked first as ``swarmpath run`` checks it (its zones' free cells, and
@@ -114,33 +113,13 @@ def plan(world, start=None, goal=None, planner: str = "astar", *, goal_tolerance
     if isinstance(world, Source):
         world = world.arena if world.arena is not None else world.blocked
     if isinstance(world, (Arena, Arena3D)):
-        dims = 3 if isinstance(world, Arena3D) else 2
-        s, g = _cell(start, "start", dims, True), _cell(goal, "goal", dims, True)
-        if dims == 3:
-            from .voxel_problem import problem_from_arena3d
-
-            problem = problem_from_arena3d(world, robots=getattr(opts, "robots", None), start=s, goal=g,
-                                           goal_tolerance=goal_tolerance, step_limit=step_limit)
-            return _plan3(planner, problem, opts, seed)
+        s, g = _cell(start, "start", world.dims, True), _cell(goal, "goal", world.dims, True)
         robots = getattr(opts, "robots", None) if s is None else None
         problem = problem_from_arena(world, robots=robots, start=s, goal=g, goal_tolerance=goal_tolerance,
                                      step_limit=step_limit)
         return solve(problem, spec, opts, rng=int(seed))
     blocked = _blocked(world)
-    dims = blocked.ndim
-    s, g = _cell(start, "start", dims, False), _cell(goal, "goal", dims, False)
-    if dims == 3:
-        from .voxel_problem import problem_from_voxels
-
-        problem = problem_from_voxels(blocked, s, g, goal_tolerance=goal_tolerance, step_limit=step_limit,
-                                      check_reachable=False)
-        return _plan3(planner, problem, opts, seed)
+    s, g = _cell(start, "start", blocked.ndim, False), _cell(goal, "goal", blocked.ndim, False)
     problem = problem_from_blocked(blocked, s, g, goal_tolerance=goal_tolerance, step_limit=step_limit,
                                    check_reachable=False)
     return solve(problem, spec, opts, rng=int(seed))
-
-
-def _plan3(planner: str, problem, options, seed: int):
-    from .planners.voxels import plan_in_voxels
-
-    return plan_in_voxels(planner, problem, options, np.random.default_rng(int(seed)))

@@ -2,7 +2,8 @@
 
 Kept apart from the planner and the result (as in OMPL). Build one from an
 arena with :func:`problem_from_arena` or from any obstacle grid with
-:func:`problem_from_blocked`.
+:func:`problem_from_blocked`. The grid has 2 or 3 dimensions (:attr:`Problem.dims`);
+cells are ``(x, y)`` or ``(x, y, z)``, and everything here holds in both.
 """
 
 from __future__ import annotations
@@ -16,11 +17,12 @@ from scipy import ndimage
 
 from .errors import InputError, KnowledgeError, UnreachableGoalError
 from .search.geodesic import geodesic_distance
-from .world.arena import Arena
 from .world.grid import (
     Grid,
     MatrixValues,
     build_grid,
+    check_blocked,
+    check_cell,
     make_grid,
     rasterise,
     zone_cell_nearest,
@@ -78,6 +80,11 @@ class Problem:
     mover_seed: int = 0
 
     @property
+    def dims(self) -> int:
+        """The dimension of the grid: 2 or 3."""
+        return self.grid.dims
+
+    @property
     def local(self) -> bool:
         """Whether robots plan locally: they sense only part of the map, or obstacles move."""
         return self.sensor is not None or bool(self.movers)
@@ -88,7 +95,7 @@ class Problem:
 
     @cached_property
     def goal_distance(self) -> np.ndarray:
-        """``(H, W)`` float: the shortest path length of every cell to the goal cell (inf
+        """Float over the grid: the shortest path length of every cell to the goal cell (inf
         where unreachable), read-only; :class:`~swarmpath.errors.KnowledgeError` in a blind problem."""
         if not self.knows_distance:
             raise KnowledgeError("this planner may not see the exact goal distance of the problem it solves")
@@ -115,7 +122,7 @@ class Problem:
         """The shortest path length from the start (the nearest start-zone cell) to the goal."""
         d = self.goal_distance
         if self.start_cell is not None:
-            return float(d[self.start_cell[1], self.start_cell[0]])
+            return float(d[self.start_cell[::-1]])
         zone = d[self.grid.start]
         return float(zone.min()) if zone.size else math.inf
 
@@ -131,7 +138,7 @@ class Problem:
         return self.goal_distance
 
     @cached_property
-    def start_point(self) -> tuple[int, int]:
+    def start_point(self) -> tuple[int, ...]:
         """The one start cell every planner plans from: ``start_cell``, or the start zone
         resolved to one cell (:func:`zone_start_cell`: the zone's free cell nearest its
         centroid among those that reach the goal). A swarm fills the zone around it
@@ -141,85 +148,99 @@ class Problem:
             return self.start_cell
         return zone_start_cell(self.grid.start, self.grid.blocked, self.grid.goal_cell)
 
-    def start_cells(self) -> list[tuple[int, int]]:
+    def start_cells(self) -> list[tuple[int, ...]]:
         """The start cells: ``[start_cell]``, or every cell of the start zone (row-major)."""
         if self.start_cell is not None:
             return [self.start_cell]
-        ys, xs = np.nonzero(self.grid.start)
-        return [(int(x), int(y)) for x, y in zip(xs, ys)]
+        return [tuple(int(v) for v in c[::-1]) for c in np.argwhere(self.grid.start)]
 
     @cached_property
     def reachable(self) -> bool:
-        """Whether the goal can be reached from the start (:func:`reachable_cells`; no distance needed)."""
+        """Whether the goal can be reached from the start (:func:`reachable_cells`; no distance needed).
+        A volume with no step limit given reads it from the goal distance, which its default step
+        limit searches anyway: a labelling pass over a volume costs about as much."""
+        if "goal_distance" in self.__dict__ or (self.dims == 3 and self.given_step_limit is None
+                                                and self.start_cell is not None):
+            return bool(np.isfinite(self.start_distance))
         region = reachable_cells(self.grid.blocked, self.grid.goal_cell)
         if self.start_cell is not None:
-            return bool(region[self.start_cell[1], self.start_cell[0]])
+            return bool(region[self.start_cell[::-1]])
         return bool((region & self.grid.start).any())
 
+    def connected(self) -> bool:
+        """Whether start and goal lie in one region of free cells, by labelling (no search: what a
+        planner that may not see the goal distance asks)."""
+        return bool(reachable_cells(self.grid.blocked, self.grid.goal_cell)[self.start_point[::-1]])
+
     @property
-    def goal_cell(self) -> tuple[int, int]:
+    def goal_cell(self) -> tuple[int, ...]:
         return self.grid.goal_cell
 
     def at_goal(self, cell) -> bool:
-        gx, gy = self.grid.goal_cell
-        dx, dy = float(cell[0]) - gx, float(cell[1]) - gy
-        return dx * dx + dy * dy <= self.goal_tolerance**2 + 1e-9
+        d2 = 0.0
+        for c, g in zip(cell, self.grid.goal_cell):
+            d = float(c) - g
+            d2 += d * d
+        return d2 <= self.goal_tolerance**2 + 1e-9
 
     def goal_mask(self) -> np.ndarray:
-        """bool ``(H, W)``: the cells where :meth:`at_goal` holds."""
+        """bool over the grid: the cells where :meth:`at_goal` holds."""
         return disc_mask(self.grid.shape, self.grid.goal_cell, self.goal_tolerance)
 
-    def goal_cells(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(ys, xs)`` int64: the cells of :meth:`goal_mask`, row-major, without a pass over the grid."""
+    def goal_cells(self) -> tuple[np.ndarray, ...]:
+        """``(ys, xs)`` (``(zs, ys, xs)`` in 3D) int64: the cells of :meth:`goal_mask`, row-major,
+        without a pass over the grid."""
         return disc_cells(self.grid.shape, self.grid.goal_cell, self.goal_tolerance)
 
 
-def _disc_box(shape: tuple[int, int], centre: tuple[int, int], radius: float):
-    """``(y0, x0, inside)``: the box of the disc (cells farther than radius + 1 along an axis are
-    outside) and which of its cells lie in the disc, bool ``(y1 - y0, x1 - x0)``."""
-    h, w = shape
-    cx, cy = int(centre[0]), int(centre[1])
-    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(h, w)
-    x0, x1 = max(cx - r, 0), min(cx + r + 1, w)
-    y0, y1 = max(cy - r, 0), min(cy + r + 1, h)
-    dx = np.arange(x0, max(x1, x0), dtype=np.float64) - cx
-    dy = np.arange(y0, max(y1, y0), dtype=np.float64) - cy
-    return y0, x0, (dx * dx)[None, :] + (dy * dy)[:, None] <= radius**2 + 1e-9
+def _disc_box(shape: tuple[int, ...], centre: tuple[int, ...], radius: float):
+    """``(corner, inside)``: the box of the disc or ball (cells farther than radius + 1 along an
+    axis are outside) as its first index per axis (array order), and which of its cells lie in
+    it, bool over the box."""
+    r = int(np.ceil(radius)) + 1 if np.isfinite(radius) else max(shape)
+    corner, d2 = [], None
+    for axis, n in enumerate(shape):
+        c = int(centre[len(shape) - 1 - axis])
+        lo, hi = max(c - r, 0), min(c + r + 1, n)
+        corner.append(lo)
+        d = np.arange(lo, max(hi, lo), dtype=np.float64) - c
+        d = (d * d).reshape([-1 if a == axis else 1 for a in range(len(shape))])
+        d2 = d if d2 is None else d2 + d
+    return tuple(corner), d2 <= radius**2 + 1e-9
 
 
-def disc_mask(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> np.ndarray:
-    """bool ``(H, W)``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``,
-    evaluated as :meth:`Problem.at_goal` does."""
+def disc_mask(shape: tuple[int, ...], centre: tuple[int, ...], radius: float) -> np.ndarray:
+    """bool over ``shape``: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2 + 1e-9``
+    (a ball in 3D), evaluated as :meth:`Problem.at_goal` does."""
     out = np.zeros(shape, dtype=bool)
-    y0, x0, inside = _disc_box(shape, centre, radius)
-    out[y0:y0 + inside.shape[0], x0:x0 + inside.shape[1]] = inside
+    corner, inside = _disc_box(shape, centre, radius)
+    out[tuple(slice(c, c + n) for c, n in zip(corner, inside.shape))] = inside
     return out
 
 
-def disc_cells(shape: tuple[int, int], centre: tuple[int, int], radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(ys, xs)`` int64: the cells of :func:`disc_mask`, row-major."""
-    y0, x0, inside = _disc_box(shape, centre, radius)
-    ys, xs = np.nonzero(inside)
-    return ys.astype(np.int64) + y0, xs.astype(np.int64) + x0
+def disc_cells(shape: tuple[int, ...], centre: tuple[int, ...], radius: float) -> tuple[np.ndarray, ...]:
+    """``(ys, xs)`` (``(zs, ys, xs)``) int64: the cells of :func:`disc_mask`, row-major."""
+    corner, inside = _disc_box(shape, centre, radius)
+    return tuple(i.astype(np.int64) + c for i, c in zip(np.nonzero(inside), corner))
 
 
-def reachable_cells(blocked: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
-    """bool ``(H, W)``: the cells connected to ``cell`` (``(x, y)``) over free cells.
+def reachable_cells(blocked: np.ndarray, cell: tuple[int, ...]) -> np.ndarray:
+    """bool over the grid: the cells connected to ``cell`` (``(x, y)`` or ``(x, y, z)``) over free cells.
 
-    A diagonal move needs both orthogonal cells free, so it can always be made
-    as two straight moves: the 8-connected region without corner cutting is the
-    4-connected one, which :func:`scipy.ndimage.label` finds without a search.
+    A diagonal move needs every cell of its box free, so it can always be made as
+    straight moves: the 8- (26-) connected region without corner cutting is the 4-
+    (6-) connected one, which :func:`scipy.ndimage.label` finds without a search.
     """
     free = ~np.asarray(blocked, dtype=bool)
-    x, y = int(cell[0]), int(cell[1])
-    if not free[y, x]:
+    at = tuple(int(v) for v in cell)[::-1]
+    if not free[at]:
         return np.zeros(free.shape, dtype=bool)
     labels, _ = ndimage.label(free)
-    return labels == labels[y, x]
+    return labels == labels[at]
 
 
-def zone_start_cell(zone: np.ndarray, blocked: np.ndarray, goal: tuple[int, int]) -> tuple[int, int]:
-    """The one start cell of a start ``zone`` (bool ``(H, W)``): its free cell nearest the
+def zone_start_cell(zone: np.ndarray, blocked: np.ndarray, goal: tuple[int, ...]) -> tuple[int, ...]:
+    """The one start cell of a start ``zone`` (bool over the grid): its free cell nearest the
     centroid of the zone's cells, among those from which ``goal`` can be reached (among all
     its free cells when none can). Deterministic: the same for every seed and every planner.
 
@@ -233,8 +254,7 @@ def zone_start_cell(zone: np.ndarray, blocked: np.ndarray, goal: tuple[int, int]
     free = np.asarray(zone, dtype=bool) & ~blocked
     if not free.any():
         raise InputError("the start zone covers no free cell", field="start")
-    ys, xs = np.nonzero(free)
-    centroid = (xs.mean() + 0.5, ys.mean() + 0.5)
+    centroid = tuple(c.mean() + 0.5 for c in np.nonzero(free)[::-1])
     pool = free & reachable_cells(blocked, goal)
     return zone_cell_nearest(pool if pool.any() else free, centroid)
 
@@ -245,10 +265,9 @@ def default_goal_tolerance(grid: Grid) -> float:
 
 
 def default_step_limit(grid: Grid, start_distance: float, explore_cells: int = 0) -> int:
-    """A step limit that scales with the map: at least 1000, 4 (W + H), three
-    times the shortest path length from the start, and ``explore_cells``."""
-    h, w = grid.shape
-    limit = max(1000, 4 * (w + h), int(explore_cells))
+    """A step limit that scales with the map: at least 1000, 4 times the sum of the sides
+    (4 (W + H) in 2D), three times the shortest path length from the start, and ``explore_cells``."""
+    limit = max(1000, 4 * sum(grid.shape), int(explore_cells))
     if math.isfinite(start_distance):
         limit = max(limit, int(math.ceil(3 * start_distance)) + 100)
     return limit
@@ -257,8 +276,9 @@ def default_step_limit(grid: Grid, start_distance: float, explore_cells: int = 0
 def _finish(grid: Grid, start_cell, goal_tolerance, step_limit, source, check_reachable: bool = True) -> Problem:
     if goal_tolerance is None:
         goal_tolerance = default_goal_tolerance(grid)
-    if not (math.isfinite(goal_tolerance) and goal_tolerance >= 0):
-        raise InputError(f"must be a number of cells >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    if isinstance(goal_tolerance, bool) or not (isinstance(goal_tolerance, (int, float, np.number))
+                                                and math.isfinite(goal_tolerance) and goal_tolerance >= 0):
+        raise InputError(f"must be a number of {grid.unit}s >= 0, got {goal_tolerance!r}", field="goal_tolerance")
     # a tolerance past the diagonal takes in every cell, as the diagonal does
     goal_tolerance = min(goal_tolerance, max(1.0, grid.diagonal))
     if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
@@ -266,28 +286,19 @@ def _finish(grid: Grid, start_cell, goal_tolerance, step_limit, source, check_re
     problem = Problem(grid, start_cell, float(goal_tolerance), None if step_limit is None else int(step_limit),
                       source)
     if check_reachable and not problem.reachable:
-        where = f"start cell {start_cell}" if start_cell is not None else "the start zone"
+        unit = grid.unit
+        where = f"start {unit} {start_cell}" if start_cell is not None else "the start zone"
         raise UnreachableGoalError(
-            f"the goal cell {grid.goal_cell} cannot be reached from {where}: obstacles separate them",
+            f"the goal {unit} {grid.goal_cell} cannot be reached from {where}: obstacles separate them",
             source=source or None, field="goal",
         )
     return problem
 
 
-def _check_cell(cell, blocked: np.ndarray, name: str, source: str) -> tuple[int, int]:
-    h, w = blocked.shape
-    x, y = int(cell[0]), int(cell[1])
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"cell ({x}, {y}) is outside the grid; allowed x 0..{w - 1}, y 0..{h - 1}", source=source or None, field=name)
-    if blocked[y, x]:
-        raise InputError(f"cell ({x}, {y}) is blocked; choose a free cell", source=source or None, field=name)
-    return x, y
-
-
 def problem_from_blocked(
     blocked: np.ndarray,
-    start: tuple[int, int],
-    goal: tuple[int, int],
+    start: tuple[int, ...],
+    goal: tuple[int, ...],
     *,
     values: MatrixValues = MatrixValues(),
     goal_tolerance: float | None = None,
@@ -296,34 +307,42 @@ def problem_from_blocked(
     source: str = "",
     check_reachable: bool = True,
 ) -> Problem:
-    """A problem on an obstacle grid ``(H, W)`` bool with single start and goal cells ``(x, y)``.
+    """A problem on an obstacle grid, bool ``(H, W)`` or ``(Z, Y, X)``, with single start and
+    goal cells ``(x, y)`` or ``(x, y, z)``.
 
     An unreachable goal raises :class:`~swarmpath.errors.UnreachableGoalError`
     unless ``check_reachable`` is False (a planner's checker makes such problems
     on purpose)."""
-    blocked = np.asarray(blocked, dtype=bool)
-    s = _check_cell(start, blocked, "start", source)
-    g = _check_cell(goal, blocked, "goal", source)
+    if np.ndim(blocked) == 2:
+        blocked = np.asarray(blocked, dtype=bool)
+    else:
+        blocked = check_blocked(blocked, source=source or None, dims=3)
+    s = check_cell(start, blocked, "start", source or None)
+    g = check_cell(goal, blocked, "goal", source or None)
     smask = np.zeros(blocked.shape, dtype=bool)
-    smask[s[1], s[0]] = True
+    smask[s[::-1]] = True
     gmask = np.zeros(blocked.shape, dtype=bool)
-    gmask[g[1], g[0]] = True
+    gmask[g[::-1]] = True
     grid = make_grid(blocked, smask, gmask, goal_cell=g, values=values, resolution=resolution)
     return _finish(grid, s, goal_tolerance, step_limit, source, check_reachable)
 
 
 def problem_from_arena(
-    arena: Arena,
+    arena,
     *,
     robots: int | None = None,
     values: MatrixValues = MatrixValues(),
-    start: tuple[int, int] | None = None,
-    goal: tuple[int, int] | None = None,
+    start: tuple[int, ...] | None = None,
+    goal: tuple[int, ...] | None = None,
     goal_tolerance: float | None = None,
     step_limit: int | None = None,
     source: str = "",
 ) -> Problem:
-    """A problem from an arena; ``start``/``goal`` cells replace the zones when given."""
+    """A problem from an arena (2D :class:`~swarmpath.world.arena.Arena` or 3D
+    :class:`~swarmpath.world.arena3d.Arena3D`); ``start``/``goal`` cells replace the zones when given."""
+    if getattr(arena, "dims", 2) == 3:
+        return _problem_from_arena3d(arena, robots=robots, values=values, start=start, goal=goal,
+                                     goal_tolerance=goal_tolerance, step_limit=step_limit, source=source)
     if start is None and goal is None:
         try:
             grid = build_grid(arena, values, robots=robots)
@@ -332,7 +351,7 @@ def problem_from_arena(
         return _finish(grid, None, goal_tolerance, step_limit, source)
     blocked, szone, gzone = rasterise(arena)
     if start is None:  # the zone resolved as Problem.start_point resolves it
-        start = zone_start_cell(szone, blocked, _check_cell(goal, blocked, "goal", source))
+        start = zone_start_cell(szone, blocked, check_cell(goal, blocked, "goal", source or None))
     if goal is None:
         cx, cy = arena.goal.centre()
         goal = zone_cell_nearest(gzone & ~blocked, (cx * arena.resolution, cy * arena.resolution))
@@ -340,3 +359,23 @@ def problem_from_arena(
         blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
         step_limit=step_limit, resolution=arena.resolution, source=source,
     )
+
+
+def _problem_from_arena3d(arena, *, robots, values, start, goal, goal_tolerance, step_limit, source) -> Problem:
+    """A 3D arena's problem: its zones, the start voxel nearest the start zone's centre (the robots
+    take the voxels nearest it), unless ``start``/``goal`` voxels replace them."""
+    from .world.arena3d import build_voxel_grid3, zone_voxel
+
+    try:
+        if start is None and goal is None:
+            grid = build_voxel_grid3(arena, values, robots=robots)
+            s = zone_voxel(arena, "start")
+        else:
+            blocked = rasterise(arena)[0]
+            s = start if start is not None else zone_voxel(arena, "start")
+            g = goal if goal is not None else zone_voxel(arena, "goal")
+            return problem_from_blocked(blocked, s, g, values=values, goal_tolerance=goal_tolerance,
+                                        step_limit=step_limit, resolution=arena.resolution, source=source)
+    except InputError as e:
+        raise (e.with_source(source) if source else e) from None
+    return _finish(grid, s, goal_tolerance, step_limit, source)

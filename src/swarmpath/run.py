@@ -1,4 +1,9 @@
-"""The main job as one function: input -> problem -> planner -> outputs.
+"""The main job as one function: input -> problem -> planner -> outputs, in 2D or 3D.
+
+The dimension is the input's: a map of cells or a voxel world (``.3dmap``, a 3D
+arena, an ``.npy`` volume). The same options, problem, planners and result
+contract serve both; only the figures differ (:mod:`swarmpath.viz.voxel` draws
+voxel worlds: ``view3d.png``, slices and ``view.html``).
 
 :func:`run` mirrors ``swarmpath run`` for any registered planner::
 
@@ -25,11 +30,12 @@ import numpy as np
 from .errors import InputError
 from .memory import check_memory, default_cap
 from .outputs import run_folder, write_json, write_npz
-from .planners import DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec
+from .planners import (DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, PlannerSpec, PlanResult, get_spec,
+                       specs)
 from .planners.contract import result_document
-from .planners.solve import solve
-from .sensing.setup import local_problem
 from .planners.contract import trajectory_arrays as _trajectory_arrays
+from .planners.solve import check_dims, solve
+from .sensing.setup import local_problem
 from .problem import Problem, problem_from_arena, problem_from_blocked
 from .run_options import labelled, parse_run_options
 from .stop import NEVER, Stop
@@ -55,9 +61,9 @@ class RunOutput:
 
 
 def make_problem(source: Source | Arena, *, robots: int | None, values: MatrixValues,
-                 start: tuple[int, int] | None, goal: tuple[int, int] | None,
+                 start: tuple[int, ...] | None, goal: tuple[int, ...] | None,
                  goal_tolerance: float | None, steps: int | None) -> Problem:
-    """The problem for a source: its zones, or the given start and goal cells.
+    """The problem for a source: its zones, or the given start and goal cells (voxels in 3D).
 
     ``robots`` (when given) is checked against the start zone's free cells.
     """
@@ -67,7 +73,8 @@ def make_problem(source: Source | Arena, *, robots: int | None, values: MatrixVa
         return problem_from_arena(source.arena, robots=robots, values=values, start=start, goal=goal,
                                   goal_tolerance=goal_tolerance, step_limit=steps, source=source.path)
     if start is None or goal is None:
-        raise InputError(f"a {source.kind} map has no start or goal zone; give both --start X,Y and --goal X,Y",
+        xyz = "X,Y,Z" if np.ndim(source.blocked) == 3 else "X,Y"
+        raise InputError(f"a {source.kind} map has no start or goal zone; give both --start {xyz} and --goal {xyz}",
                          source=source.path, field="start" if start is None else "goal")
     return problem_from_blocked(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                 step_limit=steps, resolution=source.resolution, source=source.path)
@@ -101,8 +108,8 @@ def run(
     seed: int = 0,
     steps: int | None = None,
     goal_tolerance: float | None = None,
-    start: tuple[int, int] | None = None,
-    goal: tuple[int, int] | None = None,
+    start: tuple[int, ...] | None = None,
+    goal: tuple[int, ...] | None = None,
     vicinity_depth: int = MatrixValues.vicinity_depth,
     sensor_range: int | None = None,
     sensing: float | None = None,
@@ -137,7 +144,7 @@ def run(
         Seed of the run's ``np.random.Generator``; the same seed, the same result.
     steps, goal_tolerance, start, goal
         The problem: step limit, cells from the goal that count as arrived,
-        start and goal cells replacing the zones.
+        start and goal cells (``(x, y)``, or voxels ``(x, y, z)``) replacing the zones.
     vicinity_depth : int
         Depth of the obstacle matrix's vicinity layers, cells (``sensor_range``
         is its deprecated old name).
@@ -197,6 +204,10 @@ def run(
                     planner_kwargs=planner_kwargs)
 
 
+#: The largest sensing range in a voxel world, voxels (its table of rays grows as R**3).
+MAX_SENSING3 = 16
+
+
 def _unused_run_options(*, sensing, sensor_model, movie, fps, frame_size, animate_obstacles, voxels: bool) -> None:
     """Refuse a run option the run would not use, naming it and why."""
     if sensor_model is not None and not sensing:
@@ -229,21 +240,23 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     if movie and Recording.parse(record).mode in ("none", "leader"):
         raise InputError("an animation needs recorded frames; use --record all or every:K", field="record")
     given = {**dict(options.to_dict() if isinstance(options, PlannerOptions) else options or {}), **planner_kwargs}
-    if voxels:  # a voxel world
-        from .run3d import run_voxels
-
+    dims = 3 if voxels else 2
+    for name, cell in (("start", start), ("goal", goal)):
+        if cell is not None and len(cell) != dims:
+            want = "a voxel map needs a voxel X,Y,Z" if voxels else "a 2D map needs a cell X,Y"
+            raise InputError(f"{want}, got {','.join(str(v) for v in cell)}", source=source.path or None,
+                             field=option_label(name))
+    if voxels:
+        check_dims(planner, 3)
         if movers:
             raise InputError("--movers is not supported in voxel worlds yet", field="movers")
-        stop = _stop_of(time_limit, stop, option_label)
-        return run_voxels(source, out=out, planner=planner, options=given, sensing=sensing, sensor_model=sensor_model,
-                          seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
-                          vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
-                          videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan,
-                          stop=stop, time_limit=time_limit)
-    for name, cell in (("start", start), ("goal", goal)):
-        if cell is not None and len(cell) != 2:
-            raise InputError(f"a 2D map needs a cell X,Y, got {','.join(str(v) for v in cell)}",
-                             field=option_label(name))
+        if sensing and sensing > MAX_SENSING3:
+            raise InputError(f"must be at most {MAX_SENSING3} voxels in a voxel world (its table of rays grows as "
+                             f"R**3), got {sensing!r}", field="sensing")
+        if sensing and not get_spec(planner).senses3d:
+            able = ", ".join(s.name for s in specs() if s.senses3d)
+            raise InputError(f"planner {planner!r} does not sense in voxel worlds; planners that do: {able}",
+                             field="sensing")
     spec = get_spec(planner)
     opts = planner_options(spec, options, planner_kwargs, label=option_label)
     values = MatrixValues(vicinity_depth=vicinity_depth)
@@ -252,7 +265,8 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     problem = make_problem(source, robots=spec.agents_of(opts) if start is None else None, values=values,
                            start=start, goal=goal, goal_tolerance=goal_tolerance, steps=steps)
     problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
-                            arena_movers=source.arena.mover_specs() if source.arena is not None else (), seed=seed)
+                            arena_movers=source.arena.mover_specs() if source.arena is not None and not voxels
+                            else (), seed=seed)
     spec.check_used(opts, problem, given, label=option_label)
     cap = default_cap() if memory_cap is None else int(memory_cap)
     parts = check_memory(problem, spec, opts, recording, cap=cap, label=option_label,
@@ -347,7 +361,8 @@ def write_stopped(out: str | os.PathLike, *, planner: str, seed: int, reason: st
 
 
 RUN_OUTPUTS = ("result.json", "trajectory.npz", "arena.png", "obstacle_matrix.png", "power_matrix.png", "path.png",
-               "belief.png", "convergence.png", "swarm.gif", "swarm.mp4")
+               "belief.png", "convergence.png", "swarm.gif", "swarm.mp4", "view3d.png", "obstacles_slices.png",
+               "power_slices.png", "view.html")
 
 
 def write_outputs(out: Path, output: RunOutput, *, figures: bool = True, animate: bool = False,
@@ -373,6 +388,8 @@ def _write_files(out: Path, output: RunOutput, *, figures: bool, animate: bool, 
     movie = animation_options(animate, video, fps, frame_size)
     files = [write_json(out / "result.json", output.record), write_npz(out / "trajectory.npz", trajectory_arrays(output))]
     r, p = output.result, output.problem
+    if p.dims == 3:
+        return files + _write_voxel_files(out, p, r, figures=figures, movie=movie, stop=stop)
     arena = output.source.arena if output.source else None
     # local planning: what was known when (a run that sensed), the moving obstacles' cells
     known_at = r.agents.known_at if r.agents is not None and p.sensor is not None else None
@@ -409,4 +426,21 @@ def _write_files(out: Path, output: RunOutput, *, figures: bool, animate: bool, 
                                  title=f"{r.planner}, {r.robots} robot{'s' if r.robots != 1 else ''}",
                                  known_at=known_at, movers=track, mover_offsets=offsets, trail_is_path=trail_is_path,
                                  stop=stop)
+    return files
+
+
+def _write_voxel_files(out: Path, p: Problem, r: PlanResult, *, figures: bool, movie, stop: Stop) -> list[Path]:
+    """The figures and animations of a voxel world's run (:mod:`swarmpath.viz.voxel`)."""
+    files: list[Path] = []
+    stop.check()
+    if figures:
+        from .viz.voxel import save_voxel_figures
+
+        files += save_voxel_figures(out, p, r)
+        stop.check()
+    if movie and r.frames is not None:
+        from .viz.voxel import write_voxel_animation
+
+        files += write_voxel_animation([out / f"swarm.{kind}" for kind in movie["formats"]], p.grid.blocked, r.frames,
+                                       path=r.path, fps=movie["fps"])
     return files

@@ -262,25 +262,25 @@ def _voxel_run():
     from .planners import get_spec
     from .planners.pso3d import plan_voxels
     from .search.voxel import compile_team_search
-    from .voxel_problem import problem_from_voxels
+    from .problem import problem_from_blocked
 
     compile_team_search()
     blocked = np.zeros((6, 6, 6), bool)
     blocked[1:5, 3, 1:5] = True
-    problem = problem_from_voxels(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
+    problem = problem_from_blocked(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
     return plan_voxels(problem, get_spec("pso").parse({"robots": 4}), np.random.default_rng(0))
 
 
 def _voxel_baseline(planner: str):
     """A tiny 3D run of a planner (``astar``, ``apf``, ``dstar-lite``): its kernels on the 26-move table."""
     from .planners import get_spec
-    from .planners.voxels import plan_in_voxels
-    from .voxel_problem import problem_from_voxels
+    from .planners.solve import solve
+    from .problem import problem_from_blocked
 
     blocked = np.zeros((6, 6, 6), bool)
     blocked[1:5, 3, 1:5] = True
-    problem = problem_from_voxels(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
-    return plan_in_voxels(planner, problem, get_spec(planner).parse({}), np.random.default_rng(0))
+    problem = problem_from_blocked(blocked, (0, 0, 0), (5, 5, 5), goal_tolerance=0)
+    return solve(problem, planner, get_spec(planner).parse({}), rng=np.random.default_rng(0))
 
 
 @contextmanager

@@ -30,11 +30,9 @@ import numpy as np
 from ..errors import InputError, UnreachableGoalError
 from ..planners import DEFAULT_PLANNER, PlanHooks, PlannerOptions, get_spec
 from ..planners.solve import solve
-from ..planners.voxels import plan_in_voxels
 from ..problem import problem_from_blocked
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, check_sensing, local_problem
 from ..swarm.simulate import Recording
-from ..voxel_problem import problem_from_voxels
 from .results import UNREACHABLE, BenchMap, BenchRow, RowResult
 
 
@@ -111,7 +109,7 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
     ----------
     blocked : bool array ``(H, W)`` or ``(Z, Y, X)``
         The obstacle grid of the row's map, or its voxel volume (the planner's
-        registered 3D form plans there, :func:`~swarmpath.planners.voxels.plan_in_voxels`).
+        registered 3D form plans there, :func:`~swarmpath.planners.solve.solve`).
     row : BenchRow
         The problem.
     settings : BenchSettings
@@ -127,18 +125,13 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
     seed = row_seed(settings.seed, row.map, row.row)
     recording = Recording("all" if settings.check_motion else "none")
     try:
-        if dims == 3:
-            problem = problem_from_voxels(blocked, row.start, row.goal, goal_tolerance=0.0,
-                                          step_limit=settings.steps, source=row.map, check_reachable=False)
-            r = plan_in_voxels(settings.planner, problem, settings.options, np.random.default_rng(seed),
-                               recording=recording)
-        else:
-            problem = problem_from_blocked(blocked, row.start, row.goal, goal_tolerance=0.0,
-                                           step_limit=settings.steps, source=row.map)
-            problem = local_problem(problem, sensing=settings.sensing, sensor_model=settings.sensor_model,
-                                    movers=settings.movers, seed=seed)
-            r = solve(problem, settings.planner, settings.options, rng=np.random.default_rng(seed),
-                      hooks=PlanHooks(recording=recording))
+        # a voxel planner finds out by itself that a goal cannot be reached (no goal distance searched)
+        problem = problem_from_blocked(blocked, row.start, row.goal, goal_tolerance=0.0, step_limit=settings.steps,
+                                       source=row.map, check_reachable=dims == 2)
+        problem = local_problem(problem, sensing=settings.sensing, sensor_model=settings.sensor_model,
+                                movers=settings.movers, seed=seed)
+        r = solve(problem, settings.planner, settings.options, rng=np.random.default_rng(seed),
+                  hooks=PlanHooks(recording=recording))
     except UnreachableGoalError:
         return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
                          reason=UNREACHABLE, wall_time_s=time.perf_counter() - t0)
@@ -151,20 +144,20 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
         ratio = length / row.optimal if row.optimal > 0 else (1.0 if length == 0 else math.inf)
     else:
         ratio = math.nan
-    if dims == 3 and r.reason == UNREACHABLE:  # a 3D planner that finds it out by itself
+    if r.reason == UNREACHABLE:  # a planner that finds it out by itself
         return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
                          reason=UNREACHABLE, wall_time_s=wall)
     violations = None
     if settings.check_motion and dims == 3:
         from ..swarm.voxel import count_violations3
 
-        violations = count_violations3(blocked, r.sim.frames) if r.sim is not None else 0
+        violations = count_violations3(blocked, r.frames) if r.frames is not None else 0
     elif settings.check_motion:
         from ..swarm.motion import check_transition
 
         frames = r.frames if r.frames is not None else np.zeros((0, 1, 2), dtype=np.int32)
         violations = sum(len(check_transition(blocked, frames[i], frames[i + 1])) for i in range(len(frames) - 1))
-    iterations = (r.stats if dims == 2 else r.summary).get("iterations")
+    iterations = r.stats.get("iterations", r.summary.get("iterations"))
     return RowResult(**base, success=r.success, path_length=length, ratio=ratio, steps=r.steps,
                      reason=r.reason, wall_time_s=wall, violations=violations,
                      iterations=None if iterations is None else int(iterations))

@@ -74,9 +74,9 @@ def as_source(world) -> Source:
     if isinstance(world, (str, os.PathLike)):
         return load_source(world)
     if isinstance(world, np.ndarray) and world.ndim == 3:
-        from ..world.voxel import check_volume
+        from ..world.grid import check_blocked
 
-        return Source("", "volume", check_volume(world, name="world"), None, 1.0)
+        return Source("", "volume", check_blocked(world, name="world", dims=3), None, 1.0)
     raise InputError(f"must be a path, an Arena, a Source or a blocked volume (Z, Y, X), got "
                      f"{type(world).__name__}{getattr(world, 'shape', '')}", field="world")
 

@@ -5,7 +5,7 @@ attributes and methods the environments read. Robots stand on voxels ``(x, y, z)
 action is an index into :data:`swarmpath.cells.MOVES3` (0 stay, then the 26 neighbours, ``dz``
 slowest, then ``dy``, then ``dx``, each -1, 0, 1). The motion rules are those of
 :func:`swarmpath.swarm.voxel.check_transition3`: one voxel a step onto a free voxel, every
-voxel of the box the move spans free (:func:`~swarmpath.world.voxel.legal_move_bits3`), no two
+voxel of the box the move spans free (:func:`~swarmpath.kernels.grids.legal_move_bits`), no two
 robots on one voxel, no swap and no two moves that meet. The moves are resolved by the kernel of
 any dimension, :func:`swarmpath.kernels.env_moves.resolve_moves_flat`, under the rule of 2D
 (lowest index first on a shared target, chains followed, cycles and meeting moves refused).
@@ -31,8 +31,9 @@ from ..errors import InputError
 from ..kernels.env_moves import move_tables, resolve_moves_flat
 from ..search.voxel import voxel_distance
 from ..swarm.voxel import formation3
-from ..voxel_problem import problem_from_arena3d, problem_from_voxels
-from ..world.voxel import check_volume, legal_move_bits3
+from ..problem import problem_from_arena, problem_from_blocked
+from ..kernels.grids import legal_move_bits
+from ..world.grid import check_blocked
 from ..world.voxel_generate import generate_voxels
 from .rewards import StepOutcome, step_rewards
 from .tasks import draw_cells, episode_metrics, largest_region, task_rng
@@ -92,7 +93,7 @@ class VolumeCore:
         if src is None:
             b, s, g = generate_voxels(o.family, int(o.family_size["n"]), np.random.default_rng(seed))
             return b, self.start or s, self.goal or g, o.family, None
-        return check_volume(src.blocked, source=src.path or None), self.start, self.goal, src.path, src.arena
+        return check_blocked(src.blocked, source=src.path or None, dims=3), self.start, self.goal, src.path, src.arena
 
     def reset(self, seed: int) -> None:
         """Start an episode; ``seed`` sets the generated world (a family) and the tasks' draws."""
@@ -106,14 +107,14 @@ class VolumeCore:
             self._region_flat = np.flatnonzero(region.reshape(-1))
             starts, goals = draw_cells(region, n, rng)
             self.positions, self.goals = starts, goals
-            problem = problem_from_voxels(blocked, tuple(starts[0].tolist()), tuple(goals[0].tolist()),
+            problem = problem_from_blocked(blocked, tuple(starts[0].tolist()), tuple(goals[0].tolist()),
                                           goal_tolerance=0.0, step_limit=o.max_steps, source=name)
         else:
             if arena is not None:
-                problem = problem_from_arena3d(arena, robots=n if start is None else None, start=start, goal=goal,
+                problem = problem_from_arena(arena, robots=n if start is None else None, start=start, goal=goal,
                                                goal_tolerance=o.goal_tolerance, step_limit=o.max_steps, source=name)
             else:
-                problem = problem_from_voxels(blocked, start, goal, goal_tolerance=o.goal_tolerance,
+                problem = problem_from_blocked(blocked, start, goal, goal_tolerance=o.goal_tolerance,
                                               step_limit=o.max_steps, source=name)
             self.positions = formation3(problem.grid.blocked, problem.start_cell, n).astype(np.int64)
             self.goals = np.tile(np.asarray(problem.goal_cell, dtype=np.int64), (n, 1))
@@ -123,7 +124,7 @@ class VolumeCore:
         zs, ys, xs = b.shape
         self._strides = np.array([1, xs, xs * ys], dtype=np.int64)
         self._offset, self._meet_from, self._meet_to = move_tables(MOVES3, (1, xs, xs * ys))
-        self.legal = legal_move_bits3(b).reshape(-1)
+        self.legal = legal_move_bits(b).reshape(-1)
         self.slot = np.arange(n, dtype=np.int64) if self.own_goals else np.zeros(n, dtype=np.int64)
         if self.own_goals:
             self.dists = np.stack([voxel_distance(b, tuple(g.tolist())) for g in self.goals]).reshape(n, -1)

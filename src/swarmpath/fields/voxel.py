@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..world.voxel import VoxelGrid
+from ..world.grid import Grid
 from .params import FieldParams, LeaderGuide
 from .ring import ring_power
 
@@ -34,7 +34,7 @@ from .ring import ring_power
 VOXEL_FIELDS = ("geodesic", "ring")
 
 
-def ring_field3(grid: VoxelGrid, params: FieldParams = FieldParams()) -> np.ndarray:
+def ring_field3(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
     """The ring power ``(Z, Y, X)``: concentric spheres around the goal on the free voxels."""
     zs, ys, xs = grid.shape
     gx, gy, gz = grid.goal_cell
@@ -46,7 +46,7 @@ def ring_field3(grid: VoxelGrid, params: FieldParams = FieldParams()) -> np.ndar
     return power
 
 
-def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams(),
+def geodesic_field3(grid: Grid, distance: np.ndarray, params: FieldParams = FieldParams(),
                     out: np.ndarray | None = None) -> np.ndarray:
     """The geodesic power ``(Z, Y, X)`` from the goal distances ``distance`` (voxels), in one
     compiled pass (:func:`swarmpath.kernels.voxel_fields.geodesic_power3`), equal to
@@ -62,7 +62,7 @@ def geodesic_field3(grid: VoxelGrid, distance: np.ndarray, params: FieldParams =
     return out
 
 
-def geodesic_field3_reference(grid: VoxelGrid, distance: np.ndarray, params: FieldParams = FieldParams()
+def geodesic_field3_reference(grid: Grid, distance: np.ndarray, params: FieldParams = FieldParams()
                               ) -> np.ndarray:
     """:func:`geodesic_field3` in numpy: the reference the kernel is tested against."""
     g = np.asarray(distance, dtype=np.float64)
@@ -74,7 +74,7 @@ def geodesic_field3_reference(grid: VoxelGrid, distance: np.ndarray, params: Fie
     return power
 
 
-def build_voxel_field(grid: VoxelGrid, name: str, params: FieldParams, distance: np.ndarray | None = None
+def build_voxel_field(grid: Grid, name: str, params: FieldParams, distance: np.ndarray | None = None
                       ) -> tuple[np.ndarray, LeaderGuide | None]:
     """``(power, guide)`` of field ``name`` (``geodesic`` hands the leader a guide)."""
     from ..errors import InputError

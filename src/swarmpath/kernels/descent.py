@@ -13,7 +13,7 @@ Cells are flat indices of the grid or the volume (``y * W + x``, ``(z * Y + y) *
 a move is its flat step ``offset[m]`` (:func:`move_steps`), so the dimension is the
 move table's: 8 moves in 2D, 26 in a voxel world. Legal moves come from the legal
 move bits (:func:`swarmpath.kernels.grids.legal_bits`,
-:func:`swarmpath.world.voxel.legal_move_bits3`: target free, no corner cut, the
+:func:`swarmpath.kernels.grids.legal_move_bits`: target free, no corner cut, the
 border a wall), so every move made is one the motion rules allow and none leaves
 the grid. Both write the cells they enter into ``out`` and return how many. Written by hand
 because a walk is a sequential loop of a few operations a step; the tests

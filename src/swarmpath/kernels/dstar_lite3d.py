@@ -10,7 +10,7 @@ the graph, read from a move table instead of unrolled:
 * the moves are :data:`swarmpath.cells.MOVES3` (26 neighbours), as flat steps of the
   padded volume (:func:`swarmpath.kernels.voxel_search.move_offsets`); a move costs
   1, sqrt 2 or sqrt 3 and is legal when every voxel of the box it spans is believed
-  free (no corner or edge cutting, :mod:`swarmpath.world.voxel`'s rule); the rule is
+  free (no corner or edge cutting, :func:`swarmpath.kernels.grids.legal_move_bits`'s rule); the rule is
   symmetric, so predecessors are successors;
 * a voxel's change alters the ``rhs`` of itself and of its 26 neighbours only (the
   boxes that hold it are the moves of those voxels).

@@ -165,3 +165,17 @@ def legal_bits_any(blocked: np.ndarray) -> np.ndarray:
     out = np.empty(blocked.size, dtype=np.uint16 if len(shape) == 2 else np.uint32)
     by_rows(_legal_planes, shape[0], blocked.size, padded_free(blocked), dims, pstrides, offset, order, needs, out)
     return out.reshape(shape)
+
+
+def legal_move_bits(blocked: np.ndarray) -> np.ndarray:
+    """The legal move bits of a grid of any dimension: :func:`legal_bits` (uint16) in 2D,
+    :func:`legal_bits_any` (uint32) in 3D; bit ``m`` is set when move ``m`` of
+    :func:`~swarmpath.cells.move_table` from the cell is legal (every cell of the box it spans
+    on the grid and free), blocked cells get 0.
+
+    >>> b = np.zeros((1, 2, 2), bool); b[0, 0, 1] = True
+    >>> bits = int(legal_move_bits(b)[0, 1, 0])
+    >>> [m for m in range(27) if bits >> m & 1]   # stay, north (0,-1,0), east (1,0,0); not north-east
+    [0, 11, 14]
+    """
+    return legal_bits(blocked) if np.ndim(blocked) == 2 else legal_bits_any(blocked)

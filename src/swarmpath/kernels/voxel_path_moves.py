@@ -22,7 +22,7 @@ wall voxels (:func:`swarmpath.search.voxel.padded_index`; the caller converts
 back with :func:`swarmpath.search.voxel.padded_voxels`), so a move is one
 addition from the 26-move table of :data:`swarmpath.cells.MOVES3`. Each step
 is one of the 26 moves (cost 1, sqrt 2, sqrt 3), every voxel of the box it
-spans free (no corner cutting, as :mod:`swarmpath.world.voxel` defines it).
+spans free (no corner cutting, as :func:`swarmpath.kernels.grids.legal_move_bits` defines it).
 
 The 2D kernels unroll the (x, y) cell pairs they keep; this module keeps flat
 indices and reads the move table, and writes its own loops rather than

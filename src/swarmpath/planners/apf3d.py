@@ -5,7 +5,7 @@ potential ``U = U_att + U_rep`` is built by the same functions over the volume
 (straight-line distance to the goal voxel, scipy's 3D distance transform for the
 obstacles), and the robot's steepest descents and random-walk escapes are the same
 kernels (:mod:`swarmpath.kernels.descent`) and the same run (``_Run``), reading the
-26-move table's flat steps and :func:`~swarmpath.world.voxel.legal_move_bits3`. It
+26-move table's flat steps and :func:`~swarmpath.kernels.grids.legal_move_bits`. It
 takes the ``apf`` planner's options (:class:`~swarmpath.planners.apf.APFOptions`); the
 move budget counts voxels as the 2D one counts cells. The path: with ``tidy_window``
 above 0, the shortest legal path through the voxels the kept walk visited (its loops
@@ -23,16 +23,16 @@ import time
 import numpy as np
 
 from ..kernels import descent as kd
-from ..swarm.voxel_sim import walk_simulation
-from ..voxel_problem import VoxelProblem
-from ..world.voxel import legal_move_bits3
+from ..problem import Problem
+from ..kernels.grids import legal_move_bits
 from .apf import APFOptions, APFPlanner, _Run, potential_field
 from .base import APPROXIMATE, FAILED, SOLVED
 from .registry import register_3d
-from .pso3d import VoxelPlanResult, retrace3
+from .base import PlanResult
+from .pso3d import retrace3
 
 
-def plan_voxels_apf(problem: VoxelProblem, options: APFOptions, rng: np.random.Generator) -> VoxelPlanResult:
+def plan_voxels_apf(problem: Problem, options: APFOptions, rng: np.random.Generator) -> PlanResult:
     """The potential field planner on ``problem`` with the ``apf`` planner's ``options``."""
     o = options
     params = o.to_dict()
@@ -43,9 +43,9 @@ def plan_voxels_apf(problem: VoxelProblem, options: APFOptions, rng: np.random.G
     u3 = potential_field(grid.blocked, problem.goal_cell, o)
     layers = {"potential": np.where(grid.blocked, np.nan, u3)}
     if not problem.connected():  # the connected-component test, no search
-        return VoxelPlanResult("apf", FAILED, "unreachable", np.array([start]), start, start, params,
-                               {"plan_s": time.perf_counter() - t0}, None, None, 1, {}, layers)
-    legal = legal_move_bits3(grid.blocked).reshape(-1)
+        return PlanResult("apf", FAILED, "unreachable", np.array([start]), start, start, params,
+                          {"plan_s": time.perf_counter() - t0}, layers=layers)
+    legal = legal_move_bits(grid.blocked).reshape(-1)
     mask = problem.goal_mask().astype(np.uint8).reshape(-1)
     budget = APFPlanner(o).move_budget(problem)
     t_field = time.perf_counter()
@@ -68,13 +68,12 @@ def plan_voxels_apf(problem: VoxelProblem, options: APFOptions, rng: np.random.G
     layers["visits"] = run.visits.reshape(grid.shape).astype(np.float64)
     t_end = time.perf_counter()
     summary = {"descents": run.descents, "escapes": run.escapes, "moves": run.moves}
-    return VoxelPlanResult("apf", status, reason, path, start, tuple(int(v) for v in path[-1]), params,
-                           {"plan_s": t_end - t0, "field_s": t_field - t0, "walk_s": t_walk - t_field,
-                            "path_s": t_end - t_walk}, walk_simulation(path, grid.shape, reason), None, 1,
-                           summary, layers)
+    return PlanResult("apf", status, reason, path, start, tuple(int(v) for v in path[-1]), params,
+                      {"plan_s": t_end - t0, "field_s": t_field - t0, "walk_s": t_walk - t_field,
+                       "path_s": t_end - t_walk}, layers=layers, summary=summary)
 
 
-def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None) -> VoxelPlanResult:
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=None, stop=None) -> PlanResult:
     """The registered 3D form: one search or descent (a stop is checked around it)."""
     return plan_voxels_apf(problem, options, rng)
 

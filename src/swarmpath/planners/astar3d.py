@@ -23,12 +23,11 @@ from ..kernels import voxel_astar as kva
 from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
 from ..search.voxel import padded_index, padded_voxels
-from ..swarm.voxel_sim import walk_simulation
-from ..voxel_problem import VoxelProblem, default_step_limit3
+from ..problem import Problem, default_step_limit
 from .astar import AStarOptions
 from .base import APPROXIMATE, FAILED, SOLVED
 from .registry import register_3d
-from .pso3d import VoxelPlanResult
+from .base import PlanResult
 
 
 def _padded_flags(mask: np.ndarray) -> np.ndarray:
@@ -38,7 +37,7 @@ def _padded_flags(mask: np.ndarray) -> np.ndarray:
     return out.reshape(-1)
 
 
-def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlanResult:
+def plan_voxels_astar(problem: Problem, options: AStarOptions) -> PlanResult:
     """A* on ``problem`` with the ``astar`` planner's ``options``."""
     o = options
     params = o.to_dict()
@@ -65,26 +64,25 @@ def plan_voxels_astar(problem: VoxelProblem, options: AStarOptions) -> VoxelPlan
     timings = {"plan_s": 0.0, "search_s": t_search - t0}
     if outcome == kva.EXHAUSTED:
         timings["plan_s"] = time.perf_counter() - t0
-        return VoxelPlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
-                               None, None, 1, summary, {"expanded": layer})
+        return PlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
+                          layers={"expanded": layer}, summary=summary)
     path = padded_voxels(kva.walk_parents(parent, end), dims)
     status, reason = (SOLVED, "goal") if outcome == kva.FOUND else (APPROXIMATE, "budget")
     moves = len(path) - 1
     if problem.given_step_limit is not None:
         limit = problem.given_step_limit
     else:  # the default limit is at least this without the goal distance (which would search the volume)
-        limit = moves if moves <= default_step_limit3(grid, float("inf")) else problem.step_limit
+        limit = moves if moves <= default_step_limit(grid, float("inf")) else problem.step_limit
     if moves > limit:
         path = path[: limit + 1]
         status, reason = APPROXIMATE, "step_limit"
-    sim = walk_simulation(path, grid.shape, reason)
     timings["plan_s"] = time.perf_counter() - t0
     end_cell = tuple(int(v) for v in path[-1])
-    return VoxelPlanResult("astar", status, reason, path, start, end_cell, params, timings, sim, None, 1, summary,
-                           {"expanded": layer})
+    return PlanResult("astar", status, reason, path, start, end_cell, params, timings, layers={"expanded": layer},
+                      summary=summary)
 
 
-def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None) -> VoxelPlanResult:
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=None, stop=None) -> PlanResult:
     """The registered 3D form: one search or descent (a stop is checked around it)."""
     return plan_voxels_astar(problem, options)
 

@@ -104,18 +104,18 @@ class AgentRecord:
 
     Attributes
     ----------
-    trail : int array ``(steps + 1, 2)``
+    trail : int array ``(steps + 1, dims)``
         The leading agent's cell at each step.
     leader : int array ``(steps + 1,)``
         The leading agent's index at each step.
     robots : int
         Number of agents.
-    frames : int array ``(F, robots, 2)`` or None
+    frames : int array ``(F, robots, dims)`` or None
         Recorded positions; ``frame_steps`` ``(F,)`` says at which steps.
     frame_steps : int array ``(F,)``
-    visited : bool array ``(H, W)`` or None
+    visited : bool array over the grid or None
         The cells some agent stood on.
-    known_at : int32 array ``(H, W)`` or None
+    known_at : int32 array over the grid or None
         Local planning: the step at which each cell became known to the agents, -1 never.
     movers : int array ``(steps + 1, K, 2)`` or None
         Local planning: the cell of each of ``K`` moving obstacles at every step.
@@ -135,9 +135,16 @@ class AgentRecord:
         return len(self.trail) - 1
 
     @classmethod
+    def of(cls, sim, robots: int) -> "AgentRecord":
+        """The record of a swarm's run (a :class:`~swarmpath.swarm.simulate.Simulation`) of ``robots``."""
+        return cls(trail=sim.trail, leader=sim.leader, robots=int(robots), frames=sim.frames,
+                   frame_steps=sim.frame_steps, visited=sim.visited)
+
+    @classmethod
     def walk(cls, path: np.ndarray, recording: Recording = Recording()) -> "AgentRecord":
-        """One robot walking ``path`` ``(k, 2)``, one cell a step: the record of a path planner."""
-        cells = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+        """One robot walking ``path`` ``(k, dims)``, one cell a step: the record of a path planner."""
+        cells = np.asarray(path, dtype=np.int64)
+        cells = cells.reshape(-1, cells.shape[-1] if cells.ndim == 2 else 2)
         k = len(cells) - 1
         if recording.mode == "all":  # the steps recording.keeps keeps, without a call a step
             keep = np.arange(k + 1)
@@ -145,7 +152,7 @@ class AgentRecord:
             keep = np.unique(np.append(np.arange(0, k + 1, recording.every), k))
         else:
             keep = np.zeros(0, dtype=np.int64)
-        frames = cells[keep].astype(np.int32).reshape(-1, 1, 2) if len(keep) else None
+        frames = cells[keep].astype(np.int32).reshape(-1, 1, cells.shape[1]) if len(keep) else None
         visited = None
         return cls(trail=cells.copy(), leader=np.zeros(len(cells), dtype=np.int64), robots=1, frames=frames,
                    frame_steps=np.asarray(keep, dtype=np.int64), visited=visited)
@@ -164,8 +171,8 @@ class PlanResult:
         valid path) or ``failed`` (no path; ``path`` holds at most the start).
     reason : str
         Why it stopped: ``goal``, ``step_limit``, ``unreachable``, ``budget``, ...
-    path : int array ``(k, 2)``
-        Cells from the start to where the planner ended.
+    path : int array ``(k, dims)``
+        Cells ``(x, y)`` or voxels ``(x, y, z)`` from the start to where the planner ended.
     start, end : tuple of int
         First and last cell of the path.
     parameters : dict
@@ -174,7 +181,7 @@ class PlanResult:
         Seconds spent, by phase (``plan_s`` at least), JSON-ready.
     agents : AgentRecord or None
         The agents' motion, for planners whose agents move on the grid.
-    layers : dict of str to array ``(H, W)``
+    layers : dict of str to array over the grid
         Grids the planner built, by name (``power`` for a potential field,
         ``pheromone`` for an ant colony...).
     stats : dict
@@ -182,7 +189,7 @@ class PlanResult:
         ``history``: the best length per iteration...).
     summary : dict
         Keys the planner adds to the top level of ``result.json``, JSON-ready.
-    explored : int array ``(H, W)`` or None
+    explored : int array over the grid or None
         The order of the planner's search: the rank (1, 2, ...) in which it expanded each
         cell, 0 for a cell it never expanded; what a viewer replays to show the search
         spreading. None: the planner does not say.
@@ -192,8 +199,8 @@ class PlanResult:
     status: str
     reason: str
     path: np.ndarray
-    start: tuple[int, int]
-    end: tuple[int, int]
+    start: tuple[int, ...]
+    end: tuple[int, ...]
     parameters: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     agents: AgentRecord | None = None
@@ -205,13 +212,18 @@ class PlanResult:
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {', '.join(STATUSES)}, got {self.status!r}")
-        object.__setattr__(self, "path", np.asarray(self.path, dtype=np.int64).reshape(-1, 2))
-        object.__setattr__(self, "start", (int(self.start[0]), int(self.start[1])))
-        object.__setattr__(self, "end", (int(self.end[0]), int(self.end[1])))
+        object.__setattr__(self, "start", tuple(int(v) for v in self.start))
+        object.__setattr__(self, "end", tuple(int(v) for v in self.end))
+        object.__setattr__(self, "path", np.asarray(self.path, dtype=np.int64).reshape(-1, len(self.start)))
 
     @property
     def success(self) -> bool:
         return self.status == SOLVED
+
+    @property
+    def dims(self) -> int:
+        """The dimension of the grid planned on: 2 or 3."""
+        return len(self.start)
 
     @property
     def path_length(self) -> float:

@@ -41,7 +41,7 @@ import json
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -56,9 +56,6 @@ from ..world.arena import ArenaBuilder
 from .base import FAILED, SOLVED, STATUSES, Planner, PlanHooks, PlanResult
 from .contract import check_documents, result_document, trajectory_arrays
 from .registry import PlannerSpec, get_spec
-
-if TYPE_CHECKING:
-    from ..voxel_problem import VoxelProblem
 
 
 class PlannerCheckError(AssertionError):
@@ -279,9 +276,9 @@ def _check_bad_options(spec: PlannerSpec | None, report: CheckReport) -> None:
         report.problems.append("an undeclared option 'no_such_option' is accepted")
 
 
-def check_problems3() -> dict[str, VoxelProblem]:
+def check_problems3() -> dict[str, Problem]:
     """The small voxel problems the checker plans on in 3D, by name (all reachable)."""
-    from ..voxel_problem import problem_from_voxels
+    from ..problem import problem_from_blocked
 
     floor = np.zeros((9, 8, 8), dtype=bool)  # (Z, Y, X)
     floor[4] = True
@@ -291,24 +288,24 @@ def check_problems3() -> dict[str, VoxelProblem]:
     clutter[:3, :3, :3] = False
     clutter[-3:, -3:, -3:] = False
     problems = {
-        "3D open box": problem_from_voxels(np.zeros((6, 7, 8), dtype=bool), (1, 1, 1), (6, 5, 4), goal_tolerance=0.0),
-        "3D floor with a hole": problem_from_voxels(floor, (1, 1, 1), (1, 1, 7), goal_tolerance=0.0),
+        "3D open box": problem_from_blocked(np.zeros((6, 7, 8), dtype=bool), (1, 1, 1), (6, 5, 4), goal_tolerance=0.0),
+        "3D floor with a hole": problem_from_blocked(floor, (1, 1, 1), (1, 1, 7), goal_tolerance=0.0),
     }
     try:
-        problems["3D cluttered"] = problem_from_voxels(clutter, (1, 1, 1), (8, 8, 8), goal_tolerance=0.0)
+        problems["3D cluttered"] = problem_from_blocked(clutter, (1, 1, 1), (8, 8, 8), goal_tolerance=0.0)
     except InputError:  # pragma: no cover - the fixed seed makes it reachable
         pass
     return problems
 
 
-def unreachable_problem3() -> VoxelProblem:
+def unreachable_problem3() -> Problem:
     """A goal voxel walled in on every side (the check that a 3D planner fails clearly)."""
-    from ..voxel_problem import problem_from_voxels
+    from ..problem import problem_from_blocked
 
     blocked = np.zeros((7, 7, 9), dtype=bool)
     blocked[2:5, 2:5, 5:8] = True
     blocked[3, 3, 6] = False
-    return problem_from_voxels(blocked, (1, 1, 1), (6, 3, 3), goal_tolerance=0.0, check_reachable=False)
+    return problem_from_blocked(blocked, (1, 1, 1), (6, 3, 3), goal_tolerance=0.0, check_reachable=False)
 
 
 def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
@@ -330,14 +327,12 @@ def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
     return []
 
 
-def _check_voxel_result(where: str, problem: VoxelProblem, res: Any, report: CheckReport, name: str) -> bool:
+def _check_voxel_result(where: str, problem: Problem, res: Any, report: CheckReport, name: str) -> bool:
     from ..search.voxel import voxel_distance_oracle
     from ..swarm.voxel import check_transition3
-    from .pso3d import VoxelPlanResult
-
     p = report.problems
-    if not isinstance(res, VoxelPlanResult):
-        p.append(f"{where}: the 3D form returned {type(res).__name__}, not a VoxelPlanResult")
+    if not isinstance(res, PlanResult):
+        p.append(f"{where}: the 3D form returned {type(res).__name__}, not a PlanResult")
         return False
     if res.status not in STATUSES:
         p.append(f"{where}: unknown status {res.status!r}")
@@ -361,8 +356,8 @@ def _check_voxel_result(where: str, problem: VoxelProblem, res: Any, report: Che
         best = float(d[problem.goal_mask()].min())
         if res.path_length < best - 1e-9:
             p.append(f"{where}: the path ({res.path_length:.4f}) is shorter than the optimal ({best:.4f})")
-    sim = res.sim
-    if sim is not None and sim.frames is not None and len(sim.frames):
+    sim = res.with_walk(Recording("all"))
+    if sim.frames is not None and len(sim.frames):
         frames, steps = np.asarray(sim.frames), np.asarray(sim.frame_steps)
         for k in range(1, len(frames)):
             if steps[k] == steps[k - 1] + 1:
@@ -377,8 +372,8 @@ def _check_voxel_result(where: str, problem: VoxelProblem, res: Any, report: Che
 
 def _same3(a, b) -> bool:
     def arrays(r):
-        sim = r.sim
-        return [r.path] + ([] if sim is None else [sim.trail, sim.frames if sim.frames is not None else np.zeros(0)])
+        r = r.with_walk(Recording("all"))
+        return [r.path, r.trail, r.frames if r.frames is not None else np.zeros(0)]
 
     return (a.status == b.status and a.reason == b.reason and a.steps == b.steps
             and len(arrays(a)) == len(arrays(b)) and all(np.array_equal(x, y) for x, y in zip(arrays(a), arrays(b))))
@@ -409,12 +404,12 @@ def _registered(spec: PlannerSpec) -> bool:
 
 def _check_no_voxel_form(spec: PlannerSpec, report: CheckReport, seed: int) -> None:
     """A planner without a 3D form: a voxel problem is one clear error, not a run."""
-    from .voxels import plan_in_voxels
+    from .solve import solve
 
     report.checked.append("3D refused (no voxel form)")
     problem = next(iter(check_problems3().values()))
     try:
-        plan_in_voxels(spec.name, problem, spec.parse({}), np.random.default_rng(seed))
+        solve(problem, spec.name, spec.parse({}), rng=np.random.default_rng(seed))
     except InputError as e:
         if "3D" not in e.message:
             report.problems.append(f"a voxel problem is refused, but the message does not say why: {e.message}")

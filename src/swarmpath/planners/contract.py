@@ -23,7 +23,7 @@ from .base import STATUSES, PlanResult
 #: Keys every ``result.json`` has.
 RESULT_KEYS = ("success", "status", "reason", "planner", "steps", "path", "path_length", "leader_trail", "robots",
                "seed", "start", "end", "goal", "goal_tolerance", "goal_mode", "step_limit", "grid", "input",
-               "input_kind", "matrix", "parameters", "stats", "wall_time_s")
+               "input_kind", "matrix", "parameters", "stats", "wall_time_s", "dims")
 #: Arrays every ``trajectory.npz`` has.
 TRAJECTORY_KEYS = ("positions", "steps", "blocked", "leader", "trail", "path")
 
@@ -64,7 +64,7 @@ def result_document(problem: Problem, result: PlanResult, *, seed: int, wall_tim
         "goal_tolerance": p.goal_tolerance,
         "goal_mode": "exact cell" if p.goal_tolerance == 0 else "within tolerance",
         "step_limit": p.step_limit,
-        "grid": {"width": p.grid.shape[1], "height": p.grid.shape[0], "resolution": p.grid.resolution},
+        "grid": {**dict(zip(("width", "height", "depth"), p.grid.size)), "resolution": p.grid.resolution},
         "input": source_path,
         "input_kind": source_kind,
         "matrix": {"obstacle": values.obstacle, "vicinity": values.vicinity, "start": values.start,
@@ -72,6 +72,7 @@ def result_document(problem: Problem, result: PlanResult, *, seed: int, wall_tim
         "parameters": _json_ready(r.parameters),
         "stats": _json_ready(r.stats),
         "wall_time_s": wall_time_s,
+        "dims": p.dims,
     }
     for k, v in r.summary.items():
         doc.setdefault(k, _json_ready(v))
@@ -79,12 +80,13 @@ def result_document(problem: Problem, result: PlanResult, *, seed: int, wall_tim
 
 
 def trajectory_arrays(problem: Problem, result: PlanResult) -> dict[str, np.ndarray]:
-    """The arrays of ``trajectory.npz``: ``positions`` ``(F, n, 2)`` int32 at ``steps`` ``(F,)``,
-    ``blocked`` ``(H, W)``, ``leader`` ``(T + 1,)``, ``trail`` ``(T + 1, 2)``, ``path`` ``(k, 2)``;
-    with local planning also ``known_at`` ``(H, W)`` int32 and ``movers`` ``(T + 1, K, 2)``."""
+    """The arrays of ``trajectory.npz``, ``d`` the dimension: ``positions`` ``(F, n, d)`` int32 at
+    ``steps`` ``(F,)``, ``blocked`` (the grid's shape), ``leader`` ``(T + 1,)``, ``trail`` ``(T + 1, d)``,
+    ``path`` ``(k, d)``; with local planning also ``known_at`` (the grid's shape) int32 and ``movers``
+    ``(T + 1, K, d)``."""
     r = result.with_walk()
     n = r.robots
-    frames = r.frames if r.frames is not None else np.zeros((0, n, 2), dtype=np.int32)
+    frames = r.frames if r.frames is not None else np.zeros((0, n, problem.dims), dtype=np.int32)
     out = {
         "positions": frames.astype(np.int32),
         "steps": r.frame_steps.astype(np.int64),
@@ -107,7 +109,9 @@ def check_documents(doc: dict[str, Any], arrays: dict[str, np.ndarray], problem:
     bad += [f"trajectory.npz has no {k!r}" for k in TRAJECTORY_KEYS if k not in arrays]
     if bad:
         return bad
-    h, w = problem.grid.shape
+    shape, d = problem.grid.shape, problem.dims
+    if doc["dims"] != d:
+        bad.append(f"dims is {doc['dims']!r}, the grid has {d}")
     if doc["status"] not in STATUSES:
         bad.append(f"status {doc['status']!r} is not one of {', '.join(STATUSES)}")
     if doc["success"] != (doc["status"] == "solved"):
@@ -119,12 +123,12 @@ def check_documents(doc: dict[str, Any], arrays: dict[str, np.ndarray], problem:
     if doc["path"] and doc["path"][-1] != doc["end"]:
         bad.append("the path does not end at end")
     pos, steps = arrays["positions"], arrays["steps"]
-    if pos.ndim != 3 or pos.shape[2] != 2 or pos.shape[1] != doc["robots"] or pos.dtype.kind != "i":
-        bad.append(f"positions has shape {pos.shape} ({pos.dtype}), expected (F, {doc['robots']}, 2) int")
+    if pos.ndim != 3 or pos.shape[2] != d or pos.shape[1] != doc["robots"] or pos.dtype.kind != "i":
+        bad.append(f"positions has shape {pos.shape} ({pos.dtype}), expected (F, {doc['robots']}, {d}) int")
     if steps.shape != (len(pos),):
         bad.append(f"steps has shape {steps.shape} for {len(pos)} frames")
-    if arrays["blocked"].shape != (h, w) or arrays["blocked"].dtype != bool:
-        bad.append(f"blocked has shape {arrays['blocked'].shape} ({arrays['blocked'].dtype}), expected ({h}, {w}) bool")
+    if arrays["blocked"].shape != shape or arrays["blocked"].dtype != bool:
+        bad.append(f"blocked has shape {arrays['blocked'].shape} ({arrays['blocked'].dtype}), expected {shape} bool")
     if arrays["leader"].shape != (doc["steps"] + 1,):
         bad.append(f"leader has shape {arrays['leader'].shape}, expected ({doc['steps'] + 1},)")
     if arrays["trail"].tolist() != doc["leader_trail"] or arrays["path"].tolist() != doc["path"]:

@@ -36,16 +36,15 @@ import time
 
 import numpy as np
 
-from ..cells import MOVES3
+from ..cells import MOVES3, octile_length
 from ..kernels import dstar_lite3d as kd
-from ..search.voxel import padded_index, voxel_path_length
+from ..search.voxel import padded_index
 from ..sensing.voxels import VoxelBelief
 from ..stop import NEVER, Chunks
-from ..swarm.voxel_sim import walk_simulation
-from ..voxel_problem import VoxelProblem
-from .base import APPROXIMATE, FAILED, SOLVED
+from ..problem import Problem
 from .dstar_lite import DStarLiteOptions
-from .pso3d import VoxelPlanResult
+from ..swarm.simulate import Recording
+from .base import APPROXIMATE, FAILED, SOLVED, AgentRecord, PlanResult
 from .registry import register_3d
 
 
@@ -65,7 +64,7 @@ def max_axes(sensor) -> int:
     return 3 if r2 >= 3 else (2 if r2 >= 2 else 1)
 
 
-def budget3(problem: VoxelProblem, options: DStarLiteOptions) -> int:
+def budget3(problem: Problem, options: DStarLiteOptions) -> int:
     """The step budget of a run (see the module docstring)."""
     if problem.given_step_limit is not None:
         limit = problem.given_step_limit
@@ -92,7 +91,8 @@ def remove_loops3(walk: np.ndarray) -> np.ndarray:
     return np.array(out, dtype=np.int64).reshape(-1, 3)
 
 
-def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=NEVER) -> VoxelPlanResult:
+def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
+                     recording: Recording = Recording()) -> PlanResult:
     """D* Lite with one sensing robot on ``problem`` (see the module docstring)."""
     o = options
     t0 = time.perf_counter()
@@ -155,8 +155,7 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
         walk.append(pos.copy())
     trail = np.array(walk, dtype=np.int64)
     path = trail[:1] if status == FAILED else remove_loops3(trail)
-    sim = walk_simulation(trail, grid.shape, reason)
-    travelled = voxel_path_length(trail)
+    travelled = octile_length(trail)
     summary = {
         "sensing": None if problem.sensor is None else problem.sensor.radius,
         "sensor_model": None if problem.sensor is None else problem.sensor.model,
@@ -171,8 +170,8 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
     layers = {"expanded": expanded_layer3(search, grid.shape)} if search is not None else {}
     timings = {"plan_s": time.perf_counter() - t0, "search_s": first_s + float(sum(repairs))}
     start = tuple(int(v) for v in trail[0])
-    return VoxelPlanResult("dstar-lite", status, reason, path, start, tuple(int(v) for v in path[-1]), o.to_dict(),
-                           timings, sim, None, 1, summary, layers)
+    return PlanResult("dstar-lite", status, reason, path, start, tuple(int(v) for v in path[-1]), o.to_dict(),
+                      timings, agents=AgentRecord.walk(trail, recording), layers=layers, summary=summary)
 
 
 def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:
@@ -188,9 +187,9 @@ def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:
     return out
 
 
-def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=NEVER) -> VoxelPlanResult:
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=Recording(), stop=NEVER) -> PlanResult:
     """The registered 3D form (draws nothing from ``rng``)."""
-    return plan_dstar_lite3(problem, options, stop=stop)
+    return plan_dstar_lite3(problem, options, stop=stop, recording=recording)
 
 
 register_3d("dstar-lite", _plan3d, senses=True)

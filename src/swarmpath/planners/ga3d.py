@@ -20,13 +20,13 @@ import numpy as np
 from numba.typed import List
 
 from ..kernels import voxel_path_moves as kv
-from ..voxel_problem import VoxelProblem
+from ..problem import Problem
 from .ga import GAOptions
-from .path_moves import WAYPOINT_TRIES, Stream, voxel_counts, voxel_finish, voxel_task, voxel_unreachable
+from .path_moves import WAYPOINT_TRIES, Stream, voxel_counts, voxel_finish, voxel_task, unreachable
 from .registry import register_3d
 
 
-def plan_voxels_ga(problem: VoxelProblem, options: GAOptions, rng: np.random.Generator, *, stop=None):
+def plan_voxels_ga(problem: Problem, options: GAOptions, rng: np.random.Generator, *, stop=None):
     """The genetic algorithm on ``problem`` with the ``ga`` planner's ``options`` (``stop`` checked
     every generation)."""
     o = options
@@ -34,7 +34,7 @@ def plan_voxels_ga(problem: VoxelProblem, options: GAOptions, rng: np.random.Gen
     t0 = time.perf_counter()
     task = voxel_task(problem)
     if task is None:
-        return voxel_unreachable("ga", problem, params, t0)
+        return unreachable("ga", problem, params, t0)
     scr = task.scratch
     history: list[float] = []
     move = (o.tournament, o.crossover_rate, o.mutation_rate, *o.move_args())
@@ -77,7 +77,7 @@ def plan_voxels_ga(problem: VoxelProblem, options: GAOptions, rng: np.random.Gen
                         timings={"plan_s": t_end - t0, "initial_s": t_init - t0, "evolve_s": t_end - t_init})
 
 
-def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None):
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=None, stop=None):
     """The registered 3D form (a stop is checked every generation)."""
     return plan_voxels_ga(problem, options, rng, stop=stop)
 

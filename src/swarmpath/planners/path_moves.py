@@ -36,7 +36,7 @@ from ..kernels import path_moves as kp
 from ..kernels import voxel_path_moves as kv
 from ..kernels.rng import RngLink
 from ..problem import Problem, reachable_cells
-from .base import APPROXIMATE, FAILED, SOLVED, PlanResult, failed
+from .base import APPROXIMATE, SOLVED, PlanResult, failed
 from .options import PlannerOptions
 
 #: Draws at most to find a free waypoint in a box.
@@ -146,9 +146,9 @@ def finish(name: str, problem: Problem, path: np.ndarray, parameters: dict, *, s
     limit derives from the goal distance, which these planners may not see,
     and a path without loops has fewer moves than the grid has free cells.
     """
-    path = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+    path = np.asarray(path, dtype=np.int64).reshape(-1, problem.dims)
     mask = problem.goal_mask()
-    hit = np.flatnonzero(mask[path[:, 1], path[:, 0]])
+    hit = np.flatnonzero(mask[tuple(path[:, ::-1].T)])
     path = path[: int(hit[0]) + 1]
     status, reason = SOLVED, "goal"
     limit = problem.given_step_limit
@@ -181,7 +181,7 @@ class VoxelTask:
 
 
 def voxel_task(problem) -> VoxelTask | None:
-    """The voxel ``problem`` (a :class:`~swarmpath.voxel_problem.VoxelProblem`) as the 3D operators see
+    """The voxel ``problem`` (a :class:`~swarmpath.problem.Problem`) as the 3D operators see
     it, or None when the goal is not connected to the start."""
     from scipy import ndimage
 
@@ -200,16 +200,6 @@ def voxel_task(problem) -> VoxelTask | None:
     return VoxelTask(scratch, padded_index((sx, sy, sz), dims), padded_index((gx, gy, gz), dims), dims)
 
 
-def voxel_unreachable(name: str, problem, parameters: dict, t0: float):
-    """The failed 3D result of a goal not connected to the start."""
-    from .pso3d import VoxelPlanResult
-
-    start = tuple(int(v) for v in problem.start_cell)
-    return VoxelPlanResult(name, FAILED, "unreachable", np.array([start]), start, start, parameters,
-                           {"plan_s": time.perf_counter() - t0}, None, None, 1,
-                           {"iterations": 0, "evaluations": 0, "history": []}, {})
-
-
 def voxel_counts(paths: Iterable[np.ndarray], task: VoxelTask) -> np.ndarray:
     """float ``(Z, Y, X)``: how many of ``paths`` (flat padded indices) pass each voxel."""
     xs, ys, zs = task.dims
@@ -220,25 +210,9 @@ def voxel_counts(paths: Iterable[np.ndarray], task: VoxelTask) -> np.ndarray:
 
 
 def voxel_finish(name: str, problem, task: VoxelTask, flat: np.ndarray, parameters: dict, *, stats: dict,
-                 layers: dict[str, np.ndarray], timings: dict[str, float]):
-    """The :class:`~swarmpath.planners.pso3d.VoxelPlanResult` of a path of flat padded voxels from the
-    start to the goal: cut at its first voxel within the goal tolerance (``solved`` / ``goal``), and
-    at an explicit step limit (``approximate`` / ``step_limit``; the default limit derives from the
-    goal distance, which these planners may not see), walked by one robot."""
+                 layers: dict[str, np.ndarray], timings: dict[str, float]) -> PlanResult:
+    """:func:`finish` of a path of flat padded voxels (the 3D operators' paths)."""
     from ..search.voxel import padded_voxels
-    from ..swarm.voxel_sim import walk_simulation
-    from .pso3d import VoxelPlanResult
 
-    path = padded_voxels(flat, task.dims)
-    mask = problem.goal_mask()
-    hit = np.flatnonzero(mask[path[:, 2], path[:, 1], path[:, 0]])
-    path = path[: int(hit[0]) + 1]
-    status, reason = SOLVED, "goal"
-    limit = problem.given_step_limit
-    if limit is not None and len(path) - 1 > limit:
-        path = path[: limit + 1]
-        status, reason = APPROXIMATE, "step_limit"
-    start = tuple(int(v) for v in path[0])
-    end = tuple(int(v) for v in path[-1])
-    return VoxelPlanResult(name, status, reason, path, start, end, parameters, timings,
-                           walk_simulation(path, problem.grid.shape, reason), None, 1, stats, layers)
+    return finish(name, problem, padded_voxels(flat, task.dims), parameters, stats=stats, layers=layers,
+                  timings=timings)

@@ -194,8 +194,7 @@ class PSOPlanner:
         end = tuple(int(v) for v in sim.trail[-1])
         path = retrace(sim.visited, start, end, grid.blocked)
         t_end = time.perf_counter()
-        agents = AgentRecord(trail=sim.trail, leader=sim.leader, robots=self.swarm.robots, frames=sim.frames,
-                             frame_steps=sim.frame_steps, visited=sim.visited)
+        agents = AgentRecord.of(sim, self.swarm.robots)
         return PlanResult(
             planner=self.name,
             status=SOLVED if sim.reason == "goal" else APPROXIMATE,

@@ -10,7 +10,7 @@ that is not blocked, as the robots' own moves do).
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 
 import numpy as np
 
@@ -18,47 +18,15 @@ from ..stop import NEVER, Stop
 from ..errors import InputError
 from ..fields.params import FieldParams
 from ..fields.voxel import VOXEL_FIELDS, build_voxel_field
-from ..search.voxel import voxel_path, voxel_path_length
+from ..search.voxel import voxel_path
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
 from ..swarm.voxel import World3D, formation3, init_swarm3
-from ..swarm.voxel_sim import Simulation3, simulate3
-from ..voxel_problem import VoxelProblem
-from .base import APPROXIMATE, FAILED, SOLVED
+from ..swarm.voxel_sim import simulate3
+from ..problem import Problem
+from .base import APPROXIMATE, FAILED, SOLVED, AgentRecord, PlanResult
 from .pso import PSOOptions
 from .registry import register_3d
-
-
-@dataclass(frozen=True, eq=False)
-class VoxelPlanResult:
-    """What a 3D planner produced: status, path ``(k, 3)``, the simulation (a walk of one robot
-    for ``astar``), the power ``(Z, Y, X)`` (None without a field) and volumes ``layers`` by name."""
-
-    planner: str
-    status: str
-    reason: str
-    path: np.ndarray
-    start: tuple[int, int, int]
-    end: tuple[int, int, int]
-    parameters: dict
-    timings: dict
-    sim: Simulation3 | None
-    power: np.ndarray | None
-    robots: int
-    summary: dict = field(default_factory=dict)
-    layers: dict = field(default_factory=dict)
-
-    @property
-    def success(self) -> bool:
-        return self.status == SOLVED
-
-    @property
-    def path_length(self) -> float:
-        return voxel_path_length(self.path)
-
-    @property
-    def steps(self) -> int:
-        return self.sim.steps if self.sim is not None else 0
 
 
 def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray:
@@ -76,8 +44,8 @@ def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray
     return path + lo
 
 
-def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Generator, *,
-                recording: Recording = Recording(), stop: Stop = NEVER) -> VoxelPlanResult:
+def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator, *,
+                recording: Recording = Recording(), stop: Stop = NEVER) -> PlanResult:
     """Run the swarm on ``problem`` with the ``pso`` planner's ``options`` (``stop`` checked every step)."""
     o = options
     if o.field not in VOXEL_FIELDS:
@@ -94,8 +62,8 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
     cells = formation3(grid.blocked, problem.start_cell, o.robots, power)
     start = tuple(int(v) for v in problem.start_cell)
     if not problem.reachable:
-        return VoxelPlanResult("pso", FAILED, "unreachable", np.array([start]), start, start, params,
-                               {"plan_s": time.perf_counter() - t0}, None, power, o.robots, {"field": o.field})
+        return PlanResult("pso", FAILED, "unreachable", np.array([start]), start, start, params,
+                          {"plan_s": time.perf_counter() - t0}, layers={"power": power}, summary={"field": o.field})
     world = World3D(power, grid.blocked, grid.goal_cell, None if guide is None else guide.distance)
     state = init_swarm3(cells, world, swarm, rng)
     sim = simulate3(world, state, swarm, rng, step_limit=problem.step_limit, at_goal=problem.at_goal,
@@ -104,10 +72,10 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
     end = tuple(int(v) for v in sim.trail[-1])
     path = retrace3(sim.visited, start, end, grid.blocked)
     t_end = time.perf_counter()
-    return VoxelPlanResult(
+    return PlanResult(
         "pso", SOLVED if sim.reason == "goal" else APPROXIMATE, sim.reason, path, start, end, params,
         {"plan_s": t_end - t0, "field_s": t_field - t0, "swarm_s": t_sim - t_field, "path_s": t_end - t_sim},
-        sim, power, o.robots, {"field": o.field},
+        agents=AgentRecord.of(sim, o.robots), layers={"power": power}, summary={"field": o.field},
     )
 
 

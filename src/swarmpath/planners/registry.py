@@ -73,7 +73,7 @@ class PlannerSpec:
         step limit (the ants of ACO keep a tabu list each and walk tours of their own length).
     plan3d : callable or None
         ``plan3d(problem, options, rng, *, recording, stop)``: the planner in voxel worlds
-        (a :class:`~swarmpath.voxel_problem.VoxelProblem`), given by its 3D module through
+        (a :class:`~swarmpath.problem.Problem`), given by its 3D module through
         :func:`register_3d`; None: it plans in 2D only. :attr:`dims` says which.
     senses3d : bool
         True when its voxel form takes a problem whose robot senses (``problem.sensor``).

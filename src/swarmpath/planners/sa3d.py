@@ -18,13 +18,13 @@ import time
 import numpy as np
 
 from ..kernels import voxel_path_moves as kv
-from ..voxel_problem import VoxelProblem
-from .path_moves import WAYPOINT_TRIES, Stream, voxel_counts, voxel_finish, voxel_task, voxel_unreachable
+from ..problem import Problem
+from .path_moves import WAYPOINT_TRIES, Stream, voxel_counts, voxel_finish, voxel_task, unreachable
 from .registry import register_3d
 from .sa import SAOptions, SAPlanner
 
 
-def plan_voxels_sa(problem: VoxelProblem, options: SAOptions, rng: np.random.Generator, *, stop=None):
+def plan_voxels_sa(problem: Problem, options: SAOptions, rng: np.random.Generator, *, stop=None):
     """Simulated annealing on ``problem`` with the ``sa`` planner's ``options`` (``stop`` checked
     every temperature step)."""
     o = options
@@ -32,7 +32,7 @@ def plan_voxels_sa(problem: VoxelProblem, options: SAOptions, rng: np.random.Gen
     t0 = time.perf_counter()
     task = voxel_task(problem)
     if task is None:
-        return voxel_unreachable("sa", problem, params, t0)
+        return unreachable("sa", problem, params, t0)
     scr = task.scratch
     move = o.move_args()
     schedule = SAPlanner(o)
@@ -73,7 +73,7 @@ def plan_voxels_sa(problem: VoxelProblem, options: SAOptions, rng: np.random.Gen
                         timings={"plan_s": t_end - t0, "initial_s": t_init - t0, "anneal_s": t_end - t_init})
 
 
-def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=None):
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=None, stop=None):
     """The registered 3D form (a stop is checked every temperature step)."""
     return plan_voxels_sa(problem, options, rng, stop=stop)
 

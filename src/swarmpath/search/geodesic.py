@@ -46,15 +46,20 @@ def geodesic_distance(
     vicinity: np.ndarray | None = None,
     vicinity_cost: float = 0.0,
 ) -> np.ndarray:
-    """Shortest path length ``(H, W)`` float from ``source`` ``(x, y)`` to every cell.
+    """Shortest path length ``(H, W)`` float from ``source`` ``(x, y)`` to every cell, or
+    ``(Z, Y, X)`` from voxel ``(x, y, z)`` in a volume (:func:`swarmpath.search.voxel.voxel_distance`).
 
     Blocked and unreachable cells get ``inf``. Moves touching ``vicinity`` cells
-    cost ``vicinity_cost`` more per vicinity end (half each).
+    cost ``vicinity_cost`` more per vicinity end (half each; 2D grids).
 
     >>> b = np.zeros((3, 3), bool); b[1, 1] = True
     >>> float(geodesic_distance(b, (0, 0))[2, 2])
     4.0
     """
+    if np.ndim(blocked) == 3:
+        from .voxel import voxel_distance
+
+        return voxel_distance(blocked, source)
     passable = ~np.asarray(blocked, dtype=bool)
     h, w = passable.shape
     x, y = _check_source(passable, source)

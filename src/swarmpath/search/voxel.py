@@ -7,7 +7,7 @@ the rule of the voxel benchmarks' reference code and of the 3D swarm).
 * :func:`voxel_distance` and :func:`voxel_path` use the compiled bucket-queue
   Dijkstra of :mod:`swarmpath.kernels.voxel_search`.
 * :func:`voxel_distance_oracle` is scipy's :func:`scipy.sparse.csgraph.dijkstra`
-  on the move graph built in numpy from :func:`~swarmpath.world.voxel.legal_move_bits3`:
+  on the move graph built in numpy from :func:`~swarmpath.kernels.grids.legal_move_bits`:
   independent of the kernel, it gives the benchmarks' optimal lengths and is
   what the tests hold the kernel against.
 """
@@ -23,7 +23,8 @@ from scipy.sparse.csgraph import dijkstra
 from ..cells import MOVE_COST3, MOVES3
 from ..kernels import voxel_search as kv
 from ..kernels.rows import by_rows, team_threads
-from ..world.voxel import check_volume, legal_move_bits3
+from ..kernels.grids import legal_move_bits
+from ..world.grid import check_blocked
 
 
 def _source(blocked: np.ndarray, cell) -> tuple[int, int, int]:
@@ -74,7 +75,7 @@ def _capacity(dims) -> int:
 
 
 def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
-    b = check_volume(blocked)
+    b = check_blocked(blocked, dims=3)
     dims, dist, cor, state = _padded(b, corners)
     table = kv.move_offsets(dims)
     s = padded_index(src, dims)
@@ -128,7 +129,7 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
     4.0
     """
-    b = check_volume(blocked)
+    b = check_blocked(blocked, dims=3)
     src = _source(b, source)
     if b[src[2], src[1], src[0]]:
         return np.full(b.shape, np.inf)
@@ -148,7 +149,7 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
     Walking back from ``goal`` it takes the first neighbour in :data:`MOVES3` order
     that is one move nearer ``start``.
     """
-    b = check_volume(blocked)
+    b = check_blocked(blocked, dims=3)
     s, g = _source(b, start), _source(b, goal)
     if b[s[2], s[1], s[0]] or b[g[2], g[1], g[0]]:
         return None
@@ -160,15 +161,6 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
     return padded_voxels(kv.walk_back(dist, cor, state, *table, fs, ft), dims)
 
 
-def voxel_path_length(cells: np.ndarray) -> float:
-    """Length of a path of voxels ``(k, 3)``: 1, sqrt 2 or sqrt 3 per move."""
-    c = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
-    if len(c) < 2:
-        return 0.0
-    k = np.abs(np.diff(c, axis=0)).sum(axis=1)
-    return float(np.sqrt(k.astype(np.float64)).sum())
-
-
 def voxel_graph(blocked: np.ndarray) -> csr_matrix:
     """The directed move graph (scipy CSR) over voxels ``(z * Y + y) * X + x``, edge weights the move costs.
 
@@ -176,8 +168,8 @@ def voxel_graph(blocked: np.ndarray) -> csr_matrix:
     in :data:`MOVES3` order, so move ``m``'s edge sits at ``indptr[v]`` plus the voxel's
     legal moves below ``m``; indices are int32 when the volume allows (int64 beyond 2**31 voxels).
     """
-    b = check_volume(blocked)
-    bits = legal_move_bits3(b).ravel() & ~np.uint32(1)  # (staying is no edge)
+    b = check_blocked(blocked, dims=3)
+    bits = legal_move_bits(b).ravel() & ~np.uint32(1)  # (staying is no edge)
     itype = np.int32 if b.size < 2**31 else np.int64
     below = np.zeros(b.size, dtype=np.uint8)  # legal moves of each voxel before move m
     counts = np.zeros(b.size, dtype=np.uint8)
@@ -201,7 +193,7 @@ def voxel_graph(blocked: np.ndarray) -> csr_matrix:
 
 def voxel_distance_oracle(blocked: np.ndarray, source: tuple[int, int, int]) -> np.ndarray:
     """:func:`voxel_distance` by scipy's Dijkstra on :func:`voxel_graph` (slow, independent)."""
-    b = check_volume(blocked)
+    b = check_blocked(blocked, dims=3)
     x, y, z = _source(b, source)
     if b[z, y, x]:
         return np.full(b.shape, np.inf)

@@ -20,35 +20,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cells import MOVES
-from ..kernels.grids import legal_bits
+from itertools import product
 
-
-def legal_move_bits(blocked: np.ndarray) -> np.ndarray:
-    """``(H, W)`` uint16: bit ``m`` is set when move ``MOVES[m]`` from the cell is legal
-    on the static grid (target on the grid and free, no corner cut). Blocked cells get 0.
-    Computed in one compiled pass, equal to :func:`legal_move_bits_reference`.
-
-    >>> b = np.array([[0, 1], [0, 0]], bool)
-    >>> int(legal_move_bits(b)[1, 0]) == (1 << 0) | (1 << 1) | (1 << 3)   # stay, N, E
-    True
-    """
-    return legal_bits(blocked)
+from ..cells import move_table
+from ..kernels.grids import legal_move_bits  # noqa: F401  (the motion rules' static part, any dimension)
 
 
 def legal_move_bits_reference(blocked: np.ndarray) -> np.ndarray:
-    """:func:`legal_move_bits` in plain numpy, one pass per move (the tests' reference)."""
+    """:func:`~swarmpath.kernels.grids.legal_move_bits` in plain numpy for a grid of any
+    dimension, one pass per move and corner of its box (the tests' reference)."""
     blocked = np.asarray(blocked, dtype=bool)
-    h, w = blocked.shape
-    free = np.zeros((h + 2, w + 2), dtype=bool)
-    free[1:-1, 1:-1] = ~blocked
-    bits = np.zeros((h, w), dtype=np.uint16)
-    here = free[1:-1, 1:-1]
-    for m, (dx, dy) in enumerate(MOVES):
-        ok = here & free[1 + dy : h + 1 + dy, 1 + dx : w + 1 + dx]
-        if dx and dy:
-            ok &= free[1 : h + 1, 1 + dx : w + 1 + dx] & free[1 + dy : h + 1 + dy, 1 : w + 1]
-        bits |= ok.astype(np.uint16) << m
+    shape = blocked.shape
+    free = np.pad(~blocked, 1)
+    bits = np.zeros(shape, dtype=np.uint16 if blocked.ndim == 2 else np.uint32)
+
+    def shifted(offset):  # offset in cell order (dx, dy[, dz])
+        return free[tuple(slice(1 + d, n + 1 + d) for d, n in zip(offset[::-1], shape))]
+
+    for m, move in enumerate(move_table(blocked.ndim)[0].tolist()):
+        ok = shifted([0] * blocked.ndim).copy()
+        for corner in product(*({0, d} for d in move)):
+            ok &= shifted(corner)
+        bits |= ok.astype(bits.dtype) << bits.dtype.type(m)
     return bits
 
 

@@ -56,7 +56,7 @@ import numpy as np
 
 from ..cells import MOVES3
 from ..errors import InputError
-from ..world.voxel import legal_move_bits3
+from ..kernels.grids import legal_move_bits
 from .params import SwarmParams
 from .state import SwarmState, leader_of
 from .table import TableWorld, draws, table_step
@@ -155,11 +155,11 @@ def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: 
     """One step of the swarm (module notes) given the step's draws ``u``, ``r`` ``(2, n, 3)``:
     :func:`swarmpath.swarm.table.table_step` on the volume.
 
-    ``legal`` is :func:`~swarmpath.world.voxel.legal_move_bits3` of ``world.blocked``
+    ``legal`` is :func:`~swarmpath.kernels.grids.legal_move_bits` of ``world.blocked``
     (computed when not given; pass it to step many times).
     """
     if legal is None:
-        legal = legal_move_bits3(world.blocked)
+        legal = legal_move_bits(world.blocked)
     return table_step(state, TableWorld.of_volume(world, legal), params, u, r)
 
 
@@ -255,7 +255,7 @@ def count_violations3(blocked: np.ndarray, frames: np.ndarray, legal: np.ndarray
     """The number of motion-rule breaks over consecutive ``frames`` ``(F, n, 3)``, vectorised.
 
     The same rules as :func:`check_transition3` (a test holds them equal): moves of one
-    voxel whose box is free (``legal``, :func:`legal_move_bits3`), no shared voxel, and
+    voxel whose box is free (``legal``, :func:`legal_move_bits`), no shared voxel, and
     no two moves with the same doubled midpoint (which is when two unit moves meet).
     For benchmarks over thousands of steps, where the exact checker is too slow.
     """
@@ -263,7 +263,7 @@ def count_violations3(blocked: np.ndarray, frames: np.ndarray, legal: np.ndarray
     if len(f) < 2:
         return 0
     if legal is None:
-        legal = legal_move_bits3(blocked)
+        legal = legal_move_bits(blocked)
     zs, ys, xs = np.shape(blocked)
     a, b = f[:-1], f[1:]
     d = b - a

@@ -17,7 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..stop import NEVER, Stop
-from ..world.voxel import legal_move_bits3
+from ..kernels.grids import legal_move_bits
 from .params import SwarmParams
 from .simulate import Recording, Simulation, check_engine, run_steps
 from .table import TableWorld
@@ -39,7 +39,7 @@ def simulate3(world: World3D, state: SwarmState3, params: SwarmParams, rng: np.r
     check_engine(engine)
     n = len(state.positions)
     if engine == "reference":
-        legal = legal_move_bits3(world.blocked)
+        legal = legal_move_bits(world.blocked)
 
         def advance(st):
             return step3(st, world, params, *draws3(rng, n), legal)

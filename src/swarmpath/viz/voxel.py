@@ -128,10 +128,10 @@ def save_voxel_figures(out: Path, problem, result) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    sim = result.sim
-    swarm = sim.final.positions if sim is not None else None
+    frames = result.frames if result.frames is not None and len(result.frames) else None
+    swarm = frames[-1] if frames is not None else None
     title = run_title(result.success, result.reason, result.steps, result.path_length)
-    ax = draw_view3d(problem.grid.blocked, path=result.path, swarm=swarm, start=problem.start_cell,
+    ax = draw_view3d(problem.grid.blocked, path=result.path, swarm=swarm, start=problem.start_point,
                      goal=problem.goal_cell, title=title)
     files = [_save(ax.figure, out / "view3d.png")]
     axes = draw_slices(problem.grid.matrix, title="obstacle matrix (z slices)", log=True, cmap="magma")
@@ -139,13 +139,14 @@ def save_voxel_figures(out: Path, problem, result) -> list[Path]:
     if result.power is not None:
         axes = draw_slices(np.where(problem.grid.blocked, np.nan, result.power), title="power (z slices)", log=True)
         files.append(_save(np.ravel(axes)[0].figure, out / "power_slices.png"))
-    for name, layer in getattr(result, "layers", {}).items():  # astar: the path length of the voxels reached
+    for name, layer in result.layers.items():  # astar: the path length of the voxels reached
+        if name == "power":
+            continue
         axes = draw_slices(np.where(problem.grid.blocked, np.nan, layer), title=f"{name} (z slices)", log=False)
         files.append(_save(np.ravel(axes)[0].figure, out / f"{name}_slices.png"))
     if plotly_available():
-        frames = sim.frames if sim is not None and sim.frames is not None else None
         files.append(view_html(out / "view.html", problem.grid.blocked, path=result.path, frames=frames,
-                               frame_steps=None if frames is None else sim.frame_steps, start=problem.start_cell,
+                               frame_steps=None if frames is None else result.frame_steps, start=problem.start_point,
                                goal=problem.goal_cell, title=title))
     return files
 

@@ -24,8 +24,7 @@ Endpoints (all JSON unless said otherwise):
 * ``GET /api/runs/{id}/layers/{name}``: PNG ``(H, W)`` of a planner's grid (``expanded``,
   ``pheromone``...), as it is now while the run goes on;
 * ``GET /api/runs/{id}/replay``: a finished run step by step (every agent's cell, the fog);
-* ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`
-  (or :data:`~swarmpath.web.runs.RUN_FILES3` for a 3D run);
+* ``GET /api/runs/{id}/files/{name}``: a result file, ``name`` one of :data:`~swarmpath.web.runs.RUN_FILES`;
 * ``GET /static/vendor/plotly.min.js``: plotly.js of the installed ``plotly`` package (the page's 3D view).
 
 *3D.* A 3D arena document (one with a ``depth``, as a ``.3dmap`` upload gives) runs as
@@ -65,7 +64,7 @@ from .. import __version__
 from ..errors import InputError
 from ..fields import DEFAULT_FIELD, FIELDS, FieldParams, build_field
 from ..planners import DEFAULT_PLANNER, PlannerOptions, PlannerSpec, get_spec, specs
-from ..planners.voxels import voxel_planners
+from ..planners.solve import dims_planners
 from ..planners.options import allowed_text
 from ..run import make_problem
 from ..memory import check_memory
@@ -73,7 +72,7 @@ from ..run_options import ProblemOptions
 from ..swarm.simulate import Recording
 from ..sensing.sensors import SENSOR_MODELS
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
-from ..voxel_problem import problem_from_arena3d
+from ..problem import problem_from_arena
 from ..world.arena import Arena
 from ..world.arena3d import Arena3D
 from ..world.arena_file import (
@@ -86,7 +85,6 @@ from ..world.grid import Grid, MatrixValues, make_grid, rasterise, zone_cell_nea
 from .runs import (
     FINISHED,
     RUN_FILES,
-    RUN_FILES3,
     Run,
     RunManager,
     RunSpec,
@@ -250,13 +248,13 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
 
 def prepare3(arena: Arena3D, p: RunParams, settings: WebSettings) -> RunSpec:
     """A job on a 3D arena as a :class:`RunSpec`, as ``swarmpath run WORLD --start X,Y,Z --goal X,Y,Z``
-    builds its problem (:func:`~swarmpath.voxel_problem.problem_from_arena3d`)."""
+    builds its problem (:func:`~swarmpath.problem.problem_from_arena`)."""
     try:
         pspec = get_spec(p.planner)
     except InputError as e:
         raise _prefixed("params", e) from None
     if 3 not in pspec.dims:
-        raise InputError(f"planner {pspec.name!r} has no 3D form; allowed in 3D: {', '.join(voxel_planners())}",
+        raise InputError(f"planner {pspec.name!r} has no 3D form; allowed in 3D: {', '.join(dims_planners(3))}",
                          field="params.planner")
     for name, off in (("sensing", not p.sensing), ("movers", not p.movers)):
         if not off:
@@ -264,7 +262,7 @@ def prepare3(arena: Arena3D, p: RunParams, settings: WebSettings) -> RunSpec:
     _cell_arity(p, 3)
     spec, options, values = _params(p, settings)
     try:
-        problem = problem_from_arena3d(arena, robots=spec.agents_of(options), values=values, start=p.start,
+        problem = problem_from_arena(arena, robots=spec.agents_of(options), values=values, start=p.start,
                                        goal=p.goal, goal_tolerance=p.goal_tolerance, step_limit=p.steps)
     except InputError as e:
         root = re.split(r"[.\[]", e.field or "")[0]
@@ -610,7 +608,7 @@ def create_app(settings: WebSettings | None = None) -> FastAPI:
     def run_file(run_id: str, name: str) -> FileResponse:
         path = manager.file(run_id, name)
         if path is None:
-            allowed = ", ".join(RUN_FILES3 if get_run(run_id).dims == 3 else RUN_FILES)
+            allowed = ", ".join(RUN_FILES)
             raise StarletteHTTPException(404, f"no file {name!r} for run {run_id!r}; files are named {allowed}")
         return FileResponse(path, media_type=_MEDIA.get(path.suffix, "application/octet-stream"), filename=name)
 

@@ -28,11 +28,10 @@ colony's pheromone) are kept as the planner's live arrays and drawn on request
 iterations, and may walk more steps than the map's step limit). A finished run's
 :meth:`Run.replay` is its record step by step, for a replay in the page.
 
-*3D.* A run on a 3D arena plans as ``swarmpath run`` plans a voxel world
-(:func:`~swarmpath.planners.voxels.plan_in_voxels`, the same seed, so the same path) with every
-frame recorded, then shows the recorded frames step by step through the same hook (positions of
-three coordinates), with the viewing delay, pause and cancel; it writes the files of
-:data:`RUN_FILES3` (:func:`~swarmpath.run3d.write_outputs3`).
+*3D.* A run on a 3D arena plans as ``swarmpath run`` plans a voxel world (the same seed, so the
+same path) with every frame recorded, then shows the recorded frames step by step through the
+same hook (positions of three coordinates), with the viewing delay, pause and cancel; it writes
+the voxel world's figures (``view.html``, ``view3d.png``, the slices).
 
 A finished run writes ``result.json``, ``trajectory.npz``, the figures,
 ``swarm.gif`` and its ``arena.toml`` into its own folder below the server's
@@ -58,10 +57,7 @@ from ..errors import Stopped, SwarmpathError
 from ..planners import AgentFrame, PlanHooks, PlannerOptions, PlanResult, get_spec
 from ..planners.solve import solve
 from ..problem import Problem
-from ..voxel_problem import VoxelProblem
-from ..planners.voxels import plan_in_voxels
 from ..run import RunOutput, result_record, write_outputs
-from ..run3d import VoxelRunOutput, result_document3, write_outputs3
 from ..stop import Stop
 from ..swarm.simulate import Recording
 from ..world.arena import Arena
@@ -74,10 +70,8 @@ log = logging.getLogger("swarmpath.web")
 
 #: The only files a run folder may serve, in the order the page lists them.
 RUN_FILES = ("result.json", "trajectory.npz", "swarm.gif", "path.png", "belief.png", "convergence.png", "arena.png",
-             "obstacle_matrix.png", "power_matrix.png", "arena.toml")
-#: The files a 3D run's folder may serve, in the order the page lists them.
-RUN_FILES3 = ("result.json", "trajectory.npz", "view.html", "view3d.png", "obstacles_slices.png", "power_slices.png",
-              "arena.toml")
+             "obstacle_matrix.png", "power_matrix.png", "view.html", "view3d.png", "obstacles_slices.png",
+             "power_slices.png", "arena.toml")
 #: Further files a run folder may serve: the figures of a planner's own grid layers (``pheromone.png``...).
 LAYER_FILE = re.compile(r"^[a-z][a-z0-9_]{0,40}\.png$")
 #: Frames in which a path planner's search is shown spreading before its path is walked.
@@ -131,7 +125,7 @@ class RunSpec:
     ----------
     arena : Arena or Arena3D
         The arena as drawn, or a 3D arena (saved as the run's ``arena.toml``).
-    problem : Problem or VoxelProblem
+    problem : Problem
         Its planning problem (grid, zones, goal tolerance, step limit).
     planner : str
         The registered planner.
@@ -144,7 +138,7 @@ class RunSpec:
     """
 
     arena: Arena | Arena3D
-    problem: Problem | VoxelProblem
+    problem: Problem
     planner: str
     options: PlannerOptions
     seed: int
@@ -157,7 +151,7 @@ class RunSpec:
     @property
     def dims(self) -> int:
         """2, or 3 for a voxel world."""
-        return 3 if isinstance(self.problem, VoxelProblem) else 2
+        return self.problem.dims
 
 
 class Run:
@@ -187,7 +181,6 @@ class Run:
         self.progress: tuple[int, int] | None = None  # the planner's (done, total) of its own budget
         self.layers: dict[str, np.ndarray] = {}  # the planner's grids: live views while it runs, then its result's
         self.result: PlanResult | None = None
-        self.result3 = None  # a 3D run's VoxelPlanResult, once planned
         self.version = 0  # bumped on every change a viewer should see
         self.summary: dict[str, Any] | None = None
         self.path: list[list[int]] = []
@@ -363,9 +356,7 @@ class Run:
         (flat, row by row; None without sensing) and ``movers`` (a step each, or None). None
         before the planner has finished."""
         with self._lock:
-            result, result3 = self.result, self.result3
-        if result3 is not None:
-            return _replay3(result3)
+            result = self.result
         if result is None:
             return None
         a = result.with_walk().agents
@@ -383,18 +374,19 @@ class Run:
     def work(self) -> None:
         """Plan, stream, and write the outputs (runs in the run's own thread)."""
         self._t0 = time.perf_counter()
-        if self.spec.dims == 3:
-            return self._guarded(self._work3)
-        return self._guarded(self._work2)
+        return self._guarded(self._plan_and_write)
 
-    def _work2(self) -> None:
-        """A 2D run: plan with the live hooks, replay a path planner's walk, write the files."""
+    def _plan_and_write(self) -> None:
+        """Plan with the live hooks, replay a path planner's walk (or, in a voxel world, whose
+        planners take no live hooks, the recorded frames), write the files."""
         spec, problem = self.spec, self.spec.problem
         pspec = get_spec(spec.planner)
         hooks = PlanHooks(recording=Recording("all", max_bytes=self.settings.max_run_memory),
                           on_step=self.on_step, progress=self.on_progress, stop=self.stop)
         result = solve(problem, pspec, spec.options, rng=np.random.default_rng(spec.seed), hooks=hooks)
-        if not pspec.moves_agents:
+        if problem.dims == 3:
+            self._replay_frames(result)
+        elif not pspec.moves_agents:
             self._replay(result)
         wall = time.perf_counter() - self._t0 - self._paused_s
         source = Source("web arena", "arena", problem.grid.blocked, spec.arena, spec.arena.resolution)
@@ -418,8 +410,8 @@ class Run:
         while not _WRITE_LOCK.acquire(timeout=0.05):  # waiting for another run's figures: still stoppable
             self.stop.check()
         try:
-            write_outputs(self.folder, output, figures=self.settings.figures, animate=self.settings.figures,
-                          stop=self.stop)
+            write_outputs(self.folder, output, figures=self.settings.figures,
+                          animate=self.settings.figures and problem.dims == 2, stop=self.stop)
             save_arena(spec.arena, self.folder / "arena.toml")
         finally:
             _WRITE_LOCK.release()
@@ -427,43 +419,14 @@ class Run:
         files += sorted(p.name for p in self.folder.glob("*.png") if LAYER_FILE.match(p.name) and p.name not in files)
         self._set(state="done", files=files)
 
-    def _work3(self) -> None:
-        """A 3D run: plan in the voxel world with every frame recorded, show the frames, write the files."""
-        spec, problem = self.spec, self.spec.problem
-        result = plan_in_voxels(spec.planner, problem, spec.options, np.random.default_rng(spec.seed),
-                                recording=Recording("all", max_bytes=self.settings.max_run_memory), stop=self.stop)
-        sim = result.sim
-        if sim is not None and sim.frames is not None and len(sim.frame_steps):
-            for frame, step in zip(sim.frames, sim.frame_steps):
-                self.on_step(AgentFrame(int(step), np.asarray(frame), int(sim.leader[int(step)])))
-        else:  # no frames: the leader's trail, or the path
-            cells = sim.trail if sim is not None else result.path
-            for k, cell in enumerate(np.asarray(cells).reshape(-1, 3)):
-                self.on_step(AgentFrame(k, cell.reshape(1, 3), 0))
-        wall = time.perf_counter() - self._t0 - self._paused_s
-        record = result_document3(problem, result, seed=spec.seed, wall_time_s=wall, source_path="web arena",
-                                  source_kind="arena")
-        output = VoxelRunOutput(problem, result, spec.seed, wall, None, record, options=spec.options)
-        summary = {k: record[k] for k in ("success", "status", "reason", "planner", "steps", "path_length",
-                                          "start", "end", "goal", "robots", "seed", "wall_time_s")}
-        summary.update(result.summary)
-        with self._lock:
-            if sim is not None:
-                self.trail = sim.trail.tolist()
-            self.step = int(result.steps)
-            self.summary = summary
-            self.path = result.path.tolist()
-            self.result3 = result
-            self.state = "writing"
-            self.version += 1
-        while not _WRITE_LOCK.acquire(timeout=0.05):
-            self.stop.check()
-        try:
-            write_outputs3(self.folder, output, figures=self.settings.figures, stop=self.stop)
-            save_arena(spec.arena, self.folder / "arena.toml")
-        finally:
-            _WRITE_LOCK.release()
-        self._set(state="done", files=[n for n in RUN_FILES3 if (self.folder / n).is_file()])
+    def _replay_frames(self, result: PlanResult) -> None:
+        """Show a finished run's recorded frames (or its leader's trail) step by step through :meth:`on_step`."""
+        if result.frames is not None and len(result.frame_steps):
+            for frame, step in zip(result.frames, result.frame_steps):
+                self.on_step(AgentFrame(int(step), np.asarray(frame), int(result.leader[int(step)])))
+        else:
+            for k, cell in enumerate(np.asarray(result.trail)):
+                self.on_step(AgentFrame(k, cell.reshape(1, -1), 0))
 
     def _guarded(self, work) -> None:
         """Run ``work``, turning a stop, bad input or a bug into the run's final state."""
@@ -482,20 +445,6 @@ class Run:
         except Exception as e:  # a bug: report it on the page, keep the server up
             log.exception("run %s failed", self.id)
             self._set(state="failed", error=f"internal error: {type(e).__name__}: {e}")
-
-
-def _replay3(result) -> dict[str, Any]:
-    """:meth:`Run.replay`'s document of a 3D run (cells ``[x, y, z]``; no fog, no movers)."""
-    sim = result.sim
-    if sim is None or sim.frames is None or not len(sim.frame_steps):
-        trail = np.asarray(sim.trail if sim is not None else result.path).reshape(-1, 3)
-        frames, steps = trail[:, None, :], np.arange(len(trail))
-        leader = np.zeros(len(trail), dtype=np.int64) if sim is None else sim.leader
-    else:
-        frames, steps, trail, leader = sim.frames, sim.frame_steps, sim.trail, sim.leader
-    return {"steps": np.asarray(steps).tolist(), "frames": np.asarray(frames).tolist(),
-            "leader": np.asarray(leader).tolist(), "trail": np.asarray(trail).tolist(), "known_at": None,
-            "movers": None, "path": result.path.tolist()}
 
 
 class RunManager:
@@ -548,7 +497,7 @@ class RunManager:
         """The path of file ``name`` of run ``run_id`` if the run wrote it (one of :data:`RUN_FILES`, or a
         layer figure matching :data:`LAYER_FILE`)."""
         run = self.get(run_id)
-        if run is None or not (name in RUN_FILES or name in RUN_FILES3 or LAYER_FILE.match(name)) or name not in run.files:
+        if run is None or not (name in RUN_FILES or LAYER_FILE.match(name)) or name not in run.files:
             return None
         path = run.folder / name
         return path if path.is_file() else None

@@ -126,6 +126,11 @@ class Arena:
         """``(H, W)`` of the occupancy grid."""
         return grid_shape(self.width, self.height, self.resolution)
 
+    @property
+    def dims(self) -> int:
+        """The dimension of the arena: 2."""
+        return 2
+
     def mover_specs(self) -> tuple:
         """The moving obstacles in cells (:meth:`~swarmpath.world.movers.MovingDisc.in_cells` at the resolution)."""
         return tuple(m.in_cells(self.resolution) for m in self.movers)

@@ -63,7 +63,7 @@ from .shapes3d import (
     Voxels,
     shape3d_from_dict,
 )
-from .voxel import MAX_VOXEL_SIDE, VoxelGrid, check_volume_size, make_voxel_grid, nearest_voxel
+from .grid import MAX_VOXEL_SIDE, Grid, check_volume_size, make_grid, zone_cell_nearest
 
 Number = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -220,6 +220,11 @@ class Arena3D:
         """``(Z, Y, X)``, the shape of its arrays."""
         x, y, z = self.grid_dims
         return z, y, x
+
+    @property
+    def dims(self) -> int:
+        """The dimension of the arena: 3."""
+        return 3
 
     def with_changes(self, **kw) -> Arena3D:
         return replace(self, **kw)
@@ -384,7 +389,7 @@ def check_min_gap3(arena: Arena3D, blocked: np.ndarray) -> None:
 
 
 def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, robots: int | None = None
-                      ) -> VoxelGrid:
+                      ) -> Grid:
     """Rasterise and check a 3D arena into its obstacle matrix (zones on free voxels, enough start
     voxels for ``robots``, the minimum gap)."""
     blocked, start, goal = rasterise(arena)
@@ -392,8 +397,8 @@ def build_voxel_grid3(arena: Arena3D, values: MatrixValues = MatrixValues(), *, 
     check_min_gap3(arena, blocked)
     r = arena.resolution
     gx, gy, gz = arena.goal.centre()
-    goal_cell = nearest_voxel(goal, (gx * r, gy * r, gz * r))
-    return make_voxel_grid(blocked, start, goal, goal_cell=goal_cell, values=values, resolution=r)
+    goal_cell = zone_cell_nearest(goal, (gx * r, gy * r, gz * r))
+    return make_grid(blocked, start, goal, goal_cell=goal_cell, values=values, resolution=r)
 
 
 def zone_voxel(arena: Arena3D, which: str) -> tuple[int, int, int]:
@@ -405,4 +410,4 @@ def zone_voxel(arena: Arena3D, which: str) -> tuple[int, int, int]:
         raise InputError("the zone covers no free voxel", field=which)
     cx, cy, cz = zone.centre()
     r = arena.resolution
-    return nearest_voxel(mask, (cx * r, cy * r, cz * r))
+    return zone_cell_nearest(mask, (cx * r, cy * r, cz * r))

@@ -58,10 +58,9 @@ from . import maps
 from .arena import Arena
 from .arena3d import Arena3D, arena3d_from_blocked
 from .arena_file import FORMATS, load_arena, save_arena
-from .grid import rasterise
+from .grid import check_cell, rasterise
 from .shapes import Raster, Rectangle
 from .shapes3d import Box
-from .voxel import check_voxel
 
 #: Output kinds and their allowed extensions.
 OUTPUT_EXTENSIONS = {
@@ -105,20 +104,6 @@ def _check_resolution(resolution: float | None) -> float | None:
     return float(resolution)
 
 
-def _check_cell(cell, blocked: np.ndarray, name: str, source: str) -> tuple[int, int]:
-    h, w = blocked.shape
-    try:
-        x, y = (int(v) for v in cell)
-    except (TypeError, ValueError):
-        raise InputError(f"expected a cell (x, y) of two integers, got {cell!r}", source=source, field=name) from None
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"cell ({x}, {y}) is outside the map; allowed x 0..{w - 1}, y 0..{h - 1}",
-                         source=source, field=name)
-    if blocked[y, x]:
-        raise InputError(f"cell ({x}, {y}) is blocked; a zone must lie on a free cell", source=source, field=name)
-    return x, y
-
-
 def cell_zone(cell: tuple[int, int], resolution: float) -> Rectangle:
     """The one-cell rectangle zone of ``cell`` ``(x, y)`` at ``resolution`` cells per unit (units)."""
     x, y = cell
@@ -139,8 +124,8 @@ def arena_from_blocked(blocked: np.ndarray, start: tuple[int, int], goal: tuple[
         Cells per unit of the arena; its size is ``W / resolution`` by ``H / resolution`` units.
     """
     b = np.asarray(blocked, dtype=bool)
-    s = _check_cell(start, b, "start", source)
-    g = _check_cell(goal, b, "goal", source)
+    s = check_cell(start, b, "start", source)
+    g = check_cell(goal, b, "goal", source)
     h, w = b.shape
     return Arena(width=w / resolution, height=h / resolution, start=cell_zone(s, resolution),
                  goal=cell_zone(g, resolution), obstacles=(Raster.from_mask(b),), resolution=resolution,
@@ -179,14 +164,14 @@ def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in,
             raise InputError("a voxel map has no start or goal zone; give both --start X,Y,Z and --goal X,Y,Z "
                              "(voxels) to write an arena file", source=str(src), field="start")
         for name, cell in (("start", start), ("goal", goal)):
-            check_voxel(cell, blocked, name, str(src))
+            check_cell(cell, blocked, name, str(src))
         arena = arena3d_from_blocked(blocked, start, goal, resolution=res or 1.0, name=src.stem)
     elif start is not None or goal is not None:
         r = arena.resolution
         zones = {}
         for name, cell in (("start", start), ("goal", goal)):
             if cell is not None:
-                x, y, z = check_voxel(cell, blocked, name, str(src))
+                x, y, z = check_cell(cell, blocked, name, str(src))
                 zones[name] = Box(x / r, y / r, z / r, 1 / r, 1 / r, 1 / r)
         arena = arena.with_changes(**zones)
     return save_arena(arena, dst)
@@ -271,8 +256,8 @@ def convert(
             except InputError as e:
                 raise e.with_source(str(src)) from None
         elif start is not None:
-            s = _check_cell(start, blocked, "start", str(src))
-            g = _check_cell(goal, blocked, "goal", str(src))
+            s = check_cell(start, blocked, "start", str(src))
+            g = check_cell(goal, blocked, "goal", str(src))
             arena = arena.with_changes(start=cell_zone(s, arena.resolution), goal=cell_zone(g, arena.resolution))
         return [save_arena(arena, dst)]
     if kind_out == "movingai":

@@ -74,9 +74,19 @@ class MatrixValues:
         object.__setattr__(self, "vicinity_depth", int(d))
 
 
+#: Largest voxel count of a 3D grid (512^3).
+MAX_VOXELS = 512**3
+#: Largest side of a 3D grid, voxels.
+MAX_VOXEL_SIDE = 4096
+
+
 @dataclass(frozen=True, eq=False)
 class Grid:
-    """The rasterised configuration space. All arrays have shape ``(H, W)``.
+    """The rasterised configuration space, in 2 or 3 dimensions: every array has shape
+    ``(H, W)`` (cells ``(x, y)``) or ``(Z, Y, X)`` (voxels ``(x, y, z)``), and the number of
+    axes is the dimension (:attr:`dims`). The moves, their costs and the no-corner-cutting
+    rule follow from it (:func:`swarmpath.cells.move_table`,
+    :func:`swarmpath.kernels.grids.legal_move_bits`).
 
     Attributes
     ----------
@@ -87,7 +97,7 @@ class Grid:
     start, goal : bool array
         The start and goal zone cells (never blocked).
     goal_cell : tuple of int
-        ``(x, y)``, the goal point: the goal cell nearest the zone centre.
+        ``(x, y)`` or ``(x, y, z)``, the goal point: the goal cell nearest the zone centre.
     matrix : float array
         The obstacle matrix values.
     resolution : float
@@ -98,14 +108,29 @@ class Grid:
     vicinity: np.ndarray
     start: np.ndarray
     goal: np.ndarray
-    goal_cell: tuple[int, int]
+    goal_cell: tuple[int, ...]
     matrix: np.ndarray
     values: MatrixValues
     resolution: float = 1.0
 
     @property
-    def shape(self) -> tuple[int, int]:
+    def shape(self) -> tuple[int, ...]:
         return self.blocked.shape
+
+    @property
+    def dims(self) -> int:
+        """The dimension: 2 (a grid of cells) or 3 (a volume of voxels)."""
+        return self.blocked.ndim
+
+    @property
+    def size(self) -> tuple[int, ...]:
+        """``(W, H)`` or ``(X, Y, Z)``: the number of cells along each axis, in cell order."""
+        return self.blocked.shape[::-1]
+
+    @property
+    def unit(self) -> str:
+        """What a cell is called in messages: ``cell`` or ``voxel``."""
+        return cell_word(self.dims)
 
     @property
     def free(self) -> np.ndarray:
@@ -113,9 +138,60 @@ class Grid:
 
     @property
     def diagonal(self) -> float:
-        """Length of the grid diagonal, in cells."""
-        h, w = self.shape
-        return math.hypot(w, h)
+        """Length of the grid's (space) diagonal, in cells."""
+        return math.sqrt(sum(s * s for s in self.shape))
+
+
+def cell_word(dims: int) -> str:
+    """``cell`` in 2D, ``voxel`` in 3D: the word messages use."""
+    return "voxel" if dims == 3 else "cell"
+
+
+def check_blocked(blocked, name: str = "blocked", source: str | None = None, dims: int | None = None) -> np.ndarray:
+    """``blocked`` as a C-contiguous bool array of ``dims`` axes (2 or 3 when None): 0/1 integers
+    are taken as booleans, and a volume is held to :data:`MAX_VOXELS` and :data:`MAX_VOXEL_SIDE`;
+    one clear error otherwise."""
+    b = np.asarray(blocked)
+    allowed = (2, 3) if dims is None else (dims,)
+    if b.ndim not in allowed or min(b.shape, default=0) < 1:
+        want = " or ".join({2: "a 2-D array of shape (H, W)", 3: "a 3-D array of shape (Z, Y, X)"}[d]
+                           for d in allowed)
+        raise InputError(f"must be {want} with every side >= 1, got shape {b.shape}", source=source, field=name)
+    if b.dtype != bool:
+        if b.dtype.kind not in "biu" or not np.isin(b, (0, 1)).all():
+            raise InputError(f"must hold only booleans (True = blocked), got dtype {b.dtype}", source=source,
+                             field=name)
+        b = b.astype(bool)
+    if b.ndim == 3:
+        check_volume_size(b.shape[2], b.shape[1], b.shape[0], source, name)
+    return np.ascontiguousarray(b)
+
+
+def check_volume_size(x: int, y: int, z: int, source: str | None, field: str) -> None:
+    if max(x, y, z) > MAX_VOXEL_SIDE or x * y * z > MAX_VOXELS:
+        raise InputError(f"the volume has {x} x {y} x {z} = {x * y * z} voxels; at most {MAX_VOXELS} voxels "
+                         f"and {MAX_VOXEL_SIDE} per side are allowed", source=source, field=field)
+
+
+def check_cell(cell, blocked: np.ndarray, name: str, source: str | None = None) -> tuple[int, ...]:
+    """``cell`` as ``(x, y)`` or ``(x, y, z)`` ints (as many as ``blocked`` has axes) inside the
+    grid and free; one clear error otherwise."""
+    dims = blocked.ndim
+    unit, where = cell_word(dims), "volume" if dims == 3 else "grid"
+    try:
+        c = tuple(int(v) for v in cell)
+        if len(c) != dims:
+            raise ValueError
+    except (TypeError, ValueError):
+        want = "X,Y,Z of three integers" if dims == 3 else "X,Y of two integers"
+        raise InputError(f"expected a {unit} {want}, got {cell!r}", source=source, field=name) from None
+    size = blocked.shape[::-1]
+    if not all(0 <= v < n for v, n in zip(c, size)):
+        allowed = ", ".join(f"{a} 0..{n - 1}" for a, n in zip("xyz", size))
+        raise InputError(f"{unit} {c} is outside the {where}; allowed {allowed}", source=source, field=name)
+    if blocked[c[::-1]]:
+        raise InputError(f"{unit} {c} is blocked; choose a free {unit}", source=source, field=name)
+    return c
 
 
 def vicinity_mask(blocked: np.ndarray, depth: int) -> np.ndarray:
@@ -200,16 +276,18 @@ def make_grid(
     start: np.ndarray,
     goal: np.ndarray,
     *,
-    goal_cell: tuple[int, int] | None = None,
+    goal_cell: tuple[int, ...] | None = None,
     values: MatrixValues = MatrixValues(),
     resolution: float = 1.0,
 ) -> Grid:
-    """Assemble a :class:`Grid` from boolean layers ``(H, W)``.
+    """Assemble a :class:`Grid` from boolean layers ``(H, W)`` or ``(Z, Y, X)``.
 
-    ``goal_cell`` defaults to the goal cell nearest the centroid of the goal layer.
+    ``goal_cell`` defaults to the goal cell nearest the centroid of the goal layer; the
+    vicinity grows the blocked cells by ``values.vicinity_depth`` along every axis.
     """
-    blocked = np.ascontiguousarray(blocked, dtype=bool)
-    start, goal, vic, matrix, goal_cell = matrix_layers(blocked, start, goal, goal_cell, values)
+    blocked = np.ascontiguousarray(blocked, dtype=bool) if np.ndim(blocked) == 2 else check_blocked(blocked, dims=3)
+    start, goal, vic, matrix, goal_cell = matrix_layers(blocked, start, goal, goal_cell, values,
+                                                        cell_word(blocked.ndim))
     return Grid(blocked, vic, start, goal, goal_cell, matrix, values, resolution)
 
 

@@ -52,7 +52,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...outputs import atomic_write_bytes, atomic_write_text
-from ..voxel import MAX_VOXELS, check_volume, check_volume_size
+from ..grid import MAX_VOXELS, check_blocked, check_volume_size
 from .files import _read_bytes
 
 #: Extensions of the voxel formats and their kinds.
@@ -91,7 +91,7 @@ def parse_3dmap(text: str, *, source: str = "3dmap") -> np.ndarray:
     """Parse ``.3dmap`` text into a blocked volume bool ``(Z, Y, X)``.
 
     Refused with one :class:`~swarmpath.errors.InputError`: a header other than
-    ``voxel X Y Z`` with positive sizes (within :data:`~swarmpath.world.voxel.MAX_VOXELS`,
+    ``voxel X Y Z`` with positive sizes (within :data:`~swarmpath.world.grid.MAX_VOXELS`,
     checked before anything is allocated), a voxel line that is not three integers inside
     the size, and text whose last line has no line end (see *Truncation* in the module notes).
     """
@@ -142,7 +142,7 @@ def read_3dmap(path: str | os.PathLike) -> np.ndarray:
 
 def dump_3dmap(blocked: np.ndarray) -> str:
     """The ``.3dmap`` text of a blocked volume ``(Z, Y, X)`` (voxels in ``z, y, x`` order)."""
-    b = check_volume(blocked)
+    b = check_blocked(blocked, dims=3)
     zs, ys, xs = b.shape
     z, y, x = np.nonzero(b)
     buf = io.StringIO()
@@ -187,13 +187,13 @@ def read_volume(path: str | os.PathLike) -> np.ndarray:
                          f"{shape} array; the file is truncated", source=str(p))
     flat = np.frombuffer(data, dtype=dtype, count=count, offset=buf.tell())
     arr = flat.reshape(shape, order="F" if fortran else "C").copy()
-    return check_volume(arr, name="array", source=str(p))
+    return check_blocked(arr, name="array", source=str(p), dims=3)
 
 
 def write_volume(path: str | os.PathLike, blocked: np.ndarray) -> Path:
     """Write a blocked volume ``(Z, Y, X)`` bool as ``.npy``, atomically."""
     buf = io.BytesIO()
-    np.save(buf, check_volume(blocked), allow_pickle=False)
+    np.save(buf, check_blocked(blocked, dims=3), allow_pickle=False)
     return atomic_write_bytes(path, buf.getvalue())
 
 
