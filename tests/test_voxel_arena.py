@@ -12,15 +12,10 @@ from hypothesis import strategies as st
 
 from swarmpath.cli import main
 from swarmpath.errors import InputError
-from swarmpath.world.arena3d import (
-    Arena3D,
-    ArenaBuilder3D,
-    build_voxel_grid3,
-    json_schema3d,
-)
-from swarmpath.world.arena_file import dump_arena_text, load_arena, parse_arena_text
-from swarmpath.world.grid import rasterise
-from swarmpath.world.shapes3d import Box, Cone, Cylinder, Sphere, Tetrahedron, Voxels
+from swarmpath.world.arena import Arena, ArenaBuilder
+from swarmpath.world.arena_file import dump_arena_text, json_schema, load_arena, parse_arena_text
+from swarmpath.world.grid import build_grid, rasterise
+from swarmpath.world.shapes import Box, Cone, Cylinder, Sphere, Tetrahedron, Voxels
 
 ROOT = Path(__file__).resolve().parents[1]
 DOME = ROOT / "examples" / "voxels" / "dome.toml"
@@ -45,18 +40,18 @@ def test_shape_masks_golden():
 
 
 def test_builder_and_grid():
-    a = (ArenaBuilder3D(10, 10, 10, min_gap=0).sphere(5, 5, 5, 2).box(0, 0, 8, 10, 10, 1)
+    a = (ArenaBuilder(10, 10, 10, min_gap=0).sphere(5, 5, 5, 2).box(0, 0, 8, 10, 10, 1)
          .start_box(0, 0, 0, 2, 2, 2).goal_sphere(8.5, 8.5, 5, 1).build())
-    grid = build_voxel_grid3(a, robots=8)
+    grid = build_grid(a, robots=8)
     assert grid.shape == (10, 10, 10) and grid.blocked[5, 5, 5] and grid.blocked[8].all()
     assert grid.goal_cell == (8, 8, 4) or grid.goal[grid.goal_cell[2], grid.goal_cell[1], grid.goal_cell[0]]
     with pytest.raises(InputError, match="fewer than the 9 robots"):
-        build_voxel_grid3(a, robots=9)
+        build_grid(a, robots=9)
 
 
 def test_dome_example_round_trips(tmp_path):
     a = load_arena(DOME)
-    assert isinstance(a, Arena3D) and len(a.obstacles) == 5
+    assert isinstance(a, Arena) and a.dims == 3 and len(a.obstacles) == 5
     for fmt in ("toml", "json", "yaml"):
         assert parse_arena_text(dump_arena_text(a, fmt), fmt) == a
 
@@ -66,13 +61,13 @@ def test_dome_example_round_trips(tmp_path):
 def test_round_trip_property(spheres, fmt):
     obs = tuple(Sphere(10 * x, 10 * y, 10 * z, r) for x, y, z, r in spheres
                 if r <= min(10 * x, 10 * y, 10 * z, 10 - 10 * x, 10 - 10 * y, 10 - 10 * z))
-    a = Arena3D(10, 10, 10, Box(0, 0, 0, 1, 1, 1), Sphere(9, 9, 9, 0.5), obs, min_gap=0)
+    a = Arena(10, 10, Box(0, 0, 0, 1, 1, 1), Sphere(9, 9, 9, 0.5), obs, min_gap=0, depth=10)
     assert parse_arena_text(dump_arena_text(a, fmt), fmt) == a
 
 
 def test_schema_file_is_current():
     committed = json.loads((ROOT / "schema" / "arena3d.schema.json").read_text())
-    assert committed == json_schema3d()
+    assert committed == json_schema(3)
 
 
 GOOD = """width = 20
@@ -130,10 +125,10 @@ def test_grid_checks():
     gap = GOOD.replace("width = 20", "min_gap = 3\nwidth = 20") + \
         '[[obstacles]]\ntype = "sphere"\ncx = 15\ncy = 10\ncz = 5\nradius = 1\n'
     with pytest.raises(InputError, match="apart"):
-        build_voxel_grid3(parse_arena_text(gap, "toml"))
+        build_grid(parse_arena_text(gap, "toml"))
     overlap = GOOD.replace("cx = 10\ncy = 10", "cx = 3\ncy = 3")
     with pytest.raises(InputError, match="overlaps an obstacle") as e:
-        build_voxel_grid3(parse_arena_text(overlap, "toml"))
+        build_grid(parse_arena_text(overlap, "toml"))
     assert e.value.field == "start"
 
 

@@ -356,12 +356,11 @@ def schema_command(output: Optional[Path] = typer.Argument(None, help="Write the
     import json
 
     from .outputs import atomic_write_text
-    from .world.arena3d import json_schema3d
     from .world.arena_file import json_schema
 
     if dims not in (2, 3):
         raise InputError(f"must be 2 or 3, got {dims}", field="--dims")
-    text = json.dumps(json_schema() if dims == 2 else json_schema3d(), indent=2) + "\n"
+    text = json.dumps(json_schema(dims), indent=2) + "\n"
     if output is None:
         sys.stdout.write(text)
     else:

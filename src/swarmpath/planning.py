@@ -25,11 +25,10 @@ from .planners.registry import get_spec
 from .planners.solve import solve
 from .problem import problem_from_arena, problem_from_blocked
 from .world.arena import Arena
-from .world.arena3d import Arena3D
 from .world.sources import Source, load_source
 
 _WORLDS = ("a boolean obstacle array (True blocked) of 2 dimensions (H, W) or 3 (Z, Y, X), a map or arena "
-           "file path, or an Arena / Arena3D")
+           "file path, or an Arena")
 
 
 def _blocked(world) -> np.ndarray:
@@ -67,7 +66,7 @@ def plan(world, start=None, goal=None, planner: str = "astar", *, goal_tolerance
 
     Parameters
     ----------
-    world : array, str, os.PathLike, Arena or Arena3D
+    world : array, str, os.PathLike or Arena
         The obstacles: a boolean array ``(H, W)`` or ``(Z, Y, X)``, True blocked (0/1 integers
         too); a map file (MovingAI ``.map``, ROS map YAML, PNG/BMP image, ``.3dmap``, ``.npy``)
         or arena file (``.toml``, ``.json``, ``.yaml``), read by extension; or an arena.
@@ -112,7 +111,7 @@ def plan(world, start=None, goal=None, planner: str = "astar", *, goal_tolerance
         world = load_source(world)
     if isinstance(world, Source):
         world = world.arena if world.arena is not None else world.blocked
-    if isinstance(world, (Arena, Arena3D)):
+    if isinstance(world, Arena):
         s, g = _cell(start, "start", world.dims, True), _cell(goal, "goal", world.dims, True)
         robots = getattr(opts, "robots", None) if s is None else None
         problem = problem_from_arena(world, robots=robots, start=s, goal=g, goal_tolerance=goal_tolerance,

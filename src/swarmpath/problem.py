@@ -25,6 +25,7 @@ from .world.grid import (
     check_cell,
     make_grid,
     rasterise,
+    zone_cell,
     zone_cell_nearest,
 )
 
@@ -338,9 +339,9 @@ def problem_from_arena(
     step_limit: int | None = None,
     source: str = "",
 ) -> Problem:
-    """A problem from an arena (2D :class:`~swarmpath.world.arena.Arena` or 3D
-    :class:`~swarmpath.world.arena3d.Arena3D`); ``start``/``goal`` cells replace the zones when given."""
-    if getattr(arena, "dims", 2) == 3:
+    """A problem from an arena (2D or 3D); ``start``/``goal`` cells replace the zones when given.
+    A 3D arena's robots start from the start zone's voxel nearest its centre."""
+    if arena.dims == 3:
         return _problem_from_arena3d(arena, robots=robots, values=values, start=start, goal=goal,
                                      goal_tolerance=goal_tolerance, step_limit=step_limit, source=source)
     if start is None and goal is None:
@@ -364,16 +365,14 @@ def problem_from_arena(
 def _problem_from_arena3d(arena, *, robots, values, start, goal, goal_tolerance, step_limit, source) -> Problem:
     """A 3D arena's problem: its zones, the start voxel nearest the start zone's centre (the robots
     take the voxels nearest it), unless ``start``/``goal`` voxels replace them."""
-    from .world.arena3d import build_voxel_grid3, zone_voxel
-
     try:
         if start is None and goal is None:
-            grid = build_voxel_grid3(arena, values, robots=robots)
-            s = zone_voxel(arena, "start")
+            grid = build_grid(arena, values, robots=robots)
+            s = zone_cell(arena, "start")
         else:
             blocked = rasterise(arena)[0]
-            s = start if start is not None else zone_voxel(arena, "start")
-            g = goal if goal is not None else zone_voxel(arena, "goal")
+            s = start if start is not None else zone_cell(arena, "start")
+            g = goal if goal is not None else zone_cell(arena, "goal")
             return problem_from_blocked(blocked, s, g, values=values, goal_tolerance=goal_tolerance,
                                         step_limit=step_limit, resolution=arena.resolution, source=source)
     except InputError as e:

@@ -74,7 +74,6 @@ from ..sensing.sensors import SENSOR_MODELS
 from ..sensing.setup import DEFAULT_SENSOR_MODEL, local_problem
 from ..problem import problem_from_arena
 from ..world.arena import Arena
-from ..world.arena3d import Arena3D
 from ..world.arena_file import (
     arena_from_dict,
     arena_to_dict,
@@ -159,18 +158,18 @@ def _loc_path(loc: tuple | list) -> str:
     return out
 
 
-def parse_arena(doc: dict[str, Any], settings: WebSettings, *, dims: tuple[int, ...] = (2,)) -> Arena | Arena3D:
-    """The :class:`Arena` (or, when ``3`` is in ``dims``, the :class:`Arena3D`) of a document;
+def parse_arena(doc: dict[str, Any], settings: WebSettings, *, dims: tuple[int, ...] = (2,)) -> Arena:
+    """The :class:`Arena` (or, when ``3`` is in ``dims``, the :class:`Arena`) of a document;
     errors name ``arena.<field path>``."""
     try:
         arena = arena_from_dict(doc, source="arena")
     except InputError as e:
         raise _prefixed("arena", e) from None
-    if isinstance(arena, Arena3D):
+    if arena.dims == 3:
         if 3 not in dims:
             raise InputError("this takes a 2D arena; a 3D arena (one with a depth) is drawn and run in the 3D view",
                              field="arena.depth")
-        x, y, z = arena.grid_dims
+        x, y, z = arena.grid_size
         if x * y * z > settings.max_cells:
             raise InputError(f"the volume would have {x} x {y} x {z} = {x * y * z} voxels; this server allows at "
                              f"most {settings.max_cells}: lower the size or the resolution", field="arena.resolution")
@@ -219,7 +218,7 @@ def _cell_arity(p: RunParams, n: int) -> None:
 def prepare(job: Job, settings: WebSettings) -> RunSpec:
     """Validate a job into a :class:`RunSpec`, as ``swarmpath run`` would build its problem."""
     arena = parse_arena(job.arena, settings, dims=(2, 3))
-    if isinstance(arena, Arena3D):
+    if arena.dims == 3:
         return prepare3(arena, job.params, settings)
     spec, options, values = _params(job.params, settings)
     p = job.params
@@ -246,7 +245,7 @@ def prepare(job: Job, settings: WebSettings) -> RunSpec:
     return RunSpec(arena, problem, spec.name, options, int(p.seed), p.delay_ms / 1000.0)
 
 
-def prepare3(arena: Arena3D, p: RunParams, settings: WebSettings) -> RunSpec:
+def prepare3(arena: Arena, p: RunParams, settings: WebSettings) -> RunSpec:
     """A job on a 3D arena as a :class:`RunSpec`, as ``swarmpath run WORLD --start X,Y,Z --goal X,Y,Z``
     builds its problem (:func:`~swarmpath.problem.problem_from_arena`)."""
     try:

@@ -61,7 +61,6 @@ from ..run import RunOutput, result_record, write_outputs
 from ..stop import Stop
 from ..swarm.simulate import Recording
 from ..world.arena import Arena
-from ..world.arena3d import Arena3D
 from ..world.arena_file import save_arena
 from ..world.sources import Source
 from .settings import WebSettings
@@ -123,7 +122,7 @@ class RunSpec:
 
     Attributes
     ----------
-    arena : Arena or Arena3D
+    arena : Arena
         The arena as drawn, or a 3D arena (saved as the run's ``arena.toml``).
     problem : Problem
         Its planning problem (grid, zones, goal tolerance, step limit).
@@ -137,7 +136,7 @@ class RunSpec:
         Viewing delay after every step, seconds (0 runs at full speed).
     """
 
-    arena: Arena | Arena3D
+    arena: Arena
     problem: Problem
     planner: str
     options: PlannerOptions

@@ -167,7 +167,7 @@ def read_voxel_upload(data: bytes, name: str, *, max_cells: int) -> dict[str, An
     arena document of one ``voxels`` obstacle (one-voxel zones at the suggested voxels) and the
     start and goal voxels ``[x, y, z]`` :func:`suggest_voxels` suggests. The volume's voxels
     count against ``max_cells``."""
-    from ..world.arena3d import arena3d_from_blocked
+    from ..world.convert import arena_from_blocked
     from ..world.maps.voxel import parse_3dmap
 
     text = _text(data, name)
@@ -181,7 +181,7 @@ def read_voxel_upload(data: bytes, name: str, *, max_cells: int) -> dict[str, An
     start, goal = suggest_voxels(blocked)
     if start is None:
         raise InputError("the voxel map has no free voxel", source=name)
-    arena = arena3d_from_blocked(blocked, start, goal, name=Path(name).stem)
+    arena = arena_from_blocked(blocked, start, goal, name=Path(name).stem)
     return {"kind": "voxelmap", "name": name, "arena": arena_to_dict(arena), "start": list(start),
             "goal": list(goal)}
 

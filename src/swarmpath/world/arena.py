@@ -1,8 +1,10 @@
-"""The arena: a 2D configuration space of obstacles, a start zone and a goal zone.
+"""The arena: a configuration space of obstacles, a start zone and a goal zone, in 2 or 3 dimensions.
 
-An :class:`Arena` is a frozen value in world units (see :mod:`swarmpath.cells`).
-Obstacles may overlap: superimposed circles, rectangles and triangles make the
-irregular obstacles of the paper (section 3). The boundary of the arena is a wall.
+An :class:`Arena` is a frozen value in world units (see :mod:`swarmpath.cells`):
+``width`` x ``height``, and a ``depth`` (along z) for a 3D arena. Obstacles may
+overlap: superimposed circles, rectangles and triangles make the irregular obstacles
+of the paper (section 3); a 3D arena's obstacles are the solids of
+:mod:`swarmpath.world.shapes` and its zones boxes or spheres. The boundary is a wall.
 An arena may also declare moving obstacles (:mod:`swarmpath.world.movers`: discs
 and rectangles on waypoints, in units), which :meth:`Arena.mover_specs` turns into cells.
 Build one with :class:`ArenaBuilder`, or read one with
@@ -12,6 +14,8 @@ Build one with :class:`ArenaBuilder`, or read one with
 ...          .start_rect(0, 0, 3, 3).goal_circle(18, 8, 1).build())
 >>> arena.grid_shape
 (10, 20)
+>>> ArenaBuilder(20, 20, 10).sphere(10, 10, 5, 3).start_box(0, 0, 0, 3, 3, 3).goal_sphere(18, 18, 8, 1).build().grid_shape
+(10, 20, 20)
 """
 
 from __future__ import annotations
@@ -22,38 +26,61 @@ from dataclasses import dataclass, replace
 from ..cells import grid_shape
 from ..errors import InputError
 from .movers import ArenaMover, MovingDisc, MovingRectangle
-from .shapes import Circle, Polygon, Raster, Rectangle, Shape, Triangle
+from .shapes import (
+    Box,
+    Circle,
+    Cone,
+    Cylinder,
+    Polygon,
+    Raster,
+    Rectangle,
+    Shape,
+    Shape3D,
+    Sphere,
+    Tetrahedron,
+    Triangle,
+    Voxels,
+)
 
 #: Largest grid an arena may rasterise to, in cells (4096 x 4096).
 MAX_CELLS = 4096 * 4096
 #: Largest side of a grid, in cells.
 MAX_SIDE = 16384
+#: Largest voxel count of a 3D arena's volume (512^3), and its side.
+MAX_VOXELS = 512**3
+MAX_VOXEL_SIDE = 4096
+#: The default gap between separate obstacles, units: 2 in 2D, 1 in 3D.
+DEFAULT_MIN_GAP = {2: 2.0, 3: 1.0}
 _TOL = 1e-9
 
-Zone = Circle | Rectangle
+Zone = Circle | Rectangle | Box | Sphere
 
 
 @dataclass(frozen=True)
 class Arena:
-    """A configuration space.
+    """A configuration space, in 2 dimensions or (with a ``depth``) in 3.
 
     Parameters
     ----------
     width, height : float
-        Size in units.
-    start, goal : Circle or Rectangle
-        The start (green) and goal (red) zones, in units.
+        Size in units (along x and y).
+    start, goal : zone
+        The start (green) and goal (red) zones, in units: a circle or an axis-aligned
+        rectangle; in 3D an axis-aligned box or a sphere.
     obstacles : tuple of shapes
-        Circles, rectangles, triangles, polygons and raster layers, in units.
+        Circles, rectangles, triangles, polygons and raster layers, in units; in 3D
+        spheres, boxes, cylinders, cones, tetrahedra and voxel lists.
     resolution : float
-        Cells per unit (default 1).
-    min_gap : float
+        Cells (voxels) per unit (default 1).
+    min_gap : float or None
         Smallest gap, in units, allowed between two separate obstacles (the
-        paper's minimum gap, section 3). 0 turns the check off.
+        paper's minimum gap, section 3). 0 turns the check off; None: 2 in 2D, 1 in 3D.
     name : str
         A label for figures and reports.
     movers : tuple of MovingDisc or MovingRectangle
-        Moving obstacles, in units (their waypoints inside the arena); empty: a static arena.
+        Moving obstacles, in units (their waypoints inside the arena); empty: a static arena. 2D only.
+    depth : float or None
+        Size along z in units: a 3D arena; None: a 2D one.
     """
 
     width: float
@@ -62,13 +89,22 @@ class Arena:
     goal: Zone
     obstacles: tuple[Shape, ...] = ()
     resolution: float = 1.0
-    min_gap: float = 2.0
+    min_gap: float | None = None
     name: str = ""
     movers: tuple[ArenaMover, ...] = ()
+    depth: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "movers", tuple(self.movers))
+        if self.min_gap is None:
+            object.__setattr__(self, "min_gap", DEFAULT_MIN_GAP[self.dims])
+        if self.depth is None:
+            self._check2()
+        else:
+            self._check3()
+
+    def _check2(self) -> None:
         for name in ("width", "height", "resolution"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -112,6 +148,43 @@ class Arena:
             for j, point in enumerate(mv.waypoints):
                 self._check_inside(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
 
+    def _check3(self) -> None:
+        for f in ("width", "height", "depth", "resolution"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"must be a number > 0, got {v!r}", field=f)
+        if not (math.isfinite(self.min_gap) and self.min_gap >= 0):
+            raise InputError(f"must be a number >= 0, got {self.min_gap!r}", field="min_gap")
+        sides = tuple(v * self.resolution for v in (self.width, self.height, self.depth))
+        if max(sides) > MAX_VOXEL_SIDE:  # inf when the product overflows
+            raise InputError(f"the volume would have {' x '.join(f'{v:.6g}' for v in sides)} voxels; at most "
+                             f"{MAX_VOXEL_SIDE} per side are allowed", field="resolution")
+        x, y, z = self.grid_size
+        if min(x, y, z) < 1:
+            raise InputError(f"the volume would have {x} x {y} x {z} voxels; it needs at least 1 x 1 x 1",
+                             field="resolution")
+        if max(x, y, z) > MAX_VOXEL_SIDE or x * y * z > MAX_VOXELS:
+            raise InputError(f"the volume has {x} x {y} x {z} = {x * y * z} voxels; at most {MAX_VOXELS} voxels "
+                             f"and {MAX_VOXEL_SIDE} per side are allowed", field="resolution")
+        if self.movers:
+            raise InputError("moving obstacles are not supported in 3D arenas yet", field="movers")
+        for name, zone in (("start", self.start), ("goal", self.goal)):
+            if not isinstance(zone, (Box, Sphere)) or (isinstance(zone, Box) and zone.rotation):
+                raise InputError("a zone is an axis-aligned box or a sphere", field=name)
+            self._inside3(zone, name)
+        for i, ob in enumerate(self.obstacles):
+            if not isinstance(ob, (Sphere, Box, Cylinder, Cone, Tetrahedron, Voxels)):
+                raise InputError(f"unknown obstacle {ob!r}", field=f"obstacles[{i}]")
+            if not isinstance(ob, Voxels):
+                self._inside3(ob, f"obstacles[{i}]")
+
+    def _inside3(self, shape: Shape3D, field: str) -> None:
+        lo, hi = shape.bounds()
+        size = (self.width, self.height, self.depth)
+        if any(a < -1e-9 for a in lo) or any(b > s + 1e-9 for b, s in zip(hi, size)):
+            raise InputError(f"the shape reaches outside the arena (0..{self.width:g}, 0..{self.height:g}, "
+                             f"0..{self.depth:g} units)", field=field)
+
     def _check_inside(self, shape: Shape, where: str) -> None:
         xmin, ymin, xmax, ymax = shape.bounds()
         if xmin < -_TOL or ymin < -_TOL or xmax > self.width + _TOL or ymax > self.height + _TOL:
@@ -122,14 +195,24 @@ class Arena:
             )
 
     @property
-    def grid_shape(self) -> tuple[int, int]:
-        """``(H, W)`` of the occupancy grid."""
-        return grid_shape(self.width, self.height, self.resolution)
+    def dims(self) -> int:
+        """The dimension of the arena: 2, or 3 with a depth."""
+        return 2 if self.depth is None else 3
 
     @property
-    def dims(self) -> int:
-        """The dimension of the arena: 2."""
-        return 2
+    def grid_size(self) -> tuple[int, ...]:
+        """``(W, H)`` cells, or ``(X, Y, Z)`` voxels."""
+        if self.depth is None:
+            return self.grid_shape[::-1]
+        r = self.resolution
+        return int(round(self.width * r)), int(round(self.height * r)), int(round(self.depth * r))
+
+    @property
+    def grid_shape(self) -> tuple[int, ...]:
+        """``(H, W)`` of the occupancy grid, or ``(Z, Y, X)`` of the volume."""
+        if self.depth is None:
+            return grid_shape(self.width, self.height, self.resolution)
+        return self.grid_size[::-1]
 
     def mover_specs(self) -> tuple:
         """The moving obstacles in cells (:meth:`~swarmpath.world.movers.MovingDisc.in_cells` at the resolution)."""
@@ -141,13 +224,16 @@ class Arena:
 
 
 class ArenaBuilder:
-    """A fluent builder for :class:`Arena` (all coordinates in units).
+    """A fluent builder for :class:`Arena` (all coordinates in units); a ``depth`` makes a 3D arena,
+    built of the 3D solids (:meth:`sphere`, :meth:`box`, :meth:`cylinder`, :meth:`cone`,
+    :meth:`tetrahedron`) with box or sphere zones.
 
     Every method returns the builder; :meth:`build` validates and returns the arena.
     """
 
-    def __init__(self, width: float, height: float, *, resolution: float = 1.0, min_gap: float = 2.0, name: str = ""):
-        self._kw = dict(width=width, height=height, resolution=resolution, min_gap=min_gap, name=name)
+    def __init__(self, width: float, height: float, depth: float | None = None, *, resolution: float = 1.0,
+                 min_gap: float | None = None, name: str = ""):
+        self._kw = dict(width=width, height=height, depth=depth, resolution=resolution, min_gap=min_gap, name=name)
         self._obstacles: list[Shape] = []
         self._start: Zone | None = None
         self._goal: Zone | None = None
@@ -201,10 +287,49 @@ class ArenaBuilder:
         self._movers.append(MovingRectangle(width, height, tuple(tuple(p) for p in waypoints), speed, mode))
         return self
 
+    def sphere(self, cx, cy, cz, radius) -> ArenaBuilder:
+        self._obstacles.append(Sphere(cx, cy, cz, radius))
+        return self
+
+    def box(self, x, y, z, width, height, depth, rotation=0.0) -> ArenaBuilder:
+        self._obstacles.append(Box(x, y, z, width, height, depth, rotation))
+        return self
+
+    def cylinder(self, cx, cy, cz, radius, length, axis="z") -> ArenaBuilder:
+        self._obstacles.append(Cylinder(cx, cy, cz, radius, length, axis))
+        return self
+
+    def cone(self, cx, cy, cz, radius, height, axis="z") -> ArenaBuilder:
+        self._obstacles.append(Cone(cx, cy, cz, radius, height, axis))
+        return self
+
+    def tetrahedron(self, *vertices) -> ArenaBuilder:
+        self._obstacles.append(Tetrahedron(tuple(tuple(v) for v in vertices)))
+        return self
+
+    def start_box(self, x, y, z, width, height, depth) -> ArenaBuilder:
+        self._start = Box(x, y, z, width, height, depth)
+        return self
+
+    def start_sphere(self, cx, cy, cz, radius) -> ArenaBuilder:
+        self._start = Sphere(cx, cy, cz, radius)
+        return self
+
+    def goal_box(self, x, y, z, width, height, depth) -> ArenaBuilder:
+        self._goal = Box(x, y, z, width, height, depth)
+        return self
+
+    def goal_sphere(self, cx, cy, cz, radius) -> ArenaBuilder:
+        self._goal = Sphere(cx, cy, cz, radius)
+        return self
+
     def build(self) -> Arena:
+        three = self._kw["depth"] is not None
         if self._start is None:
-            raise InputError("no start zone; call start_rect() or start_circle()", field="start")
+            raise InputError(f"no start zone; call {'start_box() or start_sphere()' if three else 'start_rect() or start_circle()'}",
+                             field="start")
         if self._goal is None:
-            raise InputError("no goal zone; call goal_rect() or goal_circle()", field="goal")
+            raise InputError(f"no goal zone; call {'goal_box() or goal_sphere()' if three else 'goal_rect() or goal_circle()'}",
+                             field="goal")
         return Arena(start=self._start, goal=self._goal, obstacles=tuple(self._obstacles), movers=tuple(self._movers),
                      **self._kw)

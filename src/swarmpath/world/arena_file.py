@@ -35,7 +35,11 @@ The schema (JSON Schema in ``schema/arena.schema.json``, regenerate with
 
 Any error names the file, the field path (``obstacles[2].radius``) and what is
 allowed, as an :class:`~swarmpath.errors.InputError`. A document with a ``depth``
-is a 3D arena (:mod:`swarmpath.world.arena3d`, its schema ``schema/arena3d.schema.json``).
+is a 3D arena (its schema ``schema/arena3d.schema.json``, ``swarmpath schema --dims 3``): a
+``depth``, box or sphere zones, and obstacles ``sphere``, ``box`` (an optional ``rotation``
+about z), ``cylinder`` (``axis`` x, y or z, ``length``), ``cone`` (the base centre, ``radius``,
+a signed ``height`` along ``axis``), ``tetrahedron`` (four ``vertices``) or ``voxels`` (grid
+``cells`` ``[x, y, z]``).
 """
 
 from __future__ import annotations
@@ -51,14 +55,15 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..errors import InputError, short_repr
 from .arena import Arena
-from .arena3d import Arena3D, arena3d_from_dict, arena3d_to_dict
 from .movers import MODES, Movers, arena_mover_from_dict
-from .shapes import shape_from_dict, shape_to_dict
+from .shapes import shape3d_from_dict, shape_from_dict, shape_to_dict
 
 FORMATS = {".toml": "toml", ".json": "json", ".yaml": "yaml", ".yml": "yaml"}
 Number = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Point = Annotated[list[Number], Field(min_length=2, max_length=2)]
+Point3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
+Axis = Literal["x", "y", "z"]
 
 
 class _Strict(BaseModel):
@@ -150,9 +155,174 @@ class ArenaModel(_Strict):
     movers: list[Mover] = []
 
 
-def json_schema() -> dict:
-    """The JSON Schema of arena files."""
-    return ArenaModel.model_json_schema()
+# --------------------------------------------------------------------------- the 3D schema
+Axis = Literal["x", "y", "z"]
+
+
+class SphereModel(_Strict):
+    type: Literal["sphere"]
+    cx: Number
+    cy: Number
+    cz: Number
+    radius: Positive
+
+
+class BoxModel(_Strict):
+    type: Literal["box"]
+    x: Number
+    y: Number
+    z: Number
+    width: Positive
+    height: Positive
+    depth: Positive
+    rotation: Number = 0.0
+
+
+class ZoneBoxModel(_Strict):
+    type: Literal["box"]
+    x: Number
+    y: Number
+    z: Number
+    width: Positive
+    height: Positive
+    depth: Positive
+
+
+class CylinderModel(_Strict):
+    type: Literal["cylinder"]
+    cx: Number
+    cy: Number
+    cz: Number
+    radius: Positive
+    length: Positive
+    axis: Axis = "z"
+
+
+class ConeModel(_Strict):
+    type: Literal["cone"]
+    cx: Number
+    cy: Number
+    cz: Number
+    radius: Positive
+    height: Annotated[float, Field(allow_inf_nan=False, description="signed, along axis; not 0")]
+    axis: Axis = "z"
+
+
+class TetrahedronModel(_Strict):
+    type: Literal["tetrahedron"]
+    vertices: Annotated[list[Point3], Field(min_length=4, max_length=4)]
+
+
+class VoxelsModel(_Strict):
+    type: Literal["voxels"]
+    cells: list[Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=3, max_length=3)]]
+
+
+Obstacle3 = Annotated[SphereModel | BoxModel | CylinderModel | ConeModel | TetrahedronModel | VoxelsModel,
+                      Field(discriminator="type")]
+Zone3 = Annotated[SphereModel | ZoneBoxModel, Field(discriminator="type")]
+_MODELS = {"sphere": SphereModel, "box": BoxModel, "cylinder": CylinderModel, "cone": ConeModel,
+           "tetrahedron": TetrahedronModel, "voxels": VoxelsModel}
+
+
+class Arena3DModel(_Strict):
+    """The 3D arena file schema."""
+
+    model_config = ConfigDict(extra="forbid", title="swarmpath 3D arena")
+    version: Literal[1] = 1
+    name: str = ""
+    width: Positive
+    height: Positive
+    depth: Positive
+    resolution: Positive = 1.0
+    min_gap: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1.0
+    start: Zone3
+    goal: Zone3
+    obstacles: list[Obstacle3] = []
+
+
+
+
+
+def _path3(loc) -> str:
+    out = ""
+    for i, part in enumerate(loc):
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in _MODELS and i > 0 and (isinstance(loc[i - 1], int) or loc[i - 1] in ("start", "goal")):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _explain3(err: dict) -> str:
+    kind, loc = err["type"], tuple(err["loc"])
+    if kind == "extra_forbidden":
+        parent = loc[:-1]
+        model = Arena3DModel if not parent else _MODELS.get(parent[-1]) if isinstance(parent[-1], str) else None
+        if parent and parent[-1] == "box" and len(parent) >= 2 and parent[-2] in ("start", "goal"):
+            model = ZoneBoxModel
+        return "unknown field" + (f"; allowed: {', '.join(model.model_fields)}" if model else "")
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "union_tag_invalid":
+        allowed = "box, sphere" if loc and loc[-1] in ("start", "goal") else ", ".join(_MODELS)
+        got = err.get("input", {}).get("type") if isinstance(err.get("input"), dict) else None
+        return f"unknown type {got!r}; allowed: {allowed}"
+    if kind == "union_tag_not_found":
+        return "needs a 'type' field"
+    return f"{err['msg']} (got {short_repr(err.get('input'))})"
+
+
+def _arena3d_from_dict(data: Any, *, source: str = "arena") -> Arena:
+    """Validate a parsed 3D arena document and build its :class:`Arena`."""
+    if not isinstance(data, dict):
+        raise InputError(f"the document must be a table/object, got {type(data).__name__}", source=source)
+    try:
+        m = Arena3DModel.model_validate(data)
+    except ValidationError as e:
+        err = e.errors()[0]
+        raise InputError(_explain3(err), source=source, field=_path3(err["loc"])) from None
+
+    def shape(field, model):
+        try:
+            return shape3d_from_dict(model.model_dump())
+        except (InputError, ZeroDivisionError) as e:
+            msg = e.message if isinstance(e, InputError) else "must not be 0"
+            sub = e.field if isinstance(e, InputError) and e.field else ("height" if model.type == "cone" else "")
+            raise InputError(msg, source=source, field=f"{field}.{sub}" if sub else field) from None
+
+    if any(o.type == "cone" and o.height == 0 for o in m.obstacles):
+        i = next(i for i, o in enumerate(m.obstacles) if o.type == "cone" and o.height == 0)
+        raise InputError("must not be 0 (signed, along the axis)", source=source, field=f"obstacles[{i}].height")
+    try:
+        return Arena(m.width, m.height, shape("start", m.start), shape("goal", m.goal),
+                     tuple(shape(f"obstacles[{i}]", o) for i, o in enumerate(m.obstacles)), m.resolution,
+                     m.min_gap, m.name, depth=m.depth)
+    except InputError as e:
+        raise e.with_source(source) from None
+
+
+def _arena3d_to_dict(arena: Arena) -> dict:
+    """The arena as a document of the 3D schema."""
+    def zone(z):
+        d = z.to_dict()
+        d.pop("rotation", None)
+        return d
+
+    return {"version": 1, "name": arena.name, "width": arena.width, "height": arena.height, "depth": arena.depth,
+            "resolution": arena.resolution, "min_gap": arena.min_gap, "start": zone(arena.start),
+            "goal": zone(arena.goal), "obstacles": [o.to_dict() for o in arena.obstacles]}
+
+
+
+# --------------------------------------------------------------------------- both
+
+
+def json_schema(dims: int = 2) -> dict:
+    """The JSON Schema of arena files: 2D, or 3D (a document with a ``depth``)."""
+    return (ArenaModel if dims == 2 else Arena3DModel).model_json_schema()
 
 
 def _loc_to_path(loc: tuple) -> str:
@@ -268,12 +438,12 @@ def check_document_size(data: Any, *, source: str | None = None) -> None:
             stack.extend((v, depth + 1) for v in node)
 
 
-def arena_from_dict(data: Any, *, source: str = "arena") -> Arena | Arena3D:
-    """Validate a parsed arena document and build the :class:`Arena` (an :class:`Arena3D` when the
-    document has a ``depth``: :mod:`swarmpath.world.arena3d`)."""
+def arena_from_dict(data: Any, *, source: str = "arena") -> Arena:
+    """Validate a parsed arena document and build the :class:`Arena` (a 3D one when the
+    document has a ``depth``)."""
     check_document_size(data, source=source)
     if isinstance(data, dict) and "depth" in data:
-        return arena3d_from_dict(data, source=source)
+        return _arena3d_from_dict(data, source=source)
     if not isinstance(data, dict):
         raise InputError(f"the document must be a table/object, got {type(data).__name__}", source=source)
     try:
@@ -287,10 +457,10 @@ def arena_from_dict(data: Any, *, source: str = "arena") -> Arena | Arena3D:
         raise e.with_source(source) from None
 
 
-def arena_to_dict(arena: Arena | Arena3D) -> dict:
+def arena_to_dict(arena: Arena) -> dict:
     """The arena as a document of the schema (JSON/TOML/YAML ready)."""
-    if isinstance(arena, Arena3D):
-        return arena3d_to_dict(arena)
+    if arena.dims == 3:
+        return _arena3d_to_dict(arena)
     def zone(z):
         d = shape_to_dict(z)
         d.pop("rotation", None)  # zones are axis-aligned (Arena checks): the schema has no rotation for them

@@ -14,7 +14,7 @@ volume    ``.npy``                        a volume, bool ``[z, y, x]``
 ========  ==============================  ===================================
 
 The 3D kinds, voxel maps (:mod:`swarmpath.world.maps.voxel`) and 3D arena files
-(:mod:`swarmpath.world.arena3d`, an arena file with a ``depth``), convert into each
+(an arena file with a ``depth``), convert into each
 other as the 2D ones do, with voxels ``X,Y,Z`` for the zones; 2D and 3D do not mix.
 
 **Input kind**: :func:`swarmpath.maps.detect_kind` (a ``.yaml`` whose top level
@@ -56,11 +56,9 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
-from .arena3d import Arena3D, arena3d_from_blocked
 from .arena_file import FORMATS, load_arena, save_arena
 from .grid import check_cell, rasterise
-from .shapes import Raster, Rectangle
-from .shapes3d import Box
+from .shapes import Box, Raster, Rectangle, Voxels
 
 #: Output kinds and their allowed extensions.
 OUTPUT_EXTENSIONS = {
@@ -104,32 +102,37 @@ def _check_resolution(resolution: float | None) -> float | None:
     return float(resolution)
 
 
-def cell_zone(cell: tuple[int, int], resolution: float) -> Rectangle:
-    """The one-cell rectangle zone of ``cell`` ``(x, y)`` at ``resolution`` cells per unit (units)."""
+def cell_zone(cell: tuple[int, ...], resolution: float) -> Rectangle | Box:
+    """The one-cell zone of ``cell`` ``(x, y)`` (a rectangle) or voxel ``(x, y, z)`` (a box) at
+    ``resolution`` cells per unit (units)."""
+    r = resolution
+    if len(cell) == 3:
+        return Box(cell[0] / r, cell[1] / r, cell[2] / r, 1 / r, 1 / r, 1 / r)
     x, y = cell
-    return Rectangle(x / resolution, y / resolution, 1 / resolution, 1 / resolution)
+    return Rectangle(x / r, y / r, 1 / r, 1 / r)
 
 
-def arena_from_blocked(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], *,
+def arena_from_blocked(blocked: np.ndarray, start: tuple[int, ...], goal: tuple[int, ...], *,
                        resolution: float = 1.0, name: str = "", source: str = "map") -> Arena:
-    """An arena of one raster obstacle over ``blocked`` ``(H, W)`` with one-cell start and goal zones.
+    """An arena of one raster obstacle over ``blocked`` ``(H, W)`` (a ``voxels`` obstacle over
+    ``(Z, Y, X)``) with one-cell start and goal zones.
 
     Parameters
     ----------
     blocked : numpy.ndarray
-        ``(H, W)`` bool, True where blocked.
+        ``(H, W)`` or ``(Z, Y, X)`` bool, True where blocked.
     start, goal : tuple of int
-        Free cells ``(x, y)``.
+        Free cells ``(x, y)`` or voxels ``(x, y, z)``.
     resolution : float
         Cells per unit of the arena; its size is ``W / resolution`` by ``H / resolution`` units.
     """
     b = np.asarray(blocked, dtype=bool)
     s = check_cell(start, b, "start", source)
     g = check_cell(goal, b, "goal", source)
-    h, w = b.shape
-    return Arena(width=w / resolution, height=h / resolution, start=cell_zone(s, resolution),
-                 goal=cell_zone(g, resolution), obstacles=(Raster.from_mask(b),), resolution=resolution,
-                 min_gap=0.0, name=name)
+    size = [n / resolution for n in b.shape[::-1]]
+    layer = Voxels.from_mask(b) if b.ndim == 3 else Raster.from_mask(b)
+    return Arena(size[0], size[1], cell_zone(s, resolution), cell_zone(g, resolution), (layer,), resolution,
+                 0.0, name, depth=size[2] if b.ndim == 3 else None)
 
 
 def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in, start, goal,
@@ -140,7 +143,7 @@ def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in,
     arena of one ``voxels`` obstacle with one-voxel box zones at ``start`` and ``goal``
     (required, ``X,Y,Z``). 2D and 3D kinds do not mix.
     """
-    three_in = kind_in in VOXEL_KINDS or isinstance(arena_in, Arena3D)
+    three_in = kind_in in VOXEL_KINDS or (arena_in is not None and arena_in.dims == 3)
     three_out = kind_out in VOXEL_KINDS or (kind_out == "arena" and three_in)
     if not (three_in and three_out):
         k2, k3 = (kind_in, kind_out) if not three_in else (kind_out, kind_in if kind_in != "arena" else "3D arena")
@@ -152,7 +155,7 @@ def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in,
     if start is not None and kind_out != "arena":
         raise InputError("a voxel map has no zones; --start and --goal apply only when writing an arena file",
                          source=str(dst), field="start")
-    if isinstance(arena_in, Arena3D):
+    if (arena_in is not None and arena_in.dims == 3):
         arena = arena_in if res is None else arena_in.with_changes(resolution=res)
         blocked = rasterise(arena)[0]
     else:
@@ -165,7 +168,7 @@ def _convert_voxels(src: Path, dst: Path, kind_in: str, kind_out: str, arena_in,
                              "(voxels) to write an arena file", source=str(src), field="start")
         for name, cell in (("start", start), ("goal", goal)):
             check_cell(cell, blocked, name, str(src))
-        arena = arena3d_from_blocked(blocked, start, goal, resolution=res or 1.0, name=src.stem)
+        arena = arena_from_blocked(blocked, start, goal, resolution=res or 1.0, name=src.stem, source=str(src))
     elif start is not None or goal is not None:
         r = arena.resolution
         zones = {}
@@ -221,7 +224,7 @@ def convert(
                          source=str(dst), field="start")
     kind_in = maps.detect_kind(src)
     arena_in = load_arena(src) if kind_in == "arena" else None
-    if kind_in in VOXEL_KINDS or kind_out in VOXEL_KINDS or isinstance(arena_in, Arena3D):
+    if kind_in in VOXEL_KINDS or kind_out in VOXEL_KINDS or (arena_in is not None and arena_in.dims == 3):
         return [_convert_voxels(src, dst, kind_in, kind_out, arena_in, start, goal, res)]
     origin = (0.0, 0.0, 0.0)
     arena: Arena | None = None

@@ -293,7 +293,7 @@ def make_grid(
 
 def rasterise(arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(blocked, start, goal)`` boolean masks of an arena, ``(H, W)``, or ``(Z, Y, X)`` for a 3D
-    arena (:class:`~swarmpath.world.arena3d.Arena3D`: its shapes' masks take the same arguments)."""
+    arena (its solids' masks take the same arguments)."""
     shape = arena.grid_shape
     blocked = np.zeros(shape, dtype=bool)
     for ob in arena.obstacles:
@@ -302,19 +302,29 @@ def rasterise(arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def build_grid(arena: Arena, values: MatrixValues = MatrixValues(), *, robots: int | None = None) -> Grid:
-    """Rasterise and check an arena into its obstacle matrix.
+    """Rasterise and check an arena (2D or 3D) into its obstacle matrix.
 
     Raises :class:`~swarmpath.errors.InputError` when a zone covers no cell or
     overlaps an obstacle, when the start zone has fewer free cells than
     ``robots``, or when two separate obstacles are closer than ``arena.min_gap``.
     """
     blocked, start, goal = rasterise(arena)
-    check_zones(blocked, start, goal, robots, "cell", "; enlarge the zone, use fewer robots, or give a start cell "
-                "(--start X,Y) to place them around")
+    more = "" if arena.dims == 3 else ("; enlarge the zone, use fewer robots, or give a start cell (--start X,Y) "
+                                       "to place them around")
+    check_zones(blocked, start, goal, robots, cell_word(arena.dims), more)
     check_min_gap(arena, blocked)
-    gx, gy = arena.goal.centre()
-    goal_cell = zone_cell_nearest(goal, (gx * arena.resolution, gy * arena.resolution))
+    centre = arena.goal.centre()
+    goal_cell = zone_cell_nearest(goal, tuple(c * arena.resolution for c in centre))
     return make_grid(blocked, start, goal, goal_cell=goal_cell, values=values, resolution=arena.resolution)
+
+
+def zone_cell(arena: Arena, which: str) -> tuple[int, ...]:
+    """The free cell of zone ``which`` (``start`` or ``goal``) nearest the zone's centre."""
+    blocked, start, goal = rasterise(arena)
+    mask = (start if which == "start" else goal) & ~blocked
+    if not mask.any():
+        raise InputError(f"the zone covers no free {cell_word(arena.dims)}", field=which)
+    return zone_cell_nearest(mask, tuple(c * arena.resolution for c in getattr(arena, which).centre()))
 
 
 def check_zones(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, robots: int | None, unit: str,
@@ -342,10 +352,10 @@ def check_min_gap(arena: Arena, blocked: np.ndarray) -> None:
     """
     found = too_close(blocked, arena.min_gap * arena.resolution)
     if found is not None:
-        gap, (x, y) = found
+        gap, cell = found
         raise InputError(
-            f"two obstacles are {gap / arena.resolution:g} units apart near cell "
-            f"({x}, {y}); min_gap requires at least {arena.min_gap:g} "
+            f"two obstacles are {gap / arena.resolution:g} units apart near {cell_word(blocked.ndim)} "
+            f"{cell}; min_gap requires at least {arena.min_gap:g} "
             "(overlap them to make one obstacle, move them apart, or lower min_gap)",
             field="obstacles",
         )

@@ -17,7 +17,6 @@ import numpy as np
 from ..errors import InputError
 from . import maps
 from .arena import Arena
-from .arena3d import Arena3D
 from .arena_file import load_arena
 from .grid import rasterise
 
@@ -29,7 +28,7 @@ class Source:
     path: str
     kind: str  # "arena", "movingai", "ros", "image"; 3D: "arena3d", "voxelmap", "volume"
     blocked: np.ndarray  # (H, W) bool; (Z, Y, X) for a 3D source
-    arena: Arena | Arena3D | None = None
+    arena: Arena | None = None
     resolution: float = 1.0
 
 
@@ -42,7 +41,7 @@ def load_source(path: str | os.PathLike) -> Source:
     if kind != "arena":
         return load_map_source(p, kind)
     arena = load_arena(p)
-    if isinstance(arena, Arena3D):
+    if arena.dims == 3:
         return Source(str(p), "arena3d", rasterise(arena)[0], arena, arena.resolution)
     blocked, _, _ = rasterise(arena)
     return Source(str(p), "arena", blocked, arena, arena.resolution)
