@@ -269,7 +269,7 @@ def fig_run(args) -> list[dict]:
 def fig_3d(args) -> list[dict]:
     """Voxel worlds (issue 15): the geodesic field on 256^3, a 30-robot run on 128^3 (pillars)."""
     from swarmpath.fields.params import FieldParams
-    from swarmpath.fields.voxel import build_voxel_field
+    from swarmpath.fields import build_guided_field as build_voxel_field
     from swarmpath.planners.pso import PSOOptions
     from swarmpath.planners.pso3d import plan_voxels
     from swarmpath.problem import problem_from_blocked

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from swarmpath.cli import main
 from swarmpath.errors import InputError
 from swarmpath.fields.params import FieldParams
-from swarmpath.fields.voxel import build_voxel_field, ring_field3
+from swarmpath.fields import build_guided_field as build_voxel_field, ring_field as ring_field3
 from swarmpath.kernels import table_swarm as kts
 from swarmpath.swarm.params import SwarmParams
 from swarmpath.swarm.voxel import (
@@ -340,14 +340,14 @@ def test_depth_one_volume_obeys_the_2d_rules():
 
 
 def test_geodesic_kernel_equals_numpy():
-    from swarmpath.fields.voxel import geodesic_field3, geodesic_field3_reference
+    from swarmpath.fields import geodesic_field, geodesic_field_reference
 
     for seed in range(3):
         problem = _problem(seed, density=0.3)
         if problem is None:
             continue
-        a = geodesic_field3(problem.grid, problem.goal_distance)
-        b = geodesic_field3_reference(problem.grid, problem.goal_distance)
+        a = geodesic_field(problem.grid, distance=problem.goal_distance)
+        b = geodesic_field_reference(problem.grid, distance=problem.goal_distance)
         assert np.array_equal(a, b)
         # the field that searches its own distances (its power's pages touched before the search)
         power, guide = build_voxel_field(problem.grid, "geodesic", FieldParams())

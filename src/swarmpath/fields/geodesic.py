@@ -4,7 +4,8 @@ The power of a passable cell is ``P0 / (1 + g)**2`` where ``g`` is its
 shortest 8-connected path length to the goal point around obstacles (cost 1
 straight, sqrt 2 diagonal, no corner cutting; moves touching vicinity cells
 cost ``vicinity_cost`` more per vicinity end). Goal cells keep the goal value;
-cells that cannot reach the goal get 0.
+cells that cannot reach the goal get 0. In a volume ``g`` is the 26-neighbour
+path length (moves 1, sqrt 2, sqrt 3 whose box is free; no vicinity cost).
 
 *No local minima.* Let ``c`` be a passable cell with ``0 < g(c) < inf``. Its
 distance is realised by a shortest path ``c = p0, p1, ..., pk = goal`` whose
@@ -12,7 +13,9 @@ first move is a legal move of positive cost, so ``g(p1) = g(c) - cost(c, p1)
 < g(c)``. ``P0 / (1 + g)**2`` is strictly decreasing in ``g >= 0``, hence
 ``power(p1) > power(c)``: every cell that can reach the goal has a legal
 neighbour of strictly higher power. (``tests/test_field.py`` checks it on
-random grids.)
+random grids.) The argument uses only that moves have positive cost and that a
+distance is realised along legal moves, so it holds for the 26-neighbourhood
+and the box rule as for the 8-neighbourhood.
 
 *A shortest climb.* The neighbour of highest power is the one of least
 ``g``, which beside a corner need not be on a shortest path (a diagonal step
@@ -57,10 +60,12 @@ def geodesic_guided(grid: Grid, params: FieldParams = FieldParams(),
                     distance: np.ndarray | None = None) -> tuple[np.ndarray, LeaderGuide]:
     """The geodesic power matrix and the guide of a shortest climb, from one search.
 
-    ``distance`` ``(H, W)``, when given, is the grid's goal distance without
+    ``distance`` (the grid's shape), when given, is the grid's goal distance without
     vicinity costs (:attr:`swarmpath.problem.Problem.goal_distance`): it is used
     instead of searching again whenever ``params.vicinity_cost`` is 0.
     """
+    if grid.dims == 3:
+        return _geodesic_guided3(grid, params, distance)
     dist = goal_distance(grid, params, distance)
     power = kernels.geodesic_field(dist, grid.goal, grid.blocked, params.source_power, grid.values.goal,
                                   grid.values.obstacle)
@@ -74,10 +79,36 @@ def geodesic_field(grid: Grid, params: FieldParams = FieldParams(), distance: np
     return geodesic_guided(grid, params, distance)[0]
 
 
-def geodesic_field_reference(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
-    """:func:`geodesic_field` in plain numpy: the reference the compiled kernel is tested against."""
-    dist = geodesic_distance(grid.blocked, grid.goal_cell, vicinity=grid.vicinity, vicinity_cost=params.vicinity_cost)
+def geodesic_field_reference(grid: Grid, params: FieldParams = FieldParams(),
+                             distance: np.ndarray | None = None) -> np.ndarray:
+    """:func:`geodesic_field` in plain numpy: the reference the compiled kernels are tested against
+    (``distance``: the goal distance, searched when None)."""
+    dist = distance if distance is not None else geodesic_distance(
+        grid.blocked, grid.goal_cell, vicinity=grid.vicinity, vicinity_cost=params.vicinity_cost)
     power = geodesic_power(dist, params)
     power[grid.goal] = grid.values.goal
     power[grid.blocked] = grid.values.obstacle
     return power
+
+
+def _geodesic_guided3(grid: Grid, params: FieldParams, distance: np.ndarray | None) -> tuple[np.ndarray, LeaderGuide]:
+    """:func:`geodesic_guided` in a volume: the 26-neighbour distance, the power in one compiled
+    pass over the planes (:func:`swarmpath.kernels.voxel_fields.geodesic_power3_planes`, equal to
+    :func:`geodesic_field_reference`), no vicinity cost."""
+    from ..errors import InputError
+    from ..kernels.rows import by_rows
+    from ..kernels.voxel_fields import geodesic_power3_planes, touch_planes
+
+    if params.vicinity_cost != 0:
+        raise InputError("vicinity_cost is not supported in voxel worlds; allowed: 0", field="vicinity_cost")
+    out = np.empty(grid.shape, dtype=np.float64)
+    if distance is None:
+        # the power's pages are touched before the search, while the memory a process freed
+        # lately is still there to reuse: a virtual machine may hand memory left free for a
+        # second or two back to its host, and touching it again then costs far more
+        by_rows(touch_planes, grid.shape[0], out.size, out)
+        distance = geodesic_distance(grid.blocked, grid.goal_cell)
+    distance = np.ascontiguousarray(distance, dtype=np.float64)
+    by_rows(geodesic_power3_planes, grid.shape[0], out.size, distance, grid.goal, grid.blocked,
+            float(params.source_power), float(grid.values.goal), float(grid.values.obstacle), out)
+    return out, LeaderGuide(distance, None)

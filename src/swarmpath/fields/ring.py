@@ -7,7 +7,7 @@ the smaller one, ``P0 / r_k**2`` (inverse square law); cells inside the first
 circle (``k = 0``) take the source power ``P0``. The power is added to free
 cells only: obstacle, vicinity, start and goal cells keep their obstacle
 matrix values. The field ignores obstacles, so the leader can be trapped in
-cavities (the paper's section 7).
+cavities (the paper's section 7). In a volume the circles are spheres.
 """
 
 from __future__ import annotations
@@ -32,6 +32,15 @@ def ring_power(distance: np.ndarray, params: FieldParams = FieldParams()) -> np.
 
 def ring_field_reference(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
     """:func:`ring_field` in plain numpy: the reference the compiled kernel is tested against."""
+    if grid.dims == 3:
+        zs, ys, xs = grid.shape
+        gx, gy, gz = grid.goal_cell
+        z, y, x = np.ogrid[:zs, :ys, :xs]
+        dist = np.sqrt(((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2).astype(np.float64))
+        power = grid.matrix.copy()
+        free = grid.matrix == 0
+        power[free] += ring_power(dist[free], params)
+        return power
     h, w = grid.shape
     gx, gy = grid.goal_cell
     ys = (np.arange(h, dtype=np.float64) - gy) ** 2
@@ -45,5 +54,8 @@ def ring_field_reference(grid: Grid, params: FieldParams = FieldParams()) -> np.
 
 def ring_field(grid: Grid, params: FieldParams = FieldParams()) -> np.ndarray:
     """The paper's power matrix: ring power added to the free cells of the obstacle matrix
-    (one compiled pass, equal bit for bit to :func:`ring_field_reference`)."""
+    (one compiled pass, equal bit for bit to :func:`ring_field_reference`); in a volume the
+    rings are concentric spheres (numpy)."""
+    if grid.dims == 3:
+        return ring_field_reference(grid, params)
     return kernels.ring_field(grid.matrix, grid.goal_cell, params.source_power, params.ring_spacing)

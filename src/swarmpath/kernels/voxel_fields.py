@@ -1,7 +1,7 @@
 """The geodesic power of a voxel world in one compiled pass: ``P0 / (1 + g)**2``, the goal and
 obstacle values, 0 where the goal cannot be reached.
 
-The numpy form (:func:`swarmpath.fields.voxel.geodesic_field3_reference`) makes about seven
+The numpy form (:func:`swarmpath.fields.geodesic.geodesic_field_reference`) makes about seven
 passes over the volume for its temporaries; on 256^3 (134 MB a float array) that is a large
 share of the field's time, so this kernel does it in one, and a test holds the two equal.
 """

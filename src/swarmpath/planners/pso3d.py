@@ -15,9 +15,8 @@ from dataclasses import asdict
 import numpy as np
 
 from ..stop import NEVER, Stop
-from ..errors import InputError
 from ..fields.params import FieldParams
-from ..fields.voxel import VOXEL_FIELDS, build_voxel_field
+from ..fields import build_guided_field
 from ..search.voxel import voxel_path
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
@@ -48,16 +47,13 @@ def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator,
                 recording: Recording = Recording(), stop: Stop = NEVER) -> PlanResult:
     """Run the swarm on ``problem`` with the ``pso`` planner's ``options`` (``stop`` checked every step)."""
     o = options
-    if o.field not in VOXEL_FIELDS:
-        raise InputError(f"unknown field {o.field!r} for a voxel world; allowed: {', '.join(VOXEL_FIELDS)}",
-                         field="field")
     swarm = SwarmParams(robots=o.robots, inertia=o.inertia, c1=o.c1, c2=o.c2, v_max=o.v_max,
                         init_speed=o.init_speed, rounds=o.rounds)
     fparams = FieldParams(source_power=o.source_power, ring_spacing=o.ring_spacing, vicinity_cost=o.vicinity_cost)
     params = {**asdict(swarm), "field": o.field, **asdict(fparams), "engine": o.engine, "record": str(recording)}
     t0 = time.perf_counter()
     grid = problem.grid
-    power, guide = build_voxel_field(grid, o.field, fparams, problem.goal_distance)
+    power, guide = build_guided_field(grid, o.field, fparams, problem.goal_distance)
     t_field = time.perf_counter()
     cells = formation3(grid.blocked, problem.start_cell, o.robots, power)
     start = tuple(int(v) for v in problem.start_cell)
