@@ -10,7 +10,7 @@ and seeds ``0 .. --instances - 1``, the world of side ``--size`` with its start 
 (:func:`~swarmpath.world.voxel_generate.generate_voxels`) is planned by ``dstar-lite``
 for each sensing range ``R`` of ``--ranges`` and each sensor model (``los``, ``disc``),
 goal tolerance 0, the default step limit. The optimum is scipy's Dijkstra on the
-26-neighbour graph (:func:`swarmpath.search.voxel.voxel_distance_oracle`). Printed per
+26-neighbour graph (:func:`swarmpath.search.geodesic.voxel_distance_oracle`). Printed per
 family, ``R`` and model: success, median and largest path length over optimal (solved
 runs), median steps and median wall time of a plan; the last row is the whole set.
 """
@@ -25,7 +25,7 @@ import numpy as np
 
 from swarmpath.planners import get_spec
 from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
-from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels

@@ -19,7 +19,7 @@ import numpy as np
 
 from swarmpath.planners import get_spec
 from swarmpath.planners.solve import solve
-from swarmpath.search.voxel import voxel_distance
+from swarmpath.search.geodesic import voxel_distance
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.generate_files import _problems
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels

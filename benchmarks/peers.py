@@ -24,7 +24,7 @@ Four tasks, each on the same input for every library:
     scikit-fmm's ``distance`` (the eikonal equation) and scikit-image's ``MCP_Geometric``.
 ``3d field``
     The 26-neighbour distance to the goal voxel of a pillars volume
-    (:func:`swarmpath.search.voxel.voxel_distance`) against scipy's Dijkstra on the voxel graph.
+    (:func:`swarmpath.search.geodesic.voxel_distance`) against scipy's Dijkstra on the voxel graph.
 ``swarm``
     The PSO planner (30 robots, ``geodesic`` field, the paper's goal vicinity) on the farthest
     row of each map, from the obstacle array; no library of the extra runs a swarm, so the line
@@ -282,7 +282,8 @@ def field_3d(side: int, repeat: int) -> list[Line]:
     """The ``3d field`` task on a pillars volume of ``side``^3 voxels."""
     from scipy.sparse.csgraph import dijkstra
 
-    from swarmpath.search.voxel import voxel_distance, voxel_graph
+    from swarmpath.search.geodesic import voxel_distance
+    from swarmpath.search.oracle import voxel_graph
     from swarmpath.world.voxel_generate import pillars
 
     blocked, _, goal = pillars(side, np.random.default_rng(0))

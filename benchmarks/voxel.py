@@ -10,7 +10,7 @@ blobs), each side of ``--sizes`` and seeds ``0 .. --instances - 1``, the volume 
 written as a MovingAI ``.3dmap`` with a one-row ``.3dmap.3dscen`` beside it (into
 ``--data``, a temporary folder by default); the optimal length of the row comes from
 the independent search (scipy's Dijkstra on the 26-neighbour move graph,
-:func:`swarmpath.search.voxel.voxel_distance_oracle`). The scenario files are then
+:func:`swarmpath.search.geodesic.voxel_distance_oracle`). The scenario files are then
 benched as ``swarmpath bench FILES.3dscen --field F`` does
 (:func:`swarmpath.bench.bench_maps`, with the motion rules checked), once for ``ring`` and once for
 ``geodesic``: 30 robots, goal tolerance 0, the default step limit, the row's own
@@ -37,7 +37,7 @@ from page import write_section
 
 from swarmpath import __version__
 from swarmpath.bench import BenchSettings, bench_maps, load_scenarios
-from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
 from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 

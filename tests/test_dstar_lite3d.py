@@ -29,7 +29,8 @@ from swarmpath.stop import Stop
 from swarmpath.kernels import dstar_lite3d as kd
 from swarmpath.planners import get_spec
 from swarmpath.planners.dstar_lite3d import plan_dstar_lite3, remove_loops3
-from swarmpath.search.voxel import padded_index, voxel_distance_oracle
+from swarmpath.search.geodesic import padded_index
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import ray_voxels, sense3, sensor_table3
 from swarmpath.problem import problem_from_blocked
@@ -212,7 +213,7 @@ def test_cli_run_with_sensing(tmp_path, capsys):
     doc = json.loads((out / "result.json").read_text())
     assert doc["success"] and doc["dims"] == 3 and doc["planner"] == "dstar-lite"
     assert doc["sensing"] == 4.0 and doc["sensor_model"] == "disc" and doc["repairs"] >= 1
-    from swarmpath.search.voxel import voxel_distance
+    from swarmpath.search.geodesic import voxel_distance
     from swarmpath.world.sources import load_source
 
     optimal = float(voxel_distance(load_source(CUP).blocked, (29, 30, 30))[13, 13, 13])

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from swarmpath.cli import main
 from swarmpath.errors import InputError
 from swarmpath.search.oracle import scipy_geodesic_distance
-from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.world.generate import GENERATORS
 from swarmpath.world.generate_files import families, generate_files
 from swarmpath.world.maps import read_movingai, read_scen

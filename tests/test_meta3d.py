@@ -16,7 +16,8 @@ from swarmpath.kernels import voxel_path_moves as kv
 from swarmpath.planners import get_spec
 from swarmpath.planners.path_moves import Stream, voxel_task
 from swarmpath.planners.solve import dims_planners, solve
-from swarmpath.search.voxel import padded_voxels, voxel_distance, voxel_distance_oracle
+from swarmpath.search.geodesic import padded_voxels, voxel_distance
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.voxel import count_violations3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from swarmpath.cells import MOVES3
 from swarmpath.planners import get_spec
 from swarmpath.planners.solve import solve
-from swarmpath.search.voxel import voxel_distance_oracle
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.voxel import count_violations3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3

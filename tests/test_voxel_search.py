@@ -11,11 +11,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES3, SQRT3, move_table
-from swarmpath.search.voxel import (
-    voxel_distance,
-    voxel_distance_oracle,
-    voxel_path,
-)
+from swarmpath.search.geodesic import voxel_distance, voxel_path
+from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 
 
@@ -110,7 +107,7 @@ def test_team_search_equals_one_thread_and_scipy(seed, density, nt, chunk):
     """The threads' whole-volume search (issue 15's speed) gives the one-thread distances
     bit for bit, whatever the number of threads and the voxels they take at a time (1 and
     3 interleave the threads within every bucket), and scipy's within rounding."""
-    import swarmpath.search.voxel as sv
+    import swarmpath.search.geodesic as sv
     from swarmpath.kernels.voxel_search import compact
 
     b = _world(seed, (6, 7, 9), density)
@@ -133,7 +130,7 @@ def test_team_search_equals_one_thread_and_scipy(seed, density, nt, chunk):
 def test_team_search_on_the_families(monkeypatch):
     """Through :func:`voxel_distance` with the team switched on at any size: the four
     generated families at 40^3 give the one-thread distances exactly."""
-    import swarmpath.search.voxel as sv
+    import swarmpath.search.geodesic as sv
     from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
 
     monkeypatch.setattr(sv, "PARALLEL_VOXELS", 1)
@@ -144,7 +141,7 @@ def test_team_search_on_the_families(monkeypatch):
 
 def test_team_search_full_lists_fall_back(monkeypatch):
     """A thread whose bucket list runs full says so; :func:`voxel_distance` then searches on one thread."""
-    import swarmpath.search.voxel as sv
+    import swarmpath.search.geodesic as sv
 
     b = np.zeros((12, 12, 12), bool)
     monkeypatch.setattr(sv, "_capacity", lambda dims: 8)

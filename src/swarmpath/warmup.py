@@ -261,7 +261,7 @@ def _voxel_run():
     threads' whole-volume search of big volumes."""
     from .planners import get_spec
     from .planners.pso3d import plan_voxels
-    from .search.voxel import compile_team_search
+    from .search.geodesic import compile_team_search
     from .problem import problem_from_blocked
 
     compile_team_search()

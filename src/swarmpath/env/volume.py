@@ -11,7 +11,7 @@ any dimension, :func:`swarmpath.kernels.env_moves.resolve_moves_flat`, under the
 (lowest index first on a shared target, chains followed, cycles and meeting moves refused).
 
 Rewards are those of :mod:`.rewards` (:func:`~swarmpath.env.rewards.step_rewards`), the
-distance the 26-neighbour geodesic one (:func:`swarmpath.search.voxel.voxel_distance`, moves
+distance the 26-neighbour geodesic one (:func:`swarmpath.search.geodesic.voxel_distance`, moves
 cost 1, sqrt 2, sqrt 3). The leader is the robot nearest the goal along it (ties: nearest the
 goal cell, then lowest index). Observations: ``(5, S, S, S)`` windows ``window[c, w, v, u]`` of
 voxel ``(x + u - R, y + v - R, z + w - R)`` (the channels of :mod:`.observations`; ``unknown``
@@ -29,7 +29,7 @@ import numpy as np
 from ..cells import MOVES3
 from ..errors import InputError
 from ..kernels.env_moves import move_tables, resolve_moves_flat
-from ..search.voxel import voxel_distance
+from ..search.geodesic import voxel_distance
 from ..swarm.voxel import formation3
 from ..problem import problem_from_arena, problem_from_blocked
 from ..kernels.grids import legal_move_bits

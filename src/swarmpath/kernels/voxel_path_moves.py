@@ -18,8 +18,8 @@ and the same fair-play rule (no exact shortest-path search of the problem):
 
 A path is an int64 array ``(k,)`` of **flat padded indices**
 ``((z + 1) (Y + 2) + y + 1) (X + 2) + x + 1`` of the volume grown by a border of
-wall voxels (:func:`swarmpath.search.voxel.padded_index`; the caller converts
-back with :func:`swarmpath.search.voxel.padded_voxels`), so a move is one
+wall voxels (:func:`swarmpath.search.geodesic.padded_index`; the caller converts
+back with :func:`swarmpath.search.geodesic.padded_voxels`), so a move is one
 addition from the 26-move table of :data:`swarmpath.cells.MOVES3`. Each step
 is one of the 26 moves (cost 1, sqrt 2, sqrt 3), every voxel of the box it
 spans free (no corner cutting, as :func:`swarmpath.kernels.grids.legal_move_bits` defines it).

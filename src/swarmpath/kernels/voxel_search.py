@@ -12,7 +12,7 @@ its box offsets are a table (``box``, ``box_len``) built once per volume.
 Cells are flat indices ``(z * (Y + 2) + y) * (X + 2) + x`` of the volume padded by
 one voxel of wall, kept as int32 in the buckets (2**31 voxels, far above the
 512^3 allowed). Written by hand: scipy's Dijkstra (the oracle of
-:mod:`swarmpath.search.voxel`) needs the 26-neighbour graph built first and
+:mod:`swarmpath.search.geodesic`) needs the 26-neighbour graph built first and
 takes minutes on 256^3.
 """
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..kernels import voxel_astar as kva
 from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
-from ..search.voxel import padded_index, padded_voxels
+from ..search.geodesic import padded_index, padded_voxels
 from ..problem import Problem, default_step_limit
 from .astar import AStarOptions
 from .base import APPROXIMATE, FAILED, SOLVED

@@ -27,7 +27,7 @@ with one hole, a cluttered volume, a walled-in goal): every path is a chain of 2
 moves over free voxels whose box is free (no corner cut, the rules of
 :func:`swarmpath.swarm.voxel.check_transition3`) from the start voxel, a solved one ends at
 the goal no shorter than the optimal length (scipy's Dijkstra on the move graph,
-:func:`swarmpath.search.voxel.voxel_distance_oracle`), every recorded step obeys the 3D
+:func:`swarmpath.search.geodesic.voxel_distance_oracle`), every recorded step obeys the 3D
 motion rules, the same seed gives the same result and a walled-in goal gives ``failed``. A
 planner without one must refuse a voxel problem with one clear ``InputError``.
 
@@ -328,7 +328,7 @@ def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
 
 
 def _check_voxel_result(where: str, problem: Problem, res: Any, report: CheckReport, name: str) -> bool:
-    from ..search.voxel import voxel_distance_oracle
+    from ..search.oracle import voxel_distance_oracle
     from ..swarm.voxel import check_transition3
     p = report.problems
     if not isinstance(res, PlanResult):

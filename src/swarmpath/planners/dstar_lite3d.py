@@ -38,7 +38,7 @@ import numpy as np
 
 from ..cells import MOVES3, octile_length
 from ..kernels import dstar_lite3d as kd
-from ..search.voxel import padded_index
+from ..search.geodesic import padded_index
 from ..sensing.voxels import VoxelBelief
 from ..stop import NEVER, Chunks
 from ..problem import Problem

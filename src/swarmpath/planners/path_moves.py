@@ -185,7 +185,7 @@ def voxel_task(problem) -> VoxelTask | None:
     it, or None when the goal is not connected to the start."""
     from scipy import ndimage
 
-    from ..search.voxel import padded_index
+    from ..search.geodesic import padded_index
 
     blocked = problem.grid.blocked
     zs, ys, xs = blocked.shape
@@ -212,7 +212,7 @@ def voxel_counts(paths: Iterable[np.ndarray], task: VoxelTask) -> np.ndarray:
 def voxel_finish(name: str, problem, task: VoxelTask, flat: np.ndarray, parameters: dict, *, stats: dict,
                  layers: dict[str, np.ndarray], timings: dict[str, float]) -> PlanResult:
     """:func:`finish` of a path of flat padded voxels (the 3D operators' paths)."""
-    from ..search.voxel import padded_voxels
+    from ..search.geodesic import padded_voxels
 
     return finish(name, problem, padded_voxels(flat, task.dims), parameters, stats=stats, layers=layers,
                   timings=timings)

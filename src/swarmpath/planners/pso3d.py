@@ -17,7 +17,7 @@ import numpy as np
 from ..stop import NEVER, Stop
 from ..fields.params import FieldParams
 from ..fields import build_guided_field
-from ..search.voxel import voxel_path
+from ..search.geodesic import voxel_path
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
 from ..swarm.voxel import World3D, formation3, init_swarm3

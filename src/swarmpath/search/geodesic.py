@@ -12,13 +12,24 @@ are settled in one sweep, without a heap. Unweighted distances are exact path
 counts ``a + b * sqrt 2`` rounded once, so equal lengths are equal floats.
 :mod:`swarmpath.search.oracle` (scipy's general Dijkstra on the same graph)
 is kept as the test oracle; both agree to 1e-9.
+
+In a volume the moves are the 26 neighbours (cost 1, sqrt 2, sqrt 3), a move allowed
+only when every voxel of the box it spans is free (the rule of the voxel benchmarks'
+reference code and of the 3D swarm): :func:`voxel_distance` and :func:`voxel_path`, the
+compiled bucket-queue Dijkstra of :mod:`swarmpath.kernels.voxel_search`, which
+:func:`geodesic_distance` and :func:`shortest_path` hand a volume to.
 """
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from ..kernels import search as ks
+from ..kernels import voxel_search as kv
+from ..kernels.rows import by_rows, team_threads
+from ..world.grid import check_blocked
 from ..kernels.grids import padded
 
 
@@ -47,7 +58,7 @@ def geodesic_distance(
     vicinity_cost: float = 0.0,
 ) -> np.ndarray:
     """Shortest path length ``(H, W)`` float from ``source`` ``(x, y)`` to every cell, or
-    ``(Z, Y, X)`` from voxel ``(x, y, z)`` in a volume (:func:`swarmpath.search.voxel.voxel_distance`).
+    ``(Z, Y, X)`` from voxel ``(x, y, z)`` in a volume (:func:`swarmpath.search.geodesic.voxel_distance`).
 
     Blocked and unreachable cells get ``inf``. Moves touching ``vicinity`` cells
     cost ``vicinity_cost`` more per vicinity end (half each; 2D grids).
@@ -57,8 +68,6 @@ def geodesic_distance(
     4.0
     """
     if np.ndim(blocked) == 3:
-        from .voxel import voxel_distance
-
         return voxel_distance(blocked, source)
     passable = ~np.asarray(blocked, dtype=bool)
     h, w = passable.shape
@@ -128,3 +137,140 @@ def shortest_path(
         return None
     cells = ks.octile_walk_back(dist, cor, diag, w2, src, dst)
     return np.stack([cells % w2 - 1, cells // w2 - 1], axis=1).astype(np.int64)
+
+
+# --------------------------------------------------------------------------- volumes
+
+
+def _source(blocked: np.ndarray, cell) -> tuple[int, int, int]:
+    zs, ys, xs = blocked.shape
+    x, y, z = (int(v) for v in cell)
+    if not (0 <= x < xs and 0 <= y < ys and 0 <= z < zs):
+        raise IndexError(f"voxel {(x, y, z)} is outside the {xs} x {ys} x {zs} volume")
+    return x, y, z
+
+
+def padded_index(cell, dims) -> int:
+    """The flat index of voxel ``cell`` ``(x, y, z)`` in the volume of ``dims`` ``(X, Y, Z)`` padded by
+    one voxel of wall (the kernels' cells)."""
+    x, y, z = cell
+    return ((z + 1) * (dims[1] + 2) + y + 1) * (dims[0] + 2) + x + 1
+
+
+def padded_voxels(flat: np.ndarray, dims) -> np.ndarray:
+    """The voxels ``(k, 3)`` ``(x, y, z)`` of flat padded indices ``flat``: :func:`padded_index` undone."""
+    x2, y2 = dims[0] + 2, dims[1] + 2
+    z, rest = np.divmod(np.asarray(flat, dtype=np.int64), x2 * y2)
+    y, x = np.divmod(rest, x2)
+    return np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+
+
+#: Volumes of at least this many voxels get their whole-volume search from a team of
+#: threads (:func:`~swarmpath.kernels.voxel_search.voxel_search_team`); below, one thread.
+PARALLEL_VOXELS = 1 << 21
+
+
+def _padded(b: np.ndarray, corners: np.ndarray | None, marks: bool = True):
+    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows
+    (``cor`` and ``state`` empty without ``marks``: the threads' search keeps neither)."""
+    zs, ys, xs = b.shape
+    n = (zs + 2) * (ys + 2) * (xs + 2)
+    dist = np.empty(n)
+    cor = np.empty(n if marks else 0, dtype=np.uint8)
+    state = np.empty(n if marks else 0, dtype=np.uint8)
+    free = ~b
+    by_rows(kv.init_padded_planes, zs, b.size, free,
+            free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
+    return (xs, ys, zs), dist, cor, state
+
+
+def _capacity(dims) -> int:
+    xs, ys, zs = dims
+    return 64 * (xs * ys + ys * zs + xs * zs) + 4096
+
+
+def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
+    b = check_blocked(blocked, dims=3)
+    dims, dist, cor, state = _padded(b, corners)
+    table = kv.move_offsets(dims)
+    s = padded_index(src, dims)
+    t = -1 if target is None else padded_index(target, dims)
+    kv.voxel_search(dist, cor, state, s, t, *table, _capacity(dims))
+    return dims, state, dist, table, s, t, cor
+
+
+def compile_team_search() -> None:
+    """Compile the team kernel on one thread first: threads that meet an uncompiled
+    kernel compile it side by side and can hang on numba's cache."""
+    if not kv.voxel_search_team.signatures:
+        _team_search(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), 1)
+
+
+def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.ndarray | None:
+    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads taking
+    ``chunk`` voxels at a time, or None when a thread's bucket list ran full (the caller then
+    searches on one thread)."""
+    dims, dist, _, _ = _padded(b, None, marks=False)
+    table = kv.move_offsets(dims)
+    buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
+    count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
+    take = np.zeros(16 * nt, dtype=np.int64)
+    bar = np.zeros(16, dtype=np.int64)
+    over = np.zeros(8 * nt, dtype=np.int64)
+    args = (dist, dist.view(np.int64), padded_index(src, dims), table[0], table[1], kv.box_moves(), buckets, count,
+            take, bar, over, int(chunk))
+    helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
+                                name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
+    for h in helpers:
+        h.start()
+    try:
+        kv.voxel_search_team(0, nt, *args)
+    finally:
+        for h in helpers:
+            h.join()
+    return None if over.any() else dist
+
+
+def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads: int | None = None) -> np.ndarray:
+    """Shortest path length ``(Z, Y, X)`` float from ``source`` ``(x, y, z)`` to every voxel.
+
+    Blocked and unreachable voxels get ``inf``. Volumes of :data:`PARALLEL_VOXELS` voxels
+    or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`),
+    smaller ones by the same kernel on one thread; the distances are the same bit for bit, and
+    those of the one-thread :func:`~swarmpath.kernels.voxel_search.voxel_search` (taken when a
+    thread's bucket list runs full).
+
+    >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
+    >>> float(voxel_distance(b, (0, 0, 0))[0, 2, 2])
+    4.0
+    """
+    b = check_blocked(blocked, dims=3)
+    src = _source(b, source)
+    if b[src[2], src[1], src[0]]:
+        return np.full(b.shape, np.inf)
+    nt = (team_threads() if threads is None else int(threads)) if b.size >= PARALLEL_VOXELS else 1
+    compile_team_search()
+    dist = _team_search(b, src, nt)
+    if dist is None:
+        dist = _search(b, src)[2]
+    return kv.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
+
+
+def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
+    """A shortest legal path ``(k, 3)`` of voxels from ``start`` to ``goal``, or None when there is none.
+
+    ``corners`` (bool ``(Z, Y, X)``, default the free voxels) are the voxels a move's
+    box may span: a path through some voxels only may pass beside other free ones.
+    Walking back from ``goal`` it takes the first neighbour in :data:`MOVES3` order
+    that is one move nearer ``start``.
+    """
+    b = check_blocked(blocked, dims=3)
+    s, g = _source(b, start), _source(b, goal)
+    if b[s[2], s[1], s[0]] or b[g[2], g[1], g[0]]:
+        return None
+    if s == g:
+        return np.array([s], dtype=np.int64)
+    dims, state, dist, table, fs, ft, cor = _search(b, s, g, corners)
+    if state[ft] != kv.SETTLED:
+        return None
+    return padded_voxels(kv.walk_back(dist, cor, state, *table, fs, ft), dims)

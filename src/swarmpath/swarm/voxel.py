@@ -115,7 +115,7 @@ def formation3(blocked: np.ndarray, first: tuple[int, int, int], n: int, power: 
 
 def _ball(blocked: np.ndarray, first, n: int) -> np.ndarray:
     """The up to ``n`` voxels nearest ``first`` over free voxels, nearest first (see :func:`formation3`)."""
-    from ..search.voxel import voxel_distance
+    from ..search.geodesic import voxel_distance
 
     zs, ys, xs = blocked.shape
     x, y, z = first

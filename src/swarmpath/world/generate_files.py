@@ -9,7 +9,7 @@ A 2D family of :data:`swarmpath.world.generate.GENERATORS` (``cavity``, ``wall_g
 and goal (the hard one: a trap between them); ``problems - 1`` more are drawn from the seed
 among the free cells connected to that goal. Every optimal length is the project's exact search
 (:func:`swarmpath.search.geodesic_distance`, 8 moves without corner cutting;
-:func:`swarmpath.search.voxel.voxel_distance`, 26 moves whose box is free), so ``swarmpath
+:func:`swarmpath.search.geodesic.voxel_distance`, 26 moves whose box is free), so ``swarmpath
 bench`` on the scenario file compares planners against the optimum.
 
 >>> import tempfile, os
@@ -202,7 +202,7 @@ def _problems(blocked: np.ndarray, start, goal, count: int, seed: int, distance)
 
 
 def _voxel_distance(blocked, goal):
-    from ..search.voxel import voxel_distance
+    from ..search.geodesic import voxel_distance
 
     return voxel_distance(blocked, goal)
 

@@ -21,7 +21,7 @@ of these files, ours included, ends each line with one), every voxel line must h
 three integers inside the header's size, and every scenario line its eight columns.
 
 The optimal length is over 26-connected moves (costs 1, sqrt 2, sqrt 3) whose box
-is free (:mod:`swarmpath.search.voxel`); the ratio is the benchmark's
+is free (:mod:`swarmpath.search.geodesic`); the ratio is the benchmark's
 heuristic ratio, read and written but not used. A volume is a boolean ``.npy``
 array indexed ``[z, y, x]`` (True blocked). Every reader returns bool
 ``(Z, Y, X)``; every malformed file raises one
