@@ -5,9 +5,9 @@ Run from the repository root::
     python benchmarks/dstar_lite3d.py                       # 4 families x 4 seeds, side 24
     python benchmarks/dstar_lite3d.py --instances 2 --size 16
 
-For each family of :mod:`swarmpath.world.voxel_generate` (cup, floors, pillars, blobs)
+For each family of :mod:`swarmpath.world.generate` (cup, floors, pillars, blobs)
 and seeds ``0 .. --instances - 1``, the world of side ``--size`` with its start and goal
-(:func:`~swarmpath.world.voxel_generate.generate_voxels`) is planned by ``dstar-lite``
+(:func:`~swarmpath.world.generate.generate_voxels`) is planned by ``dstar-lite``
 for each sensing range ``R`` of ``--ranges`` and each sensor model (``los``, ``disc``),
 goal tolerance 0, the default step limit. The optimum is scipy's Dijkstra on the
 26-neighbour graph (:func:`swarmpath.search.geodesic.voxel_distance_oracle`). Printed per
@@ -28,7 +28,7 @@ from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.problem import problem_from_blocked
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
 
 def main(argv=None) -> int:

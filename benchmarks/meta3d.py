@@ -1,6 +1,6 @@
 """The metaheuristics in voxel worlds: success and median length ratio per planner and family.
 
-For every family of :mod:`swarmpath.world.voxel_generate` and every seed, a world of side
+For every family of :mod:`swarmpath.world.generate` and every seed, a world of side
 ``--size`` with its own start and goal plus ``--rows - 1`` pairs drawn by the seed (the rows
 ``swarmpath generate FAMILY OUT --seed S --problems R`` writes, optimal lengths by the voxel
 search), planned with goal tolerance 0 by each planner's default options:
@@ -22,7 +22,7 @@ from swarmpath.planners.solve import solve
 from swarmpath.search.geodesic import voxel_distance
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.generate_files import _problems
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
 
 def main() -> None:

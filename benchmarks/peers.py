@@ -284,7 +284,7 @@ def field_3d(side: int, repeat: int) -> list[Line]:
 
     from swarmpath.search.geodesic import voxel_distance
     from swarmpath.search.oracle import voxel_graph
-    from swarmpath.world.voxel_generate import pillars
+    from swarmpath.world.generate import pillars
 
     blocked, _, goal = pillars(side, np.random.default_rng(0))
     graph = voxel_graph(blocked)

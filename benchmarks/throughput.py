@@ -273,7 +273,7 @@ def fig_3d(args) -> list[dict]:
     from swarmpath.planners.pso import PSOOptions
     from swarmpath.planners.pso3d import plan_voxels
     from swarmpath.problem import problem_from_blocked
-    from swarmpath.world.voxel_generate import generate_voxels
+    from swarmpath.world.generate import generate_voxels
 
     n = 128 if args.quick else 256
     blocked, s, g = generate_voxels("pillars", n, np.random.default_rng(0))

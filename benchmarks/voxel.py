@@ -5,7 +5,7 @@ Run from the repository root::
     python benchmarks/voxel.py --jobs 2              # the section
     python benchmarks/voxel.py --instances 2 --sizes 24 --no-page   # a smoke run, printed only
 
-For each family of :mod:`swarmpath.world.voxel_generate` (cup, floors, pillars,
+For each family of :mod:`swarmpath.world.generate` (cup, floors, pillars,
 blobs), each side of ``--sizes`` and seeds ``0 .. --instances - 1``, the volume is
 written as a MovingAI ``.3dmap`` with a one-row ``.3dmap.3dscen`` beside it (into
 ``--data``, a temporary folder by default); the optimal length of the row comes from
@@ -39,7 +39,7 @@ from swarmpath import __version__
 from swarmpath.bench import BenchSettings, bench_maps, load_scenarios
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("geodesic", "ring")
@@ -147,7 +147,7 @@ one robot walking the path, its steps the path's moves); its time is the search 
 without a field. `apf` is the classic potential field (`--planner apf`: Khatib's potential,
 steepest descent, random-walk escapes, the walk tidied through the voxels it visited; one robot,
 its steps the tidied path's moves, the row's own seed). Families
-(`swarmpath.world.voxel_generate`): `cup`, an upturned cup around the start opening away from
+(`swarmpath.world.generate`): `cup`, an upturned cup around the start opening away from
 the goal; `floors`, stacked floors with one hole each on alternating sides; `pillars`, random
 vertical pillars; `blobs`, random spheres. `ring` is the paper's field with spheres for
 circles: it has no way out of a cup or through a floor, as in 2D.

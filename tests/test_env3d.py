@@ -18,7 +18,8 @@ from swarmpath.env.volume import VolumeCore
 from swarmpath.errors import InputError
 from swarmpath.kernels.env_moves import MOVED, move_tables, resolve_moves, resolve_moves_flat
 from swarmpath.swarm.motion import legal_move_bits
-from swarmpath.swarm.voxel import check_transition3, move_index3
+from swarmpath.cells import move_index as move_index3
+from swarmpath.swarm.motion import check_transition as check_transition3
 from swarmpath.world.maps import write_3dmap
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

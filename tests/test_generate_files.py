@@ -16,7 +16,7 @@ from swarmpath.world.generate import GENERATORS
 from swarmpath.world.generate_files import families, generate_files
 from swarmpath.world.maps import read_movingai, read_scen
 from swarmpath.world.maps.voxel import read_3dmap, read_3dscen
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
 #: small sizes, for speed: (size, params)
 SMALL = {"cavity": ("24", {}), "wall_gap": ("16", {}), "rings": ("21", {}), "comb": ("24x20", {}),

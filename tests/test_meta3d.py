@@ -18,10 +18,10 @@ from swarmpath.planners.path_moves import Stream, voxel_task
 from swarmpath.planners.solve import dims_planners, solve
 from swarmpath.search.geodesic import padded_voxels, voxel_distance
 from swarmpath.search.oracle import voxel_distance_oracle
-from swarmpath.swarm.voxel import count_violations3
+from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
-from swarmpath.world.voxel_generate import generate_voxels
+from swarmpath.world.generate import generate_voxels
 
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 PLANNERS = ("ga", "sa")

@@ -14,7 +14,7 @@ from swarmpath.cells import MOVES3
 from swarmpath.planners import get_spec
 from swarmpath.planners.solve import solve
 from swarmpath.search.oracle import voxel_distance_oracle
-from swarmpath.swarm.voxel import count_violations3
+from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 
@@ -171,7 +171,7 @@ def test_apf_straight_descent_in_open_space_and_its_trap():
     b = np.zeros((12, 12, 12), bool)
     res = _apf(b, (0, 0, 0), (11, 11, 11))
     assert res.success and res.summary["escapes"] == 0 and abs(res.path_length - 11 * np.sqrt(3)) < 1e-9
-    from swarmpath.world.voxel_generate import generate_voxels
+    from swarmpath.world.generate import generate_voxels
 
     cup, s, g = generate_voxels("cup", 24, np.random.default_rng(0))
     stuck = _apf(cup, s, g, escape="none")
@@ -181,7 +181,7 @@ def test_apf_straight_descent_in_open_space_and_its_trap():
 
 
 def test_apf_same_seed_same_run_and_unreachable():
-    from swarmpath.world.voxel_generate import generate_voxels
+    from swarmpath.world.generate import generate_voxels
 
     cup, s, g = generate_voxels("cup", 24, np.random.default_rng(1))
     a, c = _apf(cup, s, g, seed=5), _apf(cup, s, g, seed=5)

@@ -26,7 +26,7 @@ from swarmpath.planners.pso3d import plan_voxels
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen
-from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
 
 @pytest.mark.parametrize("family", VOXEL_FAMILIES)

@@ -131,7 +131,7 @@ def test_team_search_on_the_families(monkeypatch):
     """Through :func:`voxel_distance` with the team switched on at any size: the four
     generated families at 40^3 give the one-thread distances exactly."""
     import swarmpath.search.geodesic as sv
-    from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+    from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
     monkeypatch.setattr(sv, "PARALLEL_VOXELS", 1)
     for k, fam in enumerate(VOXEL_FAMILIES):

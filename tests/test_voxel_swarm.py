@@ -15,16 +15,25 @@ from swarmpath.fields.params import FieldParams
 from swarmpath.fields import build_guided_field as build_voxel_field, ring_field as ring_field3
 from swarmpath.kernels import table_swarm as kts
 from swarmpath.swarm.params import SwarmParams
-from swarmpath.swarm.voxel import (
-    World3D,
-    check_transition3,
-    draws3,
-    formation3,
-    init_swarm3,
-    move_index3,
-    step3,
-)
-from swarmpath.swarm.voxel_sim import simulate3
+from swarmpath.cells import move_index as move_index3
+from swarmpath.swarm.motion import check_transition as check_transition3
+from swarmpath.swarm.simulate import simulate as simulate3
+from swarmpath.swarm.state import formation3
+from swarmpath.swarm.state import init_swarm as init_swarm3
+from swarmpath.swarm.table import TableWorld, draws, table_step
+
+
+def World3D(power, blocked, goal_cell, distance=None):
+    """The swarm's view of a volume."""
+    return TableWorld.of_volume(power, blocked, goal_cell, distance)
+
+
+def draws3(rng, n):
+    return draws(rng, n, 3)
+
+
+def step3(state, world, params, u, r, legal=None):
+    return table_step(state, world, params, u, r)
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.maps.voxel import write_3dmap
 from swarmpath.kernels.grids import legal_move_bits as legal_move_bits3
@@ -69,7 +78,7 @@ def test_check_transition3_golden():
 def test_midpoints_are_meeting():
     """Two distinct unit moves meet (other than following) exactly when their doubled midpoints agree."""
     from swarmpath.cells import MOVES3
-    from swarmpath.swarm.voxel import _meet
+    from swarmpath.swarm.motion import _meet
 
     cube = [(x, y, z) for x in range(3) for y in range(3) for z in range(3)]
     rng = np.random.default_rng(0)
@@ -208,7 +217,7 @@ def test_no_follower_ties_the_leader():
     from swarmpath.planners.pso import PSOOptions
     from swarmpath.planners.pso3d import plan_voxels
     from swarmpath.cells import octile_length as voxel_path_length
-    from swarmpath.world.voxel_generate import VOXEL_FAMILIES, generate_voxels
+    from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
     b, s, g = generate_voxels("cup", 64, np.random.default_rng([3, 64, VOXEL_FAMILIES.index("cup")]))
     problem = problem_from_blocked(b, s, g, goal_tolerance=0)
@@ -281,7 +290,7 @@ def test_kernel_world_types():
 def test_count_violations_matches_checker(seed):
     """Random (mostly illegal) transitions from robots on distinct voxels (as every frame a run
     starts from): the vectorised count is zero exactly when the checker finds nothing."""
-    from swarmpath.swarm.voxel import count_violations3
+    from swarmpath.swarm.motion import _count_violations3 as count_violations3
 
     rng = np.random.default_rng(seed)
     blocked = rng.random((3, 3, 3)) < 0.2

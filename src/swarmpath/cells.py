@@ -59,6 +59,16 @@ def move_table(dim: int) -> tuple[np.ndarray, np.ndarray]:
     return moves, cost
 
 
+def move_index(offset) -> int:
+    """The index in :func:`move_table` of the move ``offset`` ``(dx, dy)`` or ``(dx, dy, dz)``.
+
+    >>> move_index((1, 0)), move_index((0, 0, 0))
+    (3, 0)
+    """
+    d = [int(v) for v in offset]
+    return [tuple(m) for m in move_table(len(d))[0].tolist()].index(tuple(d))
+
+
 #: ``STAY`` followed by the 26 neighbours of a voxel: the moves of a 3D robot, ``(27, 3)``.
 MOVES3, MOVE_COST3 = move_table(3)
 MOVES3.setflags(write=False)

@@ -148,15 +148,10 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
         return RowResult(**base, success=False, path_length=math.nan, ratio=math.nan, steps=0,
                          reason=UNREACHABLE, wall_time_s=wall)
     violations = None
-    if settings.check_motion and dims == 3:
-        from ..swarm.voxel import count_violations3
+    if settings.check_motion:
+        from ..swarm.motion import count_violations
 
-        violations = count_violations3(blocked, r.frames) if r.frames is not None else 0
-    elif settings.check_motion:
-        from ..swarm.motion import check_transition
-
-        frames = r.frames if r.frames is not None else np.zeros((0, 1, 2), dtype=np.int32)
-        violations = sum(len(check_transition(blocked, frames[i], frames[i + 1])) for i in range(len(frames) - 1))
+        violations = count_violations(blocked, r.frames) if r.frames is not None else 0
     iterations = r.stats.get("iterations", r.summary.get("iterations"))
     return RowResult(**base, success=r.success, path_length=length, ratio=ratio, steps=r.steps,
                      reason=r.reason, wall_time_s=wall, violations=violations,

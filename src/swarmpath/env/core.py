@@ -84,7 +84,7 @@ def as_source(world) -> Source:
 def make_core(options: EnvOptions):
     """The simulator of ``options``: a :class:`SwarmCore` on a 2D world, a
     :class:`~swarmpath.env.volume.VolumeCore` on a voxel world (27 actions)."""
-    from ..world.voxel_generate import VOXEL_FAMILIES
+    from ..world.generate import VOXEL_FAMILIES
     from .volume import VolumeCore, volume_of
 
     if options.world is None and options.family in VOXEL_FAMILIES:

@@ -20,7 +20,7 @@ from ..fields import FIELDS
 from ..run_options import ProblemOptions, parse_run_options
 from ..sensing.sensors import SENSOR_MODELS
 from ..world.generate import GENERATORS
-from ..world.voxel_generate import VOXEL_FAMILIES
+from ..world.generate import VOXEL_FAMILIES
 from .tasks import OWN_GOALS, TASKS
 
 #: How episodes end for the robots (see :class:`EnvOptions`); ``never`` is the ``lifelong`` task's.
@@ -99,7 +99,7 @@ class EnvOptions:
     family : str
         With ``world`` None: a family of :data:`swarmpath.world.generate.GENERATORS`, a new arena
         of it at every reset (its seed: the reset's seed, else drawn from the environment's stream).
-        The voxel families of :data:`swarmpath.world.voxel_generate.VOXEL_FAMILIES` (``cup``,
+        The voxel families of :data:`swarmpath.world.generate.VOXEL_FAMILIES` (``cup``,
         ``floors``, ``pillars``, ``blobs``) give a voxel world; their ``family_size`` is ``{"n": side}``.
     family_size : dict or None
         Keyword arguments of the family's generator (e.g. ``{"cells": 6}`` for ``maze``); None:

@@ -4,7 +4,7 @@
 attributes and methods the environments read. Robots stand on voxels ``(x, y, z)``; an
 action is an index into :data:`swarmpath.cells.MOVES3` (0 stay, then the 26 neighbours, ``dz``
 slowest, then ``dy``, then ``dx``, each -1, 0, 1). The motion rules are those of
-:func:`swarmpath.swarm.voxel.check_transition3`: one voxel a step onto a free voxel, every
+:func:`swarmpath.swarm.motion.check_transition`: one voxel a step onto a free voxel, every
 voxel of the box the move spans free (:func:`~swarmpath.kernels.grids.legal_move_bits`), no two
 robots on one voxel, no swap and no two moves that meet. The moves are resolved by the kernel of
 any dimension, :func:`swarmpath.kernels.env_moves.resolve_moves_flat`, under the rule of 2D
@@ -30,11 +30,11 @@ from ..cells import MOVES3
 from ..errors import InputError
 from ..kernels.env_moves import move_tables, resolve_moves_flat
 from ..search.geodesic import voxel_distance
-from ..swarm.voxel import formation3
+from ..swarm.state import formation3
 from ..problem import problem_from_arena, problem_from_blocked
 from ..kernels.grids import legal_move_bits
 from ..world.grid import check_blocked
-from ..world.voxel_generate import generate_voxels
+from ..world.generate import generate_voxels
 from .rewards import StepOutcome, step_rewards
 from .tasks import draw_cells, episode_metrics, largest_region, task_rng
 

@@ -8,7 +8,7 @@ tests a bound. The bits are worked out the first time a robot stands on a cell
 (:func:`swarmpath.kernels.grids.cell_bits`, on the free cells padded by a wall)
 and kept: a swarm visits a sliver of a volume, and the whole volume's bits cost
 more than a 30-robot run on 128^3 (93 of 135 ms). It runs
-the 3D swarm (:func:`swarmpath.swarm.voxel_sim.simulate3`) and the 2D one with
+the 3D swarm (:func:`swarmpath.swarm.simulate.simulate` of a volume) and the 2D one with
 ``engine="table"`` (:func:`swarmpath.swarm.simulate.simulate`); in 2D the optimised
 kernels of :mod:`swarmpath.kernels.swarm_step` (8 unrolled moves, 2 x 2 blocks,
 several threads, many steps a call) are the default, and equal to this one.

@@ -25,7 +25,7 @@ A planner whose ``dims`` hold 3 (a voxel form, :func:`~swarmpath.planners.regist
 is checked the same way on small voxel problems (:func:`check_problems3`: an open box, a floor
 with one hole, a cluttered volume, a walled-in goal): every path is a chain of 26-neighbour
 moves over free voxels whose box is free (no corner cut, the rules of
-:func:`swarmpath.swarm.voxel.check_transition3`) from the start voxel, a solved one ends at
+:func:`swarmpath.swarm.motion.check_transition`) from the start voxel, a solved one ends at
 the goal no shorter than the optimal length (scipy's Dijkstra on the move graph,
 :func:`swarmpath.search.geodesic.voxel_distance_oracle`), every recorded step obeys the 3D
 motion rules, the same seed gives the same result and a walled-in goal gives ``failed``. A
@@ -310,7 +310,6 @@ def unreachable_problem3() -> Problem:
 
 def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
     """Why ``path`` ``(k, 3)`` is not a legal walk over free voxels (empty when it is)."""
-    from ..swarm.voxel import check_transition3
 
     if path.ndim != 2 or path.shape[1] != 3 or not len(path):
         return [f"the path has shape {path.shape}, not (k, 3)"]
@@ -321,7 +320,7 @@ def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
     for k in range(1, len(path)):
         if (path[k] == path[k - 1]).all():
             return [f"the path stays at {tuple(int(v) for v in path[k])} (step {k})"]
-        bad = check_transition3(blocked, path[k - 1:k], path[k:k + 1])
+        bad = check_transition(blocked, path[k - 1:k], path[k:k + 1])
         if bad:
             return [f"the path's move {k}: {bad[0]}"]
     return []
@@ -329,7 +328,6 @@ def _path_problems3(blocked: np.ndarray, path: np.ndarray) -> list[str]:
 
 def _check_voxel_result(where: str, problem: Problem, res: Any, report: CheckReport, name: str) -> bool:
     from ..search.oracle import voxel_distance_oracle
-    from ..swarm.voxel import check_transition3
     p = report.problems
     if not isinstance(res, PlanResult):
         p.append(f"{where}: the 3D form returned {type(res).__name__}, not a PlanResult")
@@ -361,7 +359,7 @@ def _check_voxel_result(where: str, problem: Problem, res: Any, report: CheckRep
         frames, steps = np.asarray(sim.frames), np.asarray(sim.frame_steps)
         for k in range(1, len(frames)):
             if steps[k] == steps[k - 1] + 1:
-                bad = check_transition3(blocked, frames[k - 1], frames[k])
+                bad = check_transition(blocked, frames[k - 1], frames[k])
                 if bad:
                     p.append(f"{where}: step {steps[k]}: {bad[0]}")
                     break

@@ -20,8 +20,9 @@ from ..fields import build_guided_field
 from ..search.geodesic import voxel_path
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
-from ..swarm.voxel import World3D, formation3, init_swarm3
-from ..swarm.voxel_sim import simulate3
+from ..swarm.simulate import simulate
+from ..swarm.state import formation3, init_swarm
+from ..swarm.table import TableWorld
 from ..problem import Problem
 from .base import APPROXIMATE, FAILED, SOLVED, AgentRecord, PlanResult
 from .pso import PSOOptions
@@ -60,9 +61,9 @@ def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator,
     if not problem.reachable:
         return PlanResult("pso", FAILED, "unreachable", np.array([start]), start, start, params,
                           {"plan_s": time.perf_counter() - t0}, layers={"power": power}, summary={"field": o.field})
-    world = World3D(power, grid.blocked, grid.goal_cell, None if guide is None else guide.distance)
-    state = init_swarm3(cells, world, swarm, rng)
-    sim = simulate3(world, state, swarm, rng, step_limit=problem.step_limit, at_goal=problem.at_goal,
+    world = TableWorld.of_volume(power, grid.blocked, grid.goal_cell, None if guide is None else guide.distance)
+    state = init_swarm(cells, world, swarm, rng)
+    sim = simulate(world, state, swarm, rng, step_limit=problem.step_limit, at_goal=problem.at_goal,
                     recording=recording, engine=o.engine, stop=stop)
     t_sim = time.perf_counter()
     end = tuple(int(v) for v in sim.trail[-1])

@@ -1,9 +1,10 @@
 """The motion rules every robot obeys at every step, whatever the planner.
 
-A robot stays or moves to one of its 8 neighbours; it never enters a blocked
-cell or leaves the grid; a diagonal move needs both orthogonal cells free (no
-corner cutting); no two robots share a cell; no two robots swap cells or cross
-diagonally through the same 2 x 2 block in one step.
+A robot stays or moves to one of its 8 neighbours (26 in a volume); it never enters
+a blocked cell or leaves the grid; a diagonal move needs every cell of the box it
+spans free (no corner cutting); no two robots share a cell; no two robots swap cells
+or cross diagonally (through the same 2 x 2 block; in a volume, two face diagonals of
+one square or two space diagonals of one cube) in one step.
 
 :func:`legal_move_bits` precomputes the static part (obstacles and corners) once
 per grid; :func:`check_transition` is the reference checker used by the tests
@@ -18,11 +19,12 @@ rigidly, on free cells, no corner cut).
 
 from __future__ import annotations
 
-import numpy as np
-
+from fractions import Fraction
 from itertools import product
 
-from ..cells import move_table
+import numpy as np
+
+from ..cells import MOVES3, move_table
 from ..kernels.grids import legal_move_bits  # noqa: F401  (the motion rules' static part, any dimension)
 
 
@@ -46,11 +48,16 @@ def legal_move_bits_reference(blocked: np.ndarray) -> np.ndarray:
 
 
 def check_transition(blocked: np.ndarray, before: np.ndarray, after: np.ndarray) -> list[str]:
-    """Every motion rule broken going from positions ``before`` to ``after`` ``(n, 2)``.
+    """Every motion rule broken going from positions ``before`` to ``after`` ``(n, 2)``, or
+    ``(n, 3)`` in a volume (the box of every move voxel by voxel, every pair of moves by exact
+    segment geometry: no swap, and no crossing of two face diagonals of one square or two
+    space diagonals of one cube).
 
     Returns an empty list when the transition is legal. Written for clarity, not speed.
     """
     blocked = np.asarray(blocked, dtype=bool)
+    if blocked.ndim == 3:
+        return _check_transition3(blocked, before, after)
     h, w = blocked.shape
     b = np.asarray(before, dtype=np.int64)
     a = np.asarray(after, dtype=np.int64)
@@ -88,6 +95,15 @@ def check_transition(blocked: np.ndarray, before: np.ndarray, after: np.ndarray)
             if j is not None and j != i:
                 problems.append(f"robots {i} and {j} crossed in the block of {p} and {q}")
     return problems
+
+
+def count_violations(blocked: np.ndarray, frames: np.ndarray) -> int:
+    """The number of motion-rule breaks over consecutive recorded ``frames`` ``(F, n, dims)``: in a
+    volume vectorised (for benchmarks over thousands of steps), else by :func:`check_transition`."""
+    frames = np.asarray(frames)
+    if np.ndim(blocked) == 3:
+        return _count_violations3(blocked, frames)
+    return sum(len(check_transition(blocked, frames[i], frames[i + 1])) for i in range(len(frames) - 1))
 
 
 def _mover_cells(movers) -> list[np.ndarray]:
@@ -172,3 +188,120 @@ def check_transition_with_movers(blocked: np.ndarray, before: np.ndarray, after:
                    for c in covered0):
                 problems.append(f"robot {r} and mover {i} crossed in the block of {p} and {q}")
     return problems
+
+
+# --------------------------------------------------------------------------- volumes
+
+def _meet(p, q, a, b) -> Fraction | None:
+    """Whether segments ``p -> q`` and ``a -> b`` (integer points) meet other than where one ends
+    and the other begins; exact, in rationals. Returns a witness ``t`` along ``p -> q`` or None."""
+    d1 = [Fraction(q[k] - p[k]) for k in range(3)]
+    d2 = [Fraction(b[k] - a[k]) for k in range(3)]
+    w = [Fraction(a[k] - p[k]) for k in range(3)]
+
+    def cross(u, v):
+        return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+    def dot(u, v):
+        return sum(x * y for x, y in zip(u, v))
+
+    n = cross(d1, d2)
+    nn = dot(n, n)
+    if nn == 0:  # parallel
+        if any(cross(w, d1)):
+            return None
+        dd = dot(d1, d1)
+        s0, s1 = dot(w, d1) / dd, (dot(w, d1) + dot(d2, d1)) / dd  # the ends of a -> b along p -> q
+        lo, hi = max(min(s0, s1), 0), min(max(s0, s1), 1)
+        if lo > hi:
+            return None
+        if lo == hi and ((lo == 0 and tuple(b) == tuple(p)) or (lo == 1 and tuple(a) == tuple(q))):
+            return None  # one enters where the other leaves
+        return lo
+    if dot(w, n) != 0:
+        return None
+    t = dot(cross(w, d2), n) / nn
+    s = dot(cross(w, d1), n) / nn
+    if not (0 <= t <= 1 and 0 <= s <= 1):
+        return None
+    if (t == 0 and s == 1) or (t == 1 and s == 0):
+        return None  # one enters where the other leaves
+    return t
+
+
+def _check_transition3(blocked: np.ndarray, before: np.ndarray, after: np.ndarray) -> list[str]:
+    """Every 3D motion rule broken going from ``before`` to ``after`` ``(n, 3)``; empty when legal.
+
+    Written for clarity, not speed: the box of every move voxel by voxel, and every pair
+    of moves by exact segment geometry (independent of the engines' midpoint test).
+    """
+    blocked = np.asarray(blocked, dtype=bool)
+    zs, ys, xs = blocked.shape
+    b = np.asarray(before, dtype=np.int64).reshape(-1, 3).tolist()
+    a = np.asarray(after, dtype=np.int64).reshape(-1, 3).tolist()
+    problems: list[str] = []
+    for i, (p, q) in enumerate(zip(b, a)):
+        d = [q[k] - p[k] for k in range(3)]
+        if max(abs(v) for v in d) > 1:
+            problems.append(f"robot {i} jumped from {tuple(p)} to {tuple(q)}")
+            continue
+        if not (0 <= q[0] < xs and 0 <= q[1] < ys and 0 <= q[2] < zs):
+            problems.append(f"robot {i} left the volume at {tuple(q)}")
+            continue
+        for ex in {0, d[0]}:
+            for ey in {0, d[1]}:
+                for ez in {0, d[2]}:
+                    c = (p[0] + ex, p[1] + ey, p[2] + ez)
+                    if blocked[c[2], c[1], c[0]]:
+                        what = "entered blocked voxel" if c == tuple(q) else "cut past blocked voxel"
+                        problems.append(f"robot {i} {what} {c} moving from {tuple(p)} to {tuple(q)}")
+    seen: dict[tuple, int] = {}
+    for i, c in enumerate(map(tuple, a)):
+        if c in seen:
+            problems.append(f"robots {seen[c]} and {i} share voxel {c}")
+        seen[c] = i
+    movers = [i for i in range(len(a)) if a[i] != b[i]]
+    for k, i in enumerate(movers):
+        for j in movers[k + 1:]:
+            if a[i] == a[j]:
+                continue  # said above
+            if _meet(b[i], a[i], b[j], a[j]) is not None:
+                kind = "swapped" if (b[i], a[i]) == (a[j], b[j]) else "crossed"
+                problems.append(f"robots {i} and {j} {kind}: {tuple(b[i])}->{tuple(a[i])} meets "
+                                f"{tuple(b[j])}->{tuple(a[j])}")
+    return problems
+
+
+def _count_violations3(blocked: np.ndarray, frames: np.ndarray, legal: np.ndarray | None = None) -> int:
+    """The number of motion-rule breaks over consecutive ``frames`` ``(F, n, 3)``, vectorised.
+
+    The same rules as :func:`check_transition` in a volume (a test holds them equal): moves of one
+    voxel whose box is free (``legal``, :func:`legal_move_bits`), no shared voxel, and
+    no two moves with the same doubled midpoint (which is when two unit moves meet).
+    For benchmarks over thousands of steps, where the exact checker is too slow.
+    """
+    f = np.asarray(frames, dtype=np.int64)
+    if len(f) < 2:
+        return 0
+    if legal is None:
+        legal = legal_move_bits(blocked)
+    zs, ys, xs = np.shape(blocked)
+    a, b = f[:-1], f[1:]
+    d = b - a
+    bad = int(np.count_nonzero(np.abs(d).max(axis=2) > 1))
+    inside = ((b >= 0) & (b < np.array([xs, ys, zs]))).all(axis=2) & (np.abs(d).max(axis=2) <= 1)
+    code = (d[..., 0] + 1) + 3 * (d[..., 1] + 1) + 9 * (d[..., 2] + 1)  # MOVES3 runs dx fastest
+    table = np.full(27, -1, dtype=np.int64)
+    for m, (dx, dy, dz) in enumerate(MOVES3.tolist()):
+        table[(dx + 1) + 3 * (dy + 1) + 9 * (dz + 1)] = m
+    m = table[np.clip(code, 0, 26)]
+    bits = legal[a[..., 2].clip(0, zs - 1), a[..., 1].clip(0, ys - 1), a[..., 0].clip(0, xs - 1)].astype(np.int64)
+    bad += int(np.count_nonzero(inside & ((bits >> np.maximum(m, 0)) & 1 == 0)))
+    bad += int(np.count_nonzero(~inside & (np.abs(d).max(axis=2) <= 1)))
+    for k in range(len(a)):
+        cells = b[k]
+        bad += len(cells) - len(np.unique(cells, axis=0))
+        moving = (d[k] != 0).any(axis=1)
+        mids = (a[k] + b[k])[moving]
+        bad += len(mids) - len(np.unique(mids, axis=0))
+    return bad

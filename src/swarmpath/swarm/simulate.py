@@ -34,7 +34,7 @@ from .fast import ASK_GOAL, GOAL, FastSwarm
 from .params import SwarmParams
 from .reference import step
 from .state import Arena2D, SwarmState, leader_of
-from .table import TableWorld, draws
+from .table import TableWorld, draws, table_step
 from .table_engine import TableEngine
 
 ENGINES = ("fast", "table", "reference")
@@ -154,6 +154,9 @@ def simulate(
         Checked between blocks of steps (:mod:`swarmpath.stop`); a block takes a fraction of a second.
     """
     check_engine(engine)
+    if isinstance(world, TableWorld):  # any dimension: the step written over the move table
+        return _simulate_table(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
+                               recording=recording, on_step=on_step, engine=engine, stop=stop)
     if step_fn is None and engine == "fast":
         return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
                               recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask,
@@ -173,6 +176,24 @@ def simulate(
             return fn(st, world, params, rng, occupancy)
     return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
                      recording=recording, progress=progress, on_step=on_step, stop=stop)
+
+
+def _simulate_table(world: TableWorld, state: SwarmState, params: SwarmParams, rng: np.random.Generator, *,
+                    step_limit: int, at_goal, recording: Recording, on_step, engine: str, stop: Stop) -> Simulation:
+    """:func:`simulate` of a :class:`~swarmpath.swarm.table.TableWorld` (a grid or a volume): the
+    compiled step of any dimension (``fast``, ``table``), or its plain form (``reference``); both
+    draw the same numbers (:func:`~swarmpath.swarm.table.draws`) and give the same run."""
+    n, dim = np.shape(state.positions)
+    if engine == "reference":
+        def advance(st):
+            return table_step(st, world, params, *draws(rng, n, dim))
+    else:
+        fast = TableEngine(world, state.positions)
+
+        def advance(st):
+            return fast.step(st, params, *draws(rng, n, dim))
+    return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
+                     recording=recording, on_step=on_step, stop=stop)
 
 
 def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable[[SwarmState], SwarmState], *,

@@ -36,7 +36,17 @@ dimension shares. ``cap`` is the one rule that is not the 2D one: with a guide i
 3D no follower enters a cell of as much power as the leader's new cell or more
 (a follower's space diagonal gains up to sqrt 3 on a leader's face move, and
 would take the lead off the shortest climb, on a tie too, the tie going to the
-robot nearer the goal; see :mod:`swarmpath.swarm.voxel`).
+robot nearer the goal; see below).
+
+*The guide's cap in a volume.* With a guide (the ``geodesic`` field) in a volume
+no follower enters a voxel of as much power as the leader's new one or more: a
+follower's space diagonal gains up to sqrt 3 on a leader's face move and would take
+the lead off the shortest climb, and with it the path; so would a tie, the lead
+going to the robot nearer the goal. With a guide the formation lies behind the start
+(:func:`~swarmpath.swarm.state.formation3` with the power): the robot on the start
+voxel leads from step 0, every follower has less power than the leader, the leader's
+next voxel on a shortest path is therefore free, and the leader's trail is a shortest
+path from the start.
 """
 
 from __future__ import annotations
@@ -88,10 +98,12 @@ class TableWorld:
                    None if g is None else g.extra, False, arena.legal)
 
     @classmethod
-    def of_volume(cls, world, legal: np.ndarray | None = None) -> "TableWorld":
-        """The world of a :class:`~swarmpath.swarm.voxel.World3D` (and its legal bits, if known)."""
-        return cls(world.power, world.blocked, tuple(world.goal_cell), world.distance, None,
-                   world.distance is not None, legal)
+    def of_volume(cls, power: np.ndarray, blocked: np.ndarray, goal_cell, distance: np.ndarray | None = None
+                  ) -> "TableWorld":
+        """The world of a volume: its power and blocked voxels ``(Z, Y, X)``, the goal voxel and the
+        guide's distances (None: the plain climb). With a guide no follower enters a voxel of the
+        leader's new power or more (``cap``, :mod:`swarmpath.swarm.table`)."""
+        return cls(power, blocked, tuple(goal_cell), distance, None, distance is not None)
 
 
 def draws(rng: np.random.Generator, n: int, dim: int) -> tuple[float, np.ndarray]:
@@ -102,7 +114,7 @@ def draws(rng: np.random.Generator, n: int, dim: int) -> tuple[float, np.ndarray
 
 def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.ndarray):
     """One step (module notes) given its draws ``u`` and ``r`` ``(2, n, dim)``; returns the
-    new state, of the type of ``state`` (a ``SwarmState`` or ``SwarmState3``)."""
+    new state, of the type of ``state``."""
     moves, cost = world.moves
     nm = len(moves)
     pos = np.asarray(state.positions, dtype=np.int64)

@@ -2,7 +2,7 @@
 
 :class:`TableEngine` holds the kernel's world and scratch for one run and steps a
 state as :func:`swarmpath.swarm.table.table_step` does, bit for bit. The 3D loop
-(:func:`swarmpath.swarm.voxel_sim.simulate3`) steps with it; the 2D loop
+(:func:`swarmpath.swarm.simulate.simulate` of a :class:`~swarmpath.swarm.table.TableWorld`) steps with it; the 2D loop
 (:func:`swarmpath.swarm.simulate.simulate`) with ``engine="table"``.
 """
 

@@ -4,7 +4,7 @@ problems with their optimal lengths.
 A 2D family of :data:`swarmpath.world.generate.GENERATORS` (``cavity``, ``wall_gap``, ``rings``,
 ``comb``, ``rooms``, ``maze``, ``cups``, ``office``, ``spiral``) is written as a MovingAI
 ``.map`` with a ``.map.scen`` beside it; a 3D family of
-:data:`swarmpath.world.voxel_generate.VOXEL_FAMILIES` (``cup``, ``floors``, ``pillars``,
+:data:`swarmpath.world.generate.VOXEL_FAMILIES` (``cup``, ``floors``, ``pillars``,
 ``blobs``) as a ``.3dmap`` with a ``.3dmap.3dscen``. The first problem is the family's own start
 and goal (the hard one: a trap between them); ``problems - 1`` more are drawn from the seed
 among the free cells connected to that goal. Every optimal length is the project's exact search
@@ -37,7 +37,7 @@ from ..search.geodesic import geodesic_distance
 from .generate import GENERATORS
 from .maps.movingai import Scenario, write_movingai, write_scen
 from .maps.voxel import VoxelScenario, write_3dmap, write_3dscen
-from .voxel_generate import VOXEL_FAMILIES, generate_voxels
+from .generate import VOXEL_FAMILIES, generate_voxels
 
 #: The largest number of problems a scenario file gets.
 MAX_PROBLEMS = 10_000
