@@ -28,8 +28,10 @@ from swarmpath.swarm.simulate import Recording
 from swarmpath.world.sources import Source
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The stop latency allowed in a test: one second, and a margin for a loaded machine.
-LATENCY = 1.5
+#: The stop latency allowed in a test: one second, and a margin for a loaded machine (the first
+#: touch of a big search's arrays alone can take most of a second on a busy virtual machine;
+#: benchmarks/stop_latency.py measures the latency itself).
+LATENCY = 2.5
 
 #: planner -> (options, sensing, map side): runs that would take many seconds
 LONG = {
