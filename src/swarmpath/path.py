@@ -13,13 +13,15 @@ import numpy as np
 
 from .cells import octile_length
 from .kernels.paths import remove_loops, shortcut
-from .search.geodesic import shortest_path
+from .search.geodesic import shortest_path, voxel_path
 
 
-def retrace(visited: np.ndarray, start: tuple[int, int], end: tuple[int, int], blocked: np.ndarray) -> np.ndarray:
+def retrace(visited: np.ndarray, start: tuple[int, ...], end: tuple[int, ...], blocked: np.ndarray) -> np.ndarray:
     """The shortest legal path ``(k, 2)`` of cells from ``start`` to ``end`` through
     ``visited`` cells (bool ``(H, W)``); diagonal moves may pass any cell that
-    is not ``blocked``, as the robots' own moves do.
+    is not ``blocked``, as the robots' own moves do. In a volume, the path ``(k, 3)``
+    of voxels, searched in the bounding box of the visited voxels (a path through them
+    stays inside it).
 
     The visited cells of a run always connect the two (every robot's track is a
     legal path and the formation is connected), so an empty result means the
@@ -29,10 +31,25 @@ def retrace(visited: np.ndarray, start: tuple[int, int], end: tuple[int, int], b
     >>> retrace(v, (0, 0), (2, 1), np.zeros((3, 3), bool)).tolist()
     [[0, 0], [1, 0], [2, 1]]
     """
+    if np.ndim(visited) == 3:
+        return _retrace3(visited, start, end, blocked)
     path = shortest_path(visited, tuple(start), tuple(end), corners=~np.asarray(blocked, dtype=bool))
     if path is None:
         raise ValueError(f"no path from {start} to {end} through the visited cells")
     return path
+
+
+def _retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray:
+    visited = np.asarray(visited, dtype=bool)
+    zs, ys, xs = np.nonzero(visited)
+    lo = np.array([xs.min(), ys.min(), zs.min()])
+    hi = np.array([xs.max(), ys.max(), zs.max()]) + 1
+    box = (slice(lo[2], hi[2]), slice(lo[1], hi[1]), slice(lo[0], hi[0]))
+    path = voxel_path(~visited[box], tuple(np.asarray(start) - lo), tuple(np.asarray(end) - lo),
+                      corners=~np.asarray(blocked)[box])
+    if path is None:
+        raise ValueError(f"no path from {start} to {end} through the visited voxels")
+    return path + lo
 
 
 def is_valid_path(path: np.ndarray, blocked: np.ndarray) -> bool:

@@ -57,6 +57,13 @@ chosen is recorded in ``docs/history/tuning.md``.
 Written by hand: the descent and the walk are short sequential loops
 (:mod:`swarmpath.kernels.descent`); the potential is numpy and scipy's
 distance transform.
+
+*In a voxel world* (:func:`plan_voxels_apf`, the registered 3D form) the same rules run with the
+dimension a parameter: the potential is built by the same functions over the volume (scipy's 3D
+distance transform for the obstacles), the descents and escapes are the same kernels and the same
+run, reading the 26-move table's flat steps and the legal move bits. With ``tidy_window`` above 0
+the path is the shortest legal path through the voxels the kept walk visited (the window of
+:func:`swarmpath.path.tidy` is 2D only); with 0, the walk as made.
 """
 
 from __future__ import annotations
@@ -71,13 +78,13 @@ from scipy import ndimage
 
 from ..cells import octile_length
 from ..kernels import descent as kd
-from ..kernels.grids import legal_bits
-from ..path import tidy
+from ..kernels.grids import legal_bits, legal_move_bits
+from ..path import retrace, tidy
 from ..problem import Problem
 from ..stop import NEVER, Stop, current_stop
-from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
+from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult, failed
 from .options import PlannerOptions
-from .registry import PlannerSpec, register
+from .registry import PlannerSpec, register, register_3d
 
 #: The default move budget: this many per cell of the grid, and at least ``MIN_MOVES``.
 MOVES_PER_CELL, MIN_MOVES = 300, 3_000_000
@@ -353,3 +360,55 @@ SPEC = register(PlannerSpec(
     description="The classic potential field (Khatib 1986), steepest descent with random-walk escapes (RPP).",
     knowledge="grid",
 ))
+
+
+# --------------------------------------------------------------------------- voxel worlds
+
+
+def plan_voxels_apf(problem: Problem, options: APFOptions, rng: np.random.Generator) -> PlanResult:
+    """The potential field planner on ``problem`` with the ``apf`` planner's ``options``."""
+    o = options
+    params = o.to_dict()
+    t0 = time.perf_counter()
+    grid = problem.grid
+    _, ys, xs = grid.shape
+    start = tuple(int(v) for v in problem.start_cell)
+    u3 = potential_field(grid.blocked, problem.goal_cell, o)
+    layers = {"potential": np.where(grid.blocked, np.nan, u3)}
+    if not problem.connected():  # the connected-component test, no search
+        return PlanResult("apf", FAILED, "unreachable", np.array([start]), start, start, params,
+                          {"plan_s": time.perf_counter() - t0}, layers=layers)
+    legal = legal_move_bits(grid.blocked).reshape(-1)
+    mask = problem.goal_mask().astype(np.uint8).reshape(-1)
+    budget = APFPlanner(o).move_budget(problem)
+    t_field = time.perf_counter()
+    x, y, z = start
+    run = _Run(u3.reshape(-1), legal, kd.move_steps(grid.shape), mask, budget, (z * ys + y) * xs + x, o.walk_moves)
+    reason = run.to_the_end(o, rng)
+    t_walk = time.perf_counter()
+    cells = np.concatenate(run.kept)
+    z, rest = np.divmod(cells, xs * ys)
+    y, x = np.divmod(rest, xs)
+    path = np.stack([x, y, z], axis=1).astype(np.int64)
+    if o.tidy_window and len(path) > 1:
+        visited = np.zeros(grid.shape, dtype=bool)
+        visited[path[:, 2], path[:, 1], path[:, 0]] = True
+        path = retrace(visited, start, tuple(int(v) for v in path[-1]), grid.blocked)
+    limit = problem.given_step_limit  # the default derives from the goal distance: not to be seen
+    if limit is not None and len(path) - 1 > limit:
+        path, reason = path[: limit + 1], "step_limit"
+    status = SOLVED if reason == "goal" else APPROXIMATE
+    layers["visits"] = run.visits.reshape(grid.shape).astype(np.float64)
+    t_end = time.perf_counter()
+    summary = {"descents": run.descents, "escapes": run.escapes, "moves": run.moves}
+    return PlanResult("apf", status, reason, path, start, tuple(int(v) for v in path[-1]), params,
+                      {"plan_s": t_end - t0, "field_s": t_field - t0, "walk_s": t_walk - t_field,
+                       "path_s": t_end - t_walk}, layers=layers, summary=summary)
+
+
+def _plan3d(problem: Problem, options, rng: np.random.Generator, *, recording=None, stop=None) -> PlanResult:
+    """The registered 3D form: one search or descent (a stop is checked around it)."""
+    return plan_voxels_apf(problem, options, rng)
+
+
+register_3d("apf", _plan3d)

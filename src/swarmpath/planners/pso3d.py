@@ -17,7 +17,7 @@ import numpy as np
 from ..stop import NEVER, Stop
 from ..fields.params import FieldParams
 from ..fields import build_guided_field
-from ..search.geodesic import voxel_path
+from ..path import retrace
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
 from ..swarm.simulate import simulate
@@ -27,21 +27,6 @@ from ..problem import Problem
 from .base import APPROXIMATE, FAILED, SOLVED, AgentRecord, PlanResult
 from .pso import PSOOptions
 from .registry import register_3d
-
-
-def retrace3(visited: np.ndarray, start, end, blocked: np.ndarray) -> np.ndarray:
-    """The shortest legal path ``(k, 3)`` from ``start`` to ``end`` through ``visited`` voxels,
-    searched in the bounding box of the visited voxels (a path through them stays inside it)."""
-    visited = np.asarray(visited, dtype=bool)
-    zs, ys, xs = np.nonzero(visited)
-    lo = np.array([xs.min(), ys.min(), zs.min()])
-    hi = np.array([xs.max(), ys.max(), zs.max()]) + 1
-    box = (slice(lo[2], hi[2]), slice(lo[1], hi[1]), slice(lo[0], hi[0]))
-    path = voxel_path(~visited[box], tuple(np.asarray(start) - lo), tuple(np.asarray(end) - lo),
-                      corners=~np.asarray(blocked)[box])
-    if path is None:
-        raise ValueError(f"no path from {start} to {end} through the visited voxels")
-    return path + lo
 
 
 def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator, *,
@@ -67,7 +52,7 @@ def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator,
                     recording=recording, engine=o.engine, stop=stop)
     t_sim = time.perf_counter()
     end = tuple(int(v) for v in sim.trail[-1])
-    path = retrace3(sim.visited, start, end, grid.blocked)
+    path = retrace(sim.visited, start, end, grid.blocked)
     t_end = time.perf_counter()
     return PlanResult(
         "pso", SOLVED if sim.reason == "goal" else APPROXIMATE, sim.reason, path, start, end, params,
