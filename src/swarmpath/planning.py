@@ -15,15 +15,18 @@ no files (:func:`swarmpath.run` does, with figures and animations).
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
 import numpy as np
 
 from .errors import InputError
+from .planners.astar import AStarPlanner
+from .planners.base import PlanHooks
 from .planners.registry import get_spec
 from .planners.solve import solve
-from .problem import problem_from_arena, problem_from_blocked
+from .problem import GOAL_VICINITY, _check_cell, problem_from_arena, problem_from_blocked
 from .world.arena import Arena
 from .world.arena3d import Arena3D
 from .world.sources import Source, load_source
@@ -135,9 +138,33 @@ def plan(world, start=None, goal=None, planner: str = "astar", *, goal_tolerance
         problem = problem_from_voxels(blocked, s, g, goal_tolerance=goal_tolerance, step_limit=step_limit,
                                       check_reachable=False)
         return _plan3(planner, problem, opts, seed)
+    if spec.name == "astar":
+        return _astar(blocked, s, g, opts, goal_tolerance, step_limit)
     problem = problem_from_blocked(blocked, s, g, goal_tolerance=goal_tolerance, step_limit=step_limit,
                                    check_reachable=False)
     return solve(problem, spec, opts, rng=int(seed))
+
+
+def _astar(blocked: np.ndarray, start, goal, options, goal_tolerance, step_limit):
+    """A* on an obstacle array: what :func:`~swarmpath.planners.solve.solve` gives on the problem of
+    :func:`~swarmpath.problem.problem_from_blocked`, checked as that problem is, without building
+    the problem's obstacle matrix and vicinity, which A* does not read (a third of a call's time
+    on a 1024 x 1024 map)."""
+    s = _check_cell(start, blocked, "start", "")
+    g = _check_cell(goal, blocked, "goal", "")
+    h, w = blocked.shape
+    diagonal = math.hypot(w, h)
+    if goal_tolerance is None:
+        goal_tolerance = GOAL_VICINITY * diagonal
+    if not (math.isfinite(goal_tolerance) and goal_tolerance >= 0):
+        raise InputError(f"must be a number of cells >= 0, got {goal_tolerance!r}", field="goal_tolerance")
+    goal_tolerance = float(min(goal_tolerance, max(1.0, diagonal)))
+    if step_limit is not None and not (isinstance(step_limit, (int, np.integer)) and step_limit >= 1):
+        raise InputError(f"must be an integer >= 1, got {step_limit!r}", field="steps")
+    hooks = PlanHooks()
+    result = AStarPlanner(options, hooks).plan_obstacles(blocked, s, g, goal_tolerance,
+                                                         None if step_limit is None else int(step_limit))
+    return result.with_walk(hooks.recording)
 
 
 def _plan3(planner: str, problem, options, seed: int):

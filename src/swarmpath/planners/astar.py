@@ -40,7 +40,7 @@ the rank in which each node was expanded.
 from __future__ import annotations
 
 import time
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field
@@ -49,9 +49,9 @@ from ..cells import octile_length
 from ..kernels import astar as ka
 from ..kernels import jps as kj
 from ..kernels.grids import legal_bits
-from ..problem import Problem, default_step_limit
+from ..problem import Problem, default_step_limit, disc_cells, disc_mask, problem_from_blocked
 from ..stop import NEVER, Chunks
-from .base import APPROXIMATE, SOLVED, PlanHooks, PlanResult, failed
+from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult
 from .options import PlannerOptions
 from .registry import PlannerSpec, register
 
@@ -78,6 +78,16 @@ class AStarOptions(PlannerOptions):
                                    "Voxel worlds expand voxels either way.")
 
 
+class _Task(NamedTuple):
+    """What the search reads of a problem: the obstacles, the start and goal cells ``(x, y)``, and the
+    goal tolerance (cells)."""
+
+    blocked: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    tolerance: float
+
+
 class AStarPlanner:
     """A* on the problem's grid (see the module docstring).
 
@@ -96,44 +106,69 @@ class AStarPlanner:
         self.hooks = hooks or PlanHooks()
 
     def plan(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
+        task = _Task(problem.grid.blocked, problem.start_point, problem.goal_cell, problem.goal_tolerance)
+        return self._plan(task, lambda moves: self._step_limit(problem, moves))
+
+    def plan_obstacles(self, blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+                       goal_tolerance: float, step_limit: int | None = None) -> PlanResult:
+        """The result of :meth:`plan` on ``problem_from_blocked(blocked, start, goal, goal_tolerance=...,
+        step_limit=..., check_reachable=False)``, without building the problem's layers (its obstacle
+        matrix and vicinity, which the search does not read): the checked cells ``(x, y)`` and the
+        tolerance as that problem has them. The problem is built only when the path is longer than
+        the least default step limit (to know the limit)."""
+        h, w = blocked.shape
+
+        def limit(moves: int) -> int:
+            if step_limit is not None:
+                return step_limit
+            if moves <= max(1000, 4 * (w + h)):  # default_step_limit without a distance
+                return moves
+            problem = problem_from_blocked(blocked, start, goal, goal_tolerance=goal_tolerance,
+                                           check_reachable=False)
+            return self._step_limit(problem, moves)
+
+        return self._plan(_Task(blocked, start, goal, goal_tolerance), limit)
+
+    def _plan(self, task: "_Task", step_limit) -> PlanResult:
         o = self.options
         params = o.to_dict()
         t0 = time.perf_counter()
         search = self._jump_points if o.expand == "jump_points" else self._cells
-        outcome, path, layer, stats, order = search(problem)
+        outcome, path, layer, stats, order = search(task)
         t_search = time.perf_counter()
         if self.hooks.progress is not None:
             self.hooks.progress(1, 1)
         stats = {"iterations": 1, "evaluations": stats["pushed"], **stats, "history": [None]}
+        sx, sy = (int(v) for v in task.start)
         if outcome == ka.EXHAUSTED:
-            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
+            return PlanResult(planner=self.name, status=FAILED, reason="unreachable",
+                              path=np.array([(sx, sy)], dtype=np.int64), start=(sx, sy), end=(sx, sy),
+                              parameters=params, layers={"expanded": layer}, stats=stats,
+                              timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
         status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
-        limit = self._step_limit(problem, len(path) - 1)
+        limit = step_limit(len(path) - 1)
         if len(path) - 1 > limit:
             path = path[: limit + 1]
             status, reason = APPROXIMATE, "step_limit"
         stats["history"] = [octile_length(path) if status == SOLVED else None]
-        sx, sy = problem.start_point
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
                           end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
                           timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
 
-    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
+    def _cells(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats,
         order)``, ``order`` the rank in which each cell was expanded (0: never)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
-        sx, sy = problem.start_point
-        gx, gy = problem.goal_cell
-        legal = legal_bits(grid.blocked).reshape(-1)
-        mask = problem.goal_mask().astype(np.uint8).reshape(-1)
+        h, w = task.blocked.shape
+        sx, sy = task.start
+        gx, gy = task.goal
+        legal = legal_bits(task.blocked).reshape(-1)
+        mask = disc_mask((h, w), task.goal, task.tolerance).astype(np.uint8).reshape(-1)
         g = np.full(h * w, np.inf)
         index = np.int32 if h * w < 2**31 else np.int64  # half the memory the search walks: 0.9 of the time
         parent = np.full(h * w, -1, dtype=index)
         order = np.zeros(h * w, dtype=index)
-        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        slack = task.tolerance * ka.OCTILE_PER_RADIUS
         kind, deep = ka.HEURISTICS[o.heuristic], o.tie_break == "deep"
         shift, scale = ka.cell_bits(h * w), ka.tie_scale(h * w)
         heap, counts, best_h = ka.astar_begin(w, sy * w + sx, gy * w + gx, kind, slack, float(o.weight), deep, g,
@@ -149,25 +184,24 @@ class AStarPlanner:
         path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
         return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}, order.reshape(h, w)
 
-    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
+    def _jump_points(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
         layer, stats, order)``; the layer holds the path length of the expanded jump points,
         ``order`` the rank in which each was expanded (0: not a jump point expanded)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
+        h, w = task.blocked.shape
         w2 = w + 2
         n = (h + 2) * w2
-        sx, sy = problem.start_point
-        gx, gy = problem.goal_cell
-        bits = kj.boards(grid.blocked, problem.goal_cells())
+        sx, sy = task.start
+        gx, gy = task.goal
+        bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance))
         index = np.int32 if n < 2**31 else np.int64
         # g and parent are read only where came says they are set: their pages are touched only there
         g = np.empty(n)
         parent = np.empty(n, dtype=index)
         came = np.zeros(n, dtype=np.uint8)
         closed = np.empty(n, dtype=index)
-        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
         heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, g, parent, came,
