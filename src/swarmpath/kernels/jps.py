@@ -33,7 +33,13 @@ the cells where a jump stops (walls, goal cells, and the cells with a forced
 side: ``side & ~(side << 1)``, free beside the cell and blocked beside the one
 before), built once a search in a few word operations a line. A jump east,
 west, south or north is then a scan for the next set bit (a count of trailing
-or leading zeros). Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
+or leading zeros). The boards of one orientation are interleaved word by word
+(the free cells, the two directions' stops and the goal cells of a 64-cell
+block side by side, 32 bytes), so a step of a diagonal jump, which tests the
+free cells of two lines and scans a row and a column, reads about two cache
+lines instead of one from each of seven boards: on the 768-1024 cave maps
+the search took two thirds of the time it took with the boards apart, whose
+reads missed the cache. Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
 wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
 jump points of a path the moves are all straight or all diagonal, which
 :func:`jps_walk_back` fills back in.
@@ -70,32 +76,59 @@ _ZERO = np.uint64(0)
 
 
 class Boards(NamedTuple):
-    """The padded grid as bits, for :func:`jump_point_search`.
+    """The padded grid as bits, for :func:`jump_point_search`, laid out so that a jump reads one
+    cache line where it would read one from each of four boards.
 
     Attributes
     ----------
-    rows : uint64 (H + 2, R)
-        Bit ``x % 64`` of word ``x // 64`` of line ``y`` set when the padded cell ``(x, y)`` is free
-        (``R = ceil((W + 2) / 64)``; bits past ``W + 1`` clear).
-    cols : uint64 (64 R, C)
-        The transpose: bit ``y % 64`` of word ``y // 64`` of line ``x`` set when ``(x, y)`` is free
-        (``C = ceil((H + 2) / 64)``; lines past ``W + 1`` clear).
-    goal_rows : uint64, the shape of ``rows``
-        The goal cells.
-    east, west : uint64, the shape of ``rows``
-        The cells where a jump along a row, east or west, stops: walls, goal cells and the cells
-        with a forced side (free beside, blocked beside the cell before).
-    south, north : uint64, the shape of ``cols``
-        The same for jumps along a column, south (``y`` growing) or north.
+    row_words : uint64 (H + 2, R, 4)
+        Word ``x // 64`` of line ``y`` of four boards, side by side: :attr:`rows`, :attr:`east`,
+        :attr:`west` and :attr:`goal_rows` (``R = ceil((W + 2) / 64)``).
+    col_words : uint64 (64 R, C, 4)
+        The same for the columns: :attr:`cols`, :attr:`south`, :attr:`north` and the goal cells
+        transposed (``C = ceil((H + 2) / 64)``).
     """
 
-    rows: np.ndarray
-    cols: np.ndarray
-    goal_rows: np.ndarray
-    east: np.ndarray
-    west: np.ndarray
-    south: np.ndarray
-    north: np.ndarray
+    row_words: np.ndarray
+    col_words: np.ndarray
+
+    @property
+    def rows(self) -> np.ndarray:
+        """uint64 (H + 2, R): bit ``x % 64`` of word ``x // 64`` of line ``y`` set when the padded cell
+        ``(x, y)`` is free (bits past ``W + 1`` clear)."""
+        return self.row_words[..., 0]
+
+    @property
+    def cols(self) -> np.ndarray:
+        """uint64 (64 R, C): the transpose, bit ``y % 64`` of word ``y // 64`` of line ``x`` set when
+        ``(x, y)`` is free (lines past ``W + 1`` clear)."""
+        return self.col_words[..., 0]
+
+    @property
+    def goal_rows(self) -> np.ndarray:
+        """The goal cells, as :attr:`rows`."""
+        return self.row_words[..., 3]
+
+    @property
+    def east(self) -> np.ndarray:
+        """The cells where a jump along a row east stops, as :attr:`rows`: walls, goal cells and the
+        cells with a forced side (free beside, blocked beside the cell before)."""
+        return self.row_words[..., 1]
+
+    @property
+    def west(self) -> np.ndarray:
+        """:attr:`east` for jumps west."""
+        return self.row_words[..., 2]
+
+    @property
+    def south(self) -> np.ndarray:
+        """:attr:`east` for jumps along a column south (``y`` growing), as :attr:`cols`."""
+        return self.col_words[..., 1]
+
+    @property
+    def north(self) -> np.ndarray:
+        """:attr:`south` for jumps north."""
+        return self.col_words[..., 2]
 
 
 @njit(cache=True, nogil=True)
@@ -187,74 +220,78 @@ def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Bo
     south, north = np.zeros_like(cols), np.zeros_like(cols)
     stop_boards(rows, goal_rows, h + 1, east, west)
     stop_boards(cols, goal_cols, w + 1, south, north)
-    return Boards(rows, cols, goal_rows, east, west, south, north)
+    return Boards(np.stack([rows, east, west, goal_rows], axis=-1), np.stack([cols, south, north, goal_cols], axis=-1))
+
+
+#: Slots of a word of :class:`Boards`: the free cells, the stops of the jumps towards larger and
+#: smaller positions, the goal cells.
+FREE, FORWARD, BACKWARD, GOAL = 0, 1, 2, 3
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bit(board, line, pos):
-    return (board[line, pos >> 6] >> np.uint64(pos & 63)) & _ONE
+def _bit(words, slot, line, pos):
+    return (words[line, pos >> 6, slot] >> np.uint64(pos & 63)) & _ONE
 
 
-@njit(cache=True, nogil=True)
-def jump_forward(free, stops, line, pos):
-    """Jump from cell ``pos`` of ``line`` towards larger ``pos``: ``(p, moves)`` with ``p`` the jump
-    point (the first cell of ``stops`` after ``pos``), or ``(-1, moves)`` when that cell is a wall."""
+@njit(cache=True, nogil=True, inline="always")
+def jump_forward(words, line, pos):
+    """Jump from cell ``pos`` of ``line`` of ``words`` (:attr:`Boards.row_words` or
+    :attr:`Boards.col_words`) towards larger ``pos``: ``(p, moves)`` with ``p`` the jump point (the
+    first stop after ``pos``), or ``(-1, moves)`` when that stop is a wall."""
     start = pos + 1
     k = start >> 6
-    hit = stops[line, k] & (_ALL << np.uint64(start & 63))
+    hit = words[line, k, FORWARD] & (_ALL << np.uint64(start & 63))
     while hit == _ZERO:
         k += 1
-        hit = stops[line, k]
+        hit = words[line, k, FORWARD]
     t = trailing_zeros(hit)
     p = (k << 6) + t
-    if (free[line, k] >> np.uint64(t)) & _ONE:
+    if (words[line, k, FREE] >> np.uint64(t)) & _ONE:
         return p, p - pos
     return -1, p - 1 - pos
 
 
-@njit(cache=True, nogil=True)
-def jump_backward(free, stops, line, pos):
+@njit(cache=True, nogil=True, inline="always")
+def jump_backward(words, line, pos):
     """:func:`jump_forward` towards smaller ``pos``."""
     start = pos - 1
     k = start >> 6
-    hit = stops[line, k] & (_ALL >> np.uint64(63 - (start & 63)))
+    hit = words[line, k, BACKWARD] & (_ALL >> np.uint64(63 - (start & 63)))
     while hit == _ZERO:
         k -= 1
-        hit = stops[line, k]
+        hit = words[line, k, BACKWARD]
     t = 63 - leading_zeros(hit)
     p = (k << 6) + t
-    if (free[line, k] >> np.uint64(t)) & _ONE:
+    if (words[line, k, FREE] >> np.uint64(t)) & _ONE:
         return p, pos - p
     return -1, pos - p - 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _jump_line(free, fwd, bwd, line, pos, step):
+def _jump_line(words, line, pos, step):
     if step > 0:
-        return jump_forward(free, fwd, line, pos)
-    return jump_backward(free, bwd, line, pos)
+        return jump_forward(words, line, pos)
+    return jump_backward(words, line, pos)
 
 
 @njit(cache=True, nogil=True)
-def jump_diagonal(b, x, y, dx, dy):
-    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)`` over the :class:`Boards` ``b``:
-    ``(x, y, moves)`` of the jump point, or ``x = -1`` when the diagonal is blocked (its target or
-    either orthogonal cell) first."""
-    rows = b.rows
+def jump_diagonal(rw, cw, x, y, dx, dy):
+    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)`` over the words ``rw``, ``cw`` of the
+    :class:`Boards`: ``(x, y, moves)`` of the jump point, or ``x = -1`` when the diagonal is blocked
+    (its target or either orthogonal cell) first."""
     k = 0
     while True:
-        if _bit(rows, y, x + dx) == _ZERO or _bit(rows, y + dy, x) == _ZERO or _bit(rows, y + dy, x + dx) == _ZERO:
+        if (_bit(rw, FREE, y, x + dx) == _ZERO or _bit(rw, FREE, y + dy, x) == _ZERO
+                or _bit(rw, FREE, y + dy, x + dx) == _ZERO):
             return -1, -1, k
         x += dx
         y += dy
         k += 1
-        if _bit(b.goal_rows, y, x) != _ZERO:
+        if _bit(rw, GOAL, y, x) != _ZERO:
             return x, y, k
-        p, _ = _jump_line(rows, b.east, b.west, y, x, dx)
-        if p >= 0:
+        if _jump_line(rw, y, x, dx)[0] >= 0:
             return x, y, k
-        p, _ = _jump_line(b.cols, b.south, b.north, x, y, dy)
-        if p >= 0:
+        if _jump_line(cw, x, y, dy)[0] >= 0:
             return x, y, k
 
 
@@ -321,7 +358,8 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
     """Go on with the search of :func:`jps_begin`'s state for ``pause`` more expansions at most (0: to
     the end); returns ``(outcome, heap)``, :data:`~swarmpath.kernels.astar.PAUSED` when the pause came
     first (as :func:`swarmpath.kernels.astar.astar_resume`)."""
-    rows = b.rows
+    rw = b.row_words
+    cw = b.col_words
     gx = goal % w2
     gy = goal // w2
     mask = (1 << shift) - 1
@@ -355,7 +393,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
         if hc < bh:
             bh = hc
             best = v
-        if _bit(b.goal_rows, y, x) != _ZERO:
+        if _bit(rw, GOAL, y, x) != _ZERO:
             best = v
             outcome = FOUND
             break
@@ -379,7 +417,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
                 for s in (-1, 1):
                     ox = s if dx == 0 else 0
                     oy = s if dy == 0 else 0
-                    if _bit(rows, y + oy, x + ox) != _ZERO and _bit(rows, y + oy - dy, x + ox - dx) == _ZERO:
+                    if _bit(rw, FREE, y + oy, x + ox) != _ZERO and _bit(rw, FREE, y + oy - dy, x + ox - dx) == _ZERO:
                         for e in range(1, 9):
                             if _DX[e] == ox and _DY[e] == oy:
                                 dirs[nd] = e
@@ -392,15 +430,15 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
             ex = _DX[e]
             ey = _DY[e]
             if ex != 0 and ey != 0:
-                jx, jy, k = jump_diagonal(b, x, y, ex, ey)
+                jx, jy, k = jump_diagonal(rw, cw, x, y, ex, ey)
                 j = -1 if jx < 0 else jy * w2 + jx
                 cost = k * _SQRT2
             elif ex != 0:
-                p, k = _jump_line(rows, b.east, b.west, y, x, ex)
+                p, k = _jump_line(rw, y, x, ex)
                 j = -1 if p < 0 else y * w2 + p
                 cost = float(k)
             else:
-                p, k = _jump_line(b.cols, b.south, b.north, x, y, ey)
+                p, k = _jump_line(cw, x, y, ey)
                 j = -1 if p < 0 else p * w2 + x
                 cost = float(k)
             if j < 0:
