@@ -223,6 +223,24 @@ def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Bo
     return Boards(np.stack([rows, east, west, goal_rows], axis=-1), np.stack([cols, south, north, goal_cols], axis=-1))
 
 
+#: Columns of a node record (see :func:`jump_point_search`): ``g`` (float64 bits) and the meta word,
+#: the search's stamp (bits 40-63), the ``came`` byte (32-39) and the parent node (0-31).
+G, META = 0, 1
+#: The parent of the start node.
+NO_PARENT = 0xFFFFFFFF
+#: Stamps run from 1 to this, then the records are cleared and the stamps start again.
+MAX_STAMP = (1 << 24) - 1
+_GEN_AT = np.uint64(40)
+_CAME_AT = np.uint64(32)
+_BYTE = np.uint64(255)
+_PARENT = np.uint64(NO_PARENT)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _meta(gen, came, parent):
+    return (np.uint64(gen) << _GEN_AT) | (np.uint64(came) << _CAME_AT) | np.uint64(parent)
+
+
 #: Slots of a word of :class:`Boards`: the free cells, the stops of the jumps towards larger and
 #: smaller positions, the goal cells.
 FREE, FORWARD, BACKWARD, GOAL = 0, 1, 2, 3
@@ -296,8 +314,7 @@ def jump_diagonal(rw, cw, x, y, dx, dy):
 
 
 @njit(cache=True, nogil=True)
-def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, parent,
-                      came, closed, shift, scale):
+def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale):
     """A* over jump points from ``src`` until a goal cell is expanded.
 
     Parameters
@@ -310,13 +327,16 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
         Start cell and the cell the heuristic aims at (padded flat indices).
     kind, slack, weight, deep, budget, shift, scale
         As :func:`swarmpath.kernels.astar.astar` (``budget``: jump points expanded).
-    g : float64 (N,)
-        Any values on entry; on return the best known path length of each reached node, cells.
-    parent : int32 or int64 (N,)
-        Any values on entry; on return the previous jump point of each reached node (-1 at ``src``).
-    came : uint8 (N,)
-        0 on entry; on return each reached node's :data:`DIRECTIONS` code, ``| REACHED``, and
-        ``| CLOSED`` once expanded.
+    rec : uint64 (N, 2)
+        The node records, one a cell (``N < 2**32 - 1``): column :data:`G` the best known path
+        length (float64 bits) and :data:`META` the stamp of the search that set it, the ``came``
+        byte (the node's :data:`DIRECTIONS` code, ``| REACHED``, ``| CLOSED`` once expanded) and
+        the previous jump point (:data:`NO_PARENT` at ``src``). A record whose stamp is not
+        ``gen`` is a node this search has not reached, so the records of one search need no
+        clearing before the next: on entry, no stamp may be ``gen`` (records of zeros and a
+        ``gen`` from 1 to :data:`MAX_STAMP`, one more each search, hold that).
+    gen : int
+        This search's stamp.
     closed : int32 or int64 (N,)
         On return its first ``expanded`` entries are the expanded nodes, in order.
 
@@ -329,22 +349,21 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
     expanded, pushed, scanned : int
         Nodes expanded, heap entries pushed, and the moves of the jumps that were followed.
     """
-    heap, counts, best_h = jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale)
-    outcome, heap = jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale,
+    heap, counts, best_h = jps_begin(w2, src, goal, kind, slack, weight, deep, rec, gen, shift, scale)
+    outcome, heap = jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale,
                                heap, counts, best_h, 0)
     return outcome, counts[4], counts[2], counts[1], counts[3]
 
 
 @njit(cache=True, nogil=True)
-def jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale):
+def jps_begin(w2, src, goal, kind, slack, weight, deep, rec, gen, shift, scale):
     """The state of a jump point search from ``src`` before its first expansion (arguments as
     :func:`jump_point_search`): ``(heap, counts, best_h)``, the open list, ``counts`` int64
     ``[open entries, pushed, expanded, scanned, best node]`` and ``best_h`` float64 ``[its heuristic]``."""
     heap = np.empty((1024 + _PAD, 2), dtype=np.float64)
     tie_max = (1 << (53 - shift)) - 1
-    g[src] = 0.0
-    parent[src] = -1
-    came[src] = REACHED
+    rec[src, G] = _ZERO
+    rec[src, META] = _meta(gen, REACHED, NO_PARENT)
     h0 = heuristic(kind, src % w2, src // w2, goal % w2, goal // w2, slack)
     _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
     counts = np.array([1, 1, 0, 0, src], dtype=np.int64)
@@ -353,13 +372,15 @@ def jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, 
 
 
 @njit(cache=True, nogil=True)
-def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale, heap, counts,
+def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale, heap, counts,
                best_h, pause):
     """Go on with the search of :func:`jps_begin`'s state for ``pause`` more expansions at most (0: to
     the end); returns ``(outcome, heap)``, :data:`~swarmpath.kernels.astar.PAUSED` when the pause came
     first (as :func:`swarmpath.kernels.astar.astar_resume`)."""
     rw = b.row_words
     cw = b.col_words
+    g = rec.view(np.float64)
+    ugen = np.uint64(gen)
     gx = goal % w2
     gy = goal // w2
     mask = (1 << shift) - 1
@@ -378,13 +399,14 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
             outcome = PAUSED
             break
         v, n = _pop(heap, n, mask)
-        cv = came[v]
+        mv = rec[v, META]
+        cv = np.int64((mv >> _CAME_AT) & _BYTE)
         if cv & CLOSED:
             continue
         if budget > 0 and expanded >= budget:
             outcome = BUDGET
             break
-        came[v] = cv | CLOSED
+        rec[v, META] = mv | (np.uint64(CLOSED) << _CAME_AT)
         closed[expanded] = v
         expanded += 1
         x = v % w2
@@ -424,7 +446,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
                             if _DX[e] == dx + ox and _DY[e] == dy + oy:
                                 dirs[nd + 1] = e
                         nd += 2
-        gv = g[v]
+        gv = g[v, G]
         for i in range(nd):
             e = dirs[i]
             ex = _DX[e]
@@ -444,14 +466,14 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
             if j < 0:
                 continue
             scanned += k
-            cj = came[j]
-            if cj & CLOSED:
+            mj = rec[j, META]
+            seen = (mj >> _GEN_AT) == ugen  # reached in this search
+            if seen and (mj >> _CAME_AT) & np.uint64(CLOSED):
                 continue
             gj = gv + cost
-            if not (cj & REACHED) or gj < g[j]:
-                g[j] = gj
-                parent[j] = v
-                came[j] = REACHED | e
+            if not seen or gj < g[j, G]:
+                g[j, G] = gj
+                rec[j, META] = _meta(gen, REACHED | e, v)
                 f = gj + weight * heuristic(kind, j % w2, j // w2, gx, gy, slack)
                 if n + _PAD == heap.shape[0]:
                     heap = _grow(heap)
@@ -468,13 +490,14 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
 
 
 @njit(cache=True, nogil=True)
-def jps_walk_back(parent, w2, end):
-    """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of ``parent`` to
-    ``end``, every move between two jump points filled in (all straight or all diagonal)."""
+def jps_walk_back(rec, w2, end):
+    """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of the parents in the
+    records ``rec`` (of :func:`jump_point_search`) to ``end``, every move between two jump points
+    filled in (all straight or all diagonal)."""
     moves = 0
     v = end
-    while parent[v] >= 0:
-        p = parent[v]
+    while (rec[v, META] & _PARENT) != _PARENT:
+        p = np.int64(rec[v, META] & _PARENT)
         moves += max(abs(v % w2 - p % w2), abs(v // w2 - p // w2))
         v = p
     out = np.empty((moves + 1, 2), dtype=np.int64)
@@ -482,8 +505,8 @@ def jps_walk_back(parent, w2, end):
     v = end
     out[i, 0] = v % w2 - 1
     out[i, 1] = v // w2 - 1
-    while parent[v] >= 0:
-        p = parent[v]
+    while (rec[v, META] & _PARENT) != _PARENT:
+        p = np.int64(rec[v, META] & _PARENT)
         x = v % w2
         y = v // w2
         sx = np.sign(p % w2 - x)

@@ -39,13 +39,16 @@ the rank in which each node was expanded.
 
 from __future__ import annotations
 
+import threading
 import time
+from contextlib import contextmanager
 from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
 from ..cells import octile_length
+from ..errors import InputError
 from ..kernels import astar as ka
 from ..kernels import jps as kj
 from ..kernels.grids import legal_bits
@@ -76,6 +79,33 @@ class AStarOptions(PlannerOptions):
                                    "Grastien 2011: the same path lengths, far fewer nodes; expanded and "
                                    "max_expansions count jump points) or cells (every cell it reaches). "
                                    "Voxel worlds expand voxels either way.")
+
+
+#: The node records of jump point search kept for the next search of the thread, up to this many
+#: cells (64 MiB): a search then touches only the records of the nodes it reaches, memory
+#: already mapped, where fresh records would cost a page fault on each page first written.
+KEEP_RECORDS = 1 << 22
+_kept = threading.local()
+
+
+@contextmanager
+def _records(cells: int):
+    """``(rec, gen)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
+    ``cells`` rows (the thread's kept ones when large enough) and a stamp none of them holds.
+    The records are the caller's until the block ends (a search nested in a hook gets its own)."""
+    if cells >= kj.NO_PARENT:
+        raise InputError(f"a grid of {cells} padded cells is too large for jump point search (at most "
+                         f"{kj.NO_PARENT - 1}); use expand=cells", field="expand")
+    rec, gen = getattr(_kept, "records", None) or (None, 0)
+    _kept.records = None
+    if rec is None or rec.shape[0] < cells or gen >= kj.MAX_STAMP:
+        rec, gen = np.zeros((cells, 2), dtype=np.uint64), 0
+    gen += 1
+    try:
+        yield rec, gen
+    finally:
+        if rec.shape[0] <= KEEP_RECORDS:
+            _kept.records = (rec, gen)
 
 
 class _Task(NamedTuple):
@@ -196,29 +226,27 @@ class AStarPlanner:
         gx, gy = task.goal
         bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance))
         index = np.int32 if n < 2**31 else np.int64
-        # g and parent are read only where came says they are set: their pages are touched only there
-        g = np.empty(n)
-        parent = np.empty(n, dtype=index)
-        came = np.zeros(n, dtype=np.uint8)
         closed = np.empty(n, dtype=index)
         slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
-        heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, g, parent, came,
-                                            shift, scale)
+        with _records(n) as (rec, gen):
+            heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, rec, gen, shift,
+                                                scale)
 
-        def resume(heap, pause):
-            return kj.jps_resume(bits, w2, goal, kind, slack, float(o.weight), deep, int(o.max_expansions), g,
-                                 parent, came, closed, shift, scale, heap, counts, best_h, pause)
+            def resume(heap, pause):
+                return kj.jps_resume(bits, w2, goal, kind, slack, float(o.weight), deep, int(o.max_expansions), rec,
+                                     gen, closed, shift, scale, heap, counts, best_h, pause)
 
-        outcome = self._search(resume, heap)
-        end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
-        nodes = closed[:expanded]
-        layer = np.full((h, w), np.nan)
-        layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
-        order = np.zeros((h, w), dtype=np.int64)
-        order[nodes // w2 - 1, nodes % w2 - 1] = np.arange(1, len(nodes) + 1)
-        path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
+            outcome = self._search(resume, heap)
+            end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
+            nodes = closed[:expanded]
+            ys, xs = nodes // w2 - 1, nodes % w2 - 1
+            layer = np.full((h, w), np.nan)
+            layer[ys, xs] = rec[nodes, kj.G].view(np.float64)
+            path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(rec, w2, end)
+        order = np.zeros((h, w), dtype=index)
+        order[ys, xs] = np.arange(1, len(nodes) + 1, dtype=index)
         stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
         return outcome, path, layer, stats, order
 
