@@ -490,6 +490,19 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
 
 
 @njit(cache=True, nogil=True)
+def jps_footprint(rec, closed, expanded, w2, layer, order):
+    """Write the first ``expanded`` nodes of ``closed`` into ``layer`` (their path length, from the
+    records ``rec``) and ``order`` (their rank, from 1), both ``(H, W)`` of the unpadded grid."""
+    g = rec.view(np.float64)
+    for i in range(expanded):
+        v = closed[i]
+        y = v // w2 - 1
+        x = v % w2 - 1
+        layer[y, x] = g[v, G]
+        order[y, x] = i + 1
+
+
+@njit(cache=True, nogil=True)
 def jps_walk_back(rec, w2, end):
     """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of the parents in the
     records ``rec`` (of :func:`jump_point_search`) to ``end``, every move between two jump points

@@ -240,13 +240,10 @@ class AStarPlanner:
 
             outcome = self._search(resume, heap)
             end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
-            nodes = closed[:expanded]
-            ys, xs = nodes // w2 - 1, nodes % w2 - 1
             layer = np.full((h, w), np.nan)
-            layer[ys, xs] = rec[nodes, kj.G].view(np.float64)
+            order = np.zeros((h, w), dtype=index)
+            kj.jps_footprint(rec, closed, expanded, w2, layer, order)
             path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(rec, w2, end)
-        order = np.zeros((h, w), dtype=index)
-        order[ys, xs] = np.arange(1, len(nodes) + 1, dtype=index)
         stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
         return outcome, path, layer, stats, order
 
