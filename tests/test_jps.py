@@ -130,3 +130,28 @@ def test_rooms_expand_far_fewer_jump_points_than_cells():
     res, cells = plan(p), plan(p, expand="cells")
     assert res.path_length == pytest.approx(cells.path_length, abs=1e-9)
     assert res.stats["expanded"] * 4 < cells.stats["expanded"]
+
+
+def _same_search(a, b):
+    assert a.status == b.status and a.reason == b.reason and np.array_equal(a.path, b.path)
+    assert a.stats == b.stats and np.array_equal(a.explored, b.explored)
+    assert np.array_equal(a.layers["expanded"], b.layers["expanded"], equal_nan=True)
+
+
+@given(reachable_pairs(max_side=40, max_density=0.4), st.integers(1, 3))
+def test_the_kept_node_records_give_every_later_search_the_result_of_fresh_ones(case, wrap):
+    """The records a search leaves (their stamps) do not leak into the next one: after searches
+    on a larger grid, and across the stamps' wrap, the result is that of fresh records."""
+    from swarmpath.planners import astar
+
+    blocked, start, goal, _ = case
+    p = problem_from_blocked(blocked, start, goal, goal_tolerance=0.0)
+    astar._kept.records = None
+    fresh = plan(p)
+    big = np.zeros((60, 60), bool)
+    plan(problem_from_blocked(big, (0, 0), (59, 59), goal_tolerance=0.0))
+    _same_search(plan(p), fresh)
+    rec, _ = astar._kept.records
+    astar._kept.records = (rec, kj.MAX_STAMP - wrap + 1)  # the next searches take the last stamps, then wrap
+    for _ in range(wrap + 1):
+        _same_search(plan(p), fresh)

@@ -40,6 +40,17 @@ def test_it_is_the_planners_own_result_with_its_options():
     assert res.parameters["weight"] == 2.0 and res.parameters["expand"] == "cells"
 
 
+@given(reachable_pairs(max_side=24, max_density=0.4))
+def test_astar_on_an_array_is_the_result_of_its_problem(case):
+    blocked, start, goal, _ = case
+    direct = make_planner("astar", {}).plan(problem_from_blocked(blocked, start, goal, goal_tolerance=0.0),
+                                            np.random.default_rng(0)).with_walk()
+    res = swarmpath.plan(blocked, start, goal)
+    assert res.status == direct.status and np.array_equal(res.path, direct.path) and res.stats == direct.stats
+    assert np.array_equal(res.explored, direct.explored) and np.array_equal(res.agents.trail, direct.agents.trail)
+    assert np.array_equal(res.layers["expanded"], direct.layers["expanded"], equal_nan=True)
+
+
 def test_any_registered_planner_plans_and_the_same_seed_gives_the_same_path():
     blocked = np.zeros((24, 24), bool)
     blocked[4:20, 11] = True

@@ -457,10 +457,12 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
                 cost = k * _SQRT2
             elif ex != 0:
                 p, k = _jump_line(rw, y, x, ex)
+                jx, jy = p, y
                 j = -1 if p < 0 else y * w2 + p
                 cost = float(k)
             else:
                 p, k = _jump_line(cw, x, y, ey)
+                jx, jy = x, p
                 j = -1 if p < 0 else p * w2 + x
                 cost = float(k)
             if j < 0:
@@ -474,7 +476,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
             if not seen or gj < g[j, G]:
                 g[j, G] = gj
                 rec[j, META] = _meta(gen, REACHED | e, v)
-                f = gj + weight * heuristic(kind, j % w2, j // w2, gx, gy, slack)
+                f = gj + weight * heuristic(kind, jx, jy, gx, gy, slack)
                 if n + _PAD == heap.shape[0]:
                     heap = _grow(heap)
                 _push(heap, n, f, tie_key(gj, deep, j, shift, scale, tie_max))
