@@ -33,7 +33,13 @@ the cells where a jump stops (walls, goal cells, and the cells with a forced
 side: ``side & ~(side << 1)``, free beside the cell and blocked beside the one
 before), built once a search in a few word operations a line. A jump east,
 west, south or north is then a scan for the next set bit (a count of trailing
-or leading zeros). Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
+or leading zeros). The boards of one orientation are interleaved word by word
+(the free cells, the two directions' stops and the goal cells of a 64-cell
+block side by side, 32 bytes), so a step of a diagonal jump, which tests the
+free cells of two lines and scans a row and a column, reads about two cache
+lines instead of one from each of seven boards: on the 768-1024 cave maps
+the search took two thirds of the time it took with the boards apart, whose
+reads missed the cache. Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
 wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
 jump points of a path the moves are all straight or all diagonal, which
 :func:`jps_walk_back` fills back in.
@@ -70,32 +76,59 @@ _ZERO = np.uint64(0)
 
 
 class Boards(NamedTuple):
-    """The padded grid as bits, for :func:`jump_point_search`.
+    """The padded grid as bits, for :func:`jump_point_search`, laid out so that a jump reads one
+    cache line where it would read one from each of four boards.
 
     Attributes
     ----------
-    rows : uint64 (H + 2, R)
-        Bit ``x % 64`` of word ``x // 64`` of line ``y`` set when the padded cell ``(x, y)`` is free
-        (``R = ceil((W + 2) / 64)``; bits past ``W + 1`` clear).
-    cols : uint64 (64 R, C)
-        The transpose: bit ``y % 64`` of word ``y // 64`` of line ``x`` set when ``(x, y)`` is free
-        (``C = ceil((H + 2) / 64)``; lines past ``W + 1`` clear).
-    goal_rows : uint64, the shape of ``rows``
-        The goal cells.
-    east, west : uint64, the shape of ``rows``
-        The cells where a jump along a row, east or west, stops: walls, goal cells and the cells
-        with a forced side (free beside, blocked beside the cell before).
-    south, north : uint64, the shape of ``cols``
-        The same for jumps along a column, south (``y`` growing) or north.
+    row_words : uint64 (H + 2, R, 4)
+        Word ``x // 64`` of line ``y`` of four boards, side by side: :attr:`rows`, :attr:`east`,
+        :attr:`west` and :attr:`goal_rows` (``R = ceil((W + 2) / 64)``).
+    col_words : uint64 (64 R, C, 4)
+        The same for the columns: :attr:`cols`, :attr:`south`, :attr:`north` and the goal cells
+        transposed (``C = ceil((H + 2) / 64)``).
     """
 
-    rows: np.ndarray
-    cols: np.ndarray
-    goal_rows: np.ndarray
-    east: np.ndarray
-    west: np.ndarray
-    south: np.ndarray
-    north: np.ndarray
+    row_words: np.ndarray
+    col_words: np.ndarray
+
+    @property
+    def rows(self) -> np.ndarray:
+        """uint64 (H + 2, R): bit ``x % 64`` of word ``x // 64`` of line ``y`` set when the padded cell
+        ``(x, y)`` is free (bits past ``W + 1`` clear)."""
+        return self.row_words[..., 0]
+
+    @property
+    def cols(self) -> np.ndarray:
+        """uint64 (64 R, C): the transpose, bit ``y % 64`` of word ``y // 64`` of line ``x`` set when
+        ``(x, y)`` is free (lines past ``W + 1`` clear)."""
+        return self.col_words[..., 0]
+
+    @property
+    def goal_rows(self) -> np.ndarray:
+        """The goal cells, as :attr:`rows`."""
+        return self.row_words[..., 3]
+
+    @property
+    def east(self) -> np.ndarray:
+        """The cells where a jump along a row east stops, as :attr:`rows`: walls, goal cells and the
+        cells with a forced side (free beside, blocked beside the cell before)."""
+        return self.row_words[..., 1]
+
+    @property
+    def west(self) -> np.ndarray:
+        """:attr:`east` for jumps west."""
+        return self.row_words[..., 2]
+
+    @property
+    def south(self) -> np.ndarray:
+        """:attr:`east` for jumps along a column south (``y`` growing), as :attr:`cols`."""
+        return self.col_words[..., 1]
+
+    @property
+    def north(self) -> np.ndarray:
+        """:attr:`south` for jumps north."""
+        return self.col_words[..., 2]
 
 
 @njit(cache=True, nogil=True)
@@ -187,80 +220,101 @@ def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Bo
     south, north = np.zeros_like(cols), np.zeros_like(cols)
     stop_boards(rows, goal_rows, h + 1, east, west)
     stop_boards(cols, goal_cols, w + 1, south, north)
-    return Boards(rows, cols, goal_rows, east, west, south, north)
+    return Boards(np.stack([rows, east, west, goal_rows], axis=-1), np.stack([cols, south, north, goal_cols], axis=-1))
+
+
+#: Columns of a node record (see :func:`jump_point_search`): ``g`` (float64 bits) and the meta word,
+#: the search's stamp (bits 40-63), the ``came`` byte (32-39) and the parent node (0-31).
+G, META = 0, 1
+#: The parent of the start node.
+NO_PARENT = 0xFFFFFFFF
+#: Stamps run from 1 to this, then the records are cleared and the stamps start again.
+MAX_STAMP = (1 << 24) - 1
+_GEN_AT = np.uint64(40)
+_CAME_AT = np.uint64(32)
+_BYTE = np.uint64(255)
+_PARENT = np.uint64(NO_PARENT)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _bit(board, line, pos):
-    return (board[line, pos >> 6] >> np.uint64(pos & 63)) & _ONE
+def _meta(gen, came, parent):
+    return (np.uint64(gen) << _GEN_AT) | (np.uint64(came) << _CAME_AT) | np.uint64(parent)
 
 
-@njit(cache=True, nogil=True)
-def jump_forward(free, stops, line, pos):
-    """Jump from cell ``pos`` of ``line`` towards larger ``pos``: ``(p, moves)`` with ``p`` the jump
-    point (the first cell of ``stops`` after ``pos``), or ``(-1, moves)`` when that cell is a wall."""
+#: Slots of a word of :class:`Boards`: the free cells, the stops of the jumps towards larger and
+#: smaller positions, the goal cells.
+FREE, FORWARD, BACKWARD, GOAL = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bit(words, slot, line, pos):
+    return (words[line, pos >> 6, slot] >> np.uint64(pos & 63)) & _ONE
+
+
+@njit(cache=True, nogil=True, inline="always")
+def jump_forward(words, line, pos):
+    """Jump from cell ``pos`` of ``line`` of ``words`` (:attr:`Boards.row_words` or
+    :attr:`Boards.col_words`) towards larger ``pos``: ``(p, moves)`` with ``p`` the jump point (the
+    first stop after ``pos``), or ``(-1, moves)`` when that stop is a wall."""
     start = pos + 1
     k = start >> 6
-    hit = stops[line, k] & (_ALL << np.uint64(start & 63))
+    hit = words[line, k, FORWARD] & (_ALL << np.uint64(start & 63))
     while hit == _ZERO:
         k += 1
-        hit = stops[line, k]
+        hit = words[line, k, FORWARD]
     t = trailing_zeros(hit)
     p = (k << 6) + t
-    if (free[line, k] >> np.uint64(t)) & _ONE:
+    if (words[line, k, FREE] >> np.uint64(t)) & _ONE:
         return p, p - pos
     return -1, p - 1 - pos
 
 
-@njit(cache=True, nogil=True)
-def jump_backward(free, stops, line, pos):
+@njit(cache=True, nogil=True, inline="always")
+def jump_backward(words, line, pos):
     """:func:`jump_forward` towards smaller ``pos``."""
     start = pos - 1
     k = start >> 6
-    hit = stops[line, k] & (_ALL >> np.uint64(63 - (start & 63)))
+    hit = words[line, k, BACKWARD] & (_ALL >> np.uint64(63 - (start & 63)))
     while hit == _ZERO:
         k -= 1
-        hit = stops[line, k]
+        hit = words[line, k, BACKWARD]
     t = 63 - leading_zeros(hit)
     p = (k << 6) + t
-    if (free[line, k] >> np.uint64(t)) & _ONE:
+    if (words[line, k, FREE] >> np.uint64(t)) & _ONE:
         return p, pos - p
     return -1, pos - p - 1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _jump_line(free, fwd, bwd, line, pos, step):
+def _jump_line(words, line, pos, step):
     if step > 0:
-        return jump_forward(free, fwd, line, pos)
-    return jump_backward(free, bwd, line, pos)
+        return jump_forward(words, line, pos)
+    return jump_backward(words, line, pos)
 
 
 @njit(cache=True, nogil=True)
-def jump_diagonal(b, x, y, dx, dy):
-    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)`` over the :class:`Boards` ``b``:
-    ``(x, y, moves)`` of the jump point, or ``x = -1`` when the diagonal is blocked (its target or
-    either orthogonal cell) first."""
-    rows = b.rows
+def jump_diagonal(rw, cw, x, y, dx, dy):
+    """Jump from padded cell ``(x, y)`` diagonally by ``(dx, dy)`` over the words ``rw``, ``cw`` of the
+    :class:`Boards`: ``(x, y, moves)`` of the jump point, or ``x = -1`` when the diagonal is blocked
+    (its target or either orthogonal cell) first."""
     k = 0
     while True:
-        if _bit(rows, y, x + dx) == _ZERO or _bit(rows, y + dy, x) == _ZERO or _bit(rows, y + dy, x + dx) == _ZERO:
+        if (_bit(rw, FREE, y, x + dx) == _ZERO or _bit(rw, FREE, y + dy, x) == _ZERO
+                or _bit(rw, FREE, y + dy, x + dx) == _ZERO):
             return -1, -1, k
         x += dx
         y += dy
         k += 1
-        if _bit(b.goal_rows, y, x) != _ZERO:
+        if _bit(rw, GOAL, y, x) != _ZERO:
             return x, y, k
-        p, _ = _jump_line(rows, b.east, b.west, y, x, dx)
-        if p >= 0:
+        if _jump_line(rw, y, x, dx)[0] >= 0:
             return x, y, k
-        p, _ = _jump_line(b.cols, b.south, b.north, x, y, dy)
-        if p >= 0:
+        if _jump_line(cw, x, y, dy)[0] >= 0:
             return x, y, k
 
 
 @njit(cache=True, nogil=True)
-def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, parent,
-                      came, closed, shift, scale):
+def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale):
     """A* over jump points from ``src`` until a goal cell is expanded.
 
     Parameters
@@ -273,13 +327,16 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
         Start cell and the cell the heuristic aims at (padded flat indices).
     kind, slack, weight, deep, budget, shift, scale
         As :func:`swarmpath.kernels.astar.astar` (``budget``: jump points expanded).
-    g : float64 (N,)
-        Any values on entry; on return the best known path length of each reached node, cells.
-    parent : int32 or int64 (N,)
-        Any values on entry; on return the previous jump point of each reached node (-1 at ``src``).
-    came : uint8 (N,)
-        0 on entry; on return each reached node's :data:`DIRECTIONS` code, ``| REACHED``, and
-        ``| CLOSED`` once expanded.
+    rec : uint64 (N, 2)
+        The node records, one a cell (``N < 2**32 - 1``): column :data:`G` the best known path
+        length (float64 bits) and :data:`META` the stamp of the search that set it, the ``came``
+        byte (the node's :data:`DIRECTIONS` code, ``| REACHED``, ``| CLOSED`` once expanded) and
+        the previous jump point (:data:`NO_PARENT` at ``src``). A record whose stamp is not
+        ``gen`` is a node this search has not reached, so the records of one search need no
+        clearing before the next: on entry, no stamp may be ``gen`` (records of zeros and a
+        ``gen`` from 1 to :data:`MAX_STAMP`, one more each search, hold that).
+    gen : int
+        This search's stamp.
     closed : int32 or int64 (N,)
         On return its first ``expanded`` entries are the expanded nodes, in order.
 
@@ -292,22 +349,21 @@ def jump_point_search(b, w2, src, goal, kind, slack, weight, deep, budget, g, pa
     expanded, pushed, scanned : int
         Nodes expanded, heap entries pushed, and the moves of the jumps that were followed.
     """
-    heap, counts, best_h = jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale)
-    outcome, heap = jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale,
+    heap, counts, best_h = jps_begin(w2, src, goal, kind, slack, weight, deep, rec, gen, shift, scale)
+    outcome, heap = jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale,
                                heap, counts, best_h, 0)
     return outcome, counts[4], counts[2], counts[1], counts[3]
 
 
 @njit(cache=True, nogil=True)
-def jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, scale):
+def jps_begin(w2, src, goal, kind, slack, weight, deep, rec, gen, shift, scale):
     """The state of a jump point search from ``src`` before its first expansion (arguments as
     :func:`jump_point_search`): ``(heap, counts, best_h)``, the open list, ``counts`` int64
     ``[open entries, pushed, expanded, scanned, best node]`` and ``best_h`` float64 ``[its heuristic]``."""
     heap = np.empty((1024 + _PAD, 2), dtype=np.float64)
     tie_max = (1 << (53 - shift)) - 1
-    g[src] = 0.0
-    parent[src] = -1
-    came[src] = REACHED
+    rec[src, G] = _ZERO
+    rec[src, META] = _meta(gen, REACHED, NO_PARENT)
     h0 = heuristic(kind, src % w2, src // w2, goal % w2, goal // w2, slack)
     _push(heap, 0, weight * h0, tie_key(0.0, deep, src, shift, scale, tie_max))
     counts = np.array([1, 1, 0, 0, src], dtype=np.int64)
@@ -316,12 +372,15 @@ def jps_begin(w2, src, goal, kind, slack, weight, deep, g, parent, came, shift, 
 
 
 @njit(cache=True, nogil=True)
-def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, closed, shift, scale, heap, counts,
+def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed, shift, scale, heap, counts,
                best_h, pause):
     """Go on with the search of :func:`jps_begin`'s state for ``pause`` more expansions at most (0: to
     the end); returns ``(outcome, heap)``, :data:`~swarmpath.kernels.astar.PAUSED` when the pause came
     first (as :func:`swarmpath.kernels.astar.astar_resume`)."""
-    rows = b.rows
+    rw = b.row_words
+    cw = b.col_words
+    g = rec.view(np.float64)
+    ugen = np.uint64(gen)
     gx = goal % w2
     gy = goal // w2
     mask = (1 << shift) - 1
@@ -340,13 +399,14 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
             outcome = PAUSED
             break
         v, n = _pop(heap, n, mask)
-        cv = came[v]
+        mv = rec[v, META]
+        cv = np.int64((mv >> _CAME_AT) & _BYTE)
         if cv & CLOSED:
             continue
         if budget > 0 and expanded >= budget:
             outcome = BUDGET
             break
-        came[v] = cv | CLOSED
+        rec[v, META] = mv | (np.uint64(CLOSED) << _CAME_AT)
         closed[expanded] = v
         expanded += 1
         x = v % w2
@@ -355,7 +415,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
         if hc < bh:
             bh = hc
             best = v
-        if _bit(b.goal_rows, y, x) != _ZERO:
+        if _bit(rw, GOAL, y, x) != _ZERO:
             best = v
             outcome = FOUND
             break
@@ -379,42 +439,44 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
                 for s in (-1, 1):
                     ox = s if dx == 0 else 0
                     oy = s if dy == 0 else 0
-                    if _bit(rows, y + oy, x + ox) != _ZERO and _bit(rows, y + oy - dy, x + ox - dx) == _ZERO:
+                    if _bit(rw, FREE, y + oy, x + ox) != _ZERO and _bit(rw, FREE, y + oy - dy, x + ox - dx) == _ZERO:
                         for e in range(1, 9):
                             if _DX[e] == ox and _DY[e] == oy:
                                 dirs[nd] = e
                             if _DX[e] == dx + ox and _DY[e] == dy + oy:
                                 dirs[nd + 1] = e
                         nd += 2
-        gv = g[v]
+        gv = g[v, G]
         for i in range(nd):
             e = dirs[i]
             ex = _DX[e]
             ey = _DY[e]
             if ex != 0 and ey != 0:
-                jx, jy, k = jump_diagonal(b, x, y, ex, ey)
+                jx, jy, k = jump_diagonal(rw, cw, x, y, ex, ey)
                 j = -1 if jx < 0 else jy * w2 + jx
                 cost = k * _SQRT2
             elif ex != 0:
-                p, k = _jump_line(rows, b.east, b.west, y, x, ex)
+                p, k = _jump_line(rw, y, x, ex)
+                jx, jy = p, y
                 j = -1 if p < 0 else y * w2 + p
                 cost = float(k)
             else:
-                p, k = _jump_line(b.cols, b.south, b.north, x, y, ey)
+                p, k = _jump_line(cw, x, y, ey)
+                jx, jy = x, p
                 j = -1 if p < 0 else p * w2 + x
                 cost = float(k)
             if j < 0:
                 continue
             scanned += k
-            cj = came[j]
-            if cj & CLOSED:
+            mj = rec[j, META]
+            seen = (mj >> _GEN_AT) == ugen  # reached in this search
+            if seen and (mj >> _CAME_AT) & np.uint64(CLOSED):
                 continue
             gj = gv + cost
-            if not (cj & REACHED) or gj < g[j]:
-                g[j] = gj
-                parent[j] = v
-                came[j] = REACHED | e
-                f = gj + weight * heuristic(kind, j % w2, j // w2, gx, gy, slack)
+            if not seen or gj < g[j, G]:
+                g[j, G] = gj
+                rec[j, META] = _meta(gen, REACHED | e, v)
+                f = gj + weight * heuristic(kind, jx, jy, gx, gy, slack)
                 if n + _PAD == heap.shape[0]:
                     heap = _grow(heap)
                 _push(heap, n, f, tie_key(gj, deep, j, shift, scale, tie_max))
@@ -430,13 +492,27 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, g, parent, came, 
 
 
 @njit(cache=True, nogil=True)
-def jps_walk_back(parent, w2, end):
-    """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of ``parent`` to
-    ``end``, every move between two jump points filled in (all straight or all diagonal)."""
+def jps_footprint(rec, closed, expanded, w2, layer, order):
+    """Write the first ``expanded`` nodes of ``closed`` into ``layer`` (their path length, from the
+    records ``rec``) and ``order`` (their rank, from 1), both ``(H, W)`` of the unpadded grid."""
+    g = rec.view(np.float64)
+    for i in range(expanded):
+        v = closed[i]
+        y = v // w2 - 1
+        x = v % w2 - 1
+        layer[y, x] = g[v, G]
+        order[y, x] = i + 1
+
+
+@njit(cache=True, nogil=True)
+def jps_walk_back(rec, w2, end):
+    """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of the parents in the
+    records ``rec`` (of :func:`jump_point_search`) to ``end``, every move between two jump points
+    filled in (all straight or all diagonal)."""
     moves = 0
     v = end
-    while parent[v] >= 0:
-        p = parent[v]
+    while (rec[v, META] & _PARENT) != _PARENT:
+        p = np.int64(rec[v, META] & _PARENT)
         moves += max(abs(v % w2 - p % w2), abs(v // w2 - p // w2))
         v = p
     out = np.empty((moves + 1, 2), dtype=np.int64)
@@ -444,8 +520,8 @@ def jps_walk_back(parent, w2, end):
     v = end
     out[i, 0] = v % w2 - 1
     out[i, 1] = v // w2 - 1
-    while parent[v] >= 0:
-        p = parent[v]
+    while (rec[v, META] & _PARENT) != _PARENT:
+        p = np.int64(rec[v, META] & _PARENT)
         x = v % w2
         y = v // w2
         sx = np.sign(p % w2 - x)

@@ -45,13 +45,16 @@ elsewhere).
 
 from __future__ import annotations
 
+import threading
 import time
-from typing import Literal
+from contextlib import contextmanager
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
 from ..cells import octile_length
+from ..errors import InputError
 from ..kernels import astar as ka
 from ..kernels import jps as kj
 from ..kernels import voxel_astar as kva
@@ -59,9 +62,9 @@ from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
 from ..search.geodesic import padded_index, padded_voxels
 from ..kernels.grids import legal_bits
-from ..problem import Problem, default_step_limit
+from ..problem import Problem, default_step_limit, disc_cells, disc_mask
 from ..stop import NEVER, Chunks
-from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult, failed
+from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult
 from .options import PlannerOptions
 from .registry import PlannerSpec, register, register_3d
 
@@ -88,6 +91,43 @@ class AStarOptions(PlannerOptions):
                                    "Voxel worlds expand voxels either way.")
 
 
+#: The node records of jump point search kept for the next search of the thread, up to this many
+#: cells (64 MiB): a search then touches only the records of the nodes it reaches, memory
+#: already mapped, where fresh records would cost a page fault on each page first written.
+KEEP_RECORDS = 1 << 22
+_kept = threading.local()
+
+
+@contextmanager
+def _records(cells: int):
+    """``(rec, gen)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
+    ``cells`` rows (the thread's kept ones when large enough) and a stamp none of them holds.
+    The records are the caller's until the block ends (a search nested in a hook gets its own)."""
+    if cells >= kj.NO_PARENT:
+        raise InputError(f"a grid of {cells} padded cells is too large for jump point search (at most "
+                         f"{kj.NO_PARENT - 1}); use expand=cells", field="expand")
+    rec, gen = getattr(_kept, "records", None) or (None, 0)
+    _kept.records = None
+    if rec is None or rec.shape[0] < cells or gen >= kj.MAX_STAMP:
+        rec, gen = np.zeros((cells, 2), dtype=np.uint64), 0
+    gen += 1
+    try:
+        yield rec, gen
+    finally:
+        if rec.shape[0] <= KEEP_RECORDS:
+            _kept.records = (rec, gen)
+
+
+class _Task(NamedTuple):
+    """What the search reads of a problem: the obstacles, the start and goal cells ``(x, y)``, and the
+    goal tolerance (cells)."""
+
+    blocked: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    tolerance: float
+
+
 class AStarPlanner:
     """A* on the problem's grid (see the module docstring).
 
@@ -106,44 +146,49 @@ class AStarPlanner:
         self.hooks = hooks or PlanHooks()
 
     def plan(self, problem: Problem, rng: np.random.Generator) -> PlanResult:
+        task = _Task(problem.grid.blocked, problem.start_point, problem.goal_cell, problem.goal_tolerance)
+        return self._plan(task, lambda moves: self._step_limit(problem, moves))
+
+    def _plan(self, task: "_Task", step_limit) -> PlanResult:
         o = self.options
         params = o.to_dict()
         t0 = time.perf_counter()
         search = self._jump_points if o.expand == "jump_points" else self._cells
-        outcome, path, layer, stats, order = search(problem)
+        outcome, path, layer, stats, order = search(task)
         t_search = time.perf_counter()
         if self.hooks.progress is not None:
             self.hooks.progress(1, 1)
         stats = {"iterations": 1, "evaluations": stats["pushed"], **stats, "history": [None]}
+        sx, sy = (int(v) for v in task.start)
         if outcome == ka.EXHAUSTED:
-            return failed(self.name, problem, "unreachable", params, layers={"expanded": layer}, stats=stats,
-                          timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
+            return PlanResult(planner=self.name, status=FAILED, reason="unreachable",
+                              path=np.array([(sx, sy)], dtype=np.int64), start=(sx, sy), end=(sx, sy),
+                              parameters=params, layers={"expanded": layer}, stats=stats,
+                              timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
         status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
-        limit = self._step_limit(problem, len(path) - 1)
+        limit = step_limit(len(path) - 1)
         if len(path) - 1 > limit:
             path = path[: limit + 1]
             status, reason = APPROXIMATE, "step_limit"
         stats["history"] = [octile_length(path) if status == SOLVED else None]
-        sx, sy = problem.start_point
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
                           end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
                           timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
 
-    def _cells(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
+    def _cells(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """A* cell by cell (:func:`swarmpath.kernels.astar.astar`): ``(outcome, path, layer, stats,
         order)``, ``order`` the rank in which each cell was expanded (0: never)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
-        sx, sy = problem.start_point
-        gx, gy = problem.goal_cell
-        legal = legal_bits(grid.blocked).reshape(-1)
-        mask = problem.goal_mask().astype(np.uint8).reshape(-1)
+        h, w = task.blocked.shape
+        sx, sy = task.start
+        gx, gy = task.goal
+        legal = legal_bits(task.blocked).reshape(-1)
+        mask = disc_mask((h, w), task.goal, task.tolerance).astype(np.uint8).reshape(-1)
         g = np.full(h * w, np.inf)
         index = np.int32 if h * w < 2**31 else np.int64  # half the memory the search walks: 0.9 of the time
         parent = np.full(h * w, -1, dtype=index)
         order = np.zeros(h * w, dtype=index)
-        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        slack = task.tolerance * ka.OCTILE_PER_RADIUS
         kind, deep = ka.HEURISTICS[o.heuristic], o.tie_break == "deep"
         shift, scale = ka.cell_bits(h * w), ka.tie_scale(h * w)
         heap, counts, best_h = ka.astar_begin(w, sy * w + sx, gy * w + gx, kind, slack, float(o.weight), deep, g,
@@ -159,42 +204,36 @@ class AStarPlanner:
         path = None if outcome == ka.EXHAUSTED else ka.walk_back(parent, w, end)
         return outcome, path, layer, {"expanded": int(expanded), "pushed": int(pushed)}, order.reshape(h, w)
 
-    def _jump_points(self, problem: Problem) -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
+    def _jump_points(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
         layer, stats, order)``; the layer holds the path length of the expanded jump points,
         ``order`` the rank in which each was expanded (0: not a jump point expanded)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
+        h, w = task.blocked.shape
         w2 = w + 2
         n = (h + 2) * w2
-        sx, sy = problem.start_point
-        gx, gy = problem.goal_cell
-        bits = kj.boards(grid.blocked, problem.goal_cells())
+        sx, sy = task.start
+        gx, gy = task.goal
+        bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance))
         index = np.int32 if n < 2**31 else np.int64
-        # g and parent are read only where came says they are set: their pages are touched only there
-        g = np.empty(n)
-        parent = np.empty(n, dtype=index)
-        came = np.zeros(n, dtype=np.uint8)
         closed = np.empty(n, dtype=index)
-        slack = problem.goal_tolerance * ka.OCTILE_PER_RADIUS
+        slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
-        heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, g, parent, came,
-                                            shift, scale)
+        with _records(n) as (rec, gen):
+            heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, rec, gen, shift,
+                                                scale)
 
-        def resume(heap, pause):
-            return kj.jps_resume(bits, w2, goal, kind, slack, float(o.weight), deep, int(o.max_expansions), g,
-                                 parent, came, closed, shift, scale, heap, counts, best_h, pause)
+            def resume(heap, pause):
+                return kj.jps_resume(bits, w2, goal, kind, slack, float(o.weight), deep, int(o.max_expansions), rec,
+                                     gen, closed, shift, scale, heap, counts, best_h, pause)
 
-        outcome = self._search(resume, heap)
-        end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
-        nodes = closed[:expanded]
-        layer = np.full((h, w), np.nan)
-        layer[nodes // w2 - 1, nodes % w2 - 1] = g[nodes]
-        order = np.zeros((h, w), dtype=np.int64)
-        order[nodes // w2 - 1, nodes % w2 - 1] = np.arange(1, len(nodes) + 1)
-        path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(parent, w2, end)
+            outcome = self._search(resume, heap)
+            end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
+            layer = np.full((h, w), np.nan)
+            order = np.zeros((h, w), dtype=index)
+            kj.jps_footprint(rec, closed, expanded, w2, layer, order)
+            path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(rec, w2, end)
         stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
         return outcome, path, layer, stats, order
 

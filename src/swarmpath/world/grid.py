@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import InitVar, dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import ndimage
@@ -105,13 +106,24 @@ class Grid:
     """
 
     blocked: np.ndarray
-    vicinity: np.ndarray
     start: np.ndarray
     goal: np.ndarray
     goal_cell: tuple[int, ...]
-    matrix: np.ndarray
     values: MatrixValues
     resolution: float = 1.0
+
+    @cached_property
+    def vicinity(self) -> np.ndarray:
+        """The vicinity layer, made when first read (a planner that reads only the obstacles, such
+        as A*, never pays for it)."""
+        vic = vicinity_mask(self.blocked, self.values.vicinity_depth)
+        vic.setflags(write=False)
+        return vic
+
+    @cached_property
+    def matrix(self) -> np.ndarray:
+        """The obstacle matrix, made when first read (see :func:`matrix_values`)."""
+        return matrix_values(self.blocked, self.start, self.goal, self.vicinity, self.values)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -245,30 +257,36 @@ def zone_cell_nearest(mask: np.ndarray, point: tuple[float, ...]) -> tuple[int, 
     return tuple(int(c[i]) for c in cells)
 
 
-def matrix_layers(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, goal_cell, values: MatrixValues,
-                  cell: str = "cell"):
-    """The read-only layers of a grid or volume: ``(start, goal, vicinity, matrix, goal_cell)``.
+def zone_layers(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, goal_cell, cell: str = "cell"):
+    """The read-only zone layers of a grid or volume: ``(start, goal, goal_cell)``.
 
     ``start`` and ``goal`` lose their blocked cells; ``goal_cell`` (None: the goal cell nearest
-    the goal layer's centroid) is a tuple of ints; the obstacle matrix has the ``values`` of
-    each layer, blocked over goal over start over vicinity. ``cell`` names a cell in the message
-    of an empty goal zone (``cell`` or ``voxel``)."""
+    the goal layer's centroid) is a tuple of ints. ``cell`` names a cell in the message of an
+    empty goal zone (``cell`` or ``voxel``)."""
     start = np.asarray(start, dtype=bool) & ~blocked
     goal = np.asarray(goal, dtype=bool) & ~blocked
     if not goal.any():
         raise InputError(f"the goal zone covers no free {cell}", field="goal")
     if goal_cell is None:
         goal_cell = zone_cell_nearest(goal, tuple(c.mean() + 0.5 for c in np.nonzero(goal)[::-1]))
-    vic = vicinity_mask(blocked, values.vicinity_depth)
+    for a in (blocked, start, goal):
+        a.setflags(write=False)
+    return start, goal, tuple(int(v) for v in goal_cell)
+
+
+def matrix_values(blocked: np.ndarray, start: np.ndarray, goal: np.ndarray, vicinity: np.ndarray,
+                  values: MatrixValues) -> np.ndarray:
+    """The read-only obstacle matrix: the ``values`` of each cell's layer, blocked over goal over start
+    over vicinity."""
     # each cell's layers as 4 bits, then the value of the highest layer set: one pass over the cells
     # instead of four masked assignments (which took 8 ms on a 768 x 768 cave map)
-    code = vic.view(np.uint8) | start.view(np.uint8) << 1 | goal.view(np.uint8) << 2 | blocked.view(np.uint8) << 3
+    code = (vicinity.view(np.uint8) | start.view(np.uint8) << 1 | goal.view(np.uint8) << 2
+            | blocked.view(np.uint8) << 3)
     table = np.array([values.obstacle if c & 8 else values.goal if c & 4 else values.start if c & 2
                       else values.vicinity if c & 1 else 0.0 for c in range(16)], dtype=np.float64)
     matrix = table[code]
-    for a in (blocked, vic, start, goal, matrix):
-        a.setflags(write=False)
-    return start, goal, vic, matrix, tuple(int(v) for v in goal_cell)
+    matrix.setflags(write=False)
+    return matrix
 
 
 def make_grid(
@@ -286,9 +304,9 @@ def make_grid(
     vicinity grows the blocked cells by ``values.vicinity_depth`` along every axis.
     """
     blocked = np.ascontiguousarray(blocked, dtype=bool) if np.ndim(blocked) == 2 else check_blocked(blocked, dims=3)
-    start, goal, vic, matrix, goal_cell = matrix_layers(blocked, start, goal, goal_cell, values,
-                                                        cell_word(blocked.ndim))
-    return Grid(blocked, vic, start, goal, goal_cell, matrix, values, resolution)
+    blocked = blocked.view()  # read-only below, without changing the flags of the caller's array
+    start, goal, goal_cell = zone_layers(blocked, start, goal, goal_cell, cell_word(blocked.ndim))
+    return Grid(blocked, start, goal, goal_cell, values, resolution)
 
 
 def rasterise(arena) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
