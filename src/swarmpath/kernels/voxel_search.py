@@ -144,6 +144,16 @@ def compact(dist: np.ndarray, dims) -> np.ndarray:
 @njit(cache=True, nogil=True)
 def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len, cap):
     """Bucket-queue Dijkstra from flat voxel ``src``; stops once ``target`` (>= 0) is settled.
+    :func:`voxel_search_from` of the one source."""
+    sources = np.empty(1, dtype=np.int64)
+    sources[0] = src
+    return voxel_search_from(dist, corners, settled, sources, target, offset, cost, box, box_len, cap)
+
+
+@njit(cache=True, nogil=True)
+def voxel_search_from(dist, corners, settled, sources, target, offset, cost, box, box_len, cap):
+    """Bucket-queue Dijkstra from the nearest of the flat voxels ``sources`` (int64, each at
+    distance 0; walls among them are skipped); stops once ``target`` (>= 0) is settled.
 
     Parameters
     ----------
@@ -169,13 +179,15 @@ def voxel_search(dist, corners, settled, src, target, offset, cost, box, box_len
     distance is read: half the neighbours of a wavefront voxel are behind it, and the marks
     take an eighth of the distances' memory (8% less time in an A/B on 256^3 pillars).
     """
-    buckets = np.empty((NBUCKETS, cap), dtype=np.int32)
+    buckets = np.empty((NBUCKETS, max(cap, len(sources))), dtype=np.int32)
     count = np.zeros(NBUCKETS, dtype=np.int64)
     nm = offset.shape[0]
-    dist[src] = 0.0
-    buckets[0, 0] = src
-    count[0] = 1
-    pending = 1
+    for s in sources:
+        if settled[s] == OPEN and dist[s] != 0.0:
+            dist[s] = 0.0
+            buckets[0, count[0]] = s
+            count[0] += 1
+    pending = count[0]
     k = 0
     done = 0
     while pending > 0:

@@ -5,6 +5,13 @@ the same declaration gives the same flags on ``swarmpath run`` for a 2D map and 
 voxel map. The path is the shortest legal 26-connected path from the start to the
 last leader's voxel through the voxels some robot visited (moves may span any voxel
 that is not blocked, as the robots' own moves do).
+
+With a sensor (``--sensing R``) the robots know only what they sensed: the sensing swarm of
+:mod:`swarmpath.swarm.local_voxels` with the ``followers`` rule (``frontier``, ``dstar`` or
+``nearest``, on the ``geodesic`` field). Its path runs to the first robot at the goal through
+the visited voxels, its moves spanning voxels known free (the true map where those leave the
+start unconnected); ``summary`` adds the keys of local planning (``sensing``, ``sensor_model``,
+``first_arrival_step``, ``distance_travelled``, ``known_fraction``) and ``searches``.
 """
 
 from __future__ import annotations
@@ -22,6 +29,8 @@ from ..search.voxel import voxel_path, voxel_path_length
 from ..swarm.params import SwarmParams
 from ..swarm.simulate import Recording
 from ..swarm.voxel import World3D, formation3, init_swarm3
+from ..swarm.local_voxels import run_voxel_team
+from ..swarm.team import TEAM_RULES
 from ..swarm.voxel_sim import Simulation3, simulate3
 from ..voxel_problem import VoxelProblem
 from .base import APPROXIMATE, FAILED, SOLVED
@@ -80,6 +89,8 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
                 recording: Recording = Recording(), stop: Stop = NEVER) -> VoxelPlanResult:
     """Run the swarm on ``problem`` with the ``pso`` planner's ``options`` (``stop`` checked every step)."""
     o = options
+    if problem.sensor is not None:
+        return plan_sensing3(problem, o, recording=recording, stop=stop)
     if o.field not in VOXEL_FIELDS:
         raise InputError(f"unknown field {o.field!r} for a voxel world; allowed: {', '.join(VOXEL_FIELDS)}",
                          field="field")
@@ -111,4 +122,51 @@ def plan_voxels(problem: VoxelProblem, options: PSOOptions, rng: np.random.Gener
     )
 
 
-register_3d("pso", plan_voxels)
+def plan_sensing3(problem: VoxelProblem, options: PSOOptions, *, recording: Recording = Recording(),
+                  stop: Stop = NEVER) -> VoxelPlanResult:
+    """The sensing swarm on ``problem`` (it has a ``sensor``; see the module docstring)."""
+    o = options
+    if o.followers not in TEAM_RULES:
+        raise InputError(f"{o.followers!r} does not run with --sensing in a voxel world; allowed there: "
+                         f"{', '.join(TEAM_RULES)}", field="followers")
+    if o.field != "geodesic":
+        raise InputError(f"{o.followers!r} walks the ways of the geodesic field (--field geodesic), got {o.field!r}",
+                         field="field")
+    t0 = time.perf_counter()
+    grid = problem.grid
+    start = tuple(int(v) for v in problem.start_cell)
+    cells = formation3(grid.blocked, start, o.robots)
+    if problem.given_step_limit is not None:
+        limit = problem.given_step_limit
+    else:  # explorers may need to look into every free voxel
+        limit = max(problem.step_limit, int((~grid.blocked).sum()))
+    run = run_voxel_team(problem, cells, followers=o.followers, rounds=o.rounds, step_limit=limit,
+                         recording=recording, stop=stop)
+    t_sim = time.perf_counter()
+    sim, belief = run.sim, run.belief
+    end = tuple(int(v) for v in (sim.final.positions[run.arrival[1]] if run.arrival else sim.trail[-1]))
+    try:
+        path = retrace3(sim.visited, start, end, belief.believed_blocked | ~belief.known)
+    except ValueError:
+        path = retrace3(sim.visited, start, end, grid.blocked)
+    status = {"goal": SOLVED, "unreachable": FAILED}.get(sim.reason, APPROXIMATE)
+    if status == FAILED:
+        path, end = path[:1], start
+    first = None if run.arrival is None else float(run.travelled[run.arrival[1]])
+    summary = {"field": o.field, "followers": o.followers, "sensing": problem.sensor.radius,
+               "sensor_model": problem.sensor.model,
+               "first_arrival_step": None if run.arrival is None else run.arrival[0],
+               "distance_travelled": {"first": first, "total": float(run.travelled.sum())},
+               "known_fraction": belief.known_fraction, "searches": run.searches}
+    params = {"robots": o.robots, "rounds": o.rounds, "field": o.field, "followers": o.followers,
+              "record": str(recording)}
+    d = run.goal_distance
+    t_end = time.perf_counter()
+    return VoxelPlanResult(
+        "pso", status, sim.reason, path, start, end, params,
+        {"plan_s": t_end - t0, "swarm_s": t_sim - t0, "path_s": t_end - t_sim,
+         **{f"{k}_s": v for k, v in run.seconds.items()}},
+        sim, None, o.robots, summary, {"believed_distance": np.where(np.isfinite(d), d, np.nan)})
+
+
+register_3d("pso", plan_voxels, senses=True)

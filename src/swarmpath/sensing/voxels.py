@@ -152,7 +152,6 @@ class VoxelBelief:
         self.known_at = np.full(self.shape, -1, dtype=np.int32)
         self._sensed_at = np.full(self.shape, -1, dtype=np.int64)
         self.step = -1
-        self._boxes = [_box_of(m) for m in MOVES3]
 
     def sense(self, cell, step: int) -> np.ndarray:
         """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels newly believed blocked."""
@@ -175,20 +174,18 @@ class VoxelBelief:
     def legal_bits(self, cell) -> int:
         """Bit ``m`` set when move :data:`MOVES3` ``[m]`` from ``cell`` is allowed now: every voxel of its
         box (the target included) inside the volume, sensed at this step and free. Staying always is."""
-        x, y, z = (int(v) for v in cell)
+        return int(self.legal_bits_at(np.asarray(cell, dtype=np.int64).reshape(1, 3))[0])
+
+    def legal_bits_at(self, cells: np.ndarray) -> np.ndarray:
+        """uint32 ``(n,)``: :meth:`legal_bits` of every voxel of ``cells`` ``(n, 3)`` at once."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
+        v = c[:, None, None, :] + _BOXES[None]  # (n, 27, 7, 3): every voxel of every move's box
+        inside = ((v >= 0) & (v < np.array(self.shape[::-1]))).all(axis=3)
         zs, ys, xs = self.shape
-        bits = 1
-        for m in range(1, len(MOVES3)):
-            ok = True
-            for dx, dy, dz in self._boxes[m]:
-                vx, vy, vz = x + dx, y + dy, z + dz
-                if not (0 <= vx < xs and 0 <= vy < ys and 0 <= vz < zs) or self._true[vz, vy, vx] \
-                        or self._sensed_at[vz, vy, vx] != self.step:
-                    ok = False
-                    break
-            if ok:
-                bits |= 1 << m
-        return bits
+        x, y, z = np.clip(v[..., 0], 0, xs - 1), np.clip(v[..., 1], 0, ys - 1), np.clip(v[..., 2], 0, zs - 1)
+        ok = (inside & ~self._true[z, y, x] & (self._sensed_at[z, y, x] == self.step)).all(axis=2)
+        ok[:, 0] = True
+        return (ok.astype(np.uint32) << np.arange(len(MOVES3), dtype=np.uint32)).sum(axis=1, dtype=np.uint32)
 
     @property
     def known(self) -> np.ndarray:
@@ -203,3 +200,16 @@ def _box_of(move) -> list[tuple[int, int, int]]:
     """The voxels of the box a move spans besides its start (the target included)."""
     dx, dy, dz = (int(v) for v in move)
     return [(ex, ey, ez) for ez in {0, dz} for ey in {0, dy} for ex in {0, dx} if (ex, ey, ez) != (0, 0, 0)]
+
+
+def _box_table() -> np.ndarray:
+    """int64 ``(27, 7, 3)``: the voxels of each move's box besides its start (:func:`_box_of`), the
+    last repeated to seven (staying: the start itself)."""
+    out = np.zeros((len(MOVES3), 7, 3), dtype=np.int64)
+    for m, move in enumerate(MOVES3):
+        box = _box_of(move) or [(0, 0, 0)]
+        out[m] = box + [box[-1]] * (7 - len(box))
+    return out
+
+
+_BOXES = _box_table()
