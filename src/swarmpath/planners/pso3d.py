@@ -127,11 +127,11 @@ def plan_sensing3(problem: VoxelProblem, options: PSOOptions, *, recording: Reco
     """The sensing swarm on ``problem`` (it has a ``sensor``; see the module docstring)."""
     o = options
     if o.followers not in TEAM_RULES:
-        raise InputError(f"{o.followers!r} does not run with --sensing in a voxel world; allowed there: "
+        raise InputError(f"{o.followers!r} does not run with --sensing in a voxel world; --followers there: "
                          f"{', '.join(TEAM_RULES)}", field="followers")
     if o.field != "geodesic":
-        raise InputError(f"{o.followers!r} walks the ways of the geodesic field (--field geodesic), got {o.field!r}",
-                         field="field")
+        raise InputError(f"--followers {o.followers} walks the ways of the geodesic field (--field geodesic) "
+                         f"with --sensing in a voxel world, got {o.field!r}", field="field")
     t0 = time.perf_counter()
     grid = problem.grid
     start = tuple(int(v) for v in problem.start_cell)
