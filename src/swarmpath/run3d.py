@@ -113,7 +113,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     ``stop`` (or ``time_limit``, seconds from the end of ``before_plan``) stops the run as in
     :func:`swarmpath.run.run`: between the swarm's steps and the files written. ``sensing``
     (voxels) and ``sensor_model`` give the robot a sensor (:func:`~swarmpath.sensing.setup.check_sensing`),
-    for the planners whose voxel form senses (``dstar-lite``).
+    for the planners whose voxel form senses (``dstar-lite``, ``pso``).
     """
     check_voxel_planner(planner)
     zones = source.arena is not None  # a 3D arena file

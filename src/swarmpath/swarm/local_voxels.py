@@ -16,7 +16,8 @@ every robot walks down a field of that shared map. *A step* ``t = 0, 1, ...``::
 
 *Fields* (step 2) are 26-neighbour distances on the believed map (moves 1, sqrt 2,
 sqrt 3, every voxel of a move's box believed free), searched by the bucket Dijkstra of
-:mod:`swarmpath.kernels.voxel_search`: the *goal field* from the goal voxel, the
+:mod:`swarmpath.kernels.voxel_search`: the *goal field* from the nearest voxel of the goal
+zone (those within the goal tolerance of the goal voxel), the
 *frontier field* from every frontier voxel (known, believed free, beside an unknown face
 neighbour: :func:`frontier_voxels`). A robot of ``R < sqrt 2`` senses only its face
 neighbours, one of ``R < sqrt 3`` no space diagonal, so the fields then use the moves it
@@ -214,7 +215,7 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     limit = problem.step_limit if step_limit is None else int(step_limit)
     goal_mask = problem.goal_mask()
     gx, gy, gz = grid.goal_cell
-    goal_src = fields.flat(np.array([[gx, gy, gz]]))
+    goal_src = fields.flat(np.argwhere(goal_mask)[:, ::-1])  # the goal zone: where problem.at_goal holds
     scout = (np.arange(n) % 2 == 1) if followers == "frontier" else np.zeros(n, dtype=bool)
     explore = followers != "dstar"
     seconds = {"sense": 0.0, "fields": 0.0, "step": 0.0}
