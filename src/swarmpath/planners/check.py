@@ -28,8 +28,10 @@ moves over free voxels whose box is free (no corner cut, the rules of
 :func:`swarmpath.swarm.voxel.check_transition3`) from the start voxel, a solved one ends at
 the goal no shorter than the optimal length (scipy's Dijkstra on the move graph,
 :func:`swarmpath.search.voxel.voxel_distance_oracle`), every recorded step obeys the 3D
-motion rules, the same seed gives the same result and a walled-in goal gives ``failed``. A
-planner without one must refuse a voxel problem with one clear ``InputError``.
+motion rules, the same seed gives the same result and a walled-in goal gives ``failed``; a
+voxel form that senses (:attr:`~swarmpath.planners.registry.PlannerSpec.senses3d`) is checked
+on the same problems again with a sensor (:data:`CHECK_SENSOR3`). A planner without one must
+refuse a voxel problem with one clear ``InputError``.
 
 It returns a :class:`CheckReport`; with ``raise_errors`` (the default) any
 problem raises :class:`PlannerCheckError` listing all of them.
@@ -390,15 +392,27 @@ def _check_voxels(spec: PlannerSpec, report: CheckReport, seed: int) -> None:
     def plan(problem):
         return spec.plan3d(problem, options, np.random.default_rng(seed), recording=Recording("all"), stop=NEVER)
 
-    for where, problem in check_problems3().items():
+    from dataclasses import replace
+
+    from ..sensing.sensors import SensorModel
+
+    for sensor in (None, SensorModel(*CHECK_SENSOR3)) if spec.senses3d else (None,):
+        label = "" if sensor is None else f" sensing {sensor.radius:g} {sensor.model}"
+        for where, problem in check_problems3().items():
+            where, problem = where + label, replace(problem, sensor=sensor)
+            report.checked.append(where)
+            a = plan(problem)
+            if _check_voxel_result(where, problem, a, report, spec.name) and not _same3(a, plan(problem)):
+                report.problems.append(f"{where}: the same seed gave a different result")
+        where = "3D unreachable goal" + label
         report.checked.append(where)
-        a = plan(problem)
-        if _check_voxel_result(where, problem, a, report, spec.name) and not _same3(a, plan(problem)):
-            report.problems.append(f"{where}: the same seed gave a different result")
-    report.checked.append("3D unreachable goal")
-    res = plan(unreachable_problem3())
-    if getattr(res, "status", None) != FAILED:
-        report.problems.append(f"3D unreachable goal: status {getattr(res, 'status', None)!r}, expected 'failed'")
+        res = plan(replace(unreachable_problem3(), sensor=sensor))
+        if getattr(res, "status", None) != FAILED:
+            report.problems.append(f"{where}: status {getattr(res, 'status', None)!r}, expected 'failed'")
+
+
+#: The sensor ``(R, model)`` a voxel form that senses is checked with besides full knowledge.
+CHECK_SENSOR3 = (2.0, "los")
 
 
 def _registered(spec: PlannerSpec) -> bool:
