@@ -4,8 +4,9 @@ On random small voxel worlds, for every team rule, ``los`` and ``disc`` and rang
 checked independently of the swarm's own code at every step: the exact 3D motion-rule
 checker (:func:`check_transition3`: one voxel a move, every voxel of its box free, no shared
 voxel, no swap or crossing) and the vectorised one (:func:`count_violations3`); every voxel
-of every move's box was sensed at that step by some robot (recomputed here with
-:func:`sense3` from the recorded positions); the goal is reached whenever the start's
+of every move's box was sensed at that step by some robot, and by the moving robot itself
+when its range reaches the whole box (recomputed here with :func:`sense3` from the recorded
+positions); the goal is reached whenever the start's
 region holds it and ``unreachable`` is reported otherwise; the same inputs give the same run.
 """
 
@@ -30,7 +31,7 @@ from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import VoxelBelief, sense3
 from swarmpath.stop import Stop
-from swarmpath.swarm.local_voxels import VolumeFields, frontier_voxels, run_voxel_team
+from swarmpath.swarm.local_voxels import VolumeFields, frontier_voxels, max_axes, run_voxel_team
 from swarmpath.swarm.team import TEAM_RULES
 from swarmpath.swarm.voxel import check_transition3, count_violations3, formation3
 from swarmpath.voxel_problem import problem_from_voxels
@@ -71,13 +72,15 @@ def _check_run(b, sensor, frames):
     for t in range(len(frames) - 1):
         before, after = frames[t].astype(np.int64), frames[t + 1].astype(np.int64)
         assert check_transition3(b, before, after) == [], t
-        sensed = set()
-        for c in before:
-            sensed.update(sense3(sensor, c, b).tolist())
-        for p, q in zip(before.tolist(), after.tolist()):
-            for dx, dy, dz in _box([q[k] - p[k] for k in range(3)]):
+        own = [set(sense3(sensor, c, b).tolist()) for c in before]
+        sensed = set().union(*own)
+        for i, (p, q) in enumerate(zip(before.tolist(), after.tolist())):
+            d = [q[k] - p[k] for k in range(3)]
+            for dx, dy, dz in _box(d):
                 v = (p[2] + dz) * ys * xs + (p[1] + dy) * xs + p[0] + dx
                 assert v in sensed, (t, p, q)  # sensed at this step, by some robot
+                if sum(map(abs, d)) <= max_axes(sensor):  # a move whose box the robot reaches: by itself
+                    assert v in own[i], (t, i, p, q)
                 assert not b[p[2] + dz, p[1] + dy, p[0] + dx]
 
 

@@ -43,7 +43,9 @@ first, then index), in up to ``rounds`` rounds: each takes its best move whose t
 empty and whose doubled midpoint ``p + q`` no move of this step has taken (two unit moves
 meet, swap or cross, exactly when those coincide); a robot whose better voxel is held by
 a robot still to move waits for the next round. So no two robots share a voxel, none swap
-or cross, every move spans free voxels only, and no robot enters a voxel not sensed now.
+or cross, every move spans free voxels only, and no robot enters a voxel not sensed now
+(by itself, for a move whose box lies within its range: every voxel of that box in sight
+of it unless a blocked voxel of the box hides it; by another robot, for a longer one).
 
 *Why the goal is reached.* The leader has the least goal distance ``g`` of all robots, and
 its best move lowers ``g`` by the move's cost: that voxel is nearer the goal than every
