@@ -147,7 +147,8 @@ def test_the_checker_plans_in_every_dimension_the_planner_declares(name):
     assert report.ok, str(report)
     assert "an undeclared option" in report.checked
     if 3 in spec.dims:
-        assert in_3d == ["3D open box", "3D floor with a hole", "3D cluttered", "3D unreachable goal"]
+        names = ["3D open box", "3D floor with a hole", "3D cluttered", "3D unreachable goal"]
+        assert in_3d == names + ([f"{n} sensing 2 los" for n in names] if spec.senses3d else [])
     else:
         assert in_3d == ["3D refused (no voxel form)"]
 

@@ -182,6 +182,9 @@ def test_a_wall_in_the_way_is_found_and_walked_round():
     assert res.summary["known_fraction"] < 1.0 and res.summary["first_arrival_step"] == res.steps
     assert (res.path[:, 0] == 8).any()  # through the gap
     assert not b[res.path[:, 2], res.path[:, 1], res.path[:, 0]].any()
+    cells = formation3(b, (0, 0, 0), 5)
+    for rule in TEAM_RULES:  # the run's own check of every step finds nothing either
+        assert run_voxel_team(problem, cells, followers=rule, validate=True).violations == []
 
 
 class _StopAfter(Stop):
