@@ -31,7 +31,7 @@ from swarmpath.search.voxel import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import VoxelBelief, sense3
 from swarmpath.stop import Stop
-from swarmpath.swarm.local_voxels import VolumeFields, frontier_voxels, max_axes, run_voxel_team
+from swarmpath.swarm.local_voxels import VolumeFields, check_walkers3, frontier_voxels, max_axes, run_voxel_team
 from swarmpath.swarm.team import TEAM_RULES
 from swarmpath.swarm.voxel import check_transition3, count_violations3, formation3
 from swarmpath.voxel_problem import problem_from_voxels
@@ -65,14 +65,20 @@ def _region(b, start) -> int:
     return int(np.isfinite(voxel_distance_oracle(b, start)).sum())
 
 
-def _check_run(b, sensor, frames):
-    """Every step of ``frames`` against the motion rules and the sensing rule (module docstring)."""
+def _check_run(b, sensor, frames, walkers=None):
+    """Every step of ``frames`` against the motion rules and the sensing rule (module docstring);
+    with ``walkers`` ``(T + 1, K, 3)``, also against theirs (they hide what is behind them)."""
     zs, ys, xs = b.shape
     assert count_violations3(b, frames) == 0
     for t in range(len(frames) - 1):
         before, after = frames[t].astype(np.int64), frames[t + 1].astype(np.int64)
         assert check_transition3(b, before, after) == [], t
-        own = [set(sense3(sensor, c, b).tolist()) for c in before]
+        seen_by = b
+        if walkers is not None:
+            assert check_walkers3(b, before, after, walkers[t], walkers[t + 1]) == [], t
+            seen_by = b.copy()
+            seen_by[walkers[t][:, 2], walkers[t][:, 1], walkers[t][:, 0]] = True
+        own = [set(sense3(sensor, c, seen_by).tolist()) for c in before]
         sensed = set().union(*own)
         for i, (p, q) in enumerate(zip(before.tolist(), after.tolist())):
             d = [q[k] - p[k] for k in range(3)]
@@ -81,7 +87,7 @@ def _check_run(b, sensor, frames):
                 assert v in sensed, (t, p, q)  # sensed at this step, by some robot
                 if sum(map(abs, d)) <= max_axes(sensor):  # a move whose box the robot reaches: by itself
                     assert v in own[i], (t, i, p, q)
-                assert not b[p[2] + dz, p[1] + dy, p[0] + dx]
+                assert not seen_by[p[2] + dz, p[1] + dy, p[0] + dx]  # no wall, no walker
 
 
 @settings(max_examples=40, deadline=None)
@@ -105,6 +111,37 @@ def test_every_step_legal_sensed_and_the_goal_reached(seed, density, model, radi
         assert step == run.sim.steps and tuple(run.sim.frames[-1][robot]) == (xs - 1, ys - 1, zs - 1)
     again = run_voxel_team(problem, cells, followers=rule, step_limit=20 * b.size + 100)
     assert np.array_equal(again.sim.frames, run.sim.frames) and np.array_equal(again.sim.trail, run.sim.trail)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.floats(0.0, 0.3), st.sampled_from(["los", "disc"]), st.sampled_from([1.0, 1.5, 3.0]),
+       st.sampled_from(TEAM_RULES), st.integers(1, 6), st.integers(1, 4))
+def test_random_walkers_every_step_legal_and_sensed(seed, density, model, radius, rule, robots, walkers):
+    b = _world(seed, (5, 6, 6), density)
+    assume(_region(b, (0, 0, 0)) >= robots + walkers + 30)
+    sensor = SensorModel(radius, model)
+    problem = replace(_problem(b, sensor), movers=walkers, mover_seed=seed % 1000)
+    cells = formation3(b, (0, 0, 0), robots)
+    run = run_voxel_team(problem, cells, followers=rule, step_limit=400)
+    assert run.movers.shape == (run.sim.steps + 1, walkers, 3)
+    _check_run(b, sensor, run.sim.frames, run.movers)
+    assert not b[run.mover_seen].any()  # a voxel a walker was seen on is no wall
+    zs, ys, xs = b.shape
+    reachable = np.isfinite(voxel_distance_oracle(b, (0, 0, 0))[zs - 1, ys - 1, xs - 1])
+    assert (run.sim.reason == "unreachable") == (not reachable)
+    again = run_voxel_team(problem, cells, followers=rule, step_limit=400)
+    assert np.array_equal(again.sim.frames, run.sim.frames) and np.array_equal(again.movers, run.movers)
+
+
+def test_walkers_never_block_a_robot_for_good():
+    """On open worlds the swarm meets walkers and still arrives, every step legal."""
+    for seed in range(4):
+        b = np.zeros((6, 8, 8), bool)
+        problem = replace(problem_from_voxels(b, (0, 0, 0), (7, 7, 5), goal_tolerance=0.0),
+                          sensor=SensorModel(2.0, "los"), movers=6, mover_seed=seed)
+        res = plan_voxels(problem, PSO(robots=8), np.random.default_rng(0))
+        assert res.success and res.movers.shape[1:] == (6, 3) and res.summary["movers"] == 6
+        _check_run(b, problem.sensor, res.sim.frames, res.movers)
 
 
 @settings(max_examples=40, deadline=None)
@@ -225,15 +262,28 @@ def test_cli_run_with_sensing(tmp_path):
     assert count_violations3(read_3dmap(CUP), frames) == 0
 
 
+def test_cli_run_with_walkers(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", str(CUP), "--planner", "pso", "--robots", "20", "--sensing", "4", "--movers", "6",
+                 "--start", "13,13,13", "--goal", "29,30,30", "--out", str(out), "--no-figures"]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["success"] and doc["movers"] == 6
+    with np.load(out / "trajectory.npz") as z:
+        assert z["movers"].shape == (z["positions"].shape[0], 6, 3)
+
+
 @pytest.mark.parametrize("flags, says", [
     (["--followers", "paper"], "--followers"),
     (["--field", "ring"], "--field"),
-    (["--sensing", "4", "--movers", "2"], "--movers"),
+    (["--planner", "dstar-lite", "--movers", "2"], "--movers"),
+    (["--sensing", "0", "--movers", "2"], "give --sensing R"),
 ])
 def test_cli_unsupported_exit_2(flags, says, capsys):
-    args = ["run", str(CUP), "--planner", "pso", "--start", "13,13,13", "--goal", "29,30,30", "--no-figures"]
+    args = ["run", str(CUP), "--start", "13,13,13", "--goal", "29,30,30", "--no-figures"]
     if "--sensing" not in flags:
         args += ["--sensing", "4"]
+    if "--planner" not in flags:
+        args += ["--planner", "pso"]
     code = main(args + flags)
     err = capsys.readouterr().err
     assert code == 2 and says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

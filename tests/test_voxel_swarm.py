@@ -69,7 +69,7 @@ def test_check_transition3_golden():
 def test_midpoints_are_meeting():
     """Two distinct unit moves meet (other than following) exactly when their doubled midpoints agree."""
     from swarmpath.cells import MOVES3
-    from swarmpath.swarm.voxel import _meet
+    from swarmpath.swarm.voxel import meet3 as _meet
 
     cube = [(x, y, z) for x in range(3) for y in range(3) for z in range(3)]
     rng = np.random.default_rng(0)

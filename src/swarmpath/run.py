@@ -232,10 +232,9 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     if voxels:  # a voxel world
         from .run3d import run_voxels
 
-        if movers:
-            raise InputError("--movers is not supported in voxel worlds yet", field="movers")
         stop = _stop_of(time_limit, stop, option_label)
         return run_voxels(source, out=out, planner=planner, options=given, sensing=sensing, sensor_model=sensor_model,
+                          movers=movers,
                           seed=seed, steps=steps, goal_tolerance=goal_tolerance, start=start, goal=goal,
                           vicinity_depth=vicinity_depth, record=record, figures=figures, option_label=option_label,
                           videos=movie["formats"] if movie else (), fps=fps, before_plan=before_plan,

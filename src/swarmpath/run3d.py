@@ -23,7 +23,7 @@ from .outputs import run_folder, write_json, write_npz
 from .planners import get_spec, specs
 from .planners.pso3d import VoxelPlanResult
 from .planners.voxels import check_voxel_planner, plan_in_voxels
-from .sensing.setup import DEFAULT_SENSOR_MODEL, check_sensing
+from .sensing.setup import DEFAULT_SENSOR_MODEL, check_sensing, mover_seed
 from .stop import NEVER, Stop
 from .swarm.simulate import Recording
 from .voxel_problem import VoxelProblem, problem_from_arena3d, problem_from_voxels
@@ -90,8 +90,11 @@ def trajectory_arrays3(problem: VoxelProblem, result: VoxelPlanResult) -> dict[s
     else:
         frames = sim.frames if sim.frames is not None else np.zeros((0, n, 3), np.int32)
         steps, trail, leader = sim.frame_steps, sim.trail, sim.leader
-    return {"positions": frames.astype(np.int32), "steps": steps.astype(np.int64), "blocked": problem.grid.blocked,
-            "leader": leader.astype(np.int64), "trail": trail.astype(np.int32), "path": result.path.astype(np.int32)}
+    out = {"positions": frames.astype(np.int32), "steps": steps.astype(np.int64), "blocked": problem.grid.blocked,
+           "leader": leader.astype(np.int64), "trail": trail.astype(np.int32), "path": result.path.astype(np.int32)}
+    if result.movers is not None:  # the random walkers' voxels at every step (T + 1, K, 3)
+        out["movers"] = result.movers.astype(np.int32)
+    return out
 
 
 def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = "pso",
@@ -100,7 +103,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
                vicinity_depth: int = MatrixValues.vicinity_depth, record: str = "all", figures: bool = True,
                option_label=str, videos: tuple[str, ...] = (), fps: float = 20.0,
                before_plan=None, stop: Stop = NEVER, time_limit: float | None = None, sensing: float | None = None,
-               sensor_model: str = "los") -> VoxelRunOutput:
+               sensor_model: str = "los", movers: int = 0) -> VoxelRunOutput:
     """Plan in the voxel world of ``source`` (``blocked`` ``(Z, Y, X)``) and write the outputs into ``out``.
 
     The planners of :func:`~swarmpath.planners.voxels.voxel_planners` move in 3D (the swarm,
@@ -113,7 +116,8 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
     ``stop`` (or ``time_limit``, seconds from the end of ``before_plan``) stops the run as in
     :func:`swarmpath.run.run`: between the swarm's steps and the files written. ``sensing``
     (voxels) and ``sensor_model`` give the robot a sensor (:func:`~swarmpath.sensing.setup.check_sensing`),
-    for the planners whose voxel form senses (``dstar-lite``, ``pso``).
+    for the planners whose voxel form senses (``dstar-lite``, ``pso``); ``movers`` random walkers
+    (:mod:`swarmpath.world.voxel_movers`) move among the robots of a sensing ``pso``.
     """
     check_voxel_planner(planner)
     zones = source.arena is not None  # a 3D arena file
@@ -134,6 +138,11 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
         able = ", ".join(s.name for s in specs() if s.senses3d)
         raise InputError(f"planner {planner!r} does not sense in voxel worlds; planners that do: {able}",
                          field="sensing")
+    if isinstance(movers, bool) or not isinstance(movers, (int, np.integer)) or movers < 0:
+        raise InputError(f"must be a number of random walkers >= 0, got {movers!r}", field="movers")
+    if movers and sensor is None:
+        raise InputError("random walkers in a voxel world meet robots that sense only; give --sensing R",
+                         field="movers")
     opts = spec.parse(dict(options or {}), label=option_label)
     recording = Recording.parse(record)
     if not zones:
@@ -152,7 +161,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
         problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                       step_limit=steps, resolution=source.resolution, source=source.path)
     if sensor is not None:
-        problem = replace(problem, sensor=sensor)
+        problem = replace(problem, sensor=sensor, movers=int(movers), mover_seed=mover_seed(seed))
     result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording, stop=stop)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)

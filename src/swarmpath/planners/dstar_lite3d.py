@@ -37,6 +37,7 @@ import time
 import numpy as np
 
 from ..cells import MOVES3
+from ..errors import InputError
 from ..kernels import dstar_lite3d as kd
 from ..search.voxel import padded_index, voxel_path_length
 from ..sensing.voxels import VoxelBelief
@@ -95,6 +96,9 @@ def remove_loops3(walk: np.ndarray) -> np.ndarray:
 def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=NEVER) -> VoxelPlanResult:
     """D* Lite with one sensing robot on ``problem`` (see the module docstring)."""
     o = options
+    if problem.movers:
+        raise InputError("dstar-lite meets no random walkers in a voxel world; pso with --sensing does",
+                         field="movers")
     t0 = time.perf_counter()
     grid = problem.grid
     zs, ys, xs = grid.shape

@@ -11,7 +11,8 @@ With a sensor (``--sensing R``) the robots know only what they sensed: the sensi
 ``nearest``, on the ``geodesic`` field). Its path runs to the first robot at the goal through
 the visited voxels, its moves spanning voxels known free (the true map where those leave the
 start unconnected); ``summary`` adds the keys of local planning (``sensing``, ``sensor_model``,
-``first_arrival_step``, ``distance_travelled``, ``known_fraction``) and ``searches``.
+``first_arrival_step``, ``distance_travelled``, ``known_fraction``), ``searches`` and ``movers``
+(the random walkers among the robots, ``--movers K``; their voxels at every step are ``movers``).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ from .registry import register_3d
 @dataclass(frozen=True, eq=False)
 class VoxelPlanResult:
     """What a 3D planner produced: status, path ``(k, 3)``, the simulation (a walk of one robot
-    for ``astar``), the power ``(Z, Y, X)`` (None without a field) and volumes ``layers`` by name."""
+    for ``astar``), the power ``(Z, Y, X)`` (None without a field), volumes ``layers`` by name and
+    the random walkers' voxels at every step ``movers`` ``(T + 1, K, 3)`` (None without)."""
 
     planner: str
     status: str
@@ -56,6 +58,7 @@ class VoxelPlanResult:
     robots: int
     summary: dict = field(default_factory=dict)
     layers: dict = field(default_factory=dict)
+    movers: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -157,7 +160,7 @@ def plan_sensing3(problem: VoxelProblem, options: PSOOptions, *, recording: Reco
                "sensor_model": problem.sensor.model,
                "first_arrival_step": None if run.arrival is None else run.arrival[0],
                "distance_travelled": {"first": first, "total": float(run.travelled.sum())},
-               "known_fraction": belief.known_fraction, "searches": run.searches}
+               "known_fraction": belief.known_fraction, "searches": run.searches, "movers": problem.movers}
     params = {"robots": o.robots, "rounds": o.rounds, "field": o.field, "followers": o.followers,
               "record": str(recording)}
     d = run.goal_distance
@@ -166,7 +169,7 @@ def plan_sensing3(problem: VoxelProblem, options: PSOOptions, *, recording: Reco
         "pso", status, sim.reason, path, start, end, params,
         {"plan_s": t_end - t0, "swarm_s": t_sim - t0, "path_s": t_end - t_sim,
          **{f"{k}_s": v for k, v in run.seconds.items()}},
-        sim, None, o.robots, summary, {"believed_distance": np.where(np.isfinite(d), d, np.nan)})
+        sim, None, o.robots, summary, {"believed_distance": np.where(np.isfinite(d), d, np.nan)}, run.movers)
 
 
 register_3d("pso", plan_voxels, senses=True)

@@ -153,27 +153,33 @@ class VoxelBelief:
         self._sensed_at = np.full(self.shape, -1, dtype=np.int64)
         self.step = -1
 
-    def sense(self, cell, step: int) -> np.ndarray:
-        """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels newly believed blocked."""
+    def sense(self, cell, step: int, movers: np.ndarray | None = None) -> np.ndarray:
+        """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels whose belief changed
+        (newly believed blocked; with moving obstacles, also those believed free again).
+
+        ``movers`` (bool ``(Z, Y, X)``, optional) are the voxels moving obstacles cover now: they hide
+        what is behind them and are believed blocked while they are sensed covered."""
         self.step = int(step)
         flat_b = self.believed_blocked.reshape(-1)
+        now = self._true if movers is None else self._true | movers
         if self.sensor is None:
-            seen = None
-            new = np.flatnonzero(self._true.reshape(-1) & ~flat_b)
+            seen = np.arange(flat_b.size)
             self._sensed_at[:] = step
             self.known_at[self.known_at < 0] = step
         else:
-            seen = sense3(self.sensor, cell, self._true)
+            seen = sense3(self.sensor, cell, now)
             self._sensed_at.reshape(-1)[seen] = step
             ka = self.known_at.reshape(-1)
             ka[seen[ka[seen] < 0]] = step
-            new = seen[self._true.reshape(-1)[seen] & ~flat_b[seen]]
-        flat_b[new] = True
-        return new
+        b = now.reshape(-1)[seen]
+        changed = seen[b != flat_b[seen]]
+        flat_b[changed] = ~flat_b[changed]
+        return changed
 
     def legal_bits(self, cell) -> int:
         """Bit ``m`` set when move :data:`MOVES3` ``[m]`` from ``cell`` is allowed now: every voxel of its
-        box (the target included) inside the volume, sensed at this step and free. Staying always is."""
+        box (the target included) inside the volume, sensed at this step and free (of walls and of the
+        moving obstacles sensed on it). Staying always is."""
         return int(self.legal_bits_at(np.asarray(cell, dtype=np.int64).reshape(1, 3))[0])
 
     def legal_bits_at(self, cells: np.ndarray) -> np.ndarray:
@@ -183,9 +189,14 @@ class VoxelBelief:
         inside = ((v >= 0) & (v < np.array(self.shape[::-1]))).all(axis=3)
         zs, ys, xs = self.shape
         x, y, z = np.clip(v[..., 0], 0, xs - 1), np.clip(v[..., 1], 0, ys - 1), np.clip(v[..., 2], 0, zs - 1)
-        ok = (inside & ~self._true[z, y, x] & (self._sensed_at[z, y, x] == self.step)).all(axis=2)
+        ok = (inside & ~self.believed_blocked[z, y, x] & (self._sensed_at[z, y, x] == self.step)).all(axis=2)
         ok[:, 0] = True
         return (ok.astype(np.uint32) << np.arange(len(MOVES3), dtype=np.uint32)).sum(axis=1, dtype=np.uint32)
+
+    @property
+    def sensed_now(self) -> np.ndarray:
+        """bool ``(Z, Y, X)``: the voxels sensed at the last step sensed."""
+        return self._sensed_at == self.step
 
     @property
     def known(self) -> np.ndarray:

@@ -57,6 +57,15 @@ there are finitely many; the believed walls are real and unknown voxels optimist
 while the goal can be reached, ``g`` is finite. When no robot has a finite ``g``, the known
 walls alone cut the goal off: ``unreachable`` is a proof.
 
+*Random walkers* (``problem.movers``, :class:`~swarmpath.world.voxel_movers.VoxelWalkers`) move
+once a step after the robots, around them. A robot senses a voxel a walker covers as blocked
+(walkers hide what is behind them too) until it senses it free again, tells it from a wall
+(:attr:`VoxelTeamRun.mover_seen`), and never enters a voxel a walker covers. The fields count
+a walker where it is sensed now only (a voxel a walker was seen on and not sensed since is
+free for them, as unknown voxels are), so that a walker seen once never walls a way off for good. With walkers the
+goal is reached as long as they let the robots by, which the step limit bounds; ``unreachable``
+is then decided on the known walls alone (a second search when no robot has a finite ``g``).
+
 *Why a module of its own.* The 2D sensing swarm repairs its field in place with a kernel
 that counts two kinds of moves (:mod:`swarmpath.kernels.repair`), and its legal bits and
 team searches unroll the 8 moves (:mod:`swarmpath.sensing.world`, :mod:`swarmpath.kernels.team_search`);
@@ -85,7 +94,8 @@ from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation
 from .state import SwarmState
 from .team import TEAM_RULES
-from .voxel import check_transition3, move_index3
+from ..world.voxel_movers import VoxelWalkers, random_walkers3
+from .voxel import check_transition3, meet3, move_index3
 
 _AXES = (MOVES3 != 0).sum(axis=1)
 _ALL = Recording()
@@ -178,8 +188,12 @@ class VoxelTeamRun:
     seconds : dict
         Seconds by part of the step: ``sense``, ``fields``, ``step``.
     violations : list of str
-        With ``validate``, every motion rule broken (:func:`check_transition3`) and every move
-        not allowed when it was made.
+        With ``validate``, every motion rule broken (:func:`check_transition3`, and with walkers
+        :func:`check_walkers3`) and every move not allowed when it was made.
+    movers : int64 ``(steps + 1, K, 3)`` or None
+        The random walkers' voxels at every step (None without walkers).
+    mover_seen : bool ``(Z, Y, X)``
+        Voxels some robot sensed a walker on.
     """
 
     sim: Simulation
@@ -190,6 +204,8 @@ class VoxelTeamRun:
     searches: int
     seconds: dict
     violations: list
+    movers: np.ndarray | None = None
+    mover_seen: np.ndarray | None = None
 
 
 def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0], rounds: int = 3,
@@ -221,27 +237,42 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     scout = (np.arange(n) % 2 == 1) if followers == "frontier" else np.zeros(n, dtype=bool)
     explore = followers != "dstar"
     seconds = {"sense": 0.0, "fields": 0.0, "step": 0.0}
-    state = {"goal": None, "front": None, "known": -1, "searches": 0}
+    state = {"goal": None, "front": None, "known": -1, "searches": 0, "walls": None}
+    walkers = None
+    if problem.movers:
+        mrng = np.random.default_rng(problem.mover_seed)
+        walkers = VoxelWalkers(random_walkers3(problem.movers, truth, np.vstack([cells, [[gx, gy, gz]]]), mrng),
+                               truth, mrng)
+    track = [] if walkers is None else [walkers.cells.copy()]
+    mover_seen = np.zeros(shape, dtype=bool)
 
     def sense(p: np.ndarray, step: int) -> None:
         t0 = time.perf_counter()
         found = False
+        mask = None if walkers is None else walkers.mask
         for c in p:
-            found |= len(belief.sense(c, step)) > 0
+            found |= len(belief.sense(c, step, mask)) > 0
+        walls = belief.believed_blocked
+        if mask is not None:  # a walker counts where it is seen now; elsewhere its voxels are free
+            now = belief.sensed_now
+            mover_seen[mask & now] = True
+            walls = walls & ~(mover_seen & ~now)
+            found = state["walls"] is None or not np.array_equal(walls, state["walls"])
+            state["walls"] = walls
         t1 = time.perf_counter()
         if found or state["goal"] is None:
-            state["goal"] = fields.distance(belief.believed_blocked, goal_src)
+            state["goal"] = fields.distance(walls, goal_src)
             state["searches"] += 1
         if explore:
             known = belief.known
             count = int(known.sum())
-            if count != state["known"]:
+            if count != state["known"] or (found and mask is not None):
                 state["known"] = count
-                fr = np.flatnonzero(frontier_voxels(known, belief.believed_blocked))
+                fr = np.flatnonzero(frontier_voxels(known, walls))
                 if len(fr):
                     z, rest = np.divmod(fr, shape[1] * shape[2])
                     y, x = np.divmod(rest, shape[2])
-                    state["front"] = fields.distance(belief.believed_blocked, fields.flat(np.stack([x, y, z], 1)))
+                    state["front"] = fields.distance(walls, fields.flat(np.stack([x, y, z], 1)))
                     state["searches"] += 1
                 else:
                     state["front"] = None
@@ -274,7 +305,8 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
             arrival = (k, int(at[0]))
             reason = "goal"
             break
-        if not np.isfinite(g_here).any():
+        if not np.isfinite(g_here).any() and (walkers is None or not np.isfinite(
+                fields.distance(belief.believed_blocked & ~mover_seen, goal_src)[fields.flat(pos)]).any()):
             reason = "unreachable"
             break
         if k >= limit:
@@ -286,11 +318,18 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
         goal_known = bool(belief.known_at[gz, gy, gx] >= 0)
         walk = _walked_fields(followers, n, leader, scout, goal_known, state, fields.flat(pos))
         new = _resolve(pos, fields, walk, bits, leader, rounds, occ)
+        bad = []
         if validate:
             bad = check_transition3(truth, pos, new)
             for i, d in enumerate((new - pos).tolist()):
                 if max(map(abs, d)) <= 1 and not int(bits[i]) >> move_index3(d) & 1:
                     bad.append(f"robot {i} took move {tuple(d)} from {tuple(pos[i].tolist())}, not allowed now")
+        if walkers is not None:
+            walkers.step(pos, new)
+            track.append(walkers.cells.copy())
+            if validate:
+                bad += check_walkers3(truth, pos, new, track[-2], track[-1])
+        if validate:
             violations += [f"step {k}: {b}" for b in bad]
         travelled += np.sqrt(((new - pos) ** 2).sum(axis=1))
         pos = new
@@ -318,7 +357,31 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
                      np.asarray(frame_steps, dtype=np.int64), final)
     zs, ys, xs = shape
     goal = state["goal"].reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1].copy()
-    return VoxelTeamRun(sim, belief, arrival, travelled, goal, state["searches"], seconds, violations)
+    return VoxelTeamRun(sim, belief, arrival, travelled, goal, state["searches"], seconds, violations,
+                        None if walkers is None else np.stack(track).astype(np.int64), mover_seen)
+
+
+def check_walkers3(blocked: np.ndarray, robots_before: np.ndarray, robots_after: np.ndarray,
+                   walkers_before: np.ndarray, walkers_after: np.ndarray) -> list[str]:
+    """Every rule between robots and random walkers broken in one step (empty when none): a robot
+    entering a voxel a walker covered as the robots moved, a walker on a robot's voxel after the
+    step, a walker's move that breaks the motion rules on the true map (one voxel, a free box),
+    a robot and a walker whose moves swap or cross (exact segment geometry)."""
+    out = []
+    rb, ra = np.asarray(robots_before).tolist(), np.asarray(robots_after).tolist()
+    wb, wa = np.asarray(walkers_before).tolist(), np.asarray(walkers_after).tolist()
+    covered, robots = set(map(tuple, wb)), set(map(tuple, ra))
+    for i, q in enumerate(ra):
+        if tuple(q) in covered:
+            out.append(f"robot {i} is on {tuple(q)}, which a walker covered as it moved")
+    for j, (p, q) in enumerate(zip(wb, wa)):
+        if tuple(q) in robots:
+            out.append(f"walker {j} is on a robot's voxel {tuple(q)}")
+        out += [f"walker {j}: {b}" for b in check_transition3(blocked, [p], [q])]
+        for i in range(len(ra)):
+            if p != q and rb[i] != ra[i] and meet3(p, q, rb[i], ra[i]) is not None:
+                out.append(f"walker {j} and robot {i} met: {tuple(p)}->{tuple(q)}, {tuple(rb[i])}->{tuple(ra[i])}")
+    return out
 
 
 def _walked_fields(followers, n, leader, scout, goal_known, state, here) -> list[np.ndarray]:
@@ -399,4 +462,4 @@ def _cells(flat: np.ndarray, dims) -> np.ndarray:
     return np.stack([x - 1, y - 1, z - 1], axis=1)
 
 
-__all__ = ["VolumeFields", "VoxelTeamRun", "frontier_voxels", "max_axes", "run_voxel_team"]
+__all__ = ["VolumeFields", "VoxelTeamRun", "check_walkers3", "frontier_voxels", "max_axes", "run_voxel_team"]

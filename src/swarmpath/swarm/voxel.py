@@ -166,7 +166,7 @@ def step3(state: SwarmState3, world: World3D, params: SwarmParams, u: float, r: 
 # --------------------------------------------------------------------------- the motion rules
 
 
-def _meet(p, q, a, b) -> Fraction | None:
+def meet3(p, q, a, b) -> Fraction | None:
     """Whether segments ``p -> q`` and ``a -> b`` (integer points) meet other than where one ends
     and the other begins; exact, in rationals. Returns a witness ``t`` along ``p -> q`` or None."""
     d1 = [Fraction(q[k] - p[k]) for k in range(3)]
@@ -239,7 +239,7 @@ def check_transition3(blocked: np.ndarray, before: np.ndarray, after: np.ndarray
         for j in movers[k + 1:]:
             if a[i] == a[j]:
                 continue  # said above
-            if _meet(b[i], a[i], b[j], a[j]) is not None:
+            if meet3(b[i], a[i], b[j], a[j]) is not None:
                 kind = "swapped" if (b[i], a[i]) == (a[j], b[j]) else "crossed"
                 problems.append(f"robots {i} and {j} {kind}: {tuple(b[i])}->{tuple(a[i])} meets "
                                 f"{tuple(b[j])}->{tuple(a[j])}")
