@@ -4,13 +4,15 @@ Run from the repository root::
 
     python benchmarks/sensing_swarm3d.py                         # 4 families x sides 16, 24 x 4 seeds
     python benchmarks/sensing_swarm3d.py --sizes 32 --instances 2 --followers frontier
+    python benchmarks/sensing_swarm3d.py --movers 10                # with 10 random walkers
 
 For each family of :mod:`swarmpath.world.voxel_generate` (cup, floors, pillars, blobs),
 side of ``--sizes`` and seed ``0 .. --instances - 1``, the world with its start and goal
 (:func:`~swarmpath.world.voxel_generate.generate_voxels`) is planned by ``pso`` with
 ``--robots`` robots sensing (:func:`swarmpath.planners.pso3d.plan_voxels` on a problem with a
 sensor), for each rule of ``--followers``, range ``R`` of ``--ranges`` and sensor model
-(``los``, ``disc``), goal tolerance 0. Printed per family, side, rule, ``R`` and model:
+(``los``, ``disc``), goal tolerance 0, among ``--movers`` random walkers (seeded by the
+world's seed). Printed per family, side, rule, ``R`` and model:
 success, median and largest steps to the first arrival, median path length over the
 optimum (scipy's Dijkstra, :func:`swarmpath.search.voxel.voxel_distance_oracle`), the
 motion-rule breaks over every recorded step (:func:`~swarmpath.swarm.voxel.count_violations3`)
@@ -42,6 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ranges", type=float, nargs="+", default=[4.0])
     ap.add_argument("--followers", nargs="+", default=list(TEAM_RULES), choices=TEAM_RULES)
     ap.add_argument("--robots", type=int, default=30)
+    ap.add_argument("--movers", type=int, default=0)
     args = ap.parse_args(argv)
     spec = get_spec("pso")
     runs = solved = breaks = 0
@@ -54,6 +57,7 @@ def main(argv=None) -> int:
             for seed in range(args.instances):
                 b, s, g = generate_voxels(family, size, np.random.default_rng(seed))
                 p = problem_from_voxels(b, s, g, goal_tolerance=0.0)
+                p = replace(p, movers=args.movers, mover_seed=seed)
                 worlds.append((b, p, float(voxel_distance_oracle(b, s)[g[2], g[1], g[0]])))
             for rule in args.followers:
                 options = spec.parse({"robots": args.robots, "followers": rule})
