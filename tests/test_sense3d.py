@@ -292,7 +292,8 @@ def test_cli_unsupported_exit_2(flags, says, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("family", VOXEL_FAMILIES)
 def test_generated_worlds_all_reached(family):
-    """Every family, sides 12 and 20, three seeds, every rule, two sensors: 100%, every step legal."""
+    """Every family, sides 12 and 20, three seeds, every rule, two sensors, and among 8 random walkers:
+    100%, every step legal."""
     for size in (12, 20):
         for seed in range(3):
             b, s, g = generate_voxels(family, size, np.random.default_rng(seed))
@@ -302,3 +303,8 @@ def test_generated_worlds_all_reached(family):
                     res = plan_voxels(replace(base, sensor=sensor), PSO(robots=30, followers=rule), np.random.default_rng(0))
                     assert res.success, (family, size, seed, rule, sensor)
                     assert count_violations3(b, res.sim.frames) == 0
+            walked = replace(base, sensor=SensorModel(3.0, "los"), movers=8, mover_seed=seed)
+            res = plan_voxels(walked, PSO(robots=30), np.random.default_rng(0))
+            assert res.success and count_violations3(b, res.sim.frames) == 0, (family, size, seed, "walkers")
+            f, w = res.sim.frames, res.movers
+            assert all(check_walkers3(b, f[t], f[t + 1], w[t], w[t + 1]) == [] for t in range(len(f) - 1))
