@@ -57,7 +57,7 @@ def main(argv=None) -> int:
             for seed in range(args.instances):
                 b, s, g = generate_voxels(family, size, np.random.default_rng(seed))
                 p = problem_from_voxels(b, s, g, goal_tolerance=0.0)
-                p = replace(p, movers=args.movers, mover_seed=seed)
+                p = replace(p, walkers=args.movers, mover_seed=seed)
                 worlds.append((b, p, float(voxel_distance_oracle(b, s)[g[2], g[1], g[0]])))
             for rule in args.followers:
                 options = spec.parse({"robots": args.robots, "followers": rule})

@@ -120,7 +120,7 @@ def test_random_walkers_every_step_legal_and_sensed(seed, density, model, radius
     b = _world(seed, (5, 6, 6), density)
     assume(_region(b, (0, 0, 0)) >= robots + walkers + 30)
     sensor = SensorModel(radius, model)
-    problem = replace(_problem(b, sensor), movers=walkers, mover_seed=seed % 1000)
+    problem = replace(_problem(b, sensor), walkers=walkers, mover_seed=seed % 1000)
     cells = formation3(b, (0, 0, 0), robots)
     run = run_voxel_team(problem, cells, followers=rule, step_limit=400)
     assert run.movers.shape == (run.sim.steps + 1, walkers, 3)
@@ -138,7 +138,7 @@ def test_walkers_never_block_a_robot_for_good():
     for seed in range(4):
         b = np.zeros((6, 8, 8), bool)
         problem = replace(problem_from_voxels(b, (0, 0, 0), (7, 7, 5), goal_tolerance=0.0),
-                          sensor=SensorModel(2.0, "los"), movers=6, mover_seed=seed)
+                          sensor=SensorModel(2.0, "los"), walkers=6, mover_seed=seed)
         res = plan_voxels(problem, PSO(robots=8), np.random.default_rng(0))
         assert res.success and res.movers.shape[1:] == (6, 3) and res.summary["movers"] == 6
         _check_run(b, problem.sensor, res.sim.frames, res.movers)
@@ -303,7 +303,7 @@ def test_generated_worlds_all_reached(family):
                     res = plan_voxels(replace(base, sensor=sensor), PSO(robots=30, followers=rule), np.random.default_rng(0))
                     assert res.success, (family, size, seed, rule, sensor)
                     assert count_violations3(b, res.sim.frames) == 0
-            walked = replace(base, sensor=SensorModel(3.0, "los"), movers=8, mover_seed=seed)
+            walked = replace(base, sensor=SensorModel(3.0, "los"), walkers=8, mover_seed=seed)
             res = plan_voxels(walked, PSO(robots=30), np.random.default_rng(0))
             assert res.success and count_violations3(b, res.sim.frames) == 0, (family, size, seed, "walkers")
             f, w = res.sim.frames, res.movers

@@ -161,7 +161,7 @@ def run_voxels(source: Source, *, out: str | Path | None = None, planner: str = 
         problem = problem_from_voxels(source.blocked, start, goal, values=values, goal_tolerance=goal_tolerance,
                                       step_limit=steps, resolution=source.resolution, source=source.path)
     if sensor is not None:
-        problem = replace(problem, sensor=sensor, movers=int(movers), mover_seed=mover_seed(seed))
+        problem = replace(problem, sensor=sensor, walkers=int(movers), mover_seed=mover_seed(seed))
     result = plan_in_voxels(planner, problem, opts, np.random.default_rng(seed), recording=recording, stop=stop)
     wall = time.perf_counter() - t0
     output = VoxelRunOutput(problem, result, int(seed), wall, source, {}, options=opts)

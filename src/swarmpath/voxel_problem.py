@@ -43,9 +43,10 @@ class VoxelProblem:
     sensor : swarmpath.sensing.SensorModel or None
         How the robots sense (``--sensing R --sensor-model M``); None: the map is known. Only
         planners whose 3D form senses take a problem with one.
-    movers : int
-        Random walkers of one voxel (``--movers K``; :mod:`swarmpath.world.voxel_movers`), placed and
-        moved from their own stream ``mover_seed``; only the sensing swarm meets them.
+    walkers : int
+        Random walkers of one voxel (``--movers K``; :mod:`swarmpath.world.voxel_movers`), placed
+        (away from the robots and the goal) and moved from their own stream ``mover_seed``; only
+        the sensing swarm meets them.
     mover_seed : int
     """
 
@@ -57,7 +58,7 @@ class VoxelProblem:
     knows_distance: bool = True
     dims: int = 3
     sensor: object | None = None
-    movers: int = 0
+    walkers: int = 0
     mover_seed: int = 0
 
     @property

@@ -96,7 +96,7 @@ def remove_loops3(walk: np.ndarray) -> np.ndarray:
 def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=NEVER) -> VoxelPlanResult:
     """D* Lite with one sensing robot on ``problem`` (see the module docstring)."""
     o = options
-    if problem.movers:
+    if problem.walkers:
         raise InputError("dstar-lite meets no random walkers in a voxel world; pso with --sensing does",
                          field="movers")
     t0 = time.perf_counter()

@@ -160,7 +160,7 @@ def plan_sensing3(problem: VoxelProblem, options: PSOOptions, *, recording: Reco
                "sensor_model": problem.sensor.model,
                "first_arrival_step": None if run.arrival is None else run.arrival[0],
                "distance_travelled": {"first": first, "total": float(run.travelled.sum())},
-               "known_fraction": belief.known_fraction, "searches": run.searches, "movers": problem.movers}
+               "known_fraction": belief.known_fraction, "searches": run.searches, "movers": problem.walkers}
     params = {"robots": o.robots, "rounds": o.rounds, "field": o.field, "followers": o.followers,
               "record": str(recording)}
     d = run.goal_distance

@@ -57,7 +57,7 @@ there are finitely many; the believed walls are real and unknown voxels optimist
 while the goal can be reached, ``g`` is finite. When no robot has a finite ``g``, the known
 walls alone cut the goal off: ``unreachable`` is a proof.
 
-*Random walkers* (``problem.movers``, :class:`~swarmpath.world.voxel_movers.VoxelWalkers`) move
+*Random walkers* (``problem.walkers``, :class:`~swarmpath.world.voxel_movers.VoxelWalkers`) move
 once a step after the robots, around them. A robot senses a voxel a walker covers as blocked
 (walkers hide what is behind them too) until it senses it free again, tells it from a wall
 (:attr:`VoxelTeamRun.mover_seen`), and never enters a voxel a walker covers. The fields count
@@ -239,9 +239,9 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     seconds = {"sense": 0.0, "fields": 0.0, "step": 0.0}
     state = {"goal": None, "front": None, "known": -1, "searches": 0, "walls": None}
     walkers = None
-    if problem.movers:
+    if problem.walkers:
         mrng = np.random.default_rng(problem.mover_seed)
-        walkers = VoxelWalkers(random_walkers3(problem.movers, truth, np.vstack([cells, [[gx, gy, gz]]]), mrng),
+        walkers = VoxelWalkers(random_walkers3(problem.walkers, truth, np.vstack([cells, [[gx, gy, gz]]]), mrng),
                                truth, mrng)
     track = [] if walkers is None else [walkers.cells.copy()]
     mover_seen = np.zeros(shape, dtype=bool)
