@@ -61,6 +61,10 @@ class Problem:
         whole map before it moves (the default).
     movers : tuple
         Moving obstacles (:mod:`swarmpath.world.movers` specs); empty: a static map.
+    walkers : int
+        Random walkers of one voxel in a voxel world (``--movers K``, :class:`~swarmpath.world.movers.VoxelWalkers`),
+        placed away from the robots and the goal by the planner that meets them; 0 in 2D, whose
+        random walkers are specs among ``movers``.
     mover_seed : int
         Seed of the movers' own random stream (random walkers), independent of
         the planner's, so that every planner meets the same movers.
@@ -79,6 +83,7 @@ class Problem:
     sensor: object | None = None
     movers: tuple = ()
     mover_seed: int = 0
+    walkers: int = 0
 
     @property
     def dims(self) -> int:
@@ -88,7 +93,7 @@ class Problem:
     @property
     def local(self) -> bool:
         """Whether robots plan locally: they sense only part of the map, or obstacles move."""
-        return self.sensor is not None or bool(self.movers)
+        return self.sensor is not None or bool(self.movers) or bool(self.walkers)
 
     def with_world(self, *, sensor=None, movers=(), mover_seed: int = 0) -> "Problem":
         """This problem in a world where robots sense with ``sensor`` and ``movers`` move."""

@@ -35,7 +35,7 @@ from .planners import (DEFAULT_PLANNER, AgentFrame, PlanHooks, PlannerOptions, P
 from .planners.contract import result_document
 from .planners.contract import trajectory_arrays as _trajectory_arrays
 from .planners.solve import check_dims, solve
-from .sensing.setup import local_problem
+from .sensing.setup import local_problem, mover_seed
 from .problem import Problem, problem_from_arena, problem_from_blocked
 from .run_options import labelled, parse_run_options
 from .stop import NEVER, Stop
@@ -248,8 +248,9 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
                              field=option_label(name))
     if voxels:
         check_dims(planner, 3)
-        if movers:
-            raise InputError("--movers is not supported in voxel worlds yet", field="movers")
+        if movers and not sensing:
+            raise InputError("random walkers in a voxel world meet robots that sense only; give --sensing R",
+                             field="movers")
         if sensing and sensing > MAX_SENSING3:
             raise InputError(f"must be at most {MAX_SENSING3} voxels in a voxel world (its table of rays grows as "
                              f"R**3), got {sensing!r}", field="sensing")
@@ -264,9 +265,14 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
     t0 = time.perf_counter()
     problem = make_problem(source, robots=spec.agents_of(opts) if start is None else None, values=values,
                            start=start, goal=goal, goal_tolerance=goal_tolerance, steps=steps)
-    problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
-                            arena_movers=source.arena.mover_specs() if source.arena is not None and not voxels
-                            else (), seed=seed)
+    if voxels:  # the voxel world's random walkers are placed by the planner that meets them
+        problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, seed=seed)
+        if movers:
+            problem = replace(problem, walkers=int(movers), mover_seed=mover_seed(seed))
+    else:
+        problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
+                                arena_movers=source.arena.mover_specs() if source.arena is not None else (),
+                                seed=seed)
     spec.check_used(opts, problem, given, label=option_label)
     cap = default_cap() if memory_cap is None else int(memory_cap)
     parts = check_memory(problem, spec, opts, recording, cap=cap, label=option_label,

@@ -152,43 +152,51 @@ class VoxelBelief:
         self.known_at = np.full(self.shape, -1, dtype=np.int32)
         self._sensed_at = np.full(self.shape, -1, dtype=np.int64)
         self.step = -1
-        self._boxes = [_box_of(m) for m in MOVES3]
 
-    def sense(self, cell, step: int) -> np.ndarray:
-        """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels newly believed blocked."""
+    def sense(self, cell, step: int, movers: np.ndarray | None = None) -> np.ndarray:
+        """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels whose belief changed
+        (newly believed blocked; with moving obstacles, also those believed free again).
+
+        ``movers`` (bool ``(Z, Y, X)``, optional) are the voxels moving obstacles cover now: they hide
+        what is behind them and are believed blocked while they are sensed covered."""
         self.step = int(step)
         flat_b = self.believed_blocked.reshape(-1)
+        now = self._true if movers is None else self._true | movers
         if self.sensor is None:
-            seen = None
-            new = np.flatnonzero(self._true.reshape(-1) & ~flat_b)
+            seen = np.arange(flat_b.size)
             self._sensed_at[:] = step
             self.known_at[self.known_at < 0] = step
         else:
-            seen = sense3(self.sensor, cell, self._true)
+            seen = sense3(self.sensor, cell, now)
             self._sensed_at.reshape(-1)[seen] = step
             ka = self.known_at.reshape(-1)
             ka[seen[ka[seen] < 0]] = step
-            new = seen[self._true.reshape(-1)[seen] & ~flat_b[seen]]
-        flat_b[new] = True
-        return new
+        b = now.reshape(-1)[seen]
+        changed = seen[b != flat_b[seen]]
+        flat_b[changed] = ~flat_b[changed]
+        return changed
 
     def legal_bits(self, cell) -> int:
         """Bit ``m`` set when move :data:`MOVES3` ``[m]`` from ``cell`` is allowed now: every voxel of its
-        box (the target included) inside the volume, sensed at this step and free. Staying always is."""
-        x, y, z = (int(v) for v in cell)
+        box (the target included) inside the volume, sensed at this step and free (of walls and of the
+        moving obstacles sensed on it). Staying always is."""
+        return int(self.legal_bits_at(np.asarray(cell, dtype=np.int64).reshape(1, 3))[0])
+
+    def legal_bits_at(self, cells: np.ndarray) -> np.ndarray:
+        """uint32 ``(n,)``: :meth:`legal_bits` of every voxel of ``cells`` ``(n, 3)`` at once."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
+        v = c[:, None, None, :] + _BOXES[None]  # (n, 27, 7, 3): every voxel of every move's box
+        inside = ((v >= 0) & (v < np.array(self.shape[::-1]))).all(axis=3)
         zs, ys, xs = self.shape
-        bits = 1
-        for m in range(1, len(MOVES3)):
-            ok = True
-            for dx, dy, dz in self._boxes[m]:
-                vx, vy, vz = x + dx, y + dy, z + dz
-                if not (0 <= vx < xs and 0 <= vy < ys and 0 <= vz < zs) or self._true[vz, vy, vx] \
-                        or self._sensed_at[vz, vy, vx] != self.step:
-                    ok = False
-                    break
-            if ok:
-                bits |= 1 << m
-        return bits
+        x, y, z = np.clip(v[..., 0], 0, xs - 1), np.clip(v[..., 1], 0, ys - 1), np.clip(v[..., 2], 0, zs - 1)
+        ok = (inside & ~self.believed_blocked[z, y, x] & (self._sensed_at[z, y, x] == self.step)).all(axis=2)
+        ok[:, 0] = True
+        return (ok.astype(np.uint32) << np.arange(len(MOVES3), dtype=np.uint32)).sum(axis=1, dtype=np.uint32)
+
+    @property
+    def sensed_now(self) -> np.ndarray:
+        """bool ``(Z, Y, X)``: the voxels sensed at the last step sensed."""
+        return self._sensed_at == self.step
 
     @property
     def known(self) -> np.ndarray:
@@ -203,3 +211,16 @@ def _box_of(move) -> list[tuple[int, int, int]]:
     """The voxels of the box a move spans besides its start (the target included)."""
     dx, dy, dz = (int(v) for v in move)
     return [(ex, ey, ez) for ez in {0, dz} for ey in {0, dy} for ex in {0, dx} if (ex, ey, ez) != (0, 0, 0)]
+
+
+def _box_table() -> np.ndarray:
+    """int64 ``(27, 7, 3)``: the voxels of each move's box besides its start (:func:`_box_of`), the
+    last repeated to seven (staying: the start itself)."""
+    out = np.zeros((len(MOVES3), 7, 3), dtype=np.int64)
+    for m, move in enumerate(MOVES3):
+        box = _box_of(move) or [(0, 0, 0)]
+        out[m] = box + [box[-1]] * (7 - len(box))
+    return out
+
+
+_BOXES = _box_table()
