@@ -15,7 +15,7 @@ from swarmpath.kernels.aco_tours import cut_loops
 from swarmpath.kernels.paths import remove_loops
 from swarmpath.path import is_valid_path
 from swarmpath.planners import PlanHooks, get_spec, make_planner
-from swarmpath.planners.aco import TALLY, ACOOptions, ACOPlanner, nest_cells
+from swarmpath.planners.aco import TALLY, ACOOptions, ACOPlanner, Cells, nest_cells
 from swarmpath.planners.solve import solve
 from swarmpath.problem import problem_from_blocked
 from swarmpath.search.geodesic import geodesic_distance
@@ -266,9 +266,11 @@ def test_cutting_loops_is_the_reference_loop_removal(seed, k):
     rng = np.random.default_rng(seed)
     moves = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (-1, -1)])
     path = np.cumsum(np.vstack([[5, 5], moves[rng.integers(0, len(moves), k)]]), axis=0).clip(0, 10)
-    seen = np.zeros((11, 11), dtype=np.int64)
-    a = cut_loops(path.astype(np.int64), seen, 1)
-    b = cut_loops(path.astype(np.int64), seen, 1 + len(path) + 1)  # a second call with a fresh token
+    cells = Cells((11, 11))
+    seen = np.zeros(cells.size, dtype=np.int64)
+    flat = cells.flat(path)
+    a = cells.coords(cut_loops(flat, seen, 1))
+    b = cells.coords(cut_loops(flat, seen, 1 + len(path) + 1))  # a second call with a fresh token
     ref = remove_loops(path, (11, 11))
     assert a.tolist() == b.tolist() == ref.tolist()
     assert octile_length(a) <= octile_length(path) + 1e-9

@@ -6,7 +6,9 @@ sources). A step moves every ant once, in index order (a lower index decides
 first and sees where the lower ones went): an ant stays, moves to a free
 neighbour without cutting a corner, or steps back along its own walk; it may
 not enter a cell held by another ant (so no two share a cell and none swap)
-nor cross the diagonal another ant took this step in the same 2 x 2 block.
+nor cross the diagonal another ant took this step in the same box (2 x 2 cells,
+or 2 x 2 x 2 voxels). Cells are flat indices and moves come from the colony's
+move table (:mod:`.aco_state`), so one kernel runs 2D grids and voxel worlds.
 
 An ant walks towards its *target* (the goal cells, or the start cell) as a
 depth-first walk with a tabu list (Trémaux's rule for mazes): it never
@@ -44,11 +46,8 @@ from numba import njit
 
 from .aco_state import (
     ARRIVED,
-    COST,
     DONE_CAP,
     DONE_STEPS,
-    DX,
-    DY,
     EMPTY,
     EXHAUSTED,
     GAVE_UP,
@@ -61,7 +60,6 @@ from .aco_state import (
     T_SQUEEZE,
     T_WAIT,
     TO_GOAL,
-    octile,
 )
 from .aco_tours import settle
 from .rng import rng_draw, rng_load, rng_save
@@ -72,79 +70,72 @@ WAIT_FOR = 4.0
 
 
 @njit(cache=True, nogil=True)
-def crosses(occ, moved, src, step, x, y, m):
-    """Whether the diagonal move ``MOVES[m]`` from ``(x, y)`` crosses a move made in ``step``
-    through the same 2 x 2 block."""
-    dx = DX[m]
-    dy = DY[m]
-    if dx == 0 or dy == 0:
-        return False
-    j = occ[y + dy, x]  # came from (x + dx, y)?
-    if j != EMPTY and moved[j] == step and src[j, 0] == x + dx and src[j, 1] == y:
-        return True
-    j = occ[y, x + dx]  # came from (x, y + dy)?
-    return j != EMPTY and moved[j] == step and src[j, 0] == x and src[j, 1] == y + dy
+def crosses(occ, moved, src, box, nbox, step, f, m, nb):
+    """Whether the diagonal move ``m`` from cell ``f`` to ``nb`` meets a move made in ``step``
+    through the same box: two moves meet when their midpoints coincide (two face diagonals of
+    one square, two space diagonals of one cube), that is when an ant in a corner ``b`` of the
+    box came from the corner ``f + nb - b``."""
+    s = f + nb
+    for k in range(nbox[m]):
+        b = f + box[m, k]
+        j = occ[b]
+        if j != EMPTY and moved[j] == step and src[j] == s - b:
+            return True
+    return False
 
 
 @njit(cache=True, nogil=True)
-def step_to(occ, pos, src, moved, visits, i, step, nx, ny):
-    """Ant ``i`` moves to ``(nx, ny)`` in ``step``."""
-    x = pos[i, 0]
-    y = pos[i, 1]
-    occ[y, x] = EMPTY
-    occ[ny, nx] = i
-    src[i, 0] = x
-    src[i, 1] = y
+def step_to(occ, pos, src, moved, visits, i, step, nb):
+    """Ant ``i`` moves to cell ``nb`` in ``step``."""
+    f = pos[i]
+    occ[f] = EMPTY
+    occ[nb] = i
+    src[i] = f
     moved[i] = step
-    pos[i, 0] = nx
-    pos[i, 1] = ny
-    visits[ny, nx] += 1
+    pos[i] = nb
+    visits[nb] += 1
 
 
 @njit(cache=True, nogil=True)
-def step_back(occ, pos, src, moved, visits, stack, depth, mark, i, step, untabu):
+def step_back(occ, pos, src, moved, visits, stack, depth, mark, off, box, nbox, i, step, untabu):
     """Ant ``i`` steps back along its walk if that cell is free and the move crosses none
     (``untabu``: the cell it leaves leaves its tabu list); returns whether it moved."""
     k = depth[i]
     if k < 2:
         return False
-    w = occ.shape[1]
-    x = pos[i, 0]
-    y = pos[i, 1]
-    f = stack[i, k - 2]
-    px = f % w
-    py = f // w
+    f = pos[i]
+    p = stack[i, k - 2]
     m = 0
-    for mm in range(1, 9):
-        if DX[mm] == px - x and DY[mm] == py - y:
+    for mm in range(1, off.shape[0]):
+        if off[mm] == p - f:
             m = mm
-    if occ[py, px] != EMPTY or crosses(occ, moved, src, step, x, y, m):
+    if occ[p] != EMPTY or crosses(occ, moved, src, box, nbox, step, f, m, p):
         return False
     if untabu:
-        mark[i, y, x] = 0
+        mark[i, f] = 0
     depth[i] = k - 1
-    step_to(occ, pos, src, moved, visits, i, step, px, py)
+    step_to(occ, pos, src, moved, visits, i, step, p)
     return True
 
 
 @njit(cache=True, nogil=True)
-def squeeze(occ, moved, src, legal, step, x, y, st):
-    """A move to a free neighbour of ``(x, y)`` drawn uniformly, tabu or not, crossing no move of
+def squeeze(occ, moved, src, legal, off, box, nbox, step, f, st):
+    """A move to a free neighbour of cell ``f`` drawn uniformly, tabu or not, crossing no move of
     ``step`` (an ant held up too long squeezes out; its walk gets a loop, cut at the end); -1
     when there is none. Returns the generator state and the move."""
-    bits = legal[y, x]
+    bits = legal[f]
     nq = 0
-    for m in range(1, 9):
-        if (bits >> m) & 1 != 0 and occ[y + DY[m], x + DX[m]] == EMPTY and not crosses(
-                occ, moved, src, step, x, y, m):
+    for m in range(1, off.shape[0]):
+        if (bits >> m) & 1 != 0 and occ[f + off[m]] == EMPTY and not crosses(
+                occ, moved, src, box, nbox, step, f, m, f + off[m]):
             nq += 1
     if nq == 0:
         return st, -1
     st, u = rng_draw(st)
     pick = min(int(u * nq), nq - 1)
-    for m in range(1, 9):
-        if (bits >> m) & 1 != 0 and occ[y + DY[m], x + DX[m]] == EMPTY and not crosses(
-                occ, moved, src, step, x, y, m):
+    for m in range(1, off.shape[0]):
+        if (bits >> m) & 1 != 0 and occ[f + off[m]] == EMPTY and not crosses(
+                occ, moved, src, box, nbox, step, f, m, f + off[m]):
             if pick == 0:
                 return st, m
             pick -= 1
@@ -186,11 +177,10 @@ def draw_among(weight, busy, k, u, free_only):
 @njit(cache=True, nogil=True)
 def leader_of(c):
     """The ant nearest the goal cell (octile); ties: the lowest index."""
-    sv = c.scalars[0]
     best = 0
     bd = np.inf
     for i in range(c.pos.shape[0]):
-        d = octile(c.pos[i, 0], c.pos[i, 1], sv.gx, sv.gy)
+        d = c.hdist[TO_GOAL, c.pos[i]]
         if d < bd:
             bd = d
             best = i
@@ -221,7 +211,8 @@ def colony_steps(c, log, rs, max_steps, until_event):
     pos, src, moved, heading, counted, trip = c.pos, c.src, c.moved, c.heading, c.counted, c.trip
     tsteps, waited, taua, visits, part, events = c.tsteps, c.waited, c.taua, c.visits, c.part, c.events
     cand, weight, busy, want, tally = c.cand, c.weight, c.busy, c.want, c.tally
-    w = occ.shape[1]
+    off, cost, box, nbox, cheb, hdist = c.off, c.cost, c.box, c.nbox, c.cheb, c.hdist
+    nm = off.shape[0]
     n = pos.shape[0]
     st = rng_load(rs)
     done = 0
@@ -238,30 +229,27 @@ def colony_steps(c, log, rs, max_steps, until_event):
                 ne += 1
                 continue
             tsteps[i] += 1
-            x = pos[i, 0]
-            y = pos[i, 1]
+            f = pos[i]
             hd = heading[i]
-            tx = sv.gx if hd == TO_GOAL else sv.sx
-            ty = sv.gy if hd == TO_GOAL else sv.sy
-            here = octile(x, y, tx, ty)
-            bits = legal[y, x]
+            tgt = sv.goal if hd == TO_GOAL else sv.start
+            here = hdist[hd, f]
+            bits = legal[f]
             tr = trip[i]
             k = 0
             direct = -1
-            for m in range(1, 9):
+            for m in range(1, nm):
                 if (bits >> m) & 1 == 0:
                     continue
-                nx = x + DX[m]
-                ny = y + DY[m]
-                if mark[i, ny, nx] == tr:
+                nb = f + off[m]
+                if mark[i, nb] == tr:
                     continue
-                b = occ[ny, nx] != EMPTY or crosses(occ, moved, src, step, x, y, m)
-                if not b and (goal[ny, nx] != 0 if hd == TO_GOAL else (nx == tx and ny == ty)):
+                b = occ[nb] != EMPTY or crosses(occ, moved, src, box, nbox, step, f, m, nb)
+                if not b and (goal[nb] != 0 if hd == TO_GOAL else nb == tgt):
                     direct = m
-                detour = COST[m] + octile(nx, ny, tx, ty) - here
+                detour = cost[m] + hdist[hd, nb] - here
                 detour = max(detour, 0.0)
                 cand[k] = m
-                weight[k] = taua[ny, nx] * (1.0 + detour) ** (-beta)
+                weight[k] = taua[nb] * (1.0 + detour) ** (-beta)
                 busy[k] = b
                 k += 1
             mv = direct  # the target in sight: take it
@@ -274,7 +262,7 @@ def colony_steps(c, log, rs, max_steps, until_event):
                     ne += 1
                     tally[T_EXHAUSTED] += 1
                     continue
-                if step_back(occ, pos, src, moved, visits, stack, depth, mark, i, step, False):
+                if step_back(occ, pos, src, moved, visits, stack, depth, mark, off, box, nbox, i, step, False):
                     waited[i] = 0
                     want[i] = EMPTY
                     tally[T_BACK] += 1
@@ -282,7 +270,7 @@ def colony_steps(c, log, rs, max_steps, until_event):
                 if waited[i] >= sv.patience:  # held up: squeeze out, maybe
                     st, u = rng_draw(st)
                     if u < sv.yield_p:
-                        st, mv = squeeze(occ, moved, src, legal, step, x, y, st)
+                        st, mv = squeeze(occ, moved, src, legal, off, box, nbox, step, f, st)
                 if mv < 0:
                     waited[i] += 1
                     want[i] = stack[i, depth[i] - 2]
@@ -291,7 +279,6 @@ def colony_steps(c, log, rs, max_steps, until_event):
                 tally[T_SQUEEZE] += 1
             else:
                 nfree = 0
-                here_f = y * w + x
                 pushed = False  # an ant with the right of way waits to come into this cell from one it would take
                 best_busy = -1
                 best_free = 0.0
@@ -301,8 +288,8 @@ def colony_steps(c, log, rs, max_steps, until_event):
                         nfree += 1
                         best_free = max(best_free, weight[jj])
                         continue
-                    q = occ[y + DY[cand[jj]], x + DX[cand[jj]]]
-                    if q != EMPTY and want[q] == here_f and outranks(depth, q, i):
+                    q = occ[f + off[cand[jj]]]
+                    if q != EMPTY and want[q] == f and outranks(depth, q, i):
                         pushed = True
                     if best_busy < 0 or weight[jj] > weight[best_busy]:
                         best_busy = jj
@@ -313,44 +300,42 @@ def colony_steps(c, log, rs, max_steps, until_event):
                         st, u = rng_draw(st)
                         give_way = u < sv.yield_p
                     if give_way:
-                        if step_back(occ, pos, src, moved, visits, stack, depth, mark, i, step, True):
+                        if step_back(occ, pos, src, moved, visits, stack, depth, mark, off, box, nbox, i, step,
+                                     True):
                             waited[i] = 0
                             want[i] = EMPTY
                             tally[T_GIVE_WAY] += 1
                             continue
-                        st, mv = squeeze(occ, moved, src, legal, step, x, y, st)
+                        st, mv = squeeze(occ, moved, src, legal, off, box, nbox, step, f, st)
                     if mv < 0:
                         waited[i] += 1
                         tally[T_WAIT] += 1
-                        mb = cand[best_busy]
                         if give_way and depth[i] >= 2:  # it would step back: into that cell
                             want[i] = stack[i, depth[i] - 2]
                         else:
-                            want[i] = (y + DY[mb]) * w + x + DX[mb]
+                            want[i] = f + off[cand[best_busy]]
                         continue
                     tally[T_SQUEEZE] += 1
                 elif (best_busy >= 0 and waited[i] < sv.patience and weight[best_busy] > WAIT_FOR * best_free
-                      and not (want[occ_best] == here_f and outranks(depth, occ_best, i))):
+                      and not (want[occ_best] == f and outranks(depth, occ_best, i))):
                     # the best cell by far is held: wait for it (its ant will likely move on), unless the
                     # two wait for each other's cells and the other has the right of way
                     waited[i] += 1
                     tally[T_WAIT] += 1
-                    mb = cand[best_busy]
-                    want[i] = (y + DY[mb]) * w + x + DX[mb]
+                    want[i] = f + off[cand[best_busy]]
                     continue
                 else:
                     if best_busy >= 0 and weight[best_busy] > WAIT_FOR * best_free:
                         # stepping aside from a trail: to a cell beside the held one if there is one,
                         # so that the ant can come back onto the trail once the other has passed
-                        bx = x + DX[cand[best_busy]]
-                        by = y + DY[cand[best_busy]]
+                        mb = cand[best_busy]
                         beside = 0
                         for jj in range(k):
-                            if not busy[jj] and max(abs(x + DX[cand[jj]] - bx), abs(y + DY[cand[jj]] - by)) == 1:
+                            if not busy[jj] and cheb[cand[jj], mb] == 1:
                                 beside += 1
                         if beside > 0:
                             for jj in range(k):
-                                if not busy[jj] and max(abs(x + DX[cand[jj]] - bx), abs(y + DY[cand[jj]] - by)) > 1:
+                                if not busy[jj] and cheb[cand[jj], mb] > 1:
                                     busy[jj] = True
                     j = -1
                     if sv.q0 > 0.0:
@@ -364,25 +349,23 @@ def colony_steps(c, log, rs, max_steps, until_event):
                         j = draw_among(weight, busy, k, u, True)
                     mv = cand[j]
                     tally[T_FORWARD] += 1
-            nx = x + DX[mv]
-            ny = y + DY[mv]
-            step_to(occ, pos, src, moved, visits, i, step, nx, ny)
+            nb = f + off[mv]
+            step_to(occ, pos, src, moved, visits, i, step, nb)
             want[i] = EMPTY
-            stack[i, depth[i]] = ny * w + nx
+            stack[i, depth[i]] = nb
             depth[i] += 1
-            mark[i, ny, nx] = tr
+            mark[i, nb] = tr
             waited[i] = 0
-            if goal[ny, nx] != 0 if hd == TO_GOAL else (nx == tx and ny == ty):
+            if goal[nb] != 0 if hd == TO_GOAL else nb == tgt:
                 events[ne, 0] = i
                 events[ne, 1] = ARRIVED
                 ne += 1
             elif counted[i] and hd == TO_GOAL and sv.found == 0:
-                d = octile(nx, ny, sv.gx, sv.gy)
+                d = hdist[TO_GOAL, nb]
                 if d < sv.part_dist:  # the walk from the start nearest the goal so far (an approximate answer)
                     kk = depth[i]
                     for t in range(kk):
-                        part[t, 0] = stack[i, t] % w
-                        part[t, 1] = stack[i, t] // w
+                        part[t] = stack[i, t]
                     sv.part_n = kk
                     sv.part_dist = d
         for e in range(ne):
@@ -391,18 +374,16 @@ def colony_steps(c, log, rs, max_steps, until_event):
         lead = 0
         bd = np.inf
         for i in range(n):  # the leader: the ant nearest the goal cell; ties: the lowest index
-            d = octile(pos[i, 0], pos[i, 1], sv.gx, sv.gy)
+            d = hdist[TO_GOAL, pos[i]]
             if d < bd:
                 bd = d
                 lead = i
         sv.leader = lead
-        log.trail[done, 0] = pos[lead, 0]
-        log.trail[done, 1] = pos[lead, 1]
+        log.trail[done] = pos[lead]
         log.leaders[done] = lead
         if sv.log_frames:
             for i in range(n):
-                log.frames[done, i, 0] = pos[i, 0]
-                log.frames[done, i, 1] = pos[i, 1]
+                log.frames[done, i] = pos[i]
         done += 1
         if sv.status == RUNNING:
             if sv.step_limit > 0 and sv.step >= sv.step_limit:

@@ -6,13 +6,23 @@ types it as a record of its fields and caches the kernels that take it), and
 write what a call records into an :class:`AntLog`. Its ``scalars`` field is a
 one-record structured array of dtype :data:`SCALARS`, read and written by name.
 
+The grid has 2 or 3 dimensions and the kernels do not ask which: a cell is a
+**flat padded index** into the grid grown by a border of blocked cells (in 2D
+``(y + 1) (W + 2) + x + 1``, in 3D ``((z + 1) (Y + 2) + y + 1) (X + 2) + x + 1``,
+as :func:`swarmpath.search.voxel.padded_index` gives it), and a move is one
+addition from the colony's move table (``off``, from :func:`swarmpath.cells.move_table`:
+the 8 moves of a 2D grid, the 26 of a voxel world, in that table's order). Only
+the tidying of a tour (:func:`.aco_tours.tidy_path`) reads coordinates: the 2D
+and the 3D string pulling differ. Per-cell arrays are ``(P,)``, ``P`` the padded
+grid's cells.
+
 Encodings (each is read and written only through the names given here):
 
-* ``occ`` int32 ``(H, W)``: the ant on the cell, or :data:`EMPTY`;
-* ``mark[i]`` int32 ``(H, W)``: the walk stamp ``trip[i]`` on the cells of ant
+* ``occ`` int32 ``(P,)``: the ant on the cell, or :data:`EMPTY`;
+* ``mark[i]`` int32 ``(P,)``: the walk stamp ``trip[i]`` on the cells of ant
   ``i``'s current walk (its tabu list; stamps start at 1, so 0 is never tabu);
 * ``stack[i, :depth[i]]`` int32: ant ``i``'s walk without the steps taken
-  back, flat cells ``y * W + x``, from where the walk began;
+  back, flat cells, from where the walk began;
 * ``heading[i]``: :data:`TO_GOAL` or :data:`TO_START`; ``counted[i]``: the walk
   began at an end (the start cell or a goal cell), so it is a tour;
 * ``moved[i] == step``: ant ``i`` moved in this step, from ``src[i]``;
@@ -20,9 +30,11 @@ Encodings (each is read and written only through the names given here):
 * ``events[:k]`` rows ``(ant, event)``: what a step's moves led to,
   :data:`ARRIVED`, :data:`GAVE_UP`, :data:`EXHAUSTED`;
 * ``tally``: counts of what the ants did, indexed by ``T_*``;
-* paths ``best``/``ibest``/``part`` ``(H W, 2)`` int64 ``(x, y)`` from the start,
+* paths ``best``/``ibest``/``part`` ``(P,)`` int64 flat cells from the start,
   their cells and lengths in the scalars (``best_n``, ``best_len``...);
-* ``seen`` int64 ``(H, W)``: scratch of :func:`.aco_tours.cut_loops`, entries
+* ``hdist[TO_GOAL]``, ``hdist[TO_START]`` float64 ``(P,)``: the octile distance of
+  each cell to the goal cell and to the start cell (no search: the heuristic);
+* ``seen`` int64 ``(P,)``: scratch of :func:`.aco_tours.cut_loops`, entries
   below the scalars' ``seen_token``;
 * the run's status (scalars ``status``): :data:`RUNNING`, then why it ended,
   :data:`DONE_ITERS`, :data:`DONE_STEPS`, :data:`DONE_CAP`.
@@ -35,11 +47,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..cells import MOVE_COST, MOVES, SQRT2
-
-DX = np.ascontiguousarray(MOVES[:, 0])
-DY = np.ascontiguousarray(MOVES[:, 1])
-COST = np.ascontiguousarray(MOVE_COST)
+from ..cells import SQRT2, SQRT3, move_table
 
 #: ``occ``: no ant on the cell.
 EMPTY = -1
@@ -62,7 +70,9 @@ TIDY_PASSES = 8
 AVG_CHOICES = 4.0
 
 SCALARS = np.dtype([
-    ("sx", np.int64), ("sy", np.int64), ("gx", np.int64), ("gy", np.int64),  # start and goal cells
+    ("start", np.int64), ("goal", np.int64),  # the start cell and the goal cell, flat
+    ("dims", np.int64),  # 2 or 3
+    ("stride_y", np.int64), ("stride_z", np.int64),  # the flat strides of y and z (z: the whole grid in 2D)
     ("step", np.int64),  # steps run
     ("evals", np.int64),  # tours ended, reaching the target or not
     ("found", np.int64),  # tours that reached their target
@@ -93,20 +103,28 @@ SCALARS = np.dtype([
 
 
 class Colony(NamedTuple):
-    """Every array of a colony and its world (``n`` ants, ``(H, W)`` grid); cells are ``(x, y)``."""
+    """Every array of a colony and its world (``n`` ants, ``P`` padded cells, ``M`` moves
+    with staying); cells are flat padded indices."""
 
-    legal: np.ndarray  #: uint16 (H, W): legal move bits (bit m: MOVES[m])
-    goal: np.ndarray  #: uint8 (H, W): 1 on the goal cells
-    free: np.ndarray  #: uint8 ((H + 2) (W + 2),): the free cells, padded by a wall (kernels.grids.padded)
-    tau: np.ndarray  #: float64 (H, W): pheromone
-    taua: np.ndarray  #: float64 (H, W): tau ** alpha
-    dtau: np.ndarray  #: float64 (H, W): the deposits of the running iteration (AS, elitist)
-    occ: np.ndarray  #: int32 (H, W): the ant on the cell or EMPTY
-    mark: np.ndarray  #: int32 (n, H, W): walk stamps (the tabu lists)
-    stack: np.ndarray  #: int32 (n, H W): the walks, flat cells
+    legal: np.ndarray  #: uint32 (P,): legal move bits (bit m: move m of the table; 0 on the border)
+    goal: np.ndarray  #: uint8 (P,): 1 on the goal cells
+    free: np.ndarray  #: uint8 (P,): the free cells (0 on the border)
+    off: np.ndarray  #: int64 (M,): the flat offset of each move (off[0] = 0: staying)
+    cost: np.ndarray  #: float64 (M,): the length of each move (0, 1, sqrt 2, sqrt 3)
+    box: np.ndarray  #: int64 (M, 6): offsets of the cells of a move's box besides its two ends
+    nbox: np.ndarray  #: int64 (M,): how many of them (0 for a straight move)
+    cheb: np.ndarray  #: int64 (M, M): the Chebyshev distance between the cells two moves lead to
+    hdist: np.ndarray  #: float64 (2, P): octile distance to the goal cell (row TO_GOAL) and the start
+    scr: tuple  #: voxel_path_moves.Scratch3 over the volume (3D tidying; a one-voxel stand-in in 2D)
+    tau: np.ndarray  #: float64 (P,): pheromone
+    taua: np.ndarray  #: float64 (P,): tau ** alpha
+    dtau: np.ndarray  #: float64 (P,): the deposits of the running iteration (AS, elitist)
+    occ: np.ndarray  #: int32 (P,): the ant on the cell or EMPTY
+    mark: np.ndarray  #: int32 (n, P): walk stamps (the tabu lists)
+    stack: np.ndarray  #: int32 (n, P): the walks, flat cells
     depth: np.ndarray  #: int64 (n,): cells of each walk
-    pos: np.ndarray  #: int64 (n, 2): the ants' cells
-    src: np.ndarray  #: int64 (n, 2): the cell an ant moved from (this step if moved == step)
+    pos: np.ndarray  #: int64 (n,): the ants' cells
+    src: np.ndarray  #: int64 (n,): the cell an ant moved from (this step if moved == step)
     moved: np.ndarray  #: int64 (n,): the step of an ant's last move
     heading: np.ndarray  #: int64 (n,): TO_GOAL or TO_START
     counted: np.ndarray  #: bool (n,): the walk is a tour
@@ -114,15 +132,15 @@ class Colony(NamedTuple):
     tsteps: np.ndarray  #: int64 (n,): steps of the current walk
     waited: np.ndarray  #: int64 (n,): waits in a row
     want: np.ndarray  #: int64 (n,): the flat cell an ant waits to enter, or EMPTY
-    best: np.ndarray  #: int64 (H W, 2): the best tour, start to goal
-    ibest: np.ndarray  #: int64 (H W, 2): the best tour of the running iteration
-    part: np.ndarray  #: int64 (H W, 2): the walk from the start that came nearest the goal
-    visits: np.ndarray  #: int64 (H, W): entries of ants into each cell
-    seen: np.ndarray  #: int64 (H, W), zeros: scratch of cut_loops
+    best: np.ndarray  #: int64 (P,): the best tour, start to goal
+    ibest: np.ndarray  #: int64 (P,): the best tour of the running iteration
+    part: np.ndarray  #: int64 (P,): the walk from the start that came nearest the goal
+    visits: np.ndarray  #: int64 (P,): entries of ants into each cell
+    seen: np.ndarray  #: int64 (P,), zeros: scratch of cut_loops
     history: np.ndarray  #: float64 (iterations,): best length after each iteration (NaN: none yet)
-    cand: np.ndarray  #: int64 (9,): scratch: candidate moves
-    weight: np.ndarray  #: float64 (9,): scratch: their weights
-    busy: np.ndarray  #: bool (9,): scratch: held by an ant, or crossing one
+    cand: np.ndarray  #: int64 (M,): scratch: candidate moves
+    weight: np.ndarray  #: float64 (M,): scratch: their weights
+    busy: np.ndarray  #: bool (M,): scratch: held by an ant, or crossing one
     events: np.ndarray  #: int64 (n, 2): scratch: the events of a step (ant, event)
     tally: np.ndarray  #: int64 (7,): what the ants did (T_FORWARD ...)
     scalars: np.ndarray  #: SCALARS (1,)
@@ -131,26 +149,64 @@ class Colony(NamedTuple):
 class AntLog(NamedTuple):
     """What one call records, a row per step of the call."""
 
-    trail: np.ndarray  #: int64 (B, 2): the leader's cell after each step
+    trail: np.ndarray  #: int64 (B,): the leader's cell after each step
     leaders: np.ndarray  #: int64 (B,): the leader after each step
-    frames: np.ndarray  #: int32 (B, n, 2) or (1, n, 2) when not logged: every ant's cell
+    frames: np.ndarray  #: int64 (B, n) or (1, n) when not logged: every ant's cell
+
+
+# --- the move table ------------------------------------------------------------------------------
+
+def move_tables(dims: int, strides) -> tuple[np.ndarray, ...]:
+    """``(off, cost, box, nbox, cheb)`` of a grid of ``dims`` dimensions whose flat index has
+    ``strides`` per axis ``(x, y[, z])`` (see :class:`Colony`)."""
+    moves, cost = move_table(dims)
+    strides = np.asarray(strides, dtype=np.int64)
+    off = moves @ strides
+    m = len(moves)
+    box = np.zeros((m, 6), dtype=np.int64)
+    nbox = np.zeros(m, dtype=np.int64)
+    for k, d in enumerate(moves):  # the corners of the box between 0 and d, without either end
+        corners = {tuple(e) for e in np.stack(np.meshgrid(*[sorted({0, v}) for v in d], indexing="ij"),
+                                              -1).reshape(-1, dims).tolist()}
+        others = sorted(corners - {tuple([0] * dims), tuple(d.tolist())})
+        nbox[k] = len(others)
+        box[k, :len(others)] = np.array(others, dtype=np.int64).reshape(-1, dims) @ strides if others else 0
+    cheb = np.abs(moves[:, None, :] - moves[None, :, :]).max(axis=2)
+    return off, np.ascontiguousarray(cost), box, nbox, cheb
+
+
+def octile_to(coords: np.ndarray, target) -> np.ndarray:
+    """float64: the octile distance from each of ``coords`` ``(k, dims)`` to ``target``, the length
+    of a shortest path without obstacles: ``hi - lo + sqrt 2 lo`` of the two axis gaps in 2D,
+    ``sqrt 3 lo + sqrt 2 (mid - lo) + hi - mid`` of the three in 3D."""
+    d = np.abs(np.asarray(coords, dtype=np.int64) - np.asarray(target, dtype=np.int64))
+    if d.shape[1] == 2:
+        lo, hi = np.minimum(d[:, 0], d[:, 1]), np.maximum(d[:, 0], d[:, 1])
+        return (hi - lo) + SQRT2 * lo
+    d = np.sort(d, axis=1)
+    lo, mid, hi = d[:, 0], d[:, 1], d[:, 2]
+    return SQRT3 * lo + SQRT2 * (mid - lo) + (hi - mid)
 
 
 # --- small pieces ---------------------------------------------------------------------------------
 
 @njit(cache=True, nogil=True)
-def octile(ax, ay, bx, by):
-    """Octile distance between cells ``a`` and ``b``, cells."""
-    dx = abs(ax - bx)
-    dy = abs(ay - by)
-    return (max(dx, dy) - min(dx, dy)) + SQRT2 * min(dx, dy)
+def cell_xyz(sy, sz, f):
+    """The coordinates ``(x, y, z)`` of flat padded cell ``f`` for the strides ``sy`` and ``sz`` of
+    ``y`` and ``z`` (in 2D ``sz`` is the whole padded grid and ``z`` comes out -1)."""
+    z = f // sz
+    r = f - z * sz
+    y = r // sy
+    return r - y * sy - 1, y - 1, z - 1
 
 
 @njit(cache=True, nogil=True)
-def path_length(path, k):
-    """Octile length of the first ``k`` cells of ``path`` ``(., 2)``, cells."""
+def path_length(sy, sz, path, k):
+    """Length of the first ``k`` cells of ``path`` (flat, unit moves; strides ``sy``, ``sz``), cells."""
     acc = 0.0
     for t in range(1, k):
-        d = abs(path[t, 0] - path[t - 1, 0]) + abs(path[t, 1] - path[t - 1, 1])
-        acc += SQRT2 if d == 2 else float(d)
+        ax, ay, az = cell_xyz(sy, sz, path[t - 1])
+        bx, by, bz = cell_xyz(sy, sz, path[t])
+        d = (ax != bx) + (ay != by) + (az != bz)
+        acc += SQRT2 if d == 2 else (SQRT3 if d == 3 else float(d))
     return acc

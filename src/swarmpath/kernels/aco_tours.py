@@ -2,7 +2,8 @@
 
 When an ant's walk ends (:func:`settle`, after the step that led there) a tour
 is counted (:func:`end_tour`): its loops are cut and it is pulled taut over
-free cells (:func:`tidy_path`, :func:`swarmpath.kernels.paths.shortcut_kernel`),
+free cells (:func:`tidy_path`: :func:`swarmpath.kernels.paths.shortcut_kernel` in 2D,
+:func:`swarmpath.kernels.voxel_path_moves.shortcut` in 3D),
 kept when it is the best of the iteration or of the run, and (Ant System,
 elitist AS) its pheromone is noted. Every ``per_iter`` tours,
 :func:`end_iteration` evaporates and lays pheromone by the rule of the
@@ -30,61 +31,76 @@ from .aco_state import (
     TIDY_PASSES,
     TO_GOAL,
     TO_START,
+    cell_xyz,
     path_length,
 )
 from .paths import shortcut_kernel
+from .voxel_path_moves import shortcut as shortcut3
 
 
 @njit(cache=True, nogil=True)
 def new_walk(c, i, heading, counted):
     """Ant ``i`` starts a walk from its cell towards ``heading``, with an empty tabu list."""
-    w = c.occ.shape[1]
     c.trip[i] += 1
     c.heading[i] = heading
     c.counted[i] = counted
     c.tsteps[i] = 0
     c.waited[i] = 0
     c.want[i] = EMPTY
-    x = c.pos[i, 0]
-    y = c.pos[i, 1]
-    c.stack[i, 0] = y * w + x
+    c.stack[i, 0] = c.pos[i]
     c.depth[i] = 1
-    c.mark[i, y, x] = c.trip[i]
+    c.mark[i, c.pos[i]] = c.trip[i]
 
 
 @njit(cache=True, nogil=True)
 def walk_path(c, i, reverse):
-    """Ant ``i``'s walk as cells ``(k, 2)`` int64 (reversed when ``reverse``)."""
-    w = c.occ.shape[1]
+    """Ant ``i``'s walk as flat cells ``(k,)`` int64 (reversed when ``reverse``)."""
     k = c.depth[i]
-    out = np.empty((k, 2), dtype=np.int64)
+    out = np.empty(k, dtype=np.int64)
     for t in range(k):
-        f = c.stack[i, k - 1 - t] if reverse else c.stack[i, t]
-        out[t, 0] = f % w
-        out[t, 1] = f // w
+        out[t] = c.stack[i, k - 1 - t] if reverse else c.stack[i, t]
     return out
 
 
 @njit(cache=True, nogil=True)
 def cut_loops(path, seen, token):
-    """``path`` without loops (a cell met again drops what lay between), using ``seen`` (int64
-    ``(H, W)``) as scratch: a cell's index in the output, offset by ``token`` (larger than any
-    value ``seen`` held before)."""
+    """``path`` (flat cells) without loops (a cell met again drops what lay between), using
+    ``seen`` (int64, a cell each) as scratch: a cell's index in the output, offset by ``token``
+    (larger than any value ``seen`` held before)."""
     k = path.shape[0]
-    out = np.empty((k, 2), dtype=np.int64)
+    out = np.empty(k, dtype=np.int64)
     n = 0
     for t in range(k):
-        x = path[t, 0]
-        y = path[t, 1]
-        back = seen[y, x] - token
-        if back >= 0 and back < n and out[back, 0] == x and out[back, 1] == y:
+        f = path[t]
+        back = seen[f] - token
+        if back >= 0 and back < n and out[back] == f:
             n = back + 1
             continue
-        seen[y, x] = token + n
-        out[n, 0] = x
-        out[n, 1] = y
+        seen[f] = token + n
+        out[n] = f
         n += 1
     return out[:n]
+
+
+@njit(cache=True, nogil=True)
+def pull_taut(c, p, window):
+    """``p`` (flat cells) pulled taut over free cells looking ``window`` cells ahead: the 2D
+    string pulling over ``(x, y)`` cells, or the voxel one over the flat cells themselves."""
+    sv = c.scalars[0]
+    if sv.dims == 3:
+        return shortcut3(c.scr, p, window, TIDY_PASSES)
+    sy = sv.stride_y
+    k = p.shape[0]
+    xy = np.empty((k, 2), dtype=np.int64)
+    for t in range(k):
+        x, y, _ = cell_xyz(sy, sv.stride_z, p[t])
+        xy[t, 0] = x
+        xy[t, 1] = y
+    xy = shortcut_kernel(xy, c.free, sy, window, TIDY_PASSES)
+    out = np.empty(xy.shape[0], dtype=np.int64)
+    for t in range(xy.shape[0]):
+        out[t] = (xy[t, 1] + 1) * sy + xy[t, 0] + 1
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -97,7 +113,7 @@ def tidy_path(c, path, window):
     p = cut_loops(path, c.seen, token)
     if window <= 0 or p.shape[0] < 3:
         return p
-    p = shortcut_kernel(p, c.free, c.occ.shape[1] + 2, window, TIDY_PASSES)
+    p = pull_taut(c, p, window)
     token = sv.seen_token
     sv.seen_token = token + p.shape[0] + 1
     return cut_loops(p, c.seen, token)
@@ -112,11 +128,10 @@ def lay(c, grid, path, k, amount):
     sv.seen_token = token + 1
     seen = c.seen
     for t in range(k):
-        x = path[t, 0]
-        y = path[t, 1]
-        if seen[y, x] != token:
-            seen[y, x] = token
-            grid[y, x] += amount
+        f = path[t]
+        if seen[f] != token:
+            seen[f] = token
+            grid[f] += amount
 
 
 @njit(cache=True, nogil=True)
@@ -128,7 +143,7 @@ def end_tour(c, i, reached):
         sv.found += 1
         path = tidy_path(c, walk_path(c, i, c.heading[i] == TO_START), sv.window)
         k = path.shape[0]
-        length = path_length(path, k)
+        length = path_length(sv.stride_y, sv.stride_z, path, k)
         if sv.variant != MMAS:
             lay(c, c.dtau, path, k, sv.q / max(length, 1e-9))
         if length < sv.ibest_len:
@@ -139,7 +154,7 @@ def end_tour(c, i, reached):
             if sv.best_window > sv.window:
                 path = tidy_path(c, path, sv.best_window)
                 k = path.shape[0]
-                length = path_length(path, k)
+                length = path_length(sv.stride_y, sv.stride_z, path, k)
             sv.best_len = length
             sv.best_n = k
             c.best[:k] = path
@@ -151,7 +166,7 @@ def end_tour(c, i, reached):
 def end_iteration(c):
     """Evaporate and lay the iteration's pheromone (the rule of ``variant``), log the best length."""
     sv = c.scalars[0]
-    h, w = c.tau.shape
+    p = c.tau.shape[0]
     if sv.found > 0:
         rho = sv.rho
         if sv.variant == MMAS:
@@ -166,38 +181,33 @@ def end_iteration(c):
                 if not sv.seeded:  # Stützle and Hoos: every trail at tau_max, then evaporation
                     c.tau[:] = sv.tau_max
                 use_best = sv.ibest_n == 0 or (sv.best_every > 0 and (sv.iters + 1) % sv.best_every == 0)
-                for y in range(h):
-                    for x in range(w):
-                        c.tau[y, x] *= 1.0 - rho
+                for f in range(p):
+                    c.tau[f] *= 1.0 - rho
                 if use_best:
                     lay(c, c.tau, c.best, sv.best_n, sv.q / sv.best_len)
                 else:
                     lay(c, c.tau, c.ibest, sv.ibest_n, sv.q / sv.ibest_len)
-                for y in range(h):
-                    for x in range(w):
-                        c.tau[y, x] = min(max(c.tau[y, x], sv.tau_min), sv.tau_max)
+                for f in range(p):
+                    c.tau[f] = min(max(c.tau[f], sv.tau_min), sv.tau_max)
         else:
             if not sv.seeded:  # Dorigo and Stützle (2004): tau0 = m / (rho C) for AS
                 c.tau[:] = sv.per_iter * sv.q / (rho * sv.best_len)
             if sv.variant == ELITIST:
                 lay(c, c.dtau, c.best, sv.best_n, sv.elite * sv.q / sv.best_len)
             floor = 1e-12 * sv.q / sv.best_len
-            for y in range(h):
-                for x in range(w):
-                    t = (1.0 - rho) * c.tau[y, x] + c.dtau[y, x]
-                    c.tau[y, x] = max(floor, t)
-                    c.dtau[y, x] = 0.0
+            for f in range(p):
+                t = (1.0 - rho) * c.tau[f] + c.dtau[f]
+                c.tau[f] = max(floor, t)
+                c.dtau[f] = 0.0
         sv.seeded = True
         if sv.alpha == 1.0:
             c.taua[:] = c.tau
         elif sv.alpha == 2.0:
-            for y in range(h):
-                for x in range(w):
-                    c.taua[y, x] = c.tau[y, x] * c.tau[y, x]
+            for f in range(p):
+                c.taua[f] = c.tau[f] * c.tau[f]
         else:
-            for y in range(h):
-                for x in range(w):
-                    c.taua[y, x] = c.tau[y, x] ** sv.alpha
+            for f in range(p):
+                c.taua[f] = c.tau[f] ** sv.alpha
         if sv.iters < c.history.shape[0]:
             c.history[sv.iters] = sv.best_len
     else:

@@ -122,16 +122,19 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field
+from scipy import ndimage
 
 from ..errors import InputError
 from ..kernels import aco as ka
 from ..kernels import aco_state as ks
 from ..kernels.aco_tours import new_walk
-from ..kernels.grids import legal_bits, padded
+from ..kernels.grids import legal_bits
 from ..kernels.rng import RngLink
+from ..kernels.voxel_path_moves import make_scratch3
 from ..path import tidy
 from ..problem import Problem, reachable_cells
 from ..stop import NEVER, Chunks
+from ..world.voxel import legal_move_bits3
 from .base import (
     APPROXIMATE,
     SOLVED,
@@ -220,6 +223,46 @@ class ACOOptions(PlannerOptions):
                                          "(larger straightens more, in more time).")
 
 
+class Cells:
+    """The flat padded cells of a grid of array shape ``shape`` (``(H, W)`` or ``(Z, Y, X)``) as
+    the colony's kernels index them (:mod:`swarmpath.kernels.aco_state`)."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.dims = len(shape)
+        self.padded = tuple(int(v) + 2 for v in shape)
+        self.size = int(np.prod(self.padded))
+        self.strides = tuple(int(v) for v in np.cumprod((1,) + self.padded[::-1][:-1]))  # x, y[, z]
+        self._inner = (slice(1, -1),) * self.dims
+
+    def flat(self, coords: np.ndarray) -> np.ndarray:
+        """int64: the flat cells of ``coords`` ``(k, dims)`` ``(x, y[, z])``."""
+        return ((np.asarray(coords, dtype=np.int64) + 1) @ np.array(self.strides, dtype=np.int64)).astype(np.int64)
+
+    def coords(self, flat: np.ndarray) -> np.ndarray:
+        """int64 ``(..., dims)``: the coordinates ``(x, y[, z])`` of flat cells (any shape)."""
+        return np.stack(np.unravel_index(np.asarray(flat, dtype=np.int64), self.padded)[::-1], axis=-1) - 1
+
+    def pad(self, a: np.ndarray) -> np.ndarray:
+        """``a`` (the grid's shape) flat, with a border of zeros."""
+        out = np.zeros(self.padded, dtype=a.dtype)
+        out[self._inner] = a
+        return out.reshape(-1)
+
+    def inner(self, flat: np.ndarray) -> np.ndarray:
+        """A view of a flat padded array as the grid's shape, without its border."""
+        return flat.reshape(self.padded)[self._inner]
+
+
+def connected(blocked: np.ndarray, cell) -> np.ndarray:
+    """bool, the grid's shape: the free cells connected to ``cell`` ``(x, y[, z])``, in 2D or 3D (the
+    face-connected labelling of :func:`swarmpath.problem.reachable_cells`: without corner cutting a
+    diagonal move is two straight ones)."""
+    free = ~np.asarray(blocked, dtype=bool)
+    labels, _ = ndimage.label(free)
+    lab = labels[tuple(int(v) for v in cell)[::-1]]
+    return labels == lab if lab else np.zeros(free.shape, dtype=bool)
+
+
 def nest_cells(problem: Problem, n: int) -> np.ndarray:
     """The ants' first cells ``(n, 2)``: the start point, then the free cells connected to it
     (in the start zone when the problem has one) nearest it by octile distance (ties: row,
@@ -273,27 +316,31 @@ class ACOPlanner:
     def from_options(cls, options: ACOOptions, hooks: PlanHooks | None = None) -> ACOPlanner:
         return cls(options, hooks)
 
-    def colony(self, problem: Problem, nest: np.ndarray) -> ks.Colony:
-        """The kernel's state: the ants on ``nest`` ``(n, 2)``, uniform pheromone, the budgets."""
+    def colony(self, problem, nest: np.ndarray) -> ks.Colony:
+        """The kernel's state: the ants on ``nest`` ``(n, dims)``, uniform pheromone, the budgets
+        (``problem`` a 2D :class:`~swarmpath.problem.Problem` or a voxel problem)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
+        blocked = problem.grid.blocked
+        g = Cells(blocked.shape)
         n = len(nest)
-        blocked = grid.blocked
-        goal = problem.goal_mask() & ~blocked
-        need = n * h * w * 8  # each ant's tabu list and walk, int32 a cell each
+        goal = g.pad(problem.goal_mask() & ~blocked).astype(np.uint8)
+        need = n * blocked.size * 8  # each ant's tabu list and walk, int32 a cell each
         if need > MAX_STATE_BYTES:
-            raise InputError(f"{n} ants on {w} x {h} cells need {need / 2**30:.1f} GiB for their tabu lists and "
+            size = " x ".join(str(v) for v in blocked.shape[::-1])
+            raise InputError(f"{n} ants on {size} cells need {need / 2**30:.1f} GiB for their tabu lists and "
                              f"walks; at most {MAX_STATE_BYTES / 2**30:.0f} GiB", field="ants")
-        free_cells = int(reachable_cells(blocked, tuple(nest[0])).sum())
-        walk = o.walk_steps or WALK_STEPS_PER_CELL * free_cells + 4 * (w + h)
-        occ = np.full((h, w), ks.EMPTY, dtype=np.int32)
-        occ[nest[:, 1], nest[:, 0]] = np.arange(n, dtype=np.int32)
-        visits = np.zeros((h, w), dtype=np.int64)
-        visits[nest[:, 1], nest[:, 0]] = 1
+        free_cells = int(connected(blocked, nest[0]).sum())
+        walk = o.walk_steps or WALK_STEPS_PER_CELL * free_cells + 4 * sum(blocked.shape)
+        at = g.flat(nest)
+        occ = np.full(g.size, ks.EMPTY, dtype=np.int32)
+        occ[at] = np.arange(n, dtype=np.int32)
+        visits = np.zeros(g.size, dtype=np.int64)
+        visits[at] = 1
+        start, goal_cell = (g.flat(np.array([v]))[0] for v in (problem.start_point, problem.goal_cell))
         sc = np.zeros(1, dtype=ks.SCALARS)
         s = sc[0]
-        (s["sx"], s["sy"]), (s["gx"], s["gy"]) = problem.start_point, problem.goal_cell
+        s["start"], s["goal"], s["dims"] = start, goal_cell, g.dims
+        s["stride_y"], s["stride_z"] = g.strides[1], g.strides[2] if g.dims == 3 else g.size
         s["iter_budget"], s["per_iter"] = o.iterations, o.ants
         s["step_limit"] = problem.given_step_limit or 0
         s["walk_limit"] = walk
@@ -306,25 +353,34 @@ class ACOPlanner:
         s["elite"], s["p_best"], s["yield_p"] = o.elitist_weight, o.p_best, o.give_way
         s["best_len"] = s["ibest_len"] = s["part_dist"] = np.inf
         s["seen_token"] = 1
-        tau = np.ones((h, w), dtype=np.float64)
+        off, cost, box, nbox, cheb = ks.move_tables(g.dims, g.strides)
+        every = g.coords(np.arange(g.size))
+        hdist = np.stack([ks.octile_to(every, problem.goal_cell), ks.octile_to(every, problem.start_point)])
+        if g.dims == 2:
+            legal, scr = legal_bits(blocked), make_scratch3(np.zeros((1, 1, 1), dtype=bool))
+        else:
+            legal, scr = legal_move_bits3(blocked), make_scratch3(blocked)
+        tau = np.ones(g.size, dtype=np.float64)
+        m = len(off)
         c = ks.Colony(
-            legal=legal_bits(blocked), goal=goal.astype(np.uint8), free=padded(~blocked).reshape(-1),
-            tau=tau, taua=tau.copy(), dtau=np.zeros((h, w)), occ=occ,
-            mark=np.zeros((n, h, w), dtype=np.int32), stack=np.zeros((n, h * w), dtype=np.int32),
-            depth=np.zeros(n, dtype=np.int64), pos=nest.copy(), src=nest.copy(),
+            legal=g.pad(legal.astype(np.uint32)), goal=goal, free=g.pad(~blocked).astype(np.uint8),
+            off=off, cost=cost, box=box, nbox=nbox, cheb=cheb, hdist=hdist, scr=scr,
+            tau=tau, taua=tau.copy(), dtau=np.zeros(g.size), occ=occ,
+            mark=np.zeros((n, g.size), dtype=np.int32), stack=np.zeros((n, g.size), dtype=np.int32),
+            depth=np.zeros(n, dtype=np.int64), pos=at.copy(), src=at.copy(),
             moved=np.zeros(n, dtype=np.int64), heading=np.zeros(n, dtype=np.int64),
             counted=np.zeros(n, dtype=np.bool_), trip=np.zeros(n, dtype=np.int32),
             tsteps=np.zeros(n, dtype=np.int64), waited=np.zeros(n, dtype=np.int64),
             want=np.full(n, ks.EMPTY, dtype=np.int64),
-            best=np.zeros((h * w, 2), dtype=np.int64), ibest=np.zeros((h * w, 2), dtype=np.int64),
-            part=np.zeros((h * w, 2), dtype=np.int64), visits=visits, seen=np.zeros((h, w), dtype=np.int64),
-            history=np.full(o.iterations, np.nan), cand=np.zeros(9, dtype=np.int64),
-            weight=np.zeros(9), busy=np.zeros(9, dtype=np.bool_), events=np.zeros((n, 2), dtype=np.int64),
+            best=np.zeros(g.size, dtype=np.int64), ibest=np.zeros(g.size, dtype=np.int64),
+            part=np.zeros(g.size, dtype=np.int64), visits=visits, seen=np.zeros(g.size, dtype=np.int64),
+            history=np.full(o.iterations, np.nan), cand=np.zeros(m, dtype=np.int64),
+            weight=np.zeros(m), busy=np.zeros(m, dtype=np.bool_), events=np.zeros((n, 2), dtype=np.int64),
             tally=np.zeros(7, dtype=np.int64),
             scalars=sc,
         )
         for i in range(n):  # ant 0 stands on the start: its walk is a tour; the others first walk to the goal
-            if i > 0 and goal[nest[i, 1], nest[i, 0]]:  # (one that stands on the goal already walks back)
+            if i > 0 and goal[at[i]]:  # (one that stands on the goal already walks back)
                 new_walk(c, i, ks.TO_START, True)
             else:
                 new_walk(c, i, ks.TO_GOAL, i == 0)
@@ -358,11 +414,12 @@ class ACOPlanner:
             return res
         return self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
 
-    def _run(self, problem: Problem, c: ks.Colony, rng: np.random.Generator):
+    def _run(self, problem, c: ks.Colony, rng: np.random.Generator):
         """Run the kernel in blocks until the colony stops; returns the trail, leader, frame and
-        frame-step pieces."""
+        frame-step pieces (cells flat)."""
         hooks = self.hooks
         rec = hooks.recording
+        g = Cells(problem.grid.blocked.shape)
         n = len(c.pos)
         sv = c.scalars[0]
         keep_frames = rec.mode in ("all", "every")
@@ -370,14 +427,14 @@ class ACOPlanner:
         if keep_frames:
             block = max(1, min(block, FRAME_BLOCK_BYTES // (8 * n)))
         sv["log_frames"] = keep_frames
-        log = ks.AntLog(np.zeros((block, 2), dtype=np.int64), np.zeros(block, dtype=np.int64),
-                        np.zeros((block if keep_frames else 1, n, 2), dtype=np.int32))
+        log = ks.AntLog(np.zeros(block, dtype=np.int64), np.zeros(block, dtype=np.int64),
+                        np.zeros((block if keep_frames else 1, n), dtype=np.int64))
         lead = int(ka.leader_of(c))
         sv["leader"] = lead
-        trails, leaders = [c.pos[lead].reshape(1, 2).copy()], [np.array([lead], dtype=np.int64)]
-        frames, frame_steps = ([c.pos.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
+        trails, leaders = [c.pos[lead:lead + 1].copy()], [np.array([lead], dtype=np.int64)]
+        frames, frame_steps = ([c.pos[None].copy()], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
         if hooks.on_step is not None:
-            hooks.on_step(AgentFrame(0, c.pos.copy(), lead))
+            hooks.on_step(AgentFrame(0, g.coords(c.pos), lead))
         link = RngLink(rng)
         rs = link.load()
         every = rec.every if rec.mode == "every" else 1
@@ -405,7 +462,8 @@ class ACOPlanner:
                 rec.account(kept, int(steps[-1]))
                 pending = None if keep[-1] else (log.frames[k - 1].copy(), steps[-1])
             if hooks.on_step is not None and k:
-                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"]), layers={"pheromone": c.tau}))
+                hooks.on_step(AgentFrame(int(sv["step"]), g.coords(c.pos), int(sv["leader"]),
+                                         layers={"pheromone": g.inner(c.tau)}))
             if hooks.progress is not None:
                 hooks.progress(int(sv["iters"]), int(sv["iter_budget"]))
         if pending is not None:
@@ -413,31 +471,32 @@ class ACOPlanner:
             frame_steps.append(np.array([pending[1]], dtype=np.int64))
         return trails, leaders, frames, frame_steps
 
-    def _result(self, problem: Problem, c: ks.Colony, params: dict, t0: float, t_run: float, trails, leaders,
+    def _result(self, problem, c: ks.Colony, params: dict, t0: float, t_run: float, trails, leaders,
                 frames, frame_steps, done: bool = False) -> PlanResult:
         sv = c.scalars[0]
         blocked = problem.grid.blocked
+        g = Cells(blocked.shape)
         start = tuple(int(v) for v in problem.start_point)
         n = len(c.pos)
         if done:  # the start is a goal cell
             path, status, reason = np.array([start], dtype=np.int64), SOLVED, "goal"
             lead = int(ka.leader_of(c))
-            trails, leaders = [c.pos[lead].reshape(1, 2)], [np.array([lead])]
+            trails, leaders = [c.pos[lead:lead + 1]], [np.array([lead])]
             if self.hooks.recording.mode in ("all", "every"):
-                frames, frame_steps = [c.pos.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]
+                frames, frame_steps = [c.pos[None]], [np.zeros(1, dtype=np.int64)]
         elif sv["best_n"] > 0:
-            path, status, reason = c.best[: sv["best_n"]].copy(), SOLVED, "goal"
+            path, status, reason = g.coords(c.best[: sv["best_n"]]), SOLVED, "goal"
         else:
-            part = c.part[: sv["part_n"]].copy() if sv["part_n"] > 0 else np.array([start], dtype=np.int64)
-            path = tidy(part, blocked) if self.options.tidy_window else part
+            part = g.coords(c.part[: sv["part_n"]]) if sv["part_n"] > 0 else np.array([start], dtype=np.int64)
+            path = tidy(part, blocked) if self.options.tidy_window and g.dims == 2 else part
             status = APPROXIMATE
             reason = "step_limit" if sv["status"] == ks.DONE_STEPS else "budget"
-        trail = np.concatenate(trails).astype(np.int64)
+        trail = g.coords(np.concatenate(trails)).astype(np.int64)
         agents = AgentRecord(
             trail=trail, leader=np.concatenate(leaders).astype(np.int64), robots=n,
-            frames=np.concatenate(frames).astype(np.int32) if frames else None,
+            frames=g.coords(np.concatenate(frames)).astype(np.int32) if frames else None,
             frame_steps=np.concatenate(frame_steps).astype(np.int64) if frame_steps else np.zeros(0, dtype=np.int64),
-            visited=c.visits > 0,
+            visited=g.inner(c.visits) > 0,
         )
         history = [None if not np.isfinite(v) else float(v) for v in c.history[: int(sv["iters"])]]
         stats = {"iterations": int(sv["iters"]), "evaluations": int(sv["evals"]), "tours_found": int(sv["found"]),
@@ -445,11 +504,11 @@ class ACOPlanner:
                  "ant_steps": {k: int(v) for k, v in zip(TALLY, c.tally)}}
         t_end = time.perf_counter()
         return PlanResult(
-            planner=self.name, status=status, reason=reason, path=path, start=start,
+            planner=self.name, status=status, reason=reason, path=path.astype(np.int64), start=start,
             end=tuple(int(v) for v in path[-1]), parameters=params,
             timings={"plan_s": t_end - t0, "colony_s": t_run - t0},
             agents=agents,
-            layers={"pheromone": np.where(blocked, np.nan, c.tau), "visits": c.visits.astype(np.float64)},
+            layers={"pheromone": np.where(blocked, np.nan, g.inner(c.tau)), "visits": g.inner(c.visits).astype(np.float64)},
             stats=stats, summary={"variant": self.options.variant},
         )
 
