@@ -133,7 +133,10 @@ from ..kernels.rng import RngLink
 from ..kernels.voxel_path_moves import make_scratch3
 from ..path import tidy
 from ..problem import Problem, reachable_cells
-from ..stop import NEVER, Chunks
+from ..stop import NEVER, Chunks, Stop
+from ..swarm.simulate import Recording
+from ..swarm.voxel import SwarmState3
+from ..swarm.voxel_sim import Simulation3
 from ..world.voxel import legal_move_bits3
 from .base import (
     APPROXIMATE,
@@ -145,7 +148,9 @@ from .base import (
     failed,
 )
 from .options import PlannerOptions
-from .registry import PlannerSpec, register
+from .path_moves import voxel_unreachable
+from .pso3d import VoxelPlanResult
+from .registry import PlannerSpec, register, register_3d
 
 #: Steps a call of the kernel runs at most between two returns to Python.
 BLOCK_STEPS = 4096
@@ -294,6 +299,20 @@ def nest_cells(problem: Problem, n: int) -> np.ndarray:
     return np.stack([xs[order[:n]], ys[order[:n]]], axis=1).astype(np.int64)
 
 
+def nest_voxels(problem, n: int) -> np.ndarray:
+    """The ants' first voxels ``(n, 3)`` in a voxel ``problem``: the start voxel, then the free voxels
+    connected to it nearest it by octile distance (ties: z, y, then x).
+    :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
+    start = tuple(int(v) for v in problem.start_cell)
+    cells = np.argwhere(connected(problem.grid.blocked, start))[:, ::-1]
+    d = ks.octile_to(cells, start)
+    order = np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2], d))
+    if len(order) < n:
+        raise InputError(f"only {len(order)} free voxels are connected to the start voxel {start}; {n} ants need {n}",
+                         field="ants")
+    return cells[order[:n]].astype(np.int64)
+
+
 class ACOPlanner:
     """Ant colony optimisation with the ants as robots (see the module docstring).
 
@@ -391,10 +410,13 @@ class ACOPlanner:
         params = o.to_dict()
         t0 = time.perf_counter()
         empty_stats = {"iterations": 0, "evaluations": 0, "tours_found": 0, "history": []}
-        if not problem.reachable:
+        voxels = problem.grid.blocked.ndim == 3
+        if voxels and not problem.connected():  # a labelling, never the goal distance
+            return voxel_unreachable(self.name, problem, params, t0)
+        if not voxels and not problem.reachable:
             return failed(self.name, problem, "unreachable", params, stats=empty_stats,
                           timings={"plan_s": time.perf_counter() - t0})
-        nest = nest_cells(problem, o.ants)
+        nest = nest_voxels(problem, o.ants) if voxels else nest_cells(problem, o.ants)
         self.hooks.stop.check()
         start = tuple(int(v) for v in problem.start_point)
         c = self.colony(problem, nest)
@@ -410,7 +432,8 @@ class ACOPlanner:
             c = self.colony(problem, nest[:1])
             trails, leaders, frames, frame_steps = self._run(problem, c, rng)
             res = self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
-            res.stats["fallback"] = {"reason": "the colony found no tour: its ants blocked each other", **tried}
+            (res.summary if voxels else res.stats)["fallback"] = {
+                "reason": "the colony found no tour: its ants blocked each other", **tried}
             return res
         return self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
 
@@ -503,12 +526,18 @@ class ACOPlanner:
                  "steps": int(sv["step"]), "history": history,
                  "ant_steps": {k: int(v) for k, v in zip(TALLY, c.tally)}}
         t_end = time.perf_counter()
+        timings = {"plan_s": t_end - t0, "colony_s": t_run - t0}
+        layers = {"pheromone": np.where(blocked, np.nan, g.inner(c.tau)), "visits": g.inner(c.visits).astype(np.float64)}
+        end = tuple(int(v) for v in path[-1])
+        if g.dims == 3:
+            sim = Simulation3(reason, int(sv["step"]), agents.trail, agents.leader, agents.visited, agents.frames,
+                              agents.frame_steps, SwarmState3(g.coords(c.pos), np.zeros((n, 3)), g.coords(c.pos),
+                                                              np.zeros(n), int(sv["leader"]), int(sv["step"])))
+            return VoxelPlanResult(self.name, status, reason, path.astype(np.int64), start, end, params, timings,
+                                   sim, None, n, {"variant": self.options.variant, **stats}, layers)
         return PlanResult(
             planner=self.name, status=status, reason=reason, path=path.astype(np.int64), start=start,
-            end=tuple(int(v) for v in path[-1]), parameters=params,
-            timings={"plan_s": t_end - t0, "colony_s": t_run - t0},
-            agents=agents,
-            layers={"pheromone": np.where(blocked, np.nan, g.inner(c.tau)), "visits": g.inner(c.visits).astype(np.float64)},
+            end=end, parameters=params, timings=timings, agents=agents, layers=layers,
             stats=stats, summary={"variant": self.options.variant},
         )
 
@@ -547,3 +576,13 @@ SPEC = register(PlannerSpec(
     agents_option="ants",
     unused=unused_options,
 ))
+
+
+def plan_voxels_aco(problem, options: ACOOptions, rng: np.random.Generator, *, recording: Recording = Recording(),
+                    stop: Stop = NEVER) -> VoxelPlanResult:
+    """The colony in a voxel world (the registered 3D form): the same kernel, options and stats,
+    the ants' frames as the simulation; ``stop`` checked as in 2D."""
+    return ACOPlanner(options, PlanHooks(recording=recording, stop=stop)).plan(problem, rng)
+
+
+register_3d("aco", plan_voxels_aco)
