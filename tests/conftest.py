@@ -58,6 +58,19 @@ def reachable_pairs(min_side=4, max_side=16, max_density=0.35):
 import pytest  # noqa: E402
 
 
+@pytest.fixture
+def flat_planner():
+    """The name of a registered planner without a voxel form (every built-in planner has one):
+    astar's 2D declaration under another name, removed after the test."""
+    from dataclasses import replace
+
+    from swarmpath.planners import get_spec, register, unregister
+
+    spec = register(replace(get_spec("astar"), name="flat-2d", plan3d=None))
+    yield spec.name
+    unregister(spec.name)
+
+
 @pytest.fixture(scope="session", autouse=True)
 def compiled_engine():
     """Compile (or load) every planner's kernels before the first test, as ``swarmpath warmup``

@@ -115,9 +115,9 @@ def test_an_arena_whose_goal_is_out_of_reach_says_so():
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"colour": "red"}, None, "colour"),
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"seed": -1}, "seed", ">= 0"),
     ((np.zeros((4, 4), bool), (0, 0), (1, 1)), {"goal_tolerance": -1.0}, "goal_tolerance", ">= 0"),
-    ((np.zeros((3, 4, 4), bool), (0, 0, 0), (1, 1, 1)), {"planner": "aco"}, "planner", "no 3D form"),
+    ((np.zeros((3, 4, 4), bool), (0, 0, 0), (1, 1, 1)), {"planner": "flat-2d"}, "planner", "no 3D form"),
 ])
-def test_bad_input_is_one_clear_error_naming_the_argument(args, kwargs, field, words):
+def test_bad_input_is_one_clear_error_naming_the_argument(args, kwargs, field, words, flat_planner):
     with pytest.raises(InputError) as err:
         swarmpath.plan(*args, **kwargs)
     if field is not None:

@@ -131,7 +131,7 @@ def test_run_and_bench_shells(tmp_path):
     assert summary.success_rate == 1.0
 
 
-def test_planner_without_a_3d_form_is_one_clear_error():
+def test_planner_without_a_3d_form_is_one_clear_error(flat_planner):
     from swarmpath.errors import InputError
     from swarmpath.run3d import run_voxels
     from swarmpath.world.sources import load_source
@@ -139,9 +139,10 @@ def test_planner_without_a_3d_form_is_one_clear_error():
     from swarmpath.planners.voxels import voxel_planners
 
     allowed = ", ".join(voxel_planners())
-    assert "aco" not in allowed and {"pso", "astar", "apf"} <= set(voxel_planners())
-    with pytest.raises(InputError, match=f"'aco' has no 3D form; allowed in voxel worlds: {allowed}$"):
-        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner="aco", start=(13, 13, 13), goal=(29, 30, 30))
+    assert flat_planner not in allowed and {"pso", "astar", "apf", "aco"} <= set(voxel_planners())
+    with pytest.raises(InputError, match=f"'{flat_planner}' has no 3D form; allowed in voxel worlds: {allowed}$"):
+        run_voxels(load_source("examples/voxels/cup32.3dmap"), planner=flat_planner, start=(13, 13, 13),
+                   goal=(29, 30, 30))
 
 
 # ---------------------------------------------------------------- the classic potential field in 3D

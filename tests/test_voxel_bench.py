@@ -114,11 +114,11 @@ def test_bench_reads_3dscen_into_the_one_csv_format(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--planner", "aco"], "--planner: planner 'aco' has no 3D form; allowed for .3dscen files: "),
+    (["--planner", "flat-2d"], "--planner: planner 'flat-2d' has no 3D form; allowed for .3dscen files: "),
     (["--sensing", "4"], "--sensing: a .3dscen bench plans with the whole volume known"),
     (["--movers", "2"], "--movers: a .3dscen bench plans with the whole volume known"),
 ])
-def test_3d_bench_refuses_what_has_no_3d_form(tmp_path, capsys, args, words):
+def test_3d_bench_refuses_what_has_no_3d_form(tmp_path, capsys, args, words, flat_planner):
     out = tmp_path / "never.csv"
     assert main(["bench", str(voxel_suite(tmp_path / "v")), *args, "--out", str(out), "-q"]) == 2
     err = capsys.readouterr().err.strip()

@@ -257,11 +257,11 @@ def test_same_seed_same_run(tmp_path):
     assert t0["path"].shape[1] == 3 and docs[0]["path"][0] == [0, 0, 0] and docs[0]["grid"]["depth"] == 10
 
 
-def test_cli_errors(tmp_path, capsys):
+def test_cli_errors(tmp_path, capsys, flat_planner):
     write_3dmap(tmp_path / "w.3dmap", np.zeros((3, 3, 3), bool))
     cases = [(["--start", "0,0", "--goal", "2,2,2"], "X,Y,Z"), (["--goal", "2,2,2"], "--start"),
              (["--start", "0,0,0", "--goal", "2,2,3"], "outside"),
-             (["--start", "0,0,0", "--goal", "2,2,2", "--planner", "aco"], "no 3D form"),
+             (["--start", "0,0,0", "--goal", "2,2,2", "--planner", "flat-2d"], "no 3D form"),
              (["--start", "0,0,0", "--goal", "2,2,2", "--field", "nope"], "field")]
     for args, says in cases:
         assert main(["run", str(tmp_path / "w.3dmap"), "-q", "--out", str(tmp_path / "o"), *args]) == 2

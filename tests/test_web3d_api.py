@@ -108,7 +108,7 @@ def test_every_3d_planner_runs_on_the_uploaded_world_as_the_cli_does(client, wor
     assert evs[0][1]["grid"]["depth"] == 32 and len(evs[0][1]["goal_cell"]) == 3
     steps = [d for e, d in evs if e == "step"]
     assert steps and all(len(p) == 3 for s in steps for p in s["positions"])
-    robots = 10 if planner == "pso" else 1
+    robots = 10 if planner in ("pso", "aco") else 1  # the swarm and the colony move 10 robots by default
     assert all(len(s["positions"]) == robots for s in steps)
     last = steps[-1]
     assert last["trail"][-1] == info["path"][-1] or last["trail_len"] == res["steps"] + 1
@@ -150,7 +150,7 @@ def job(world, **params) -> dict:
 
 
 @pytest.mark.parametrize(("params", "field"), [
-    ({"planner": "aco"}, "params.planner"),
+    ({"planner": "flat-2d"}, "params.planner"),
     ({"start": [0, 0]}, "params.start"),
     ({"goal": [40, 0, 0]}, "params.goal"),
     ({"sensing": 4}, "params.sensing"),
@@ -158,7 +158,7 @@ def job(world, **params) -> dict:
     ({"steps": 10 ** 9}, "params.steps"),
     ({"robots": 10 ** 7}, "params.robots"),
 ])
-def test_bad_3d_jobs_are_422_naming_the_field(client, world, params, field):
+def test_bad_3d_jobs_are_422_naming_the_field(client, world, params, field, flat_planner):
     r = client.post("/api/runs", json=job(world, **params))
     assert r.status_code == 422, r.text
     assert r.json()["field"] == field, r.json()
