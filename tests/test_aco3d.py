@@ -171,6 +171,26 @@ def test_a_stop_ends_the_run():
     assert e.value.reason == "time_limit"
 
 
+def test_it_plans_blind_and_never_searches(monkeypatch):
+    """Fair play: no goal distance and no shortest-path search while the colony plans."""
+    import scipy.sparse.csgraph as csgraph
+
+    import swarmpath.search.voxel as search
+    import swarmpath.voxel_problem as vp
+
+    def forbid(*_, **__):
+        raise AssertionError("an exact shortest-path search ran for aco")
+
+    b = _world(3, (6, 6, 6), 0.2)
+    reachable = np.isfinite(voxel_distance_oracle(b, (0, 0, 0))[5, 5, 5])
+    problem = problem_from_voxels(b, (0, 0, 0), (5, 5, 5), goal_tolerance=0.0, check_reachable=False)
+    for module, name in ((vp, "voxel_distance"), (search, "voxel_distance"), (search, "voxel_path"),
+                         (search, "_search"), (csgraph, "dijkstra"), (csgraph, "shortest_path")):
+        monkeypatch.setattr(module, name, forbid)
+    res = plan_in_voxels("aco", problem, get_spec("aco").parse(SMALL), np.random.default_rng(0))
+    assert res.success == bool(reachable) and "goal_distance" not in problem.__dict__
+
+
 def test_the_cli_runs_aco_on_a_3dmap(tmp_path):
     from swarmpath.cli import main
 

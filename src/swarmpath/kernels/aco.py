@@ -35,8 +35,8 @@ The state and its encodings are :mod:`.aco_state`'s; tours and pheromone
 :mod:`.aco_tours`'s.
 
 numba's cache keys a kernel on its own file only: after editing
-:mod:`.aco_state`, :mod:`.aco_tours` or :mod:`.paths`, clear this folder's
-``__pycache__``.
+:mod:`.aco_state`, :mod:`.aco_tours`, :mod:`.paths` or :mod:`.voxel_path_moves`,
+clear this folder's ``__pycache__``.
 """
 
 from __future__ import annotations

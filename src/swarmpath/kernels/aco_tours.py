@@ -11,8 +11,8 @@ scalars' ``variant`` (see :mod:`swarmpath.planners.aco`). Only the tour that
 ends, or the iteration, is read: these kernels run once a tour, so they may
 take the whole :class:`~.aco_state.Colony`.
 
-numba's cache keys a kernel on its own file only: after editing :mod:`.paths`
-or :mod:`.aco_state`, clear this folder's ``__pycache__``.
+numba's cache keys a kernel on its own file only: after editing :mod:`.paths`,
+:mod:`.voxel_path_moves` or :mod:`.aco_state`, clear this folder's ``__pycache__``.
 """
 
 from __future__ import annotations

@@ -92,7 +92,17 @@ the first colony's ants and steps, and the trajectory is the lone ant's.
 one, and in any case after ``(iterations + 2) * walk_steps`` steps. The path
 is the best tour (reason ``goal``); with none, the walk from the start that
 came nearest the goal, tidied (``approximate``, reason ``step_limit`` or
-``budget``). The memory is ``O(ants * H * W)`` (each ant's tabu list and walk).
+``budget``). The memory is ``O(ants * cells)`` (each ant's tabu list and walk).
+
+**In voxel worlds** (``swarmpath run WORLD.3dmap --planner aco``) the colony is the same:
+the same kernel, options, rules and stats, on the 26 moves of a voxel (cost 1, sqrt 2,
+sqrt 3; every voxel of a move's box free; no two moves through one square or cube
+crossing), the 3D octile distance for ``h`` and the voxel string pulling
+(:func:`swarmpath.kernels.voxel_path_moves.shortcut`) for tidying; ``avg`` stays 4. The
+kernels index flat padded cells through a move table (:mod:`swarmpath.kernels.aco_state`),
+so only the table, the distance and the tidying tell the dimensions apart. The result
+is a voxel result whose simulation is the ants' run (every ant's frames); its
+``summary`` holds the stats. The connectivity test is the 6-connected labelling.
 
 **Fair play.** ``knowledge="grid"``: the colony sees the occupancy grid, the
 goal cells and octile distances; whether the goal can be reached at all is the
@@ -212,8 +222,8 @@ class ACOOptions(PlannerOptions):
                                         "sharp trail; 0: always the iteration's).")
     walk_steps: int = Field(0, ge=0, le=1_000_000_000,
                             description="Steps a walk may take before it is given up (0: 4 per free cell "
-                                        "connected to the start plus 4 (W + H): a depth-first walk enters a cell at "
-                                        "most twice).")
+                                        "connected to the start plus 4 times the sum of the sides, 4 (W + H) on a "
+                                        "grid: a depth-first walk enters a cell at most twice).")
     patience: int = Field(2, ge=0, le=1000,
                           description="Steps an ant waits for a cell held by another ant before it may give way "
                                       "or step aside.")
