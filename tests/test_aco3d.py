@@ -157,9 +157,30 @@ def test_the_memory_cap_is_a_clear_error(monkeypatch):
     with pytest.raises(InputError, match="tabu lists") as e:
         _plan(np.zeros((6, 6, 6), dtype=bool), (0, 0, 0), (5, 5, 5))
     assert e.value.field == "ants"
-    need = get_spec("aco").memory(get_spec("aco").parse({"ants": 4}), problem_from_voxels(
-        np.zeros((6, 6, 6), dtype=bool), (0, 0, 0), (5, 5, 5)))
-    assert need["grid"] == 216 * (72 + 8 * 4)
+
+
+@pytest.mark.parametrize("family", ["cup", "floors"])
+def test_the_memory_estimate_covers_the_measured_peak(family):
+    """The planner's memory hook, through the run's estimate, is not below what numpy allocated at the
+    3D run's peak (tracemalloc sees numpy's buffers)."""
+    import tracemalloc
+
+    from swarmpath.memory import estimate
+    from swarmpath.swarm.simulate import Recording
+
+    b, s, g = generate_voxels(family, 16, np.random.default_rng(0))
+    problem = problem_from_voxels(b, s, g, goal_tolerance=0.0)
+    spec = get_spec("aco")
+    opts = spec.parse({"iterations": 3})
+    plan_in_voxels("aco", problem, opts, np.random.default_rng(0))  # compiled, and the problem's caches made
+    tracemalloc.start()
+    try:
+        plan_in_voxels("aco", problem, opts, np.random.default_rng(0), recording=Recording("all"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    parts = estimate(problem, spec, opts, Recording("all"))
+    assert sum(v for k, v in parts.items() if k != "steps") >= peak
 
 
 def test_a_stop_ends_the_run():

@@ -60,6 +60,7 @@ from .aco_state import (
     T_SQUEEZE,
     T_WAIT,
     TO_GOAL,
+    cell_xyz,
 )
 from .aco_tours import settle
 from .rng import rng_draw, rng_load, rng_save
@@ -172,6 +173,16 @@ def draw_among(weight, busy, k, u, free_only):
         if r < acc:
             return j
     return last
+
+
+@njit(cache=True, nogil=True)
+def log_cell(row, sv, f):
+    """Write the coordinates of flat cell ``f`` into ``row`` (``(dims,)``)."""
+    x, y, z = cell_xyz(sv.stride_y, sv.stride_z, f)
+    row[0] = x
+    row[1] = y
+    if row.shape[0] == 3:
+        row[2] = z
 
 
 @njit(cache=True, nogil=True)
@@ -379,11 +390,11 @@ def colony_steps(c, log, rs, max_steps, until_event):
                 bd = d
                 lead = i
         sv.leader = lead
-        log.trail[done] = pos[lead]
+        log_cell(log.trail[done], sv, pos[lead])
         log.leaders[done] = lead
         if sv.log_frames:
             for i in range(n):
-                log.frames[done, i] = pos[i]
+                log_cell(log.frames[done, i], sv, pos[i])
         done += 1
         if sv.status == RUNNING:
             if sv.step_limit > 0 and sv.step >= sv.step_limit:

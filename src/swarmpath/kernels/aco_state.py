@@ -149,9 +149,9 @@ class Colony(NamedTuple):
 class AntLog(NamedTuple):
     """What one call records, a row per step of the call."""
 
-    trail: np.ndarray  #: int64 (B,): the leader's cell after each step
+    trail: np.ndarray  #: int64 (B, dims): the leader's cell (x, y[, z]) after each step
     leaders: np.ndarray  #: int64 (B,): the leader after each step
-    frames: np.ndarray  #: int64 (B, n) or (1, n) when not logged: every ant's cell
+    frames: np.ndarray  #: int32 (B, n, dims) or (1, n, dims) when not logged: every ant's cell
 
 
 # --- the move table ------------------------------------------------------------------------------
@@ -176,15 +176,23 @@ def move_tables(dims: int, strides) -> tuple[np.ndarray, ...]:
 
 
 def octile_to(coords: np.ndarray, target) -> np.ndarray:
-    """float64: the octile distance from each of ``coords`` ``(k, dims)`` to ``target``, the length
-    of a shortest path without obstacles: ``hi - lo + sqrt 2 lo`` of the two axis gaps in 2D,
-    ``sqrt 3 lo + sqrt 2 (mid - lo) + hi - mid`` of the three in 3D."""
+    """float64: the octile distance from each of ``coords`` ``(k, dims)`` to ``target`` (see
+    :func:`octile_gaps`)."""
     d = np.abs(np.asarray(coords, dtype=np.int64) - np.asarray(target, dtype=np.int64))
-    if d.shape[1] == 2:
-        lo, hi = np.minimum(d[:, 0], d[:, 1]), np.maximum(d[:, 0], d[:, 1])
-        return (hi - lo) + SQRT2 * lo
-    d = np.sort(d, axis=1)
-    lo, mid, hi = d[:, 0], d[:, 1], d[:, 2]
+    return octile_gaps(*d.T)
+
+
+def octile_gaps(*gaps: np.ndarray) -> np.ndarray:
+    """float64: the octile distance of the axis gaps ``gaps`` (2 or 3 int arrays that broadcast),
+    the length of a shortest path without obstacles: ``hi - lo + sqrt 2 lo`` in 2D,
+    ``sqrt 3 lo + sqrt 2 (mid - lo) + hi - mid`` in 3D."""
+    if len(gaps) == 2:
+        lo = np.minimum(*gaps)
+        return (np.maximum(*gaps) - lo) + SQRT2 * lo
+    a, b, c = gaps
+    lo = np.minimum(np.minimum(a, b), c)
+    hi = np.maximum(np.maximum(a, b), c)
+    mid = a + b + c - lo - hi
     return SQRT3 * lo + SQRT2 * (mid - lo) + (hi - mid)
 
 

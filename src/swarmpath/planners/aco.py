@@ -383,8 +383,10 @@ class ACOPlanner:
         s["best_len"] = s["ibest_len"] = s["part_dist"] = np.inf
         s["seen_token"] = 1
         off, cost, box, nbox, cheb = ks.move_tables(g.dims, g.strides)
-        every = g.coords(np.arange(g.size))
-        hdist = np.stack([ks.octile_to(every, problem.goal_cell), ks.octile_to(every, problem.start_point)])
+        hdist = np.empty((2, g.size))
+        axes = np.ogrid[tuple(slice(0, v) for v in g.padded)][::-1]  # x, y[, z], padded
+        for row, target in ((ks.TO_GOAL, problem.goal_cell), (ks.TO_START, problem.start_point)):
+            hdist[row] = ks.octile_gaps(*(np.abs(a - (int(t) + 1)) for a, t in zip(axes, target))).reshape(-1)
         if g.dims == 2:
             legal, scr = legal_bits(blocked), make_scratch3(np.zeros((1, 1, 1), dtype=bool))
         else:
@@ -458,16 +460,17 @@ class ACOPlanner:
         keep_frames = rec.mode in ("all", "every")
         block = 1 if hooks.on_step is not None else BLOCK_STEPS
         if keep_frames:
-            block = max(1, min(block, FRAME_BLOCK_BYTES // (8 * n)))
+            block = max(1, min(block, FRAME_BLOCK_BYTES // (4 * g.dims * n)))
         sv["log_frames"] = keep_frames
-        log = ks.AntLog(np.zeros(block, dtype=np.int64), np.zeros(block, dtype=np.int64),
-                        np.zeros((block if keep_frames else 1, n), dtype=np.int64))
+        log = ks.AntLog(np.zeros((block, g.dims), dtype=np.int64), np.zeros(block, dtype=np.int64),
+                        np.zeros((block if keep_frames else 1, n, g.dims), dtype=np.int32))
         lead = int(ka.leader_of(c))
         sv["leader"] = lead
-        trails, leaders = [c.pos[lead:lead + 1].copy()], [np.array([lead], dtype=np.int64)]
-        frames, frame_steps = ([c.pos[None].copy()], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
+        at = g.coords(c.pos)
+        trails, leaders = [at[lead:lead + 1]], [np.array([lead], dtype=np.int64)]
+        frames, frame_steps = ([at.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
         if hooks.on_step is not None:
-            hooks.on_step(AgentFrame(0, g.coords(c.pos), lead))
+            hooks.on_step(AgentFrame(0, at, lead))
         link = RngLink(rng)
         rs = link.load()
         every = rec.every if rec.mode == "every" else 1
@@ -514,9 +517,10 @@ class ACOPlanner:
         if done:  # the start is a goal cell
             path, status, reason = np.array([start], dtype=np.int64), SOLVED, "goal"
             lead = int(ka.leader_of(c))
-            trails, leaders = [c.pos[lead:lead + 1]], [np.array([lead])]
+            at = g.coords(c.pos)
+            trails, leaders = [at[lead:lead + 1]], [np.array([lead])]
             if self.hooks.recording.mode in ("all", "every"):
-                frames, frame_steps = [c.pos[None]], [np.zeros(1, dtype=np.int64)]
+                frames, frame_steps = [at.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]
         elif sv["best_n"] > 0:
             path, status, reason = g.coords(c.best[: sv["best_n"]]), SOLVED, "goal"
         else:
@@ -524,10 +528,10 @@ class ACOPlanner:
             path = tidy(part, blocked) if self.options.tidy_window and g.dims == 2 else part
             status = APPROXIMATE
             reason = "step_limit" if sv["status"] == ks.DONE_STEPS else "budget"
-        trail = g.coords(np.concatenate(trails)).astype(np.int64)
+        trail = np.concatenate(trails).astype(np.int64)
         agents = AgentRecord(
             trail=trail, leader=np.concatenate(leaders).astype(np.int64), robots=n,
-            frames=g.coords(np.concatenate(frames)).astype(np.int32) if frames else None,
+            frames=np.concatenate(frames).astype(np.int32) if frames else None,
             frame_steps=np.concatenate(frame_steps).astype(np.int64) if frame_steps else np.zeros(0, dtype=np.int64),
             visited=g.inner(c.visits) > 0,
         )
@@ -553,14 +557,19 @@ class ACOPlanner:
 
 
 def memory_needs(o: ACOOptions, problem) -> dict[str, int]:
-    """The colony's part of a run's memory estimate: 72 bytes a cell plus each ant's tabu list
-    and walk (8 bytes a cell an ant), and the steps of ``iterations`` tours of the depth-first
-    walk through the free cells (at most the run's step limit, when it sets one)."""
-    cells = int(problem.grid.blocked.size)
-    steps = o.iterations * max(1, int((~problem.grid.blocked).sum()))
+    """The colony's part of a run's memory estimate: per cell of the grid grown by its border,
+    96 bytes (136 in a voxel world, with the voxel string pulling's scratch) plus each ant's
+    tabu list and walk (8 bytes a cell an ant); in a voxel world also the third coordinate of
+    every recorded frame and trail step; and the steps of ``iterations`` tours of the
+    depth-first walk through the free cells (at most the run's step limit, when it sets one)."""
+    blocked = problem.grid.blocked
+    cells = int(np.prod([v + 2 for v in blocked.shape]))
+    steps = o.iterations * max(1, int((~blocked).sum()))
     if problem.given_step_limit is not None:
         steps = min(steps, int(problem.given_step_limit))
-    return {"grid": cells * (72 + 8 * o.ants), "steps": steps}
+    if blocked.ndim == 2:
+        return {"grid": cells * (96 + 8 * o.ants), "steps": steps}
+    return {"grid": cells * (136 + 8 * o.ants) + (steps + 2) * (8 * o.ants + 8), "steps": steps}
 
 
 def unused_options(o: ACOOptions, problem) -> dict[str, str]:
