@@ -147,7 +147,7 @@ def test_a_step_limit_before_any_tour_is_approximate():
 def test_too_many_ants_for_the_volume_is_a_clear_error():
     b = np.ones((3, 3, 3), dtype=bool)
     b[0, 0, :] = False
-    with pytest.raises(InputError, match="only 3 free voxels") as e:
+    with pytest.raises(InputError, match="only 3 free cells") as e:
         _plan(b, (0, 0, 0), (2, 0, 0), ants=5)
     assert e.value.field == "ants"
 

@@ -142,7 +142,7 @@ from ..kernels.grids import legal_bits
 from ..kernels.rng import RngLink
 from ..kernels.voxel_path_moves import make_scratch3
 from ..path import tidy
-from ..problem import Problem, reachable_cells
+from ..problem import Problem
 from ..stop import NEVER, Chunks, Stop
 from ..swarm.simulate import Recording
 from ..swarm.voxel import SwarmState3
@@ -278,48 +278,21 @@ def connected(blocked: np.ndarray, cell) -> np.ndarray:
     return labels == lab if lab else np.zeros(free.shape, dtype=bool)
 
 
-def nest_cells(problem: Problem, n: int) -> np.ndarray:
-    """The ants' first cells ``(n, 2)``: the start point, then the free cells connected to it
-    (in the start zone when the problem has one) nearest it by octile distance (ties: row,
-    then column). :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
-    grid = problem.grid
-    sx, sy = problem.start_point
-    cand = reachable_cells(grid.blocked, (sx, sy))
+def nest_cells(problem, n: int) -> np.ndarray:
+    """The ants' first cells ``(n, dims)``: the start point, then the free cells connected to it
+    (in the start zone when the problem has one) nearest it by octile distance (ties: z, then
+    row, then column). :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
+    start = tuple(int(v) for v in problem.start_point)
+    cand = connected(problem.grid.blocked, start)
     if problem.start_cell is None:
-        cand &= grid.start
-    h, w = cand.shape
-    r = 8
-    while True:  # a box around the start large enough to hold the n nearest (a cell outside is farther)
-        y0, x0 = max(sy - r, 0), max(sx - r, 0)
-        ys, xs = np.nonzero(cand[y0:sy + r + 1, x0:sx + r + 1])
-        ys, xs = ys + y0, xs + x0
-        dx, dy = np.abs(xs - sx), np.abs(ys - sy)
-        d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
-        whole = y0 == 0 and x0 == 0 and sy + r + 1 >= h and sx + r + 1 >= w
-        if whole or (len(d) >= n and np.partition(d, n - 1)[n - 1] <= r):
-            break
-        r *= 2
-    order = np.arange(len(d))
-    if len(d) > n:  # only the n nearest are sorted (with every cell tied with the n-th)
-        order = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])
-    order = order[np.lexsort((xs[order], ys[order], d[order]))]
-    if len(d) < n:
+        cand &= problem.grid.start
+    cells = np.argwhere(cand)[:, ::-1]  # (x, y[, z])
+    if len(cells) < n:
         where = "in the start zone" if problem.start_cell is None else "connected to the start cell"
-        raise InputError(f"only {len(d)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
-    return np.stack([xs[order[:n]], ys[order[:n]]], axis=1).astype(np.int64)
-
-
-def nest_voxels(problem, n: int) -> np.ndarray:
-    """The ants' first voxels ``(n, 3)`` in a voxel ``problem``: the start voxel, then the free voxels
-    connected to it nearest it by octile distance (ties: z, y, then x).
-    :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
-    start = tuple(int(v) for v in problem.start_cell)
-    cells = np.argwhere(connected(problem.grid.blocked, start))[:, ::-1]
+        raise InputError(f"only {len(cells)} free cells are {where} {start}; {n} ants need {n}", field="ants")
     d = ks.octile_to(cells, start)
-    order = np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2], d))
-    if len(order) < n:
-        raise InputError(f"only {len(order)} free voxels are connected to the start voxel {start}; {n} ants need {n}",
-                         field="ants")
+    near = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])  # only the n nearest (and their ties) are sorted
+    order = near[np.lexsort((*cells[near].T, d[near]))]
     return cells[order[:n]].astype(np.int64)
 
 
@@ -428,7 +401,7 @@ class ACOPlanner:
         if not voxels and not problem.reachable:
             return failed(self.name, problem, "unreachable", params, stats=empty_stats,
                           timings={"plan_s": time.perf_counter() - t0})
-        nest = nest_voxels(problem, o.ants) if voxels else nest_cells(problem, o.ants)
+        nest = nest_cells(problem, o.ants)
         self.hooks.stop.check()
         start = tuple(int(v) for v in problem.start_point)
         c = self.colony(problem, nest)
