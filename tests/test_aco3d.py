@@ -123,7 +123,8 @@ def test_same_seed_same_result(seed, density, variant):
     _, r1 = _plan(b, (0, 0, 0), (5, 5, 5), seed, variant=variant)
     _, r2 = _plan(b, (0, 0, 0), (5, 5, 5), seed, variant=variant)
     assert r1.status == r2.status and np.array_equal(r1.path, r2.path)
-    assert np.array_equal(r1.sim.frames, r2.sim.frames)
+    assert (r1.sim is None) == (r2.sim is None)  # no run when the goal is walled off
+    assert r1.sim is None or np.array_equal(r1.sim.frames, r2.sim.frames)
     assert json.dumps(r1.summary) == json.dumps(r2.summary)
 
 
