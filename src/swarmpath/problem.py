@@ -166,7 +166,7 @@ class Problem:
         A volume with no step limit given reads it from the goal distance, which its default step
         limit searches anyway: a labelling pass over a volume costs about as much."""
         if "goal_distance" in self.__dict__ or (self.dims == 3 and self.given_step_limit is None
-                                                and self.start_cell is not None):
+                                                and self.start_cell is not None and self.knows_distance):
             return bool(np.isfinite(self.start_distance))
         region = reachable_cells(self.grid.blocked, self.grid.goal_cell)
         if self.start_cell is not None:

@@ -92,7 +92,17 @@ the first colony's ants and steps, and the trajectory is the lone ant's.
 one, and in any case after ``(iterations + 2) * walk_steps`` steps. The path
 is the best tour (reason ``goal``); with none, the walk from the start that
 came nearest the goal, tidied (``approximate``, reason ``step_limit`` or
-``budget``). The memory is ``O(ants * H * W)`` (each ant's tabu list and walk).
+``budget``). The memory is ``O(ants * cells)`` (each ant's tabu list and walk).
+
+**In voxel worlds** (``swarmpath run WORLD.3dmap --planner aco``) the colony is the same:
+the same kernel, options, rules and stats, on the 26 moves of a voxel (cost 1, sqrt 2,
+sqrt 3; every voxel of a move's box free; no two moves through one square or cube
+crossing), the 3D octile distance for ``h`` and the voxel string pulling
+(:func:`swarmpath.kernels.voxel_path_moves.shortcut`) for tidying; ``avg`` stays 4. The
+kernels index flat padded cells through a move table (:mod:`swarmpath.kernels.aco_state`),
+so only the table, the distance and the tidying tell the dimensions apart. The result
+is a voxel result whose simulation is the ants' run (every ant's frames); its
+``summary`` holds the stats. The connectivity test is the 6-connected labelling.
 
 **Fair play.** ``knowledge="grid"``: the colony sees the occupancy grid, the
 goal cells and octile distances; whether the goal can be reached at all is the
@@ -122,16 +132,19 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field
+from scipy import ndimage
 
 from ..errors import InputError
 from ..kernels import aco as ka
 from ..kernels import aco_state as ks
 from ..kernels.aco_tours import new_walk
-from ..kernels.grids import legal_bits, padded
+from ..kernels.grids import legal_bits, legal_move_bits
 from ..kernels.rng import RngLink
+from ..kernels.voxel_path_moves import make_scratch3
 from ..path import tidy
-from ..problem import Problem, reachable_cells
-from ..stop import NEVER, Chunks
+from ..problem import Problem
+from ..stop import NEVER, Chunks, Stop
+from ..swarm.simulate import Recording
 from .base import (
     APPROXIMATE,
     SOLVED,
@@ -142,7 +155,7 @@ from .base import (
     failed,
 )
 from .options import PlannerOptions
-from .registry import PlannerSpec, register
+from .registry import PlannerSpec, register, register_3d
 
 #: Steps a call of the kernel runs at most between two returns to Python.
 BLOCK_STEPS = 4096
@@ -204,8 +217,8 @@ class ACOOptions(PlannerOptions):
                                         "sharp trail; 0: always the iteration's).")
     walk_steps: int = Field(0, ge=0, le=1_000_000_000,
                             description="Steps a walk may take before it is given up (0: 4 per free cell "
-                                        "connected to the start plus 4 (W + H): a depth-first walk enters a cell at "
-                                        "most twice).")
+                                        "connected to the start plus 4 times the sum of the sides, 4 (W + H) on a "
+                                        "grid: a depth-first walk enters a cell at most twice).")
     patience: int = Field(2, ge=0, le=1000,
                           description="Steps an ant waits for a cell held by another ant before it may give way "
                                       "or step aside.")
@@ -220,35 +233,62 @@ class ACOOptions(PlannerOptions):
                                          "(larger straightens more, in more time).")
 
 
-def nest_cells(problem: Problem, n: int) -> np.ndarray:
-    """The ants' first cells ``(n, 2)``: the start point, then the free cells connected to it
-    (in the start zone when the problem has one) nearest it by octile distance (ties: row,
-    then column). :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
-    grid = problem.grid
-    sx, sy = problem.start_point
-    cand = reachable_cells(grid.blocked, (sx, sy))
+class Cells:
+    """The flat padded cells of a grid of array shape ``shape`` (``(H, W)`` or ``(Z, Y, X)``) as
+    the colony's kernels index them (:mod:`swarmpath.kernels.aco_state`)."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.dims = len(shape)
+        self.padded = tuple(int(v) + 2 for v in shape)
+        self.size = int(np.prod(self.padded))
+        self.strides = tuple(int(v) for v in np.cumprod((1,) + self.padded[::-1][:-1]))  # x, y[, z]
+        self._inner = (slice(1, -1),) * self.dims
+
+    def flat(self, coords: np.ndarray) -> np.ndarray:
+        """int64: the flat cells of ``coords`` ``(k, dims)`` ``(x, y[, z])``."""
+        return ((np.asarray(coords, dtype=np.int64) + 1) @ np.array(self.strides, dtype=np.int64)).astype(np.int64)
+
+    def coords(self, flat: np.ndarray) -> np.ndarray:
+        """int64 ``(..., dims)``: the coordinates ``(x, y[, z])`` of flat cells (any shape)."""
+        return np.stack(np.unravel_index(np.asarray(flat, dtype=np.int64), self.padded)[::-1], axis=-1) - 1
+
+    def pad(self, a: np.ndarray) -> np.ndarray:
+        """``a`` (the grid's shape) flat, with a border of zeros."""
+        out = np.zeros(self.padded, dtype=a.dtype)
+        out[self._inner] = a
+        return out.reshape(-1)
+
+    def inner(self, flat: np.ndarray) -> np.ndarray:
+        """A view of a flat padded array as the grid's shape, without its border."""
+        return flat.reshape(self.padded)[self._inner]
+
+
+def connected(blocked: np.ndarray, cell) -> np.ndarray:
+    """bool, the grid's shape: the free cells connected to ``cell`` ``(x, y[, z])``, in 2D or 3D (the
+    face-connected labelling of :func:`swarmpath.problem.reachable_cells`: without corner cutting a
+    diagonal move is two straight ones)."""
+    free = ~np.asarray(blocked, dtype=bool)
+    labels, _ = ndimage.label(free)
+    lab = labels[tuple(int(v) for v in cell)[::-1]]
+    return labels == lab if lab else np.zeros(free.shape, dtype=bool)
+
+
+def nest_cells(problem, n: int) -> np.ndarray:
+    """The ants' first cells ``(n, dims)``: the start point, then the free cells connected to it
+    (in the start zone when the problem has one) nearest it by octile distance (ties: z, then
+    row, then column). :class:`~swarmpath.errors.InputError` when there are fewer than ``n``."""
+    start = tuple(int(v) for v in problem.start_point)
+    cand = connected(problem.grid.blocked, start)
     if problem.start_cell is None:
-        cand &= grid.start
-    h, w = cand.shape
-    r = 8
-    while True:  # a box around the start large enough to hold the n nearest (a cell outside is farther)
-        y0, x0 = max(sy - r, 0), max(sx - r, 0)
-        ys, xs = np.nonzero(cand[y0:sy + r + 1, x0:sx + r + 1])
-        ys, xs = ys + y0, xs + x0
-        dx, dy = np.abs(xs - sx), np.abs(ys - sy)
-        d = np.maximum(dx, dy) - np.minimum(dx, dy) + np.sqrt(2.0) * np.minimum(dx, dy)
-        whole = y0 == 0 and x0 == 0 and sy + r + 1 >= h and sx + r + 1 >= w
-        if whole or (len(d) >= n and np.partition(d, n - 1)[n - 1] <= r):
-            break
-        r *= 2
-    order = np.arange(len(d))
-    if len(d) > n:  # only the n nearest are sorted (with every cell tied with the n-th)
-        order = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])
-    order = order[np.lexsort((xs[order], ys[order], d[order]))]
-    if len(d) < n:
+        cand &= problem.grid.start
+    cells = np.argwhere(cand)[:, ::-1]  # (x, y[, z])
+    if len(cells) < n:
         where = "in the start zone" if problem.start_cell is None else "connected to the start cell"
-        raise InputError(f"only {len(d)} free cells are {where} {(sx, sy)}; {n} ants need {n}", field="ants")
-    return np.stack([xs[order[:n]], ys[order[:n]]], axis=1).astype(np.int64)
+        raise InputError(f"only {len(cells)} free cells are {where} {start}; {n} ants need {n}", field="ants")
+    d = ks.octile_to(cells, start)
+    near = np.flatnonzero(d <= np.partition(d, n - 1)[n - 1])  # only the n nearest (and their ties) are sorted
+    order = near[np.lexsort((*cells[near].T, d[near]))]
+    return cells[order[:n]].astype(np.int64)
 
 
 class ACOPlanner:
@@ -273,27 +313,31 @@ class ACOPlanner:
     def from_options(cls, options: ACOOptions, hooks: PlanHooks | None = None) -> ACOPlanner:
         return cls(options, hooks)
 
-    def colony(self, problem: Problem, nest: np.ndarray) -> ks.Colony:
-        """The kernel's state: the ants on ``nest`` ``(n, 2)``, uniform pheromone, the budgets."""
+    def colony(self, problem, nest: np.ndarray) -> ks.Colony:
+        """The kernel's state: the ants on ``nest`` ``(n, dims)``, uniform pheromone, the budgets
+        (``problem`` a 2D :class:`~swarmpath.problem.Problem` or a voxel problem)."""
         o = self.options
-        grid = problem.grid
-        h, w = grid.shape
+        blocked = problem.grid.blocked
+        g = Cells(blocked.shape)
         n = len(nest)
-        blocked = grid.blocked
-        goal = problem.goal_mask() & ~blocked
-        need = n * h * w * 8  # each ant's tabu list and walk, int32 a cell each
+        goal = g.pad(problem.goal_mask() & ~blocked).astype(np.uint8)
+        need = n * blocked.size * 8  # each ant's tabu list and walk, int32 a cell each
         if need > MAX_STATE_BYTES:
-            raise InputError(f"{n} ants on {w} x {h} cells need {need / 2**30:.1f} GiB for their tabu lists and "
+            size = " x ".join(str(v) for v in blocked.shape[::-1])
+            raise InputError(f"{n} ants on {size} cells need {need / 2**30:.1f} GiB for their tabu lists and "
                              f"walks; at most {MAX_STATE_BYTES / 2**30:.0f} GiB", field="ants")
-        free_cells = int(reachable_cells(blocked, tuple(nest[0])).sum())
-        walk = o.walk_steps or WALK_STEPS_PER_CELL * free_cells + 4 * (w + h)
-        occ = np.full((h, w), ks.EMPTY, dtype=np.int32)
-        occ[nest[:, 1], nest[:, 0]] = np.arange(n, dtype=np.int32)
-        visits = np.zeros((h, w), dtype=np.int64)
-        visits[nest[:, 1], nest[:, 0]] = 1
+        free_cells = int(connected(blocked, nest[0]).sum())
+        walk = o.walk_steps or WALK_STEPS_PER_CELL * free_cells + 4 * sum(blocked.shape)
+        at = g.flat(nest)
+        occ = np.full(g.size, ks.EMPTY, dtype=np.int32)
+        occ[at] = np.arange(n, dtype=np.int32)
+        visits = np.zeros(g.size, dtype=np.int64)
+        visits[at] = 1
+        start, goal_cell = (g.flat(np.array([v]))[0] for v in (problem.start_point, problem.goal_cell))
         sc = np.zeros(1, dtype=ks.SCALARS)
         s = sc[0]
-        (s["sx"], s["sy"]), (s["gx"], s["gy"]) = problem.start_point, problem.goal_cell
+        s["start"], s["goal"], s["dims"] = start, goal_cell, g.dims
+        s["stride_y"], s["stride_z"] = g.strides[1], g.strides[2] if g.dims == 3 else g.size
         s["iter_budget"], s["per_iter"] = o.iterations, o.ants
         s["step_limit"] = problem.given_step_limit or 0
         s["walk_limit"] = walk
@@ -306,25 +350,36 @@ class ACOPlanner:
         s["elite"], s["p_best"], s["yield_p"] = o.elitist_weight, o.p_best, o.give_way
         s["best_len"] = s["ibest_len"] = s["part_dist"] = np.inf
         s["seen_token"] = 1
-        tau = np.ones((h, w), dtype=np.float64)
+        off, cost, box, nbox, cheb = ks.move_tables(g.dims, g.strides)
+        hdist = np.empty((2, g.size))
+        axes = np.ogrid[tuple(slice(0, v) for v in g.padded)][::-1]  # x, y[, z], padded
+        for row, target in ((ks.TO_GOAL, problem.goal_cell), (ks.TO_START, problem.start_point)):
+            hdist[row] = ks.octile_gaps(*(np.abs(a - (int(t) + 1)) for a, t in zip(axes, target))).reshape(-1)
+        if g.dims == 2:
+            legal, scr = legal_bits(blocked), make_scratch3(np.zeros((1, 1, 1), dtype=bool))
+        else:
+            legal, scr = legal_move_bits(blocked), make_scratch3(blocked)
+        tau = np.ones(g.size, dtype=np.float64)
+        m = len(off)
         c = ks.Colony(
-            legal=legal_bits(blocked), goal=goal.astype(np.uint8), free=padded(~blocked).reshape(-1),
-            tau=tau, taua=tau.copy(), dtau=np.zeros((h, w)), occ=occ,
-            mark=np.zeros((n, h, w), dtype=np.int32), stack=np.zeros((n, h * w), dtype=np.int32),
-            depth=np.zeros(n, dtype=np.int64), pos=nest.copy(), src=nest.copy(),
+            legal=g.pad(legal.astype(np.uint32)), goal=goal, free=g.pad(~blocked).astype(np.uint8),
+            off=off, cost=cost, box=box, nbox=nbox, cheb=cheb, hdist=hdist, scr=scr,
+            tau=tau, taua=tau.copy(), dtau=np.zeros(g.size), occ=occ,
+            mark=np.zeros((n, g.size), dtype=np.int32), stack=np.zeros((n, g.size), dtype=np.int32),
+            depth=np.zeros(n, dtype=np.int64), pos=at.copy(), src=at.copy(),
             moved=np.zeros(n, dtype=np.int64), heading=np.zeros(n, dtype=np.int64),
             counted=np.zeros(n, dtype=np.bool_), trip=np.zeros(n, dtype=np.int32),
             tsteps=np.zeros(n, dtype=np.int64), waited=np.zeros(n, dtype=np.int64),
             want=np.full(n, ks.EMPTY, dtype=np.int64),
-            best=np.zeros((h * w, 2), dtype=np.int64), ibest=np.zeros((h * w, 2), dtype=np.int64),
-            part=np.zeros((h * w, 2), dtype=np.int64), visits=visits, seen=np.zeros((h, w), dtype=np.int64),
-            history=np.full(o.iterations, np.nan), cand=np.zeros(9, dtype=np.int64),
-            weight=np.zeros(9), busy=np.zeros(9, dtype=np.bool_), events=np.zeros((n, 2), dtype=np.int64),
+            best=np.zeros(g.size, dtype=np.int64), ibest=np.zeros(g.size, dtype=np.int64),
+            part=np.zeros(g.size, dtype=np.int64), visits=visits, seen=np.zeros(g.size, dtype=np.int64),
+            history=np.full(o.iterations, np.nan), cand=np.zeros(m, dtype=np.int64),
+            weight=np.zeros(m), busy=np.zeros(m, dtype=np.bool_), events=np.zeros((n, 2), dtype=np.int64),
             tally=np.zeros(7, dtype=np.int64),
             scalars=sc,
         )
         for i in range(n):  # ant 0 stands on the start: its walk is a tour; the others first walk to the goal
-            if i > 0 and goal[nest[i, 1], nest[i, 0]]:  # (one that stands on the goal already walks back)
+            if i > 0 and goal[at[i]]:  # (one that stands on the goal already walks back)
                 new_walk(c, i, ks.TO_START, True)
             else:
                 new_walk(c, i, ks.TO_GOAL, i == 0)
@@ -335,7 +390,7 @@ class ACOPlanner:
         params = o.to_dict()
         t0 = time.perf_counter()
         empty_stats = {"iterations": 0, "evaluations": 0, "tours_found": 0, "history": []}
-        if not problem.reachable:
+        if not problem.connected():  # a labelling, never the goal distance
             return failed(self.name, problem, "unreachable", params, stats=empty_stats,
                           timings={"plan_s": time.perf_counter() - t0})
         nest = nest_cells(problem, o.ants)
@@ -354,30 +409,33 @@ class ACOPlanner:
             c = self.colony(problem, nest[:1])
             trails, leaders, frames, frame_steps = self._run(problem, c, rng)
             res = self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
-            res.stats["fallback"] = {"reason": "the colony found no tour: its ants blocked each other", **tried}
+            res.stats["fallback"] = {
+                "reason": "the colony found no tour: its ants blocked each other", **tried}
             return res
         return self._result(problem, c, params, t0, time.perf_counter(), trails, leaders, frames, frame_steps)
 
-    def _run(self, problem: Problem, c: ks.Colony, rng: np.random.Generator):
+    def _run(self, problem, c: ks.Colony, rng: np.random.Generator):
         """Run the kernel in blocks until the colony stops; returns the trail, leader, frame and
-        frame-step pieces."""
+        frame-step pieces (cells flat)."""
         hooks = self.hooks
         rec = hooks.recording
+        g = Cells(problem.grid.blocked.shape)
         n = len(c.pos)
         sv = c.scalars[0]
         keep_frames = rec.mode in ("all", "every")
         block = 1 if hooks.on_step is not None else BLOCK_STEPS
         if keep_frames:
-            block = max(1, min(block, FRAME_BLOCK_BYTES // (8 * n)))
+            block = max(1, min(block, FRAME_BLOCK_BYTES // (4 * g.dims * n)))
         sv["log_frames"] = keep_frames
-        log = ks.AntLog(np.zeros((block, 2), dtype=np.int64), np.zeros(block, dtype=np.int64),
-                        np.zeros((block if keep_frames else 1, n, 2), dtype=np.int32))
+        log = ks.AntLog(np.zeros((block, g.dims), dtype=np.int64), np.zeros(block, dtype=np.int64),
+                        np.zeros((block if keep_frames else 1, n, g.dims), dtype=np.int32))
         lead = int(ka.leader_of(c))
         sv["leader"] = lead
-        trails, leaders = [c.pos[lead].reshape(1, 2).copy()], [np.array([lead], dtype=np.int64)]
-        frames, frame_steps = ([c.pos.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
+        at = g.coords(c.pos)
+        trails, leaders = [at[lead:lead + 1]], [np.array([lead], dtype=np.int64)]
+        frames, frame_steps = ([at.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]) if keep_frames else ([], [])
         if hooks.on_step is not None:
-            hooks.on_step(AgentFrame(0, c.pos.copy(), lead))
+            hooks.on_step(AgentFrame(0, at, lead))
         link = RngLink(rng)
         rs = link.load()
         every = rec.every if rec.mode == "every" else 1
@@ -405,7 +463,8 @@ class ACOPlanner:
                 rec.account(kept, int(steps[-1]))
                 pending = None if keep[-1] else (log.frames[k - 1].copy(), steps[-1])
             if hooks.on_step is not None and k:
-                hooks.on_step(AgentFrame(int(sv["step"]), c.pos.copy(), int(sv["leader"]), layers={"pheromone": c.tau}))
+                hooks.on_step(AgentFrame(int(sv["step"]), g.coords(c.pos), int(sv["leader"]),
+                                         layers={"pheromone": g.inner(c.tau)}))
             if hooks.progress is not None:
                 hooks.progress(int(sv["iters"]), int(sv["iter_budget"]))
         if pending is not None:
@@ -413,23 +472,25 @@ class ACOPlanner:
             frame_steps.append(np.array([pending[1]], dtype=np.int64))
         return trails, leaders, frames, frame_steps
 
-    def _result(self, problem: Problem, c: ks.Colony, params: dict, t0: float, t_run: float, trails, leaders,
+    def _result(self, problem, c: ks.Colony, params: dict, t0: float, t_run: float, trails, leaders,
                 frames, frame_steps, done: bool = False) -> PlanResult:
         sv = c.scalars[0]
         blocked = problem.grid.blocked
+        g = Cells(blocked.shape)
         start = tuple(int(v) for v in problem.start_point)
         n = len(c.pos)
         if done:  # the start is a goal cell
             path, status, reason = np.array([start], dtype=np.int64), SOLVED, "goal"
             lead = int(ka.leader_of(c))
-            trails, leaders = [c.pos[lead].reshape(1, 2)], [np.array([lead])]
+            at = g.coords(c.pos)
+            trails, leaders = [at[lead:lead + 1]], [np.array([lead])]
             if self.hooks.recording.mode in ("all", "every"):
-                frames, frame_steps = [c.pos.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]
+                frames, frame_steps = [at.astype(np.int32)[None]], [np.zeros(1, dtype=np.int64)]
         elif sv["best_n"] > 0:
-            path, status, reason = c.best[: sv["best_n"]].copy(), SOLVED, "goal"
+            path, status, reason = g.coords(c.best[: sv["best_n"]]), SOLVED, "goal"
         else:
-            part = c.part[: sv["part_n"]].copy() if sv["part_n"] > 0 else np.array([start], dtype=np.int64)
-            path = tidy(part, blocked) if self.options.tidy_window else part
+            part = g.coords(c.part[: sv["part_n"]]) if sv["part_n"] > 0 else np.array([start], dtype=np.int64)
+            path = tidy(part, blocked) if self.options.tidy_window and g.dims == 2 else part
             status = APPROXIMATE
             reason = "step_limit" if sv["status"] == ks.DONE_STEPS else "budget"
         trail = np.concatenate(trails).astype(np.int64)
@@ -437,32 +498,37 @@ class ACOPlanner:
             trail=trail, leader=np.concatenate(leaders).astype(np.int64), robots=n,
             frames=np.concatenate(frames).astype(np.int32) if frames else None,
             frame_steps=np.concatenate(frame_steps).astype(np.int64) if frame_steps else np.zeros(0, dtype=np.int64),
-            visited=c.visits > 0,
+            visited=g.inner(c.visits) > 0,
         )
         history = [None if not np.isfinite(v) else float(v) for v in c.history[: int(sv["iters"])]]
         stats = {"iterations": int(sv["iters"]), "evaluations": int(sv["evals"]), "tours_found": int(sv["found"]),
                  "steps": int(sv["step"]), "history": history,
                  "ant_steps": {k: int(v) for k, v in zip(TALLY, c.tally)}}
         t_end = time.perf_counter()
+        timings = {"plan_s": t_end - t0, "colony_s": t_run - t0}
+        layers = {"pheromone": np.where(blocked, np.nan, g.inner(c.tau)), "visits": g.inner(c.visits).astype(np.float64)}
+        end = tuple(int(v) for v in path[-1])
         return PlanResult(
-            planner=self.name, status=status, reason=reason, path=path, start=start,
-            end=tuple(int(v) for v in path[-1]), parameters=params,
-            timings={"plan_s": t_end - t0, "colony_s": t_run - t0},
-            agents=agents,
-            layers={"pheromone": np.where(blocked, np.nan, c.tau), "visits": c.visits.astype(np.float64)},
+            planner=self.name, status=status, reason=reason, path=path.astype(np.int64), start=start,
+            end=end, parameters=params, timings=timings, agents=agents, layers=layers,
             stats=stats, summary={"variant": self.options.variant},
         )
 
 
 def memory_needs(o: ACOOptions, problem) -> dict[str, int]:
-    """The colony's part of a run's memory estimate: 72 bytes a cell plus each ant's tabu list
-    and walk (8 bytes a cell an ant), and the steps of ``iterations`` tours of the depth-first
-    walk through the free cells (at most the run's step limit, when it sets one)."""
-    cells = int(problem.grid.blocked.size)
-    steps = o.iterations * max(1, int((~problem.grid.blocked).sum()))
+    """The colony's part of a run's memory estimate: per cell of the grid grown by its border,
+    96 bytes (136 in a voxel world, with the voxel string pulling's scratch) plus each ant's
+    tabu list and walk (8 bytes a cell an ant); in a voxel world also the third coordinate of
+    every recorded frame and trail step; and the steps of ``iterations`` tours of the
+    depth-first walk through the free cells (at most the run's step limit, when it sets one)."""
+    blocked = problem.grid.blocked
+    cells = int(np.prod([v + 2 for v in blocked.shape]))
+    steps = o.iterations * max(1, int((~blocked).sum()))
     if problem.given_step_limit is not None:
         steps = min(steps, int(problem.given_step_limit))
-    return {"grid": cells * (72 + 8 * o.ants), "steps": steps}
+    if blocked.ndim == 2:
+        return {"grid": cells * (96 + 8 * o.ants), "steps": steps}
+    return {"grid": cells * (136 + 8 * o.ants) + (steps + 2) * (8 * o.ants + 8), "steps": steps}
 
 
 def unused_options(o: ACOOptions, problem) -> dict[str, str]:
@@ -488,3 +554,13 @@ SPEC = register(PlannerSpec(
     agents_option="ants",
     unused=unused_options,
 ))
+
+
+def plan_voxels_aco(problem, options: ACOOptions, rng: np.random.Generator, *, recording: Recording = Recording(),
+                    stop: Stop = NEVER) -> PlanResult:
+    """The colony in a voxel world (the registered 3D form): the same kernel, options and stats,
+    the ants' frames as the simulation; ``stop`` checked as in 2D."""
+    return ACOPlanner(options, PlanHooks(recording=recording, stop=stop)).plan(problem, rng)
+
+
+register_3d("aco", plan_voxels_aco)
