@@ -9,7 +9,7 @@ Run from the repository root::
 For each family of :mod:`swarmpath.world.generate` (cup, floors, pillars, blobs),
 side of ``--sizes`` and seed ``0 .. --instances - 1``, the world with its start and goal
 (:func:`~swarmpath.world.generate.generate_voxels`) is planned by ``pso`` with
-``--robots`` robots sensing (:func:`swarmpath.planners.pso3d.plan_voxels` on a problem with a
+``--robots`` robots sensing (:func:`swarmpath.planners.pso.plan_voxels` on a problem with a
 sensor), for each rule of ``--followers``, range ``R`` of ``--ranges`` and sensor model
 (``los``, ``disc``), goal tolerance 0, among ``--movers`` random walkers (seeded by the
 world's seed). Printed per family, side, rule, ``R`` and model:
@@ -28,7 +28,7 @@ from dataclasses import replace
 import numpy as np
 
 from swarmpath.planners import get_spec
-from swarmpath.planners.pso3d import plan_voxels
+from swarmpath.planners.pso import plan_voxels
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.swarm.team import TEAM_RULES

@@ -271,7 +271,7 @@ def fig_3d(args) -> list[dict]:
     from swarmpath.fields.params import FieldParams
     from swarmpath.fields import build_guided_field as build_voxel_field
     from swarmpath.planners.pso import PSOOptions
-    from swarmpath.planners.pso3d import plan_voxels
+    from swarmpath.planners.pso import plan_voxels
     from swarmpath.problem import problem_from_blocked
     from swarmpath.world.generate import generate_voxels
 

@@ -25,7 +25,7 @@ from swarmpath.cells import MOVES3
 from swarmpath.cli import main
 from swarmpath.errors import Stopped
 from swarmpath.planners import get_spec
-from swarmpath.planners.pso3d import plan_voxels
+from swarmpath.planners.pso import plan_voxels
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import VoxelBelief, sense3

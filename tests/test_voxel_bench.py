@@ -22,7 +22,7 @@ from swarmpath.search.geodesic import geodesic_distance
 from swarmpath.world import generate
 from swarmpath.world.maps import write_movingai
 from swarmpath.planners.pso import PSOOptions
-from swarmpath.planners.pso3d import plan_voxels
+from swarmpath.planners.pso import plan_voxels
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.problem import problem_from_blocked
 from swarmpath.world.maps.voxel import VoxelScenario, write_3dmap, write_3dscen

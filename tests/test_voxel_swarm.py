@@ -215,7 +215,7 @@ def test_no_follower_ties_the_leader():
     was shortest: followers now stay below the leader's power, and the path is a shortest one."""
     from swarmpath.bench.execute import row_seed
     from swarmpath.planners.pso import PSOOptions
-    from swarmpath.planners.pso3d import plan_voxels
+    from swarmpath.planners.pso import plan_voxels
     from swarmpath.cells import octile_length as voxel_path_length
     from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 

@@ -260,7 +260,7 @@ def _voxel_run():
     """A tiny 3D run: the voxel search, the compiled 3D step, the retrace, and the
     threads' whole-volume search of big volumes."""
     from .planners import get_spec
-    from .planners.pso3d import plan_voxels
+    from .planners.pso import plan_voxels
     from .search.geodesic import compile_team_search
     from .problem import problem_from_blocked
 
