@@ -28,7 +28,8 @@ from swarmpath.errors import Stopped
 from swarmpath.stop import Stop
 from swarmpath.kernels import dstar_lite as kd
 from swarmpath.planners import get_spec
-from swarmpath.planners.dstar_lite3d import plan_dstar_lite3, remove_loops3
+from swarmpath.kernels.paths import remove_loops
+from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
 from swarmpath.search.voxel import padded_index, voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.voxels import ray_voxels, sense3, sensor_table3
@@ -185,9 +186,21 @@ def test_sensor_table_sizes():
     assert len(sensor_table3(4.0, "los").offsets) == 257
 
 
-def test_remove_loops3():
-    w = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [1, 0, 0], [2, 0, 0]])
-    assert remove_loops3(w).tolist() == [[0, 0, 0], [1, 0, 0], [2, 0, 0]]
+def test_remove_loops_in_a_volume():
+    w = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [1, 0, 0], [2, 0, 0], [2, 0, 1], [2, 1, 1], [2, 0, 1], [2, 0, 2]])
+    assert remove_loops(w, (3, 2, 3)).tolist() == [[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 0, 1], [2, 0, 2]]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.sampled_from(MOVES3.tolist()), max_size=40))
+def test_remove_loops_keeps_first_visits(steps):
+    """Each voxel appears at most once, the ends stay, and every step of what is left was a step of the walk."""
+    walk = np.cumsum(np.array([[40, 40, 40]] + steps, dtype=np.int64).reshape(-1, 3), axis=0)
+    out = remove_loops(walk, (81, 81, 81))
+    assert len({tuple(v) for v in out.tolist()}) == len(out)
+    assert tuple(out[0]) == tuple(walk[0]) and tuple(out[-1]) == tuple(walk[-1])
+    pairs = {(tuple(a), tuple(b)) for a, b in zip(walk[:-1].tolist(), walk[1:].tolist())}
+    assert all((tuple(a), tuple(b)) in pairs for a, b in zip(out[:-1].tolist(), out[1:].tolist()))
 
 
 def test_replans_behind_a_wall_it_cannot_see_through():

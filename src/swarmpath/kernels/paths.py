@@ -139,17 +139,19 @@ def shortcut_kernel(path, free, w2, window, passes):
 
 @njit(cache=True, nogil=True)
 def remove_loops_kernel(path, h, w):
-    """:func:`remove_loops` on a path ``(k, 2)`` int64 over an ``h x w`` grid."""
-    k = path.shape[0]
+    """:func:`remove_loops` on a path ``(k, 2)`` int64 over an ``h x w`` grid, or ``(k, 3)`` over a
+    volume of ``h`` rows of ``w`` voxels a plane."""
+    k, dims = path.shape
+    plane = h * w
     where = {}  # flat cell -> its index in out
-    out = np.empty((k, 2), dtype=np.int64)
+    out = np.empty((k, dims), dtype=np.int64)
     n = 0
     for i in range(k):
-        c = path[i, 1] * w + path[i, 0]
+        c = path[i, 1] * w + path[i, 0] + (path[i, 2] * plane if dims == 3 else 0)
         if c in where:
             back = where[c]
             for t in range(back + 1, n):  # forget the cells of the loop
-                del where[out[t, 1] * w + out[t, 0]]
+                del where[out[t, 1] * w + out[t, 0] + (out[t, 2] * plane if dims == 3 else 0)]
             n = back + 1
             continue
         where[c] = n
@@ -158,10 +160,11 @@ def remove_loops_kernel(path, h, w):
     return out[:n].copy()
 
 
-def remove_loops(path: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """``path`` ``(k, 2)`` with every loop cut out (a cell visited twice keeps only its first visit)."""
-    p = np.ascontiguousarray(path, dtype=np.int64).reshape(-1, 2)
-    return remove_loops_kernel(p, int(shape[0]), int(shape[1]))
+def remove_loops(path: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``path`` ``(k, 2)`` over a grid of ``shape`` ``(H, W)`` (or ``(k, 3)`` over ``(Z, Y, X)``) with
+    every loop cut out (a cell visited twice keeps only its first visit)."""
+    p = np.ascontiguousarray(path, dtype=np.int64).reshape(-1, len(shape))
+    return remove_loops_kernel(p, int(shape[-2]), int(shape[-1]))
 
 
 def shortcut(path: np.ndarray, blocked: np.ndarray, *, window: int = 64, passes: int = 8,

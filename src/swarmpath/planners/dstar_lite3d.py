@@ -38,6 +38,7 @@ import numpy as np
 
 from ..cells import MOVES3
 from ..kernels import dstar_lite as kd
+from ..kernels.paths import remove_loops
 from ..search.voxel import voxel_path_length
 from ..sensing.voxels import VoxelBelief
 from ..stop import NEVER, Chunks
@@ -76,22 +77,6 @@ def budget3(problem: VoxelProblem, options: DStarLiteOptions) -> int:
         if problem.sensor is not None:  # an explorer may need to look into every free voxel
             limit = max(limit, int((~problem.grid.blocked).sum()))
     return min(limit, options.max_steps) if options.max_steps else limit
-
-
-def remove_loops3(walk: np.ndarray) -> np.ndarray:
-    """``walk`` ``(k, 3)`` with every loop cut out (a voxel visited twice keeps only its first visit)."""
-    where: dict[tuple, int] = {}
-    out: list = []
-    for v in map(tuple, walk.tolist()):
-        if v in where:
-            back = where[v]
-            for u in out[back + 1:]:
-                del where[u]
-            del out[back + 1:]
-            continue
-        where[v] = len(out)
-        out.append(v)
-    return np.array(out, dtype=np.int64).reshape(-1, 3)
 
 
 def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=NEVER) -> VoxelPlanResult:
@@ -152,7 +137,7 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
             kd.move_start(search, kd.padded_cell(pos, grid.shape))
         walk.append(pos.copy())
     trail = np.array(walk, dtype=np.int64)
-    path = trail[:1] if status == FAILED else remove_loops3(trail)
+    path = trail[:1] if status == FAILED else remove_loops(trail, grid.shape)
     sim = walk_simulation(trail, grid.shape, reason)
     travelled = voxel_path_length(trail)
     summary = {
