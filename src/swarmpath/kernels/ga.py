@@ -9,7 +9,10 @@ probability ``crossover_rate`` crossed at a shared cell with a second one
 (:func:`~swarmpath.kernels.path_moves.crossover`), with probability
 ``mutation_rate`` re-routed on a segment
 (:func:`~swarmpath.kernels.path_moves.reroute`). Compiled as one call a
-generation so that a generation costs no Python per child.
+generation so that a generation costs no Python per child. A volume's
+population (flat voxels, :mod:`swarmpath.kernels.voxel_path_moves`) takes the
+same loops: the operators are those of the scratch's dimension
+(:mod:`swarmpath.kernels.path_ops`).
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ import numpy as np
 from numba import njit
 from numba.typed import List
 
-from .path_moves import below, construct, crossover, goal_length, reroute, uniform
+from .path_moves import below, construct, uniform
+from .path_ops import crossover, goal_length, reroute
 
 
 @njit(cache=True, nogil=True)

@@ -19,7 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .path_moves import goal_length, reroute, uniform
+from .path_moves import uniform
+from .path_ops import goal_length, reroute
 
 #: Lengths closer than this (cells) are equal: sums of 1 and sqrt 2 in another order differ by rounding.
 SAME = 1e-9
@@ -43,7 +44,7 @@ def anneal(scr, rs, current, best, temperature, steps, window, log_spans, margin
 
     Returns
     -------
-    current, best : int64 ``(k, 2)``
+    current, best : int64 ``(k, 2)`` (a volume's: flat voxels)
         The path the chain ends on and the shortest seen (``best`` as given unless beaten).
     accepted : int
         Moves accepted that changed the length (by more than :data:`SAME`).

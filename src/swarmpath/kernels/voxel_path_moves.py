@@ -38,7 +38,6 @@ import numpy as np
 from numba import njit
 
 from ..cells import MOVES3, SQRT2, SQRT3
-from .ga import tournament
 from .heap import pop as _pop
 from .heap import push as _push
 from .path_moves import below, uniform
@@ -557,68 +556,3 @@ def legal_path(scr, path):
         if max(abs(dx), abs(dy), abs(dz)) != 1 or not step_free(scr, path[i - 1], dx, dy, dz):
             return False
     return True
-
-
-@njit(cache=True, nogil=True)
-def child(scr, rs, pop, lengths, tsize, crossover_rate, mutation_rate, window, log_spans, margin, margin_per_step,
-          noise, tidy_window, tries):
-    """One child of the GA's population (:mod:`swarmpath.kernels.ga`'s rule): a parent by tournament,
-    maybe crossed with a second, maybe re-routed."""
-    a = tournament(rs, lengths, tsize)
-    out = pop[a]
-    if uniform(rs) < crossover_rate:
-        b = tournament(rs, lengths, tsize)
-        if b != a:
-            out = crossover(scr, rs, pop[a], pop[b], tidy_window)
-    if uniform(rs) < mutation_rate:
-        out = reroute(scr, rs, out, window, log_spans, margin, margin_per_step, noise, tidy_window, tries)
-    return out
-
-
-@njit(cache=True, nogil=True)
-def children(scr, rs, pop, lengths, new, new_len, count, tsize, crossover_rate, mutation_rate, window, log_spans,
-             margin, margin_per_step, noise, tidy_window, tries):
-    """Up to ``count`` children of ``pop`` appended to the typed list ``new``, their lengths to
-    ``new_len`` from ``len(new)`` on; returns how many were made."""
-    lo = len(new)
-    hi = min(len(pop), lo + count)
-    for n in range(lo, hi):
-        c = child(scr, rs, pop, lengths, tsize, crossover_rate, mutation_rate, window, log_spans, margin,
-                  margin_per_step, noise, tidy_window, tries)
-        new.append(c)
-        new_len[n] = goal_length(scr, c)
-    return hi - lo
-
-
-@njit(cache=True, nogil=True)
-def probe(scr, rs, path, count, window, log_spans, margin, margin_per_step, noise, tidy_window, tries):
-    """float64 ``(count,)``: the length change of ``count`` neighbours of ``path``, none accepted."""
-    base = goal_length(scr, path)
-    out = np.empty(count, dtype=np.float64)
-    for i in range(count):
-        moved = reroute(scr, rs, path, window, log_spans, margin, margin_per_step, noise, tidy_window, tries)
-        out[i] = goal_length(scr, moved) - base
-    return out
-
-
-@njit(cache=True, nogil=True)
-def anneal(scr, rs, current, best, temperature, steps, window, log_spans, margin, margin_per_step, noise,
-           tidy_window, tries):
-    """``steps`` Metropolis moves at ``temperature`` (:func:`swarmpath.kernels.sa.anneal`'s rule on voxel
-    paths): ``(current, best, accepted)``."""
-    cur_len = goal_length(scr, current)
-    best_len = goal_length(scr, best)
-    accepted = 0
-    for _ in range(steps):
-        cand = reroute(scr, rs, current, window, log_spans, margin, margin_per_step, noise, tidy_window, tries)
-        cand_len = goal_length(scr, cand)
-        delta = cand_len - cur_len
-        if delta <= 1e-9 or (temperature > 0.0 and uniform(rs) < math.exp(-delta / temperature)):
-            if abs(delta) > 1e-9:
-                accepted += 1
-            current = cand
-            cur_len = cand_len
-            if cur_len < best_len - 1e-9:
-                best = current
-                best_len = cur_len
-    return current, best, accepted

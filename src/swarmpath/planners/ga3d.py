@@ -19,6 +19,7 @@ import time
 import numpy as np
 from numba.typed import List
 
+from ..kernels import ga as kga
 from ..kernels import voxel_path_moves as kv
 from ..voxel_problem import VoxelProblem
 from .ga import GAOptions
@@ -60,7 +61,7 @@ def plan_voxels_ga(problem: VoxelProblem, options: GAOptions, rng: np.random.Gen
             for e in range(min(o.elites, o.population)):
                 new.append(pop[order[e]])
                 new_len[e] = lengths[order[e]]
-            n = kv.children(scr, rs, pop, lengths, new, new_len, o.population, *move)
+            n = kga.more_children(scr, rs, pop, lengths, new, new_len, o.population, *move)
             pop, lengths = new, new_len
             evaluations += n
             now = float(lengths.min())

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from ..kernels import sa as ksa
 from ..kernels import voxel_path_moves as kv
 from ..voxel_problem import VoxelProblem
 from .path_moves import WAYPOINT_TRIES, Stream, voxel_counts, voxel_finish, voxel_task, voxel_unreachable
@@ -44,7 +45,7 @@ def plan_voxels_sa(problem: VoxelProblem, options: SAOptions, rng: np.random.Gen
         current = kv.construct(scr, rs, task.start, task.goal, o.noise, 0.0, 0.0, WAYPOINT_TRIES)
         best = current
         initial = best_len = float(kv.goal_length(scr, current))
-        deltas = kv.probe(scr, rs, current, o.probes, *move)
+        deltas = ksa.probe(scr, rs, current, o.probes, *move)
         evaluations = 1 + o.probes
         worse = deltas[deltas > 1e-9]
         start_t = float(-worse.mean() / math.log(o.initial_acceptance)) if len(worse) else 1.0
@@ -54,7 +55,7 @@ def plan_voxels_sa(problem: VoxelProblem, options: SAOptions, rng: np.random.Gen
             if stop is not None:
                 stop.check()
             temp = schedule.temperature(start_t, k)
-            current, best, n = kv.anneal(scr, rs, current, best, temp, o.moves, *move)
+            current, best, n = ksa.anneal(scr, rs, current, best, temp, o.moves, *move)
             evaluations += o.moves
             visits.append(current)
             now = float(kv.goal_length(scr, best))
