@@ -98,7 +98,8 @@ def swarms_2d(draw):
 @SETTINGS
 @given(swarms_2d())
 def test_the_kernel_of_any_dimension_resolves_2d_moves_as_the_2d_kernel(swarm):
-    """:func:`resolve_moves_flat` with the 2D tables moves a 2D swarm exactly as :func:`resolve_moves`."""
+    """:func:`resolve_moves` (cells ``(n, 2)``, the tables built from ``w``) moves a 2D swarm exactly as
+    :func:`resolve_moves_flat` with :func:`move_tables`' tables moves its flat cells."""
     blocked, cells, actions, active = swarm
     h, w = blocked.shape
     n = len(cells)

@@ -88,70 +88,27 @@ def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, w, outcome,
     ``bits`` (n,) uint16 the moves each robot may take now; ``outcome`` (n,) int8 gets
     the codes; with ``grid_bits`` True, ``bits`` is the static map's (H * W) legal bits instead,
     read at each robot's cell. ``tgt`` (n,) int64, ``want`` (n,) bool, ``state`` (n,) int8 and
-    ``stack`` (n,) int64 are scratch. Returns the number of robots that moved.
+    ``stack`` (n,) int64 are scratch. Returns the number of robots that moved. The grid's flat
+    cells and move tables for :func:`resolve_moves_flat`, which moves them.
     """
     n = pos.shape[0]
+    cells = np.empty(n, dtype=np.int64)
     for i in range(n):
-        x = pos[i, 0]
-        y = pos[i, 1]
-        want[i] = False
-        state[i] = 0
-        a = actions[i]
-        if not active[i] or a == 0:
-            outcome[i] = STAYED
-            continue
-        b = bits[y * w + x] if grid_bits else bits[i]
-        if (b >> a) & 1 == 0:
-            outcome[i] = BLOCKED_RULE
-            continue
-        t = (y + _DY[a]) * w + x + _DX[a]
-        if claim[t] >= 0:
-            outcome[i] = BLOCKED_ROBOT
-            continue
-        claim[t] = i
-        tgt[i] = t
-        want[i] = True
-    while True:
-        _chains(n, want, tgt, occ, state, stack)
-        crossed = False
-        for i in range(n):
-            if not want[i] or state[i] != 1:
-                continue
-            a = actions[i]
-            dx = _DX[a]
-            dy = _DY[a]
-            if dx == 0 or dy == 0:
-                continue
-            x = pos[i, 0]
-            y = pos[i, 1]
-            c1 = y * w + x + dx  # the other diagonal of the block runs c1 <-> c2
-            c2 = (y + dy) * w + x
-            for c, d in ((c1, c2), (c2, c1)):
-                j = occ[c]
-                if j >= 0 and want[j] and state[j] == 1 and tgt[j] == d:
-                    state[max(i, j)] = 4
-                    crossed = True
-                    if state[i] != 1:
-                        break
-        if not crossed:
-            break
-    moved = 0
+        cells[i] = pos[i, 1] * w + pos[i, 0]
+    offset = _DY * w + _DX
+    meet_from = np.zeros((offset.shape[0], 2), dtype=np.int64)  # move_tables(MOVES, (1, w)), built here
+    meet_to = np.zeros_like(meet_from)
+    for a in range(offset.shape[0]):
+        if _DX[a] != 0 and _DY[a] != 0:
+            meet_from[a, 0] = _DX[a]
+            meet_to[a, 0] = _DY[a] * w
+            meet_from[a, 1] = _DY[a] * w
+            meet_to[a, 1] = _DX[a]
+    moved = resolve_moves_flat(cells, actions, active, bits, grid_bits, occ, claim, offset, meet_from, meet_to,
+                               outcome, tgt, want, state, stack)
     for i in range(n):
-        if want[i] and state[i] == 1:
-            occ[pos[i, 1] * w + pos[i, 0]] = -1
-    for i in range(n):
-        if not want[i]:
-            continue
-        t = tgt[i]
-        claim[t] = -1
-        if state[i] == 1:
-            pos[i, 0] = t % w
-            pos[i, 1] = t // w
-            occ[t] = i
-            outcome[i] = MOVED
-            moved += 1
-        else:
-            outcome[i] = BLOCKED_ROBOT
+        pos[i, 0] = cells[i] % w
+        pos[i, 1] = cells[i] // w
     return moved
 
 
@@ -283,8 +240,7 @@ def resolve_moves_flat(cells, actions, active, bits, grid_bits, occ, claim, offs
                        tgt, want, state, stack):
     """:func:`resolve_moves` on flat cells of a grid of any dimension (the rule of the module
     docstring, with step 4 read as "two moving robots whose moves meet", the tables of
-    :func:`move_tables`); ``tests/test_env3d.py`` holds it equal to :func:`resolve_moves` on 2D
-    swarms.
+    :func:`move_tables`).
 
     ``cells`` (n,) int64 flat cells, updated in place; ``bits`` (n,) or, with ``grid_bits``,
     the static map's flat legal bits (uint16 or uint32) read at each robot's cell; the rest as
