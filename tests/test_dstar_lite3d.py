@@ -26,7 +26,7 @@ from swarmpath.cells import MOVES3
 from swarmpath.cli import main
 from swarmpath.errors import Stopped
 from swarmpath.stop import Stop
-from swarmpath.kernels import dstar_lite as kd
+from swarmpath.kernels import dstar_lite3d as kd
 from swarmpath.planners import get_spec
 from swarmpath.kernels.paths import remove_loops
 from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
@@ -105,10 +105,10 @@ def test_incremental_search_matches_a_full_search(seed, density, changes):
     free[1:-1, 1:-1, 1:-1] = ~b
     goal = np.zeros_like(free)
     goal[zs, ys, xs] = 1
-    a = kd.new_arrays(free, goal, kd.HEURISTICS["octile"])
+    a = kd.new_arrays3(free, goal, kd.HEURISTICS3["octile"])
     robot = (0, 0, 0)
-    kd.start_search(a, padded_index(robot, dims))
-    kd.compute(a, 0)
+    kd.start_search3(a, padded_index(robot, dims))
+    kd.compute3(a, 0)
     current = b.copy()
     for c in changes:
         cells = np.flatnonzero(~current.reshape(-1))
@@ -122,10 +122,11 @@ def test_incremental_search_matches_a_full_search(seed, density, changes):
         r = int(robot_cells[(c // 7) % len(robot_cells)])
         rz, rr = divmod(r, xs * ys)
         robot = (rr % xs, rr // xs, rz)
-        kd.update_cells(a, np.array([(z * ys + y) * xs + x]), np.zeros(0, np.int64), padded_index(robot, dims))
-        kd.compute(a, 0)
+        kd.update_cells3(a, np.array([padded_index((x, y, z), dims)]), np.zeros(0, np.int64),
+                         padded_index(robot, dims))
+        kd.compute3(a, 0)
         want = voxel_distance_oracle(current, robot)[zs - 1, ys - 1, xs - 1]
-        got = kd.start_distance(a)
+        got = kd.start_distance3(a)
         assert (np.isinf(want) and np.isinf(got)) or abs(want - got) < 1e-9
 
 

@@ -131,7 +131,6 @@ class DStarLitePlanner:
         pos = np.array([problem.start_point], dtype=np.int64)
         world = LocalWorld(problem, pos)
         limit = self.budget(problem)
-        shape = problem.grid.shape
         walk, history = [pos[0].copy()], []
         search = None
         repairs, repair_s, wall_steps, status = [], 0.0, 0, None
@@ -154,11 +153,11 @@ class DStarLitePlanner:
                 self._compute(search, chunks)
                 repair_s = time.perf_counter() - t
             elif changes:
-                kd.update_cells(search, changes.blocked, changes.freed, kd.padded_cell(pos[0], shape))
+                kd.update_cells(search, changes.blocked, changes.freed, int(pos[0, 0]), int(pos[0, 1]))
                 self._compute(search, chunks)
                 repairs.append(time.perf_counter() - t)
             elif not kd.start_consistent(search):  # a safeguard: the paper's walk never enters such a cell
-                kd.update_cells(search, _NONE, _NONE, kd.padded_cell(pos[0], shape))
+                kd.update_cells(search, _NONE, _NONE, int(pos[0, 0]), int(pos[0, 1]))
                 self._compute(search, chunks)
             g = float(kd.start_distance(search))
             history.append(g if math.isfinite(g) else None)
@@ -175,12 +174,12 @@ class DStarLitePlanner:
             world.move_movers(pos, new)
             pos = new
             if m > STAY:
-                kd.move_start(search, kd.padded_cell(pos[0], shape))
+                kd.move_start(search, int(pos[0, 0]), int(pos[0, 1]))
             walk.append(pos[0].copy())
             if hooks.progress is not None:
                 hooks.progress(step + 1, limit)
             if hooks.on_step is not None:
-                hooks.on_step(AgentFrame.local(step + 1, pos, 0, world, layers={"expanded": kd.expanded_layer(search, shape)}))
+                hooks.on_step(AgentFrame.local(step + 1, pos, 0, world, layers={"expanded": expanded_layer(search)}))
         if len(history) < len(walk):
             history.append(None if status != SOLVED else 0.0)
         trail = np.array(walk, dtype=np.int64)
@@ -197,7 +196,7 @@ class DStarLitePlanner:
             path = trail[:1]
         else:
             path = remove_loops(trail, problem.grid.shape)
-        layers = {"expanded": kd.expanded_layer(search, shape)} if search is not None else {}
+        layers = {"expanded": expanded_layer(search)} if search is not None else {}
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=start,
                           end=tuple(int(v) for v in path[-1]), parameters=params, timings=timings, agents=agents,
                           layers=layers, stats=stats, summary=summary)
@@ -217,8 +216,8 @@ class DStarLitePlanner:
         """The search over the believed map after the first sensing, the robot at ``cell``."""
         free = padded(~world.believed_blocked)
         goal = padded(problem.goal_mask())
-        search = kd.new_arrays(free, goal, kd.HEURISTICS[self.options.heuristic], 2 if self.diagonal(problem) else 1)
-        kd.start_search(search, kd.padded_cell(cell, problem.grid.shape))
+        search = kd.new_arrays(free, goal, kd.HEURISTICS[self.options.heuristic], diagonal=self.diagonal(problem))
+        kd.start_search(search, int(cell[0]), int(cell[1]))
         return search
 
     @staticmethod
@@ -256,6 +255,21 @@ class DStarLitePlanner:
         local = problem.local
         return replace(walked, visited=visited, known_at=np.array(world.known_at, dtype=np.int32) if local else None,
                        movers=world.mover_track())
+
+
+def expanded_layer(search: kd.DStarArrays | None) -> np.ndarray | None:
+    """float ``(H, W)``: the believed distance to the goal of the cells ``search`` has expanded
+    (those with a finite ``g``) and believes free, cells; NaN elsewhere (a cell sensed blocked
+    may keep the ``g`` of before). None before the first search."""
+    if search is None:
+        return None
+    sc = search.scalars[0]
+    shape = (int(sc["h"]) + 2, int(sc["w"]) + 2)
+    g = search.g.reshape(shape)[1:-1, 1:-1]
+    out = np.full(g.shape, np.nan)
+    done = (g < kd.NO_PATH) & (search.free.reshape(shape)[1:-1, 1:-1] != 0)
+    out[done] = (g[done] >> 32).astype(np.float64) + (g[done] & ((1 << 32) - 1)).astype(np.float64) * math.sqrt(2)
+    return out
 
 
 SPEC = register(PlannerSpec(

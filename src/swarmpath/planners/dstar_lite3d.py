@@ -2,7 +2,7 @@
 
 It takes the options of the 2D planner (:class:`~swarmpath.planners.dstar_lite.DStarLiteOptions`;
 ``octile`` is the exact distance on an empty 26-connected volume here) and runs the 2D
-planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar_lite`
+planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar_lite3d`
 (26 neighbours, moves 1, sqrt 2, sqrt 3, every voxel of a move's box free):
 
 1. *sense*: the robot senses from its voxel (``problem.sensor``: the ball of radius ``R``,
@@ -37,9 +37,9 @@ import time
 import numpy as np
 
 from ..cells import MOVES3
-from ..kernels import dstar_lite as kd
+from ..kernels import dstar_lite3d as kd
 from ..kernels.paths import remove_loops
-from ..search.voxel import voxel_path_length
+from ..search.voxel import padded_index, voxel_path_length
 from ..sensing.voxels import VoxelBelief
 from ..stop import NEVER, Chunks
 from ..swarm.voxel_sim import walk_simulation
@@ -48,8 +48,6 @@ from .base import APPROXIMATE, FAILED, SOLVED
 from .dstar_lite import DStarLiteOptions
 from .pso3d import VoxelPlanResult
 from .registry import register_3d
-
-_NONE = np.zeros(0, dtype=np.int64)
 
 
 def _padded(mask: np.ndarray) -> np.ndarray:
@@ -84,6 +82,8 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
     o = options
     t0 = time.perf_counter()
     grid = problem.grid
+    zs, ys, xs = grid.shape
+    dims = (xs, ys, zs)
     belief = VoxelBelief(grid.blocked, problem.sensor)
     limit = budget3(problem, o)
     pos = np.array(problem.start_cell, dtype=np.int64)
@@ -97,7 +97,7 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
     def compute():
         while True:
             size, t = chunks.size, time.perf_counter()
-            done = int(kd.compute(search, size))
+            done = int(kd.compute3(search, size))
             if done < size:
                 return
             chunks.done(done, time.perf_counter() - t)
@@ -113,28 +113,30 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
         if step >= limit:
             status, reason = APPROXIMATE, "step_limit"
             break
-        s = kd.padded_cell(pos, grid.shape)
+        s = padded_index(pos, dims)
         t = time.perf_counter()
         if search is None:
-            search = kd.new_arrays(_padded(~belief.believed_blocked), _padded(problem.goal_mask()),
-                                   kd.HEURISTICS[o.heuristic], max_axes(problem.sensor))
-            kd.start_search(search, s)
+            search = kd.new_arrays3(_padded(~belief.believed_blocked), _padded(problem.goal_mask()),
+                                    kd.HEURISTICS3[o.heuristic], max_axes(problem.sensor))
+            kd.start_search3(search, s)
             compute()
             first_s = time.perf_counter() - t
         elif len(new):
-            kd.update_cells(search, np.asarray(new, dtype=np.int64), _NONE, s)
+            z, rest = np.divmod(new, xs * ys)
+            y, x = np.divmod(rest, xs)
+            kd.update_cells3(search, ((z + 1) * (ys + 2) + y + 1) * (xs + 2) + x + 1, np.zeros(0, np.int64), s)
             compute()
             repairs.append(time.perf_counter() - t)
-        elif not kd.start_consistent(search):  # a safeguard, as in 2D
-            kd.update_cells(search, _NONE, _NONE, s)
+        elif not kd.start_consistent3(search):  # a safeguard, as in 2D
+            kd.update_cells3(search, np.zeros(0, np.int64), np.zeros(0, np.int64), s)
             compute()
-        if not math.isfinite(kd.start_distance(search)):
+        if not math.isfinite(kd.start_distance3(search)):
             status, reason = FAILED, "unreachable"
             break
-        m = int(kd.best_move(search, belief.legal_bits(pos), o.tie_break == "diagonal"))
+        m = int(kd.best_move3(search, belief.legal_bits(pos), o.tie_break == "diagonal"))
         if m > 0:
             pos = pos + MOVES3[m]
-            kd.move_start(search, kd.padded_cell(pos, grid.shape))
+            kd.move_start3(search, padded_index(pos, dims))
         walk.append(pos.copy())
     trail = np.array(walk, dtype=np.int64)
     path = trail[:1] if status == FAILED else remove_loops(trail, grid.shape)
@@ -151,11 +153,24 @@ def plan_dstar_lite3(problem: VoxelProblem, options: DStarLiteOptions, *, stop=N
         "iterations": 1 + len(repairs) if search is not None else 0,
         "expanded": int(search.scalars[0]["expanded"]) if search is not None else 0,
     }
-    layers = {"expanded": kd.expanded_layer(search, grid.shape)} if search is not None else {}
+    layers = {"expanded": expanded_layer3(search, grid.shape)} if search is not None else {}
     timings = {"plan_s": time.perf_counter() - t0, "search_s": first_s + float(sum(repairs))}
     start = tuple(int(v) for v in trail[0])
     return VoxelPlanResult("dstar-lite", status, reason, path, start, tuple(int(v) for v in path[-1]), o.to_dict(),
                            timings, sim, None, 1, summary, layers)
+
+
+def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:
+    """float ``(Z, Y, X)``: the believed distance to the goal of the voxels ``search`` expanded and
+    believes free; NaN elsewhere."""
+    zs, ys, xs = shape
+    g = search.g.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
+    free = search.free.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1] != 0
+    out = np.full(g.shape, np.nan)
+    done = (g < kd.NO_PATH3) & free
+    v = g[done]
+    out[done] = (v >> 42) + ((v >> 21) & ((1 << 21) - 1)) * math.sqrt(2) + (v & ((1 << 21) - 1)) * math.sqrt(3)
+    return out
 
 
 def _plan3d(problem: VoxelProblem, options, rng: np.random.Generator, *, recording=None, stop=NEVER) -> VoxelPlanResult:
