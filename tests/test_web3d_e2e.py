@@ -11,6 +11,8 @@ import pytest
 
 from browser_support import ARTIFACTS, chromium, open_page, served
 
+from swarmpath.planners.solve import dims_planners
+
 ROOT = Path(__file__).parent.parent
 CUP = ROOT / "examples" / "voxels" / "cup32.3dmap"
 
@@ -45,7 +47,7 @@ def test_a_voxel_map_is_shown_in_3d_and_pso_reaches_its_goal(browser, base_url):
     drawn = int(page.get_by_test_id("plot3d").get_attribute("data-voxels"))
     assert 0 < drawn <= 20_000
     options = page.locator("[data-testid=v3-planner] option").all_text_contents()
-    assert {"pso", "astar", "apf"} <= set(options) and "aco" not in options  # the registry's 3D planners
+    assert set(options) == set(dims_planners(3)) and {"pso", "astar", "apf", "aco"} <= set(options)  # the registry's
     start, goal = page.get_by_test_id("v3-start").input_value(), page.get_by_test_id("v3-goal").input_value()
     assert len(start.split(",")) == 3 and len(goal.split(",")) == 3
 
