@@ -24,7 +24,7 @@ from dataclasses import replace
 import numpy as np
 
 from swarmpath.planners import get_spec
-from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
+from swarmpath.planners.dstar_lite import plan_dstar_lite3
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.problem import problem_from_blocked

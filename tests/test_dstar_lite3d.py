@@ -29,7 +29,7 @@ from swarmpath.stop import Stop
 from swarmpath.kernels import dstar_lite3d as kd
 from swarmpath.planners import get_spec
 from swarmpath.kernels.paths import remove_loops
-from swarmpath.planners.dstar_lite3d import plan_dstar_lite3
+from swarmpath.planners.dstar_lite import plan_dstar_lite3
 from swarmpath.search.geodesic import padded_index
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
