@@ -93,11 +93,11 @@ def geodesic_field_reference(grid: Grid, params: FieldParams = FieldParams(),
 
 def _geodesic_guided3(grid: Grid, params: FieldParams, distance: np.ndarray | None) -> tuple[np.ndarray, LeaderGuide]:
     """:func:`geodesic_guided` in a volume: the 26-neighbour distance, the power in one compiled
-    pass over the planes (:func:`swarmpath.kernels.voxel_fields.geodesic_power3_planes`, equal to
+    pass over the planes (:func:`swarmpath.kernels.fields.geodesic_power3_planes`, equal to
     :func:`geodesic_field_reference`), no vicinity cost."""
     from ..errors import InputError
     from ..kernels.rows import by_rows
-    from ..kernels.voxel_fields import geodesic_power3_planes, touch_planes
+    from ..kernels.fields import geodesic_power3_planes, touch_planes
 
     if params.vicinity_cost != 0:
         raise InputError("vicinity_cost is not supported in voxel worlds; allowed: 0", field="vicinity_cost")

@@ -37,7 +37,7 @@ moves ``scanned`` by the jumps that reached one. ``explored`` is the order of th
 the rank in which each node was expanded.
 
 *In a voxel world* (:func:`plan_voxels_astar`, the planner's registered 3D form) the search is
-:func:`swarmpath.kernels.voxel_astar.voxel_astar` on the same 26-neighbour moves as the swarm (1,
+:func:`swarmpath.kernels.astar.voxel_astar` on the same 26-neighbour moves as the swarm (1,
 sqrt 2, sqrt 3, no corner cutting: every voxel of a move's box free), with the same options and
 results; its ``expanded`` layer is the path length from the start of every voxel it reached (NaN
 elsewhere).
@@ -57,7 +57,6 @@ from ..cells import octile_length
 from ..errors import InputError
 from ..kernels import astar as ka
 from ..kernels import jps as kj
-from ..kernels import voxel_astar as kva
 from ..kernels.astar import cell_bits, tie_scale
 from ..kernels.voxel_search import move_offsets
 from ..search.geodesic import padded_index, padded_voxels
@@ -299,22 +298,22 @@ def plan_voxels_astar(problem: Problem, options: AStarOptions) -> PlanResult:
     parent = np.full(n, -1, dtype=np.int64)
     dims = (xs, ys, zs)
     offset, cost, box, box_len = move_offsets(dims)
-    outcome, end, expanded, pushed = kva.voxel_astar(
+    outcome, end, expanded, pushed = ka.voxel_astar(
         corners, mask, padded_index(start, dims), padded_index(problem.goal_cell, dims),
         np.array(dims, dtype=np.int64), offset, cost,
-        box, box_len, kva.HEURISTICS3[o.heuristic], problem.goal_tolerance * kva.OCTILE3_PER_RADIUS,
+        box, box_len, ka.HEURISTICS3[o.heuristic], problem.goal_tolerance * ka.OCTILE3_PER_RADIUS,
         float(o.weight), o.tie_break == "deep", int(o.max_expansions), g, parent, cell_bits(n), tie_scale(n))
     t_search = time.perf_counter()
     vol = g.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
     layer = np.where(np.isfinite(vol), vol, np.nan)  # reached voxels; the closed ones are a subset
     summary = {"expanded": int(expanded), "pushed": int(pushed)}
     timings = {"plan_s": 0.0, "search_s": t_search - t0}
-    if outcome == kva.EXHAUSTED:
+    if outcome == ka.EXHAUSTED:
         timings["plan_s"] = time.perf_counter() - t0
         return PlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
                           layers={"expanded": layer}, summary=summary)
-    path = padded_voxels(kva.walk_parents(parent, end), dims)
-    status, reason = (SOLVED, "goal") if outcome == kva.FOUND else (APPROXIMATE, "budget")
+    path = padded_voxels(ka.walk_parents(parent, end), dims)
+    status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
     moves = len(path) - 1
     if problem.given_step_limit is not None:
         limit = problem.given_step_limit
