@@ -33,7 +33,7 @@ from swarmpath.planners.dstar_lite import plan_dstar_lite3
 from swarmpath.search.geodesic import padded_index
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
-from swarmpath.sensing.voxels import ray_voxels, sense3, sensor_table3
+from swarmpath.sensing.sensors import ray_voxels, sense3, sensor_table3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3_reference
 

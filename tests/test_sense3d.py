@@ -28,7 +28,8 @@ from swarmpath.planners import get_spec
 from swarmpath.planners.pso import plan_voxels
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
-from swarmpath.sensing.voxels import VoxelBelief, sense3
+from swarmpath.sensing.belief import VoxelBelief
+from swarmpath.sensing.sensors import sense3
 from swarmpath.stop import Stop
 from swarmpath.swarm.local_voxels import VolumeFields, check_walkers3, frontier_voxels, max_axes, run_voxel_team
 from swarmpath.swarm.team import TEAM_RULES

@@ -57,13 +57,13 @@ planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar
 (26 neighbours, moves 1, sqrt 2, sqrt 3, every voxel of a move's box free):
 
 1. *sense*: the robot senses from its voxel (``problem.sensor``: the ball of radius ``R``,
-   ``disc``, or the voxels in line of sight in it, ``los``; :mod:`swarmpath.sensing.voxels`;
+   ``disc``, or the voxels in line of sight in it, ``los``; :func:`swarmpath.sensing.sensors.sense3`;
    without a sensor, the whole map), and the voxels it sensed blocked for the first time are
    the map's changes. Unknown voxels are believed free;
 2. *replan*: the search updates the voxels those changes touch and computes the shortest path
    on the believed map again (step 0: the first search);
 3. *move*: among the moves allowed now (every voxel of the move's box sensed at this step and
-   free, :meth:`~swarmpath.sensing.voxels.VoxelBelief.legal_bits`), the one of least ``c + g``
+   free, :meth:`~swarmpath.sensing.belief.VoxelBelief.legal_bits`), the one of least ``c + g``
    (ties: fewer changed axes first, or more with ``tie_break`` diagonal, then :data:`MOVES3`
    order). A robot of ``R < sqrt 2`` senses only its face neighbours and plans straight moves
    only; one of ``R < sqrt 3`` plans no space diagonals.
@@ -98,7 +98,7 @@ from ..kernels.grids import padded
 from ..path import remove_loops
 from ..problem import Problem, default_step_limit
 from ..search.geodesic import geodesic_distance, padded_index
-from ..sensing.voxels import VoxelBelief
+from ..sensing.belief import VoxelBelief
 from ..sensing.world import LocalWorld
 from ..stop import NEVER, Chunks
 from ..swarm.simulate import Recording

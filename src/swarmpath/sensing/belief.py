@@ -30,6 +30,11 @@ without movers reads that instead of casting its rays again (robots walk
 where others stood: on a 30-robot walk most robots do). A new array, or
 movers, and the rays are cast; after writing into the array in place, call
 :meth:`Belief.forget_footprints`.
+
+*In a voxel world* :class:`VoxelBelief` is the robots' map: unknown voxels are believed free (the
+freespace assumption of D* Lite); a sensed voxel is believed as it truly is (the
+world is static). The tables are built once per ``(R, model)`` in numpy; a step
+reads them with array operations over the few thousand offsets.
 """
 
 from __future__ import annotations
@@ -38,10 +43,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cells import MOVES3
 from ..errors import InputError
 from ..kernels.belief import BeliefArrays, observe
 from ..kernels.sensing import new_footprint_cache
-from .sensors import SensorModel, map_arrays, outside, robot_cells
+from .sensors import SensorModel, map_arrays, outside, robot_cells, sense3
 
 _TICK_LIMIT = (1 << 31) - 2
 #: Robot cells whose footprint a Belief remembers (a power of 2; a slot is 40 bytes at R = 8).
@@ -269,3 +275,99 @@ def read_only(a: np.ndarray) -> np.ndarray:
     v = a.view()
     v.flags.writeable = False
     return v
+
+
+# --------------------------------------------------------------------------- voxel worlds
+
+
+class VoxelBelief:
+    """The map a robot believes in a voxel world, from what it sensed (see the module docstring).
+
+    Parameters
+    ----------
+    blocked : bool (Z, Y, X)
+        The true map (read only to sense).
+    sensor : SensorModel or None
+        None: every voxel is sensed at every step (full knowledge).
+    """
+
+    def __init__(self, blocked: np.ndarray, sensor: SensorModel | None):
+        self._true = np.ascontiguousarray(blocked, dtype=bool)
+        self.sensor = sensor
+        self.shape = self._true.shape
+        self.believed_blocked = np.zeros(self.shape, dtype=bool)
+        self.known_at = np.full(self.shape, -1, dtype=np.int32)
+        self._sensed_at = np.full(self.shape, -1, dtype=np.int64)
+        self.step = -1
+
+    def sense(self, cell, step: int, movers: np.ndarray | None = None) -> np.ndarray:
+        """Sense from voxel ``cell`` ``(x, y, z)`` at ``step``; returns the flat voxels whose belief changed
+        (newly believed blocked; with moving obstacles, also those believed free again).
+
+        ``movers`` (bool ``(Z, Y, X)``, optional) are the voxels moving obstacles cover now: they hide
+        what is behind them and are believed blocked while they are sensed covered."""
+        self.step = int(step)
+        flat_b = self.believed_blocked.reshape(-1)
+        now = self._true if movers is None else self._true | movers
+        if self.sensor is None:
+            seen = np.arange(flat_b.size)
+            self._sensed_at[:] = step
+            self.known_at[self.known_at < 0] = step
+        else:
+            seen = sense3(self.sensor, cell, now)
+            self._sensed_at.reshape(-1)[seen] = step
+            ka = self.known_at.reshape(-1)
+            ka[seen[ka[seen] < 0]] = step
+        b = now.reshape(-1)[seen]
+        changed = seen[b != flat_b[seen]]
+        flat_b[changed] = ~flat_b[changed]
+        return changed
+
+    def legal_bits(self, cell) -> int:
+        """Bit ``m`` set when move :data:`MOVES3` ``[m]`` from ``cell`` is allowed now: every voxel of its
+        box (the target included) inside the volume, sensed at this step and free (of walls and of the
+        moving obstacles sensed on it). Staying always is."""
+        return int(self.legal_bits_at(np.asarray(cell, dtype=np.int64).reshape(1, 3))[0])
+
+    def legal_bits_at(self, cells: np.ndarray) -> np.ndarray:
+        """uint32 ``(n,)``: :meth:`legal_bits` of every voxel of ``cells`` ``(n, 3)`` at once."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 3)
+        v = c[:, None, None, :] + _BOXES[None]  # (n, 27, 7, 3): every voxel of every move's box
+        inside = ((v >= 0) & (v < np.array(self.shape[::-1]))).all(axis=3)
+        zs, ys, xs = self.shape
+        x, y, z = np.clip(v[..., 0], 0, xs - 1), np.clip(v[..., 1], 0, ys - 1), np.clip(v[..., 2], 0, zs - 1)
+        ok = (inside & ~self.believed_blocked[z, y, x] & (self._sensed_at[z, y, x] == self.step)).all(axis=2)
+        ok[:, 0] = True
+        return (ok.astype(np.uint32) << np.arange(len(MOVES3), dtype=np.uint32)).sum(axis=1, dtype=np.uint32)
+
+    @property
+    def sensed_now(self) -> np.ndarray:
+        """bool ``(Z, Y, X)``: the voxels sensed at the last step sensed."""
+        return self._sensed_at == self.step
+
+    @property
+    def known(self) -> np.ndarray:
+        return self.known_at >= 0
+
+    @property
+    def known_fraction(self) -> float:
+        return float(self.known.mean())
+
+
+def _box_of(move) -> list[tuple[int, int, int]]:
+    """The voxels of the box a move spans besides its start (the target included)."""
+    dx, dy, dz = (int(v) for v in move)
+    return [(ex, ey, ez) for ez in {0, dz} for ey in {0, dy} for ex in {0, dx} if (ex, ey, ez) != (0, 0, 0)]
+
+
+def _box_table() -> np.ndarray:
+    """int64 ``(27, 7, 3)``: the voxels of each move's box besides its start (:func:`_box_of`), the
+    last repeated to seven (staying: the start itself)."""
+    out = np.zeros((len(MOVES3), 7, 3), dtype=np.int64)
+    for m, move in enumerate(MOVES3):
+        box = _box_of(move) or [(0, 0, 0)]
+        out[m] = box + [box[-1]] * (7 - len(box))
+    return out
+
+
+_BOXES = _box_table()

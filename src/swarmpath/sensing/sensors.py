@@ -28,6 +28,23 @@ to ``a``), so ``a`` senses ``b`` exactly when ``b`` senses ``a`` (both free).
 The tables (:func:`sensor_table`, cached per ``(R, model)``) are built in
 plain Python here: they are a few hundred offsets, built once; the per-step
 loop over them is the compiled :func:`swarmpath.kernels.sensing.sense`.
+
+*In a voxel world* (:func:`sense3`, :func:`sensor_table3`):
+
+A robot at voxel ``r`` senses every voxel ``v`` whose centre lies within Euclidean
+distance ``R`` of ``r``'s (``|v - r|**2 <= R**2``, voxels; ``R >= 1``, so the six face
+neighbours are always in range, all 26 from ``R >= sqrt 3``), under the two models of
+:class:`~swarmpath.sensing.sensors.SensorModel`:
+
+* ``disc`` (the ball in 3D): every voxel in range;
+* ``los`` (line of sight): a voxel in range is sensed when no voxel other than the two
+  ends whose closed cube meets the segment between the two centres is blocked (the
+  supercover of the segment, its touching voxels included). A blocked voxel that stops a
+  ray is itself sensed (a robot sees the wall, not what is behind it). The rule is
+  symmetric, and for a neighbour the voxels it tests are the others of the move's box:
+  a neighbour is hidden only when the move to it cuts a blocked corner or edge, which is
+  not allowed anyway. It is stricter than the 2D rule at exact corner crossings (a ray
+  touching one blocked voxel is stopped there; in 2D it needs both).
 """
 
 from __future__ import annotations
@@ -242,3 +259,106 @@ def sensor_table(radius: float, model: str) -> Footprint:
 def _flat(radius: float, model: str, width: int) -> SensorTable:
     f = sensor_table(radius, model)
     return flat_table(f.offsets[:, 0], f.offsets[:, 1], f.start, f.occluders, width)
+
+
+# --------------------------------------------------------------------------- voxel worlds
+
+
+class Footprint3(NamedTuple):
+    """The voxels a sensor senses around a robot, as offsets ``(dx, dy, dz)`` from it.
+
+    Attributes
+    ----------
+    offsets : int64 (K, 3)
+        Every offset in range, nearest first (the robot's own voxel first).
+    start : int64 (K + 1,)
+        Offset ``k``'s occluders are ``occluders[start[k]:start[k + 1]]``.
+    occluders : int64 (M, 3)
+        Offsets of the voxels whose being blocked hides offset ``k`` (``los``; none for ``disc``).
+    """
+
+    offsets: np.ndarray
+    start: np.ndarray
+    occluders: np.ndarray
+
+
+def ray_voxels(d) -> np.ndarray:
+    """int64 ``(k, 3)``: the voxels besides ``(0, 0, 0)`` and ``d`` whose closed cube meets the
+    segment between the two centres (the line-of-sight occluders of offset ``d``).
+
+    >>> ray_voxels((2, 0, 0)).tolist()
+    [[1, 0, 0]]
+    >>> sorted(ray_voxels((1, 1, 0)).tolist())
+    [[0, 1, 0], [1, 0, 0]]
+    """
+    d = np.asarray(d, dtype=np.int64)
+    axes = [np.arange(min(0, v), max(0, v) + 1) for v in d]
+    cand = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    lo = np.zeros(len(cand))
+    hi = np.ones(len(cand))
+    keep = np.ones(len(cand), dtype=bool)
+    for a in range(3):
+        if d[a] == 0:
+            keep &= cand[:, a] == 0
+            continue
+        t0 = (cand[:, a] - 0.5) / d[a]
+        t1 = (cand[:, a] + 0.5) / d[a]
+        lo = np.maximum(lo, np.minimum(t0, t1))
+        hi = np.minimum(hi, np.maximum(t0, t1))
+    keep &= lo <= hi + 1e-9  # closed cubes: a touch counts (the times are fractions of denominator <= 2|d|)
+    ends = (cand == 0).all(axis=1) | (cand == d).all(axis=1)
+    return cand[keep & ~ends]
+
+
+@lru_cache(maxsize=16)
+def sensor_table3(radius: float, model: str) -> Footprint3:
+    """The :class:`Footprint3` of a sensor of ``radius`` (voxels) and ``model``; cached, read-only.
+
+    >>> t = sensor_table3(1.0, "los")
+    >>> len(t.offsets), t.offsets[0].tolist(), len(t.occluders)
+    (7, [0, 0, 0], 0)
+    """
+    SensorModel(radius, model)  # validates
+    r = math.floor(radius)
+    rng = np.arange(-r, r + 1)
+    o = np.stack(np.meshgrid(rng, rng, rng, indexing="ij"), axis=-1).reshape(-1, 3)[:, ::-1]
+    d2 = (o * o).sum(axis=1)
+    o = o[d2 <= radius * radius + 1e-9]
+    d2 = (o * o).sum(axis=1)
+    order = np.lexsort((o[:, 0], o[:, 1], o[:, 2], d2))
+    o = np.ascontiguousarray(o[order], dtype=np.int64)
+    start = [0]
+    occ = []
+    for d in o:
+        if model == "los":
+            occ.append(ray_voxels(d))
+            start.append(start[-1] + len(occ[-1]))
+        else:
+            start.append(0)
+    out = Footprint3(o, np.array(start, dtype=np.int64),
+                     np.concatenate(occ).astype(np.int64) if occ else np.zeros((0, 3), np.int64))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def sense3(sensor: SensorModel, cell, blocked: np.ndarray) -> np.ndarray:
+    """Flat indices (``(z * Y + y) * X + x`` of the ``(Z, Y, X)`` volume) of the voxels a robot at
+    ``cell`` ``(x, y, z)`` senses on the true map ``blocked``, nearest first."""
+    t = sensor_table3(sensor.radius, sensor.model)
+    zs, ys, xs = blocked.shape
+    dims = np.array([xs, ys, zs])
+    v = t.offsets + np.asarray(cell, dtype=np.int64)
+    inside = ((v >= 0) & (v < dims)).all(axis=1)
+    if sensor.model == "los" and len(t.occluders):
+        k = len(t.offsets)
+        owner = np.repeat(np.arange(k), np.diff(t.start))
+        occ = t.occluders + np.asarray(cell, dtype=np.int64)
+        ok = inside[owner]  # an occluder lies in the box of its ray: inside when the target is
+        c = np.clip(occ, 0, dims - 1)
+        hit = blocked[c[:, 2], c[:, 1], c[:, 0]] & ok
+        hidden = np.zeros(k, dtype=bool)
+        hidden[owner[hit]] = True
+        inside &= ~hidden
+    v = v[inside]
+    return (v[:, 2] * ys + v[:, 1]) * xs + v[:, 0]

@@ -2,9 +2,9 @@
 
 The voxel form of :mod:`swarmpath.swarm.local` with the team rules of
 :mod:`swarmpath.swarm.team` (``pso`` with ``--sensing R`` on a ``.3dmap``). Every robot
-senses (:mod:`swarmpath.sensing.voxels`: the ball of radius ``R``, ``disc``, or the
+senses (:func:`swarmpath.sensing.sensors.sense3`: the ball of radius ``R``, ``disc``, or the
 voxels of it in line of sight, ``los``), the robots share what any of them sensed
-(:class:`~swarmpath.sensing.voxels.VoxelBelief`: unknown voxels believed free), and
+(:class:`~swarmpath.sensing.belief.VoxelBelief`: unknown voxels believed free), and
 every robot walks down a field of that shared map. *A step* ``t = 0, 1, ...``::
 
     new = sense(pos, t)                 # 1. every robot senses; the shared map takes it
@@ -36,7 +36,7 @@ can make only (6 or 18 neighbours).
     voxel, then down the goal field (Yamauchi's nearest-frontier exploration).
 
 *Moves* (step 5): a robot scores its 27 moves by ``cost + field`` at the target
-(staying: the field here plus 1), only those :meth:`~swarmpath.sensing.voxels.VoxelBelief.legal_bits_at`
+(staying: the field here plus 1), only those :meth:`~swarmpath.sensing.belief.VoxelBelief.legal_bits_at`
 allows now (every voxel of the move's box sensed at this step by some robot and free). The
 robots choose in priority order, the leader first, then by the field they walk (least
 first, then index), in up to ``rounds`` rounds: each takes its best move whose target is
@@ -71,7 +71,7 @@ that counts two kinds of moves (:mod:`swarmpath.kernels.repair`), and its legal 
 team searches unroll the 8 moves (:mod:`swarmpath.sensing.world`, :mod:`swarmpath.kernels.team_search`);
 making those any-dimensional would change kernels whose 2D results and speed are pinned.
 This module shares the rest: the sensor tables and the believed map
-(:mod:`swarmpath.sensing.voxels`), the move table and the search (:mod:`swarmpath.kernels.voxel_search`),
+(:func:`swarmpath.sensing.sensors.sense3`), the move table and the search (:mod:`swarmpath.kernels.voxel_search`),
 the rule names, the formation (:func:`~swarmpath.swarm.state.formation3`), the motion-rule
 checker (:func:`~swarmpath.swarm.motion.check_transition`) and the loop's records
 (:class:`~swarmpath.swarm.simulate.Simulation`, :class:`~swarmpath.swarm.simulate.Recording`).
@@ -89,7 +89,7 @@ import numpy as np
 from ..cells import MOVES3, move_index
 from ..errors import InputError
 from ..kernels import voxel_search as kv
-from ..sensing.voxels import VoxelBelief
+from ..sensing.belief import VoxelBelief
 from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation
 from .state import SwarmState
