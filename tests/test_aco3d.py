@@ -25,29 +25,12 @@ from swarmpath.stop import Stop
 from swarmpath.swarm.motion import check_transition as check_transition3
 from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked as problem_from_voxels
-from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 from swarmpath.world.generate import generate_voxels
 
-_INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
+from voxel_support import random_world as _world, legal_walk as _legal_walk
+
 #: Small budgets: the properties hold for any budget.
 SMALL = {"ants": 4, "iterations": 3}
-
-
-def _world(seed, shape, density):
-    rng = np.random.default_rng(seed)
-    b = rng.random(shape) < density
-    b[0, 0, 0] = False
-    b[-1, -1, -1] = False
-    return b
-
-
-def _legal_walk(b, path):
-    bits = legal_move_bits3(b)
-    for p, q in zip(path[:-1], path[1:]):
-        m = _INDEX.get(tuple((q - p).tolist()))
-        if m is None or m == 0 or not (int(bits[p[2], p[1], p[0]]) >> m) & 1:
-            return False
-    return True
 
 
 def _plan(b, start, goal, seed=0, tolerance=0.0, steps=None, **options):

@@ -25,7 +25,6 @@ from hypothesis import strategies as st
 from swarmpath.cells import MOVES3
 from swarmpath.cli import main
 from swarmpath.errors import Stopped
-from swarmpath.stop import Stop
 from swarmpath.kernels import dstar_lite3d as kd
 from swarmpath.planners import get_spec
 from swarmpath.kernels.paths import remove_loops
@@ -37,16 +36,11 @@ from swarmpath.sensing.sensors import ray_voxels, sense3, sensor_table3
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3_reference
 
+from voxel_support import random_world as _world, StopAfter as _StopAfter
+
 CUP = Path(__file__).resolve().parent.parent / "examples" / "voxels" / "cup32.3dmap"
 _INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
 OPTIONS = get_spec("dstar-lite").options
-
-
-def _world(seed, shape, density):
-    b = np.random.default_rng(seed).random(shape) < density
-    b[0, 0, 0] = False
-    b[-1, -1, -1] = False
-    return b
 
 
 def _problem(b, sensor):
@@ -246,20 +240,6 @@ def test_cli_bad_sensing_exit_2(flags, says, capsys):
     code = main(["run", str(CUP), "--start", "13,13,13", "--goal", "29,30,30", "--no-figures", *flags])
     err = capsys.readouterr().err
     assert code == 2 and says in err and "Traceback" not in err
-
-
-class _StopAfter(Stop):
-    """A stop asked for at the ``n``-th check."""
-
-    def __init__(self, n):
-        super().__init__()
-        self.n, self.checks = n, 0
-
-    def check(self):
-        self.checks += 1
-        if self.checks >= self.n:
-            self.cancel()
-        super().check()
 
 
 def test_stop_is_checked_every_step():

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmpath.cells import MOVES3
 from swarmpath.kernels import voxel_path_moves as kv
 from swarmpath.planners import get_spec
 from swarmpath.planners.path_moves import Stream, voxel_task
@@ -20,30 +19,13 @@ from swarmpath.search.geodesic import padded_voxels, voxel_distance
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked
-from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 from swarmpath.world.generate import generate_voxels
 
-_INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
+from voxel_support import random_world as _world, legal_walk as _legal_walk
+
 PLANNERS = ("ga", "sa")
 #: Small budgets: the properties hold for any budget.
 SMALL = {"ga": {"population": 6, "generations": 4}, "sa": {"temperatures": 4, "moves": 8, "probes": 4}}
-
-
-def _world(seed, shape, density):
-    rng = np.random.default_rng(seed)
-    b = rng.random(shape) < density
-    b[0, 0, 0] = False
-    b[-1, -1, -1] = False
-    return b
-
-
-def _legal_walk(b, path):
-    bits = legal_move_bits3(b)
-    for p, q in zip(path[:-1], path[1:]):
-        m = _INDEX.get(tuple((q - p).tolist()))
-        if m is None or m == 0 or not (int(bits[p[2], p[1], p[0]]) >> m) & 1:
-            return False
-    return True
 
 
 def _plan(name, b, start, goal, seed=0, tolerance=0.0, steps=None, **options):

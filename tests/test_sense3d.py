@@ -30,7 +30,6 @@ from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.belief import VoxelBelief
 from swarmpath.sensing.sensors import sense3
-from swarmpath.stop import Stop
 from swarmpath.swarm.local_voxels import VolumeFields, check_walkers3, frontier_voxels, max_axes, run_voxel_team
 from swarmpath.swarm.team import TEAM_RULES
 from swarmpath.swarm.motion import check_transition as check_transition3
@@ -40,15 +39,10 @@ from swarmpath.problem import problem_from_blocked as problem_from_voxels
 from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3_reference
 from swarmpath.world.generate import VOXEL_FAMILIES, generate_voxels
 
+from voxel_support import random_world as _world, StopAfter as _StopAfter
+
 CUP = Path(__file__).resolve().parent.parent / "examples" / "voxels" / "cup32.3dmap"
 PSO = get_spec("pso").options
-
-
-def _world(seed, shape, density):
-    b = np.random.default_rng(seed).random(shape) < density
-    b[0, 0, 0] = False
-    b[-1, -1, -1] = False
-    return b
 
 
 def _problem(b, sensor, tolerance=0.0):
@@ -224,18 +218,6 @@ def test_a_wall_in_the_way_is_found_and_walked_round():
     cells = formation3(b, (0, 0, 0), 5)
     for rule in TEAM_RULES:  # the run's own check of every step finds nothing either
         assert run_voxel_team(problem, cells, followers=rule, validate=True).violations == []
-
-
-class _StopAfter(Stop):
-    def __init__(self, n):
-        super().__init__()
-        self.n, self.checks = n, 0
-
-    def check(self):
-        self.checks += 1
-        if self.checks >= self.n:
-            self.cancel()
-        super().check()
 
 
 def test_stop_is_checked_every_step():

@@ -10,38 +10,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmpath.cells import MOVES3
 from swarmpath.planners import get_spec
 from swarmpath.planners.solve import solve
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked
-from swarmpath.swarm.motion import legal_move_bits_reference as legal_move_bits3
 
-_INDEX = {tuple(m): k for k, m in enumerate(MOVES3.tolist())}
-
-
-def _world(seed, shape, density):
-    rng = np.random.default_rng(seed)
-    b = rng.random(shape) < density
-    b[0, 0, 0] = False
-    b[-1, -1, -1] = False
-    return b
+from voxel_support import random_world as _world, legal_walk as _legal_walk
 
 
 def _plan(b, start, goal, tolerance=0.0, **options):
     problem = problem_from_blocked(b, start, goal, goal_tolerance=tolerance, check_reachable=False)
     res = solve(problem, "astar", get_spec("astar").parse(options), rng=np.random.default_rng(0))
     return problem, res
-
-
-def _legal_walk(b, path):
-    bits = legal_move_bits3(b)
-    for p, q in zip(path[:-1], path[1:]):
-        m = _INDEX[tuple((q - p).tolist())]
-        if not (int(bits[p[2], p[1], p[0]]) >> m) & 1:
-            return False
-    return True
 
 
 @settings(max_examples=60, deadline=None)
