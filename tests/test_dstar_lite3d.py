@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from swarmpath.cells import MOVES3
 from swarmpath.cli import main
 from swarmpath.errors import Stopped
-from swarmpath.kernels import dstar_lite3d as kd
+from swarmpath.kernels import dstar_lite as kd
 from swarmpath.planners import get_spec
 from swarmpath.kernels.paths import remove_loops
 from swarmpath.planners.dstar_lite import plan_dstar_lite3

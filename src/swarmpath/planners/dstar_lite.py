@@ -53,7 +53,7 @@ the movers draw from their own stream (``problem.mover_seed``).
 *In a voxel world* (:func:`plan_dstar_lite3`, the registered 3D form) one robot plans with D* Lite on the 26-neighbour moves, with the same options.
 It takes the options of the 2D planner (:class:`~swarmpath.planners.dstar_lite.DStarLiteOptions`;
 ``octile`` is the exact distance on an empty 26-connected volume here) and runs the 2D
-planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar_lite3d`
+planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar_lite` (its volume part)
 (26 neighbours, moves 1, sqrt 2, sqrt 3, every voxel of a move's box free):
 
 1. *sense*: the robot senses from its voxel (``problem.sensor``: the ball of radius ``R``,
@@ -93,7 +93,6 @@ from pydantic import Field
 from ..cells import MOVE_COST, MOVES, MOVES3, STAY, octile_length
 from ..errors import InputError
 from ..kernels import dstar_lite as kd
-from ..kernels import dstar_lite3d as kd3
 from ..kernels.grids import padded
 from ..path import remove_loops
 from ..problem import Problem, default_step_limit
@@ -370,7 +369,7 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
     def compute():
         while True:
             size, t = chunks.size, time.perf_counter()
-            done = int(kd3.compute3(search, size))
+            done = int(kd.compute3(search, size))
             if done < size:
                 return
             chunks.done(done, time.perf_counter() - t)
@@ -389,27 +388,27 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
         s = padded_index(pos, dims)
         t = time.perf_counter()
         if search is None:
-            search = kd3.new_arrays3(_padded(~belief.believed_blocked), _padded(problem.goal_mask()),
-                                    kd3.HEURISTICS3[o.heuristic], max_axes(problem.sensor))
-            kd3.start_search3(search, s)
+            search = kd.new_arrays3(_padded(~belief.believed_blocked), _padded(problem.goal_mask()),
+                                    kd.HEURISTICS3[o.heuristic], max_axes(problem.sensor))
+            kd.start_search3(search, s)
             compute()
             first_s = time.perf_counter() - t
         elif len(new):
             z, rest = np.divmod(new, xs * ys)
             y, x = np.divmod(rest, xs)
-            kd3.update_cells3(search, ((z + 1) * (ys + 2) + y + 1) * (xs + 2) + x + 1, np.zeros(0, np.int64), s)
+            kd.update_cells3(search, ((z + 1) * (ys + 2) + y + 1) * (xs + 2) + x + 1, np.zeros(0, np.int64), s)
             compute()
             repairs.append(time.perf_counter() - t)
-        elif not kd3.start_consistent3(search):  # a safeguard, as in 2D
-            kd3.update_cells3(search, np.zeros(0, np.int64), np.zeros(0, np.int64), s)
+        elif not kd.start_consistent3(search):  # a safeguard, as in 2D
+            kd.update_cells3(search, np.zeros(0, np.int64), np.zeros(0, np.int64), s)
             compute()
-        if not math.isfinite(kd3.start_distance3(search)):
+        if not math.isfinite(kd.start_distance3(search)):
             status, reason = FAILED, "unreachable"
             break
-        m = int(kd3.best_move3(search, belief.legal_bits(pos), o.tie_break == "diagonal"))
+        m = int(kd.best_move3(search, belief.legal_bits(pos), o.tie_break == "diagonal"))
         if m > 0:
             pos = pos + MOVES3[m]
-            kd3.move_start3(search, padded_index(pos, dims))
+            kd.move_start3(search, padded_index(pos, dims))
         walk.append(pos.copy())
     trail = np.array(walk, dtype=np.int64)
     path = trail[:1] if status == FAILED else remove_loops(trail, grid.shape)
@@ -432,14 +431,14 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
                       timings, agents=AgentRecord.walk(trail, recording), layers=layers, summary=summary)
 
 
-def expanded_layer3(search: kd3.DStar3Arrays, shape) -> np.ndarray:
+def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:
     """float ``(Z, Y, X)``: the believed distance to the goal of the voxels ``search`` expanded and
     believes free; NaN elsewhere."""
     zs, ys, xs = shape
     g = search.g.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1]
     free = search.free.reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1] != 0
     out = np.full(g.shape, np.nan)
-    done = (g < kd3.NO_PATH3) & free
+    done = (g < kd.NO_PATH3) & free
     v = g[done]
     out[done] = (v >> 42) + ((v >> 21) & ((1 << 21) - 1)) * math.sqrt(2) + (v & ((1 << 21) - 1)) * math.sqrt(3)
     return out
