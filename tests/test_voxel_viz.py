@@ -9,7 +9,8 @@ import pytest
 from PIL import Image
 
 from swarmpath.cli import main
-from swarmpath.viz.voxel import surface_voxels, voxel_frames
+from swarmpath.viz.animate import voxel_frames
+from swarmpath.viz.stills import surface_voxels
 from swarmpath.world.maps.voxel import write_3dmap
 
 

@@ -2,7 +2,7 @@
 
 The dimension is the input's: a map of cells or a voxel world (``.3dmap``, a 3D
 arena, an ``.npy`` volume). The same options, problem, planners and result
-contract serve both; only the figures differ (:mod:`swarmpath.viz.voxel` draws
+contract serve both; only the figures differ (:func:`swarmpath.viz.stills.save_voxel_figures` draws
 voxel worlds: ``view3d.png``, slices and ``view.html``).
 
 :func:`run` mirrors ``swarmpath run`` for any registered planner::
@@ -436,16 +436,16 @@ def _write_files(out: Path, output: RunOutput, *, figures: bool, animate: bool, 
 
 
 def _write_voxel_files(out: Path, p: Problem, r: PlanResult, *, figures: bool, movie, stop: Stop) -> list[Path]:
-    """The figures and animations of a voxel world's run (:mod:`swarmpath.viz.voxel`)."""
+    """The figures and animations of a voxel world's run."""
     files: list[Path] = []
     stop.check()
     if figures:
-        from .viz.voxel import save_voxel_figures
+        from .viz.stills import save_voxel_figures
 
         files += save_voxel_figures(out, p, r)
         stop.check()
     if movie and r.frames is not None:
-        from .viz.voxel import write_voxel_animation
+        from .viz.animate import write_voxel_animation
 
         files += write_voxel_animation([out / f"swarm.{kind}" for kind in movie["formats"]], p.grid.blocked, r.frames,
                                        path=r.path, fps=movie["fps"])

@@ -8,6 +8,10 @@ robots as discs, the ringed leader, the path behind it, a title with the step
 and a legend, in the colours of the PNG figures (with sensing, the fog over the
 cells not known yet, and the moving obstacles); a map larger than the frame
 is shrunk to it (see :mod:`.frames` for why it is not followed instead).
+
+*Voxel worlds* (:func:`write_voxel_animation`): ``swarm.gif`` / ``swarm.mp4``, each frame the swarm
+over the obstacles seen from above (x right, y down), each voxel's colour its height ``z``, drawn
+on a palette canvas with PIL.
 """
 
 from __future__ import annotations
@@ -143,3 +147,74 @@ def animate(path: str | Path, grid: Grid, frames: np.ndarray, frame_steps: np.nd
             leader: np.ndarray | None = None, **options) -> Path:
     """Render the recorded frames to ``path`` (``.gif`` or ``.mp4``); ``options`` as :func:`write_animation`."""
     return write_animation([path], grid, frames, frame_steps, trail, leader, **options)[0]
+
+
+# --------------------------------------------------------------------------- voxel worlds
+
+#: Levels of the height ramps of the animation (obstacles in greys, robots blue to red).
+_LEVELS = 48
+
+
+def animation_palette() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(palette, obstacle_levels, robot_levels)``: the shared palette with two height ramps."""
+    from .colours import with_ramp
+
+    t = np.linspace(0, 1, _LEVELS)[:, None]
+    greys = 200 - 150 * t * np.ones((1, 3))  # low obstacles light, high ones dark
+    robots = (1 - t) * np.array([40, 90, 220]) + t * np.array([220, 40, 40])
+    palette, idx = with_ramp(np.vstack([greys, robots]))
+    return palette, idx[:_LEVELS], idx[_LEVELS:]
+
+
+def voxel_frames(blocked: np.ndarray, frames: np.ndarray, *, path=None, scale: int | None = None) -> np.ndarray:
+    """Palette-index images ``(F, Y * s, X * s)``: the world seen from above (x right, y down), each
+    column shaded by the height of its highest obstacle, the path, and the robots coloured by ``z``."""
+    from .colours import IDX
+
+    _, obs_lv, bot_lv = animation_palette()
+    zs, ys, xs = np.shape(blocked)
+    s = scale or max(1, min(8, 512 // max(xs, ys)))
+    top = np.where(np.asarray(blocked).any(axis=0), zs - 1 - np.argmax(np.asarray(blocked)[::-1], axis=0), -1)
+    base = np.full((ys, xs), IDX["free"], dtype=np.uint8)
+    has = top >= 0
+    base[has] = obs_lv[(top[has] * (_LEVELS - 1)) // max(zs - 1, 1)]
+    if path is not None and len(path):
+        p = np.asarray(path)
+        base[p[:, 1], p[:, 0]] = IDX["path"]
+    f = np.asarray(frames)
+    out = np.repeat(base[None], len(f), axis=0)
+    k = np.repeat(np.arange(len(f)), f.shape[1])
+    pts = f.reshape(-1, 3)
+    # higher robots drawn last (on top)
+    order = np.lexsort((pts[:, 2], k))
+    pts, k = pts[order], k[order]
+    out[k, pts[:, 1], pts[:, 0]] = bot_lv[(pts[:, 2] * (_LEVELS - 1)) // max(zs - 1, 1)]
+    return np.repeat(np.repeat(out, s, axis=1), s, axis=2)
+
+
+def write_voxel_animation(paths, blocked: np.ndarray, frames: np.ndarray, *, path=None, fps: float = 20.0,
+                          max_frames: int = 400) -> list[Path]:
+    """Write the animation (module notes) to each of ``paths`` (``.gif`` or ``.mp4``), at most
+    ``max_frames`` frames evenly chosen, the last kept."""
+    from .video import GifWriter, Mp4Writer
+
+    palette, _, _ = animation_palette()
+    f = np.asarray(frames)
+    pick = np.unique(np.r_[np.linspace(0, len(f) - 1, min(max_frames, len(f))).round().astype(int), len(f) - 1])
+    images = voxel_frames(blocked, f[pick], path=path)
+    _, h, w = images.shape
+    written = []
+    for target in map(Path, paths):
+        if target.suffix.lower() == ".gif":
+            gif = GifWriter(target, (w, h), fps=fps, palette=palette)
+            for im in images:
+                gif.add(im, (0, 0, w, h))
+            written.append(gif.close())
+        elif target.suffix.lower() == ".mp4":
+            with Mp4Writer(target, (w, h), fps=fps, palette=palette) as mp4:
+                for im in images:
+                    mp4.add(im, (0, 0, w, h))
+            written.append(target)
+        else:
+            raise InputError(f"an animation is .gif or .mp4, got {target.suffix!r}", source=str(target))
+    return written
