@@ -152,7 +152,7 @@ def run_row(blocked: np.ndarray, row: BenchRow, settings: BenchSettings) -> RowR
         from ..swarm.motion import count_violations
 
         violations = count_violations(blocked, r.frames) if r.frames is not None else 0
-    iterations = r.stats.get("iterations", r.summary.get("iterations"))
+    iterations = r.stats.get("iterations")
     return RowResult(**base, success=r.success, path_length=length, ratio=ratio, steps=r.steps,
                      reason=r.reason, wall_time_s=wall, violations=violations,
                      iterations=None if iterations is None else int(iterations))

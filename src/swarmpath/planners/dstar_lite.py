@@ -421,14 +421,15 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
         "known_fraction": belief.known_fraction,
         "repairs": len(repairs),
         "repair_time_s": {"total": float(sum(repairs)), "max": float(max(repairs, default=0.0))},
-        "iterations": 1 + len(repairs) if search is not None else 0,
-        "expanded": int(search.scalars[0]["expanded"]) if search is not None else 0,
     }
+    stats = {"iterations": 1 + len(repairs) if search is not None else 0,  # as the 2D planner counts them
+             "evaluations": int(search.scalars[0]["expanded"]) if search is not None else 0}
     layers = {"expanded": expanded_layer3(search, grid.shape)} if search is not None else {}
     timings = {"plan_s": time.perf_counter() - t0, "search_s": first_s + float(sum(repairs))}
     start = tuple(int(v) for v in trail[0])
     return PlanResult("dstar-lite", status, reason, path, start, tuple(int(v) for v in path[-1]), o.to_dict(),
-                      timings, agents=AgentRecord.walk(trail, recording), layers=layers, summary=summary)
+                      timings, agents=AgentRecord.walk(trail, recording), layers=layers, stats=stats,
+                      summary=summary)
 
 
 def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:
