@@ -80,3 +80,11 @@ def compiled_engine():
     from swarmpath.warmup import warmup
 
     warmup(names())
+
+
+def reference_step(state, world, params, rng, steer=None):
+    """One step of the reference (:func:`swarmpath.swarm.table.table_step`) on a 2D
+    :class:`~swarmpath.swarm.state.Arena2D`, drawing its numbers from ``rng``."""
+    from swarmpath.swarm.table import TableWorld, draws, table_step
+
+    return table_step(state, TableWorld.of_arena(world), params, *draws(rng, len(state.positions), 2), steer=steer)

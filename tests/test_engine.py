@@ -1,7 +1,7 @@
 """The compiled engine against the numpy reference: bit-identical, step by step.
 
-The fast engine (:mod:`swarmpath.swarm.fast`) must give the trajectories of
-:func:`swarmpath.swarm.step` + the reference loop of :func:`simulate` exactly:
+The fast engine (:mod:`swarmpath.swarm.fast`) must give the trajectories of the reference
+step (:func:`swarmpath.swarm.table.table_step`) in the one loop of :func:`simulate` exactly:
 the same random draws in the same order, the same tie-breaking, the same rounds.
 Every step of the fast engine is also checked against every motion rule.
 """
@@ -13,6 +13,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 from conftest import reachable_pairs
+from conftest import reference_step as step
 from hypothesis import given
 from hypothesis import strategies as st
 from numba import njit
@@ -34,7 +35,6 @@ from swarmpath.search.geodesic import geodesic_distance
 from swarmpath.swarm import fast as fastswarm
 from swarmpath.swarm.motion import check_transition
 from swarmpath.swarm.params import SwarmParams
-from swarmpath.swarm.reference import step
 from swarmpath.swarm.simulate import Recording, simulate
 from swarmpath.swarm.state import Arena2D, formation, init_swarm
 from swarmpath.world.grid import MatrixValues, make_grid

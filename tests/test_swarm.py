@@ -8,6 +8,7 @@ another robot. The leader follows the paper's scan (5.3 STEP 1-6).
 import numpy as np
 import pytest
 from conftest import reachable_pairs
+from conftest import reference_step as step
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -22,7 +23,8 @@ from swarmpath.swarm.motion import (
     legal_move_bits_reference,
 )
 from swarmpath.swarm.params import SwarmParams
-from swarmpath.swarm.reference import leader_move, step
+from swarmpath.swarm.table import TableWorld
+from swarmpath.swarm.table import leader_move as table_leader_move
 from swarmpath.swarm.state import Arena2D, init_swarm
 from swarmpath.world.grid import MatrixValues
 
@@ -131,6 +133,12 @@ def test_geodesic_leader_takes_the_shortest_climb_not_the_nearest_cell():
 
 
 # --- the leader rule against the paper's step list, on hand-made grids -----
+
+def leader_move(arena, pos, i, occupied, u):
+    """The leader rule of the reference step for robot ``i`` at ``pos[i]``, the cells ``occupied`` (H, W) held."""
+    held = {tuple(c) for c in np.argwhere(occupied)[:, ::-1].tolist()}
+    return table_leader_move(TableWorld.of_arena(arena), tuple(int(v) for v in pos[i]), u, held)
+
 
 def world(power, blocked=None):
     power = np.asarray(power, dtype=float)

@@ -15,7 +15,6 @@ from swarmpath.kernels.grids import legal_bits_any
 from swarmpath.planners import get_planner
 from swarmpath.problem import problem_from_blocked
 from swarmpath.swarm.motion import check_transition, legal_move_bits_reference
-from swarmpath.swarm.reference import step
 from swarmpath.swarm.simulate import Recording, simulate
 from swarmpath.swarm.state import init_swarm
 from swarmpath.swarm.table import TableWorld, draws, table_step
@@ -35,21 +34,19 @@ def test_legal_bits_of_any_dimension(seed, dim, density):
 
 @settings(max_examples=60, deadline=None)
 @given(worlds(), st.integers(0, 2**32 - 1))
-def test_table_step_is_the_2d_reference_step(case, seed):
-    """The rules written once for any dimension are, on a grid, the 2D reference step bit for bit;
-    and the compiled step of any dimension is both."""
+def test_compiled_table_step_is_the_reference_on_grids(case, seed):
+    """The compiled step of any dimension is, on a grid, the reference step bit for bit."""
     problem, world, params, cells = case
     init = init_swarm(cells, world, params, np.random.default_rng(seed))
     table = TableWorld.of_arena(world)
     fast = TableEngine(table, init.positions)
-    r_ref, r_table = np.random.default_rng(seed + 1), np.random.default_rng(seed + 1)
-    ref = slow = compiled = init
+    r_table = np.random.default_rng(seed + 1)
+    slow = compiled = init
     for _ in range(min(problem.step_limit, 30)):
-        ref = step(ref, world, params, r_ref)
         u, r = draws(r_table, len(cells), 2)
         slow = table_step(slow, table, params, u, r)
         compiled = fast.step(compiled, params, u, r)
-        assert same_state(ref, slow) and same_state(ref, compiled)
+        assert same_state(slow, compiled)
     # the bits the kernel worked out, cell by cell, are the grid's
     kept = fast.kernel.legal
     known = kept != kts.UNKNOWN

@@ -1,6 +1,6 @@
 """Policies to set beside a learner: the paper's leader + PSO rule, and a random policy.
 
-:class:`PSOPolicy` runs the project's own swarm step (:func:`swarmpath.swarm.reference.step`,
+:class:`PSOPolicy` runs the project's own swarm step (:func:`swarmpath.swarm.table.table_step`,
 bit for bit the engine ``swarmpath run`` uses) on the environment's state and emits the
 moves it makes as actions. Those moves obey every motion rule together, so the
 environment applies them all: with the same seed and options an episode of the policy is
@@ -24,8 +24,8 @@ import numpy as np
 from ..cells import MOVES, STAY
 from ..errors import InputError
 from ..swarm.params import SwarmParams
-from ..swarm.reference import step
 from ..swarm.state import Arena2D, SwarmState, init_swarm
+from ..swarm.table import TableWorld, draws, table_step
 
 #: ``_MOVE_INDEX[dy + 1, dx + 1]``: the index in ``MOVES`` of the move ``(dx, dy)``.
 _MOVE_INDEX = np.zeros((3, 3), dtype=np.int64)
@@ -67,18 +67,13 @@ class PSOPolicy:
         self._static = None
         if core.local is None:
             self._static = Arena2D.create(core.power, core.problem.grid.blocked, core.problem.goal_cell, core.guide)
-        world = self._world(core)
-        self.state = init_swarm(core.positions, world, self.params, self.rng)
-        self._occupancy(core)
-
-    def _occupancy(self, core) -> None:
-        h, w = core.shape
-        self.occupancy = core.occ.reshape(h, w).copy()
+            self._table = TableWorld.of_arena(self._static)
+        self.state = init_swarm(core.positions, self._world(core), self.params, self.rng)
 
     def _world(self, core) -> Arena2D:
         if self._static is not None:
             return self._static
-        # the reference step reads the legal bits at the robots' cells only: those of now
+        # the step reads the legal bits at the robots' cells only: those of now
         self._legal[...] = 0
         pos = core.positions
         self._legal[pos[:, 1], pos[:, 0]] = core.legal_bits()
@@ -92,14 +87,12 @@ class PSOPolicy:
         st = self.state
         if not np.array_equal(st.positions, core.positions):  # something else moved the robots
             st = replace(st, positions=core.positions.copy())
-            self._occupancy(core)
         world = self._world(core)
+        table = self._table if self._static is not None else TableWorld.of_arena(world)
         if core.local is not None:  # powers of one field: re-read the personal bests'
             st = replace(st, pbest_power=world.power[st.pbest[:, 1], st.pbest[:, 0]].copy())
-        if leader_action is None:
-            new = step(st, world, self.params, self.rng, self.occupancy)
-        else:
-            new = step(st, world, self.params, self.rng, self.occupancy, steer=int(leader_action))
+        steer = None if leader_action is None else int(leader_action)
+        new = table_step(st, table, self.params, *draws(self.rng, core.n, 2), steer=steer)
         self.state = new
         out = move_indices(st.positions, new.positions)
         out[~core.active] = STAY

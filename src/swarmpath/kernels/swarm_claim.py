@@ -1,6 +1,6 @@
 """Claims on cells in the compiled swarm step: staking, resolving, applying, waking the waiters.
 
-A conflict round of :func:`swarmpath.swarm.reference.step` gives a contested
+A conflict round of :func:`swarmpath.swarm.table.table_step` gives a contested
 cell to the lowest index among the robots that chose it, and a diagonal winner
 that crosses a lower-index winner of the other diagonal of the same 2 x 2 block
 stays where it is. Here a robot claims its target cell in the occupancy grid

@@ -1,6 +1,6 @@
 """A robot's decision in the compiled swarm step: velocity, move, the leader's move, the next leader.
 
-Each function is one rule of :func:`swarmpath.swarm.reference.step` for one
+Each function is one rule of :func:`swarmpath.swarm.table.table_step` for one
 robot, with its floating point operations in the reference's order (the
 results are the reference's bit for bit), inlined into the kernels of
 :mod:`.swarm_step` at numba's IR level (``inline="always"``). The kernels'
@@ -189,7 +189,7 @@ def leader_choice(s, lx, ly, u, guided, has_extra):
     (the ``int(u * free)``-th, ``u`` uniform in [0, 1)); ``guided``: of the
     neighbours of higher power, the one of least move length plus ``gdist`` (and
     ``gextra`` when ``has_extra``): the shortest climb of
-    :func:`swarmpath.swarm.reference.leader_move`. Reads ``legal``, ``power``,
+    the leader rule of :func:`swarmpath.swarm.table.table_step`. Reads ``legal``, ``power``,
     ``occ``, ``gdist``, ``gextra``; uses ``free`` as scratch.
     """
     legal = s.legal

@@ -1,7 +1,7 @@
 """The random draws of a swarm step, as both kernels of :mod:`.swarm_step` take them.
 
 A step draws, in this order, ``u`` (the leader's random move), then ``r1``
-``(n, 2)`` and ``r2`` ``(n, 2)`` (Eq. 5.4), as :func:`swarmpath.swarm.reference.step`
+``(n, 2)`` and ``r2`` ``(n, 2)`` (Eq. 5.4), as :func:`swarmpath.swarm.table.table_step`
 does. A robot's four numbers are reached by jumping ahead: the one-thread kernel
 draws ``r2`` beside ``r1``, robot by robot, from a second stream that starts
 ``2 * n`` draws later, and each thread of the threaded kernel jumps to its own

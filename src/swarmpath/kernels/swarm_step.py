@@ -1,6 +1,6 @@
 """The swarm step, compiled: one kernel for one thread, one for several (see :mod:`swarmpath.swarm.fast`).
 
-Both kernels run :func:`swarmpath.swarm.reference.step` bit for bit, up to
+Both kernels run :func:`swarmpath.swarm.table.table_step` bit for bit, up to
 ``max_steps`` steps in place, and share every rule of it: the draws
 (:mod:`.swarm_draws`), the leader's move
 (:func:`leader_step`), a robot's velocity and decision

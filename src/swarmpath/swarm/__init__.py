@@ -2,9 +2,10 @@
 
 :mod:`.params` (PSO parameters), :mod:`.state` (the swarm's arrays, the world
 view a step needs, the formation, the leader rule), :mod:`.motion` (the rules
-every robot obeys, and their checker), :mod:`.reference` (the step in plain
-numpy), :mod:`.fast` (the compiled engine, bit for bit the reference) and
-:mod:`.simulate` (the one loop: step, record, stop).
+every robot obeys, and their checker), :mod:`.table` (the step of any dimension
+in plain Python: the reference), :mod:`.fast` and :mod:`.table_engine` (the
+compiled engines, bit for bit the reference) and :mod:`.simulate` (the one loop:
+step, record, stop).
 """
 
 from .params import SwarmParams

@@ -1,5 +1,5 @@
 """The compiled swarm engine: :class:`FastSwarm` steps the swarm as
-:func:`swarmpath.swarm.reference.step` does, bit for bit.
+:func:`swarmpath.swarm.table.table_step` does on a grid, bit for bit.
 
 The same random draws in the same order (``u`` for the leader, then ``r1``
 ``(n, 2)``, then ``r2`` ``(n, 2)``), the same floating point operations in the
@@ -41,7 +41,7 @@ from ..kernels.swarm_state import (
     new_team,
 )
 from ..kernels.swarm_step import swarm_steps, swarm_steps_serial
-from .reference import SwarmState, leader_of
+from .state import SwarmState, leader_of
 
 __all__ = ["FastSwarm", "fast_step", "swarm_threads", "one_thread_per_run", "PARALLEL_ROBOTS", "RAN", "GOAL",
            "ASK_GOAL", "FRAMES_FULL"]
@@ -236,7 +236,7 @@ class FastSwarm:
 
     def state(self):
         """The current :class:`~swarmpath.swarm.SwarmState` (copies), as
-        :func:`swarmpath.swarm.step` returns it: ``leader`` is the leader of the last step."""
+        :func:`~swarmpath.swarm.table.table_step` returns it: ``leader`` is the leader of the last step."""
         return SwarmState(self.pos.copy(), self.vel.copy(), self.pbest.copy(), self.pbp.copy(),
                           int(self.scalars["used"][0]), self.step0 + self.steps)
 
@@ -255,8 +255,8 @@ def swarm_threads(n: int) -> int:
 
 def fast_step(state, world, params, rng: np.random.Generator, occupancy: np.ndarray | None = None,
               threads: int | None = None):
-    """One step with the compiled engine; the drop-in twin of :func:`swarmpath.swarm.step`
-    (same arguments, same result bit for bit, ``occupancy`` updated in place)."""
+    """One step with the compiled engine (``occupancy`` updated in place), bit for bit
+    :func:`~swarmpath.swarm.table.table_step` with the step's :func:`~swarmpath.swarm.table.draws`."""
     own = occupancy is None or occupancy.dtype != np.int32 or not occupancy.flags.c_contiguous
     occ = None if occupancy is None else (np.ascontiguousarray(occupancy, dtype=np.int32) if own else occupancy)
     eng = FastSwarm(world, state, params, occ, threads)

@@ -4,8 +4,8 @@ The robots know only what any of them has sensed (the shared map of the
 world's :class:`~swarmpath.sensing.Belief`, unknown cells free); the power
 field is a :class:`~swarmpath.sensing.RepairableGeodesic` (or ``ring``) of
 that map, repaired every step from what changed. With the paper's rule the
-swarm steps as in full knowledge (:func:`swarmpath.swarm.step`, or
-:class:`~swarmpath.swarm.fast.FastSwarm` bit for bit), on an
+swarm steps as in full knowledge (:class:`~swarmpath.swarm.fast.FastSwarm`, or the
+reference :func:`~swarmpath.swarm.table.table_step` bit for bit), on an
 :class:`~swarmpath.swarm.Arena2D` whose arrays this loop keeps current; with a
 team rule (:mod:`.team`) every robot walks the ways of the shared map. *A step*
 ``t = 0, 1, ...``::
@@ -58,7 +58,6 @@ cells optimistic, so that is a proof).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -75,8 +74,8 @@ from ..sensing.fields import RepairableGeodesic, repairable_field
 from ..sensing.world import LocalWorld
 from .fast import FastSwarm
 from .params import SwarmParams
-from .reference import step as reference_step
-from .simulate import Recording, check_engine
+from .simulate import Recording, Stepwise, check_engine, run_engine
+from .table import TableWorld, draws, table_step
 
 #: The engines of the sensing swarm: the compiled 2D engine (patched in place as the map is
 #: learnt) or the reference step.
@@ -207,10 +206,6 @@ class LocalSwarm:
         state = init_swarm(pos, self.arena, params, rng)
         self.fast = FastSwarm(self.arena, state, params) if engine == "fast" and self.team is None else None
         self.state = state
-        self._occ = None
-        if self.fast is None:
-            self._occ = np.full((h, w), -1, dtype=np.int32)
-            self._occ[pos[:, 1], pos[:, 0]] = np.arange(len(pos), dtype=np.int32)
         self._buf_trail = np.zeros((1, 2), dtype=np.int64)
         self._buf_lead = np.zeros(1, dtype=np.int64)
         self._watch_pbest = None
@@ -315,7 +310,8 @@ class LocalSwarm:
         elif self.fast is not None:
             self.fast.advance(self.rng, 1, trail=self._buf_trail, leaders=self._buf_lead, visited=visited)
         else:
-            self.state = reference_step(self.state, self.arena, self.params, self.rng, self._occ)
+            n = len(before)
+            self.state = table_step(self.state, TableWorld.of_arena(self.arena), self.params, *draws(self.rng, n, 2))
         after = self.positions.copy()
         if visited is not None and self.fast is None:
             visited[after[:, 1], after[:, 0]] = True
@@ -348,48 +344,22 @@ def run_local_swarm(problem: Problem, cells: np.ndarray, params: SwarmParams, rn
     swarm = LocalSwarm(problem, cells, params, rng, field=field, field_params=field_params, engine=engine,
                        followers=followers, validate=validate)
     world = swarm.world
-    h, w = problem.grid.shape
-    pos = swarm.positions.copy()
-    n = len(pos)
-    visited = np.zeros((h, w), dtype=bool)
-    visited[pos[:, 1], pos[:, 0]] = True
-    trail, leaders = [pos[swarm.leader].copy()], [swarm.leader]
-    frames, frame_steps = [], []
-    if recording.keeps(0, False):
-        frames.append(pos.astype(np.int32))
-        frame_steps.append(0)
     if on_step is not None:
-        on_step(0, pos, swarm.leader, world)
-    limit = problem.step_limit
-    reason = "goal" if world.first_arrival is not None else "step_limit"
-    k = 0
-    while reason != "goal" and k < limit:
-        stop.check()
-        if swarm.unreachable():
-            reason = "unreachable"
-            break
-        pos = swarm.advance(visited)
-        k += 1
-        trail.append(pos[swarm.leader].copy())
-        leaders.append(swarm.leader)
-        done = world.first_arrival is not None
-        if done:
-            reason = "goal"
-        if recording.keeps(k, done or k == limit):
-            frames.append(pos.astype(np.int32))
-            frame_steps.append(k)
-            recording.account(len(frames) * frames[0].nbytes, k)
-        if on_step is not None:
-            on_step(k, pos, swarm.leader, world)
-        if progress is not None and (k % 64 == 0 or done):
-            progress(k)
-    if recording.mode == "leader":
-        frames = []
+        on_step(0, swarm.positions.copy(), swarm.leader, world)
+
+    def step_once(_rng):
+        pos = swarm.advance()
+        return pos, swarm.leader
+
+    engine_ = Stepwise(step_once, swarm.swarm_state, arrived=lambda: world.first_arrival is not None,
+                       unreachable=swarm.unreachable)
+    report = None if on_step is None else (lambda k: on_step(k, engine_.pos, swarm.leader, world))
+    sim = run_engine(engine_, replace(swarm.swarm_state(), leader=swarm.leader), rng, problem.grid.shape, step_limit=problem.step_limit,
+                     at_goal=None, goal_at_start=world.first_arrival is not None, recording=recording,
+                     progress=progress, on_step=report, stop=stop)
     return LocalRun(
-        reason=reason, steps=k, trail=np.asarray(trail, dtype=np.int64).reshape(-1, 2),
-        leader=np.asarray(leaders, dtype=np.int64), visited=visited,
-        frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, 2) if frames else None,
-        frame_steps=np.asarray(frame_steps, dtype=np.int64), world=world,
+        reason=sim.reason, steps=sim.steps, trail=sim.trail, leader=sim.leader, visited=sim.visited,
+        frames=sim.frames, frame_steps=sim.frame_steps, world=world,
         repair_seconds=list(swarm.repair_seconds), final=swarm.swarm_state(),
         power=swarm.power.copy(), seconds=dict(swarm.seconds))
 

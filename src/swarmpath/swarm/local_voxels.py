@@ -82,7 +82,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -91,7 +91,7 @@ from ..errors import InputError
 from ..kernels import voxel_search as kv
 from ..sensing.belief import VoxelBelief
 from ..stop import NEVER, Stop
-from .simulate import Recording, Simulation
+from .simulate import Recording, Simulation, Stepwise, run_engine
 from .state import SwarmState
 from .team import TEAM_RULES
 from ..world.movers import VoxelWalkers, random_walkers3
@@ -282,79 +282,67 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     def leader_of(g_here: np.ndarray) -> int:
         return int(np.argmin(g_here))  # the first of least distance (inf everywhere: robot 0)
 
-    visited = np.zeros(shape, dtype=bool)
-    visited[pos[:, 2], pos[:, 1], pos[:, 0]] = True
     travelled = np.zeros(n)
     violations: list[str] = []
     sense(pos, 0)
-    g_here = state["goal"][fields.flat(pos)]
-    leader = leader_of(g_here)
-    trail, leaders = [pos[leader].copy()], [leader]
-    frames, frame_steps = [], []
-    if recording.keeps(0, False):
-        frames.append(pos.astype(np.int32))
-        frame_steps.append(0)
-    if on_step is not None:
-        on_step(0, pos, leader)
-    arrival = None
-    k = 0
+    now = {"pos": pos, "k": 0, "g": state["goal"][fields.flat(pos)], "arrival": None}
+    now["leader"] = leader_of(now["g"])
     occ = np.full(len(state["goal"]), -1, dtype=np.int64)
-    while True:
-        at = np.flatnonzero(goal_mask[pos[:, 2], pos[:, 1], pos[:, 0]])
+
+    def arrived() -> bool:
+        at = np.flatnonzero(goal_mask[now["pos"][:, 2], now["pos"][:, 1], now["pos"][:, 0]])
         if len(at):
-            arrival = (k, int(at[0]))
-            reason = "goal"
-            break
-        if not np.isfinite(g_here).any() and (walkers is None or not np.isfinite(
-                fields.distance(belief.believed_blocked & ~mover_seen, goal_src)[fields.flat(pos)]).any()):
-            reason = "unreachable"
-            break
-        if k >= limit:
-            reason = "step_limit"
-            break
-        stop.check()
+            now["arrival"] = (now["k"], int(at[0]))
+        return len(at) > 0
+
+    def unreachable() -> bool:
+        p = now["pos"]
+        return not np.isfinite(now["g"]).any() and (walkers is None or not np.isfinite(
+            fields.distance(belief.believed_blocked & ~mover_seen, goal_src)[fields.flat(p)]).any())
+
+    def step_once(_rng):
+        nonlocal travelled
+        p, k, leader = now["pos"], now["k"], now["leader"]
         t0 = time.perf_counter()
-        bits = belief.legal_bits_at(pos)
+        bits = belief.legal_bits_at(p)
         goal_known = bool(belief.known_at[gz, gy, gx] >= 0)
-        walk = _walked_fields(followers, n, leader, scout, goal_known, state, fields.flat(pos))
-        new = _resolve(pos, fields, walk, bits, leader, rounds, occ)
+        walk = _walked_fields(followers, n, leader, scout, goal_known, state, fields.flat(p))
+        new = _resolve(p, fields, walk, bits, leader, rounds, occ)
         bad = []
         if validate:
-            bad = check_transition(truth, pos, new)
-            for i, d in enumerate((new - pos).tolist()):
+            bad = check_transition(truth, p, new)
+            for i, d in enumerate((new - p).tolist()):
                 if max(map(abs, d)) <= 1 and not int(bits[i]) >> move_index(d) & 1:
-                    bad.append(f"robot {i} took move {tuple(d)} from {tuple(pos[i].tolist())}, not allowed now")
+                    bad.append(f"robot {i} took move {tuple(d)} from {tuple(p[i].tolist())}, not allowed now")
         if walkers is not None:
-            walkers.step(pos, new)
+            walkers.step(p, new)
             track.append(walkers.cells.copy())
             if validate:
-                bad += check_walkers3(truth, pos, new, track[-2], track[-1])
+                bad += check_walkers3(truth, p, new, track[-2], track[-1])
         if validate:
-            violations += [f"step {k}: {b}" for b in bad]
-        travelled += np.sqrt(((new - pos) ** 2).sum(axis=1))
-        pos = new
-        k += 1
-        visited[pos[:, 2], pos[:, 1], pos[:, 0]] = True
+            violations.extend(f"step {k}: {b}" for b in bad)
+        travelled += np.sqrt(((new - p) ** 2).sum(axis=1))
+        now["k"] = k = k + 1
+        now["pos"] = new
         seconds["step"] += time.perf_counter() - t0
-        sense(pos, k)
-        g_here = state["goal"][fields.flat(pos)]
-        leader = leader_of(g_here)
-        trail.append(pos[leader].copy())
-        leaders.append(leader)
-        done = bool(goal_mask[pos[:, 2], pos[:, 1], pos[:, 0]].any())
-        if recording.keeps(k, done or k == limit):
-            frames.append(pos.astype(np.int32))
-            frame_steps.append(k)
-            recording.account(len(frames) * frames[0].nbytes, k)
-        if on_step is not None:
-            on_step(k, pos, leader)
-    if recording.mode == "leader":
-        frames = []
-    final = SwarmState(pos.copy(), np.zeros((n, 3)), pos.copy(), -g_here, leader, k)
-    sim = Simulation(reason, k, np.asarray(trail, dtype=np.int64).reshape(-1, 3),
-                     np.asarray(leaders, dtype=np.int64), visited,
-                     np.asarray(frames, dtype=np.int32).reshape(-1, n, 3) if frames else None,
-                     np.asarray(frame_steps, dtype=np.int64), final)
+        sense(new, k)
+        now["g"] = state["goal"][fields.flat(new)]
+        now["leader"] = leader_of(now["g"])
+        return new, now["leader"]
+
+    def swarm_state() -> SwarmState:
+        p = now["pos"]
+        return SwarmState(p.copy(), np.zeros((n, 3)), p.copy(), -now["g"], now["leader"], now["k"])
+
+    if on_step is not None:
+        on_step(0, pos, now["leader"])
+    engine = Stepwise(step_once, swarm_state, arrived=arrived, unreachable=unreachable)
+    report = None if on_step is None else (lambda k: on_step(k, now["pos"], now["leader"]))
+    sim = run_engine(engine, swarm_state(), None, shape, step_limit=limit, at_goal=None,
+                     goal_at_start=arrived(), recording=recording, on_step=report, stop=stop)
+    if sim.reason == "step_limit" and unreachable():  # cut off, found at the step limit
+        sim = replace(sim, reason="unreachable")
+    arrival = now["arrival"]
     zs, ys, xs = shape
     goal = state["goal"].reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1].copy()
     return VoxelTeamRun(sim, belief, arrival, travelled, goal, state["searches"], seconds, violations,

@@ -6,17 +6,27 @@ K-th (``every:K``) or only the leader (``leader``). The leaders' trail, the
 leader index and the mask of visited cells are always kept: they are what the
 path retrace needs. Memory is ``O(H W + n + steps)`` plus the recorded frames.
 
-Three engines run the same loop. ``reference`` calls :func:`swarmpath.swarm.step`
-(:mod:`swarmpath.swarm.reference`: vectorised numpy, written to be obviously correct) once per step;
-``table`` the compiled step of any dimension (:mod:`swarmpath.swarm.table_engine`, the one the 3D
-swarm runs on) once per step.
-``fast`` (the default) runs blocks of steps in the compiled kernel of
-:mod:`swarmpath.swarm.fast` (kernels in :mod:`swarmpath.kernels.swarm_step`), which gives the same trajectories bit for bit; it calls
-back into Python only at block ends: for ``progress`` (every 64 steps), for
-``on_step`` (every step, so a block is one step), when the frame buffer is
-full, and when the leader stands on a cell whose ``at_goal`` is not known yet
-(``at_goal`` is asked once per cell; pass ``goal_mask`` to answer for every cell
-at once).
+One loop, :func:`run_engine`, runs every engine: an engine advances the swarm by up
+to ``k`` steps per call (:meth:`Engine.advance`), writing the leader's trail, the
+visited cells and the frames into the loop's buffers, and stops early when the
+leader stands on a goal cell, on a cell whose ``at_goal`` is not known yet
+(``at_goal`` is asked once per cell; ``goal_mask`` answers for every cell at
+once), or when its own rule ends the run (the sensing swarms: a robot arrived,
+the goal is cut off). The loop checks ``stop`` between calls, calls ``progress``
+every 64 steps and ``on_step`` after every step (a call is then one step).
+
+The engines of :func:`simulate`:
+
+* ``fast`` (the default, 2D): blocks of steps in the compiled kernel of
+  :mod:`swarmpath.swarm.fast` (:mod:`swarmpath.kernels.swarm_step`);
+* ``table``: the compiled step of any dimension
+  (:mod:`swarmpath.swarm.table_engine`), one call a step; the 3D engine;
+* ``reference``: :func:`swarmpath.swarm.table.table_step`, the plain step every
+  engine is held to bit for bit.
+
+Engines that step from Python (``table``, ``reference``, the sensing swarms of
+:mod:`swarmpath.swarm.local` and :mod:`swarmpath.swarm.local_voxels`) are a
+:class:`Stepwise` engine over their one-step function.
 """
 
 from __future__ import annotations
@@ -30,12 +40,15 @@ import numpy as np
 
 from ..errors import InputError
 from ..stop import NEVER, Chunks, Stop
-from .fast import ASK_GOAL, GOAL, FastSwarm
+from ..kernels.swarm_state import ASK_GOAL, FRAMES_FULL, GOAL, RAN
+from .fast import FastSwarm
 from .params import SwarmParams
-from .reference import step
 from .state import Arena2D, SwarmState, leader_of
 from .table import TableWorld, draws, table_step
 from .table_engine import TableEngine
+
+#: The status of an engine's call that found the goal cut off (the sensing swarms).
+UNREACHABLE = 4
 
 ENGINES = ("fast", "table", "reference")
 DEFAULT_ENGINE = "fast"
@@ -96,9 +109,6 @@ class Simulation:
     final: SwarmState
 
 
-StepFn = Callable[[SwarmState, Arena2D, SwarmParams, np.random.Generator, np.ndarray], SwarmState]
-
-
 def check_engine(engine: str, allowed: tuple[str, ...] = ENGINES, where: str = "") -> str:
     """``engine`` if it names one of the ``allowed`` engines, else :class:`~swarmpath.errors.InputError`
     (``where``, if given, says what runs on only those: "with sensing or movers")."""
@@ -108,8 +118,83 @@ def check_engine(engine: str, allowed: tuple[str, ...] = ENGINES, where: str = "
     return engine
 
 
+def _index(pos: np.ndarray) -> tuple:
+    """The index of the cells ``pos`` ``(n, dim)`` into an array of the grid's shape (the cell reversed)."""
+    return tuple(pos[:, a] for a in range(pos.shape[1] - 1, -1, -1))
+
+
+class Stepwise:
+    """An engine that steps from Python: ``step_once(rng)`` makes one step and returns the new
+    positions ``(n, dim)`` and the leader; :meth:`advance` runs it up to ``k`` times.
+
+    ``arrived()``, if given, ends the run at the goal after a step (a sensing swarm: some robot
+    arrived); otherwise the leader's cell is looked up in the loop's ``goal_status``.
+    ``unreachable()``, if given, is asked before every step and ends the run when True.
+    ``state()`` gives the swarm's state now."""
+
+    def __init__(self, step_once: Callable[[np.random.Generator], tuple[np.ndarray, int]],
+                 state: Callable[[], SwarmState], *, arrived: Callable[[], bool] | None = None,
+                 unreachable: Callable[[], bool] | None = None):
+        self.step_once, self.state = step_once, state
+        self.arrived, self.unreachable = arrived, unreachable
+        self.steps = 0
+        self.pos: np.ndarray | None = None
+
+    #: Steps a call runs at most: one, so that ``stop`` is checked before every step (a step from
+    #: Python may take long: the sensing swarms sense and repair their fields in it).
+    max_block = 1
+
+    def advance(self, rng: np.random.Generator, max_steps: int, *, trail: np.ndarray, leaders: np.ndarray,
+                goal_status: np.ndarray, visited: np.ndarray, frames: np.ndarray | None = None,
+                frame_every: int = 0) -> tuple[int, int, int]:
+        """As :meth:`swarmpath.swarm.fast.FastSwarm.advance`: ``(steps, status, frames written)``."""
+        nf = 0
+        for i in range(max_steps):
+            if self.unreachable is not None and self.unreachable():
+                return i, UNREACHABLE, nf
+            pos, lead = self.step_once(rng)
+            self.pos = pos
+            self.steps += 1
+            at = _index(pos)
+            visited[at] = True
+            trail[i] = pos[lead]
+            leaders[i] = lead
+            if frame_every and self.steps % frame_every == 0:
+                frames[nf] = pos
+                nf += 1
+            if self.arrived is not None:
+                status = GOAL if self.arrived() else RAN
+            else:
+                known = goal_status[tuple(int(v) for v in pos[lead][::-1])]
+                status = GOAL if known == 1 else ASK_GOAL if known < 0 else RAN
+            if status == RAN and frames is not None and frame_every and nf == len(frames):
+                status = FRAMES_FULL
+            if status != RAN:
+                return i + 1, status, nf
+        return max_steps, RAN, nf
+
+
+def stepper(world: TableWorld, state: SwarmState, params: SwarmParams, engine: str) -> Stepwise:
+    """The :class:`Stepwise` engine of ``world`` from ``state``: the compiled step of any dimension
+    (``table``) or :func:`~swarmpath.swarm.table.table_step` (``reference``); both draw the same
+    numbers (:func:`~swarmpath.swarm.table.draws`) and give the same run."""
+    n, dim = np.shape(state.positions)
+    now = {"state": state}
+    compiled = TableEngine(world, state.positions) if engine != "reference" else None
+
+    def step_once(rng):
+        st = now["state"]
+        st = table_step(st, world, params, *draws(rng, n, dim)) if compiled is None else \
+            compiled.step(st, params, *draws(rng, n, dim))
+        now["state"] = st
+        pos = st.positions
+        return pos, leader_of(world.power[_index(pos)], pos, world.goal_cell)
+
+    return Stepwise(step_once, lambda: now["state"])
+
+
 def simulate(
-    world: Arena2D,
+    world: Arena2D | TableWorld,
     state: SwarmState,
     params: SwarmParams,
     rng: np.random.Generator,
@@ -119,7 +204,6 @@ def simulate(
     recording: Recording = Recording(),
     progress: Callable[[int], None] | None = None,
     on_step: Callable[[SwarmState], None] | None = None,
-    step_fn: StepFn | None = None,
     engine: str = DEFAULT_ENGINE,
     goal_mask: np.ndarray | None = None,
     stop: Stop = NEVER,
@@ -129,160 +213,82 @@ def simulate(
     Parameters
     ----------
     world, state, params, rng
-        The arena, the start state, the PSO parameters and the random stream.
+        The world (a 2D :class:`~swarmpath.swarm.state.Arena2D`, or a
+        :class:`~swarmpath.swarm.table.TableWorld` of a grid or a volume), the start state,
+        the PSO parameters and the random stream.
     step_limit : int
         Largest number of steps.
     at_goal : callable
-        ``at_goal(cell)`` for a cell ``(x, y)``: True stops the run.
+        ``at_goal(cell)`` for a cell ``(x, y)`` or ``(x, y, z)``: True stops the run.
     recording : Recording
         Which frames of positions to keep.
     progress : callable, optional
         ``progress(k)`` every 64 steps and at the goal.
     on_step : callable, optional
         ``on_step(state)`` after every step.
-    step_fn : callable, optional
-        A step function with the signature of :func:`swarmpath.swarm.step`; when
-        given, the plain Python loop calls it (``engine`` is then ignored).
     engine : {"fast", "table", "reference"}
-        The compiled 2D engine, the compiled step of any dimension
-        (:mod:`swarmpath.swarm.table_engine`, the 3D engine, one call a step) or
-        :func:`swarmpath.swarm.step`; the same results.
-    goal_mask : bool (H, W), optional
+        The compiled 2D engine (a :class:`~swarmpath.swarm.table.TableWorld` runs ``table``
+        instead), the compiled step of any dimension, or
+        :func:`~swarmpath.swarm.table.table_step`; the same results (module notes).
+    goal_mask : bool array of the grid's shape, optional
         ``at_goal`` evaluated on every cell, if the caller has it (see
         :meth:`~swarmpath.problem.Problem.goal_mask`); it must agree with ``at_goal``.
     stop : Stop
-        Checked between blocks of steps (:mod:`swarmpath.stop`); a block takes a fraction of a second.
+        Checked between calls of the engine (:mod:`swarmpath.stop`); a call takes a fraction of a second.
     """
     check_engine(engine)
-    if isinstance(world, TableWorld):  # any dimension: the step written over the move table
-        return _simulate_table(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
-                               recording=recording, on_step=on_step, engine=engine, stop=stop)
-    if step_fn is None and engine == "fast":
-        return _simulate_fast(world, state, params, rng, step_limit=step_limit, at_goal=at_goal,
-                              recording=recording, progress=progress, on_step=on_step, goal_mask=goal_mask,
-                              stop=stop)
-    n = len(state.positions)
-    if step_fn is None and engine == "table":  # the compiled step keeps its own occupancy
-        table = TableEngine(TableWorld.of_arena(world), state.positions)
-
-        def advance(st):
-            return table.step(st, params, *draws(rng, n, 2))
+    if isinstance(world, TableWorld) or engine != "fast":
+        table = world if isinstance(world, TableWorld) else TableWorld.of_arena(world)
+        eng = stepper(table, state, params, engine)
     else:
-        fn = step if step_fn is None else step_fn
-        occupancy = np.full(world.shape, -1, dtype=np.int32)
-        occupancy[state.positions[:, 1], state.positions[:, 0]] = np.arange(n, dtype=np.int32)
-
-        def advance(st):
-            return fn(st, world, params, rng, occupancy)
-    return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
-                     recording=recording, progress=progress, on_step=on_step, stop=stop)
+        eng = FastSwarm(world, state, params)
+    done = bool(at_goal(np.asarray(state.positions)[state.leader]))
+    report = None if on_step is None else (lambda k: on_step(eng.state()))
+    return run_engine(eng, state, rng, np.shape(world.power), step_limit=step_limit, at_goal=at_goal,
+                      goal_at_start=done, recording=recording, progress=progress, on_step=report,
+                      goal_mask=goal_mask, stop=stop)
 
 
-def _simulate_table(world: TableWorld, state: SwarmState, params: SwarmParams, rng: np.random.Generator, *,
-                    step_limit: int, at_goal, recording: Recording, on_step, engine: str, stop: Stop) -> Simulation:
-    """:func:`simulate` of a :class:`~swarmpath.swarm.table.TableWorld` (a grid or a volume): the
-    compiled step of any dimension (``fast``, ``table``), or its plain form (``reference``); both
-    draw the same numbers (:func:`~swarmpath.swarm.table.draws`) and give the same run."""
-    n, dim = np.shape(state.positions)
-    if engine == "reference":
-        def advance(st):
-            return table_step(st, world, params, *draws(rng, n, dim))
-    else:
-        fast = TableEngine(world, state.positions)
+def run_engine(engine, state: SwarmState, rng: np.random.Generator, shape: tuple[int, ...], *, step_limit: int,
+               at_goal: Callable[[np.ndarray], bool] | None, goal_at_start: bool,
+               recording: Recording = Recording(), progress: Callable[[int], None] | None = None,
+               on_step: Callable[[int], None] | None = None, goal_mask: np.ndarray | None = None,
+               stop: Stop = NEVER) -> Simulation:
+    """The one simulation loop (module notes): run ``engine`` (a
+    :class:`~swarmpath.swarm.fast.FastSwarm` or a :class:`Stepwise`) from ``state`` until the
+    goal, the engine's own end or ``step_limit`` steps.
 
-        def advance(st):
-            return fast.step(st, params, *draws(rng, n, dim))
-    return run_steps(world.power, world.goal_cell, state, advance, step_limit=step_limit, at_goal=at_goal,
-                     recording=recording, on_step=on_step, stop=stop)
-
-
-def run_steps(power: np.ndarray, goal_cell, state: SwarmState, advance: Callable[[SwarmState], SwarmState], *,
-              step_limit: int, at_goal: Callable[[np.ndarray], bool], recording: Recording = Recording(),
-              progress: Callable[[int], None] | None = None,
-              on_step: Callable[[SwarmState], None] | None = None, stop: Stop = NEVER) -> Simulation:
-    """The loop of every engine that steps from Python, on a grid or a volume: ``advance(state)``
-    makes one step; the leader of each new state (highest ``power``, ties nearest ``goal_cell``)
-    is the trail's next cell; stops as :func:`simulate` does (``stop`` checked every step).
-    Cells are ``(x, y)`` or ``(x, y, z)``, ``power`` is indexed by the cell reversed."""
-    pos = state.positions
-    n, dim = pos.shape
-
-    def index(p):
-        return tuple(p[:, a] for a in range(dim - 1, -1, -1))
-
-    visited = np.zeros(power.shape, dtype=bool)
-    visited[index(pos)] = True
-    trail = [pos[state.leader].copy()]
-    leaders = [state.leader]
-    frames, frame_steps = [], []
-    if recording.keeps(0, False):
-        frames.append(pos.copy())
-        frame_steps.append(0)
-    reason = "goal" if at_goal(trail[0]) else "step_limit"
-    k = 0
-    while reason != "goal" and k < step_limit:
-        stop.check()
-        state = advance(state)
-        k += 1
-        pos = state.positions
-        visited[index(pos)] = True
-        lead = leader_of(power[index(pos)], pos, goal_cell)
-        trail.append(pos[lead].copy())
-        leaders.append(lead)
-        done = at_goal(pos[lead])
-        if done:
-            reason = "goal"
-        if recording.keeps(k, done or k == step_limit):
-            frames.append(pos.copy())
-            frame_steps.append(k)
-            recording.account(len(frames) * frames[0].nbytes, k)
-        if on_step is not None:
-            on_step(state)
-        if progress is not None and (k % 64 == 0 or done):
-            progress(k)
-    return Simulation(
-        reason=reason,
-        steps=k,
-        trail=np.asarray(trail, dtype=np.int64).reshape(-1, dim),
-        leader=np.asarray(leaders, dtype=np.int64),
-        visited=visited,
-        frames=np.asarray(frames, dtype=np.int32).reshape(-1, n, dim) if frames else None,
-        frame_steps=np.asarray(frame_steps, dtype=np.int64),
-        final=state,
-    )
-
-
-def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording, progress, on_step, goal_mask,
-                   stop=NEVER):
-    """:func:`simulate` with :class:`swarmpath.swarm.fast.FastSwarm` (the same loop, in blocks)."""
-    h, w = world.shape
-    n = len(state.positions)
+    ``at_goal(cell)`` answers for a leader's cell the first time the engine stands on it
+    (``goal_mask``, if given, answers for every cell at once); ``goal_at_start`` is whether the
+    run is at the goal before its first step. ``on_step(k)`` is called after every step.
+    ``shape`` is the grid's, ``(H, W)`` or ``(Z, Y, X)``."""
     pos0 = np.asarray(state.positions)
-    visited = np.zeros((h, w), dtype=bool)
-    visited[pos0[:, 1], pos0[:, 0]] = True
+    n, dim = pos0.shape
+    visited = np.zeros(shape, dtype=bool)
+    visited[_index(pos0)] = True
     if goal_mask is not None:
-        if np.shape(goal_mask) != (h, w):
-            raise ValueError(f"goal_mask has shape {np.shape(goal_mask)}, the world {(h, w)}")
+        if np.shape(goal_mask) != tuple(shape):
+            raise ValueError(f"goal_mask has shape {np.shape(goal_mask)}, the world {tuple(shape)}")
         goal_status = np.ascontiguousarray(goal_mask, dtype=bool).view(np.int8)
     else:
-        goal_status = np.full((h, w), -1, dtype=np.int8)
-    trails = [np.asarray(pos0[state.leader], dtype=np.int64).reshape(1, 2)]
+        goal_status = np.full(shape, -1, dtype=np.int8)
+    trails = [np.asarray(pos0[state.leader], dtype=np.int64).reshape(1, dim)]
     leaders = [np.array([state.leader], dtype=np.int64)]
     frames, frame_steps = [], []
     every = {"all": 1, "every": recording.every}.get(recording.mode, 0)
     if recording.keeps(0, False):
         frames.append(np.asarray(pos0, dtype=np.int32).copy())
         frame_steps.append(np.zeros(1, dtype=np.int64))
-    reason = "goal" if at_goal(trails[0][0]) else "step_limit"
-    fast = FastSwarm(world, state, params)
+    reason = "goal" if goal_at_start else "step_limit"
     block_cap = 64 if progress is not None else BLOCK_STEPS
-    trail_buf = np.zeros((block_cap, 2), dtype=np.int64)
+    trail_buf = np.zeros((block_cap, dim), dtype=np.int64)
     leader_buf = np.zeros(block_cap, dtype=np.int64)
     frame_cap = 0
     if every:
-        frame_cap = max(1, min(block_cap // every + 1, FRAME_BUFFER_BYTES // max(8 * n, 1)))
-    frame_buf = np.zeros((frame_cap, n, 2), dtype=np.int32) if every else None
-    chunks = Chunks(first=16, cap=block_cap)  # blocks a fraction of a second long between two checks
+        frame_cap = max(1, min(block_cap // every + 1, FRAME_BUFFER_BYTES // max(4 * dim * n, 1)))
+    frame_buf = np.zeros((frame_cap, n, dim), dtype=np.int32) if every else None
+    block_cap = min(block_cap, getattr(engine, "max_block", block_cap))
+    chunks = Chunks(first=16, cap=block_cap)  # calls a fraction of a second long between two checks
     k = 0
     while reason != "goal" and k < step_limit:
         stop.check()
@@ -292,9 +298,9 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
         if progress is not None:
             block = min(block, 64 - k % 64)
         t = time.perf_counter()
-        steps, status, nf = fast.advance(rng, block, trail=trail_buf, leaders=leader_buf,
-                                         goal_status=goal_status, visited=visited,
-                                         frames=frame_buf, frame_every=every)
+        steps, status, nf = engine.advance(rng, block, trail=trail_buf, leaders=leader_buf,
+                                           goal_status=goal_status, visited=visited,
+                                           frames=frame_buf, frame_every=every)
         start = k
         k += steps
         chunks.done(steps, time.perf_counter() - t)
@@ -307,27 +313,30 @@ def _simulate_fast(world, state, params, rng, *, step_limit, at_goal, recording,
             frame_steps.append(np.arange(first, first + every * nf, every, dtype=np.int64))
         if status == GOAL:
             reason = "goal"
+        elif status == UNREACHABLE:
+            reason = "unreachable"
         elif status == ASK_GOAL:
-            x, y = (int(v) for v in trail_buf[steps - 1])
-            hit = bool(at_goal(trail_buf[steps - 1].copy()))
-            goal_status[y, x] = 1 if hit else 0
+            cell = trail_buf[steps - 1].copy()
+            hit = bool(at_goal(cell))
+            goal_status[tuple(int(v) for v in cell[::-1])] = 1 if hit else 0
             if hit:
                 reason = "goal"
-        if on_step is not None:
-            on_step(fast.state())
-        if progress is not None and (k % 64 == 0 or reason == "goal"):
+        if steps and on_step is not None:
+            on_step(k)
+        if progress is not None and steps and (k % 64 == 0 or reason == "goal"):
             progress(k)
+        if reason == "unreachable":
+            break
     if every and k > 0 and k % every != 0:  # the last step is always kept
-        frames.append(fast.pos.astype(np.int32))
+        frames.append(np.asarray(engine.pos, dtype=np.int32))
         frame_steps.append(np.array([k], dtype=np.int64))
-    final = fast.state() if k > 0 else state
     return Simulation(
         reason=reason,
         steps=k,
-        trail=np.concatenate(trails).reshape(-1, 2),
+        trail=np.concatenate(trails).reshape(-1, dim),
         leader=np.concatenate(leaders),
         visited=visited,
-        frames=np.stack(frames).reshape(-1, n, 2) if frames else None,
+        frames=np.stack(frames).reshape(-1, n, dim) if frames else None,
         frame_steps=np.concatenate(frame_steps) if frame_steps else np.zeros(0, dtype=np.int64),
-        final=final,
+        final=engine.state() if k > 0 else state,
     )

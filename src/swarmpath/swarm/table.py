@@ -29,10 +29,9 @@ Two moves meet (swap or cross) exactly when their doubled midpoints ``p + q``
 coincide: in 2D that is a swap or the two diagonals of one 2 x 2 block, in 3D
 also two face diagonals of one square or two space diagonals of one cube.
 
-In 2D this is :func:`swarmpath.swarm.reference.step` (a property test holds the
-two equal): the 2D reference is the vectorised form the optimised 2D engine was
-written against, and this one, plain Python over the robots, is the form every
-dimension shares. ``cap`` is the one rule that is not the 2D one: with a guide in
+This is the one reference step: the optimised 2D engine (:mod:`swarmpath.swarm.fast`)
+and the compiled step of any dimension (:mod:`swarmpath.kernels.table_swarm`) are held
+to it bit for bit by differential tests. ``cap`` is the one rule that is not the 2D one: with a guide in
 3D no follower enters a cell of as much power as the leader's new cell or more
 (a follower's space diagonal gains up to sqrt 3 on a leader's face move, and
 would take the lead off the shortest climb, on a tie too, the tie going to the
@@ -112,9 +111,47 @@ def draws(rng: np.random.Generator, n: int, dim: int) -> tuple[float, np.ndarray
     return u, rng.random((2, n, dim))
 
 
-def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.ndarray):
+def _free_moves(world: TableWorld, here: tuple, occupied) -> list[int]:
+    """The moves of the table (staying aside) that are legal from ``here`` and onto no robot."""
+    moves, _ = world.moves
+    bits = int(world.legal[here[::-1]])
+    return [m for m in range(1, len(moves)) if bits >> m & 1
+            and tuple(here[a] + int(moves[m, a]) for a in range(len(here))) not in occupied]
+
+
+def leader_move(world: TableWorld, here: tuple, u: float, occupied) -> int:
+    """The move (an index of the move table) the leader takes from the cell ``here`` (5.3 STEP 1-6):
+    among the legal neighbours not in ``occupied`` (a set or mapping of cells), the first in table
+    order of highest power above 0 (with a guide: of least ``cost (+ extra here + extra there) +
+    distance`` among those of more power than ``here``); if none beats ``here``, a random one of
+    them by the uniform draw ``u``; staying if there is none."""
+    moves, cost = world.moves
+    own = float(world.power[here[::-1]])
+    best, pow_max, cost_min = STAY, 0.0, math.inf
+    ok = _free_moves(world, here, occupied)
+    for m in ok:
+        t = tuple(here[a] + int(moves[m, a]) for a in range(len(here)))
+        pt = float(world.power[t[::-1]])
+        if world.distance is not None:
+            if pt > own:
+                c = float(cost[m])
+                if world.extra is not None:
+                    c = c + float(world.extra[here[::-1]]) + float(world.extra[t[::-1]])
+                c = c + float(world.distance[t[::-1]])
+                if c < cost_min:
+                    cost_min, pow_max, best = c, pt, m
+        elif pt > pow_max:
+            pow_max, best = pt, m
+    if not (best != STAY and pow_max > own):
+        best = ok[min(int(u * len(ok)), len(ok) - 1)] if ok else STAY
+    return best
+
+
+def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.ndarray, steer: int | None = None):
     """One step (module notes) given its draws ``u`` and ``r`` ``(2, n, dim)``; returns the
-    new state, of the type of ``state``."""
+    new state, of the type of ``state``. ``steer`` (an index of the move table) replaces the
+    leader's rule by that move, staying when it is illegal or onto a robot, with the same draws
+    and the same followers' rule: a learner steering the leader (:mod:`swarmpath.env`)."""
     moves, cost = world.moves
     nm = len(moves)
     pos = np.asarray(state.positions, dtype=np.int64)
@@ -150,26 +187,9 @@ def table_step(state, world: TableWorld, params: SwarmParams, u: float, r: np.nd
 
     # the leader
     here = cells[leader]
-    own = float(p[leader])
-    best, pow_max, cost_min, ok = STAY, 0.0, math.inf, []
-    for m in range(1, nm):
-        t = to(here, m)
-        if not legal(here, m) or t in occupied:
-            continue
-        ok.append(m)
-        pt = float(at(world.power, t))
-        if world.distance is not None:
-            if pt > own:
-                c = float(cost[m])
-                if world.extra is not None:
-                    c = c + float(at(world.extra, here)) + float(at(world.extra, t))
-                c = c + float(at(world.distance, t))
-                if c < cost_min:
-                    cost_min, pow_max, best = c, pt, m
-        elif pt > pow_max:
-            pow_max, best = pt, m
-    if not (best != STAY and pow_max > own):
-        best = ok[min(int(u * len(ok)), len(ok) - 1)] if ok else STAY
+    best = leader_move(world, here, u, occupied)
+    if steer is not None:
+        best = steer if steer in _free_moves(world, here, occupied) else STAY
     if best != STAY:
         move(leader, to(here, best))
     g = new[leader]

@@ -33,7 +33,7 @@ cell free) instead, and differ in where each robot goes:
 *Moves.* Each robot scores its nine moves (staying and the eight neighbours,
 only those :meth:`~swarmpath.sensing.LocalWorld.legal_bits_at` allows now) by
 how far they leave it from where it is going, and the moves are resolved in
-rounds by the reference step's rule (:func:`swarmpath.swarm.reference.resolve`:
+rounds by the claim rule of the swarm's step (:func:`resolve`:
 a cell to the first robot in priority order, no two robots in one cell, no
 swaps, no crossing diagonals), the leader first, then the others by their
 believed goal distance. A robot standing on the cell the leader wants next is
@@ -54,7 +54,6 @@ import numpy as np
 
 from ..cells import MOVE_COST, MOVES, STAY
 from ..kernels.team_search import descend, team_search
-from .reference import resolve
 
 #: The team rules (see the module docstring).
 TEAM_RULES = ("frontier", "dstar", "nearest")
@@ -344,3 +343,90 @@ class Team:
 
 
 __all__ = ["MAX_WAY", "REVIEW_EVERY", "SPACING", "TEAM_RULES", "Team", "frontier_mask"]
+
+
+def resolve(robots, cand, score, prev, new, moved, occupancy, rounds) -> None:
+    """Move ``robots`` (sorted indices) to their best free candidates in rounds, in place.
+
+    ``cand`` int ``(k, 9, 2)`` and ``score`` float ``(k, 9)`` (lower is better, inf: not
+    allowed) are each robot's nine cells and their scores; ``prev`` ``(n, 2)`` the cells
+    before the step, ``new`` ``(n, 2)`` and ``moved`` ``(n,)`` what this step has done so far,
+    ``occupancy`` ``(H, W)`` the robot index on every cell now (-1: empty). A cell goes to
+    the lowest index among the robots that want it; a robot whose better cell is held may
+    wait for the next round; no two robots swap or cross diagonals."""
+    h, w = occupancy.shape
+    active = np.ones(len(robots), dtype=bool)
+    diag = (MOVES[:, 0] != 0) & (MOVES[:, 1] != 0)
+    for _ in range(rounds):
+        idx = np.flatnonzero(active)
+        if len(idx) == 0:
+            break
+        ids = robots[idx]
+        c = cand[idx]  # (a, 9, 2)
+        s = score[idx].copy()
+        cx = np.clip(c[..., 0], 0, w - 1)
+        cy = np.clip(c[..., 1], 0, h - 1)
+        holder = occupancy[cy, cx]  # (a, 9)
+        held = (holder >= 0) & (holder != ids[:, None])
+        # crossing: the other diagonal of the block was travelled this step
+        x0 = prev[ids, 0][:, None]
+        y0 = prev[ids, 1][:, None]
+        ax = np.broadcast_to(x0, cx.shape)
+        ay = np.broadcast_to(y0, cy.shape)
+        j1 = occupancy[ay, cx]  # robot now at (x+dx, y)
+        j2 = occupancy[cy, ax]  # robot now at (x, y+dy)
+        cross = np.zeros_like(held)
+        for j, (tx, ty), (fx, fy) in ((j1, (cx, ay), (ax, cy)), (j2, (ax, cy), (cx, ay))):
+            jj = np.where(j >= 0, j, 0)
+            came = (j >= 0) & moved[jj] & (prev[jj, 0] == fx) & (prev[jj, 1] == fy)
+            cross |= came
+        cross &= diag[None, :]
+        blocked_now = held | cross
+        s_free = np.where(blocked_now, np.inf, s)
+        choice = np.argmin(s_free, axis=1)
+        # a robot whose better cell is held may wait for the next round
+        stay_score = s[:, STAY]
+        waiting = (choice == STAY) & (np.where(blocked_now, s, np.inf).min(axis=1) < stay_score)
+        settle = (choice == STAY) & ~waiting
+        active[idx[settle]] = False
+        movers = np.flatnonzero(choice != STAY)
+        if len(movers) == 0:
+            if not waiting.any():
+                break
+            continue
+        mc = choice[movers]
+        tgt = c[movers, mc]  # (k, 2)
+        key = tgt[:, 1] * w + tgt[:, 0]
+        # one winner per target cell: the lowest robot index (robots is sorted)
+        order = np.lexsort((ids[movers], key))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = key[order][1:] != key[order][:-1]
+        win = np.zeros(len(movers), dtype=bool)
+        win[order[first]] = True
+        # two winners crossing each other in this round: the lower index goes
+        dmask = win & diag[mc]
+        if dmask.sum() > 1:
+            src = prev[ids[movers]]
+            # a diagonal move is identified by its 2x2 block and its orientation
+            bx = np.minimum(src[:, 0], tgt[:, 0])
+            by = np.minimum(src[:, 1], tgt[:, 1])
+            slope = (tgt[:, 0] - src[:, 0]) * (tgt[:, 1] - src[:, 1])  # +1 or -1
+            block = (by * w + bx) * 2
+            k1 = np.where(dmask, block + (slope > 0), -1)
+            k2 = np.where(dmask, block + (slope < 0), -2)
+            # a winner loses when the opposite diagonal of its block is taken by a lower index
+            srt = np.argsort(k1, kind="stable")
+            pos_in = np.searchsorted(k1[srt], k2)
+            pos_in = np.clip(pos_in, 0, len(srt) - 1)
+            other = srt[pos_in]
+            clash = dmask & (k1[other] == k2) & (ids[movers][other] < ids[movers])
+            win &= ~clash
+        wm = movers[win]
+        wid = ids[wm]
+        wt = tgt[win]
+        occupancy[prev[wid, 1], prev[wid, 0]] = -1
+        occupancy[wt[:, 1], wt[:, 0]] = wid
+        new[wid] = wt
+        moved[wid] = True
+        active[idx[wm]] = False
+
