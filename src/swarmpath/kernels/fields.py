@@ -102,7 +102,8 @@ def geodesic_field(dist: np.ndarray, goal: np.ndarray, blocked: np.ndarray, sour
 
 @njit(cache=True, nogil=True)
 def geodesic_power3_planes(z0, z1, dist, goal, blocked, source_power, goal_value, obstacle_value, out):
-    """:func:`geodesic_power3` for the planes ``z0 .. z1 - 1`` (threads share the pass by planes)."""
+    """Fill the planes ``z0 .. z1 - 1`` of ``out`` ``(Z, Y, X)`` with the geodesic power of the
+    distances ``dist`` (threads share the pass by planes)."""
     zs, ys, xs = dist.shape
     for z in range(z0, z1):
         for y in range(ys):
@@ -118,13 +119,6 @@ def geodesic_power3_planes(z0, z1, dist, goal, blocked, source_power, goal_value
                         out[z, y, x] = source_power / (q * q)
                     else:
                         out[z, y, x] = 0.0
-
-
-@njit(cache=True, nogil=True)
-def geodesic_power3(dist, goal, blocked, source_power, goal_value, obstacle_value, out):
-    """Fill ``out`` ``(Z, Y, X)`` with the geodesic power of distances ``dist`` (voxels)."""
-    geodesic_power3_planes(0, dist.shape[0], dist, goal, blocked, source_power, goal_value, obstacle_value, out)
-    return out
 
 
 @njit(cache=True, nogil=True)

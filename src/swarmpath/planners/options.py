@@ -88,10 +88,6 @@ def allowed_text(info: FieldInfo) -> str:
     return " ".join(p for p in ([kind] if kind else []) + [" and ".join(parts)] if p) or "a valid value"
 
 
-def option_names(cls: type[PlannerOptions]) -> list[str]:
-    return list(cls.model_fields)
-
-
 def parse_options(planner: str, cls: type[PlannerOptions], values: Mapping[str, Any] | PlannerOptions | None = None,
                   *, label: Callable[[str], str] = str, source: str | None = None) -> PlannerOptions:
     """``cls`` built from ``values`` (missing ones take their defaults).

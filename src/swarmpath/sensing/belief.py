@@ -99,11 +99,6 @@ class Changes:
         """int64 ``(k, 2)``: :attr:`blocked` as cells ``(x, y)``."""
         return _cells(self.blocked, self.shape[1])
 
-    @property
-    def freed_cells(self) -> np.ndarray:
-        """int64 ``(j, 2)``: :attr:`freed` as cells ``(x, y)``."""
-        return _cells(self.freed, self.shape[1])
-
     def __bool__(self) -> bool:
         return bool(self.blocked.size or self.freed.size)
 

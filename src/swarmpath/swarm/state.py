@@ -10,7 +10,7 @@ reads a :class:`~swarmpath.swarm.table.TableWorld`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -140,7 +140,3 @@ def init_swarm(cells: np.ndarray, world, params: SwarmParams, rng: np.random.Gen
     p = world.power[tuple(pos[:, a] for a in range(pos.shape[1] - 1, -1, -1))]
     return SwarmState(pos, vel, pos.copy(), p.copy(), leader_of(p, pos, world.goal_cell), 0)
 
-
-
-def with_step(state: SwarmState, k: int) -> SwarmState:
-    return replace(state, step=k)
