@@ -107,7 +107,7 @@ def test_motion_rules_through_the_env(world):
     rng = np.random.default_rng(seed)
     for _ in range(25):
         before = core.positions.copy()
-        movers_before = core.local.movers.cells() if core.local is not None and core.local.movers else None
+        movers_before = core.local.movers.footprints() if core.local is not None and core.local.movers else None
         actions = rng.integers(0, 9, core.n)
         bits = core.legal_bits()
         want, want_outcome = resolve_moves_reference(before, actions, core.active, bits, core.shape)
@@ -126,7 +126,7 @@ def test_motion_rules_through_the_env(world):
         assert np.all(((bits[moved] >> actions[moved]) & 1) == 1)  # only moves the map allows now
         if movers_before is not None:
             assert check_transition_with_movers(blocked, before, core.positions, movers_before,
-                                                core.local.movers.cells()) == []
+                                                core.local.movers.footprints()) == []
         occ = np.full(blocked.size, -1)
         occ[core.flat()] = np.arange(core.n)
         assert np.array_equal(occ, core.occ)

@@ -45,7 +45,7 @@ from swarmpath.world.movers import (
     (lambda: DiscMover(1, ((0, 0),), mode="spin"), "mode"),
     (lambda: RectMover(0, 2, ((0, 0),)), "width"),
     (lambda: RectMover(2, 1.5, ((0, 0),)), "height"),
-    (lambda: RandomWalker((1, 2, 3)), "cell"),
+    (lambda: RandomWalker((1, 2, 3, 4)), "cell"),
     (lambda: MovingDisc(1, ((1, 1),), speed=2), "speed"),
     (lambda: MovingRectangle(0, 1, ((1, 1),)), "width"),
 ])
@@ -110,7 +110,7 @@ def anchors_over(m: Movers, steps: int, robots=FAR) -> list[list[int]]:
     out = []
     for _ in range(steps):
         m.step(robots, robots)
-        out.append(m.anchors[0].tolist())
+        out.append(m.cells[0].tolist())
     return out
 
 
@@ -130,21 +130,21 @@ def test_a_mover_waits_for_a_robot_and_keeps_its_credit():
     m = Movers([RectMover(2, 1, ((0, 0), (3, 0)))], np.zeros((3, 5), bool))
     robot = np.array([[2, 1]])
     m.step(robot, np.array([[2, 0]]))  # the robot stands where the rectangle would go
-    assert m.anchors.tolist() == [[0, 0]]
+    assert m.cells.tolist() == [[0, 0]]
     m.step(np.array([[2, 0]]), np.array([[2, 1]]))  # it leaves: the mover takes the cell the same step
-    assert m.anchors.tolist() == [[1, 0]]
+    assert m.cells.tolist() == [[1, 0]]
 
 
 def test_no_swap_and_no_crossing():
     free = np.zeros((3, 3), bool)
     swap = Movers([RectMover(1, 1, ((0, 0), (1, 0)), mode="bounce")], free)
     swap.step(np.array([[1, 0]]), np.array([[0, 0]]))  # robot (1, 0) -> (0, 0) (illegal, but the mover must not swap)
-    assert swap.anchors.tolist() == [[0, 0]]
+    assert swap.cells.tolist() == [[0, 0]]
     cross = Movers([RectMover(1, 1, ((1, 0), (0, 1)), mode="bounce")], free)
     cross.step(np.array([[0, 0]]), np.array([[1, 1]]))  # robot's diagonal crosses (1, 0) -> (0, 1)
-    assert cross.anchors.tolist() == [[1, 0]]
+    assert cross.cells.tolist() == [[1, 0]]
     cross.step(np.array([[1, 1]]), np.array([[1, 1]]))
-    assert cross.anchors.tolist() == [[0, 1]]
+    assert cross.cells.tolist() == [[0, 1]]
 
 
 def test_random_walkers_draw_from_their_own_stream():
@@ -154,7 +154,7 @@ def test_random_walkers_draw_from_their_own_stream():
     assert all(max(abs(x - 0), abs(y - 0)) > 2 and max(abs(x - 11), abs(y - 11)) > 2 for x, y in (w.cell for w in specs))
     assert specs == random_walkers(4, free, [(0, 0), (11, 11)], seed=3)
     a, b, c = Movers(specs, free, seed=5), Movers(specs, free, seed=5), Movers(specs, free, seed=6)
-    ta, tb, tc = ([m.step(FAR, FAR) or m.anchors.tolist() for _ in range(20)] for m in (a, b, c))
+    ta, tb, tc = ([m.step(FAR, FAR) or m.cells.tolist() for _ in range(20)] for m in (a, b, c))
     assert ta == tb and ta != tc
     with pytest.raises(InputError, match="random walkers") as e:
         random_walkers(200, free, [(5, 5)])
@@ -198,12 +198,12 @@ def test_movers_obey_every_rule_around_a_random_robot(world):
             if not (blocked[y, x] or corner or (m and mask[y, x])):
                 ok.append(m)
         new = pos + MOVES[ok[int(rng.integers(len(ok)))]]
-        before = movers.cells()
+        before = movers.footprints()
         movers.step(pos, new)
-        assert check_transition_with_movers(blocked, pos, new, before, movers.cells()) == []
+        assert check_transition_with_movers(blocked, pos, new, before, movers.footprints()) == []
         assert not (blocked & movers.mask).any()
         covered = np.zeros_like(blocked)
-        for c in movers.cells():
+        for c in movers.footprints():
             covered[c[:, 1], c[:, 0]] = True
         assert (covered == movers.mask).all()
         pos = new

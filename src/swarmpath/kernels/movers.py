@@ -1,21 +1,23 @@
 """One step of the moving obstacles: rigid footprints of cells on tracks, and random walkers.
 
-Every mover is a rigid *footprint* of cells (offsets from its anchor cell) that
-moves by one of the nine moves of :data:`swarmpath.cells.MOVES` a step. A
-*track* mover takes the next anchor cell of its precomputed track (loop: round
-and round; bounce: to the end and back) once its *credit* (its speed, in cells
-per step, added every step and capped at 1) reaches 1; a *random walker* (one
-cell) takes a legal move drawn uniformly among the legal ones and staying put.
-A move is *legal* when, for every cell ``c`` of the footprint going to ``c + d``:
+Every mover is a rigid *footprint* of cells (offsets from its anchor cell) on a grid
+or a volume that moves by one of the moves of :func:`swarmpath.cells.move_table`
+a step (staying and the 8 or 26 neighbours). A *track* mover takes the next anchor
+cell of its precomputed track (loop: round and round; bounce: to the end and back)
+once its *credit* (its speed, in cells per step, added every step and capped at 1)
+reaches 1; a *random walker* (one cell) takes a legal move drawn uniformly among
+the legal ones and staying put. A move ``d`` is *legal* when, for every cell ``c``
+of the footprint going to ``c + d``:
 
-* ``c + d`` is on the grid and free on the true map, and for a diagonal ``d``
-  both orthogonal cells beside it are free (no corner cutting);
+* ``c + d`` is inside and free on the true map, and so is every other corner of the
+  box ``c .. c + d`` (``c + e`` with each ``e_i`` 0 or ``d_i``: no corner or edge cut);
 * no robot holds ``c + d`` after the robots' move of this step (a mover waits
   for robots, never the other way round);
 * no robot moved from ``c + d`` into a cell of the footprint before the move
   (mover and robot would pass through each other: a *swap*);
-* for a diagonal ``d``, no robot moved along the other diagonal of the 2 x 2
-  block of ``c`` and ``c + d`` (a *crossing*).
+* no robot moved between two opposite corners ``c + e -> c + d - e`` of that box
+  (a *crossing*: the two moves' doubled midpoints ``p + q`` coincide; in 2D the
+  other diagonal of the 2 x 2 block).
 
 A track mover whose move is not legal waits, keeping its credit (so it moves
 at most one cell a step). Movers do not block one another: two movers may
@@ -25,7 +27,8 @@ among themselves. The movers are stepped one after the other in index order
 
 Encodings (read and written only as said here):
 
-* cells are flat ``y * W + x`` of the unpadded grid;
+* cells are ``(x, y)`` or ``(x, y, z)``, flat ``sum(c * stride)`` with ``stride``
+  ``(1, W)`` or ``(1, W, W * H)`` (the array over the grid indexed by the cell reversed);
 * ``flags`` bits: :data:`WALKER` (a random walker, no track), :data:`BOUNCE`
   (a track walked to its end and back; else a loop);
 * ``robot_to`` / ``robot_from``: -1 everywhere between steps; during a step the
@@ -46,11 +49,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..cells import MOVES
-
-_DX = np.ascontiguousarray(MOVES[:, 0])
-_DY = np.ascontiguousarray(MOVES[:, 1])
-
 #: ``flags`` bit: a random walker (no track).
 WALKER = 1
 #: ``flags`` bit: the track is walked to its end and back (else round and round).
@@ -61,63 +59,86 @@ CREDIT_SLACK = 1e-9
 
 
 class MoverArrays(NamedTuple):
-    """The movers of one world: ``K`` movers, ``P`` footprint cells, ``Q`` track cells, on ``H x W``."""
+    """The movers of one world: ``K`` movers, ``P`` footprint cells, ``Q`` track cells, ``N`` cells of ``D`` axes."""
 
-    off: np.ndarray  #: int64 (P, 2): footprint offsets (dx, dy) from the anchor, mover by mover
+    off: np.ndarray  #: int64 (P, D): footprint offsets from the anchor, mover by mover
     ostart: np.ndarray  #: int64 (K + 1,): mover i's offsets are off[ostart[i]:ostart[i + 1]]
-    track: np.ndarray  #: int64 (Q, 2): anchor cells (x, y) of the tracks, mover by mover
+    track: np.ndarray  #: int64 (Q, D): anchor cells of the tracks, mover by mover
     tstart: np.ndarray  #: int64 (K + 1,): mover i's track is track[tstart[i]:tstart[i + 1]]
     flags: np.ndarray  #: uint8 (K,): WALKER | BOUNCE
     speed: np.ndarray  #: float64 (K,): cells per step, 0 < speed <= 1
     credit: np.ndarray  #: float64 (K,): 0..1, a move is due at 1
     index: np.ndarray  #: int64 (K,): the anchor's position on the track
     direction: np.ndarray  #: int64 (K,): +1 or -1, along the track (bounce)
-    anchor: np.ndarray  #: int64 (K, 2): the anchor cell (x, y) now
-    blocked: np.ndarray  #: bool (H * W,): the true map
-    cover: np.ndarray  #: int32 (H * W,): how many movers cover each cell
-    mask: np.ndarray  #: bool (H * W,): cover > 0
-    robot_to: np.ndarray  #: int64 (H * W,): see the module docstring
-    robot_from: np.ndarray  #: int64 (H * W,): see the module docstring
-    mark: np.ndarray  #: int64 (H * W,): see the module docstring
-    scalars: np.ndarray  #: int64 (3,): W, H, the last tick
+    anchor: np.ndarray  #: int64 (K, D): the anchor cell now
+    blocked: np.ndarray  #: bool (N,): the true map
+    cover: np.ndarray  #: int32 (N,): how many movers cover each cell
+    mask: np.ndarray  #: bool (N,): cover > 0
+    robot_to: np.ndarray  #: int64 (N,): see the module docstring
+    robot_from: np.ndarray  #: int64 (N,): see the module docstring
+    mark: np.ndarray  #: int64 (N,): see the module docstring
+    size: np.ndarray  #: int64 (D,): cells along each axis, (W, H) or (W, H, Z)
+    stride: np.ndarray  #: int64 (D,): see the module docstring
+    moves: np.ndarray  #: int64 (M, D): the move table, staying first (a walker's choices, in this order)
+    scalars: np.ndarray  #: int64 (1,): the last tick
 
 
 @njit(cache=True, nogil=True)
-def _legal(off, o0, o1, ax, ay, dx, dy, w, h, blocked, robot_to, robot_from, mark, tick, after):
-    """Whether the footprint ``off[o0:o1]`` at anchor ``(ax, ay)`` may move by ``(dx, dy)``."""
-    diagonal = dx != 0 and dy != 0
+def _flat(p, r, stride):
+    f = 0
+    for i in range(stride.shape[0]):
+        f += p[r, i] * stride[i]
+    return f
+
+
+@njit(cache=True, nogil=True)
+def _legal(a, o0, o1, i, d, tick, after):
+    """Whether mover ``i``'s footprint ``off[o0:o1]`` may move by ``d`` ``(D,)`` now."""
+    off, anchor, size, stride = a.off, a.anchor, a.size, a.stride
+    blocked, robot_to, robot_from, mark = a.blocked, a.robot_to, a.robot_from, a.mark
+    dims = size.shape[0]
+    axes = 0
+    for j in range(dims):
+        if d[j] != 0:
+            axes |= 1 << j
     for k in range(o0, o1):
-        cx = ax + off[k, 0]
-        cy = ay + off[k, 1]
-        nx = cx + dx
-        ny = cy + dy
-        if nx < 0 or nx >= w or ny < 0 or ny >= h:
-            return False
-        nc = ny * w + nx
-        if blocked[nc] or robot_to[nc] >= 0:
-            return False
-        j = robot_from[nc]
-        if j >= 0 and mark[after[j, 1] * w + after[j, 0]] == tick:
-            return False  # robot j left the cell for one the footprint leaves: they pass through each other
-        if diagonal:
-            a = cy * w + nx
-            b = ny * w + cx
-            if blocked[a] or blocked[b]:
+        c = 0
+        t = 0
+        for j in range(dims):
+            v = anchor[i, j] + off[k, j]
+            nv = v + d[j]
+            if nv < 0 or nv >= size[j]:
                 return False
-            j = robot_from[a]
-            if j >= 0 and after[j, 1] * w + after[j, 0] == b:
+            c += v * stride[j]
+            t += nv * stride[j]
+        if blocked[t] or robot_to[t] >= 0:
+            return False
+        r = robot_from[t]
+        if r >= 0 and mark[_flat(after, r, stride)] == tick:
+            return False  # robot r left the cell for one the footprint leaves: they pass through each other
+        for sub in range(1, axes):  # the box's other corners c + e, and their opposites c + d - e
+            if sub & axes != sub:
+                continue
+            e = 0
+            for j in range(dims):
+                if (sub >> j) & 1:
+                    e += d[j] * stride[j]
+            if blocked[c + e]:
                 return False
-            j = robot_from[b]
-            if j >= 0 and after[j, 1] * w + after[j, 0] == a:
+            r = robot_from[c + e]
+            if r >= 0 and _flat(after, r, stride) == t - e:
                 return False
     return True
 
 
 @njit(cache=True, nogil=True)
-def cover_cells(off, o0, o1, ax, ay, w, cover, mask, add):
-    """Add (``add`` 1) or remove (-1) the footprint ``off[o0:o1]`` at ``(ax, ay)`` to ``cover`` and ``mask``."""
-    for k in range(o0, o1):
-        c = (ay + off[k, 1]) * w + ax + off[k, 0]
+def cover_cells(a, i, add):
+    """Add (``add`` 1) or remove (-1) mover ``i``'s footprint at its anchor to ``cover`` and ``mask``."""
+    off, anchor, stride, cover, mask = a.off, a.anchor, a.stride, a.cover, a.mask
+    for k in range(a.ostart[i], a.ostart[i + 1]):
+        c = 0
+        for j in range(stride.shape[0]):
+            c += (anchor[i, j] + off[k, j]) * stride[j]
         cover[c] += add
         mask[c] = cover[c] > 0
 
@@ -130,8 +151,8 @@ def step_movers(a, before, after, u):
     ----------
     a : MoverArrays
         The movers, updated in place (anchors, track positions, credits, ``cover``, ``mask``).
-    before, after : int64 (n, 2)
-        The robots' cells ``(x, y)`` before and after their move of this step.
+    before, after : int64 (n, D)
+        The robots' cells before and after their move of this step.
     u : float64 (K,)
         One uniform draw in [0, 1) a mover (read for random walkers only).
 
@@ -140,50 +161,48 @@ def step_movers(a, before, after, u):
     int
         The number of movers that moved.
     """
-    off, ostart, track, tstart = a.off, a.ostart, a.track, a.tstart
+    off, ostart, track, tstart, moves = a.off, a.ostart, a.track, a.tstart, a.moves
     flags, speed, credit, index, direction, anchor = a.flags, a.speed, a.credit, a.index, a.direction, a.anchor
-    blocked, cover, mask, robot_to, robot_from, mark = a.blocked, a.cover, a.mask, a.robot_to, a.robot_from, a.mark
-    w = a.scalars[0]
-    h = a.scalars[1]
-    tick = a.scalars[2]
+    robot_to, robot_from, mark, stride = a.robot_to, a.robot_from, a.mark, a.stride
+    dims = stride.shape[0]
+    tick = a.scalars[0]
     n = before.shape[0]
     for r in range(n):
-        robot_from[before[r, 1] * w + before[r, 0]] = r
-        robot_to[after[r, 1] * w + after[r, 0]] = r
+        robot_from[_flat(before, r, stride)] = r
+        robot_to[_flat(after, r, stride)] = r
     moved = 0
-    choices = np.empty(9, dtype=np.int64)
+    choices = np.empty(moves.shape[0], dtype=np.int64)
+    d = np.empty(dims, dtype=np.int64)
     for i in range(anchor.shape[0]):
         o0 = ostart[i]
         o1 = ostart[i + 1]
-        ax = anchor[i, 0]
-        ay = anchor[i, 1]
         tick += 1
         for k in range(o0, o1):
-            mark[(ay + off[k, 1]) * w + ax + off[k, 0]] = tick
-        nxt = -1
-        step_dir = direction[i]
+            c = 0
+            for j in range(dims):
+                c += (anchor[i, j] + off[k, j]) * stride[j]
+            mark[c] = tick
         if flags[i] & WALKER:
             count = 1
             choices[0] = 0
-            for m in range(1, 9):
-                if _legal(off, o0, o1, ax, ay, _DX[m], _DY[m], w, h, blocked, robot_to, robot_from, mark, tick,
-                          after):
+            for m in range(1, moves.shape[0]):
+                if _legal(a, o0, o1, i, moves[m], tick, after):
                     choices[count] = m
                     count += 1
             pick = choices[min(int(u[i] * count), count - 1)]
             if pick == 0:
                 continue
-            dx = _DX[pick]
-            dy = _DY[pick]
+            d[:] = moves[pick]
         else:
             t0 = tstart[i]
             length = tstart[i + 1] - t0
             if length <= 1:
                 continue
-            c = min(credit[i] + speed[i], 1.0)
-            credit[i] = c
-            if c < 1.0 - CREDIT_SLACK:
+            cr = min(credit[i] + speed[i], 1.0)
+            credit[i] = cr
+            if cr < 1.0 - CREDIT_SLACK:
                 continue
+            step_dir = direction[i]
             if flags[i] & BOUNCE:
                 nxt = index[i] + step_dir
                 if nxt < 0 or nxt >= length:
@@ -191,20 +210,20 @@ def step_movers(a, before, after, u):
                     nxt = index[i] + step_dir
             else:
                 nxt = (index[i] + 1) % length
-            dx = track[t0 + nxt, 0] - ax
-            dy = track[t0 + nxt, 1] - ay
-            if not _legal(off, o0, o1, ax, ay, dx, dy, w, h, blocked, robot_to, robot_from, mark, tick, after):
+            for j in range(dims):
+                d[j] = track[t0 + nxt, j] - anchor[i, j]
+            if not _legal(a, o0, o1, i, d, tick, after):
                 continue  # wait, keeping the credit
-            credit[i] = c - 1.0
+            credit[i] = cr - 1.0
             index[i] = nxt
             direction[i] = step_dir
-        cover_cells(off, o0, o1, ax, ay, w, cover, mask, -1)
-        anchor[i, 0] = ax + dx
-        anchor[i, 1] = ay + dy
-        cover_cells(off, o0, o1, ax + dx, ay + dy, w, cover, mask, 1)
+        cover_cells(a, i, -1)
+        for j in range(dims):
+            anchor[i, j] += d[j]
+        cover_cells(a, i, 1)
         moved += 1
     for r in range(n):
-        robot_from[before[r, 1] * w + before[r, 0]] = -1
-        robot_to[after[r, 1] * w + after[r, 0]] = -1
-    a.scalars[2] = tick
+        robot_from[_flat(before, r, stride)] = -1
+        robot_to[_flat(after, r, stride)] = -1
+    a.scalars[0] = tick
     return moved

@@ -66,7 +66,7 @@ class AgentFrame:
         :class:`~swarmpath.sensing.world.LocalWorld` ``world`` knows (with sensing), the
         cells its movers cover now and the planner's ``layers``; what the web app draws live
         as the fog, the movers and the search."""
-        movers = np.concatenate(world.movers.cells()) if world.movers is not None else None
+        movers = np.concatenate(world.movers.footprints()) if world.movers is not None else None
         known = world.known_at if world.sensor is not None else None
         return cls(int(step), np.array(positions, copy=True), int(leader), known_at=known, movers=movers,
                    layers=layers)

@@ -138,7 +138,7 @@ class LocalWorld:
         self.movers = Movers(problem.movers, self.truth, seed=problem.mover_seed) if problem.movers else None
         if self.movers is not None:
             taken = {tuple(c) for c in start.tolist()}
-            for i, cells in enumerate(self.movers.cells()):
+            for i, cells in enumerate(self.movers.footprints()):
                 hit = [tuple(c) for c in cells.tolist() if tuple(c) in taken]
                 if hit:
                     raise InputError(f"covers a robot's start cell {hit[0]} at step 0", field=f"movers[{i}]")
@@ -155,7 +155,7 @@ class LocalWorld:
         self.distance = np.zeros(len(start))
         self.first_arrival: tuple[int, int] | None = None  # (step, robot)
         self.first_distance: float | None = None
-        self._track = [self.movers.anchors] if self.movers is not None else []
+        self._track = [self.movers.cells] if self.movers is not None else []
         self.validate = validate
         self.violations: list[str] = []
         self._arrive(start)
@@ -212,11 +212,11 @@ class LocalWorld:
             self._check_robots(before, after)
         moved = 0
         if self.movers is not None:
-            cells_before = self.movers.cells() if self.validate else None
+            cells_before = self.movers.footprints() if self.validate else None
             moved = self.movers.step(before, after)
-            self._track.append(self.movers.anchors)
+            self._track.append(self.movers.cells)
             if self.validate:
-                bad = check_transition_with_movers(self.truth, before, after, cells_before, self.movers.cells())
+                bad = check_transition_with_movers(self.truth, before, after, cells_before, self.movers.footprints())
                 self.violations += [f"step {self.step}: {b}" for b in bad]
         d = np.abs(after - before)
         self.distance += np.where((d[:, 0] > 0) & (d[:, 1] > 0), np.sqrt(2.0), d.sum(axis=1))

@@ -57,7 +57,7 @@ there are finitely many; the believed walls are real and unknown voxels optimist
 while the goal can be reached, ``g`` is finite. When no robot has a finite ``g``, the known
 walls alone cut the goal off: ``unreachable`` is a proof.
 
-*Random walkers* (``problem.walkers``, :class:`~swarmpath.world.movers.VoxelWalkers`) move
+*Random walkers* (``problem.walkers``, :class:`~swarmpath.world.movers.Movers`) move
 once a step after the robots, around them. A robot senses a voxel a walker covers as blocked
 (walkers hide what is behind them too) until it senses it free again, tells it from a wall
 (:attr:`VoxelTeamRun.mover_seen`), and never enters a voxel a walker covers. The fields count
@@ -94,7 +94,7 @@ from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation
 from .state import SwarmState
 from .team import TEAM_RULES
-from ..world.movers import VoxelWalkers, random_walkers3
+from ..world.movers import run_movers
 from .motion import check_transition, meet3
 
 _AXES = (MOVES3 != 0).sum(axis=1)
@@ -238,11 +238,7 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     explore = followers != "dstar"
     seconds = {"sense": 0.0, "fields": 0.0, "step": 0.0}
     state = {"goal": None, "front": None, "known": -1, "searches": 0, "walls": None}
-    walkers = None
-    if problem.walkers:
-        mrng = np.random.default_rng(problem.mover_seed)
-        walkers = VoxelWalkers(random_walkers3(problem.walkers, truth, np.vstack([cells, [[gx, gy, gz]]]), mrng),
-                               truth, mrng)
+    walkers = run_movers(problem.movers, problem.walkers, truth, np.vstack([cells, [[gx, gy, gz]]]), problem.mover_seed)
     track = [] if walkers is None else [walkers.cells.copy()]
     mover_seen = np.zeros(shape, dtype=bool)
 

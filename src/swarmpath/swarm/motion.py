@@ -106,36 +106,38 @@ def count_violations(blocked: np.ndarray, frames: np.ndarray) -> int:
     return sum(len(check_transition(blocked, frames[i], frames[i + 1])) for i in range(len(frames) - 1))
 
 
-def _mover_cells(movers) -> list[np.ndarray]:
-    """Movers as a list of int64 ``(c_i, 2)`` arrays: a list of arrays, or one ``(K, 2)`` array of one-cell movers."""
+def _mover_cells(movers, dims: int = 2) -> list[np.ndarray]:
+    """Movers as a list of int64 ``(c_i, D)`` arrays: a list of arrays, or one ``(K, D)`` array of one-cell movers."""
     if isinstance(movers, np.ndarray) and movers.ndim == 2:
-        return [row.reshape(1, 2) for row in movers.astype(np.int64)]
-    return [np.asarray(m, dtype=np.int64).reshape(-1, 2) for m in movers]
+        return [row.reshape(1, dims) for row in movers.astype(np.int64)]
+    return [np.asarray(m, dtype=np.int64).reshape(-1, dims) for m in movers]
 
 
 def check_transition_with_movers(blocked: np.ndarray, before: np.ndarray, after: np.ndarray, movers_before,
                                  movers_after) -> list[str]:
-    """Every rule between robots and movers broken going from ``before`` to ``after`` ``(n, 2)``.
+    """Every rule between robots and movers broken going from ``before`` to ``after`` ``(n, D)``.
 
     Parameters
     ----------
-    blocked : bool (H, W)
+    blocked : bool (H, W) or (Z, Y, X)
         The true map.
-    before, after : int (n, 2)
-        The robots' cells ``(x, y)`` before and after the step.
-    movers_before, movers_after : sequence of int (c_i, 2), or int (K, 2)
-        The cells each of ``K`` movers covers before and after the step (a ``(K, 2)`` array:
+    before, after : int (n, D)
+        The robots' cells before and after the step.
+    movers_before, movers_after : sequence of int (c_i, D), or int (K, D)
+        The cells each of ``K`` movers covers before and after the step (a ``(K, D)`` array:
         ``K`` movers of one cell each, as a trajectory's ``movers`` record holds them).
 
     Returns
     -------
     list of str
         Empty when the step is legal. Reported: a mover that does not move rigidly by one of
-        the nine moves, leaves the grid, covers a blocked cell or cuts a corner; a robot in a
-        cell a mover covers after the step; a robot that *swaps* with a mover (moves from a
-        cell the mover covers after to one it covered before: they pass through each other);
-        a robot's diagonal move crossing the diagonal move of a mover's cell in the same 2 x 2
-        block. The robots' own rules are :func:`check_transition`'s. Written for clarity, not speed.
+        the moves of :func:`~swarmpath.cells.move_table`, leaves the map, covers a blocked cell
+        or cuts a corner (a corner of the move's box blocked); a robot in a cell a mover covers
+        after the step; a robot that *swaps* with a mover (moves from a cell the mover covers
+        after to one it covered before: they pass through each other); a robot's move crossing
+        the move of a mover's cell (the two moves' doubled midpoints ``p + q`` coincide: in 2D
+        the two diagonals of one 2 x 2 block). The robots' own rules are
+        :func:`check_transition`'s. Written for clarity, not speed.
 
     Examples
     --------
@@ -146,10 +148,11 @@ def check_transition_with_movers(blocked: np.ndarray, before: np.ndarray, after:
     ['robot 0 and mover 0 crossed in the block of (0, 0) and (1, 1)']
     """
     blocked = np.asarray(blocked, dtype=bool)
-    h, w = blocked.shape
-    b = np.asarray(before, dtype=np.int64).reshape(-1, 2)
-    a = np.asarray(after, dtype=np.int64).reshape(-1, 2)
-    m0, m1 = _mover_cells(movers_before), _mover_cells(movers_after)
+    dims = blocked.ndim
+    size = blocked.shape[::-1]
+    b = np.asarray(before, dtype=np.int64).reshape(-1, dims)
+    a = np.asarray(after, dtype=np.int64).reshape(-1, dims)
+    m0, m1 = _mover_cells(movers_before, dims), _mover_cells(movers_after, dims)
     problems: list[str] = []
     if len(m0) != len(m1):
         return [f"{len(m0)} movers before the step, {len(m1)} after"]
@@ -160,19 +163,21 @@ def check_transition_with_movers(blocked: np.ndarray, before: np.ndarray, after:
             d0 = c1[np.lexsort(c1.T[::-1])][0] - c0[np.lexsort(c0.T[::-1])][0]
             if {tuple(c) for c in (c0 + d0).tolist()} == {tuple(c) for c in c1.tolist()}:
                 d = d0
-        if d is None or max(abs(int(d[0])), abs(int(d[1]))) > 1:
+        if d is None or np.abs(d).max() > 1:
             problems.append(f"mover {i} did not move rigidly by one cell")
             shifts.append(None)
             continue
-        shifts.append((int(d[0]), int(d[1])))
-        for (x0, y0), (x1, y1) in zip(c0.tolist(), (c0 + d).tolist()):
-            if not (0 <= x1 < w and 0 <= y1 < h):
-                problems.append(f"mover {i} left the grid at ({x1},{y1})")
-            elif blocked[y1, x1]:
-                problems.append(f"mover {i} entered blocked cell ({x1},{y1})")
-            elif d[0] and d[1] and (blocked[y0, x1] or blocked[y1, x0]):
-                problems.append(f"mover {i} cut a corner from ({x0},{y0}) to ({x1},{y1})")
+        shifts.append(tuple(int(v) for v in d))
+        for p0, p1 in zip(c0.tolist(), (c0 + d).tolist()):
+            name = ",".join(map(str, p1))
+            if not all(0 <= v < n for v, n in zip(p1, size)):
+                problems.append(f"mover {i} left the grid at ({name})")
+            elif blocked[tuple(p1[::-1])]:
+                problems.append(f"mover {i} entered blocked cell ({name})")
+            elif any(blocked[tuple((np.array(p0) + e)[::-1])] for e in product(*((0, v) for v in d.tolist()))):
+                problems.append(f"mover {i} cut a corner from ({','.join(map(str, p0))}) to ({name})")
     for r, (p, q) in enumerate(zip(map(tuple, b.tolist()), map(tuple, a.tolist()))):
+        mid = tuple(u + v for u, v in zip(p, q))
         for i, (c0, c1) in enumerate(zip(m0, m1)):
             covered0 = {tuple(c) for c in c0.tolist()}
             covered1 = {tuple(c) for c in c1.tolist()}
@@ -181,11 +186,9 @@ def check_transition_with_movers(blocked: np.ndarray, before: np.ndarray, after:
             elif p != q and p in covered1 and q in covered0:
                 problems.append(f"robot {r} and mover {i} swapped {p} and {q}")
             d = shifts[i]
-            if d is None or not (p[0] != q[0] and p[1] != q[1] and d[0] and d[1]):
+            if d is None or p == q or not any(d):
                 continue
-            c1_, c2_ = (q[0], p[1]), (p[0], q[1])  # the other diagonal of the robot's block
-            if any(c == c1_ and (c[0] + d[0], c[1] + d[1]) == c2_ or c == c2_ and (c[0] + d[0], c[1] + d[1]) == c1_
-                   for c in covered0):
+            if any(c not in (p, q) and tuple(2 * u + v for u, v in zip(c, d)) == mid for c in covered0):
                 problems.append(f"robot {r} and mover {i} crossed in the block of {p} and {q}")
     return problems
 

@@ -1,59 +1,46 @@
-"""Moving obstacles: discs and rectangles of cells on waypoint tracks, and random walkers.
+"""Moving obstacles: discs (balls) and rectangles (boxes) of cells on waypoint tracks, and random walkers.
 
-*Specs* are frozen values, validated on construction, in cells (:mod:`swarmpath.cells`):
+*Specs* are frozen values, validated on construction, in cells (:mod:`swarmpath.cells`), on a
+grid (cells ``(x, y)``) or in a volume (voxels ``(x, y, z)``: the waypoints' length says which):
 
-* :class:`DiscMover`: the cells ``(x, y)`` with ``(x - cx)**2 + (y - cy)**2 <= radius**2``
-  around its centre cell (the rule of :func:`swarmpath.problem.disc_mask`; radius 0 is one cell);
-* :class:`RectMover`: ``width x height`` cells below and right of its top-left cell;
+* :class:`DiscMover`: the cells ``c`` with ``|c - centre|**2 <= radius**2`` around its centre
+  cell (the rule of :func:`swarmpath.problem.disc_mask`; radius 0 is one cell); in a volume a ball;
+* :class:`RectMover`: ``width x height`` cells (``x depth`` voxels) from its lowest corner cell;
 * :class:`RandomWalker`: one cell, which walks at random.
 
-A disc or a rectangle follows its ``waypoints`` (the centre cell, or the top-left cell)
+A disc or a rectangle follows its ``waypoints`` (the centre cell, or the corner cell)
 at ``speed`` cells per step (``0 < speed <= 1``: one cell a step is the motion rule),
 ``loop`` (back to the first waypoint and round again) or ``bounce`` (to the last and
-back). Between two waypoints it takes the straight octile line (the diagonal moves
-spread evenly, as Bresenham's line); :class:`Movers` checks, once, that the whole
-track stays on free cells of the true map without cutting a corner, and names the
-mover and the cell otherwise. Arena files declare discs and rectangles in arena units
+back). Between two waypoints it takes the straight line of moves of
+:func:`~swarmpath.cells.move_table` (each axis's steps spread evenly, as Bresenham's line);
+:class:`Movers` checks, once, that the whole track stays on free cells of the true map
+without cutting a corner or an edge, and names the mover and the cell otherwise. Arena
+files declare discs and rectangles (in 3D arenas spheres and boxes) in arena units
 (:class:`MovingDisc`, :class:`MovingRectangle`, converted with ``in_cells(resolution)``).
 
 *Motion* (:class:`Movers`, the compiled :func:`swarmpath.kernels.movers.step_movers`):
 once a step, after the robots moved, every mover takes its next track cell, or a
 random walker a legal move drawn uniformly (staying put included), unless that
-would cover a cell a robot holds, swap with a robot or cross a robot's diagonal
-move (see the kernel's docstring); then it waits. The walkers draw from the movers'
-own generator (``seed``: :attr:`swarmpath.problem.Problem.mover_seed`), one number
-a walker a step, independent of any planner's, so that every planner meets the
-same movers given the same robots.
-
-*In a voxel world* random walkers of one voxel (:class:`VoxelWalkers`, :func:`random_walkers3`)
-move among a sensing swarm:
-    Random walkers in a voxel world: moving obstacles of one voxel each.
-
-    The voxel form of :class:`swarmpath.world.movers.RandomWalker` (``--movers K`` in a voxel
-    world), with the 2D walkers' rule on the move table :data:`swarmpath.cells.MOVES3`: once a
-    step, after the robots moved, each walker in index order draws one number from the movers'
-    own generator and takes, uniformly, one of its legal moves (staying put included). A move is
-    legal when every voxel of its box is inside the volume and free on the true map (no corner
-    or edge cut), no robot holds its target after the robots' move, and it meets no robot's move
-    of this step (two unit moves meet, swap or cross, exactly when their doubled midpoints
-    ``p + q`` coincide). Walkers do not block one another (two may cover one voxel), so they
-    never deadlock among themselves. A module of its own: the 2D movers' kernel
-    (:mod:`swarmpath.kernels.movers`) moves footprints of cells on tracks and unrolls the 8 moves.
+would cover a cell a robot holds, swap with a robot or cross a robot's move (see
+the kernel's docstring); then it waits. The walkers draw from the movers' own
+generator (``seed``: :attr:`swarmpath.problem.Problem.mover_seed`), one number a
+walker a step, independent of any planner's, so that every planner meets the same
+movers given the same robots. One implementation serves grids and volumes.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from itertools import pairwise
+from itertools import pairwise, product
 from typing import ClassVar, Literal
 
 import numpy as np
 
-from ..cells import MOVES3
+from ..cells import move_table
 from ..errors import InputError
 from ..kernels import movers as km
-from .shapes import Circle, Rectangle
+from .shapes import Box, Circle, Rectangle, Sphere
 
 MODES = ("loop", "bounce")
 Mode = Literal["loop", "bounce"]
@@ -78,48 +65,61 @@ def _is_int(v) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
-def _cell(value, where: str) -> tuple[int, int]:
-    if not (isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2 and all(_is_int(v) for v in value)):
-        raise InputError(f"must be a cell of two integers x, y; got {value!r}", field=where)
-    return int(value[0]), int(value[1])
+def _cell(value, where: str) -> tuple[int, ...]:
+    if not (isinstance(value, (tuple, list, np.ndarray)) and len(value) in (2, 3) and all(_is_int(v) for v in value)):
+        raise InputError(f"must be a cell of two integers x, y (three, x, y, z, in a volume); got {value!r}",
+                         field=where)
+    return tuple(int(v) for v in value)
 
 
-def _cells(waypoints) -> tuple[tuple[int, int], ...]:
-    pts = tuple(_cell(p, f"waypoints[{j}]") for j, p in enumerate(waypoints))
+def _same_dims(pts: list, what: str) -> tuple:
     if not pts:
         raise InputError("needs at least one waypoint", field="waypoints")
-    return pts
+    for j, p in enumerate(pts):
+        if len(p) != len(pts[0]):
+            raise InputError(f"has {len(p)} coordinates, waypoints[0] has {len(pts[0])}; every {what} needs as many",
+                             field=f"waypoints[{j}]")
+    return tuple(pts)
 
 
-def _points(waypoints) -> tuple[tuple[float, float], ...]:
+def _cells(waypoints) -> tuple[tuple[int, ...], ...]:
+    return _same_dims([_cell(p, f"waypoints[{j}]") for j, p in enumerate(waypoints)], "waypoint")
+
+
+def _points(waypoints) -> tuple[tuple[float, ...], ...]:
     out = []
     for j, p in enumerate(waypoints):
-        if not (isinstance(p, (tuple, list)) and len(p) == 2 and all(
+        if not (isinstance(p, (tuple, list)) and len(p) in (2, 3) and all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in p)):
-            raise InputError(f"must be a point of two finite numbers x, y; got {p!r}", field=f"waypoints[{j}]")
-        out.append((float(p[0]), float(p[1])))
-    if not out:
-        raise InputError("needs at least one waypoint", field="waypoints")
-    return tuple(out)
+            raise InputError(f"must be a point of two finite numbers x, y (three, x, y, z, in a 3D arena); got {p!r}",
+                             field=f"waypoints[{j}]")
+        out.append(tuple(float(v) for v in p))
+    return _same_dims(out, "waypoint")
+
+
+def _footprint(sizes) -> np.ndarray:
+    """int64 ``(prod(sizes), D)``: the cells ``0 <= c < sizes`` (``(W, H[, Z])``), ``x`` fastest."""
+    grids = np.meshgrid(*(np.arange(v) for v in sizes[::-1]), indexing="ij")
+    return np.stack([g.ravel() for g in grids[::-1]], axis=1).astype(np.int64)
 
 
 @dataclass(frozen=True)
 class DiscMover:
-    """A disc of cells following waypoints.
+    """A disc (in a volume, a ball) of cells following waypoints.
 
     Parameters
     ----------
     radius : float
         Cells (>= 0): the disc covers the cells within ``radius`` of its centre cell.
-    waypoints : tuple of (int, int)
-        The centre cell's waypoints ``(x, y)``; the first is where it starts.
+    waypoints : tuple of (int, int) or (int, int, int)
+        The centre cell's waypoints; the first is where it starts.
     speed : float
         Cells per step, in (0, 1].
     mode : {"loop", "bounce"}
     """
 
     radius: float
-    waypoints: tuple[tuple[int, int], ...]
+    waypoints: tuple[tuple[int, ...], ...]
     speed: float = 1.0
     mode: Mode = "loop"
     kind: ClassVar[str] = "disc"
@@ -134,69 +134,86 @@ class DiscMover:
         object.__setattr__(self, "speed", _check_speed(self.speed))
         _check_mode(self.mode)
 
+    @property
+    def dims(self) -> int:
+        return len(self.waypoints[0])
+
     def offsets(self) -> np.ndarray:
-        """int64 ``(c, 2)``: the footprint's cells as offsets ``(dx, dy)`` from the centre cell."""
+        """int64 ``(c, D)``: the footprint's cells as offsets from the centre cell."""
         r = math.floor(self.radius)
-        d = np.arange(-r, r + 1)
-        dx, dy = np.meshgrid(d, d)
-        keep = dx * dx + dy * dy <= self.radius**2 + _EPS
-        return np.stack([dx[keep], dy[keep]], axis=1).astype(np.int64)
+        c = _footprint((2 * r + 1,) * self.dims) - r
+        return c[(c * c).sum(axis=1) <= self.radius**2 + _EPS]
 
 
 @dataclass(frozen=True)
 class RectMover:
-    """A ``width x height`` rectangle of cells following waypoints.
+    """A ``width x height`` rectangle of cells (``x depth``: a box of voxels) following waypoints.
 
     Parameters
     ----------
     width, height : int
         Cells (>= 1).
-    waypoints : tuple of (int, int)
-        The top-left cell's waypoints ``(x, y)``; the first is where it starts.
+    waypoints : tuple of (int, int) or (int, int, int)
+        The lowest corner cell's waypoints (the top-left cell's on a grid); the first is where it starts.
     speed : float
         Cells per step, in (0, 1].
     mode : {"loop", "bounce"}
+    depth : int or None
+        Voxels (>= 1) along z: a box in a volume, whose waypoints are voxels; None on a grid.
     """
 
     width: int
     height: int
-    waypoints: tuple[tuple[int, int], ...]
+    waypoints: tuple[tuple[int, ...], ...]
     speed: float = 1.0
     mode: Mode = "loop"
+    depth: int | None = None
     kind: ClassVar[str] = "rectangle"
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
+        for name in ("width", "height", "depth"):
             v = getattr(self, name)
+            if name == "depth" and v is None:
+                continue
             if not (_is_int(v) and v >= 1):
                 raise InputError(f"must be an integer number of cells >= 1, got {v!r}", field=name)
             object.__setattr__(self, name, int(v))
         object.__setattr__(self, "waypoints", _cells(self.waypoints))
+        if self.dims != (2 if self.depth is None else 3):
+            raise InputError(f"a rectangle's waypoints have 2 coordinates, a box's (with a depth) 3; got "
+                             f"{self.dims}", field="waypoints[0]")
         object.__setattr__(self, "speed", _check_speed(self.speed))
         _check_mode(self.mode)
 
+    @property
+    def dims(self) -> int:
+        return len(self.waypoints[0])
+
     def offsets(self) -> np.ndarray:
-        """int64 ``(width * height, 2)``: the footprint's cells as offsets from the top-left cell."""
-        dx, dy = np.meshgrid(np.arange(self.width), np.arange(self.height))
-        return np.stack([dx.ravel(), dy.ravel()], axis=1).astype(np.int64)
+        """int64 ``(width * height [* depth], D)``: the footprint's cells as offsets from the corner cell."""
+        return _footprint((self.width, self.height) if self.depth is None else (self.width, self.height, self.depth))
 
 
 @dataclass(frozen=True)
 class RandomWalker:
-    """A one-cell mover starting at ``cell`` ``(x, y)`` that takes a random legal move (or stays) each step."""
+    """A one-cell mover starting at ``cell`` ``(x, y)`` or ``(x, y, z)`` that takes a random legal move (or stays) each step."""
 
-    cell: tuple[int, int]
+    cell: tuple[int, ...]
     kind: ClassVar[str] = "walker"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cell", _cell(self.cell, "cell"))
 
     @property
-    def waypoints(self) -> tuple[tuple[int, int], ...]:
+    def waypoints(self) -> tuple[tuple[int, ...], ...]:
         return (self.cell,)
 
+    @property
+    def dims(self) -> int:
+        return len(self.cell)
+
     def offsets(self) -> np.ndarray:
-        return np.zeros((1, 2), dtype=np.int64)
+        return np.zeros((1, self.dims), dtype=np.int64)
 
 
 MoverSpec = DiscMover | RectMover | RandomWalker
@@ -204,16 +221,16 @@ MoverSpec = DiscMover | RectMover | RandomWalker
 
 @dataclass(frozen=True)
 class MovingDisc:
-    """A moving disc as an arena file declares it, in arena units.
+    """A moving disc (in a 3D arena: a sphere) as an arena file declares it, in arena units.
 
-    ``radius`` (>= 0) and ``waypoints`` (the centre's, ``(x, y)``) are in units; ``speed``
-    is in cells per step (the motion rule), ``mode`` ``loop`` or ``bounce``. :meth:`in_cells`
-    gives the :class:`DiscMover` (radius times the resolution, centred on the cell that
-    contains each waypoint).
+    ``radius`` (>= 0) and ``waypoints`` (the centre's, ``(x, y)`` or ``(x, y, z)``) are in units;
+    ``speed`` is in cells per step (the motion rule), ``mode`` ``loop`` or ``bounce``.
+    :meth:`in_cells` gives the :class:`DiscMover` (radius times the resolution, centred on
+    the cell that contains each waypoint).
     """
 
     radius: float
-    waypoints: tuple[tuple[float, float], ...]
+    waypoints: tuple[tuple[float, ...], ...]
     speed: float = 1.0
     mode: Mode = "loop"
     kind: ClassVar[str] = "disc"
@@ -226,8 +243,10 @@ class MovingDisc:
         object.__setattr__(self, "speed", _check_speed(self.speed))
         _check_mode(self.mode)
 
-    def shape_at(self, point: tuple[float, float]) -> Circle | Rectangle:
+    def shape_at(self, point: tuple[float, ...]) -> Circle | Sphere:
         """The disc at a waypoint, in units (for the arena's bounds check; radius 0: a point)."""
+        if len(point) == 3:
+            return Sphere(*point, max(self.radius, _EPS))
         return Circle(point[0], point[1], max(self.radius, _EPS))
 
     def in_cells(self, resolution: float) -> DiscMover:
@@ -235,57 +254,68 @@ class MovingDisc:
         return DiscMover(self.radius * resolution, cells, self.speed, self.mode)
 
     def to_dict(self) -> dict:
-        return {"type": "disc", "radius": self.radius, "waypoints": [list(p) for p in self.waypoints],
-                "speed": self.speed, "mode": self.mode}
+        return {"type": "disc" if len(self.waypoints[0]) == 2 else "sphere", "radius": self.radius,
+                "waypoints": [list(p) for p in self.waypoints], "speed": self.speed, "mode": self.mode}
 
 
 @dataclass(frozen=True)
 class MovingRectangle:
-    """A moving axis-aligned rectangle as an arena file declares it, in arena units.
+    """A moving axis-aligned rectangle (with a ``depth``: a box) as an arena file declares it, in arena units.
 
-    ``width``, ``height`` (> 0) and ``waypoints`` (the top-left corner's) are in units;
-    ``speed`` in cells per step. :meth:`in_cells` gives the :class:`RectMover`
-    (``round(width * resolution)`` cells wide, at least 1, from the cell that contains
-    each corner).
+    ``width``, ``height``, ``depth`` (> 0) and ``waypoints`` (the lowest corner's: the top-left
+    one on a grid) are in units; ``speed`` in cells per step. :meth:`in_cells` gives the
+    :class:`RectMover` (``round(width * resolution)`` cells wide, at least 1, from the cell
+    that contains each corner).
     """
 
     width: float
     height: float
-    waypoints: tuple[tuple[float, float], ...]
+    waypoints: tuple[tuple[float, ...], ...]
     speed: float = 1.0
     mode: Mode = "loop"
+    depth: float | None = None
     kind: ClassVar[str] = "rectangle"
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
+        for name in ("width", "height", "depth"):
             v = getattr(self, name)
+            if name == "depth" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
                 raise InputError(f"must be a positive number of units, got {v!r}", field=name)
         object.__setattr__(self, "waypoints", _points(self.waypoints))
+        if len(self.waypoints[0]) != (2 if self.depth is None else 3):
+            raise InputError(f"a rectangle's waypoints have 2 coordinates, a box's 3; got {len(self.waypoints[0])}",
+                             field="waypoints[0]")
         object.__setattr__(self, "speed", _check_speed(self.speed))
         _check_mode(self.mode)
 
-    def shape_at(self, point: tuple[float, float]) -> Circle | Rectangle:
+    def shape_at(self, point: tuple[float, ...]) -> Rectangle | Box:
+        if self.depth is not None:
+            return Box(*point, self.width, self.height, self.depth)
         return Rectangle(point[0], point[1], self.width, self.height)
 
     def in_cells(self, resolution: float) -> RectMover:
         cells = tuple(_unit_cell(p, resolution) for p in self.waypoints)
-        w = max(1, round(self.width * resolution))
-        h = max(1, round(self.height * resolution))
-        return RectMover(w, h, cells, self.speed, self.mode)
+        w, h = (max(1, round(v * resolution)) for v in (self.width, self.height))
+        d = None if self.depth is None else max(1, round(self.depth * resolution))
+        return RectMover(w, h, cells, self.speed, self.mode, d)
 
     def to_dict(self) -> dict:
-        return {"type": "rectangle", "width": self.width, "height": self.height,
+        size = {"width": self.width, "height": self.height} | ({} if self.depth is None else {"depth": self.depth})
+        return {"type": "rectangle" if self.depth is None else "box", **size,
                 "waypoints": [list(p) for p in self.waypoints], "speed": self.speed, "mode": self.mode}
 
 
 ArenaMover = MovingDisc | MovingRectangle
-ARENA_MOVERS: dict[str, type] = {"disc": MovingDisc, "rectangle": MovingRectangle}
+#: The arena files' mover types: ``disc`` and ``rectangle`` in 2D arenas, ``sphere`` and ``box`` in 3D ones.
+ARENA_MOVERS: dict[str, type] = {"disc": MovingDisc, "rectangle": MovingRectangle, "sphere": MovingDisc,
+                                 "box": MovingRectangle}
 
 
-def _unit_cell(point: tuple[float, float], resolution: float) -> tuple[int, int]:
-    """The cell containing a point in units (a point on a cell border goes to the cell right / below)."""
-    return math.floor(point[0] * resolution + _EPS), math.floor(point[1] * resolution + _EPS)
+def _unit_cell(point: tuple[float, ...], resolution: float) -> tuple[int, ...]:
+    """The cell containing a point in units (a point on a cell border goes to the cell above it)."""
+    return tuple(math.floor(v * resolution + _EPS) for v in point)
 
 
 def arena_mover_from_dict(d: dict) -> ArenaMover:
@@ -306,10 +336,10 @@ def random_walkers(k: int, blocked: np.ndarray, avoid, seed: int | np.random.Gen
     ----------
     k : int
         How many (>= 0).
-    blocked : bool (H, W)
+    blocked : bool (H, W) or (Z, Y, X)
         The true map.
-    avoid : int (n, 2)
-        Cells ``(x, y)`` to keep away from (the start cells and the goal).
+    avoid : int (n, D)
+        Cells to keep away from (the start cells and the goal).
     seed : int or np.random.Generator
         Where the cells are drawn from (every free cell far enough equally likely).
     margin : int
@@ -321,42 +351,38 @@ def random_walkers(k: int, blocked: np.ndarray, avoid, seed: int | np.random.Gen
     if not (_is_int(k) and k >= 0):
         raise InputError(f"must be an integer >= 0, got {k!r}", field="movers")
     b = np.asarray(blocked, dtype=bool)
-    w = b.shape[1]
     near = b.copy()
-    for x, y in np.asarray(avoid, dtype=np.int64).reshape(-1, 2).tolist():
-        near[max(y - margin, 0):y + margin + 1, max(x - margin, 0):x + margin + 1] = True
+    for c in np.asarray(avoid, dtype=np.int64).reshape(-1, b.ndim).tolist():
+        near[tuple(slice(max(v - margin, 0), v + margin + 1) for v in c[::-1])] = True
     free = np.flatnonzero(~near)
+    what = "cells" if b.ndim == 2 else "voxels"
     if k > len(free):
-        raise InputError(f"only {len(free)} free cells lie more than {margin} cells from the start and the goal; "
+        raise InputError(f"only {len(free)} free {what} lie more than {margin} {what} from the start and the goal; "
                          f"asked for {k} random walkers", field="movers")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     picked = np.sort(rng.choice(free, size=int(k), replace=False)) if k else np.zeros(0, dtype=np.int64)
-    return tuple(RandomWalker((int(c % w), int(c // w))) for c in picked)
+    return tuple(RandomWalker(tuple(int(v) for v in c[::-1])) for c in zip(*np.unravel_index(picked, b.shape)))
 
 
-def octile_line(a: tuple[int, int], b: tuple[int, int]) -> np.ndarray:
-    """int64 ``(k + 1, 2)``: the cells from ``a`` to ``b`` (both included) of the straight octile
-    line, its ``min(|dx|, |dy|)`` diagonal moves spread evenly.
+def octile_line(a: tuple[int, ...], b: tuple[int, ...]) -> np.ndarray:
+    """int64 ``(k + 1, D)``: the cells from ``a`` to ``b`` (both included) of the straight line of
+    ``k = max |b - a|`` moves, each axis's ``|b_i - a_i|`` steps spread evenly.
 
     >>> octile_line((0, 0), (3, 1)).tolist()
     [[0, 0], [1, 0], [2, 0], [3, 1]]
     """
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    steps = max(abs(dx), abs(dy))
+    d = np.asarray(b, dtype=np.int64) - np.asarray(a, dtype=np.int64)
+    steps = int(np.abs(d).max())
     if steps == 0:
         return np.array([a], dtype=np.int64)
-    nd = min(abs(dx), abs(dy))
-    t = np.arange(steps)
-    diag = (t + 1) * nd // steps > t * nd // steps
-    sx, sy = int(np.sign(dx)), int(np.sign(dy))
-    mx = np.where(diag | (abs(dx) > abs(dy)), sx, 0)
-    my = np.where(diag | (abs(dy) > abs(dx)), sy, 0)
-    moves = np.stack([mx, my], axis=1)
+    t = np.arange(steps)[:, None]
+    n = np.abs(d)[None, :]
+    moves = np.where((t + 1) * n // steps > t * n // steps, np.sign(d)[None, :], 0)
     return np.vstack([np.array([a]), np.array(a) + np.cumsum(moves, axis=0)]).astype(np.int64)
 
 
 def track_of(spec: MoverSpec) -> np.ndarray:
-    """int64 ``(L, 2)``: the anchor cells a mover takes in turn (a loop's closing leg included,
+    """int64 ``(L, D)``: the anchor cells a mover takes in turn (a loop's closing leg included,
     its return to the first cell not repeated; consecutive repeats dropped)."""
     pts = list(spec.waypoints)
     if spec.kind == "walker" or len(pts) == 1:
@@ -373,32 +399,38 @@ def track_of(spec: MoverSpec) -> np.ndarray:
     return track
 
 
+def _fmt(c) -> str:
+    return "(" + ", ".join(str(int(v)) for v in c) + ")"
+
+
 def _check_track(i: int, spec: MoverSpec, track: np.ndarray, blocked: np.ndarray) -> None:
-    """InputError naming ``movers[i]`` when its footprint leaves the grid, covers a blocked cell
-    or cuts a corner anywhere on its track."""
-    h, w = blocked.shape
+    """InputError naming ``movers[i]`` when its footprint leaves the map, covers a blocked cell
+    or cuts a corner (an edge) anywhere on its track."""
+    size = np.array(blocked.shape[::-1])
     off = spec.offsets()
     where = f"movers[{i}]"
+    if spec.dims != blocked.ndim:
+        raise InputError(f"has cells of {spec.dims} coordinates on a map of {blocked.ndim} dimensions", field=where)
     cells = track[:, None, :] + off[None, :, :]
-    x, y = cells[..., 0], cells[..., 1]
-    out = (x < 0) | (x >= w) | (y < 0) | (y >= h)
+    out = ((cells < 0) | (cells >= size)).any(axis=2)
     if out.any():
         t, k = np.argwhere(out)[0]
-        raise InputError(f"covers cell ({x[t, k]}, {y[t, k]}) at track cell ({track[t, 0]}, {track[t, 1]}), outside "
-                         f"the {w} x {h} grid", field=where)
-    hit = blocked[y, x]
+        room = " x ".join(str(v) for v in size) + (" grid" if blocked.ndim == 2 else " volume")
+        raise InputError(f"covers cell {_fmt(cells[t, k])} at track cell {_fmt(track[t])}, outside the {room}",
+                         field=where)
+    hit = blocked[tuple(cells[..., j] for j in range(blocked.ndim - 1, -1, -1))]
     if hit.any():
         t, k = np.argwhere(hit)[0]
-        raise InputError(f"covers blocked cell ({x[t, k]}, {y[t, k]}) at track cell ({track[t, 0]}, {track[t, 1]}); "
+        raise InputError(f"covers blocked cell {_fmt(cells[t, k])} at track cell {_fmt(track[t])}; "
                          "the straight lines between waypoints must keep it on free cells", field=where)
     ends = np.vstack([track[1:], track[:1]]) if getattr(spec, "mode", "") == "loop" else track[1:]
     d = ends - track[: len(ends)]
-    diag = np.flatnonzero((d[:, 0] != 0) & (d[:, 1] != 0))
-    for t in diag.tolist():
-        c = track[t] + off
-        if blocked[c[:, 1], c[:, 0] + d[t, 0]].any() or blocked[c[:, 1] + d[t, 1], c[:, 0]].any():
-            raise InputError(f"cuts a blocked corner moving from track cell ({track[t, 0]}, {track[t, 1]}) to "
-                             f"({track[t, 0] + d[t, 0]}, {track[t, 1] + d[t, 1]})", field=where)
+    for t in np.flatnonzero((d != 0).sum(axis=1) > 1).tolist():
+        for e in product(*((0, v) for v in d[t].tolist())):  # every corner of every footprint cell's box
+            c = track[t] + off + np.array(e)
+            if blocked[tuple(c[:, j] for j in range(blocked.ndim - 1, -1, -1))].any():
+                raise InputError(f"cuts a blocked corner moving from track cell {_fmt(track[t])} to "
+                                 f"{_fmt(track[t] + d[t])}", field=where)
 
 
 class Movers:
@@ -407,30 +439,31 @@ class Movers:
     Parameters
     ----------
     specs : sequence of DiscMover, RectMover, RandomWalker
-        The movers, in cells.
-    blocked : bool (H, W)
+        The movers, in cells (voxels in a volume).
+    blocked : bool (H, W) or (Z, Y, X)
         The true map.
-    seed : int
-        Seed of the walkers' generator (``np.random.default_rng(seed)``).
+    seed : int or np.random.Generator
+        The walkers' generator (an int: ``np.random.default_rng(seed)``).
 
     Raises
     ------
     InputError
-        Naming ``movers[i]`` when a track leaves the grid or the free cells, or cuts a corner.
+        Naming ``movers[i]`` when a track leaves the map or the free cells, or cuts a corner.
 
     Examples
     --------
     >>> m = Movers([RectMover(2, 1, ((0, 0), (3, 0)), mode="bounce")], np.zeros((3, 5), bool))
-    >>> m.step([[3, 1]], [[3, 1]]), m.anchors.tolist()   # the robot stays at (3, 1)
+    >>> m.step([[3, 1]], [[3, 1]]), m.cells.tolist()   # the robot stays at (3, 1)
     (1, [[1, 0]])
-    >>> m.step([[3, 1]], [[3, 0]]), m.anchors.tolist()   # it holds (3, 0), which the rectangle would cover
+    >>> m.step([[3, 1]], [[3, 0]]), m.cells.tolist()   # it holds (3, 0), which the rectangle would cover
     (0, [[1, 0]])
     """
 
-    def __init__(self, specs, blocked: np.ndarray, seed: int = 0):
+    def __init__(self, specs, blocked: np.ndarray, seed: int | np.random.Generator = 0):
         self.specs = tuple(specs)
         tb = np.ascontiguousarray(blocked, dtype=bool)
-        h, w = self.shape = tb.shape
+        self.shape = tb.shape
+        dims = tb.ndim
         for i, s in enumerate(self.specs):
             if not isinstance(s, (DiscMover, RectMover, RandomWalker)):
                 raise InputError(f"must be a DiscMover, RectMover or RandomWalker, got {type(s).__name__}",
@@ -442,65 +475,66 @@ class Movers:
         k = len(self.specs)
         flags = np.array([(km.WALKER if s.kind == "walker" else 0) | (km.BOUNCE if getattr(s, "mode", "") == "bounce"
                                                                        else 0) for s in self.specs], dtype=np.uint8)
-        n = h * w
+        n = tb.size
+        size = np.array(self.shape[::-1], dtype=np.int64)
         self._a = km.MoverArrays(
-            np.ascontiguousarray(np.vstack([np.zeros((0, 2), np.int64), *offs]), dtype=np.int64),
+            np.ascontiguousarray(np.vstack([np.zeros((0, dims), np.int64), *offs]), dtype=np.int64),
             np.cumsum([0] + [len(o) for o in offs]).astype(np.int64),
-            np.ascontiguousarray(np.vstack([np.zeros((0, 2), np.int64), *tracks]), dtype=np.int64),
+            np.ascontiguousarray(np.vstack([np.zeros((0, dims), np.int64), *tracks]), dtype=np.int64),
             np.cumsum([0] + [len(t) for t in tracks]).astype(np.int64),
             flags.reshape(k), np.array([getattr(s, "speed", 1.0) for s in self.specs], dtype=np.float64).reshape(k),
             np.zeros(k), np.zeros(k, dtype=np.int64), np.ones(k, dtype=np.int64),
-            np.array([t[0] for t in tracks], dtype=np.int64).reshape(k, 2),
+            np.array([t[0] for t in tracks], dtype=np.int64).reshape(k, dims),
             tb.reshape(-1), np.zeros(n, dtype=np.int32), np.zeros(n, dtype=bool),
             np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64), np.zeros(n, dtype=np.int64),
-            np.array([w, h, 0], dtype=np.int64))
+            size, np.concatenate([[1], np.cumprod(size[:-1])]).astype(np.int64), move_table(dims)[0],
+            np.zeros(1, dtype=np.int64))
         for i in range(k):
-            a = self._a
-            km.cover_cells(a.off, a.ostart[i], a.ostart[i + 1], a.anchor[i, 0], a.anchor[i, 1], w, a.cover, a.mask, 1)
+            km.cover_cells(self._a, i, 1)
         self._walkers = np.flatnonzero(flags & km.WALKER)
         self._u = np.zeros(k)
-        self._rng = np.random.default_rng(seed)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.steps = 0
 
     def __len__(self) -> int:
         return len(self.specs)
 
     @property
-    def anchors(self) -> np.ndarray:
-        """int64 ``(K, 2)`` (a copy): each mover's anchor cell ``(x, y)`` now (disc: centre; rectangle:
-        top-left; walker: its cell): what a trajectory records."""
+    def cells(self) -> np.ndarray:
+        """int64 ``(K, D)`` (a copy): each mover's anchor cell now (disc: centre; rectangle: lowest
+        corner; walker: its cell): what a trajectory records."""
         return self._a.anchor.copy()
 
     @property
     def mask(self) -> np.ndarray:
-        """bool ``(H, W)`` (read-only view, updated in place): the cells some mover covers now."""
+        """bool ``(H, W)`` or ``(Z, Y, X)`` (read-only view, updated in place): the cells some mover covers now."""
         v = self._a.mask.reshape(self.shape).view()
         v.flags.writeable = False
         return v
 
     def offsets(self, i: int) -> np.ndarray:
-        """int64 ``(c, 2)``: mover ``i``'s footprint, offsets from its anchor."""
+        """int64 ``(c, D)``: mover ``i``'s footprint, offsets from its anchor."""
         a = self._a
         return a.off[a.ostart[i]:a.ostart[i + 1]].copy()
 
-    def cells(self, i: int | None = None) -> np.ndarray | list[np.ndarray]:
-        """The cells ``(c, 2)`` mover ``i`` covers now; all movers' (a list) when ``i`` is None."""
+    def footprints(self, i: int | None = None) -> np.ndarray | list[np.ndarray]:
+        """The cells ``(c, D)`` mover ``i`` covers now; all movers' (a list) when ``i`` is None."""
         if i is None:
-            return [self.cells(j) for j in range(len(self))]
+            return [self.footprints(j) for j in range(len(self))]
         return self.offsets(i) + self._a.anchor[i]
 
     def covered_flat(self) -> np.ndarray:
-        """int64 ``(P,)``: every mover's covered cells, flat ``y * W + x`` (a cell covered twice is listed twice)."""
+        """int64 ``(P,)``: every mover's covered cells, flat in the map's C order (a cell covered twice is listed twice)."""
         a = self._a
-        sizes = np.diff(a.ostart)
-        c = a.off + np.repeat(a.anchor, sizes, axis=0)
-        return c[:, 1] * self.shape[1] + c[:, 0]
+        c = a.off + np.repeat(a.anchor, np.diff(a.ostart), axis=0)
+        return c @ a.stride
 
     def step(self, robots_before: np.ndarray, robots_after: np.ndarray) -> int:
         """Move the movers once, after the robots moved from ``robots_before`` to ``robots_after``
-        (int ``(n, 2)`` cells); returns how many moved. Draws one number a walker."""
-        before = np.ascontiguousarray(robots_before, dtype=np.int64).reshape(-1, 2)
-        after = np.ascontiguousarray(robots_after, dtype=np.int64).reshape(-1, 2)
+        (int ``(n, D)`` cells); returns how many moved. Draws one number a walker."""
+        dims = len(self.shape)
+        before = np.ascontiguousarray(robots_before, dtype=np.int64).reshape(-1, dims)
+        after = np.ascontiguousarray(robots_after, dtype=np.int64).reshape(-1, dims)
         if len(self._walkers):
             self._u[self._walkers] = self._rng.random(len(self._walkers))
         self.steps += 1
@@ -520,87 +554,16 @@ __all__ = [
     "arena_mover_from_dict",
     "octile_line",
     "random_walkers",
+    "run_movers",
     "track_of",
 ]
 
 
-# --------------------------------------------------------------------------- voxel worlds
-
-
-_AXES = (MOVES3 != 0).sum(axis=1)
-
-
-def random_walkers3(k: int, blocked: np.ndarray, avoid, rng: np.random.Generator, *, margin: int = 2) -> np.ndarray:
-    """int64 ``(k, 3)``: ``k`` distinct free voxels ``(x, y, z)`` farther than ``margin`` voxels
-    (Chebyshev) from every voxel of ``avoid`` ``(n, 3)``, every such voxel equally likely.
-
-    >>> random_walkers3(2, np.zeros((5, 5, 5), bool), [(0, 0, 0)], np.random.default_rng(1)).shape
-    (2, 3)
-    """
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
-        raise InputError(f"must be an integer >= 0, got {k!r}", field="movers")
-    near = np.asarray(blocked, dtype=bool).copy()
-    for x, y, z in np.asarray(avoid, dtype=np.int64).reshape(-1, 3).tolist():
-        near[max(z - margin, 0):z + margin + 1, max(y - margin, 0):y + margin + 1, max(x - margin, 0):x + margin + 1] = True
-    free = np.argwhere(~near)[:, ::-1]
-    if k > len(free):
-        raise InputError(f"only {len(free)} free voxels lie more than {margin} voxels from the start and the goal; "
-                         f"asked for {k} random walkers", field="movers")
-    picked = np.sort(rng.choice(len(free), size=int(k), replace=False)) if k else np.zeros(0, dtype=np.int64)
-    return free[picked].astype(np.int64)
-
-
-class VoxelWalkers:
-    """Random walkers on the true map ``blocked`` ``(Z, Y, X)`` from ``cells`` ``(k, 3)``, drawing
-    from ``rng`` (the movers' own generator). :attr:`cells` is where they are now."""
-
-    def __init__(self, cells: np.ndarray, blocked: np.ndarray, rng: np.random.Generator):
-        self.blocked = np.asarray(blocked, dtype=bool)
-        self.cells = np.asarray(cells, dtype=np.int64).reshape(-1, 3).copy()
-        self.rng = rng
-        zs, ys, xs = self.blocked.shape
-        for c in self.cells.tolist():
-            if not (0 <= c[0] < xs and 0 <= c[1] < ys and 0 <= c[2] < zs) or self.blocked[c[2], c[1], c[0]]:
-                raise InputError(f"a random walker's voxel {tuple(c)} is not a free voxel", field="movers")
-
-    @property
-    def mask(self) -> np.ndarray:
-        """bool ``(Z, Y, X)``: the voxels a walker covers now."""
-        m = np.zeros(self.blocked.shape, dtype=bool)
-        m[self.cells[:, 2], self.cells[:, 1], self.cells[:, 0]] = True
-        return m
-
-    def _box_free(self, c, d) -> bool:
-        zs, ys, xs = self.blocked.shape
-        for ez in {0, d[2]}:
-            for ey in {0, d[1]}:
-                for ex in {0, d[0]}:
-                    x, y, z = c[0] + ex, c[1] + ey, c[2] + ez
-                    if not (0 <= x < xs and 0 <= y < ys and 0 <= z < zs) or self.blocked[z, y, x]:
-                        return False
-        return True
-
-    def step(self, robots_before: np.ndarray, robots_after: np.ndarray) -> int:
-        """Every walker moves once around the robots' move ``robots_before -> robots_after`` ``(n, 3)``
-        (module docstring); returns how many moved."""
-        before = np.asarray(robots_before, dtype=np.int64).reshape(-1, 3)
-        after = np.asarray(robots_after, dtype=np.int64).reshape(-1, 3)
-        held = set(map(tuple, after.tolist()))
-        meets = {tuple(m) for m, moved in zip((before + after).tolist(), (before != after).any(axis=1)) if moved}
-        moved = 0
-        for i in range(len(self.cells)):
-            u = float(self.rng.random())
-            c = self.cells[i].tolist()
-            legal = [0]
-            for m in range(1, len(MOVES3)):
-                d = MOVES3[m].tolist()
-                t = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
-                if t in held or (2 * c[0] + d[0], 2 * c[1] + d[1], 2 * c[2] + d[2]) in meets:
-                    continue
-                if self._box_free(c, d):
-                    legal.append(m)
-            m = legal[min(int(u * len(legal)), len(legal) - 1)]
-            if m:
-                self.cells[i] += MOVES3[m]
-                moved += 1
-        return moved
+def run_movers(specs, walkers: int, blocked: np.ndarray, avoid, seed: int) -> Movers | None:
+    """The movers of a run in a voxel world: ``specs`` and ``walkers`` random walkers placed away
+    from ``avoid`` (:func:`random_walkers`) from the movers' own generator ``default_rng(seed)``,
+    which then draws their steps; None when there are none."""
+    if not specs and not walkers:
+        return None
+    rng = np.random.default_rng(seed)
+    return Movers((*specs, *random_walkers(walkers, blocked, avoid, rng)), blocked, rng)
