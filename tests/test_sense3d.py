@@ -259,7 +259,6 @@ def test_cli_run_with_walkers(tmp_path):
 @pytest.mark.parametrize("flags, says", [
     (["--followers", "paper"], "--followers"),
     (["--field", "ring"], "--field"),
-    (["--planner", "dstar-lite", "--movers", "2"], "--movers"),
     (["--sensing", "0", "--movers", "2"], "give --sensing R"),
 ])
 def test_cli_unsupported_exit_2(flags, says, capsys):

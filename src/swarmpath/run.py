@@ -246,11 +246,13 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
             want = "a voxel map needs a voxel X,Y,Z" if voxels else "a 2D map needs a cell X,Y"
             raise InputError(f"{want}, got {','.join(str(v) for v in cell)}", source=source.path or None,
                              field=option_label(name))
+    arena_movers = source.arena.mover_specs() if source.arena is not None else ()
     if voxels:
         check_dims(planner, 3)
-        if movers and not sensing:
-            raise InputError("random walkers in a voxel world meet robots that sense only; give --sensing R",
-                             field="movers")
+        if (movers or arena_movers) and not sensing:
+            what = "random walkers" if movers else "the arena's moving obstacles"
+            raise InputError(f"{what} in a voxel world meet robots that sense only; give --sensing R",
+                             source=None if movers else source.path or None, field="movers" if movers else "sensing")
         if sensing and sensing > MAX_SENSING3:
             raise InputError(f"must be at most {MAX_SENSING3} voxels in a voxel world (its table of rays grows as "
                              f"R**3), got {sensing!r}", field="sensing")
@@ -267,12 +269,11 @@ def _run(source, *, out, planner, options, seed, steps, goal_tolerance, start, g
                            start=start, goal=goal, goal_tolerance=goal_tolerance, steps=steps)
     if voxels:  # the voxel world's random walkers are placed by the planner that meets them
         problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, seed=seed)
-        if movers:
-            problem = replace(problem, walkers=int(movers), mover_seed=mover_seed(seed))
+        if movers or arena_movers:
+            problem = replace(problem, movers=arena_movers, walkers=int(movers), mover_seed=mover_seed(seed))
     else:
         problem = local_problem(problem, sensing=sensing, sensor_model=sensor_model, movers=movers,
-                                arena_movers=source.arena.mover_specs() if source.arena is not None else (),
-                                seed=seed)
+                                arena_movers=arena_movers, seed=seed)
     spec.check_used(opts, problem, given, label=option_label)
     cap = default_cap() if memory_cap is None else int(memory_cap)
     parts = check_memory(problem, spec, opts, recording, cap=cap, label=option_label,

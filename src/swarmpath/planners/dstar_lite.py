@@ -85,12 +85,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
+from itertools import product
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
-from ..cells import MOVE_COST, MOVES, MOVES3, STAY, octile_length
+from ..cells import MOVE_COST, MOVE_COST3, MOVES, MOVES3, STAY, octile_length
 from ..errors import InputError
 from ..kernels import dstar_lite as kd
 from ..kernels.grids import padded
@@ -101,6 +102,7 @@ from ..sensing.belief import VoxelBelief
 from ..sensing.world import LocalWorld
 from ..stop import NEVER, Chunks
 from ..swarm.simulate import Recording
+from ..world.movers import run_movers
 from .base import (
     APPROXIMATE,
     FAILED,
@@ -114,6 +116,7 @@ from .options import PlannerOptions
 from .registry import PlannerSpec, register, register_3d
 
 _NONE = np.zeros(0, dtype=np.int64)
+_AXES = (MOVES3 != 0).sum(axis=1)
 
 
 class DStarLiteOptions(PlannerOptions):
@@ -349,9 +352,6 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
                      recording: Recording = Recording()) -> PlanResult:
     """D* Lite with one sensing robot on ``problem`` (see the module docstring)."""
     o = options
-    if problem.walkers:
-        raise InputError("dstar-lite meets no random walkers in a voxel world; pso with --sensing does",
-                         field="movers")
     t0 = time.perf_counter()
     grid = problem.grid
     zs, ys, xs = grid.shape
@@ -360,6 +360,14 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
     limit = budget3(problem, o)
     pos = np.array(problem.start_cell, dtype=np.int64)
     walk = [pos.copy()]
+    movers = run_movers(problem.movers, problem.walkers, grid.blocked, [pos, grid.goal_cell], problem.mover_seed)
+    mask = None if movers is None else movers.mask  # a read-only view the movers update in place
+    if mask is not None and mask[pos[2], pos[1], pos[0]]:
+        i = next(i for i, c in enumerate(movers.footprints()) if (c == pos).all(axis=1).any())
+        raise InputError(f"covers the robot's start voxel {tuple(pos.tolist())} at step 0", field=f"movers[{i}]")
+    track = [] if movers is None else [movers.cells]
+    mover_seen = np.zeros(grid.shape, dtype=bool)
+    wall_steps = 0
     search = None
     repairs: list[float] = []
     first_s = 0.0
@@ -378,7 +386,9 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
     while True:
         stop.check()
         step = len(walk) - 1
-        new = belief.sense(pos, step)
+        new = belief.sense(pos, step, mask)
+        if mask is not None:
+            mover_seen |= mask & belief.sensed_now  # a voxel a mover was seen on is no wall
         if problem.at_goal(pos):
             status, reason = SOLVED, "goal"
             break
@@ -396,18 +406,29 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
         elif len(new):
             z, rest = np.divmod(new, xs * ys)
             y, x = np.divmod(rest, xs)
-            kd.update_cells3(search, ((z + 1) * (ys + 2) + y + 1) * (xs + 2) + x + 1, np.zeros(0, np.int64), s)
+            p = ((z + 1) * (ys + 2) + y + 1) * (xs + 2) + x + 1
+            now = belief.believed_blocked.reshape(-1)[new]
+            kd.update_cells3(search, p[now], p[~now], s)
             compute()
             repairs.append(time.perf_counter() - t)
         elif not kd.start_consistent3(search):  # a safeguard, as in 2D
             kd.update_cells3(search, np.zeros(0, np.int64), np.zeros(0, np.int64), s)
             compute()
-        if not math.isfinite(kd.start_distance3(search)):
-            status, reason = FAILED, "unreachable"
-            break
-        m = int(kd.best_move3(search, belief.legal_bits(pos), o.tie_break == "diagonal"))
+        bits = belief.legal_bits(pos)
+        if math.isfinite(kd.start_distance3(search)):
+            m = int(kd.best_move3(search, bits, o.tie_break == "diagonal"))
+        else:
+            m = None if movers is None else _wall_move3(problem, belief.believed_blocked & ~mover_seen, pos, bits)
+            wall_steps += 1
+            if m is None:
+                status, reason = FAILED, "unreachable"
+                break
+        new_pos = pos + MOVES3[max(m, 0)]
+        if movers is not None:
+            movers.step(pos, new_pos)
+            track.append(movers.cells)
+        pos = new_pos
         if m > 0:
-            pos = pos + MOVES3[m]
             kd.move_start3(search, padded_index(pos, dims))
         walk.append(pos.copy())
     trail = np.array(walk, dtype=np.int64)
@@ -421,15 +442,37 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
         "known_fraction": belief.known_fraction,
         "repairs": len(repairs),
         "repair_time_s": {"total": float(sum(repairs)), "max": float(max(repairs, default=0.0))},
+        "movers": problem.walkers,
     }
     stats = {"iterations": 1 + len(repairs) if search is not None else 0,  # as the 2D planner counts them
-             "evaluations": int(search.scalars[0]["expanded"]) if search is not None else 0}
+             "evaluations": int(search.scalars[0]["expanded"]) if search is not None else 0,
+             "wall_steps": wall_steps}
     layers = {"expanded": expanded_layer3(search, grid.shape)} if search is not None else {}
     timings = {"plan_s": time.perf_counter() - t0, "search_s": first_s + float(sum(repairs))}
     start = tuple(int(v) for v in trail[0])
     return PlanResult("dstar-lite", status, reason, path, start, tuple(int(v) for v in path[-1]), o.to_dict(),
-                      timings, agents=AgentRecord.walk(trail, recording), layers=layers, stats=stats,
-                      summary=summary)
+                      timings, agents=replace(AgentRecord.walk(trail, recording),
+                                              movers=np.stack(track) if track else None),
+                      layers=layers, stats=stats, summary=summary)
+
+
+def _wall_move3(problem: Problem, walls: np.ndarray, pos: np.ndarray, bits: int) -> int | None:
+    """The move towards the goal on the map of known ``walls`` (0, staying, when it is not allowed
+    now); None when the walls alone cut the goal off."""
+    dist = geodesic_distance(walls, problem.goal_cell)
+    if not math.isfinite(dist[pos[2], pos[1], pos[0]]):
+        return None
+    size = walls.shape[::-1]
+    best, move = math.inf, 0
+    for m in range(1, len(MOVES3)):
+        box = [pos + e for e in product(*((0, d) for d in MOVES3[m].tolist()))]  # no corner or edge cut
+        if _AXES[m] > max_axes(problem.sensor) or not all(
+                all(0 <= v < n for v, n in zip(c, size)) and not walls[c[2], c[1], c[0]] for c in box):
+            continue
+        x, y, z = (pos + MOVES3[m]).tolist()
+        if MOVE_COST3[m] + dist[z, y, x] < best - 1e-9:
+            best, move = MOVE_COST3[m] + dist[z, y, x], m
+    return move if (bits >> move) & 1 else 0
 
 
 def expanded_layer3(search: kd.DStar3Arrays, shape) -> np.ndarray:

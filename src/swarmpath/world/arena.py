@@ -6,7 +6,7 @@ overlap: superimposed circles, rectangles and triangles make the irregular obsta
 of the paper (section 3); a 3D arena's obstacles are the solids of
 :mod:`swarmpath.world.shapes` and its zones boxes or spheres. The boundary is a wall.
 An arena may also declare moving obstacles (:mod:`swarmpath.world.movers`: discs
-and rectangles on waypoints, in units), which :meth:`Arena.mover_specs` turns into cells.
+and rectangles on waypoints, in 3D spheres and boxes, in units), which :meth:`Arena.mover_specs` turns into cells.
 Build one with :class:`ArenaBuilder`, or read one with
 :func:`swarmpath.arena_file.load_arena`.
 
@@ -78,7 +78,7 @@ class Arena:
     name : str
         A label for figures and reports.
     movers : tuple of MovingDisc or MovingRectangle
-        Moving obstacles, in units (their waypoints inside the arena); empty: a static arena. 2D only.
+        Moving obstacles, in units (their waypoints inside the arena; in 3D spheres and boxes); empty: a static arena.
     depth : float or None
         Size along z in units: a 3D arena; None: a 2D one.
     """
@@ -146,6 +146,9 @@ class Arena:
             if not isinstance(mv, (MovingDisc, MovingRectangle)):
                 raise InputError(f"must be a moving disc or rectangle, got {type(mv).__name__}", field=f"movers[{i}]")
             for j, point in enumerate(mv.waypoints):
+                if len(point) != 2:
+                    raise InputError(f"a 2D arena's waypoints are points x, y; got {list(point)}",
+                                     field=f"movers[{i}].waypoints[{j}]")
                 self._check_inside(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
 
     def _check3(self) -> None:
@@ -166,8 +169,6 @@ class Arena:
         if max(x, y, z) > MAX_VOXEL_SIDE or x * y * z > MAX_VOXELS:
             raise InputError(f"the volume has {x} x {y} x {z} = {x * y * z} voxels; at most {MAX_VOXELS} voxels "
                              f"and {MAX_VOXEL_SIDE} per side are allowed", field="resolution")
-        if self.movers:
-            raise InputError("moving obstacles are not supported in 3D arenas yet", field="movers")
         for name, zone in (("start", self.start), ("goal", self.goal)):
             if not isinstance(zone, (Box, Sphere)) or (isinstance(zone, Box) and zone.rotation):
                 raise InputError("a zone is an axis-aligned box or a sphere", field=name)
@@ -177,6 +178,14 @@ class Arena:
                 raise InputError(f"unknown obstacle {ob!r}", field=f"obstacles[{i}]")
             if not isinstance(ob, Voxels):
                 self._inside3(ob, f"obstacles[{i}]")
+        for i, mv in enumerate(self.movers):
+            if not isinstance(mv, (MovingDisc, MovingRectangle)):
+                raise InputError(f"must be a moving sphere or box, got {type(mv).__name__}", field=f"movers[{i}]")
+            for j, point in enumerate(mv.waypoints):
+                if len(point) != 3:
+                    raise InputError(f"a 3D arena's waypoints are points x, y, z; got {list(point)}",
+                                     field=f"movers[{i}].waypoints[{j}]")
+                self._inside3(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
 
     def _inside3(self, shape: Shape3D, field: str) -> None:
         lo, hi = shape.bounds()
@@ -282,9 +291,10 @@ class ArenaBuilder:
         return self
 
     def moving_rectangle(self, width: float, height: float, waypoints, speed: float = 1.0,
-                         mode: str = "loop") -> ArenaBuilder:
-        """Add a ``width x height`` rectangle (units) whose top-left corner follows ``waypoints`` (units)."""
-        self._movers.append(MovingRectangle(width, height, tuple(tuple(p) for p in waypoints), speed, mode))
+                         mode: str = "loop", depth: float | None = None) -> ArenaBuilder:
+        """Add a ``width x height`` rectangle (units; ``x depth``: a box) whose top-left (lowest) corner
+        follows ``waypoints`` (units)."""
+        self._movers.append(MovingRectangle(width, height, tuple(tuple(p) for p in waypoints), speed, mode, depth))
         return self
 
     def sphere(self, cx, cy, cz, radius) -> ArenaBuilder:

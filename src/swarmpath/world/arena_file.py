@@ -26,7 +26,7 @@ The schema (JSON Schema in ``schema/arena.schema.json``, regenerate with
     type = "triangle"
     vertices = [[20, 5], [30, 5], [25, 15]]
 
-    [[movers]]                 # optional moving obstacles: disc or rectangle
+    [[movers]]                 # optional moving obstacles: disc or rectangle (3D: sphere or box)
     type = "disc"
     radius = 1.5               # units, >= 0 (0: one cell)
     waypoints = [[20, 30], [40, 30]]   # the centre's (a rectangle's: its top-left corner's), units
@@ -39,7 +39,8 @@ is a 3D arena (its schema ``schema/arena3d.schema.json``, ``swarmpath schema --d
 ``depth``, box or sphere zones, and obstacles ``sphere``, ``box`` (an optional ``rotation``
 about z), ``cylinder`` (``axis`` x, y or z, ``length``), ``cone`` (the base centre, ``radius``,
 a signed ``height`` along ``axis``), ``tetrahedron`` (four ``vertices``) or ``voxels`` (grid
-``cells`` ``[x, y, z]``).
+``cells`` ``[x, y, z]``), and movers ``sphere`` (``radius``, the centre's ``waypoints``) or ``box``
+(``width``, ``height``, ``depth``, the lowest corner's ``waypoints``), each ``[x, y, z]``.
 """
 
 from __future__ import annotations
@@ -218,6 +219,26 @@ class VoxelsModel(_Strict):
     cells: list[Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=3, max_length=3)]]
 
 
+class MovingSphereModel(_Strict):
+    type: Literal["sphere"]
+    radius: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    waypoints: Annotated[list[Point3], Field(min_length=1)]
+    speed: Speed = 1.0
+    mode: Literal[MODES] = "loop"
+
+
+class MovingBoxModel(_Strict):
+    type: Literal["box"]
+    width: Positive
+    height: Positive
+    depth: Positive
+    waypoints: Annotated[list[Point3], Field(min_length=1)]
+    speed: Speed = 1.0
+    mode: Literal[MODES] = "loop"
+
+
+Mover3 = Annotated[MovingSphereModel | MovingBoxModel, Field(discriminator="type")]
+_MOVER3_MODELS = {"sphere": MovingSphereModel, "box": MovingBoxModel}
 Obstacle3 = Annotated[SphereModel | BoxModel | CylinderModel | ConeModel | TetrahedronModel | VoxelsModel,
                       Field(discriminator="type")]
 Zone3 = Annotated[SphereModel | ZoneBoxModel, Field(discriminator="type")]
@@ -239,6 +260,7 @@ class Arena3DModel(_Strict):
     start: Zone3
     goal: Zone3
     obstacles: list[Obstacle3] = []
+    movers: list[Mover3] = []
 
 
 
@@ -261,6 +283,8 @@ def _explain3(err: dict) -> str:
     if kind == "extra_forbidden":
         parent = loc[:-1]
         model = Arena3DModel if not parent else _MODELS.get(parent[-1]) if isinstance(parent[-1], str) else None
+        if parent and parent[0] == "movers":
+            model = _MOVER3_MODELS.get(parent[-1]) if isinstance(parent[-1], str) else None
         if parent and parent[-1] == "box" and len(parent) >= 2 and parent[-2] in ("start", "goal"):
             model = ZoneBoxModel
         return "unknown field" + (f"; allowed: {', '.join(model.model_fields)}" if model else "")
@@ -268,6 +292,8 @@ def _explain3(err: dict) -> str:
         return "required field is missing"
     if kind == "union_tag_invalid":
         allowed = "box, sphere" if loc and loc[-1] in ("start", "goal") else ", ".join(_MODELS)
+        if loc and loc[0] == "movers":
+            allowed = ", ".join(_MOVER3_MODELS)
         got = err.get("input", {}).get("type") if isinstance(err.get("input"), dict) else None
         return f"unknown type {got!r}; allowed: {allowed}"
     if kind == "union_tag_not_found":
@@ -297,9 +323,11 @@ def _arena3d_from_dict(data: Any, *, source: str = "arena") -> Arena:
         i = next(i for i, o in enumerate(m.obstacles) if o.type == "cone" and o.height == 0)
         raise InputError("must not be 0 (signed, along the axis)", source=source, field=f"obstacles[{i}].height")
     try:
-        return Arena(m.width, m.height, shape("start", m.start), shape("goal", m.goal),
-                     tuple(shape(f"obstacles[{i}]", o) for i, o in enumerate(m.obstacles)), m.resolution,
-                     m.min_gap, m.name, depth=m.depth)
+        movers = tuple(_with_field(f"movers[{i}]", lambda v: arena_mover_from_dict(v.model_dump()), v)
+                       for i, v in enumerate(m.movers))
+        return _checked_movers(Arena(m.width, m.height, shape("start", m.start), shape("goal", m.goal),
+                                     tuple(shape(f"obstacles[{i}]", o) for i, o in enumerate(m.obstacles)),
+                                     m.resolution, m.min_gap, m.name, movers, depth=m.depth))
     except InputError as e:
         raise e.with_source(source) from None
 
@@ -311,9 +339,12 @@ def _arena3d_to_dict(arena: Arena) -> dict:
         d.pop("rotation", None)
         return d
 
-    return {"version": 1, "name": arena.name, "width": arena.width, "height": arena.height, "depth": arena.depth,
-            "resolution": arena.resolution, "min_gap": arena.min_gap, "start": zone(arena.start),
-            "goal": zone(arena.goal), "obstacles": [o.to_dict() for o in arena.obstacles]}
+    doc = {"version": 1, "name": arena.name, "width": arena.width, "height": arena.height, "depth": arena.depth,
+           "resolution": arena.resolution, "min_gap": arena.min_gap, "start": zone(arena.start),
+           "goal": zone(arena.goal), "obstacles": [o.to_dict() for o in arena.obstacles]}
+    if arena.movers:
+        doc["movers"] = [m.to_dict() for m in arena.movers]
+    return doc
 
 
 
@@ -385,11 +416,16 @@ def _arena_from_model(m: ArenaModel) -> Arena:
     obstacles = tuple(_with_field(f"obstacles[{i}]", shape, o) for i, o in enumerate(m.obstacles))
     movers = tuple(_with_field(f"movers[{i}]", lambda v: arena_mover_from_dict(v.model_dump()), v)
                    for i, v in enumerate(m.movers))
-    arena = Arena(
+    return _checked_movers(Arena(
         width=m.width, height=m.height, resolution=m.resolution, min_gap=m.min_gap,
         name=m.name, start=start, goal=goal, obstacles=obstacles, movers=movers,
-    )
-    if movers:  # every track on free cells of the map, no corner cut (InputError naming movers[i])
+    ))
+
+
+def _checked_movers(arena: Arena) -> Arena:
+    """``arena`` once every mover's track is on free cells of its map, no corner cut (else an
+    InputError naming ``movers[i]``)."""
+    if arena.movers:
         from .grid import rasterise
 
         Movers(arena.mover_specs(), rasterise(arena)[0])
