@@ -234,7 +234,7 @@ def test_cli_run_with_sensing(tmp_path, capsys):
     (["--planner", "astar", "--sensing", "4"], "does not sense in voxel worlds"),
     (["--planner", "dstar-lite", "--sensing", "40"], "at most 16"),
     (["--planner", "dstar-lite", "--sensing", "0.5"], "--sensing"),
-    (["--planner", "dstar-lite", "--sensing", "4", "--movers", "2"], "--movers"),
+    (["--planner", "astar", "--movers", "2"], "give --sensing R"),
 ])
 def test_cli_bad_sensing_exit_2(flags, says, capsys):
     code = main(["run", str(CUP), "--start", "13,13,13", "--goal", "29,30,30", "--no-figures", *flags])

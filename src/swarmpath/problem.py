@@ -62,9 +62,9 @@ class Problem:
     movers : tuple
         Moving obstacles (:mod:`swarmpath.world.movers` specs); empty: a static map.
     walkers : int
-        Random walkers of one voxel in a voxel world (``--movers K``, :class:`~swarmpath.world.movers.VoxelWalkers`),
-        placed away from the robots and the goal by the planner that meets them; 0 in 2D, whose
-        random walkers are specs among ``movers``.
+        Random walkers of one voxel in a voxel world (``--movers K``), besides ``movers``, placed away
+        from the robots and the goal by the planner that meets them
+        (:func:`~swarmpath.world.movers.run_movers`); 0 in 2D, whose random walkers are specs among ``movers``.
     mover_seed : int
         Seed of the movers' own random stream (random walkers), independent of
         the planner's, so that every planner meets the same movers.

@@ -57,14 +57,15 @@ there are finitely many; the believed walls are real and unknown voxels optimist
 while the goal can be reached, ``g`` is finite. When no robot has a finite ``g``, the known
 walls alone cut the goal off: ``unreachable`` is a proof.
 
-*Random walkers* (``problem.walkers``, :class:`~swarmpath.world.movers.Movers`) move
-once a step after the robots, around them. A robot senses a voxel a walker covers as blocked
-(walkers hide what is behind them too) until it senses it free again, tells it from a wall
-(:attr:`VoxelTeamRun.mover_seen`), and never enters a voxel a walker covers. The fields count
-a walker where it is sensed now only (a voxel a walker was seen on and not sensed since is
-free for them, as unknown voxels are), so that a walker seen once never walls a way off for good. With walkers the
-goal is reached as long as they let the robots by, which the step limit bounds; ``unreachable``
-is then decided on the known walls alone (a second search when no robot has a finite ``g``).
+*Movers* (``problem.walkers`` random walkers and the ``problem.movers`` on tracks,
+:class:`~swarmpath.world.movers.Movers`) move once a step after the robots, around them. A
+robot senses a voxel a mover covers as blocked (movers hide what is behind them too) until it
+senses it free again, tells it from a wall (:attr:`VoxelTeamRun.mover_seen`), and never enters
+a voxel a mover covers. The fields count a mover where it is sensed now only (a voxel a mover
+was seen on and not sensed since is free for them, as unknown voxels are), so that a mover seen
+once never walls a way off for good. With movers the goal is reached as long as they let the
+robots by, which the step limit bounds; ``unreachable`` is then decided on the known walls alone
+(a second search when no robot has a finite ``g``).
 
 *Why a module of its own.* The 2D sensing swarm repairs its field in place with a kernel
 that counts two kinds of moves (:mod:`swarmpath.kernels.repair`), and its legal bits and
@@ -191,7 +192,7 @@ class VoxelTeamRun:
         With ``validate``, every motion rule broken (:func:`~swarmpath.swarm.motion.check_transition`, and with walkers
         :func:`check_walkers3`) and every move not allowed when it was made.
     movers : int64 ``(steps + 1, K, 3)`` or None
-        The random walkers' voxels at every step (None without walkers).
+        Every mover's anchor voxel at every step (a random walker's voxel; None without movers).
     mover_seen : bool ``(Z, Y, X)``
         Voxels some robot sensed a walker on.
     """
