@@ -292,3 +292,17 @@ def test_a_3d_arena_with_movers_needs_sensing(tmp_path, capsys):
                  "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err
     assert "give --sensing R" in err and "dome_movers.toml" in err and len(err.strip().splitlines()) == 1
+
+
+def test_without_a_sensor_dstar_lite_knows_the_changing_map_and_pso_refuses_movers():
+    b, specs = _track_movers()
+    problem = replace(problem_from_blocked(b, (1, 1, 1), (2, 10, 5)), movers=specs, walkers=4, mover_seed=2)
+    r = solve(problem, "dstar-lite")
+    assert r.success and r.summary["sensing"] is None and r.agents.movers.shape == (r.steps + 1, 7, 3)
+    offsets = [s.offsets() for s in specs] + [np.zeros((1, 3), np.int64)] * 4
+    for t in range(r.steps):
+        fb, fa = _footprints(r.agents.movers, offsets, t), _footprints(r.agents.movers, offsets, t + 1)
+        assert check_transition_with_movers(b, r.frames[t], r.frames[t + 1], fb, fa) == [], t
+    with pytest.raises(InputError, match="give --sensing R") as e:
+        solve(problem, "pso")
+    assert e.value.field == "movers"

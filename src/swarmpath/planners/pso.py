@@ -311,6 +311,8 @@ def plan_voxels(problem: Problem, options: PSOOptions, rng: np.random.Generator,
     o = options
     if problem.sensor is not None:
         return plan_sensing3(problem, o, recording=recording, stop=stop)
+    if problem.movers or problem.walkers:
+        raise InputError("movers in a voxel world meet the sensing swarm only; give --sensing R", field="movers")
     swarm = SwarmParams(robots=o.robots, inertia=o.inertia, c1=o.c1, c2=o.c2, v_max=o.v_max,
                         init_speed=o.init_speed, rounds=o.rounds)
     fparams = FieldParams(source_power=o.source_power, ring_spacing=o.ring_spacing, vicinity_cost=o.vicinity_cost)
