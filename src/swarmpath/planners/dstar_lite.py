@@ -69,16 +69,16 @@ planner's step over the voxels, with the search of :mod:`swarmpath.kernels.dstar
    only; one of ``R < sqrt 3`` plans no space diagonals.
 
 *Movers* (the problem's ``movers`` on tracks and ``walkers`` random walkers, placed away from the
-start and the goal from the movers' own stream ``problem.mover_seed``: :func:`swarmpath.world.movers.run_movers`)
-move once a step after the robot, around it, as in 2D: the robot senses a voxel a mover covers as
+start and the goal from the movers' own stream ``problem.mover_seed``:
+:func:`swarmpath.world.movers.run_movers`) move once a step after the robot, around it, as in 2D: the robot senses a voxel a mover covers as
 blocked (a mover hides what is behind it) until it senses it free again, the search repairs both
 kinds of change, the robot never enters a voxel a mover covers now, and a believed map that cuts
 the goal off is decided on the known walls alone (the voxels believed blocked but for those a mover
 was seen on): no way there either is ``failed`` / ``unreachable``, else the robot takes one move
 towards the goal on the walls' map when it is allowed now, or waits (``stats["wall_steps"]``). The
 agent record's ``movers`` is every mover's anchor voxel at every step. Without movers the world is
-static, so a believed map that cuts the goal off proves it unreachable. Results: ``solved`` / ``goal`` where ``problem.at_goal``
-holds; ``approximate`` / ``step_limit`` at the budget (the smaller of the problem's step
+static, so a believed map that cuts the goal off proves it unreachable. Results: ``solved`` /
+``goal`` where ``problem.at_goal`` holds; ``approximate`` / ``step_limit`` at the budget (the smaller of the problem's step
 limit, with sensing at least the number of free voxels, and ``max_steps``). The path is the
 walk without its loops; the frames are the walk itself. ``summary``: ``sensing``,
 ``sensor_model``, ``first_arrival_step``, ``distance_travelled`` ``{"first", "total"}``,

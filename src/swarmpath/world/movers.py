@@ -196,7 +196,8 @@ class RectMover:
 
 @dataclass(frozen=True)
 class RandomWalker:
-    """A one-cell mover starting at ``cell`` ``(x, y)`` or ``(x, y, z)`` that takes a random legal move (or stays) each step."""
+    """A one-cell mover starting at ``cell`` ``(x, y)`` or ``(x, y, z)`` that takes a random legal
+    move (or stays) each step."""
 
     cell: tuple[int, ...]
     kind: ClassVar[str] = "walker"
@@ -524,7 +525,8 @@ class Movers:
         return self.offsets(i) + self._a.anchor[i]
 
     def covered_flat(self) -> np.ndarray:
-        """int64 ``(P,)``: every mover's covered cells, flat in the map's C order (a cell covered twice is listed twice)."""
+        """int64 ``(P,)``: every mover's covered cells, flat in the map's C order (a cell covered
+        twice is listed twice)."""
         a = self._a
         c = a.off + np.repeat(a.anchor, np.diff(a.ostart), axis=0)
         return c @ a.stride
