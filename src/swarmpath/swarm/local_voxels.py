@@ -57,14 +57,15 @@ there are finitely many; the believed walls are real and unknown voxels optimist
 while the goal can be reached, ``g`` is finite. When no robot has a finite ``g``, the known
 walls alone cut the goal off: ``unreachable`` is a proof.
 
-*Random walkers* (``problem.walkers``, :class:`~swarmpath.world.movers.VoxelWalkers`) move
-once a step after the robots, around them. A robot senses a voxel a walker covers as blocked
-(walkers hide what is behind them too) until it senses it free again, tells it from a wall
-(:attr:`VoxelTeamRun.mover_seen`), and never enters a voxel a walker covers. The fields count
-a walker where it is sensed now only (a voxel a walker was seen on and not sensed since is
-free for them, as unknown voxels are), so that a walker seen once never walls a way off for good. With walkers the
-goal is reached as long as they let the robots by, which the step limit bounds; ``unreachable``
-is then decided on the known walls alone (a second search when no robot has a finite ``g``).
+*Movers* (``problem.walkers`` random walkers and the ``problem.movers`` on tracks,
+:class:`~swarmpath.world.movers.Movers`) move once a step after the robots, around them. A
+robot senses a voxel a mover covers as blocked (movers hide what is behind them too) until it
+senses it free again, tells it from a wall (:attr:`VoxelTeamRun.mover_seen`), and never enters
+a voxel a mover covers. The fields count a mover where it is sensed now only (a voxel a mover
+was seen on and not sensed since is free for them, as unknown voxels are), so that a mover seen
+once never walls a way off for good. With movers the goal is reached as long as they let the
+robots by, which the step limit bounds; ``unreachable`` is then decided on the known walls alone
+(a second search when no robot has a finite ``g``).
 
 *Why a module of its own.* The 2D sensing swarm repairs its field in place with a kernel
 that counts two kinds of moves (:mod:`swarmpath.kernels.repair`), and its legal bits and
@@ -94,7 +95,7 @@ from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation, Stepwise, run_engine
 from .state import SwarmState
 from .team import TEAM_RULES
-from ..world.movers import VoxelWalkers, random_walkers3
+from ..world.movers import run_movers
 from .motion import check_transition, meet3
 
 _AXES = (MOVES3 != 0).sum(axis=1)
@@ -191,7 +192,7 @@ class VoxelTeamRun:
         With ``validate``, every motion rule broken (:func:`~swarmpath.swarm.motion.check_transition`, and with walkers
         :func:`check_walkers3`) and every move not allowed when it was made.
     movers : int64 ``(steps + 1, K, 3)`` or None
-        The random walkers' voxels at every step (None without walkers).
+        Every mover's anchor voxel at every step (a random walker's voxel; None without movers).
     mover_seen : bool ``(Z, Y, X)``
         Voxels some robot sensed a walker on.
     """
@@ -238,11 +239,7 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     explore = followers != "dstar"
     seconds = {"sense": 0.0, "fields": 0.0, "step": 0.0}
     state = {"goal": None, "front": None, "known": -1, "searches": 0, "walls": None}
-    walkers = None
-    if problem.walkers:
-        mrng = np.random.default_rng(problem.mover_seed)
-        walkers = VoxelWalkers(random_walkers3(problem.walkers, truth, np.vstack([cells, [[gx, gy, gz]]]), mrng),
-                               truth, mrng)
+    walkers = run_movers(problem.movers, problem.walkers, truth, np.vstack([cells, [[gx, gy, gz]]]), problem.mover_seed)
     track = [] if walkers is None else [walkers.cells.copy()]
     mover_seen = np.zeros(shape, dtype=bool)
 
