@@ -30,7 +30,8 @@ from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.sensing.sensors import SensorModel
 from swarmpath.sensing.belief import VoxelBelief
 from swarmpath.sensing.sensors import sense3
-from swarmpath.swarm.local_voxels import VolumeFields, check_walkers3, frontier_voxels, max_axes, run_voxel_team
+from swarmpath.swarm.local_voxels import VolumeFields, frontier_voxels, max_axes, run_voxel_team
+from swarmpath.swarm.motion import check_transition_with_movers
 from swarmpath.swarm.team import TEAM_RULES
 from swarmpath.swarm.motion import check_transition as check_transition3
 from swarmpath.swarm.motion import count_violations as count_violations3
@@ -71,7 +72,7 @@ def _check_run(b, sensor, frames, walkers=None):
         assert check_transition3(b, before, after) == [], t
         seen_by = b
         if walkers is not None:
-            assert check_walkers3(b, before, after, walkers[t], walkers[t + 1]) == [], t
+            assert check_transition_with_movers(b, before, after, walkers[t], walkers[t + 1]) == [], t
             seen_by = b.copy()
             seen_by[walkers[t][:, 2], walkers[t][:, 1], walkers[t][:, 0]] = True
         own = [set(sense3(sensor, c, seen_by).tolist()) for c in before]
@@ -290,4 +291,4 @@ def test_generated_worlds_all_reached(family):
             res = plan_voxels(walked, PSO(robots=30), np.random.default_rng(0))
             assert res.success and count_violations3(b, res.frames) == 0, (family, size, seed, "walkers")
             f, w = res.frames, res.agents.movers
-            assert all(check_walkers3(b, f[t], f[t + 1], w[t], w[t + 1]) == [] for t in range(len(f) - 1))
+            assert all(check_transition_with_movers(b, f[t], f[t + 1], w[t], w[t + 1]) == [] for t in range(len(f) - 1))

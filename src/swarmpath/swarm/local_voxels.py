@@ -96,7 +96,7 @@ from .simulate import Recording, Simulation, Stepwise, run_engine
 from .state import SwarmState
 from .team import TEAM_RULES
 from ..world.movers import run_movers
-from .motion import check_transition, meet3
+from .motion import check_transition, check_transition_with_movers
 
 _AXES = (MOVES3 != 0).sum(axis=1)
 _ALL = Recording()
@@ -190,7 +190,7 @@ class VoxelTeamRun:
         Seconds by part of the step: ``sense``, ``fields``, ``step``.
     violations : list of str
         With ``validate``, every motion rule broken (:func:`~swarmpath.swarm.motion.check_transition`, and with walkers
-        :func:`check_walkers3`) and every move not allowed when it was made.
+        :func:`~swarmpath.swarm.motion.check_transition_with_movers`) and every move not allowed when it was made.
     movers : int64 ``(steps + 1, K, 3)`` or None
         Every mover's anchor voxel at every step (a random walker's voxel; None without movers).
     mover_seen : bool ``(Z, Y, X)``
@@ -312,10 +312,11 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
                 if max(map(abs, d)) <= 1 and not int(bits[i]) >> move_index(d) & 1:
                     bad.append(f"robot {i} took move {tuple(d)} from {tuple(p[i].tolist())}, not allowed now")
         if walkers is not None:
+            covered = walkers.footprints() if validate else None
             walkers.step(p, new)
             track.append(walkers.cells.copy())
             if validate:
-                bad += check_walkers3(truth, p, new, track[-2], track[-1])
+                bad += check_transition_with_movers(truth, p, new, covered, walkers.footprints())
         if validate:
             violations.extend(f"step {k}: {b}" for b in bad)
         travelled += np.sqrt(((new - p) ** 2).sum(axis=1))
@@ -344,29 +345,6 @@ def run_voxel_team(problem, cells: np.ndarray, *, followers: str = TEAM_RULES[0]
     goal = state["goal"].reshape(zs + 2, ys + 2, xs + 2)[1:-1, 1:-1, 1:-1].copy()
     return VoxelTeamRun(sim, belief, arrival, travelled, goal, state["searches"], seconds, violations,
                         None if walkers is None else np.stack(track).astype(np.int64), mover_seen)
-
-
-def check_walkers3(blocked: np.ndarray, robots_before: np.ndarray, robots_after: np.ndarray,
-                   walkers_before: np.ndarray, walkers_after: np.ndarray) -> list[str]:
-    """Every rule between robots and random walkers broken in one step (empty when none): a robot
-    entering a voxel a walker covered as the robots moved, a walker on a robot's voxel after the
-    step, a walker's move that breaks the motion rules on the true map (one voxel, a free box),
-    a robot and a walker whose moves swap or cross (exact segment geometry)."""
-    out = []
-    rb, ra = np.asarray(robots_before).tolist(), np.asarray(robots_after).tolist()
-    wb, wa = np.asarray(walkers_before).tolist(), np.asarray(walkers_after).tolist()
-    covered, robots = set(map(tuple, wb)), set(map(tuple, ra))
-    for i, q in enumerate(ra):
-        if tuple(q) in covered:
-            out.append(f"robot {i} is on {tuple(q)}, which a walker covered as it moved")
-    for j, (p, q) in enumerate(zip(wb, wa)):
-        if tuple(q) in robots:
-            out.append(f"walker {j} is on a robot's voxel {tuple(q)}")
-        out += [f"walker {j}: {b}" for b in check_transition(blocked, [p], [q])]
-        for i in range(len(ra)):
-            if p != q and rb[i] != ra[i] and meet3(p, q, rb[i], ra[i]) is not None:
-                out.append(f"walker {j} and robot {i} met: {tuple(p)}->{tuple(q)}, {tuple(rb[i])}->{tuple(ra[i])}")
-    return out
 
 
 def _walked_fields(followers, n, leader, scout, goal_known, state, here) -> list[np.ndarray]:
@@ -447,4 +425,4 @@ def _cells(flat: np.ndarray, dims) -> np.ndarray:
     return np.stack([x - 1, y - 1, z - 1], axis=1)
 
 
-__all__ = ["VolumeFields", "VoxelTeamRun", "check_walkers3", "frontier_voxels", "max_axes", "run_voxel_team"]
+__all__ = ["VolumeFields", "VoxelTeamRun", "frontier_voxels", "max_axes", "run_voxel_team"]
