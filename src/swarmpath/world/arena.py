@@ -142,14 +142,7 @@ class Arena:
                     )
             else:
                 self._check_inside(ob, f"obstacles[{i}]")
-        for i, mv in enumerate(self.movers):
-            if not isinstance(mv, (MovingDisc, MovingRectangle)):
-                raise InputError(f"must be a moving disc or rectangle, got {type(mv).__name__}", field=f"movers[{i}]")
-            for j, point in enumerate(mv.waypoints):
-                if len(point) != 2:
-                    raise InputError(f"a 2D arena's waypoints are points x, y; got {list(point)}",
-                                     field=f"movers[{i}].waypoints[{j}]")
-                self._check_inside(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
+        self._check_movers(2, self._check_inside)
 
     def _check3(self) -> None:
         for f in ("width", "height", "depth", "resolution"):
@@ -178,14 +171,20 @@ class Arena:
                 raise InputError(f"unknown obstacle {ob!r}", field=f"obstacles[{i}]")
             if not isinstance(ob, Voxels):
                 self._inside3(ob, f"obstacles[{i}]")
+        self._check_movers(3, self._inside3)
+
+    def _check_movers(self, dims: int, inside) -> None:
+        """Every mover a moving disc or rectangle (a sphere or box in 3D) whose waypoints are points of
+        ``dims`` coordinates, its shape ``inside`` the arena at each."""
+        kinds, axes = ("disc or rectangle", "x, y") if dims == 2 else ("sphere or box", "x, y, z")
         for i, mv in enumerate(self.movers):
             if not isinstance(mv, (MovingDisc, MovingRectangle)):
-                raise InputError(f"must be a moving sphere or box, got {type(mv).__name__}", field=f"movers[{i}]")
+                raise InputError(f"must be a moving {kinds}, got {type(mv).__name__}", field=f"movers[{i}]")
             for j, point in enumerate(mv.waypoints):
-                if len(point) != 3:
-                    raise InputError(f"a 3D arena's waypoints are points x, y, z; got {list(point)}",
+                if len(point) != dims:
+                    raise InputError(f"a {dims}D arena's waypoints are points {axes}; got {list(point)}",
                                      field=f"movers[{i}].waypoints[{j}]")
-                self._inside3(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
+                inside(mv.shape_at(point), f"movers[{i}].waypoints[{j}]")
 
     def _inside3(self, shape: Shape3D, field: str) -> None:
         lo, hi = shape.bounds()
