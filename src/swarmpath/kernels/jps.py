@@ -492,16 +492,14 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
 
 
 @njit(cache=True, nogil=True)
-def jps_footprint(rec, closed, expanded, w2, layer, order):
-    """Write the first ``expanded`` nodes of ``closed`` into ``layer`` (their path length, from the
-    records ``rec``) and ``order`` (their rank, from 1), both ``(H, W)`` of the unpadded grid."""
+def jps_expanded(rec, closed, expanded):
+    """The path lengths (float64, cells) of the first ``expanded`` nodes of ``closed``, from the records
+    ``rec``: what the search's footprint needs once the records go to another search."""
     g = rec.view(np.float64)
+    out = np.empty(expanded, dtype=np.float64)
     for i in range(expanded):
-        v = closed[i]
-        y = v // w2 - 1
-        x = v % w2 - 1
-        layer[y, x] = g[v, G]
-        order[y, x] = i + 1
+        out[i] = g[closed[i], G]
+    return out
 
 
 @njit(cache=True, nogil=True)

@@ -63,7 +63,7 @@ from ..search.geodesic import padded_index, padded_voxels
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit, disc_cells, disc_mask
 from ..stop import NEVER, Chunks
-from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult
+from .base import APPROXIMATE, FAILED, SOLVED, Later, Layers, PlanHooks, PlanResult
 from .options import PlannerOptions
 from .registry import PlannerSpec, register, register_3d
 
@@ -117,6 +117,33 @@ def _records(cells: int):
             _kept.records = (rec, gen)
 
 
+class _Footprint(NamedTuple):
+    """What a jump point search expanded: the nodes in order (flat indices of the grid padded by one
+    cell) and their path lengths, cells; the layer and the order over the grid are made from it
+    when read (two arrays the size of the grid, which would cost more than the search)."""
+
+    nodes: np.ndarray
+    g: np.ndarray
+    shape: tuple[int, int]
+
+    def _cells(self) -> tuple[np.ndarray, np.ndarray]:
+        w2 = self.shape[1] + 2
+        return self.nodes // w2 - 1, self.nodes % w2 - 1
+
+    def layer(self) -> np.ndarray:
+        """float ``(H, W)``: the path length of each expanded node, NaN elsewhere."""
+        out = np.full(self.shape, np.nan)
+        out[self._cells()] = self.g
+        return out
+
+    def order(self) -> np.ndarray:
+        """int ``(H, W)``: the rank (1, 2, ...) in which each node was expanded, 0 elsewhere."""
+        h, w = self.shape
+        out = np.zeros(self.shape, dtype=np.int32 if (h + 2) * (w + 2) < 2**31 else np.int64)
+        out[self._cells()] = np.arange(1, len(self.nodes) + 1, dtype=out.dtype)
+        return out
+
+
 class _Task(NamedTuple):
     """What the search reads of a problem: the obstacles, the start and goal cells ``(x, y)``, and the
     goal tolerance (cells)."""
@@ -162,7 +189,7 @@ class AStarPlanner:
         if outcome == ka.EXHAUSTED:
             return PlanResult(planner=self.name, status=FAILED, reason="unreachable",
                               path=np.array([(sx, sy)], dtype=np.int64), start=(sx, sy), end=(sx, sy),
-                              parameters=params, layers={"expanded": layer}, stats=stats,
+                              parameters=params, layers=Layers({"expanded": layer}), stats=stats,
                               timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
         status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
         limit = step_limit(len(path) - 1)
@@ -171,7 +198,7 @@ class AStarPlanner:
             status, reason = APPROXIMATE, "step_limit"
         stats["history"] = [octile_length(path) if status == SOLVED else None]
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
-                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
+                          end=tuple(path[-1]), parameters=params, layers=Layers({"expanded": layer}), stats=stats,
                           timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
 
     def _cells(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
@@ -205,8 +232,9 @@ class AStarPlanner:
 
     def _jump_points(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
-        layer, stats, order)``; the layer holds the path length of the expanded jump points,
-        ``order`` the rank in which each was expanded (0: not a jump point expanded)."""
+        layer, stats, order)``; the layer (the path length of the expanded jump points) and
+        ``order`` (the rank in which each was expanded, 0: not a jump point expanded) as
+        :class:`~swarmpath.planners.base.Later`, made from the expanded nodes when read."""
         o = self.options
         h, w = task.blocked.shape
         w2 = w + 2
@@ -229,12 +257,10 @@ class AStarPlanner:
 
             outcome = self._search(resume, heap)
             end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
-            layer = np.full((h, w), np.nan)
-            order = np.zeros((h, w), dtype=index)
-            kj.jps_footprint(rec, closed, expanded, w2, layer, order)
+            footprint = _Footprint(closed[:expanded].copy(), kj.jps_expanded(rec, closed, expanded), (h, w))
             path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(rec, w2, end)
         stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
-        return outcome, path, layer, stats, order
+        return outcome, path, Later(footprint.layer), stats, Later(footprint.order)
 
     def _search(self, resume, heap) -> int:
         """Run a search to its end by ``resume(heap, pause) -> (outcome, heap)``: in chunks of

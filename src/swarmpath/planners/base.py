@@ -12,6 +12,7 @@ a per-step callback for live viewers and the run's stop signal.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Protocol, runtime_checkable
 
@@ -158,6 +159,62 @@ class AgentRecord:
                    frame_steps=np.asarray(keep, dtype=np.int64), visited=visited)
 
 
+class Later:
+    """A value made when it is first read: ``make()``, called once, for a grid a planner can build
+    from what it keeps but that few callers read (a search's footprint). A :class:`Layers` entry
+    or :attr:`PlanResult.explored` may be given as one; reading them gives the value."""
+
+    __slots__ = ("make", "_value")
+
+    def __init__(self, make: Callable[[], Any]):
+        self.make = make
+
+    def get(self):
+        """The value (made on the first call)."""
+        try:
+            return self._value
+        except AttributeError:
+            self._value = self.make()
+            return self._value
+
+
+class Layers(Mapping):
+    """A planner's grids by name (:attr:`PlanResult.layers`): a read-only mapping whose values may
+    be given as :class:`Later`, each made the first time it is read and then kept."""
+
+    def __init__(self, grids: Mapping[str, Any]):
+        self._grids = dict(grids)
+
+    def __getitem__(self, name: str):
+        value = self._grids[name]
+        return value.get() if isinstance(value, Later) else value
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._grids)
+
+    def __len__(self) -> int:
+        return len(self._grids)
+
+    def __repr__(self) -> str:
+        return f"Layers({sorted(self._grids)})"
+
+
+class _Made:
+    """The :attr:`PlanResult.explored` field: a :class:`Later` given for it is made on first read."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.slot = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return None  # the field's default
+        value = obj.__dict__[self.slot]
+        return value.get() if isinstance(value, Later) else value
+
+    def __set__(self, obj, value) -> None:
+        obj.__dict__[self.slot] = value
+
+
 @dataclass(frozen=True, eq=False)
 class PlanResult:
     """What a planner returns.
@@ -181,9 +238,10 @@ class PlanResult:
         Seconds spent, by phase (``plan_s`` at least), JSON-ready.
     agents : AgentRecord or None
         The agents' motion, for planners whose agents move on the grid.
-    layers : dict of str to array over the grid
+    layers : mapping of str to array over the grid
         Grids the planner built, by name (``power`` for a potential field,
-        ``pheromone`` for an ant colony...).
+        ``pheromone`` for an ant colony...): a dict, or :class:`Layers` when some are made
+        only when read.
     stats : dict
         Planner-specific figures, JSON-ready (``iterations``, ``evaluations``,
         ``history``: the best length per iteration...).
@@ -192,7 +250,8 @@ class PlanResult:
     explored : int array over the grid or None
         The order of the planner's search: the rank (1, 2, ...) in which it expanded each
         cell, 0 for a cell it never expanded; what a viewer replays to show the search
-        spreading. None: the planner does not say.
+        spreading. None: the planner does not say. A planner may give it as a :class:`Later`,
+        made when first read.
     """
 
     planner: str
@@ -204,10 +263,10 @@ class PlanResult:
     parameters: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     agents: AgentRecord | None = None
-    layers: dict[str, np.ndarray] = field(default_factory=dict)
+    layers: Mapping[str, np.ndarray] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
-    explored: np.ndarray | None = None
+    explored: np.ndarray | None = _Made()
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -233,7 +292,8 @@ class PlanResult:
         """This result with an agent record: its own, or one robot walking the path."""
         if self.agents is not None:
             return self
-        return replace(self, agents=AgentRecord.walk(self.path, recording))
+        return replace(self, agents=AgentRecord.walk(self.path, recording),
+                       explored=self.__dict__["_explored"])  # as given: a Later stays one
 
     # the agent record's fields, as the result of a swarm planner has them
     @property
