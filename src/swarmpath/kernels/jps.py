@@ -31,7 +31,8 @@ Harabor and Grastien 2014): :class:`Boards` holds the free cells as bit rows
 and, transposed, as bit columns, and for each of the four straight directions
 the cells where a jump stops (walls, goal cells, and the cells with a forced
 side: ``side & ~(side << 1)``, free beside the cell and blocked beside the one
-before), built once a search in a few word operations a line. A jump east,
+before), built once a search in a few word operations a line (:func:`fill_boards`, in one compiled
+pass into arrays a caller may keep from one search to the next). A jump east,
 west, south or north is then a scan for the next set bit (a count of trailing
 or leading zeros). The boards of one orientation are interleaved word by word
 (the free cells, the two directions' stops and the goal cells of a 64-cell
@@ -131,17 +132,9 @@ class Boards(NamedTuple):
         return self.col_words[..., 2]
 
 
-@njit(cache=True, nogil=True)
-def _shift_in(packed, rows):
-    """``rows[y + 1]`` = the words of ``packed[y]`` moved up one bit (the padding column 0)."""
-    h, r0 = packed.shape
-    r = rows.shape[1]
-    for y in range(h):
-        carry = _ZERO
-        for k in range(r):
-            v = packed[y, k] if k < r0 else _ZERO
-            rows[y + 1, k] = (v << _ONE) | carry
-            carry = v >> np.uint64(63)
+#: Slots of a word of :class:`Boards`: the free cells, the stops of the jumps towards larger and
+#: smaller positions, the goal cells.
+FREE, FORWARD, BACKWARD, GOAL = 0, 1, 2, 3
 
 
 @njit(cache=True, nogil=True)
@@ -163,64 +156,96 @@ def _transpose64(a):
 
 
 @njit(cache=True, nogil=True)
-def transpose_board(rows, cols):
-    """Fill ``cols`` ``(64 R, C)`` with the bit transpose of ``rows`` ``(L, R)``, 64 x 64 blocks at a time."""
-    lines, r = rows.shape
-    c = cols.shape[1]
+def fill_boards(packed, w, goal_ys, goal_xs, row_words, col_words):
+    """Write the :class:`Boards` of a grid of width ``w`` into ``row_words`` and ``col_words`` (every
+    word: arrays of any content will do): ``packed`` uint64 ``(H, *)`` the blocked cells as bits
+    (``np.packbits(blocked, axis=1, bitorder="little")`` viewed as words), ``goal_ys``,
+    ``goal_xs`` the goal cells of the unpadded grid."""
+    h = packed.shape[0]
+    r = row_words.shape[1]
+    c = col_words.shape[1]
+    r0 = packed.shape[1]
+    top = np.uint64(63)
+    row_words[:] = _ZERO
+    col_words[:] = _ZERO
+    for y in range(h):  # the free cells, moved up one bit for the padding column
+        carry = _ZERO
+        for k in range(r):
+            v = ~packed[y, k] if k < r0 else _ZERO
+            row_words[y + 1, k, FREE] = (v << _ONE) | carry
+            carry = v >> top
+    last = w + 1  # clear the bits from the padding column W + 1 on
+    for y in range(1, h + 1):
+        for k in range(r):
+            lo = k << 6
+            if lo + 64 <= last:
+                continue
+            if lo >= last:
+                row_words[y, k, FREE] = _ZERO
+            else:
+                row_words[y, k, FREE] &= (_ONE << np.uint64(last - lo)) - _ONE
+    for i in range(goal_ys.shape[0]):
+        y = goal_ys[i] + 1
+        x = goal_xs[i] + 1
+        row_words[y, x >> 6, GOAL] |= _ONE << np.uint64(x & 63)
+        col_words[x, y >> 6, GOAL] |= _ONE << np.uint64(y & 63)
     buf = np.empty(64, dtype=np.uint64)
-    for bi in range(c):
-        for bj in range(r):
-            for i in range(64):  # reversed in and out: the anti-transpose becomes the transpose
+    lines = h + 2
+    for bi in range(c):  # the transpose, 64 x 64 bits at a time, reversed in and out: the
+        for bj in range(r):  # anti-transpose becomes the transpose
+            for i in range(64):
                 y = 64 * bi + 63 - i
-                buf[i] = rows[y, bj] if y < lines else _ZERO
+                buf[i] = row_words[y, bj, FREE] if y < lines else _ZERO
             _transpose64(buf)
             for i in range(64):
-                cols[64 * bj + i, bi] = buf[63 - i]
+                col_words[64 * bj + i, bi, FREE] = buf[63 - i]
+    _stops(row_words, h + 1)
+    _stops(col_words, w + 1)
 
 
 @njit(cache=True, nogil=True)
-def stop_boards(free, goals, lines, fwd, bwd):
-    """Fill lines ``1 .. lines - 1`` of ``fwd`` and ``bwd`` with the stops of the jumps along the
-    lines of ``free`` towards larger and smaller positions (see :class:`Boards`)."""
-    r = free.shape[1]
+def _stops(words, lines):
+    """The slots :data:`FORWARD` and :data:`BACKWARD` of lines ``1 .. lines - 1`` of ``words``, the stops of
+    the jumps along each line towards larger and smaller positions, from the slots :data:`FREE` and
+    :data:`GOAL` (see :class:`Boards`)."""
+    r = words.shape[1]
     top = np.uint64(63)
     for line in range(1, lines):
         for k in range(r):
-            a = free[line - 1, k]
-            b = free[line + 1, k]
-            a_lo = free[line - 1, k - 1] >> top if k > 0 else _ZERO
-            b_lo = free[line + 1, k - 1] >> top if k > 0 else _ZERO
-            a_hi = free[line - 1, k + 1] << top if k + 1 < r else _ZERO
-            b_hi = free[line + 1, k + 1] << top if k + 1 < r else _ZERO
-            base = goals[line, k] | ~free[line, k]
-            fwd[line, k] = base | (a & ~((a << _ONE) | a_lo)) | (b & ~((b << _ONE) | b_lo))
-            bwd[line, k] = base | (a & ~((a >> _ONE) | a_hi)) | (b & ~((b >> _ONE) | b_hi))
+            a = words[line - 1, k, FREE]
+            b = words[line + 1, k, FREE]
+            a_lo = words[line - 1, k - 1, FREE] >> top if k > 0 else _ZERO
+            b_lo = words[line + 1, k - 1, FREE] >> top if k > 0 else _ZERO
+            a_hi = words[line - 1, k + 1, FREE] << top if k + 1 < r else _ZERO
+            b_hi = words[line + 1, k + 1, FREE] << top if k + 1 < r else _ZERO
+            base = words[line, k, GOAL] | ~words[line, k, FREE]
+            words[line, k, FORWARD] = base | (a & ~((a << _ONE) | a_lo)) | (b & ~((b << _ONE) | b_lo))
+            words[line, k, BACKWARD] = base | (a & ~((a >> _ONE) | a_hi)) | (b & ~((b >> _ONE) | b_hi))
 
 
-def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray]) -> Boards:
-    """The :class:`Boards` of the obstacle grid ``blocked`` ``(H, W)`` and the goal cells ``(ys, xs)``."""
-    free = ~np.asarray(blocked, dtype=bool)
-    h, w = free.shape
+def board_shapes(shape: tuple[int, int]) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """The shapes of :attr:`Boards.row_words` and :attr:`Boards.col_words` of a grid ``(H, W)``."""
+    h, w = shape
     r = (w + 2 + 63) // 64
     c = (h + 2 + 63) // 64
-    packed = np.packbits(free, axis=1, bitorder="little")
+    return (h + 2, r, 4), (64 * r, c, 4)
+
+
+def boards(blocked: np.ndarray, goal_cells: tuple[np.ndarray, np.ndarray], out: Boards | None = None) -> Boards:
+    """The :class:`Boards` of the obstacle grid ``blocked`` ``(H, W)`` and the goal cells ``(ys, xs)``,
+    written into ``out`` (arrays of :func:`board_shapes`) when given."""
+    blocked = np.ascontiguousarray(blocked, dtype=bool)
+    h, w = blocked.shape
+    packed = np.packbits(blocked, axis=1, bitorder="little")
     nbytes = -(-packed.shape[1] // 8) * 8
     if nbytes != packed.shape[1]:
         packed = np.concatenate([packed, np.zeros((h, nbytes - packed.shape[1]), np.uint8)], axis=1)
-    rows = np.zeros((h + 2, r), dtype=np.uint64)
-    _shift_in(packed.view(np.uint64), rows)
-    cols = np.zeros((64 * r, c), dtype=np.uint64)
-    transpose_board(rows, cols)
-    ys, xs = (np.asarray(v, dtype=np.int64) + 1 for v in goal_cells)
-    goal_rows = np.zeros_like(rows)
-    goal_cols = np.zeros_like(cols)
-    np.bitwise_or.at(goal_rows, (ys, xs >> 6), np.left_shift(np.uint64(1), (xs & 63).astype(np.uint64)))
-    np.bitwise_or.at(goal_cols, (xs, ys >> 6), np.left_shift(np.uint64(1), (ys & 63).astype(np.uint64)))
-    east, west = np.zeros_like(rows), np.zeros_like(rows)
-    south, north = np.zeros_like(cols), np.zeros_like(cols)
-    stop_boards(rows, goal_rows, h + 1, east, west)
-    stop_boards(cols, goal_cols, w + 1, south, north)
-    return Boards(np.stack([rows, east, west, goal_rows], axis=-1), np.stack([cols, south, north, goal_cols], axis=-1))
+    if out is None:
+        rs, cs = board_shapes((h, w))
+        out = Boards(np.empty(rs, dtype=np.uint64), np.empty(cs, dtype=np.uint64))
+    ys, xs = (np.ascontiguousarray(v, dtype=np.int64) for v in goal_cells)
+    fill_boards(packed.view(np.uint64), w, ys, xs, out.row_words, out.col_words)
+    return out
 
 
 #: Columns of a node record (see :func:`jump_point_search`): ``g`` (float64 bits) and the meta word,
@@ -239,11 +264,6 @@ _PARENT = np.uint64(NO_PARENT)
 @njit(cache=True, nogil=True, inline="always")
 def _meta(gen, came, parent):
     return (np.uint64(gen) << _GEN_AT) | (np.uint64(came) << _CAME_AT) | np.uint64(parent)
-
-
-#: Slots of a word of :class:`Boards`: the free cells, the stops of the jumps towards larger and
-#: smaller positions, the goal cells.
-FREE, FORWARD, BACKWARD, GOAL = 0, 1, 2, 3
 
 
 @njit(cache=True, nogil=True, inline="always")

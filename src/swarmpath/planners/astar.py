@@ -117,6 +117,23 @@ def _records(cells: int):
             _kept.records = (rec, gen)
 
 
+@contextmanager
+def _boards(shape: tuple[int, int]):
+    """Arrays for the :class:`~swarmpath.kernels.jps.Boards` of a grid of ``shape`` (the thread's kept
+    ones when of that shape, else new ones, kept afterwards up to :data:`KEEP_RECORDS` cells):
+    the caller's until the block ends."""
+    b = getattr(_kept, "boards", None)
+    _kept.boards = None
+    rows, cols = kj.board_shapes(shape)
+    if b is None or b.row_words.shape != rows or b.col_words.shape != cols:
+        b = kj.Boards(np.empty(rows, dtype=np.uint64), np.empty(cols, dtype=np.uint64))
+    try:
+        yield b
+    finally:
+        if shape[0] * shape[1] <= KEEP_RECORDS:
+            _kept.boards = b
+
+
 class _Footprint(NamedTuple):
     """What a jump point search expanded: the nodes in order (flat indices of the grid padded by one
     cell) and their path lengths, cells; the layer and the order over the grid are made from it
@@ -241,13 +258,13 @@ class AStarPlanner:
         n = (h + 2) * w2
         sx, sy = task.start
         gx, gy = task.goal
-        bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance))
         index = np.int32 if n < 2**31 else np.int64
         closed = np.empty(n, dtype=index)
         slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
-        with _records(n) as (rec, gen):
+        with _records(n) as (rec, gen), _boards((h, w)) as kept:
+            bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance), out=kept)
             heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, rec, gen, shift,
                                                 scale)
 
