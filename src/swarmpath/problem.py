@@ -23,7 +23,6 @@ from .world.grid import (
     build_grid,
     check_blocked,
     check_cell,
-    make_grid,
     rasterise,
     zone_cell,
     zone_cell_nearest,
@@ -320,7 +319,7 @@ def problem_from_blocked(
     unless ``check_reachable`` is False (a planner's checker makes such problems
     on purpose)."""
     if np.ndim(blocked) == 2:
-        blocked = np.asarray(blocked, dtype=bool)
+        blocked = np.ascontiguousarray(blocked, dtype=bool)
     else:
         blocked = check_blocked(blocked, source=source or None, dims=3)
     s = check_cell(start, blocked, "start", source or None)
@@ -329,7 +328,11 @@ def problem_from_blocked(
     smask[s[::-1]] = True
     gmask = np.zeros(blocked.shape, dtype=bool)
     gmask[g[::-1]] = True
-    grid = make_grid(blocked, smask, gmask, goal_cell=g, values=values, resolution=resolution)
+    blocked = blocked.view()  # read-only below, without changing the flags of the caller's array
+    for a in (blocked, smask, gmask):
+        a.setflags(write=False)
+    # the zones are one free cell each (checked above): make_grid's passes over them would change nothing
+    grid = Grid(blocked, smask, gmask, g, values, resolution)
     return _finish(grid, s, goal_tolerance, step_limit, source, check_reachable)
 
 
