@@ -151,7 +151,7 @@ def test_the_kept_node_records_give_every_later_search_the_result_of_fresh_ones(
     big = np.zeros((60, 60), bool)
     plan(problem_from_blocked(big, (0, 0), (59, 59), goal_tolerance=0.0))
     _same_search(plan(p), fresh)
-    rec, _ = astar._kept.records
-    astar._kept.records = (rec, kj.MAX_STAMP - wrap + 1)  # the next searches take the last stamps, then wrap
+    rec, _, closed = astar._kept.records
+    astar._kept.records = (rec, kj.MAX_STAMP - wrap + 1, closed)  # the next searches take the last stamps, then wrap
     for _ in range(wrap + 1):
         _same_search(plan(p), fresh)

@@ -99,22 +99,26 @@ _kept = threading.local()
 
 @contextmanager
 def _records(cells: int):
-    """``(rec, gen)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
-    ``cells`` rows (the thread's kept ones when large enough) and a stamp none of them holds.
-    The records are the caller's until the block ends (a search nested in a hook gets its own)."""
+    """``(rec, gen, closed)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
+    ``cells`` rows (the thread's kept ones when large enough), a stamp none of them holds, and
+    room for the list of expanded nodes. They are the caller's until the block ends (a search
+    nested in a hook gets its own)."""
     if cells >= kj.NO_PARENT:
         raise InputError(f"a grid of {cells} padded cells is too large for jump point search (at most "
                          f"{kj.NO_PARENT - 1}); use expand=cells", field="expand")
-    rec, gen = getattr(_kept, "records", None) or (None, 0)
+    rec, gen, closed = getattr(_kept, "records", None) or (None, 0, None)
     _kept.records = None
     if rec is None or rec.shape[0] < cells or gen >= kj.MAX_STAMP:
         rec, gen = np.zeros((cells, 2), dtype=np.uint64), 0
+    index = np.int32 if cells < 2**31 else np.int64
+    if closed is None or closed.shape[0] < cells or closed.dtype != index:
+        closed = np.empty(cells, dtype=index)
     gen += 1
     try:
-        yield rec, gen
+        yield rec, gen, closed
     finally:
         if rec.shape[0] <= KEEP_RECORDS:
-            _kept.records = (rec, gen)
+            _kept.records = (rec, gen, closed)
 
 
 @contextmanager
@@ -258,12 +262,10 @@ class AStarPlanner:
         n = (h + 2) * w2
         sx, sy = task.start
         gx, gy = task.goal
-        index = np.int32 if n < 2**31 else np.int64
-        closed = np.empty(n, dtype=index)
         slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
-        with _records(n) as (rec, gen), _boards((h, w)) as kept:
+        with _records(n) as (rec, gen, closed), _boards((h, w)) as kept:
             bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance), out=kept)
             heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, rec, gen, shift,
                                                 scale)
