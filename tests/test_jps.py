@@ -155,3 +155,29 @@ def test_the_kept_node_records_give_every_later_search_the_result_of_fresh_ones(
     astar._kept.records = (rec, kj.MAX_STAMP - wrap + 1, closed)  # the next searches take the last stamps, then wrap
     for _ in range(wrap + 1):
         _same_search(plan(p), fresh)
+
+
+def _search_in_pauses(blocked, start, goal, pause, weight):
+    """Jump point search on fresh records, resumed every ``pause`` expansions (0: one call):
+    the outcome, counts, expanded nodes and path."""
+    from swarmpath.kernels import astar as ka
+    from swarmpath.problem import disc_cells
+
+    h, w = blocked.shape
+    w2, n = w + 2, (h + 2) * (w + 2)
+    b = kj.boards(blocked, disc_cells((h, w), goal, 0.0))
+    rec, closed = np.zeros((n, 2), np.uint64), np.zeros(n, np.int64)
+    src, dst = (start[1] + 1) * w2 + start[0] + 1, (goal[1] + 1) * w2 + goal[0] + 1
+    shift, scale = ka.cell_bits(n), ka.tie_scale(n)
+    heap, counts, best_h = kj.jps_begin(w2, src, dst, 0, 0.0, weight, True, rec, 1, shift, scale)
+    outcome = ka.PAUSED
+    while outcome == ka.PAUSED:
+        outcome, heap = kj.jps_resume(b, w2, dst, 0, 0.0, weight, True, 0, rec, 1, closed, shift, scale, heap,
+                                      counts, best_h, pause)
+    return outcome, counts.tolist(), closed[: counts[2]].tolist(), kj.jps_walk_back(rec, w2, counts[4]).tolist()
+
+
+@given(reachable_pairs(max_side=40, max_density=0.4), st.integers(1, 7), st.sampled_from([1.0, 1.5]))
+def test_a_search_resumed_after_every_few_expansions_does_what_one_call_does(case, pause, weight):
+    blocked, start, goal, _ = case
+    assert _search_in_pauses(blocked, start, goal, pause, weight) == _search_in_pauses(blocked, start, goal, 0, weight)

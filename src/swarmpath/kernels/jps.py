@@ -45,6 +45,12 @@ wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
 jump points of a path the moves are all straight or all diagonal, which
 :func:`jps_walk_back` fills back in.
 
+The open list is the 4-ary heap of :mod:`.astar` with a *front*: a pushed entry less than
+every entry of the heap (often a successor of the node just expanded: as far on by ``f``, and
+deeper) waits beside it and is taken next without going through it; the order of expansion
+is the heap's. On the 768-1024 cave maps that took 0.75-0.9 of the search's time, the same
+nodes expanded.
+
 Written by hand: no library of the project's stack (scipy, scikit-image,
 networkx) has jump point search, and pyastar2d's A* cuts corners and costs a
 diagonal move 1. The tests check the lengths against the bucket-queue Dijkstra
@@ -414,11 +420,20 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
     until = expanded + pause if pause > 0 else -1
     outcome = EXHAUSTED
     dirs = np.empty(8, dtype=np.int64)
-    while n > 0:
+    # the front: an entry less than every entry of the heap, taken next without going through it
+    # (a node's successor is often the next node expanded: as far on, and deeper)
+    front = False
+    front_f = 0.0
+    front_k = 0.0
+    while n > 0 or front:
         if expanded == until:
             outcome = PAUSED
             break
-        v, n = _pop(heap, n, mask)
+        if front:
+            v = int(front_k) & mask
+            front = False
+        else:
+            v, n = _pop(heap, n, mask)
         mv = rec[v, META]
         cv = np.int64((mv >> _CAME_AT) & _BYTE)
         if cv & CLOSED:
@@ -497,11 +512,26 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
                 g[j, G] = gj
                 rec[j, META] = _meta(gen, REACHED | e, v)
                 f = gj + weight * heuristic(kind, jx, jy, gx, gy, slack)
+                key = tie_key(gj, deep, j, shift, scale, tie_max)
+                pushed += 1
+                if not front:
+                    if n == 0 or f < heap[_PAD, 0] or (f == heap[_PAD, 0] and key < heap[_PAD, 1]):
+                        front = True
+                        front_f = f
+                        front_k = key
+                        continue
+                elif f < front_f or (f == front_f and key < front_k):
+                    f, front_f = front_f, f
+                    key, front_k = front_k, key
                 if n + _PAD == heap.shape[0]:
                     heap = _grow(heap)
-                _push(heap, n, f, tie_key(gj, deep, j, shift, scale, tie_max))
+                _push(heap, n, f, key)
                 n += 1
-                pushed += 1
+    if front:  # back into the heap, for a search resumed or its open list read
+        if n + _PAD == heap.shape[0]:
+            heap = _grow(heap)
+        _push(heap, n, front_f, front_k)
+        n += 1
     counts[0] = n
     counts[1] = pushed
     counts[2] = expanded
