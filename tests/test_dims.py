@@ -59,6 +59,19 @@ def test_the_goal_mask_is_at_goal_on_every_cell(dims, seed, tolerance):
 
 
 @settings(max_examples=25, deadline=None)
+@given(dims=st.sampled_from(DIMS), seed=st.integers(0, 10_000), tolerance=st.sampled_from([0.0, 0.5, 1.0, 2.5]))
+def test_the_cells_of_the_goal_disc_are_those_of_its_mask(dims, seed, tolerance):
+    from swarmpath.problem import disc_cells, disc_mask
+
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(1, 9, dims))
+    centre = tuple(int(rng.integers(n)) for n in shape[::-1])
+    cells = disc_cells(shape, centre, tolerance)
+    assert all(c.dtype == np.int64 for c in cells)
+    assert [c.tolist() for c in cells] == [c.tolist() for c in np.nonzero(disc_mask(shape, centre, tolerance))]
+
+
+@settings(max_examples=25, deadline=None)
 @given(dims=st.sampled_from(DIMS), seed=st.integers(0, 10_000))
 def test_the_legal_moves_are_the_motion_rules(dims, seed):
     """A move the legal bits allow passes the motion rules' checker, and one they refuse does not."""

@@ -225,6 +225,8 @@ def disc_mask(shape: tuple[int, ...], centre: tuple[int, ...], radius: float) ->
 
 def disc_cells(shape: tuple[int, ...], centre: tuple[int, ...], radius: float) -> tuple[np.ndarray, ...]:
     """``(ys, xs)`` (``(zs, ys, xs)``) int64: the cells of :func:`disc_mask`, row-major."""
+    if radius == 0:  # the centre alone (a neighbour is 1 away)
+        return tuple(np.array([int(v)], dtype=np.int64) for v in centre[::-1])
     corner, inside = _disc_box(shape, centre, radius)
     return tuple(i.astype(np.int64) + c for i, c in zip(np.nonzero(inside), corner))
 
