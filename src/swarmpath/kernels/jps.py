@@ -49,7 +49,10 @@ The open list is the 4-ary heap of :mod:`.astar` with a *front*: a pushed entry 
 every entry of the heap (often a successor of the node just expanded: as far on by ``f``, and
 deeper) waits beside it and is taken next without going through it; the order of expansion
 is the heap's. On the 768-1024 cave maps that took 0.75-0.9 of the search's time, the same
-nodes expanded.
+nodes expanded. Two more changes of the same order there (0.85-0.95 each) make the memory
+reads overlap: the records of a node's jump points are read together once its jumps are
+done, and when a node comes off the heap the record and the board words of the next one are
+read before the node is expanded.
 
 Written by hand: no library of the project's stack (scipy, scikit-image,
 networkx) has jump point search, and pyastar2d's A* cuts corners and costs a
@@ -420,9 +423,13 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
     until = expanded + pause if pause > 0 else -1
     outcome = EXHAUSTED
     dirs = np.empty(8, dtype=np.int64)
+    succ = np.empty((8, 4), dtype=np.int64)
+    succ_g = np.empty(8)
+    succ_meta = np.empty(8, dtype=np.uint64)
     # the front: an entry less than every entry of the heap, taken next without going through it
     # (a node's successor is often the next node expanded: as far on, and deeper)
     front = False
+    touch = _ZERO
     front_f = 0.0
     front_k = 0.0
     while n > 0 or front:
@@ -434,6 +441,12 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
             front = False
         else:
             v, n = _pop(heap, n, mask)
+            if n > 0:  # what the next node will read first, read now: the misses overlap this expansion
+                u = int(heap[_PAD, 1]) & mask
+                ux = u % w2
+                uy = u // w2
+                touch ^= (rec[u, META] ^ rw[uy, ux >> 6, FREE] ^ cw[ux, uy >> 6, FREE] ^ rw[uy - 1, ux >> 6, FREE]
+                          ^ rw[uy + 1, ux >> 6, FREE])
         mv = rec[v, META]
         cv = np.int64((mv >> _CAME_AT) & _BYTE)
         if cv & CLOSED:
@@ -482,6 +495,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
                                 dirs[nd + 1] = e
                         nd += 2
         gv = g[v, G]
+        found = 0  # the jumps first, then the records of the jump points they reached, read together
         for i in range(nd):
             e = dirs[i]
             ex = _DX[e]
@@ -503,11 +517,24 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
             if j < 0:
                 continue
             scanned += k
-            mj = rec[j, META]
+            succ[found, 0] = j
+            succ[found, 1] = jx
+            succ[found, 2] = jy
+            succ[found, 3] = e
+            succ_g[found] = gv + cost
+            found += 1
+        for i in range(found):  # independent reads: their cache misses overlap
+            succ_meta[i] = rec[succ[i, 0], META]
+        for i in range(found):
+            j = succ[i, 0]
+            jx = succ[i, 1]
+            jy = succ[i, 2]
+            e = succ[i, 3]
+            mj = succ_meta[i]
             seen = (mj >> _GEN_AT) == ugen  # reached in this search
             if seen and (mj >> _CAME_AT) & np.uint64(CLOSED):
                 continue
-            gj = gv + cost
+            gj = succ_g[i]
             if not seen or gj < g[j, G]:
                 g[j, G] = gj
                 rec[j, META] = _meta(gen, REACHED | e, v)
@@ -536,6 +563,7 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
     counts[1] = pushed
     counts[2] = expanded
     counts[3] = scanned
+    succ_meta[0] = touch  # (stored, so that the reads are kept)
     counts[4] = best
     best_h[0] = bh
     return outcome, heap
