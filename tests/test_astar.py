@@ -196,3 +196,22 @@ def test_the_disc_allowance_bounds_the_octile_distance_of_a_unit_circle():
     angles = np.linspace(0, np.pi / 2, 10001)
     octile = np.maximum(np.cos(angles), np.sin(angles)) + (SQRT2 - 1) * np.minimum(np.cos(angles), np.sin(angles))
     assert octile.max() == pytest.approx(ka.OCTILE_PER_RADIUS, abs=1e-7) and octile.max() <= ka.OCTILE_PER_RADIUS
+
+
+@given(reachable_pairs(max_side=30, max_density=0.35))
+def test_the_footprint_is_made_when_read_once_and_kept_by_the_walk_and_a_copy(case):
+    """The ``expanded`` layer and ``explored`` of jump point search are made from the expanded
+    nodes when read: each once, the same for the result with its walk and for a pickled copy."""
+    import pickle
+
+    blocked, start, goal, _ = case
+    res = plan(problem_from_blocked(blocked, start, goal, goal_tolerance=0.0))
+    walked = res.with_walk()
+    copy = pickle.loads(pickle.dumps(walked))
+    order, layer = res.explored, res.layers["expanded"]
+    assert res.explored is order and res.layers["expanded"] is layer and walked.explored is order
+    assert order.shape == layer.shape == blocked.shape and (order > 0).sum() == res.stats["expanded"]
+    assert np.array_equal(np.isfinite(layer), order > 0) and sorted(order[order > 0]) == list(
+        range(1, res.stats["expanded"] + 1))
+    assert np.array_equal(copy.explored, order) and np.array_equal(copy.layers["expanded"], layer, equal_nan=True)
+    assert dict(res.layers).keys() == {"expanded"} and layer[start[1], start[0]] == 0.0

@@ -31,7 +31,8 @@ runs out (the path to the expanded node nearest the goal by the heuristic) and
 ``approximate`` / ``step_limit`` when the path has more moves than the
 problem's step limit (cut there, as the robot walking it would stop). The
 layer ``expanded`` is the path length from the start of every expanded node,
-cells (NaN elsewhere): the search's footprint, the jump points alone by default.
+cells (NaN elsewhere): the search's footprint, the jump points alone by default (made from
+the list of expanded jump points when first read, as ``explored`` is).
 The stats count the nodes ``expanded`` and ``pushed``, and with jump points the
 moves ``scanned`` by the jumps that reached one. ``explored`` is the order of the search:
 the rank in which each node was expanded.
