@@ -31,7 +31,8 @@ runs out (the path to the expanded node nearest the goal by the heuristic) and
 ``approximate`` / ``step_limit`` when the path has more moves than the
 problem's step limit (cut there, as the robot walking it would stop). The
 layer ``expanded`` is the path length from the start of every expanded node,
-cells (NaN elsewhere): the search's footprint, the jump points alone by default.
+cells (NaN elsewhere): the search's footprint, the jump points alone by default (made from
+the list of expanded jump points when first read, as ``explored`` is).
 The stats count the nodes ``expanded`` and ``pushed``, and with jump points the
 moves ``scanned`` by the jumps that reached one. ``explored`` is the order of the search:
 the rank in which each node was expanded.
@@ -63,7 +64,7 @@ from ..search.geodesic import padded_index, padded_voxels
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit, disc_cells, disc_mask
 from ..stop import NEVER, Chunks
-from .base import APPROXIMATE, FAILED, SOLVED, PlanHooks, PlanResult
+from .base import APPROXIMATE, FAILED, SOLVED, Later, Layers, PlanHooks, PlanResult
 from .options import PlannerOptions
 from .registry import PlannerSpec, register, register_3d
 
@@ -99,22 +100,70 @@ _kept = threading.local()
 
 @contextmanager
 def _records(cells: int):
-    """``(rec, gen)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
-    ``cells`` rows (the thread's kept ones when large enough) and a stamp none of them holds.
-    The records are the caller's until the block ends (a search nested in a hook gets its own)."""
+    """``(rec, gen, closed)`` for :func:`swarmpath.kernels.jps.jps_begin`: node records of at least
+    ``cells`` rows (the thread's kept ones when large enough), a stamp none of them holds, and
+    room for the list of expanded nodes. They are the caller's until the block ends (a search
+    nested in a hook gets its own)."""
     if cells >= kj.NO_PARENT:
         raise InputError(f"a grid of {cells} padded cells is too large for jump point search (at most "
                          f"{kj.NO_PARENT - 1}); use expand=cells", field="expand")
-    rec, gen = getattr(_kept, "records", None) or (None, 0)
+    rec, gen, closed = getattr(_kept, "records", None) or (None, 0, None)
     _kept.records = None
     if rec is None or rec.shape[0] < cells or gen >= kj.MAX_STAMP:
         rec, gen = np.zeros((cells, 2), dtype=np.uint64), 0
+    index = np.int32 if cells < 2**31 else np.int64
+    if closed is None or closed.shape[0] < cells or closed.dtype != index:
+        closed = np.empty(cells, dtype=index)
     gen += 1
     try:
-        yield rec, gen
+        yield rec, gen, closed
     finally:
         if rec.shape[0] <= KEEP_RECORDS:
-            _kept.records = (rec, gen)
+            _kept.records = (rec, gen, closed)
+
+
+@contextmanager
+def _boards(shape: tuple[int, int]):
+    """Arrays for the :class:`~swarmpath.kernels.jps.Boards` of a grid of ``shape`` (the thread's kept
+    ones when of that shape, else new ones, kept afterwards up to :data:`KEEP_RECORDS` cells):
+    the caller's until the block ends."""
+    b = getattr(_kept, "boards", None)
+    _kept.boards = None
+    rows, cols = kj.board_shapes(shape)
+    if b is None or b.row_words.shape != rows or b.col_words.shape != cols:
+        b = kj.Boards(np.empty(rows, dtype=np.uint64), np.empty(cols, dtype=np.uint64))
+    try:
+        yield b
+    finally:
+        if shape[0] * shape[1] <= KEEP_RECORDS:
+            _kept.boards = b
+
+
+class _Footprint(NamedTuple):
+    """What a jump point search expanded: the nodes in order (flat indices of the grid padded by one
+    cell) and their path lengths, cells; the layer and the order over the grid are made from it
+    when read (two arrays the size of the grid, which would cost more than the search)."""
+
+    nodes: np.ndarray
+    g: np.ndarray
+    shape: tuple[int, int]
+
+    def _cells(self) -> tuple[np.ndarray, np.ndarray]:
+        w2 = self.shape[1] + 2
+        return self.nodes // w2 - 1, self.nodes % w2 - 1
+
+    def layer(self) -> np.ndarray:
+        """float ``(H, W)``: the path length of each expanded node, NaN elsewhere."""
+        out = np.full(self.shape, np.nan)
+        out[self._cells()] = self.g
+        return out
+
+    def order(self) -> np.ndarray:
+        """int ``(H, W)``: the rank (1, 2, ...) in which each node was expanded, 0 elsewhere."""
+        h, w = self.shape
+        out = np.zeros(self.shape, dtype=np.int32 if (h + 2) * (w + 2) < 2**31 else np.int64)
+        out[self._cells()] = np.arange(1, len(self.nodes) + 1, dtype=out.dtype)
+        return out
 
 
 class _Task(NamedTuple):
@@ -162,7 +211,7 @@ class AStarPlanner:
         if outcome == ka.EXHAUSTED:
             return PlanResult(planner=self.name, status=FAILED, reason="unreachable",
                               path=np.array([(sx, sy)], dtype=np.int64), start=(sx, sy), end=(sx, sy),
-                              parameters=params, layers={"expanded": layer}, stats=stats,
+                              parameters=params, layers=Layers({"expanded": layer}), stats=stats,
                               timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
         status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
         limit = step_limit(len(path) - 1)
@@ -171,7 +220,7 @@ class AStarPlanner:
             status, reason = APPROXIMATE, "step_limit"
         stats["history"] = [octile_length(path) if status == SOLVED else None]
         return PlanResult(planner=self.name, status=status, reason=reason, path=path, start=(sx, sy),
-                          end=tuple(path[-1]), parameters=params, layers={"expanded": layer}, stats=stats,
+                          end=tuple(path[-1]), parameters=params, layers=Layers({"expanded": layer}), stats=stats,
                           timings={"plan_s": time.perf_counter() - t0, "search_s": t_search - t0}, explored=order)
 
     def _cells(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
@@ -205,21 +254,20 @@ class AStarPlanner:
 
     def _jump_points(self, task: "_Task") -> tuple[int, np.ndarray | None, np.ndarray, dict, np.ndarray]:
         """Jump point search (:func:`swarmpath.kernels.jps.jump_point_search`): ``(outcome, path,
-        layer, stats, order)``; the layer holds the path length of the expanded jump points,
-        ``order`` the rank in which each was expanded (0: not a jump point expanded)."""
+        layer, stats, order)``; the layer (the path length of the expanded jump points) and
+        ``order`` (the rank in which each was expanded, 0: not a jump point expanded) as
+        :class:`~swarmpath.planners.base.Later`, made from the expanded nodes when read."""
         o = self.options
         h, w = task.blocked.shape
         w2 = w + 2
         n = (h + 2) * w2
         sx, sy = task.start
         gx, gy = task.goal
-        bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance))
-        index = np.int32 if n < 2**31 else np.int64
-        closed = np.empty(n, dtype=index)
         slack = task.tolerance * ka.OCTILE_PER_RADIUS
         src, goal = (sy + 1) * w2 + sx + 1, (gy + 1) * w2 + gx + 1
         kind, deep, shift, scale = ka.HEURISTICS[o.heuristic], o.tie_break == "deep", ka.cell_bits(n), ka.tie_scale(n)
-        with _records(n) as (rec, gen):
+        with _records(n) as (rec, gen, closed), _boards((h, w)) as kept:
+            bits = kj.boards(task.blocked, disc_cells((h, w), task.goal, task.tolerance), out=kept)
             heap, counts, best_h = kj.jps_begin(w2, src, goal, kind, slack, float(o.weight), deep, rec, gen, shift,
                                                 scale)
 
@@ -229,12 +277,10 @@ class AStarPlanner:
 
             outcome = self._search(resume, heap)
             end, expanded, pushed, scanned = counts[4], counts[2], counts[1], counts[3]
-            layer = np.full((h, w), np.nan)
-            order = np.zeros((h, w), dtype=index)
-            kj.jps_footprint(rec, closed, expanded, w2, layer, order)
+            footprint = _Footprint(closed[:expanded].copy(), kj.jps_expanded(rec, closed, expanded), (h, w))
             path = None if outcome == ka.EXHAUSTED else kj.jps_walk_back(rec, w2, end)
         stats = {"expanded": int(expanded), "pushed": int(pushed), "scanned": int(scanned)}
-        return outcome, path, layer, stats, order
+        return outcome, path, Later(footprint.layer), stats, Later(footprint.order)
 
     def _search(self, resume, heap) -> int:
         """Run a search to its end by ``resume(heap, pause) -> (outcome, heap)``: in chunks of
