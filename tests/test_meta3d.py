@@ -15,7 +15,7 @@ from swarmpath.kernels import voxel_path_moves as kv
 from swarmpath.planners import get_spec
 from swarmpath.planners.path_moves import Stream, voxel_task
 from swarmpath.planners.solve import dims_planners, solve
-from swarmpath.search.geodesic import padded_voxels, voxel_distance
+from swarmpath.search.geodesic import padded_cells, voxel_distance
 from swarmpath.search.oracle import voxel_distance_oracle
 from swarmpath.swarm.motion import count_violations as count_violations3
 from swarmpath.problem import problem_from_blocked
@@ -102,7 +102,7 @@ def test_operators_keep_paths_legal(seed, density, which):
             out = kv.shortcut(scr, raw, 8, 4)
             assert kv.path_length(scr, out) <= kv.path_length(scr, raw) + 1e-9
     for p in (a, c, out):
-        cells = padded_voxels(p, task.dims)
+        cells = padded_cells(p, task.dims)
         assert tuple(cells[0]) == (0, 0, 0) and tuple(cells[-1]) == (6, 4, 5)
         assert len(set(p.tolist())) == len(p)  # no loops
         assert _legal_walk(b, cells) and kv.legal_path(scr, p)

@@ -35,5 +35,5 @@ Local planning:
 * :mod:`.dstar_lite`: D* Lite, the one-robot baseline.
 
 The environment: :mod:`.env_moves` (every robot's requested move at once),
-:mod:`.env_windows` (egocentric windows). 3D: :mod:`.voxel_search` (and the volume parts of :mod:`.astar`, :mod:`.fields`); the swarm step of any dimension, 2D and 3D: :mod:`.table_swarm`.
+:mod:`.env_windows` (egocentric windows). Any dimension: :mod:`.bucket_search` (the bucket Dijkstra of volumes' distances and paths); 3D: the volume parts of :mod:`.astar`, :mod:`.fields`; the swarm step of any dimension, 2D and 3D: :mod:`.table_swarm`.
 """

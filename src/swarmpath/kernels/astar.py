@@ -35,7 +35,7 @@ bucket-queue Dijkstra and the expansions against a plain Python A*.
 
 A* over a voxel volume, 26-connected: the optimal baseline in 3D.
 
-The move table is that of :mod:`.voxel_search` (:func:`~.voxel_search.move_offsets`:
+The move table is that of :mod:`.bucket_search` (:func:`~.bucket_search.move_offsets`:
 flat offsets, costs 1, sqrt 2, sqrt 3 and the box a move spans), on the same flat
 volume padded by one voxel of wall, so the border needs no test and a move is legal
 when every voxel of its box is free. Written once with the table (the dimension is
@@ -70,7 +70,7 @@ import numpy as np
 from numba import njit
 
 from ..cells import MOVE_COST, MOVES, SQRT2, SQRT3
-from .voxel_search import box_free
+from .bucket_search import box_free
 
 _DX = np.ascontiguousarray(MOVES[:, 0])
 _DY = np.ascontiguousarray(MOVES[:, 1])
@@ -382,7 +382,7 @@ def voxel_astar(corners, goal_mask, src, goal, dims, offset, cost, box, box_len,
     dims : int64 (3,)
         ``(X, Y, Z)`` of the unpadded volume.
     offset, cost, box, box_len
-        The move table of :func:`~.voxel_search.move_offsets`.
+        The move table of :func:`~.bucket_search.move_offsets`.
     kind, slack, weight, deep, budget
         The heuristic code, its goal allowance, ``w`` of ``f = g + w h``, the tie-break
         (``True``: larger ``g`` first) and the most voxels expanded (0: no limit).

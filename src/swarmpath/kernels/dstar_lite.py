@@ -76,7 +76,7 @@ index. The heap operations are that kernel's (``_put``, ``_drop``); what differs
 the graph, read from a move table instead of unrolled:
 
 * the moves are :data:`swarmpath.cells.MOVES3` (26 neighbours), as flat steps of the
-  padded volume (:func:`swarmpath.kernels.voxel_search.move_offsets`); a move costs
+  padded volume (:func:`swarmpath.kernels.bucket_search.move_offsets`); a move costs
   1, sqrt 2 or sqrt 3 and is legal when every voxel of the box it spans is believed
   free (no corner or edge cutting, :func:`swarmpath.kernels.grids.legal_move_bits`'s rule); the rule is
   symmetric, so predecessors are successors;
@@ -111,7 +111,7 @@ from numba import njit
 
 from ..cells import MOVES, MOVES3, SQRT2, SQRT3
 from .repair import DIAGONAL, NO_PATH, STRAIGHT, moves_distance, pack
-from .voxel_search import move_offsets
+from .bucket_search import move_offsets
 
 _DX = np.ascontiguousarray(MOVES[:, 0])
 _DY = np.ascontiguousarray(MOVES[:, 1])

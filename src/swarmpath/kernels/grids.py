@@ -121,13 +121,23 @@ def _legal_planes(o0, o1, free, dims, pstrides, offset, order, needs, out):
                 out[c + x] = b | (ok << m)
 
 
+def padded_strides(dims) -> np.ndarray:
+    """int64 ``(len(dims),)``: the flat step of each axis, x first, in the array of ``dims``
+    (cell order ``(X, Y)`` or ``(X, Y, Z)``) padded by one cell on every side.
+
+    >>> padded_strides((4, 3)).tolist(), padded_strides((4, 3, 2)).tolist()
+    ([1, 6], [1, 6, 30])
+    """
+    return np.cumprod((1,) + tuple(int(d) + 2 for d in tuple(dims)[:-1])).astype(np.int64)
+
+
 def move_tables(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(pstrides, poffset, order, needs)`` of the move table on a grid of ``shape`` padded by one
     cell: the padded strides (x first), each move's padded flat step, the moves by their number of
     axes (straight first), and each move's :func:`_needs` bits."""
     dim = len(shape)
     moves, _ = move_table(dim)
-    pstrides = np.cumprod((1,) + tuple(s + 2 for s in shape[::-1]))[:dim].astype(np.int64)
+    pstrides = padded_strides(shape[::-1])
     nz = (moves != 0).sum(axis=1)
     order = np.array([m for k in range(1, dim + 1) for m in range(len(moves)) if nz[m] == k], dtype=np.int64)
     return pstrides, moves @ pstrides, order, _needs(moves)

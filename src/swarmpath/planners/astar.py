@@ -58,8 +58,8 @@ from ..errors import InputError
 from ..kernels import astar as ka
 from ..kernels import jps as kj
 from ..kernels.astar import cell_bits, tie_scale
-from ..kernels.voxel_search import move_offsets
-from ..search.geodesic import padded_index, padded_voxels
+from ..kernels.bucket_search import move_offsets
+from ..search.geodesic import padded_index, padded_cells
 from ..kernels.grids import legal_bits
 from ..problem import Problem, default_step_limit, disc_cells, disc_mask
 from ..stop import NEVER, Chunks
@@ -312,7 +312,7 @@ def plan_voxels_astar(problem: Problem, options: AStarOptions) -> PlanResult:
         timings["plan_s"] = time.perf_counter() - t0
         return PlanResult("astar", FAILED, "unreachable", np.array([start]), start, start, params, timings,
                           layers={"expanded": layer}, summary=summary)
-    path = padded_voxels(ka.walk_parents(parent, end), dims)
+    path = padded_cells(ka.walk_parents(parent, end), dims)
     status, reason = (SOLVED, "goal") if outcome == ka.FOUND else (APPROXIMATE, "budget")
     moves = len(path) - 1
     if problem.given_step_limit is not None:

@@ -212,7 +212,7 @@ def voxel_counts(paths: Iterable[np.ndarray], task: VoxelTask) -> np.ndarray:
 def voxel_finish(name: str, problem, task: VoxelTask, flat: np.ndarray, parameters: dict, *, stats: dict,
                  layers: dict[str, np.ndarray], timings: dict[str, float]) -> PlanResult:
     """:func:`finish` of a path of flat padded voxels (the 3D operators' paths)."""
-    from ..search.geodesic import padded_voxels
+    from ..search.geodesic import padded_cells
 
-    return finish(name, problem, padded_voxels(flat, task.dims), parameters, stats=stats, layers=layers,
+    return finish(name, problem, padded_cells(flat, task.dims), parameters, stats=stats, layers=layers,
                   timings=timings)

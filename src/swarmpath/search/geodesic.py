@@ -16,8 +16,9 @@ is kept as the test oracle; both agree to 1e-9.
 In a volume the moves are the 26 neighbours (cost 1, sqrt 2, sqrt 3), a move allowed
 only when every voxel of the box it spans is free (the rule of the voxel benchmarks'
 reference code and of the 3D swarm): :func:`voxel_distance` and :func:`voxel_path`, the
-compiled bucket-queue Dijkstra of :mod:`swarmpath.kernels.voxel_search`, which
-:func:`geodesic_distance` and :func:`shortest_path` hand a volume to.
+compiled bucket-queue Dijkstra of :mod:`swarmpath.kernels.bucket_search` (written for any
+dimension, its moves from the move table), which :func:`geodesic_distance` and
+:func:`shortest_path` hand a volume to.
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ import threading
 import numpy as np
 
 from ..kernels import search as ks
-from ..kernels import voxel_search as kv
+from ..kernels import bucket_search as kb
 from ..kernels.rows import by_rows, team_threads
 from ..world.grid import check_blocked
-from ..kernels.grids import padded
+from ..kernels.grids import padded, padded_strides
 
 
 def _trivial_path(passable: np.ndarray, start, end) -> tuple[bool, np.ndarray | None]:
@@ -151,80 +152,91 @@ def _source(blocked: np.ndarray, cell) -> tuple[int, int, int]:
 
 
 def padded_index(cell, dims) -> int:
-    """The flat index of voxel ``cell`` ``(x, y, z)`` in the volume of ``dims`` ``(X, Y, Z)`` padded by
-    one voxel of wall (the kernels' cells)."""
-    x, y, z = cell
-    return ((z + 1) * (dims[1] + 2) + y + 1) * (dims[0] + 2) + x + 1
+    """The flat index of cell ``cell`` (``(x, y)`` or voxel ``(x, y, z)``) in the array of ``dims``
+    (``(X, Y)`` or ``(X, Y, Z)``) padded by one cell of wall (the kernels' cells).
+
+    >>> padded_index((0, 0, 0), (4, 3, 2)), padded_index((1, 2), (4, 3))
+    (37, 20)
+    """
+    flat, step = 0, 1
+    for c, d in zip(cell, dims):
+        flat += (int(c) + 1) * step
+        step *= int(d) + 2
+    return flat
 
 
-def padded_voxels(flat: np.ndarray, dims) -> np.ndarray:
-    """The voxels ``(k, 3)`` ``(x, y, z)`` of flat padded indices ``flat``: :func:`padded_index` undone."""
-    x2, y2 = dims[0] + 2, dims[1] + 2
-    z, rest = np.divmod(np.asarray(flat, dtype=np.int64), x2 * y2)
-    y, x = np.divmod(rest, x2)
-    return np.stack([x - 1, y - 1, z - 1], axis=1).astype(np.int64)
+def padded_cells(flat: np.ndarray, dims) -> np.ndarray:
+    """The cells ``(k, len(dims))`` (``(x, y)`` or ``(x, y, z)``) of flat padded indices ``flat``:
+    :func:`padded_index` undone."""
+    rest = np.asarray(flat, dtype=np.int64)
+    out = np.empty((rest.size, len(dims)), dtype=np.int64)
+    for a, s in reversed(list(enumerate(padded_strides(dims).tolist()))):
+        out[:, a], rest = np.divmod(rest, s)
+    return out - 1
 
 
 #: Volumes of at least this many voxels get their whole-volume search from a team of
-#: threads (:func:`~swarmpath.kernels.voxel_search.voxel_search_team`); below, one thread.
+#: threads (:func:`~swarmpath.kernels.bucket_search.search_team`); below, one thread.
 PARALLEL_VOXELS = 1 << 21
 
 
 def _padded(b: np.ndarray, corners: np.ndarray | None, marks: bool = True):
-    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kv.init_padded`, filled by rows
-    (``cor`` and ``state`` empty without ``marks``: the threads' search keeps neither)."""
-    zs, ys, xs = b.shape
-    n = (zs + 2) * (ys + 2) * (xs + 2)
+    """``(dims, dist, cor, state)``: the flat padded arrays of :func:`kb.init_padded` for ``b`` of any
+    dimension (``dims`` in cell order), filled by slabs of its outermost axis (``cor`` and ``state``
+    empty without ``marks``: the threads' search keeps neither)."""
+    n = int(np.prod([s + 2 for s in b.shape]))
     dist = np.empty(n)
     cor = np.empty(n if marks else 0, dtype=np.uint8)
     state = np.empty(n if marks else 0, dtype=np.uint8)
     free = ~b
-    by_rows(kv.init_padded_planes, zs, b.size, free,
+    by_rows(kb.init_padded_slabs, b.shape[0], b.size, free,
             free if corners is None else np.ascontiguousarray(corners, dtype=bool), dist, cor, state)
-    return (xs, ys, zs), dist, cor, state
+    return b.shape[::-1], dist, cor, state
 
 
 def _capacity(dims) -> int:
-    xs, ys, zs = dims
-    return 64 * (xs * ys + ys * zs + xs * zs) + 4096
+    """The first bucket capacity of a search of an array of ``dims``: 64 faces' worth of cells."""
+    size = int(np.prod(dims))
+    return 64 * sum(size // int(d) for d in dims) + 4096
 
 
 def _search(blocked: np.ndarray, src, target=None, corners: np.ndarray | None = None):
-    b = check_blocked(blocked, dims=3)
+    """The one-thread search of a grid or volume from cell ``src`` (to ``target``, if given)."""
+    b = np.ascontiguousarray(blocked, dtype=bool)
     dims, dist, cor, state = _padded(b, corners)
-    table = kv.move_offsets(dims)
+    table = kb.move_offsets(dims)
     s = padded_index(src, dims)
     t = -1 if target is None else padded_index(target, dims)
-    kv.voxel_search(dist, cor, state, s, t, *table, _capacity(dims))
+    kb.search(dist, cor, state, s, t, *table, _capacity(dims))
     return dims, state, dist, table, s, t, cor
 
 
 def compile_team_search() -> None:
     """Compile the team kernel on one thread first: threads that meet an uncompiled
     kernel compile it side by side and can hang on numba's cache."""
-    if not kv.voxel_search_team.signatures:
+    if not kb.search_team.signatures:
         _team_search(np.zeros((1, 1, 1), dtype=bool), (0, 0, 0), 1)
 
 
-def _team_search(b: np.ndarray, src, nt: int, chunk: int = kv.TEAM_CHUNK) -> np.ndarray | None:
-    """The padded distances from ``src`` by :func:`kv.voxel_search_team` on ``nt`` threads taking
-    ``chunk`` voxels at a time, or None when a thread's bucket list ran full (the caller then
-    searches on one thread)."""
+def _team_search(b: np.ndarray, src, nt: int, chunk: int = kb.TEAM_CHUNK) -> np.ndarray | None:
+    """The padded distances from cell ``src`` of ``b`` (a grid or volume) by :func:`kb.search_team` on
+    ``nt`` threads taking ``chunk`` cells at a time, or None when a thread's bucket list ran full (the
+    caller then searches on one thread)."""
     dims, dist, _, _ = _padded(b, None, marks=False)
-    table = kv.move_offsets(dims)
-    buckets = np.empty((nt, kv.NBUCKETS, _capacity(dims)), dtype=np.int32)
-    count = np.zeros((nt, kv.TEAM_ROW), dtype=np.int64)
+    table = kb.move_offsets(dims)
+    buckets = np.empty((nt, kb.NBUCKETS, _capacity(dims)), dtype=np.int32)
+    count = np.zeros((nt, kb.TEAM_ROW), dtype=np.int64)
     take = np.zeros(16 * nt, dtype=np.int64)
     bar = np.zeros(16, dtype=np.int64)
     over = np.zeros(8 * nt, dtype=np.int64)
-    args = (dist, dist.view(np.int64), padded_index(src, dims), table[0], table[1], kv.box_moves(), buckets, count,
-            take, bar, over, int(chunk))
-    helpers = [threading.Thread(target=kv.voxel_search_team, args=(t, nt, *args), daemon=True,
-                                name=f"swarmpath-voxel-{t}") for t in range(1, nt)]
+    args = (dist, dist.view(np.int64), padded_index(src, dims), table[0], table[1], kb.box_moves(len(dims)),
+            buckets, count, take, bar, over, int(chunk))
+    helpers = [threading.Thread(target=kb.search_team, args=(t, nt, *args), daemon=True,
+                                name=f"swarmpath-bucket-{t}") for t in range(1, nt)]
     for h in helpers:
         h.start()
     try:
-        kv.voxel_search_team(0, nt, *args)
+        kb.search_team(0, nt, *args)
     finally:
         for h in helpers:
             h.join()
@@ -237,7 +249,7 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     Blocked and unreachable voxels get ``inf``. Volumes of :data:`PARALLEL_VOXELS` voxels
     or more are searched by a team of ``threads`` (None: :func:`~swarmpath.kernels.rows.team_threads`),
     smaller ones by the same kernel on one thread; the distances are the same bit for bit, and
-    those of the one-thread :func:`~swarmpath.kernels.voxel_search.voxel_search` (taken when a
+    those of the one-thread :func:`~swarmpath.kernels.bucket_search.search` (taken when a
     thread's bucket list runs full).
 
     >>> b = np.zeros((1, 3, 3), bool); b[0, 1, 1] = True
@@ -253,7 +265,7 @@ def voxel_distance(blocked: np.ndarray, source: tuple[int, int, int], *, threads
     dist = _team_search(b, src, nt)
     if dist is None:
         dist = _search(b, src)[2]
-    return kv.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
+    return kb.compact(dist, b.shape[::-1])  # walls hold WALL_DIST: inf
 
 
 def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None = None) -> np.ndarray | None:
@@ -261,7 +273,7 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
 
     ``corners`` (bool ``(Z, Y, X)``, default the free voxels) are the voxels a move's
     box may span: a path through some voxels only may pass beside other free ones.
-    Walking back from ``goal`` it takes the first neighbour in :data:`MOVES3` order
+    Walking back from ``goal`` it takes the first neighbour in :func:`~swarmpath.cells.move_table` order
     that is one move nearer ``start``.
     """
     b = check_blocked(blocked, dims=3)
@@ -271,6 +283,6 @@ def voxel_path(blocked: np.ndarray, start, goal, *, corners: np.ndarray | None =
     if s == g:
         return np.array([s], dtype=np.int64)
     dims, state, dist, table, fs, ft, cor = _search(b, s, g, corners)
-    if state[ft] != kv.SETTLED:
+    if state[ft] != kb.SETTLED:
         return None
-    return padded_voxels(kv.walk_back(dist, cor, state, *table, fs, ft), dims)
+    return padded_cells(kb.walk_back(dist, cor, state, *table, fs, ft), dims)

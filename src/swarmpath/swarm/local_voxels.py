@@ -88,7 +88,7 @@ import numpy as np
 
 from ..cells import MOVES3, move_index
 from ..errors import InputError
-from ..kernels import voxel_search as kv
+from ..kernels import bucket_search as kv
 from ..sensing.belief import VoxelBelief
 from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation
@@ -158,7 +158,7 @@ class VolumeFields:
         over the voxels not ``blocked`` ``(Z, Y, X)``; ``inf`` on walls, padding and cut-off voxels."""
         free = ~blocked
         kv.init_padded(free, free, self._dist, self._cor, self._state)
-        kv.voxel_search_from(self._dist, self._cor, self._state, np.asarray(sources, dtype=np.int64), -1,
+        kv.search_from(self._dist, self._cor, self._state, np.asarray(sources, dtype=np.int64), -1,
                              *self.table, self._cap)
         out = self._dist.copy()
         out[(out < 0) | (self._state != kv.SETTLED)] = np.inf
