@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmpath.kernels import voxel_path_moves as kv
+from swarmpath.kernels import flat_path_moves as kv
 from swarmpath.planners import get_spec
 from swarmpath.planners.path_moves import Stream, voxel_task
 from swarmpath.planners.solve import dims_planners, solve

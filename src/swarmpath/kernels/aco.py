@@ -35,7 +35,7 @@ The state and its encodings are :mod:`.aco_state`'s; tours and pheromone
 :mod:`.aco_tours`'s.
 
 numba's cache keys a kernel on its own file only: after editing
-:mod:`.aco_state`, :mod:`.aco_tours`, :mod:`.paths` or :mod:`.voxel_path_moves`,
+:mod:`.aco_state`, :mod:`.aco_tours`, :mod:`.paths` or :mod:`.flat_path_moves`,
 clear this folder's ``__pycache__``.
 """
 

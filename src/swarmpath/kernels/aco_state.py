@@ -115,7 +115,7 @@ class Colony(NamedTuple):
     nbox: np.ndarray  #: int64 (M,): how many of them (0 for a straight move)
     cheb: np.ndarray  #: int64 (M, M): the Chebyshev distance between the cells two moves lead to
     hdist: np.ndarray  #: float64 (2, P): octile distance to the goal cell (row TO_GOAL) and the start
-    scr: tuple  #: voxel_path_moves.Scratch3 over the volume (3D tidying; a one-voxel stand-in in 2D)
+    scr: tuple  #: flat_path_moves.FlatScratch over the volume (3D tidying; a one-voxel stand-in in 2D)
     tau: np.ndarray  #: float64 (P,): pheromone
     taua: np.ndarray  #: float64 (P,): tau ** alpha
     dtau: np.ndarray  #: float64 (P,): the deposits of the running iteration (AS, elitist)

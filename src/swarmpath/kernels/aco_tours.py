@@ -3,7 +3,7 @@
 When an ant's walk ends (:func:`settle`, after the step that led there) a tour
 is counted (:func:`end_tour`): its loops are cut and it is pulled taut over
 free cells (:func:`tidy_path`: :func:`swarmpath.kernels.paths.shortcut_kernel` in 2D,
-:func:`swarmpath.kernels.voxel_path_moves.shortcut` in 3D),
+:func:`swarmpath.kernels.flat_path_moves.shortcut` in 3D),
 kept when it is the best of the iteration or of the run, and (Ant System,
 elitist AS) its pheromone is noted. Every ``per_iter`` tours,
 :func:`end_iteration` evaporates and lays pheromone by the rule of the
@@ -12,7 +12,7 @@ ends, or the iteration, is read: these kernels run once a tour, so they may
 take the whole :class:`~.aco_state.Colony`.
 
 numba's cache keys a kernel on its own file only: after editing :mod:`.paths`,
-:mod:`.voxel_path_moves` or :mod:`.aco_state`, clear this folder's ``__pycache__``.
+:mod:`.flat_path_moves` or :mod:`.aco_state`, clear this folder's ``__pycache__``.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from .aco_state import (
     path_length,
 )
 from .paths import shortcut_kernel
-from .voxel_path_moves import shortcut as shortcut3
+from .flat_path_moves import shortcut as flat_shortcut
 
 
 @njit(cache=True, nogil=True)
@@ -88,7 +88,7 @@ def pull_taut(c, p, window):
     string pulling over ``(x, y)`` cells, or the voxel one over the flat cells themselves."""
     sv = c.scalars[0]
     if sv.dims == 3:
-        return shortcut3(c.scr, p, window, TIDY_PASSES)
+        return flat_shortcut(c.scr, p, window, TIDY_PASSES)
     sy = sv.stride_y
     k = p.shape[0]
     xy = np.empty((k, 2), dtype=np.int64)

@@ -10,7 +10,7 @@ probability ``crossover_rate`` crossed at a shared cell with a second one
 ``mutation_rate`` re-routed on a segment
 (:func:`~swarmpath.kernels.path_moves.reroute`). Compiled as one call a
 generation so that a generation costs no Python per child. A volume's
-population (flat voxels, :mod:`swarmpath.kernels.voxel_path_moves`) takes the
+population (flat voxels, :mod:`swarmpath.kernels.flat_path_moves`) takes the
 same loops: the operators are those of the scratch's dimension
 (:mod:`swarmpath.kernels.path_ops`).
 """

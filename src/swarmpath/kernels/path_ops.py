@@ -4,8 +4,8 @@ The GA's and SA's loops (:mod:`swarmpath.kernels.ga`, :mod:`swarmpath.kernels.sa
 written once over :func:`goal_length`, :func:`reroute` and :func:`crossover`; each
 resolves, by the type of the scratch it is given, to the operator of
 :mod:`swarmpath.kernels.path_moves` (a grid's :class:`~swarmpath.kernels.path_moves.Scratch`,
-paths ``(k, 2)``) or of :mod:`swarmpath.kernels.voxel_path_moves` (a volume's
-:class:`~swarmpath.kernels.voxel_path_moves.Scratch3`, paths of flat voxels). The choice
+paths ``(k, 2)``) or of :mod:`swarmpath.kernels.flat_path_moves` (a volume's
+:class:`~swarmpath.kernels.flat_path_moves.FlatScratch`, paths of flat padded cells). The choice
 is made at compile time (``numba.extending.overload``): a loop compiles once a dimension
 and calls the operator directly.
 """
@@ -15,13 +15,13 @@ from __future__ import annotations
 from numba.extending import overload
 
 from . import path_moves as _grid
-from . import voxel_path_moves as _volume
+from . import flat_path_moves as _flat
 
 
 def _module(scr):
     """The operators' module of a scratch (a value, or its numba type)."""
     cls = getattr(scr, "instance_class", type(scr))
-    return _volume if cls is _volume.Scratch3 else _grid
+    return _flat if cls is _flat.FlatScratch else _grid
 
 
 def goal_length(scr, path):

@@ -98,7 +98,7 @@ came nearest the goal, tidied (``approximate``, reason ``step_limit`` or
 the same kernel, options, rules and stats, on the 26 moves of a voxel (cost 1, sqrt 2,
 sqrt 3; every voxel of a move's box free; no two moves through one square or cube
 crossing), the 3D octile distance for ``h`` and the voxel string pulling
-(:func:`swarmpath.kernels.voxel_path_moves.shortcut`) for tidying; ``avg`` stays 4. The
+(:func:`swarmpath.kernels.flat_path_moves.shortcut`) for tidying; ``avg`` stays 4. The
 kernels index flat padded cells through a move table (:mod:`swarmpath.kernels.aco_state`),
 so only the table, the distance and the tidying tell the dimensions apart. The result
 is a voxel result whose simulation is the ants' run (every ant's frames); its
@@ -140,7 +140,7 @@ from ..kernels import aco_state as ks
 from ..kernels.aco_tours import new_walk
 from ..kernels.grids import legal_bits, legal_move_bits
 from ..kernels.rng import RngLink
-from ..kernels.voxel_path_moves import make_scratch3
+from ..kernels.flat_path_moves import make_scratch
 from ..path import tidy
 from ..problem import Problem
 from ..stop import NEVER, Chunks, Stop
@@ -356,9 +356,9 @@ class ACOPlanner:
         for row, target in ((ks.TO_GOAL, problem.goal_cell), (ks.TO_START, problem.start_point)):
             hdist[row] = ks.octile_gaps(*(np.abs(a - (int(t) + 1)) for a, t in zip(axes, target))).reshape(-1)
         if g.dims == 2:
-            legal, scr = legal_bits(blocked), make_scratch3(np.zeros((1, 1, 1), dtype=bool))
+            legal, scr = legal_bits(blocked), make_scratch(np.zeros((1, 1, 1), dtype=bool))
         else:
-            legal, scr = legal_move_bits(blocked), make_scratch3(blocked)
+            legal, scr = legal_move_bits(blocked), make_scratch(blocked)
         tau = np.ones(g.size, dtype=np.float64)
         m = len(off)
         c = ks.Colony(

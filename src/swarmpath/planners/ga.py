@@ -53,8 +53,8 @@ take the 2D flags, and follows the same steps: a first generation of randomised
 greedy best-first routes (some through a random waypoint) pulled taut, then
 generations of elitism, tournament selection, crossover at a shared voxel and
 segment re-routing in a bounded box, until ``generations`` or ``patience``. The
-operators are the voxel ones (:mod:`swarmpath.kernels.voxel_path_moves`: moves 1,
-sqrt 2, sqrt 3, no corner cutting). Fair play as in 2D: greedy routes, octile
+operators are those on flat padded cells (:mod:`swarmpath.kernels.flat_path_moves`: moves
+1, sqrt 2, sqrt 3, no corner cutting). Fair play as in 2D: greedy routes, octile
 distances and a labelling of the connected voxels; the goal distance is never
 asked for. One robot walks the result; ``stats`` and the layer ``population`` as in 2D.
 """
@@ -68,7 +68,7 @@ from numba.typed import List
 from pydantic import Field
 
 from ..kernels import ga as kga
-from ..kernels import voxel_path_moves as kv
+from ..kernels import flat_path_moves as kv
 from ..problem import Problem
 from ..stop import Chunks
 from .base import PlanHooks, PlanResult

@@ -33,7 +33,7 @@ import numpy as np
 from pydantic import Field
 
 from ..kernels import path_moves as kp
-from ..kernels import voxel_path_moves as kv
+from ..kernels import flat_path_moves as kv
 from ..kernels.rng import RngLink
 from ..problem import Problem, reachable_cells
 from .base import APPROXIMATE, SOLVED, PlanResult, failed
@@ -161,11 +161,11 @@ def finish(name: str, problem: Problem, path: np.ndarray, parameters: dict, *, s
 
 @dataclass(frozen=True)
 class VoxelTask:
-    """A voxel problem as the 3D operators (:mod:`swarmpath.kernels.voxel_path_moves`) see it.
+    """A voxel problem as the operators on flat cells (:mod:`swarmpath.kernels.flat_path_moves`) see it.
 
     Attributes
     ----------
-    scratch : Scratch3
+    scratch : FlatScratch
         Over the volume; its region the free voxels 6-connected to the start (a labelling, no
         distances), its goal the voxels within the goal tolerance.
     start, goal : int
@@ -174,7 +174,7 @@ class VoxelTask:
         ``(X, Y, Z)``.
     """
 
-    scratch: kv.Scratch3
+    scratch: kv.FlatScratch
     start: int
     goal: int
     dims: tuple[int, int, int]
@@ -196,7 +196,7 @@ def voxel_task(problem) -> VoxelTask | None:
     if labels[sz, sy, sx] == 0 or labels[gz, gy, gx] != labels[sz, sy, sx]:
         return None
     region = labels == labels[sz, sy, sx]
-    scratch = kv.make_scratch3(blocked, region, problem.goal_mask())
+    scratch = kv.make_scratch(blocked, region, problem.goal_mask())
     return VoxelTask(scratch, padded_index((sx, sy, sz), dims), padded_index((gx, gy, gz), dims), dims)
 
 

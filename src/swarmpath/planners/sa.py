@@ -44,8 +44,8 @@ It takes the ``sa`` planner's options (:class:`~swarmpath.planners.sa.SAOptions`
 follows the same steps: one randomised greedy best-first route pulled taut, the
 initial temperature from ``probes`` neighbours, the cooling schedule, Metropolis
 moves that re-route a segment in a bounded box, the frozen rule; the result is
-the shortest path seen. The operators are the voxel ones
-(:mod:`swarmpath.kernels.voxel_path_moves`: moves 1, sqrt 2, sqrt 3, no corner
+the shortest path seen. The operators are those on flat padded cells
+(:mod:`swarmpath.kernels.flat_path_moves`: moves 1, sqrt 2, sqrt 3, no corner
 cutting). Fair play as in 2D: the goal distance is never asked for. One robot
 walks the result; ``stats`` and the layer ``visits`` as in 2D.
 """
@@ -60,7 +60,7 @@ import numpy as np
 from pydantic import Field
 
 from ..kernels import sa as ksa
-from ..kernels import voxel_path_moves as kv
+from ..kernels import flat_path_moves as kv
 from ..kernels.path_moves import construct, goal_length
 from ..problem import Problem
 from ..stop import Chunks
