@@ -61,9 +61,12 @@ ROOTS = np.sqrt(np.arange(4, dtype=np.float64))
 #: ``d + 1`` in base 3, x first; -1 for staying); ``mark``, ``parent`` int64 ``(n,)`` stamps and
 #: links of the searches; ``heap_key`` float64, ``heap_cell`` int64 ``(n,)`` the frontier;
 #: ``clock`` int64 ``(1,)``; ``region`` uint8 ``(n,)`` 1 on the free cells connected to the start
-#: (waypoints); ``goal`` uint8 ``(n,)`` 1 on the cells within the goal tolerance.
+#: (waypoints); ``goal`` uint8 ``(n,)`` 1 on the cells within the goal tolerance; ``work`` int64
+#: ``(8, dims)`` cells and offsets the operators unpack (rows 0-2 :func:`_line`'s, 3-5
+#: :func:`greedy_route`'s, 6-7 :func:`shortcut`'s: no allocation in their loops); ``axes`` a tuple of
+#: ``dims`` zeros, whose length numba knows when it compiles (the loops over axes are unrolled).
 FlatScratch = namedtuple("FlatScratch", ["free", "size", "stride", "delta", "step", "box", "box_len", "code", "mark",
-                                         "parent", "heap_key", "heap_cell", "clock", "region", "goal"])
+                                         "parent", "heap_key", "heap_cell", "clock", "region", "goal", "work", "axes"])
 
 
 def _pad(mask: np.ndarray) -> np.ndarray:
@@ -90,16 +93,24 @@ def make_scratch(blocked: np.ndarray, region: np.ndarray | None = None,
     code[(moves + 1) @ 3 ** np.arange(len(dims))] = np.arange(len(moves))
     return FlatScratch(free, np.array(dims, dtype=np.int64), stride, np.ascontiguousarray(moves), moves @ stride,
                        box, box_len, code, np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n, np.float64),
-                       np.zeros(n, np.int64), np.zeros(1, np.int64), reg, at_goal)
+                       np.zeros(n, np.int64), np.zeros(1, np.int64), reg, at_goal,
+                       np.zeros((8, len(dims)), np.int64), (0,) * len(dims))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _unpack(axes, stride, c, out):
+    """The cell ``(x, y[, z])`` of flat index ``c`` into ``out`` ``(dims,)``."""
+    for a in range(len(axes) - 1, 0, -1):
+        q = c // stride[a]
+        out[a] = q - 1
+        c -= q * stride[a]
+    out[0] = c - 1  # x's stride is 1
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _coords(scr, c, out):
     """The cell ``(x, y[, z])`` of flat index ``c`` into ``out`` ``(dims,)``."""
-    for a in range(scr.size.shape[0] - 1, -1, -1):
-        q = c // scr.stride[a]
-        out[a] = q - 1
-        c -= q * scr.stride[a]
+    _unpack(scr.axes, scr.stride, c, out)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -107,13 +118,11 @@ def octile(d):
     """The octile distance of an offset whose absolute differences are ``d`` ``(dims,)`` (sorted in
     place): the length of a shortest path without obstacles."""
     n = d.shape[0]
-    for i in range(1, n):  # insertion sort, ascending
-        v = d[i]
-        j = i - 1
-        while j >= 0 and d[j] > v:
-            d[j + 1] = d[j]
-            j -= 1
-        d[j + 1] = v
+    for i in range(n - 1):  # sorted ascending by compare-exchange (no branches)
+        for j in range(n - 1 - i):
+            lo = min(d[j], d[j + 1])
+            d[j + 1] = max(d[j], d[j + 1])
+            d[j] = lo
     total = ROOTS[n] * d[0]
     for i in range(1, n):
         total += ROOTS[n - i] * (d[i] - d[i - 1])
@@ -123,7 +132,7 @@ def octile(d):
 @njit(cache=True, nogil=True)
 def _dist(scr, a, b):
     """The octile distance between flat cells ``a`` and ``b``."""
-    n = scr.size.shape[0]
+    n = len(scr.axes)
     ca = np.empty(n, dtype=np.int64)
     cb = np.empty(n, dtype=np.int64)
     _coords(scr, a, ca)
@@ -134,13 +143,13 @@ def _dist(scr, a, b):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def box_free(scr, u, m):
-    """Whether move ``m`` (an index of ``scr.delta``; -1 staying) from flat cell ``u`` is legal:
-    every cell of the box it spans besides ``u`` (the target included) is free."""
+def _box_free(free, box, box_len, u, m):
+    """Whether move ``m`` (an index of the scratch's ``delta``; -1 staying) from flat cell ``u`` is
+    legal: every cell of the box it spans besides ``u`` (the target included) is ``free``."""
     if m < 0:
         return True
-    for j in range(scr.box_len[m]):
-        if scr.free[u + scr.box[m, j]] == 0:
+    for j in range(box_len[m]):
+        if free[u + box[m, j]] == 0:
             return False
     return True
 
@@ -148,24 +157,32 @@ def box_free(scr, u, m):
 @njit(cache=True, nogil=True)
 def step_cost(scr, a, b):
     """The cost of the step from flat cell ``a`` to ``b``: 0, 1, sqrt 2 or sqrt 3 (axes that change)."""
+    return _step_cost(scr.axes, scr.stride, a, b)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _step_cost(axes, stride, a, b):
     changed = 0
-    for k in range(scr.size.shape[0] - 1, -1, -1):
-        s = scr.stride[k]
+    for k in range(len(axes) - 1, 0, -1):
+        s = stride[k]
         qa = a // s
         qb = b // s
         if qa != qb:
             changed += 1
         a -= qa * s
         b -= qb * s
+    if a != b:  # x's stride is 1
+        changed += 1
     return ROOTS[changed]
 
 
 @njit(cache=True, nogil=True)
 def path_length(scr, path):
     """The length of ``path`` ``(k,)``, cells."""
+    axes, stride = scr.axes, scr.stride
     total = 0.0
     for i in range(1, path.shape[0]):
-        total += step_cost(scr, path[i - 1], path[i])
+        total += _step_cost(axes, stride, path[i - 1], path[i])
     return total
 
 
@@ -173,11 +190,12 @@ def path_length(scr, path):
 def goal_length(scr, path):
     """The length of ``path`` up to its first goal cell (``scr.goal``; the whole path when none is):
     the GA's fitness and the annealer's energy."""
+    axes, stride, goal = scr.axes, scr.stride, scr.goal
     total = 0.0
     for i in range(path.shape[0] - 1):
-        if scr.goal[path[i]] != 0:
+        if goal[path[i]] != 0:
             break
-        total += step_cost(scr, path[i], path[i + 1])
+        total += _step_cost(axes, stride, path[i], path[i + 1])
     return total
 
 
@@ -190,12 +208,13 @@ def greedy_route(scr, rs, a, b, lo, hi, noise):
     keys = scr.heap_key
     cells = scr.heap_cell
     delta = scr.delta
-    n_ax = scr.size.shape[0]
+    axes, stride, step, free, box, box_len = scr.axes, scr.stride, scr.step, scr.free, scr.box, scr.box_len
+    n_ax = len(axes)
     scr.clock[0] += 1
     stamp = scr.clock[0]
-    cb = np.empty(n_ax, dtype=np.int64)
-    cc = np.empty(n_ax, dtype=np.int64)
-    d = np.empty(n_ax, dtype=np.int64)
+    cb = scr.work[3]
+    cc = scr.work[4]
+    d = scr.work[5]
     _coords(scr, b, cb)
     mark[a] = stamp
     parent[a] = -1
@@ -204,7 +223,7 @@ def greedy_route(scr, rs, a, b, lo, hi, noise):
     st = rng_load(rs)
     while n > 0 and not found:
         c, n = _pop(keys, cells, n)
-        _coords(scr, c, cc)
+        _unpack(axes, stride, c, cc)
         for m in range(delta.shape[0]):
             inside = True
             for k in range(n_ax):
@@ -215,8 +234,8 @@ def greedy_route(scr, rs, a, b, lo, hi, noise):
                 d[k] = abs(cb[k] - q)
             if not inside:
                 continue
-            q = c + scr.step[m]
-            if mark[q] == stamp or not box_free(scr, c, m):
+            q = c + step[m]
+            if mark[q] == stamp or not _box_free(free, box, box_len, c, m):
                 continue
             mark[q] = stamp
             parent[q] = c
@@ -247,7 +266,7 @@ def random_waypoint(scr, rs, lo, hi, tries):
     first; ``tries`` draws at most); -1 when every draw missed."""
     for _ in range(tries):
         c = 0
-        for k in range(scr.size.shape[0]):
+        for k in range(len(scr.axes)):
             c += (lo[k] + below(rs, hi[k] - lo[k] + 1) + 1) * scr.stride[k]
         if scr.region[c] != 0:
             return c
@@ -309,24 +328,29 @@ def _sign(v):
     return 1 if v > 0 else (-1 if v < 0 else 0)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _lines(scr):
+    """What :func:`_line` reads of the scratch, as one small tuple (it runs for every piece tried)."""
+    return scr.axes, scr.stride, scr.free, scr.box, scr.box_len, scr.code, scr.work[0], scr.work[1], scr.work[2]
+
+
 @njit(cache=True, nogil=True)
-def _line(scr, a, b, spread, out):
+def _line(lines, a, b, spread, out):
     """The straight piece from ``a`` to ``b`` into ``out`` (``a`` not written), moving on every axis
     still to go (``spread`` False) or on each axis as its share of the line passes the next cell
-    (True); -1 when a cell or a box on it is blocked, else the cells written."""
-    n_ax = scr.size.shape[0]
-    ca = np.empty(n_ax, dtype=np.int64)
-    cb = np.empty(n_ax, dtype=np.int64)
-    cur = np.empty(n_ax, dtype=np.int64)
-    _coords(scr, a, ca)
-    _coords(scr, b, cb)
+    (True); -1 when a cell or a box on it is blocked, else the cells written. ``lines`` is
+    :func:`_lines` of the scratch."""
+    axes, stride, free, box, box_len, code_of, ca, cb, cur = lines
+    n_ax = len(axes)
+    _unpack(axes, stride, a, ca)
+    _unpack(axes, stride, b, cb)
     total = 0
     for k in range(n_ax):
         total = max(total, abs(cb[k] - ca[k]))
         cur[k] = ca[k]
     c = a
     for t in range(total):
-        f = (t + 1) / total
+        f = (t + 1) / total if spread else 0.0
         code = 0
         place = 1
         step = 0
@@ -338,9 +362,12 @@ def _line(scr, a, b, spread, out):
             cur[k] += dk
             code += (dk + 1) * place
             place *= 3
-            step += dk * scr.stride[k]
-        if not box_free(scr, c, scr.code[code]):
-            return -1
+            step += dk * stride[k]
+        m = code_of[code]
+        if m >= 0:
+            for j in range(box_len[m]):
+                if free[c + box[m, j]] == 0:
+                    return -1
         c = c + step
         out[t] = c
     return total
@@ -353,9 +380,14 @@ def straight_piece(scr, a, b, order, out):
     length the octile distance), 1 the same from ``b`` back (diagonals last, the same length), 2
     spreads each axis's moves evenly along the piece (a line, at least that length). Returns the
     number of cells written."""
+    return _straight(_lines(scr), a, b, order, out)
+
+
+@njit(cache=True, nogil=True)
+def _straight(lines, a, b, order, out):
     if order != 1:
-        return _line(scr, a, b, order == 2, out)
-    m = _line(scr, b, a, False, out)  # b -> a without b, a last
+        return _line(lines, a, b, order == 2, out)
+    m = _line(lines, b, a, False, out)  # b -> a without b, a last
     if m < 0:
         return -1
     for t in range(m // 2):
@@ -369,10 +401,10 @@ def straight_piece(scr, a, b, order, out):
 
 
 @njit(cache=True, nogil=True)
-def _piece_length(scr, a, piece, m):
-    total = step_cost(scr, a, piece[0]) if m > 0 else 0.0
+def _piece_length(axes, stride, a, piece, m):
+    total = _step_cost(axes, stride, a, piece[0]) if m > 0 else 0.0
     for t in range(1, m):
-        total += step_cost(scr, piece[t - 1], piece[t])
+        total += _step_cost(axes, stride, piece[t - 1], piece[t])
     return total
 
 
@@ -381,9 +413,10 @@ def shortcut(scr, path, window, passes):
     """``path`` pulled taut: from each cell, the farthest cell up to ``window`` ahead whose straight
     piece (:func:`straight_piece`, the three orders tried) is shorter than the path between them and
     free replaces that stretch; ``passes`` rounds at most."""
-    n_ax = scr.size.shape[0]
-    ca = np.empty(n_ax, dtype=np.int64)
-    d = np.empty(n_ax, dtype=np.int64)
+    axes, stride = scr.axes, scr.stride
+    n_ax = len(axes)
+    ca = scr.work[6]
+    d = scr.work[7]
     cur = path.copy()
     buf = np.empty(window + 2, dtype=np.int64)
     for _ in range(passes):
@@ -393,21 +426,22 @@ def shortcut(scr, path, window, passes):
         acc = np.empty(k, dtype=np.float64)
         acc[0] = 0.0
         for i in range(1, k):
-            acc[i] = acc[i - 1] + step_cost(scr, cur[i - 1], cur[i])
+            acc[i] = acc[i - 1] + _step_cost(axes, stride, cur[i - 1], cur[i])
         out = np.empty(k, dtype=np.int64)
         n = 0
         out[n] = cur[0]
         n += 1
         i = 0
         changed = False
+        lines = _lines(scr)
         while i < k - 1:
             best_j = i + 1
             best_n = -1
             best_order = 0
             j = min(k - 1, i + window)
-            _coords(scr, cur[i], ca)
+            _unpack(axes, stride, cur[i], ca)
             while j > i + 1:
-                _coords(scr, cur[j], d)
+                _unpack(axes, stride, cur[j], d)
                 far = 0
                 for a in range(n_ax):
                     d[a] = abs(d[a] - ca[a])
@@ -415,15 +449,15 @@ def shortcut(scr, path, window, passes):
                 direct = octile(d)
                 if direct < acc[j] - acc[i] - 1e-9 and far <= window:
                     for order in range(3):
-                        m = straight_piece(scr, cur[i], cur[j], order, buf)
-                        if m >= 0 and _piece_length(scr, cur[i], buf, m) < acc[j] - acc[i] - 1e-9:
+                        m = _straight(lines, cur[i], cur[j], order, buf)
+                        if m >= 0 and _piece_length(axes, stride, cur[i], buf, m) < acc[j] - acc[i] - 1e-9:
                             best_j, best_n, best_order = j, m, order
                             break
                     if best_n >= 0:
                         break
                 j -= 1
             if best_n >= 0:
-                straight_piece(scr, cur[i], cur[best_j], best_order, buf)
+                _straight(lines, cur[i], cur[best_j], best_order, buf)
                 for t in range(best_n):
                     out[n] = buf[t]
                     n += 1
@@ -468,7 +502,7 @@ def construct(scr, rs, s, g, noise, waypoint_rate, spread, tries):
     """A path from flat cell ``s`` to ``g``: with probability ``waypoint_rate`` through a waypoint of the
     region in the box of ``s`` and ``g`` grown by ``spread`` times their octile distance (+2 cells),
     routes over the whole array, then pulled taut whole. ``(0,)`` when no route exists."""
-    n_ax = scr.size.shape[0]
+    n_ax = len(scr.axes)
     lo = np.zeros(n_ax, dtype=np.int64)
     hi = scr.size - 1
     w = -1
@@ -510,7 +544,7 @@ def reroute(scr, rs, path, window, log_spans, margin, margin_per_step, noise, ti
     i = below(rs, k - span)
     j = i + span
     grow = margin + int(margin_per_step * span)
-    n_ax = scr.size.shape[0]
+    n_ax = len(scr.axes)
     lo = np.empty(n_ax, dtype=np.int64)
     hi = np.empty(n_ax, dtype=np.int64)
     c = np.empty(n_ax, dtype=np.int64)
@@ -575,7 +609,7 @@ def legal_path(scr, path):
     for i in range(path.shape[0]):
         if scr.free[path[i]] == 0:
             return False
-    n_ax = scr.size.shape[0]
+    n_ax = len(scr.axes)
     ca = np.empty(n_ax, dtype=np.int64)
     cb = np.empty(n_ax, dtype=np.int64)
     for i in range(1, path.shape[0]):
@@ -590,6 +624,6 @@ def legal_path(scr, path):
             if far <= 1:
                 code += (dk + 1) * place
             place *= 3
-        if far != 1 or not box_free(scr, path[i - 1], scr.code[code]):
+        if far != 1 or not _box_free(scr.free, scr.box, scr.box_len, path[i - 1], scr.code[code]):
             return False
     return True
