@@ -48,6 +48,7 @@ import numpy as np
 from numba import njit
 
 from ..cells import SQRT2, SQRT3, move_table
+from .grids import box_offsets
 
 #: ``occ``: no ant on the cell.
 EMPTY = -1
@@ -111,7 +112,7 @@ class Colony(NamedTuple):
     free: np.ndarray  #: uint8 (P,): the free cells (0 on the border)
     off: np.ndarray  #: int64 (M,): the flat offset of each move (off[0] = 0: staying)
     cost: np.ndarray  #: float64 (M,): the length of each move (0, 1, sqrt 2, sqrt 3)
-    box: np.ndarray  #: int64 (M, 6): offsets of the cells of a move's box besides its two ends
+    box: np.ndarray  #: int64 (M, 2**dims - 1): offsets of the cells of a move's box, those besides its two ends first
     nbox: np.ndarray  #: int64 (M,): how many of them (0 for a straight move)
     cheb: np.ndarray  #: int64 (M, M): the Chebyshev distance between the cells two moves lead to
     hdist: np.ndarray  #: float64 (2, P): octile distance to the goal cell (row TO_GOAL) and the start
@@ -162,15 +163,8 @@ def move_tables(dims: int, strides) -> tuple[np.ndarray, ...]:
     moves, cost = move_table(dims)
     strides = np.asarray(strides, dtype=np.int64)
     off = moves @ strides
-    m = len(moves)
-    box = np.zeros((m, 6), dtype=np.int64)
-    nbox = np.zeros(m, dtype=np.int64)
-    for k, d in enumerate(moves):  # the corners of the box between 0 and d, without either end
-        corners = {tuple(e) for e in np.stack(np.meshgrid(*[sorted({0, v}) for v in d], indexing="ij"),
-                                              -1).reshape(-1, dims).tolist()}
-        others = sorted(corners - {tuple([0] * dims), tuple(d.tolist())})
-        nbox[k] = len(others)
-        box[k, :len(others)] = np.array(others, dtype=np.int64).reshape(-1, dims) @ strides if others else 0
+    box, box_len = box_offsets(moves, strides)  # the corners of each move's box but the start, the target last
+    nbox = np.maximum(box_len - 1, 0)  # without the target
     cheb = np.abs(moves[:, None, :] - moves[None, :, :]).max(axis=2)
     return off, np.ascontiguousarray(cost), box, nbox, cheb
 
