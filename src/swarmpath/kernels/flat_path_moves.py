@@ -129,19 +129,6 @@ def octile(d):
     return total
 
 
-@njit(cache=True, nogil=True)
-def _dist(scr, a, b):
-    """The octile distance between flat cells ``a`` and ``b``."""
-    n = len(scr.axes)
-    ca = np.empty(n, dtype=np.int64)
-    cb = np.empty(n, dtype=np.int64)
-    _coords(scr, a, ca)
-    _coords(scr, b, cb)
-    for k in range(n):
-        cb[k] = abs(cb[k] - ca[k])
-    return octile(cb)
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _box_free(free, box, box_len, u, m):
     """Whether move ``m`` (an index of the scratch's ``delta``; -1 staying) from flat cell ``u`` is
@@ -374,17 +361,12 @@ def _line(lines, a, b, spread, out):
 
 
 @njit(cache=True, nogil=True)
-def straight_piece(scr, a, b, order, out):
+def straight_piece(lines, a, b, order, out):
     """A straight piece from ``a`` to ``b`` into ``out`` (``b`` included, ``a`` not), or -1 when a cell
     or a box on it is blocked. ``order`` 0 moves on every axis still to go first (diagonals first,
     length the octile distance), 1 the same from ``b`` back (diagonals last, the same length), 2
     spreads each axis's moves evenly along the piece (a line, at least that length). Returns the
-    number of cells written."""
-    return _straight(_lines(scr), a, b, order, out)
-
-
-@njit(cache=True, nogil=True)
-def _straight(lines, a, b, order, out):
+    number of cells written; ``lines`` is :func:`_lines` of the scratch."""
     if order != 1:
         return _line(lines, a, b, order == 2, out)
     m = _line(lines, b, a, False, out)  # b -> a without b, a last
@@ -449,7 +431,7 @@ def shortcut(scr, path, window, passes):
                 direct = octile(d)
                 if direct < acc[j] - acc[i] - 1e-9 and far <= window:
                     for order in range(3):
-                        m = _straight(lines, cur[i], cur[j], order, buf)
+                        m = straight_piece(lines, cur[i], cur[j], order, buf)
                         if m >= 0 and _piece_length(axes, stride, cur[i], buf, m) < acc[j] - acc[i] - 1e-9:
                             best_j, best_n, best_order = j, m, order
                             break
@@ -457,7 +439,7 @@ def shortcut(scr, path, window, passes):
                         break
                 j -= 1
             if best_n >= 0:
-                _straight(lines, cur[i], cur[best_j], best_order, buf)
+                straight_piece(lines, cur[i], cur[best_j], best_order, buf)
                 for t in range(best_n):
                     out[n] = buf[t]
                     n += 1
@@ -511,9 +493,11 @@ def construct(scr, rs, s, g, noise, waypoint_rate, spread, tries):
         cg = np.empty(n_ax, dtype=np.int64)
         _coords(scr, s, cs)
         _coords(scr, g, cg)
-        grow = int(spread * _dist(scr, s, g)) + 2
         blo = np.empty(n_ax, dtype=np.int64)
         bhi = np.empty(n_ax, dtype=np.int64)
+        for k in range(n_ax):
+            blo[k] = abs(cg[k] - cs[k])
+        grow = int(spread * octile(blo)) + 2
         for k in range(n_ax):
             blo[k] = max(min(cs[k], cg[k]) - grow, 0)
             bhi[k] = min(max(cs[k], cg[k]) + grow, hi[k])
