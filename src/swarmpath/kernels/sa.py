@@ -9,7 +9,10 @@ increase of the octile length up to the goal
 (:func:`~swarmpath.kernels.path_moves.goal_length`). The shortest path seen is kept.
 :func:`probe` measures the increases of random neighbours, from which the
 planner sets the initial temperature. Compiled as one call a temperature so
-that a move costs no Python.
+that a move costs no Python. A volume's path (flat padded cells,
+:mod:`swarmpath.kernels.flat_path_moves`) takes the same loops: the operators are those
+of the scratch's dimension (:mod:`swarmpath.kernels.path_ops`). numba's cache keys a kernel on
+its own file only: after editing those modules, clear this folder's ``__pycache__``.
 """
 
 from __future__ import annotations
