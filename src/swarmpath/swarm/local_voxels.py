@@ -16,7 +16,7 @@ every robot walks down a field of that shared map. *A step* ``t = 0, 1, ...``::
 
 *Fields* (step 2) are 26-neighbour distances on the believed map (moves 1, sqrt 2,
 sqrt 3, every voxel of a move's box believed free), searched by the bucket Dijkstra of
-:mod:`swarmpath.kernels.voxel_search`: the *goal field* from the nearest voxel of the goal
+:mod:`swarmpath.kernels.bucket_search`: the *goal field* from the nearest voxel of the goal
 zone (those within the goal tolerance of the goal voxel), the
 *frontier field* from every frontier voxel (known, believed free, beside an unknown face
 neighbour: :func:`frontier_voxels`). A robot of ``R < sqrt 2`` senses only its face
@@ -72,7 +72,7 @@ that counts two kinds of moves (:mod:`swarmpath.kernels.repair`), and its legal 
 team searches unroll the 8 moves (:mod:`swarmpath.sensing.world`, :mod:`swarmpath.kernels.team_search`);
 making those any-dimensional would change kernels whose 2D results and speed are pinned.
 This module shares the rest: the sensor tables and the believed map
-(:func:`swarmpath.sensing.sensors.sense3`), the move table and the search (:mod:`swarmpath.kernels.voxel_search`),
+(:func:`swarmpath.sensing.sensors.sense3`), the move table and the search (:mod:`swarmpath.kernels.bucket_search`),
 the rule names, the formation (:func:`~swarmpath.swarm.state.formation3`), the motion-rule
 checker (:func:`~swarmpath.swarm.motion.check_transition`) and the loop's records
 (:class:`~swarmpath.swarm.simulate.Simulation`, :class:`~swarmpath.swarm.simulate.Recording`).
@@ -89,7 +89,7 @@ import numpy as np
 
 from ..cells import MOVES3, move_index
 from ..errors import InputError
-from ..kernels import voxel_search as kv
+from ..kernels import bucket_search as kv
 from ..sensing.belief import VoxelBelief
 from ..stop import NEVER, Stop
 from .simulate import Recording, Simulation, Stepwise, run_engine
@@ -159,7 +159,7 @@ class VolumeFields:
         over the voxels not ``blocked`` ``(Z, Y, X)``; ``inf`` on walls, padding and cut-off voxels."""
         free = ~blocked
         kv.init_padded(free, free, self._dist, self._cor, self._state)
-        kv.voxel_search_from(self._dist, self._cor, self._state, np.asarray(sources, dtype=np.int64), -1,
+        kv.search_from(self._dist, self._cor, self._state, np.asarray(sources, dtype=np.int64), -1,
                              *self.table, self._cap)
         out = self._dist.copy()
         out[(out < 0) | (self._state != kv.SETTLED)] = np.inf
