@@ -21,7 +21,7 @@ from swarmpath.env.observations import observe_all, windows_reference
 from swarmpath.env.policies import PSOPolicy, RandomPolicy, run_episode
 from swarmpath.env.rewards import step_rewards
 from swarmpath.errors import InputError
-from swarmpath.kernels.env_moves import resolve_moves
+from swarmpath.kernels.env_moves import move_tables, resolve_moves
 from swarmpath.swarm.motion import check_transition, check_transition_with_movers
 from swarmpath.swarm.state import leader_of
 from swarmpath.world.sources import Source
@@ -148,7 +148,8 @@ def test_resolution_cases():
         out = np.zeros(n, np.int8)
         bits = np.full(n, 0x1FF, np.uint16)
         claim = np.full(free.size, -1, np.int32)
-        resolve_moves(pos, np.array(actions, np.int64), np.ones(n, bool), bits, False, occ, claim, 6, out,
+        resolve_moves(pos, np.array(actions, np.int64), np.ones(n, bool), bits, False, occ, claim, np.array([1, 6]),
+                      *move_tables(MOVES, (1, 6)), out,
                       np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64))
         assert (claim == -1).all()
         return pos.tolist(), out.tolist()
@@ -253,6 +254,19 @@ def test_bad_options_name_the_option():
     blocked = np.zeros((5, 5), bool)
     with pytest.raises(InputError, match="start"):
         parallel_env(world=Source("m.map", "movingai", blocked, None, 1.0))
+
+
+@pytest.mark.parametrize("options", [{}, {"family": "cup", "family_size": {"n": 12}}])
+@pytest.mark.parametrize("bad", ["too high", "negative", "too few"])
+def test_bad_actions_are_one_clear_error_and_change_nothing(options, bad):
+    core = SwarmCore(EnvOptions(robots=3, **options))
+    core.reset(0)
+    before, occ = core.positions.copy(), core.occ.copy()
+    actions = {"too high": [0, 1, len(core.moves)], "negative": [1, -1, 0], "too few": [1, 1]}[bad]
+    with pytest.raises(InputError, match=f"3 move indices 0..{len(core.moves) - 1}") as e:
+        core.step(np.array(actions))
+    assert e.value.field == "actions" and core.t == 0
+    assert np.array_equal(core.positions, before) and np.array_equal(core.occ, occ) and (core._claim == -1).all()
 
 
 def test_render_rgb_array_and_human_headless():

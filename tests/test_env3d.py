@@ -11,10 +11,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES, MOVES3
-from swarmpath.env import EnvOptions, make_core, parallel_env
-from swarmpath.env.core import SwarmCore
+from swarmpath.env import EnvOptions, SwarmCore, make_core, parallel_env
 from swarmpath.env.gym import SwarmGymEnv
-from swarmpath.env.volume import VolumeCore
+from swarmpath.env.observations import observe_all, windows_reference
+from swarmpath.env.rewards import step_rewards
 from swarmpath.errors import InputError
 from swarmpath.kernels.env_moves import MOVED, move_tables, resolve_moves, resolve_moves_flat
 from swarmpath.swarm.motion import legal_move_bits
@@ -61,13 +61,20 @@ def test_every_step_obeys_the_3d_motion_rules(episode):
     or edge cut), never two on one voxel, no swap, no meeting moves (the exact checker)."""
     blocked, start, goal, robots, actions = episode
     core = _core(blocked, start, goal, robots, terminate="all")
-    assert isinstance(core, VolumeCore)
+    assert core.dims == 3 and len(core.moves) == 27
     for a in actions:
         if core.done:
             break
         before = core.positions.copy()
+        d, arrived, active = core.distance.copy(), core.arrived.copy(), core.active.copy()
         res = core.step(a)
         after = core.positions
+        # the compiled rewards are the numpy statement's, on the 26-neighbour goal distance
+        now = core.goal_mask[after[:, 2], after[:, 1], after[:, 0]] & ~arrived
+        expected = step_rewards(core.options.rewards, d[before[:, 2], before[:, 1], before[:, 0]],
+                                d[after[:, 2], after[:, 1], after[:, 0]], now, active & ~arrived, res.outcome)
+        expected[~active] = 0.0
+        assert np.array_equal(res.rewards, expected) and np.array_equal(res.arrived_now, now)
         assert not blocked[after[:, 2], after[:, 1], after[:, 0]].any()
         assert check_transition3(blocked, before, after) == []
         moved = np.any(after != before, axis=1)
@@ -99,8 +106,8 @@ def swarms_2d(draw):
 @SETTINGS
 @given(swarms_2d())
 def test_the_kernel_of_any_dimension_resolves_2d_moves_as_the_2d_kernel(swarm):
-    """:func:`resolve_moves` (cells ``(n, 2)``, the tables built from ``w``) moves a 2D swarm exactly as
-    :func:`resolve_moves_flat` with :func:`move_tables`' tables moves its flat cells."""
+    """:func:`resolve_moves` (cells ``(n, 2)``) moves a 2D swarm exactly as :func:`resolve_moves_flat`
+    with :func:`move_tables`' tables moves its flat cells."""
     blocked, cells, actions, active = swarm
     h, w = blocked.shape
     n = len(cells)
@@ -114,7 +121,8 @@ def test_the_kernel_of_any_dimension_resolves_2d_moves_as_the_2d_kernel(swarm):
     occ2, claim, claim2 = occ.copy(), np.full(h * w, -1, np.int32), np.full(h * w, -1, np.int32)
     pos = cells.copy()
     out = np.zeros(n, np.int8)
-    resolve_moves(pos, actions, active, bits, True, occ, claim, w, out, *scratch())
+    resolve_moves(pos, actions, active, bits, True, occ, claim, np.array([1, w]), *move_tables(MOVES, (1, w)), out,
+                  *scratch())
     flat = cells[:, 1] * w + cells[:, 0]
     out2 = np.zeros(n, np.int8)
     resolve_moves_flat(flat, actions, active, bits, True, occ2, claim2, *move_tables(MOVES, (1, w)), out2, *scratch())
@@ -212,7 +220,7 @@ def _descend(core, steps):
     for _ in range(steps):
         if core.done:
             break
-        _, vec = core.observe()
+        _, vec = observe_all(core)
         core.step(np.array([move_index3(np.sign(v[3:]).astype(int)) for v in vec]))
 
 
@@ -240,8 +248,27 @@ def test_a_swarm_of_the_field_direction_reaches_a_free_goal():
     assert core.t <= math.ceil(d0) + 1
 
 
-def test_two_d_worlds_keep_the_2d_core():
-    assert type(make_core(EnvOptions(robots=2))) is SwarmCore
+def test_one_core_whose_dimension_is_the_worlds():
+    flat, volume = make_core(EnvOptions(robots=2)), make_core(EnvOptions(family="cup", family_size={"n": 12}))
+    assert type(flat) is type(volume) is SwarmCore
+    assert (flat.dims, len(flat.moves), volume.dims, len(volume.moves)) == (2, 9, 3, 27)
+
+
+@pytest.mark.parametrize("options", [{"family": "pillars", "view": 2}, {"family": "cup", "view": 1, "task": "mapf"},
+                                     {"family": "floors", "view": 2, "task": "lifelong", "max_steps": 60}])
+def test_voxel_windows_equal_the_numpy_reference(options):
+    """The one compiled window gatherer reads a voxel world as the numpy reference does, step after step."""
+    core = make_core(EnvOptions(family_size={"n": 12}, robots=6, **options))
+    core.reset(4)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        win, vec = observe_all(core)
+        ref_win, ref_vec = windows_reference(core)
+        assert win.shape == (6, 5, *[2 * options["view"] + 1] * 3) and vec.shape == (6, 6)
+        assert np.array_equal(win, ref_win) and np.allclose(vec, ref_vec, atol=1e-6)
+        if core.done:
+            break
+        core.step(rng.integers(0, 27, core.n))
 
 
 @pytest.mark.parametrize("kwargs, field", [

@@ -243,17 +243,20 @@ def tasks(planner: str) -> list[Part]:
 
 def _env_episode():
     """Tiny episodes of the learning environments through the PettingZoo environment, with full
-    knowledge, with sensing and a mover, and of the mapf task: the kernels of
-    :mod:`swarmpath.kernels.env_moves` and :mod:`~swarmpath.kernels.env_windows`. Needs the
-    ``env`` extra (importing :mod:`swarmpath.env` imports gymnasium and PettingZoo)."""
+    knowledge, with sensing and a mover, and of the mapf task, in a grid and in a voxel world: the
+    kernels of :mod:`swarmpath.kernels.env_moves` and :mod:`~swarmpath.kernels.env_windows`. Needs
+    the ``env`` extra (importing :mod:`swarmpath.env` imports gymnasium and PettingZoo)."""
     from .env import parallel_env
 
-    for sensing, movers, task in ((0.0, 0, "swarm"), (4.0, 1, "swarm"), (0.0, 0, "mapf")):
-        env = parallel_env(family="cavity", family_size={"size": 24}, robots=4, sensing=sensing,
-                           movers=movers, max_steps=4, task=task)
+    for family, size, sensing, movers, task in (("cavity", {"size": 24}, 0.0, 0, "swarm"),
+                                                ("cavity", {"size": 24}, 4.0, 1, "swarm"),
+                                                ("cavity", {"size": 24}, 0.0, 0, "mapf"),
+                                                ("cup", {"n": 12}, 0.0, 0, "swarm"), ("cup", {"n": 12}, 0.0, 0, "mapf")):
+        env = parallel_env(family=family, family_size=size, robots=4, sensing=sensing, movers=movers, max_steps=4,
+                           task=task)
         env.reset(seed=0)
         for k in range(3):
-            env.step({a: (k + i) % 9 for i, a in enumerate(env.agents)})
+            env.step({a: (k + i) % len(env.core.moves) for i, a in enumerate(env.agents)})
 
 
 def _voxel_run():

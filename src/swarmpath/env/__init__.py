@@ -11,9 +11,9 @@
   importing this package registers it (``gymnasium.make("swarmpath.env:swarmpath/Swarm-v0")``
   imports it);
 * :mod:`.policies`: the paper's leader + PSO rule and a random policy, to set beside a learner;
-* :mod:`.core`: the vectorised simulator every view steps (:func:`make_core`: in a voxel world,
-  ``world`` a ``.3dmap`` or a ``(Z, Y, X)`` volume or ``family`` a voxel family, the 27-action
-  :class:`~swarmpath.env.volume.VolumeCore`); :mod:`.observations`, :mod:`.rewards`
+* :mod:`.core`: the vectorised simulator every view steps, in a grid or a voxel world (``world``
+  a ``.3dmap`` or a ``(Z, Y, X)`` volume, or ``family`` a voxel family: 27 actions);
+  :mod:`.observations`, :mod:`.rewards`
   and :mod:`.options` document what an agent sees, earns and may set.
 
 The page ``docs/environment.md`` has the channel table, the rewards, a comparison with POGEMA

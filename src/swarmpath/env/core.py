@@ -1,27 +1,33 @@
 """The simulator behind the environments: every robot's state as arrays, one step for all of them.
 
-:class:`SwarmCore` holds an episode: the problem (map, start, goal, sensor, movers), the
-robots' cells ``(n, 2)``, the occupancy grid, the known map and its goal distance, and
-steps all robots at once from an action array ``(n,)`` of indices into
-:data:`swarmpath.cells.MOVES` (0 stay, then N, NE, E, SE, S, SW, W, NW: clockwise on
-screen from north). The environments of :mod:`swarmpath.env.parallel` and
-:mod:`swarmpath.env.gym` are thin views of it.
+:class:`SwarmCore` holds an episode in a grid or a voxel world, its dimension the world's
+(:attr:`~swarmpath.world.grid.Grid.dims`): the problem (map, start, goal, sensor, movers),
+the robots' cells ``(n, D)``, the occupancy grid, the known map and its goal distance, and
+steps all robots at once from an action array ``(n,)`` of indices into the move table
+:func:`swarmpath.cells.move_table` (``D`` 2: 0 stay, then N, NE, E, SE, S, SW, W, NW, clockwise
+on screen from north; ``D`` 3: 0 stay, then the 26 neighbours, ``dz`` slowest, then ``dy``,
+then ``dx``). The environments of :mod:`swarmpath.env.parallel` and :mod:`swarmpath.env.gym`
+are thin views of it.
 
 *A step*, in the order of :class:`~swarmpath.sensing.LocalWorld`:
 
-1. the moves each robot may take now: the static legal-move bits of the map, or, with
-   sensing or movers, :meth:`LocalWorld.legal_bits_at` (believed free, sensed at this
+1. the moves each robot may take now: the static legal-move bits of the map
+   (:func:`~swarmpath.kernels.grids.legal_move_bits`: every cell of the box a move spans free),
+   or, with sensing or movers, :meth:`LocalWorld.legal_bits_at` (believed free, sensed at this
    step, free of movers);
-2. the moves are resolved for all robots at once (:func:`swarmpath.kernels.env_moves.resolve_moves`:
-   lowest index first on a shared target, chains followed, swaps, rotations and crossings
-   refused); a refused move leaves the robot where it is, and is reported;
+2. the moves are resolved for all robots at once on flat cells
+   (:func:`swarmpath.kernels.env_moves.resolve_moves_flat`: lowest index first on a shared
+   target, chains followed, swaps, rotations and moves that meet refused); a refused move
+   leaves the robot where it is, and is reported;
 3. the movers move around the robots' new cells; the robots sense; the known map's
    fields are repaired (:class:`~swarmpath.sensing.RepairableGeodesic`);
 4. rewards (:mod:`.rewards`; computed in one compiled pass, :func:`~swarmpath.kernels.env_moves.settle_rewards`),
    arrivals, terminations and truncation.
 
 Full knowledge of a static map needs no LocalWorld: the goal distance is the problem's and
-the legal bits are the map's, computed once.
+the legal bits are the map's, computed once. A voxel world is known and static (no sensing, no
+movers); its leader is the robot nearest the goal along the goal distance (its power is the
+distance negated), a grid's the robot on the highest power of the ``field``.
 
 In the tasks with own goals (``mapf``, ``lifelong``; :mod:`.tasks`) the robots start on drawn
 cells, each reads its own goal distance (:class:`~swarmpath.env.tasks.GoalDistances`) for its
@@ -34,7 +40,7 @@ import os
 
 import numpy as np
 
-from ..cells import MOVES, STAY
+from ..cells import MOVES, STAY, move_table
 from ..errors import InputError
 from ..fields import FieldParams, build_guided_field
 from ..kernels.env_moves import (
@@ -43,19 +49,19 @@ from ..kernels.env_moves import (
     MOVED,
     STAYED,
     leader_of_cells,
+    move_tables,
     resolve_moves,
-    settle_own_rewards,
     settle_rewards,
 )
+from ..kernels.grids import legal_move_bits
 from ..problem import Problem, problem_from_arena, problem_from_blocked
 from ..sensing.fields import RepairableGeodesic, RepairableRing
 from ..sensing.setup import local_problem
 from ..sensing.world import FullSight, LocalWorld
-from ..swarm.motion import legal_move_bits
-from ..swarm.state import formation
+from ..swarm.state import formation, formation3
 from ..world.arena import Arena
-from ..world.generate import GENERATORS
-from ..world.grid import rasterise
+from ..world.generate import GENERATORS, VOXEL_FAMILIES, generate_voxels
+from ..world.grid import check_blocked, rasterise
 from ..world.sources import Source, load_source
 from .options import EnvOptions
 from .rewards import StepOutcome
@@ -66,7 +72,7 @@ OUTCOMES = {STAYED: "stayed", MOVED: "moved", BLOCKED_RULE: "blocked_rule", BLOC
 
 
 def as_source(world) -> Source:
-    """The :class:`Source` of a ``world`` option (a path is read, an arena rasterised)."""
+    """The :class:`Source` of a ``world`` option (a path is read, an arena rasterised, a volume checked)."""
     if isinstance(world, Source):
         return world
     if isinstance(world, Arena):
@@ -74,63 +80,57 @@ def as_source(world) -> Source:
     if isinstance(world, (str, os.PathLike)):
         return load_source(world)
     if isinstance(world, np.ndarray) and world.ndim == 3:
-        from ..world.grid import check_blocked
-
         return Source("", "volume", check_blocked(world, name="world", dims=3), None, 1.0)
     raise InputError(f"must be a path, an Arena, a Source or a blocked volume (Z, Y, X), got "
                      f"{type(world).__name__}{getattr(world, 'shape', '')}", field="world")
 
 
-def make_core(options: EnvOptions):
-    """The simulator of ``options``: a :class:`SwarmCore` on a 2D world, a
-    :class:`~swarmpath.env.volume.VolumeCore` on a voxel world (27 actions)."""
-    from ..world.generate import VOXEL_FAMILIES
-    from .volume import VolumeCore, volume_of
+def make_core(options: EnvOptions) -> SwarmCore:
+    """The simulator of ``options`` (:class:`SwarmCore`; 27 actions in a voxel world)."""
+    return SwarmCore(options)
 
-    if options.world is None and options.family in VOXEL_FAMILIES:
-        return VolumeCore(options, None)
-    source = None if options.world is None else as_source(options.world)
-    if volume_of(source):
-        return VolumeCore(options, source)
-    return SwarmCore(options, source)
+
+def generated_world(options: EnvOptions, seed: int) -> tuple[np.ndarray, tuple, tuple, str]:
+    """``(blocked, start, goal, name)`` of the family's world of ``seed``: an arena of
+    :data:`~swarmpath.world.generate.GENERATORS`, or a volume of a voxel family."""
+    if options.family in VOXEL_FAMILIES:
+        b, s, g = generate_voxels(options.family, int(options.family_size["n"]), np.random.default_rng(seed))
+        return b, s, g, options.family
+    arena = GENERATORS[options.family](int(seed), **options.family_size)
+    return arena.blocked, arena.start, arena.goal, arena.name
 
 
 def episode_problem(options: EnvOptions, source: Source | None, seed: int) -> Problem:
     """The problem of an episode of ``seed``: the source's (as ``swarmpath run`` makes it), or a new
-    arena of the family; with its world (sensor, movers placed from ``seed``'s movers' stream)."""
+    world of the family; with its world (sensor, movers placed from ``seed``'s movers' stream)."""
     o = options
+    arena_movers: tuple = ()
     if source is None:
-        arena = GENERATORS[o.family](int(seed), **o.family_size)
-        start = o.start if o.start is not None else arena.start
-        goal = o.goal if o.goal is not None else arena.goal
-        problem = problem_from_blocked(arena.blocked, start, goal, goal_tolerance=o.goal_tolerance,
-                                       step_limit=o.max_steps, source=arena.name)
-        arena_movers: tuple = ()
+        blocked, start, goal, name = generated_world(o, seed)
+        problem = problem_from_blocked(blocked, o.start if o.start is not None else start,
+                                       o.goal if o.goal is not None else goal, goal_tolerance=o.goal_tolerance,
+                                       step_limit=o.max_steps, source=name)
     elif source.arena is not None:
         problem = problem_from_arena(source.arena, robots=o.robots if o.start is None else None, start=o.start,
                                      goal=o.goal, goal_tolerance=o.goal_tolerance, step_limit=o.max_steps,
                                      source=source.path)
         arena_movers = source.arena.mover_specs()
     else:
-        if o.start is None or o.goal is None:
-            raise InputError(f"a {source.kind} map has no start or goal zone; give both start and goal",
-                             source=source.path, field="start" if o.start is None else "goal")
         problem = problem_from_blocked(source.blocked, o.start, o.goal, goal_tolerance=o.goal_tolerance,
                                        step_limit=o.max_steps, resolution=source.resolution, source=source.path)
-        arena_movers = ()
     return local_problem(problem, sensing=o.sensing, sensor_model=o.sensor_model, movers=o.movers,
                          arena_movers=arena_movers, seed=int(seed))
 
 
 def own_goal_episode(options: EnvOptions, source: Source | None, seed: int):
     """An episode of a task with own goals (``mapf``, ``lifelong``) of ``seed``: ``(problem, starts,
-    goals, region, rng)``, the starts and goals ``(n, 2)`` drawn in the map's largest free region by
+    goals, region, rng)``, the starts and goals ``(n, D)`` drawn in the map's largest free region by
     :func:`~swarmpath.env.tasks.draw_cells` from the task's stream ``rng`` (which then draws the
     lifelong task's new goals); the problem's start and goal are robot 0's."""
     o = options
     if source is None:
-        arena = GENERATORS[o.family](int(seed), **o.family_size)
-        blocked, name, resolution = arena.blocked, arena.name, 1.0
+        blocked, _, _, name = generated_world(o, seed)
+        resolution = 1.0
     else:
         blocked, name, resolution = source.blocked, source.path, source.resolution
     rng = task_rng(seed)
@@ -142,8 +142,10 @@ def own_goal_episode(options: EnvOptions, source: Source | None, seed: int):
 
 
 def start_cells(problem: Problem, n: int) -> np.ndarray:
-    """The robots' cells at reset ``(n, 2)``: the formation round the start point, as the ``pso`` planner places them."""
+    """The robots' cells at reset ``(n, D)``: the formation round the start point, as the ``pso`` planner places them."""
     grid = problem.grid
+    if grid.dims == 3:
+        return formation3(grid.blocked, problem.start_cell, n)
     candidates = ~grid.blocked if problem.start_cell is not None else grid.start
     return formation(candidates, problem.start_point, n, grid.blocked)
 
@@ -153,68 +155,78 @@ class SwarmCore:
 
     Attributes (after :meth:`reset`)
     ----------
+    dims : int
+        The world's dimension, 2 or 3 (known on construction).
+    moves : int64 (3**dims, dims)
+        The move table the actions index.
     problem : Problem
-    positions : int64 (n, 2)
-        Cells ``(x, y)``, updated in place by :meth:`step`.
+    positions : int64 (n, D)
+        Cells ``(x, y)`` or voxels ``(x, y, z)``, updated in place by :meth:`step`.
     active : bool (n,)
         Robots still acting (False: parked on arrival, ``terminate="each"``).
     arrived : bool (n,)
         Robots that have been in the goal region.
     t : int
         Steps taken.
-    trail : list of int64 (2,)
+    trail : list of int64 (D,)
         The leader's cell at every step, 0..t (the path a frame draws).
     """
 
-    #: The dimension of the world, and the moves the actions index.
-    dims = 2
-    moves = MOVES
-
     def __init__(self, options: EnvOptions, source: Source | None = None):
-        self.options = options
-        self.source = source if source is not None else None if options.world is None else as_source(options.world)
-        src = self.source
-        if src is not None and np.asarray(src.blocked).ndim != 2:
-            raise InputError("is a voxel world: make its simulator with make_core (27 actions)", field="world")
-        if any(v is not None and len(v) != 2 for v in (options.start, options.goal)):
-            raise InputError("in a 2D world must be a cell (x, y)",
-                             field="start" if options.start is not None and len(options.start) != 2 else "goal")
-        if src is not None and src.arena is None and not options.own_goals and (
-                options.start is None or options.goal is None):
-            raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal",
-                             source=src.path or None, field="start" if options.start is None else "goal")
+        self.options = o = options
+        self.source = src = source if source is not None else None if o.world is None else as_source(o.world)
+        self.dims = dims = np.ndim(src.blocked) if src is not None else 3 if o.family in VOXEL_FAMILIES else 2
+        self.moves = move_table(dims)[0]
+        coords = "(x, y)" if dims == 2 else "(x, y, z)"
+        unit = f"a cell {coords}" if dims == 2 else f"a voxel {coords}"
+        for name in ("start", "goal"):
+            if getattr(o, name) is not None and len(getattr(o, name)) != dims:
+                raise InputError(f"in a {dims}D world must be {unit}, got {getattr(o, name)!r}", field=name)
+        if dims == 3 and (o.sensing is not None or o.movers):
+            raise InputError("a voxel world is known and static: leave sensing unset and movers 0",
+                             field="sensing" if o.sensing is not None else "movers")
+        if src is not None and src.arena is None and not o.own_goals and (o.start is None or o.goal is None):
+            raise InputError(f"a {src.kind} map has no start or goal zone; give both start and goal {coords}",
+                             source=src.path or None, field="start" if o.start is None else "goal")
         self.problem: Problem | None = None
+        self.local = None
+        self.own_goals = o.own_goals
         if src is not None:
             self.map_shape = tuple(src.blocked.shape)
+        elif dims == 3:
+            self.map_shape = (o.family_size["n"],) * 3
         else:  # a family's arenas have the shape its sizes give, whatever the seed
-            self.map_shape = tuple(GENERATORS[options.family](0, **options.family_size).blocked.shape)
+            self.map_shape = tuple(GENERATORS[o.family](0, **o.family_size).blocked.shape)
 
     # -- the episode -------------------------------------------------------------------------
     def reset(self, seed: int) -> None:
-        """Start an episode; ``seed`` sets the generated arena (a family) and the movers' stream."""
+        """Start an episode; ``seed`` sets the generated world (a family), the movers' stream and
+        the tasks' draws."""
         o = self.options
         self.seed = int(seed)
-        n = o.robots
-        self.n = n
-        self.own_goals = o.own_goals
+        n = self.n = o.robots
         if self.own_goals:
             problem, starts, goals, region, self._task_rng = own_goal_episode(o, self.source, self.seed)
-            self.problem = problem
             self._region_flat = np.flatnonzero(region.reshape(-1))
             self.positions = starts
             self.goals = goals
             self.goal_distances = GoalDistances(problem.grid.blocked, goals, o.view)
         else:
-            problem = self.problem = episode_problem(o, self.source, self.seed)
+            problem = episode_problem(o, self.source, self.seed)
             self.positions = start_cells(problem, n).astype(np.int64)
             self.goals = np.tile(np.asarray(problem.goal_cell, dtype=np.int64), (n, 1))
             self.goal_distances = None
+        self.problem = problem
         grid = problem.grid
-        self.shape = h, w = grid.shape
+        self.shape = grid.shape
+        size = grid.blocked.size
+        self.strides = np.cumprod([1, *self.shape[:0:-1]]).astype(np.int64)  # x first
+        self._row = int(self.strides[1])
+        self._tables = move_tables(self.moves, self.strides)
         self.slot = np.arange(n, dtype=np.int64) if self.own_goals else np.zeros(n, dtype=np.int64)
-        self.occ = np.full(h * w, -1, dtype=np.int32)
-        self.occ[self.positions[:, 1] * w + self.positions[:, 0]] = np.arange(n, dtype=np.int32)
-        self._claim = np.full(h * w, -1, dtype=np.int32)
+        self.occ = np.full(size, -1, dtype=np.int32)
+        self.occ[self.flat()] = np.arange(n, dtype=np.int32)
+        self._claim = np.full(size, -1, dtype=np.int32)
         self._scratch = (np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64))
         self.outcome = np.zeros(n, dtype=np.int8)
         self.active = np.ones(n, dtype=bool)
@@ -248,15 +260,26 @@ class SwarmCore:
             self.distance = np.ascontiguousarray(problem.goal_distance)  # flat views need no copy
             if self.own_goals:  # no shared field: every robot reads its own goal distance
                 self.power = self.guide = None
+            elif self.dims == 3:
+                self.power, self.guide = -self.distance, None
             else:
                 self.power, self.guide = build_guided_field(grid, o.field, params, problem.goal_distance)
             self.legal = legal_move_bits(grid.blocked).reshape(-1)
             self._believed = np.ascontiguousarray(grid.blocked).reshape(-1)
-            self._mover_seen = np.zeros(h * w, dtype=bool)
+            self._mover_seen = np.zeros(size, dtype=bool)
             self._known = self._mover_seen
             self.all_known = True
+        self._goal = self.goals[0]
+        self._fields_changed()
         self.leader = self.leader_index()
         self.trail = [self.positions[self.leader].copy()]
+
+    def _fields_changed(self) -> None:
+        """The flat views the kernels read of the goal distances and the power, after a reset or a repair."""
+        g = self.goal_distances
+        self._reward_distance = (g.flat, g.strides, g.r) if g is not None else (self.distance.reshape(1, -1),
+                                                                                self.strides, 0)
+        self._power_flat = None if self.power is None else self.power.reshape(-1)
 
     def in_goal(self) -> np.ndarray:
         """bool ``(n,)``: the robots in their goal region now (``mapf``, ``lifelong``: on their goal cell)."""
@@ -293,6 +316,7 @@ class SwarmCore:
         self.distance = self.geodesic.distance
         self.power = (self.ring or self.geodesic).power
         self.guide = self.geodesic.guide if self.ring is None else None
+        self._fields_changed()
         belief = self.local.belief
         self.all_known = isinstance(belief, FullSight)
         self._believed = belief.believed_blocked.reshape(-1)
@@ -306,12 +330,15 @@ class SwarmCore:
 
     # -- reading the state ---------------------------------------------------------------------
     def flat(self, cells: np.ndarray | None = None) -> np.ndarray:
-        """Flat indices ``y * W + x`` of ``cells`` (default the robots')."""
+        """Flat indices ``y * W + x`` (``(z * Y + y) * X + x``) of ``cells`` (default the robots')."""
         c = self.positions if cells is None else cells
-        return c[:, 1] * self.shape[1] + c[:, 0]
+        if self.dims == 2:
+            return c[:, 1] * self._row + c[:, 0]
+        return c @ self.strides
 
     def legal_bits(self) -> np.ndarray:
-        """uint16 ``(n,)``: bit ``m`` set when ``MOVES[m]`` is allowed now by the map's rules (not other robots)."""
+        """uint16 (uint32 in 3D) ``(n,)``: bit ``m`` set when move ``m`` is allowed now by the map's
+        rules (not other robots)."""
         if self.local is None:
             return self.legal[self.flat()]
         return self.local.legal_bits_at(self.positions)
@@ -321,55 +348,48 @@ class SwarmCore:
         (:func:`swarmpath.swarm.state.leader_of`, compiled: a test says they agree)."""
         if self.own_goals:
             return 0
-        gx, gy = self.problem.goal_cell
-        return int(leader_of_cells(self.power.reshape(-1), self.positions, self.shape[1], gx, gy))
-
-    def _distance_flat(self) -> np.ndarray:
-        return self.distance.reshape(-1)
+        return int(leader_of_cells(self._power_flat, self.positions, self.strides, self._goal))
 
     @property
     def known(self) -> np.ndarray:
-        """bool ``(H, W)``: the cells the swarm knows (all of them without sensing)."""
+        """bool ``(H, W)`` (``(Z, Y, X)``): the cells the swarm knows (all of them without sensing)."""
         if self.all_known:
             return np.ones(self.shape, dtype=bool)
         return self._known.reshape(self.shape)
 
     @property
     def believed_blocked(self) -> np.ndarray:
-        """bool ``(H, W)``: the known map (unknown cells free; movers' cells blocked where last seen)."""
+        """bool ``(H, W)`` (``(Z, Y, X)``): the known map (unknown cells free; movers' cells blocked where last seen)."""
         return self._believed.reshape(self.shape)
 
     @property
     def mover_seen(self) -> np.ndarray:
-        """bool ``(H, W)``: cells a mover was seen on."""
+        """bool ``(H, W)`` (``(Z, Y, X)``): cells a mover was seen on."""
         return self._mover_seen.reshape(self.shape)
 
     # -- the step --------------------------------------------------------------------------------
     def step(self, actions: np.ndarray) -> StepOutcome:
-        """Move every robot by ``actions`` (n,) (indices into ``MOVES``; parked robots' are ignored)."""
+        """Move every robot by ``actions`` (n,) (indices into ``moves``; parked robots' are ignored)."""
         if self.done:
             raise RuntimeError("the episode is over: call reset()")
         a = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
-        if a.shape != (self.n,) or (a.size and (a.min() < 0 or a.max() >= len(MOVES))):
-            raise InputError(f"must be {self.n} move indices 0..{len(MOVES) - 1}", field="actions")
+        if a.shape != (self.n,):
+            raise InputError(f"must be {self.n} move indices 0..{len(self.moves) - 1}", field="actions")
         grid_bits = self.local is None
         bits = self.legal if grid_bits else self.local.legal_bits_at(self.positions)
         before = self.positions.copy()
         active_before = self.active.copy()
         in_goal_before = self.in_goal()
         tgt, want, state, stack = self._scratch
-        w = self.shape[1]
-        resolve_moves(self.positions, a, self.active, bits, grid_bits, self.occ, self._claim, w, self.outcome,
-                      tgt, want, state, stack)
+        if resolve_moves(self.positions, a, self.active, bits, grid_bits, self.occ, self._claim, self.strides,
+                         *self._tables, self.outcome, tgt, want, state, stack) < 0:
+            raise InputError(f"must be {self.n} move indices 0..{len(self.moves) - 1}", field="actions")
         # rewards on the field the moves were chosen on: before this step's sensing repairs it
         rewards = np.empty(self.n)
         arrived_now = np.empty(self.n, dtype=bool)
-        if self.own_goals:
-            settle_own_rewards(before, self.positions, self.goal_distances.planes, self.goal_distances.r, self.goals,
-                               self.arrived, active_before, self.outcome, self._weights, rewards, arrived_now)
-        else:
-            settle_rewards(before, self.positions, self._distance_flat(), w, self._goal_flat, self.arrived,
-                           active_before, self.outcome, self._weights, rewards, arrived_now)
+        settle_rewards(before, self.positions, *self._reward_distance, self.slot, self._goal_flat, self.strides,
+                       self.goals, self.own_goals, self.arrived, active_before, self.outcome, self._weights, rewards,
+                       arrived_now)
         if self.planes is not None:
             self.planes.move(before, self.positions, self.outcome)
         if self.local is not None:
@@ -410,9 +430,8 @@ class SwarmCore:
         self.goals_reached[reached] += 1
         first = reached[self.first_goal_at[reached] < 0]
         self.first_goal_at[first] = self.t
-        w = self.shape[1]
         for i in reached.tolist():
-            self.goals[i] = draw_goal(self._region_flat, w, self.positions[i], self._task_rng)
+            self.goals[i] = draw_goal(self._region_flat, self.shape, self.positions[i], self._task_rng)
             self.goal_distances.assign(i, self.goals[i])
         self.arrived[reached] = False
 

@@ -17,7 +17,7 @@
     observation holds every robot's, stacked (``window`` ``(n, C, S, S)`` and ``vector``
     ``(n, 4)``, or ``(n, C * S * S + 4)`` flat); the reward is the sum of the robots'. It
     terminates as ``terminate`` says (``each``: once every robot has arrived and is parked).
-    In a voxel world (:mod:`.volume`) the only control: ``MultiDiscrete([27] * n)``, windows
+    In a voxel world the only control: ``MultiDiscrete([27] * n)``, windows
     ``(n, C, S, S, S)`` and vectors ``(n, 6)``.
 
 ``info`` holds ``outcome`` (int8 codes ``(n,)``: 0 stayed, 1 moved, 2 blocked by a rule, 3 by

@@ -2,7 +2,9 @@
 
 A robot at cell ``(x, y)`` sees the ``(C, 2R + 1, 2R + 1)`` float32 window ``window[c, v, u]``
 of cell ``(x + u - R, y + v - R)`` (its own cell at the centre ``[R, R]``, rows downwards as
-on the map), ``R`` the ``view`` option. Channels (:data:`CHANNELS`):
+on the map), ``R`` the ``view`` option; in a voxel world a robot at ``(x, y, z)`` sees the
+``(C, S, S, S)`` window ``window[c, w, v, u]`` of voxel ``(x + u - R, y + v - R, z + w - R)``.
+Channels (:data:`CHANNELS`):
 
 =====  ============  =====================================================================
 index  name          value
@@ -11,41 +13,42 @@ index  name          value
 1      ``unknown``   1 on a cell no robot has sensed (always 0 with full knowledge)
 2      ``robots``    1 on a cell another robot stands on (every robot's cell is shared)
 3      ``movers``    1 where the swarm last saw a moving obstacle (believed blocked, a mover seen there)
-4      ``field``     ``(d(robot) - d(cell)) / (R sqrt 2)`` clipped to [-1, 1]: positive towards the goal;
+4      ``field``     ``(d(robot) - d(cell)) / (R sqrt D)`` clipped to [-1, 1]: positive towards the goal;
                      ``d`` the goal distance on the known map; -1 on cells it cannot reach and off the grid
 =====  ============  =====================================================================
 
-The ``vector`` is 4 float32: the goal cell's offset ``(gx - x, gy - y) / max(H, W)`` and the
-field's direction, the unit vector ``(dx, dy)`` towards the neighbour of least ``d`` (no corner
-cut; ``(0, 0)`` when no neighbour is nearer the goal).
+The ``vector`` is ``2 D`` float32 (4 in 2D, 6 in 3D): the goal cell's offset
+``(gx - x, gy - y) / max(H, W)`` (``(gx - x, gy - y, gz - z) / max(X, Y, Z)``) and the field's
+direction, the unit vector towards the neighbour of least ``d`` (no corner cut: every cell of
+the box the move spans reachable; 0 when no neighbour is nearer the goal).
 
 Layouts (the ``observation`` option): ``dict``, a ``Dict(window=Box(C, S, S), vector=Box(4))``;
 ``flat``, one ``Box(C * S * S + 4)``: the window flattened in C order (channel, row, column),
-then the vector. The windows of every robot are gathered in one compiled pass
-(:func:`swarmpath.kernels.env_windows.gather_windows`), equal to :func:`windows_reference`.
+then the vector. The windows of every robot are gathered in one compiled pass for either
+dimension (:func:`swarmpath.kernels.env_windows.gather_windows`), equal to :func:`windows_reference`.
 
-:func:`global_state` is the centralised critic's view: ``(6, H, W)`` float32, channels 0-3 as
-above over the whole map, 4 the known-map distance ``d / max finite d`` (1 where infinite),
-5 the goal region. In the tasks with own goals (``mapf``, ``lifelong``) the ``field`` channel and
-the vector read the robot's own goal distance and goal cell; channel 4 of the state holds, at
-each robot's cell, its own goal distance over the largest of them, and channel 5 every robot's
-goal cell.
+:func:`global_state` is the centralised critic's view: ``(6, H, W)`` (``(6, Z, Y, X)``) float32,
+channels 0-3 as above over the whole map, 4 the known-map distance ``d / max finite d`` (1 where
+infinite), 5 the goal region. In the tasks with own goals (``mapf``, ``lifelong``) the ``field``
+channel and the vector read the robot's own goal distance and goal cell; channel 4 of the state
+holds, at each robot's cell, its own goal distance over the largest of them, and channel 5 every
+robot's goal cell.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 from gymnasium import spaces
 
 from ..kernels.env_moves import MOVED
 from ..kernels.env_windows import CHANNELS as _C
-from ..kernels.env_windows import gather_windows, mark_moves, refresh_planes
+from ..kernels.env_windows import gather_windows, mark_moves, refresh_planes, window_tables
 
 #: The window's channels, in order.
 CHANNELS = ("walls", "unknown", "robots", "movers", "field")
 assert len(CHANNELS) == _C
-#: Length of the vector part.
-VECTOR = 4
 #: Channels of :func:`global_state`.
 STATE_CHANNELS = ("walls", "unknown", "robots", "movers", "distance", "goal")
 
@@ -82,29 +85,36 @@ def state_space(shape: tuple[int, ...]) -> spaces.Box:
 
 class Planes:
     """The map's channels of every window as float32 planes padded by ``R`` cells, and the padded
-    goal distance: built once, then rewritten only at the cells that changed (what a robot
-    sensed, what a mover or a repair touched, where robots moved). Kept by the core
-    (:meth:`swarmpath.env.core.SwarmCore.window_planes`)."""
+    goal distance (float32 on a grid, float64 in a volume): built once, then rewritten only at the
+    cells that changed (what a robot sensed, what a mover or a repair touched, where robots
+    moved). Kept by the core (:meth:`swarmpath.env.core.SwarmCore.window_planes`); the flat
+    views and the :class:`~swarmpath.kernels.env_windows.WindowTables` are what the kernels read."""
 
     def __init__(self, core):
         r = self.r = int(core.options.view)
-        h, w = self.shape = core.shape
-        self.walls = np.ones((h + 2 * r, w + 2 * r), dtype=np.float32)
+        self.shape = core.shape
+        padded = tuple(n + 2 * r for n in core.shape)
+        self.inner = tuple(slice(r, r + n) for n in core.shape)
+        self.walls = np.ones(padded, dtype=np.float32)
         self.unknown = np.zeros_like(self.walls)
         self.robots = np.zeros_like(self.walls)
         self.movers = np.zeros_like(self.walls)
-        self.dist = np.full(self.walls.shape, np.inf, dtype=np.float32)
+        self.dist = np.full(padded, np.inf, dtype=np.float32 if core.dims == 2 else np.float64)
+        self.tables = window_tables(core.shape, r)
+        self.window, self.vector = observation_shapes(r, core.dims)
+        self.size = int(np.prod(self.window))
+        #: the planes flat (views): walls, unknown, robots, movers, and the distance as one row ``(1, P)``
+        self.flat = (*(a.reshape(-1) for a in (self.walls, self.unknown, self.robots, self.movers)),
+                     self.dist.reshape(1, -1))
+        self._sizes = np.array(core.shape[::-1], dtype=np.int64)
         self.sparse = core.all_known and core.local is None
         self.refresh(core, None)
-        pos = core.positions
-        self.robots[pos[:, 1] + r, pos[:, 0] + r] = 1.0
+        self.robots.reshape(-1)[(core.positions + r) @ self.tables.pstrides] = 1.0
 
     def refresh(self, core, flat: np.ndarray | None) -> None:
         """Rewrite the map's channels at flat cells ``flat`` (None: everywhere)."""
-        r = self.r
-        h, w = self.shape
         if flat is None:
-            inner = (slice(r, r + h), slice(r, r + w))
+            inner = self.inner
             known = core.known
             believed = core.believed_blocked & known
             seen = core.mover_seen
@@ -115,33 +125,31 @@ class Planes:
             return
         flat = np.ascontiguousarray(flat, dtype=np.int64)
         if flat.size:
-            refresh_planes(self.walls, self.unknown, self.movers, self.dist, r, flat, core._known, core.all_known,
+            w, u, _, m, d = self.flat
+            refresh_planes(w, u, m, d[0], self.r, self.tables.pstrides, self._sizes, flat, core._known, core.all_known,
                            core._believed, core._mover_seen, core.distance.reshape(-1))
 
     def move(self, before: np.ndarray, after: np.ndarray, outcome: np.ndarray) -> None:
-        """The robots whose ``outcome`` is ``MOVED`` went from cells ``before`` to ``after`` ``(n, 2)``."""
-        mark_moves(self.robots, self.r, before, after, outcome, MOVED)
+        """The robots whose ``outcome`` is ``MOVED`` went from cells ``before`` to ``after`` ``(n, D)``."""
+        mark_moves(self.flat[2], self.r, self.tables.pstrides, before, after, outcome, MOVED)
 
 
 def observe_all(core, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Every robot's window ``(n, C, S, S)`` and vector ``(n, 4)`` (float32), in one pass.
+    """Every robot's window ``(n, C, S, S)`` and vector ``(n, 4)`` (float32), in one pass; in a
+    voxel world ``(n, C, S, S, S)`` and ``(n, 6)``.
 
-    With ``out`` (float32 ``(n, C * S * S + 4)``, C-contiguous) the flat layout is written into
-    it; the two returned arrays are views of it. In a voxel world: ``(n, C, S, S, S)`` and ``(n, 6)``
-    (:meth:`swarmpath.env.volume.VolumeCore.observe`)."""
-    if core.dims != 2:
-        return core.observe(out)
+    With ``out`` (float32 ``(n, C * S**D + 2 D)``, C-contiguous) the flat layout is written into
+    it; the two returned arrays are views of it."""
     n = core.n
-    s = window_side(core.options.view)
-    size = len(CHANNELS) * s * s
-    if out is None:
-        out = np.empty((n, size + VECTOR), dtype=np.float32)
-    win = out[:, :size].reshape(n, len(CHANNELS), s, s)
-    vec = out[:, size:]
     p = core.window_planes()
-    dists = core.goal_distances.planes if core.own_goals else p.dist[None]
-    gather_windows(core.positions, p.r, p.walls, p.unknown, p.robots, p.movers, dists, core.slot, core.goals, out,
-                   p.sparse)
+    size = p.size
+    if out is None:
+        out = np.empty((n, size + p.vector), dtype=np.float32)
+    win = out[:, :size].reshape(n, *p.window)
+    vec = out[:, size:]
+    walls, unknown, robots, movers, dist = p.flat
+    gather_windows(core.positions, p.r, walls, unknown, robots, movers,
+                   core.goal_distances.flat if core.own_goals else dist, core.slot, core.goals, out, p.sparse, *p.tables)
     return win, vec
 
 
@@ -149,65 +157,60 @@ def windows_reference(core) -> tuple[np.ndarray, np.ndarray]:
     """:func:`observe_all` with numpy padding and fancy indexing (the tests' reference)."""
     r = int(core.options.view)
     s = window_side(r)
-    h, w = core.shape
+    dims = core.dims
     known = core.known
     believed = core.believed_blocked & known
     seen = core.mover_seen
-    occ = core.occ.reshape(h, w)
-    d = core.distance
-
-    def pad(a, value):
-        return np.pad(a, r, constant_values=value)
-
-    walls = pad((believed & ~seen).astype(np.float32), 1.0)
-    unknown = pad((~known).astype(np.float32), 0.0)
-    movers = pad((believed & seen).astype(np.float32), 0.0)
-    occp = pad(occ, -1)
     pos = core.positions
     n = len(pos)
-    # every robot's goal distance (float32, as the planes keep it): the shared one, or its own
-    ds = (np.stack([core.goal_distances.planes[i, r:r + h, r:r + w] for i in range(n)]) if core.own_goals
-          else np.broadcast_to(d.astype(np.float32), (n, h, w)))
-    dp = np.pad(ds, ((0, 0), (r, r), (r, r)), constant_values=np.inf)
+    # every robot's goal distance (as the planes keep it): the shared one, or its own
+    inner = tuple(slice(r, r + k) for k in core.shape)
+    ds = (np.stack([core.goal_distances.planes[(i, *inner)] for i in range(n)]) if core.own_goals
+          else np.broadcast_to(core.distance.astype(np.float32 if dims == 2 else np.float64), (n, *core.shape)))
+    dp = np.pad(ds, ((0, 0), *[(r, r)] * dims), constant_values=np.inf)
+    # the padded index of every window cell, by axis in array order: (n, S, ..., S) each
     off = np.arange(s)
-    ys = pos[:, 1, None, None] + off[None, :, None]  # padded rows of each window
-    xs = pos[:, 0, None, None] + off[None, None, :]
-    rows = np.arange(n)
-    d0 = ds[rows, pos[:, 1], pos[:, 0]][:, None, None]
-    dc = dp[rows[:, None, None], ys, xs]
+    idx = tuple(pos[:, dims - 1 - a].reshape(-1, *[1] * dims) + off.reshape([s if b == a else 1 for b in range(dims)])
+                for a in range(dims))
+    rows = np.arange(n).reshape(-1, *[1] * dims)
+    centre = tuple(pos[:, ::-1].T + r)
+    d0 = dp[(np.arange(n), *centre)].astype(np.float32).reshape(-1, *[1] * dims)
+    dc = dp[(rows, *idx)].astype(np.float32)
     with np.errstate(invalid="ignore"):
-        field = np.clip((d0 - dc) * np.float32(1.0 / (r * np.sqrt(2.0))), -1.0, 1.0)
+        field = np.clip((d0 - dc) * np.float32(1.0 / (r * np.sqrt(dims))), -1.0, 1.0)
     field = np.where(np.isinf(dc) | np.isinf(d0), -1.0, field)
-    robots = (occp[ys, xs] >= 0) & (occp[ys, xs] != np.arange(len(pos))[:, None, None])
-    win = np.stack([walls[ys, xs], unknown[ys, xs], robots, movers[ys, xs], field], axis=1).astype(np.float32)
-    big = max(h, w)
-    vec = np.zeros((len(pos), VECTOR), dtype=np.float32)
-    vec[:, 0] = (core.goals[:, 0] - pos[:, 0]) / big
-    vec[:, 1] = (core.goals[:, 1] - pos[:, 1]) / big
-    from ..cells import MOVES
+    occ = np.pad(core.occ.reshape(core.shape), r, constant_values=-1)[idx]
+    robots = (occ >= 0) & (occ != rows)
 
-    for i, (x, y) in enumerate(pos.tolist()):
-        d = ds[i]
-        best, bm = d[y, x], 0
-        for m in range(1, 9):
-            dx, dy = MOVES[m]
-            px, py = x + dx, y + dy
-            if not (0 <= px < w and 0 <= py < h):
+    def plane(a, value):
+        return np.pad(a.astype(np.float32), r, constant_values=value)[idx]
+
+    win = np.stack([plane(believed & ~seen, 1.0), plane(~known, 0.0), robots, plane(believed & seen, 0.0), field],
+                   axis=1).astype(np.float32)
+    vec = np.zeros((n, vector_length(dims)), dtype=np.float32)
+    vec[:, :dims] = (core.goals - pos) / max(core.shape)
+    moves = core.moves
+    for i, p in enumerate(pos.tolist()):
+        d = dp[i]
+        here = tuple(c + r for c in p[::-1])
+        best, bm = d[here], 0
+        for m in range(1, len(moves)):
+            axes = np.flatnonzero(moves[m])
+            # every cell of the box the move spans at a finite distance (no corner cut)
+            box = [np.where(np.isin(np.arange(dims), sub), moves[m], 0) for k in range(1, len(axes) + 1)
+                   for sub in itertools.combinations(axes, k)]
+            if any(np.isinf(d[tuple(c + r for c in (np.array(p) + b)[::-1])]) for b in box):
                 continue
-            if dx and dy and (np.isinf(d[y, px]) or np.isinf(d[py, x])):
-                continue
-            if d[py, px] < best:
-                best, bm = d[py, px], m
+            t = d[tuple(c + r for c in (np.array(p) + moves[m])[::-1])]
+            if t < best:
+                best, bm = t, m
         if bm:
-            v = MOVES[bm] / np.hypot(*MOVES[bm])
-            vec[i, 2:] = v
+            vec[i, dims:] = moves[bm] / np.linalg.norm(moves[bm])
     return win, vec
 
 
 def global_state(core) -> np.ndarray:
     """The ``(6, H, W)`` float32 state of the whole swarm (module docstring); ``(6, Z, Y, X)`` in a voxel world."""
-    if core.dims != 2:
-        return core.state()
     known = core.known
     believed = core.believed_blocked & known
     seen = core.mover_seen
@@ -221,7 +224,7 @@ def global_state(core) -> np.ndarray:
         finite = np.isfinite(d)
         top = float(d[finite].max()) if finite.any() else 1.0
         out[4].reshape(-1)[core.flat()] = np.where(finite, d / max(top, 1e-12), 1.0)
-        out[5][core.goals[:, 1], core.goals[:, 0]] = 1.0
+        out[5].reshape(-1)[core.flat(core.goals)] = 1.0
         return out
     d = core.distance
     finite = np.isfinite(d)

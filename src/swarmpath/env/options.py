@@ -95,7 +95,7 @@ class EnvOptions:
         An arena file or any map :func:`swarmpath.world.sources.load_source` reads (a map needs
         ``start`` and ``goal``; a ``.3dmap``, ``.npy`` volume or 3D arena is a voxel world), a
         blocked volume (a voxel world; needs ``start`` and ``goal``), or None for a generated
-        ``family``. In a voxel world the robots have 27 actions (:mod:`swarmpath.env.volume`).
+        ``family``. In a voxel world the robots have 27 actions (:mod:`swarmpath.env.core`).
     family : str
         With ``world`` None: a family of :data:`swarmpath.world.generate.GENERATORS`, a new arena
         of it at every reset (its seed: the reset's seed, else drawn from the environment's stream).

@@ -11,7 +11,7 @@
 
 Actions are ``Discrete(9)``, indices into :data:`swarmpath.cells.MOVES`: 0 stay, 1 N, 2 NE,
 3 E, 4 SE, 5 S, 6 SW, 7 W, 8 NW (clockwise on screen from north; N is towards row 0); in a voxel
-world ``Discrete(27)``, indices into :data:`swarmpath.cells.MOVES3` (:mod:`.volume`). The
+world ``Discrete(27)``, indices into :data:`swarmpath.cells.MOVES3`. The
 simulator (:class:`~swarmpath.env.core.SwarmCore`) applies the motion rules; a refused move
 leaves the robot where it is, ``infos[agent]["outcome"]`` says why (``blocked_rule``: a wall,
 the edge, a cut corner, an unsensed cell or a mover; ``blocked_robot``: another robot holds or

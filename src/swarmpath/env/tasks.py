@@ -83,24 +83,27 @@ def draw_cells(region: np.ndarray, n: int, rng: np.random.Generator) -> tuple[np
     return to_cells(starts), to_cells(goals)
 
 
-def draw_goal(region_flat: np.ndarray, w: int, here: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """A new goal cell ``(x, y)`` drawn uniformly from ``region_flat`` (flat indices), not ``here``."""
-    f = int(here[1]) * w + int(here[0])
+def draw_goal(region_flat: np.ndarray, shape: tuple[int, ...], here: np.ndarray, rng: np.random.Generator
+              ) -> np.ndarray:
+    """A new goal cell ``(x, y)`` (voxel ``(x, y, z)``) of a grid of ``shape`` drawn uniformly from
+    ``region_flat`` (flat indices), not ``here``."""
+    f = int(np.ravel_multi_index(tuple(int(c) for c in here[::-1]), shape))
     while True:
         g = int(region_flat[rng.integers(len(region_flat))])
         if g != f:
-            return np.array([g % w, g // w], dtype=np.int64)
+            return np.array(np.unravel_index(g, shape)[::-1], dtype=np.int64)
 
 
 class GoalDistances:
-    """Each robot's goal distance as float32 ``(n, H + 2R, W + 2R)``, padded by ``R`` with inf:
-    what the rewards and the observation windows read (row ``i`` is robot ``i``'s).
+    """Each robot's goal distance ``(n, H + 2R, W + 2R)`` (``(n, Z + 2R, Y + 2R, X + 2R)`` in a
+    volume), padded by ``R`` with inf: what the rewards and the observation windows read (row
+    ``i`` is robot ``i``'s). float32 on a grid, float64 in a volume.
 
     Parameters
     ----------
-    blocked : bool (H, W)
-    goals : int64 (n, 2)
-        Goal cells ``(x, y)``.
+    blocked : bool (H, W) or (Z, Y, X)
+    goals : int64 (n, D)
+        Goal cells ``(x, y)`` or voxels ``(x, y, z)``.
     r : int
         The padding, the observation window's radius.
     """
@@ -108,29 +111,30 @@ class GoalDistances:
     def __init__(self, blocked: np.ndarray, goals: np.ndarray, r: int):
         self.blocked = np.asarray(blocked, dtype=bool)
         self.r = int(r)
-        h, w = self.blocked.shape
-        self.planes = np.full((len(goals), h + 2 * self.r, w + 2 * self.r), np.inf, dtype=np.float32)
+        self.inner = tuple(slice(self.r, self.r + n) for n in self.blocked.shape)
+        dtype = np.float32 if self.blocked.ndim == 2 else np.float64
+        shape = tuple(n + 2 * self.r for n in self.blocked.shape)
+        self.planes = np.full((len(goals), *shape), np.inf, dtype=dtype)
+        #: the planes flat ``(n, P)`` (a view), and their flat strides, x first
+        self.flat = self.planes.reshape(len(goals), -1)
+        self.strides = np.cumprod([1, *shape[:0:-1]]).astype(np.int64)
         for i, g in enumerate(goals):
             self.assign(i, g)
 
     def assign(self, i: int, goal: np.ndarray) -> None:
-        """Robot ``i``'s goal is now ``goal`` ``(x, y)``."""
-        r = self.r
-        h, w = self.blocked.shape
-        self.planes[i, r:r + h, r:r + w] = geodesic_distance(self.blocked, (int(goal[0]), int(goal[1])))
+        """Robot ``i``'s goal is now ``goal`` ``(x, y)`` or ``(x, y, z)``."""
+        self.planes[(i, *self.inner)] = geodesic_distance(self.blocked, tuple(int(c) for c in goal))
 
     def at(self, cells: np.ndarray) -> np.ndarray:
-        """float32 ``(n,)``: robot ``i``'s goal distance at ``cells[i]``."""
-        r = self.r
-        return self.planes[np.arange(len(cells)), cells[:, 1] + r, cells[:, 0] + r]
+        """``(n,)``: robot ``i``'s goal distance at ``cells[i]``."""
+        return self.planes[(np.arange(len(cells)), *(cells[:, ::-1] + self.r).T)]
 
 
-def default_own_step_limit(task: str, shape: tuple[int, int], start_distances: np.ndarray) -> int:
+def default_own_step_limit(task: str, shape: tuple[int, ...], start_distances: np.ndarray) -> int:
     """The step limit of a task with own goals: ``mapf`` three times the longest start-goal
-    distance and at least 64; ``lifelong`` ``4 (W + H)``."""
-    h, w = shape
+    distance and at least 64; ``lifelong`` four times the sum of the sides (``4 (W + H)``)."""
     if task == "lifelong":
-        return 4 * (w + h)
+        return 4 * sum(shape)
     finite = start_distances[np.isfinite(start_distances)]
     longest = float(finite.max()) if finite.size else 0.0
     return max(64, int(math.ceil(3 * longest)))

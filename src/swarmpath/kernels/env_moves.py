@@ -1,8 +1,9 @@
-"""Resolving the moves every robot asks for at once (the environment's step).
+"""Resolving the moves every robot asks for at once (the environment's step), in a grid or a volume.
 
-One compiled pass computes what :func:`swarmpath.env.core.resolve_moves_reference`
-computes in plain Python (``tests/test_env.py`` says so on random swarms). The
-rule, in order:
+One compiled pass over flat cells (:func:`resolve_moves_flat`, the move table's flat offsets)
+computes what :func:`swarmpath.env.core.resolve_moves_reference` computes in plain Python on a
+grid (``tests/test_env.py`` says so on random swarms; ``tests/test_env3d.py`` holds the voxel
+moves to :func:`swarmpath.swarm.motion.check_transition`). The rule, in order:
 
 1. a robot that stays, is parked (``active`` False), or asks for a move whose
    bit is not set in its ``bits`` (a wall, the grid's edge, a cut corner, an
@@ -12,14 +13,18 @@ rule, in order:
 3. a claimant moves when its target is empty now, or when the robot on it moves
    (chains, followed to their end); a chain that ends at a robot that does not
    move, or closes on itself (a swap, a rotation), does not move at all;
-4. of two moving robots whose diagonal moves cross in one 2 x 2 block, the higher
-   index is blocked, and step 3 runs again, until no two cross.
+4. of two moving robots whose moves meet (their doubled midpoints coincide: two diagonals
+   crossing in one 2 x 2 block; in 3D also two face diagonals of one square or two space
+   diagonals of one cube, :func:`move_tables`), the higher index is blocked, and step 3 runs
+   again, until no two meet.
 
 A robot thus only ever enters a cell that is empty, or left in the same step by
 a robot that does not come back through it: no shared cell, no swap, no
 crossing (the rules of :func:`swarmpath.swarm.motion.check_transition`).
 
-Outcome codes (:data:`STAYED` ...) are what ``infos`` report.
+Outcome codes (:data:`STAYED` ...) are what ``infos`` report. The rewards of a step
+(:func:`settle_rewards`) and the leader (:func:`leader_of_cells`) are read from the same
+cells, for either dimension.
 """
 
 from __future__ import annotations
@@ -29,8 +34,6 @@ import math
 import numpy as np
 from numba import njit
 
-from ..cells import MOVES
-
 #: The robot chose to stay (or is parked).
 STAYED = 0
 #: The robot made its move.
@@ -39,9 +42,6 @@ MOVED = 1
 BLOCKED_RULE = 2
 #: Another robot held or claimed the target, or the move would swap or cross.
 BLOCKED_ROBOT = 3
-
-_DX = np.ascontiguousarray(MOVES[:, 0])
-_DY = np.ascontiguousarray(MOVES[:, 1])
 
 
 @njit(cache=True, nogil=True)
@@ -80,35 +80,31 @@ def _chains(n, want, tgt, occ, state, stack):
 
 
 @njit(cache=True, nogil=True)
-def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, w, outcome, tgt, want, state, stack):
-    """Apply the moves ``actions`` (n,) int64 (indices into ``MOVES``) in place.
-
-    ``pos`` (n, 2) int64 cells is updated, ``occ`` (H * W) int32 (robot index or -1)
-    follows it; ``claim`` (H * W) int32 is scratch, all -1 on entry and on return;
-    ``bits`` (n,) uint16 the moves each robot may take now; ``outcome`` (n,) int8 gets
-    the codes; with ``grid_bits`` True, ``bits`` is the static map's (H * W) legal bits instead,
-    read at each robot's cell. ``tgt`` (n,) int64, ``want`` (n,) bool, ``state`` (n,) int8 and
-    ``stack`` (n,) int64 are scratch. Returns the number of robots that moved. The grid's flat
-    cells and move tables for :func:`resolve_moves_flat`, which moves them.
-    """
-    n = pos.shape[0]
+def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, strides, offset, meet_from, meet_to, outcome,
+                  tgt, want, state, stack):
+    """Apply the moves ``actions`` (n,) int64 (indices into the move table) to the robots' cells
+    ``pos`` (n, D) int64 in place: :func:`resolve_moves_flat` on their flat cells
+    ``sum(pos[:, k] * strides[k])`` (``strides`` (D,) int64, x first), then ``pos`` from the
+    moved flat cells. The other arguments are :func:`resolve_moves_flat`'s; returns the number of
+    robots that moved, or -1, nothing changed, when an action is not an index of the table."""
+    n, dims = pos.shape
+    for i in range(n):
+        if actions[i] < 0 or actions[i] >= offset.shape[0]:
+            return -1
     cells = np.empty(n, dtype=np.int64)
     for i in range(n):
-        cells[i] = pos[i, 1] * w + pos[i, 0]
-    offset = _DY * w + _DX
-    meet_from = np.zeros((offset.shape[0], 2), dtype=np.int64)  # move_tables(MOVES, (1, w)), built here
-    meet_to = np.zeros_like(meet_from)
-    for a in range(offset.shape[0]):
-        if _DX[a] != 0 and _DY[a] != 0:
-            meet_from[a, 0] = _DX[a]
-            meet_to[a, 0] = _DY[a] * w
-            meet_from[a, 1] = _DY[a] * w
-            meet_to[a, 1] = _DX[a]
+        c = 0
+        for k in range(dims):
+            c += pos[i, k] * strides[k]
+        cells[i] = c
     moved = resolve_moves_flat(cells, actions, active, bits, grid_bits, occ, claim, offset, meet_from, meet_to,
                                outcome, tgt, want, state, stack)
     for i in range(n):
-        pos[i, 0] = cells[i] % w
-        pos[i, 1] = cells[i] // w
+        c = cells[i]
+        for k in range(dims - 1, -1, -1):
+            q = c // strides[k]
+            pos[i, k] = q
+            c -= q * strides[k]
     return moved
 
 
@@ -129,69 +125,61 @@ def _reward(gain, now, arrived, outcome, wp, wa, ws, wb):
 
 
 @njit(cache=True, nogil=True)
-def settle_rewards(before, pos, dist, w, goal, arrived, active, outcome, weights, rewards, arrived_now):
-    """Every robot's reward of the step from ``before`` to ``pos`` (n, 2), as
+def settle_rewards(before, pos, dists, dstrides, pad, slot, goal, strides, goals, own, arrived, active, outcome,
+                   weights, rewards, arrived_now):
+    """Every robot's reward of the step from cells ``before`` to ``pos`` (n, D), as
     :func:`swarmpath.env.rewards.step_rewards` computes it (a test says so), in one pass.
 
-    ``dist`` flat float64 (H * W) goal distance, ``goal`` flat bool goal region, ``arrived``
-    (n,) bool updated in place, ``active`` (n,) the robots acting this step (others get 0),
-    ``weights`` float64 ``(progress, arrival, step, blocked)``; ``rewards`` (n,) float64 and
-    ``arrived_now`` (n,) bool are written.
-    """
-    wp, wa, ws, wb = weights[0], weights[1], weights[2], weights[3]
-    for i in range(pos.shape[0]):
-        f = pos[i, 1] * w + pos[i, 0]
-        now = goal[f] and not arrived[i]
-        arrived_now[i] = now
-        if not active[i]:
-            rewards[i] = 0.0
-            if now:
-                arrived[i] = True
-            continue
-        gain = dist[before[i, 1] * w + before[i, 0]] - dist[f]
-        rewards[i] = _reward(gain, now, arrived[i], outcome[i], wp, wa, ws, wb)
-        if now:
-            arrived[i] = True
-
-
-@njit(cache=True, nogil=True)
-def settle_own_rewards(before, pos, dists, r, goals, arrived, active, outcome, weights, rewards, arrived_now):
-    """Every robot's reward of the step from ``before`` to ``pos`` (n, 2) when each robot has its
-    own goal: :func:`settle_rewards` with robot ``i``'s goal distance ``dists[i]`` (float32
-    ``(n, H + 2r, W + 2r)``, padded by ``r``) and its goal region the one cell ``goals[i]`` ``(x, y)``.
-    ``arrived`` (n,) bool is updated in place; ``rewards`` (n,) float64 and ``arrived_now`` (n,)
+    Robot ``i`` reads the goal distance ``dists[slot[i]]`` (flat, float32 or float64) at the
+    flat index ``sum((cell[k] + pad) * dstrides[k])`` (a distance padded by ``pad`` cells, or
+    ``pad`` 0); its goal region is the flat bool ``goal`` at ``sum(cell[k] * strides[k])``, or
+    with ``own`` its one goal cell ``goals[i]``. ``arrived`` (n,) bool is updated in place,
+    ``active`` (n,) the robots acting this step (others get 0), ``weights`` float64
+    ``(progress, arrival, step, blocked)``; ``rewards`` (n,) float64 and ``arrived_now`` (n,)
     bool are written.
     """
     wp, wa, ws, wb = weights[0], weights[1], weights[2], weights[3]
+    dims = pos.shape[1]
     for i in range(pos.shape[0]):
-        x = pos[i, 0]
-        y = pos[i, 1]
-        now = x == goals[i, 0] and y == goals[i, 1] and not arrived[i]
+        fb = 0
+        fa = 0
+        f = 0
+        at = True
+        for k in range(dims):
+            fb += (before[i, k] + pad) * dstrides[k]
+            fa += (pos[i, k] + pad) * dstrides[k]
+            f += pos[i, k] * strides[k]
+            at = at and pos[i, k] == goals[i, k]
+        now = (at if own else goal[f]) and not arrived[i]
         arrived_now[i] = now
         if not active[i]:
             rewards[i] = 0.0
             if now:
                 arrived[i] = True
             continue
-        gain = np.float64(dists[i, before[i, 1] + r, before[i, 0] + r]) - np.float64(dists[i, y + r, x + r])
+        d = dists[slot[i]]
+        gain = np.float64(d[fb]) - np.float64(d[fa])
         rewards[i] = _reward(gain, now, arrived[i], outcome[i], wp, wa, ws, wb)
         if now:
             arrived[i] = True
 
 
 @njit(cache=True, nogil=True)
-def leader_of_cells(power, pos, w, goal_x, goal_y):
-    """:func:`swarmpath.swarm.state.leader_of` of the power (flat, H * W) at the cells ``pos``
-    (n, 2): the highest power, ties nearest the goal cell (squared distance), then lowest index."""
-    best = -np.inf
+def leader_of_cells(power, pos, strides, goal):
+    """:func:`swarmpath.swarm.state.leader_of` of the power (flat) at the cells ``pos`` (n, D)
+    (flat index ``sum(pos[:, k] * strides[k])``): the highest power, ties nearest the goal cell
+    ``goal`` (D,) (squared distance), then lowest index."""
     lead = 0
+    best = 0.0
     dbest = 0
     for i in range(pos.shape[0]):
-        x = pos[i, 0]
-        y = pos[i, 1]
-        p = power[y * w + x]
-        d = (x - goal_x) * (x - goal_x) + (y - goal_y) * (y - goal_y)
-        if p > best or (p == best and d < dbest):
+        f = 0
+        d = 0
+        for k in range(pos.shape[1]):
+            f += pos[i, k] * strides[k]
+            d += (pos[i, k] - goal[k]) * (pos[i, k] - goal[k])
+        p = power[f]
+        if i == 0 or p > best or (p == best and d < dbest):
             best = p
             lead = i
             dbest = d
