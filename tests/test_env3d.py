@@ -293,3 +293,14 @@ def test_a_voxel_family_size_is_checked():
     with pytest.raises(InputError) as e:
         EnvOptions(family="cup", family_size={"n": 4})
     assert e.value.field == "family_size"
+
+
+def test_the_random_policy_draws_the_27_moves_of_a_voxel_world():
+    from swarmpath.env.policies import RandomPolicy, run_episode
+
+    env = parallel_env(family="cup", family_size={"n": 12}, robots=4, view=1, max_cycles=30)
+    policy = RandomPolicy(seed=0)
+    out = run_episode(env, policy, seed=1)
+    assert out["steps"] == out["episode"]["steps"] <= 30
+    drawn = np.concatenate([policy.actions(env.core) for _ in range(20)])
+    assert set(drawn.tolist()) == set(range(27))

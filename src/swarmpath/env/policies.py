@@ -11,8 +11,8 @@ environment at every step, so it also drives robots whose moves something else c
 With sensing or movers it climbs the known map's field and takes only the moves the
 :class:`~swarmpath.sensing.LocalWorld` allows now.
 
-:class:`RandomPolicy` draws every robot's action uniformly from the nine, from its own
-seeded generator.
+:class:`RandomPolicy` draws every robot's action uniformly from the world's moves (the nine
+of a grid, the 27 of a voxel world), from its own seeded generator.
 """
 
 from __future__ import annotations
@@ -105,7 +105,8 @@ class PSOPolicy:
 
 
 class RandomPolicy:
-    """Every robot's action uniform over the nine, from ``np.random.default_rng(seed)``."""
+    """Every robot's action uniform over the world's moves (9, or 27 in a voxel world), from
+    ``np.random.default_rng(seed)``."""
 
     def __init__(self, seed: int = 0):
         self.rng = np.random.default_rng(seed)
@@ -114,7 +115,7 @@ class RandomPolicy:
         pass
 
     def actions(self, core) -> np.ndarray:
-        return self.rng.integers(0, len(MOVES), core.n)
+        return self.rng.integers(0, len(core.moves), core.n)
 
     def act(self, env) -> dict:
         a = self.actions(env.core)
