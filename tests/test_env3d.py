@@ -21,6 +21,7 @@ from swarmpath.swarm.motion import legal_move_bits
 from swarmpath.cells import move_index as move_index3
 from swarmpath.swarm.motion import check_transition as check_transition3
 from swarmpath.world.maps import write_3dmap
+from swarmpath.world.sources import Source
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -304,3 +305,20 @@ def test_the_random_policy_draws_the_27_moves_of_a_voxel_world():
     assert out["steps"] == out["episode"]["steps"] <= 30
     drawn = np.concatenate([policy.actions(env.core) for _ in range(20)])
     assert set(drawn.tolist()) == set(range(27))
+
+
+@pytest.mark.parametrize("dims, options, field", [(2, {"start": (0, 0, 0), "goal": (3, 3)}, "start"),
+                                                  (3, {"start": (0, 0, 0), "goal": (3, 3)}, "goal")])
+def test_a_cell_of_the_other_dimension_is_one_clear_error(dims, options, field):
+    """A voxel in a grid world, a cell in a voxel world: one error naming the option and the form."""
+    world = Source("", "image", np.zeros((5, 5), bool), None, 1.0) if dims == 2 else np.zeros((4, 4, 4), bool)
+    with pytest.raises(InputError, match=r"in a [23]D world must be a (cell \(x, y\)|voxel \(x, y, z\))") as e:
+        make_core(EnvOptions(world=world, robots=1, **options))
+    assert e.value.field == field
+
+
+def test_a_world_of_other_axes_is_one_clear_error():
+    with pytest.raises(InputError, match="grid .* or a volume") as e:
+        make_core(EnvOptions(world=Source("", "image", np.zeros((2, 2, 2, 2), bool), None, 1.0), start=(0, 0),
+                             goal=(1, 1), robots=1))
+    assert e.value.field == "world"

@@ -176,9 +176,11 @@ class SwarmCore:
         self.options = o = options
         self.source = src = source if source is not None else None if o.world is None else as_source(o.world)
         self.dims = dims = np.ndim(src.blocked) if src is not None else 3 if o.family in VOXEL_FAMILIES else 2
+        if dims not in (2, 3):
+            raise InputError(f"must be a grid (H, W) or a volume (Z, Y, X), got {dims} axes", field="world")
         self.moves = move_table(dims)[0]
         coords = "(x, y)" if dims == 2 else "(x, y, z)"
-        unit = f"a cell {coords}" if dims == 2 else f"a voxel {coords}"
+        unit = ("a cell " if dims == 2 else "a voxel ") + coords
         for name in ("start", "goal"):
             if getattr(o, name) is not None and len(getattr(o, name)) != dims:
                 raise InputError(f"in a {dims}D world must be {unit}, got {getattr(o, name)!r}", field=name)
