@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from swarmpath.cells import MOVES, MOVES3
 from swarmpath.env import EnvOptions, SwarmCore, make_core, parallel_env
+from swarmpath.env.core import resolve_moves_reference
 from swarmpath.env.gym import SwarmGymEnv
 from swarmpath.env.observations import observe_all, windows_reference
 from swarmpath.env.rewards import step_rewards
@@ -68,8 +69,11 @@ def test_every_step_obeys_the_3d_motion_rules(episode):
             break
         before = core.positions.copy()
         d, arrived, active = core.distance.copy(), core.arrived.copy(), core.active.copy()
+        want, want_outcome = resolve_moves_reference(before, a, core.active, core.legal_bits(), core.shape)
         res = core.step(a)
         after = core.positions
+        # the compiled resolution is the plain one's (lowest index first, chains, meeting moves refused)
+        assert np.array_equal(after, want) and np.array_equal(res.outcome, want_outcome)
         # the compiled rewards are the numpy statement's, on the 26-neighbour goal distance
         now = core.goal_mask[after[:, 2], after[:, 1], after[:, 0]] & ~arrived
         expected = step_rewards(core.options.rewards, d[before[:, 2], before[:, 1], before[:, 0]],
@@ -322,3 +326,77 @@ def test_a_world_of_other_axes_is_one_clear_error():
         make_core(EnvOptions(world=Source("", "image", np.zeros((2, 2, 2, 2), bool), None, 1.0), start=(0, 0),
                              goal=(1, 1), robots=1))
     assert e.value.field == "world"
+
+
+def _resolve3(pos, actions, shape=(2, 2, 2), active=None):
+    """The compiled resolution of ``actions`` for robots on voxels ``pos`` of an open volume ``shape``."""
+    pos = np.array(pos, dtype=np.int64)
+    n = len(pos)
+    zs, ys, xs = shape
+    strides = np.array([1, xs, xs * ys])
+    occ = np.full(xs * ys * zs, -1, np.int32)
+    occ[pos @ strides] = np.arange(n, dtype=np.int32)
+    claim = np.full(occ.size, -1, np.int32)
+    bits = legal_move_bits(np.zeros(shape, bool)).reshape(-1)
+    active = np.ones(n, bool) if active is None else active
+    out = np.zeros(n, np.int8)
+    resolve_moves(pos, np.asarray(actions, np.int64), active, bits, True, occ, claim, strides,
+                  *move_tables(MOVES3, strides), out, np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8),
+                  np.zeros(n, np.int64))
+    assert (claim == -1).all() and np.array_equal(occ[pos @ strides], np.arange(n))
+    return pos.tolist(), out.tolist()
+
+
+def test_moves_that_meet_in_3d():
+    """Two face diagonals of one square, two space diagonals of one cube, all four space diagonals
+    of one cube: the lowest index moves, the others are blocked by a robot."""
+    m = move_index3
+    assert _resolve3([[0, 0, 0], [1, 0, 0]], [m((1, 1, 0)), m((-1, 1, 0))]) == ([[1, 1, 0], [1, 0, 0]], [1, 3])
+    assert _resolve3([[0, 0, 0], [1, 0, 0]], [m((1, 1, 1)), m((-1, 1, 1))]) == ([[1, 1, 1], [1, 0, 0]], [1, 3])
+    assert _resolve3([[0, 0, 0], [0, 1, 0]], [m((1, 1, 1)), m((1, -1, 1))]) == ([[1, 1, 1], [0, 1, 0]], [1, 3])
+    corners = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]
+    across = [m((1, 1, 1)), m((-1, 1, 1)), m((1, -1, 1)), m((-1, -1, 1))]
+    assert _resolve3(corners, across)[1] == [1, 3, 3, 3]
+    # a face diagonal and a space diagonal of one cube do not meet: both move
+    assert _resolve3([[0, 0, 0], [1, 0, 0]], [m((1, 1, 0)), m((-1, 1, 1))]) == ([[1, 1, 0], [0, 1, 1]], [1, 1])
+
+
+@st.composite
+def meeting_swarms(draw):
+    """Robots in an open volume ``(3, 3, 3)``: pairs whose moves meet (a diagonal ``p -> p + d`` and
+    ``p + d_S -> p + d - d_S``, ``d_S`` the move kept on some of its axes), and others moving at random."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    pos, acts = [], []
+    for _ in range(draw(st.integers(1, 3))):
+        d = MOVES3[rng.choice([m for m in range(27) if np.count_nonzero(MOVES3[m]) >= 2])]
+        axes = np.flatnonzero(d)
+        keep = rng.choice(axes, rng.integers(1, len(axes)), replace=False)
+        part = np.where(np.isin(np.arange(3), keep), d, 0)
+        p = np.array([rng.integers(0, 2) if v > 0 else rng.integers(1, 3) if v < 0 else rng.integers(0, 3)
+                      for v in d])
+        pos += [p, p + part]
+        acts += [move_index3(d), move_index3(d - 2 * part)]
+    taken = {tuple(c) for c in np.array(pos).tolist()}
+    others = [c for c in np.ndindex(3, 3, 3) if c[::-1] not in taken]
+    for k in rng.choice(len(others), rng.integers(0, 6), replace=False):
+        pos.append(np.array(others[k][::-1]))
+        acts.append(int(rng.integers(27)))
+    order = rng.permutation(len(pos))
+    pos, acts = np.array(pos, np.int64)[order], np.array(acts, np.int64)[order]
+    unique = np.unique(pos, axis=0, return_index=True)[1]  # two pairs may share a voxel: keep the first robot
+    keep = np.sort(unique)
+    return pos[keep], acts[keep], rng.random(len(keep)) < 0.95
+
+
+@SETTINGS
+@given(meeting_swarms())
+def test_voxel_moves_that_meet_resolve_as_the_reference(swarm):
+    """Swarms where moves meet (face diagonals of one square, space diagonals of one cube), among
+    others: the compiled resolution is the plain one's, and obeys the exact 3D motion rules."""
+    pos, actions, active = swarm
+    shape = (3, 3, 3)
+    bits = legal_move_bits(np.zeros(shape, bool))[pos[:, 2], pos[:, 1], pos[:, 0]]
+    want, want_outcome = resolve_moves_reference(pos, actions, active, bits, shape)
+    got, outcome = _resolve3(pos, actions, shape, active)
+    assert got == want.tolist() and outcome == want_outcome.tolist()
+    assert check_transition3(np.zeros(shape, bool), pos, np.array(got)) == []

@@ -40,7 +40,7 @@ import os
 
 import numpy as np
 
-from ..cells import MOVES, STAY, move_table
+from ..cells import STAY, move_table
 from ..errors import InputError
 from ..fields import FieldParams, build_guided_field
 from ..kernels.env_moves import (
@@ -439,15 +439,17 @@ class SwarmCore:
 
 
 def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.ndarray, bits: np.ndarray,
-                            shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+                            shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """:func:`swarmpath.kernels.env_moves.resolve_moves` in plain Python, written for clarity:
-    ``(new positions (n, 2), outcome codes (n,))`` (the tests' reference)."""
+    ``(new positions (n, D), outcome codes (n,))`` (the tests' reference), in a grid or a volume of
+    ``shape``. Two moves meet when their doubled midpoints ``p + q`` coincide (and they are no swap)."""
     n = len(pos)
     pos = np.asarray(pos, dtype=np.int64)
+    table = move_table(len(shape))[0]
     here = {tuple(p): i for i, p in enumerate(pos.tolist())}
     outcome = np.full(n, STAYED, dtype=np.int8)
-    target: dict[int, tuple[int, int]] = {}
-    claimed: set[tuple[int, int]] = set()
+    target: dict[int, tuple[int, ...]] = {}
+    claimed: set[tuple[int, ...]] = set()
     for i in range(n):
         m = int(actions[i])
         if not active[i] or m == STAY:
@@ -455,7 +457,7 @@ def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.nda
         if not (int(bits[i]) >> m) & 1:
             outcome[i] = BLOCKED_RULE
             continue
-        t = (int(pos[i, 0] + MOVES[m, 0]), int(pos[i, 1] + MOVES[m, 1]))
+        t = tuple((pos[i] + table[m]).tolist())
         if t in claimed:
             outcome[i] = BLOCKED_ROBOT
             continue
@@ -480,14 +482,12 @@ def resolve_moves_reference(pos: np.ndarray, actions: np.ndarray, active: np.nda
             if i not in lost:
                 goes(i, moves, frozenset())
         movers = {i: (tuple(pos[i].tolist()), t) for i, t in target.items() if i not in lost and moves[i]}
-        by_move = {mv: i for i, mv in movers.items()}
         crossed = False
-        for i, (p, q) in movers.items():
-            if p[0] != q[0] and p[1] != q[1]:
-                c1, c2 = (q[0], p[1]), (p[0], q[1])
-                j = by_move.get((c1, c2), by_move.get((c2, c1)))
-                if j is not None and j not in lost and i not in lost:
-                    lost.add(max(i, j))
+        for i, (p, q) in movers.items():  # by index: the lower of two that meet moves
+            for j, (a, b) in movers.items():
+                if j > i and i not in lost and j not in lost and (a, b) != (q, p) and \
+                        all(x + y == u + v for x, y, u, v in zip(p, q, a, b)):
+                    lost.add(j)
                     crossed = True
         if not crossed:
             break
