@@ -223,7 +223,6 @@ class SwarmCore:
         self.shape = grid.shape
         size = grid.blocked.size
         self.strides = np.cumprod([1, *self.shape[:0:-1]]).astype(np.int64)  # x first
-        self._row = int(self.strides[1])
         self._tables = move_tables(self.moves, self.strides)
         self.slot = np.arange(n, dtype=np.int64) if self.own_goals else np.zeros(n, dtype=np.int64)
         self.occ = np.full(size, -1, dtype=np.int32)
@@ -334,8 +333,6 @@ class SwarmCore:
     def flat(self, cells: np.ndarray | None = None) -> np.ndarray:
         """Flat indices ``y * W + x`` (``(z * Y + y) * X + x``) of ``cells`` (default the robots')."""
         c = self.positions if cells is None else cells
-        if self.dims == 2:
-            return c[:, 1] * self._row + c[:, 0]
         return c @ self.strides
 
     def legal_bits(self) -> np.ndarray:
