@@ -149,7 +149,7 @@ def test_resolution_cases():
         bits = np.full(n, 0x1FF, np.uint16)
         claim = np.full(free.size, -1, np.int32)
         resolve_moves(pos, np.array(actions, np.int64), np.ones(n, bool), bits, False, occ, claim, np.array([1, 6]),
-                      *move_tables(MOVES, (1, 6)), out,
+                      MOVES, *move_tables(MOVES, (1, 6)), out,
                       np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8), np.zeros(n, np.int64))
         assert (claim == -1).all()
         return pos.tolist(), out.tolist()

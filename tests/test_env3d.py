@@ -126,8 +126,8 @@ def test_the_kernel_of_any_dimension_resolves_2d_moves_as_the_2d_kernel(swarm):
     occ2, claim, claim2 = occ.copy(), np.full(h * w, -1, np.int32), np.full(h * w, -1, np.int32)
     pos = cells.copy()
     out = np.zeros(n, np.int8)
-    resolve_moves(pos, actions, active, bits, True, occ, claim, np.array([1, w]), *move_tables(MOVES, (1, w)), out,
-                  *scratch())
+    resolve_moves(pos, actions, active, bits, True, occ, claim, np.array([1, w]), MOVES, *move_tables(MOVES, (1, w)),
+                  out, *scratch())
     flat = cells[:, 1] * w + cells[:, 0]
     out2 = np.zeros(n, np.int8)
     resolve_moves_flat(flat, actions, active, bits, True, occ2, claim2, *move_tables(MOVES, (1, w)), out2, *scratch())
@@ -340,7 +340,7 @@ def _resolve3(pos, actions, shape=(2, 2, 2), active=None):
     bits = legal_move_bits(np.zeros(shape, bool)).reshape(-1)
     active = np.ones(n, bool) if active is None else active
     out = np.zeros(n, np.int8)
-    resolve_moves(pos, np.asarray(actions, np.int64), active, bits, True, occ, claim, strides,
+    resolve_moves(pos, np.asarray(actions, np.int64), active, bits, True, occ, claim, strides, MOVES3,
                   *move_tables(MOVES3, strides), out, np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n, np.int8),
                   np.zeros(n, np.int64))
     assert (claim == -1).all() and np.array_equal(occ[pos @ strides], np.arange(n))

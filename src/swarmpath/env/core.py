@@ -381,7 +381,7 @@ class SwarmCore:
         in_goal_before = self.in_goal()
         tgt, want, state, stack = self._scratch
         if resolve_moves(self.positions, a, self.active, bits, grid_bits, self.occ, self._claim, self.strides,
-                         *self._tables, self.outcome, tgt, want, state, stack) < 0:
+                         self.moves, *self._tables, self.outcome, tgt, want, state, stack) < 0:
             raise InputError(f"must be {self.n} move indices 0..{len(self.moves) - 1}", field="actions")
         # rewards on the field the moves were chosen on: before this step's sensing repairs it
         rewards = np.empty(self.n)

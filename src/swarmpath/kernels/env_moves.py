@@ -80,12 +80,12 @@ def _chains(n, want, tgt, occ, state, stack):
 
 
 @njit(cache=True, nogil=True)
-def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, strides, offset, meet_from, meet_to, outcome,
-                  tgt, want, state, stack):
-    """Apply the moves ``actions`` (n,) int64 (indices into the move table) to the robots' cells
-    ``pos`` (n, D) int64 in place: :func:`resolve_moves_flat` on their flat cells
-    ``sum(pos[:, k] * strides[k])`` (``strides`` (D,) int64, x first), then ``pos`` from the
-    moved flat cells. The other arguments are :func:`resolve_moves_flat`'s; returns the number of
+def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, strides, moves, offset, meet_from, meet_to,
+                  outcome, tgt, want, state, stack):
+    """Apply the moves ``actions`` (n,) int64 (indices into the move table ``moves`` (M, D)) to the
+    robots' cells ``pos`` (n, D) int64 in place: :func:`resolve_moves_flat` on their flat cells
+    ``sum(pos[:, k] * strides[k])`` (``strides`` (D,) int64, x first), then each robot that moved
+    by its move. The other arguments are :func:`resolve_moves_flat`'s; returns the number of
     robots that moved, or -1, nothing changed, when an action is not an index of the table."""
     n, dims = pos.shape
     for i in range(n):
@@ -100,11 +100,9 @@ def resolve_moves(pos, actions, active, bits, grid_bits, occ, claim, strides, of
     moved = resolve_moves_flat(cells, actions, active, bits, grid_bits, occ, claim, offset, meet_from, meet_to,
                                outcome, tgt, want, state, stack)
     for i in range(n):
-        c = cells[i]
-        for k in range(dims - 1, -1, -1):
-            q = c // strides[k]
-            pos[i, k] = q
-            c -= q * strides[k]
+        if outcome[i] == MOVED:
+            for k in range(dims):
+                pos[i, k] += moves[actions[i], k]
     return moved
 
 
