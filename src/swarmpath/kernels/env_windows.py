@@ -35,12 +35,13 @@ CHANNELS = 5
 class WindowTables(NamedTuple):
     """Where a window's cells lie in planes of ``shape`` padded by ``r`` (flat, C order).
 
-    ``pstrides`` (D,) the padded planes' flat strides, x first; ``box`` (M, 2**D - 1) uint64 and
-    ``box_len`` (M,): the flat offsets of the corners of each move's box besides its start, the
-    target last (wrapping as unsigned numbers); ``unit`` float32 (M, D) each move's unit vector
-    (0 for staying); ``big`` ``max(shape)``."""
+    ``pstrides`` (D,) the padded planes' flat strides, x first; ``neighbours`` (M,) uint64 the
+    moves' flat offsets, ``box`` (M, 2**D - 1) uint64 and ``box_len`` (M,) the flat offsets of the
+    corners of each move's box besides its start, the target last (all wrapping as unsigned
+    numbers); ``unit`` float32 (M, D) each move's unit vector (0 for staying); ``big`` ``max(shape)``."""
 
     pstrides: np.ndarray
+    neighbours: np.ndarray
     box: np.ndarray
     box_len: np.ndarray
     unit: np.ndarray
@@ -55,24 +56,27 @@ def window_tables(shape: tuple[int, ...], r: int) -> WindowTables:
     box, box_len = box_offsets(moves, pstrides)
     norm = np.sqrt((moves ** 2).sum(axis=1).astype(np.float64))
     unit = (moves / np.maximum(norm, 1.0)[:, None]).astype(np.float32)
-    return WindowTables(pstrides, box.astype(np.uint64), box_len, unit, int(max(shape)))
+    return WindowTables(pstrides, (moves @ pstrides).astype(np.uint64), box.astype(np.uint64), box_len, unit,
+                        int(max(shape)))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _copy(of, dst0, plane, origin, outer, s, py, pz):
     """Copy the window's rows of ``plane`` from the padded index ``origin`` to ``of[dst0:]``:
     ``outer`` planes (1 in 2D, S in 3D) of ``s`` rows of ``s`` cells, one contiguous run a row."""
+    dst = dst0
     for w in range(outer):
+        src = origin + w * pz
         for v in range(s):
-            src = origin + w * pz + v * py
-            dst = dst0 + (w * s + v) * s
             for u in range(s):
                 of[dst + u] = plane[src + u]
+            src += py
+            dst += s
 
 
 @njit(cache=True, nogil=True)
-def gather_windows(pos, r, walls, unknown, robots, movers, dists, slot, goals, out, sparse, pstrides, box, box_len,
-                   unit, big):
+def gather_windows(pos, r, walls, unknown, robots, movers, dists, slot, goals, out, sparse, pstrides, neighbours, box,
+                   box_len, unit, big):
     """Fill ``out`` (n, 5 S**D + 2 D) float32, C-contiguous: row ``i`` is robot ``i``'s window
     ``(5, S, ..., S)`` flattened in C order, then its vector (module docstring); ``S = 2R + 1``.
 
@@ -128,25 +132,26 @@ def gather_windows(pos, r, walls, unknown, robots, movers, dists, slot, goals, o
                 of[row0 + 4 * ss + k] = -1.0
         else:
             f0 = np.float32(d0)
+            dst = row0 + 4 * ss
             for w in range(outer):
+                src = origin + w * pz
                 for v in range(s):
-                    src = origin + w * pz + v * py
-                    dst = row0 + 4 * ss + (w * s + v) * s
                     for u in range(s):
                         g = (f0 - np.float32(df[src + u])) * scale
                         of[dst + u] = min(one, max(-one, g))
+                    src += py
+                    dst += s
         of[row0 + 2 * ss + uint64(centre)] = 0.0  # the robot itself
         vb = row0 + 5 * ss
         for k in range(dims):
             of[vb + uint64(k)] = (goals[i, k] - pos[i, k]) / big
         best = d0
         bm = 0
-        for mv in range(1, box.shape[0]):
-            last = box_len[mv] - 1
-            d = df[here + box[mv, last]]  # wraps round as unsigned: the padded index of the neighbour
+        for mv in range(1, neighbours.shape[0]):
+            d = df[here + neighbours[mv]]  # wraps round as unsigned: the padded index of the neighbour
             if d < best:
                 cut = False
-                for j in range(last):  # the box's other corners
+                for j in range(box_len[mv] - 1):  # the box's corners besides the target
                     if df[here + box[mv, j]] == np.inf:
                         cut = True  # a cut corner (blocked cells are infinitely far)
                         break
