@@ -42,8 +42,17 @@ lines instead of one from each of seven boards: on the 768-1024 cave maps
 the search took two thirds of the time it took with the boards apart, whose
 reads missed the cache. Cells are flat indices ``y * W2 + x`` of the grid padded by one cell of
 wall (``W2 = W + 2``), so no jump tests the border; between two consecutive
-jump points of a path the moves are all straight or all diagonal, which
-:func:`jps_walk_back` fills back in.
+jump points of a path the moves are diagonal, then straight (either part may be
+empty), which :func:`jps_walk_back` fills back in.
+
+With ``weight`` 1, a diagonal jump point as far on as the node whose diagonal
+found it (``f`` no larger: the diagonal heads for the goal) is expanded on the
+spot, with no record and no heap entry: A* would take it next, and its path
+length is already the least (any shorter path would leave an open node of
+smaller ``f``). Its straight jump points become successors of the node the
+diagonal started from, and the diagonal goes on. On the 768-1024 cave maps
+that expands 0.6-0.8 of the nodes, and whole plans took less time
+paired with pyastar2d calls between them, in either order (from 0.76 to 0.99).
 
 The open list is the 4-ary heap of :mod:`.astar` with a *front*: a pushed entry less than
 every entry of the heap (often a successor of the node just expanded: as far on by ``f``, and
@@ -423,9 +432,12 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
     until = expanded + pause if pause > 0 else -1
     outcome = EXHAUSTED
     dirs = np.empty(8, dtype=np.int64)
-    succ = np.empty((8, 4), dtype=np.int64)
-    succ_g = np.empty(8)
-    succ_meta = np.empty(8, dtype=np.uint64)
+    # room for the successors of one node: a diagonal walked on (see below) adds up to two a cell
+    room = 2 * (rw.shape[0] + w2) + 16
+    succ = np.empty((room, 4), dtype=np.int64)
+    succ_g = np.empty(room)
+    succ_meta = np.empty(room, dtype=np.uint64)
+    walk_on = weight == 1.0
     # the front: an entry less than every entry of the heap, taken next without going through it
     # (a node's successor is often the next node expanded: as far on, and deeper)
     front = False
@@ -495,14 +507,61 @@ def jps_resume(b, w2, goal, kind, slack, weight, deep, budget, rec, gen, closed,
                                 dirs[nd + 1] = e
                         nd += 2
         gv = g[v, G]
+        fv = gv + hc + 1e-9  # (path lengths a + b sqrt 2 of a grid this size differ by far more)
         found = 0  # the jumps first, then the records of the jump points they reached, read together
         for i in range(nd):
             e = dirs[i]
             ex = _DX[e]
             ey = _DY[e]
             if ex != 0 and ey != 0:
-                jx, jy, k = jump_diagonal(rw, cw, x, y, ex, ey)
-                j = -1 if jx < 0 else jy * w2 + jx
+                # The diagonal, walked here as jump_diagonal does. A jump point on it as far on as
+                # this node (f no larger: the diagonal heads for the goal) would be expanded next,
+                # and its path length is already the least, so it is expanded here instead, with no
+                # record and no heap entry: its straight jump points become this node's successors
+                # (reached diagonally, then straight) and the walk goes on. The first jump point
+                # farther on is this node's successor, as in plain jump point search.
+                jx = x
+                jy = y
+                k = 0
+                j = -1
+                while True:
+                    if (_bit(rw, FREE, jy, jx + ex) == _ZERO or _bit(rw, FREE, jy + ey, jx) == _ZERO
+                            or _bit(rw, FREE, jy + ey, jx + ex) == _ZERO):
+                        break
+                    jx += ex
+                    jy += ey
+                    k += 1
+                    if _bit(rw, GOAL, jy, jx) != _ZERO:
+                        j = jy * w2 + jx
+                        break
+                    p, m = _jump_line(rw, jy, jx, ex)
+                    q = -1
+                    mq = 0
+                    if p < 0:
+                        q, mq = _jump_line(cw, jx, jy, ey)
+                        if q < 0:
+                            continue
+                    gd = gv + k * _SQRT2
+                    if not walk_on or found + 10 > room or gd + heuristic(kind, jx, jy, gx, gy, slack) > fv:
+                        j = jy * w2 + jx
+                        break
+                    if p >= 0:
+                        q, mq = _jump_line(cw, jx, jy, ey)
+                        succ[found, 0] = jy * w2 + p
+                        succ[found, 1] = p
+                        succ[found, 2] = jy
+                        succ[found, 3] = 1 if ex > 0 else 5
+                        succ_g[found] = gd + m
+                        found += 1
+                        scanned += m
+                    if q >= 0:
+                        succ[found, 0] = q * w2 + jx
+                        succ[found, 1] = jx
+                        succ[found, 2] = q
+                        succ[found, 3] = 3 if ey > 0 else 7
+                        succ_g[found] = gd + mq
+                        found += 1
+                        scanned += mq
                 cost = k * _SQRT2
             elif ex != 0:
                 p, k = _jump_line(rw, y, x, ex)
@@ -584,7 +643,7 @@ def jps_expanded(rec, closed, expanded):
 def jps_walk_back(rec, w2, end):
     """The cells ``(k, 2)`` ``(x, y)`` of the unpadded grid from the root of the parents in the
     records ``rec`` (of :func:`jump_point_search`) to ``end``, every move between two jump points
-    filled in (all straight or all diagonal)."""
+    filled in (diagonal, then straight)."""
     moves = 0
     v = end
     while (rec[v, META] & _PARENT) != _PARENT:
@@ -600,11 +659,15 @@ def jps_walk_back(rec, w2, end):
         p = np.int64(rec[v, META] & _PARENT)
         x = v % w2
         y = v // w2
-        sx = np.sign(p % w2 - x)
-        sy = np.sign(p // w2 - y)
-        for _ in range(max(abs(p % w2 - x), abs(p // w2 - y))):
+        rx = p % w2 - x
+        ry = p // w2 - y
+        for _ in range(max(abs(rx), abs(ry))):  # back along the straight part, then the diagonal
+            sx = np.sign(rx) if abs(rx) >= abs(ry) else 0
+            sy = np.sign(ry) if abs(ry) >= abs(rx) else 0
             x += sx
             y += sy
+            rx -= sx
+            ry -= sy
             i -= 1
             out[i, 0] = x - 1
             out[i, 1] = y - 1
