@@ -99,6 +99,21 @@ def test_open_space_needs_few_jump_points():
     assert res.stats["expanded"] <= 3 < cells.stats["expanded"]
 
 
+def test_the_jump_points_of_a_diagonal_towards_the_goal_are_expanded_on_the_spot():
+    # short walls beside the diagonal from (0, 0) to (59, 59) make a jump point of every fifth cell on it
+    blocked = np.zeros((60, 60), bool)
+    for k in range(5, 55, 5):
+        blocked[k - 2:k + 1, k + 2] = True
+    p = problem_from_blocked(blocked, (0, 0), (59, 59), goal_tolerance=0.0)
+    res, cells = plan(p), plan(p, expand="cells")
+    assert res.success and is_valid_path(res.path, blocked)
+    assert res.path_length == pytest.approx(59 * np.sqrt(2), abs=1e-9) == cells.path_length
+    # A* with a weight over 1 expands them one by one
+    stepwise = plan(p, weight=1.0 + 1e-6)
+    assert stepwise.path_length == pytest.approx(res.path_length, abs=1e-9)
+    assert res.stats["expanded"] <= 2 < 10 <= stepwise.stats["expanded"]
+
+
 def scenario_files():
     files = sorted(DATA.glob("*.map.scen"))
     files = [f for f in files if f.name != "tiny.map.scen"]
