@@ -51,8 +51,8 @@ spot, with no record and no heap entry: A* would take it next, and its path
 length is already the least (any shorter path would leave an open node of
 smaller ``f``). Its straight jump points become successors of the node the
 diagonal started from, and the diagonal goes on. On the 768-1024 cave maps
-that expands 0.6-0.8 of the nodes, and whole plans took less time
-paired with pyastar2d calls between them, in either order (from 0.76 to 0.99).
+that leaves 0.6-0.8 of the expansions, and a whole plan took 0.76-0.99 of the
+time (paired with pyastar2d calls, in either order).
 
 The open list is the 4-ary heap of :mod:`.astar` with a *front*: a pushed entry less than
 every entry of the heap (often a successor of the node just expanded: as far on by ``f``, and
