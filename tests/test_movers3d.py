@@ -299,6 +299,7 @@ def test_without_a_sensor_dstar_lite_knows_the_changing_map_and_pso_refuses_move
     problem = replace(problem_from_blocked(b, (1, 1, 1), (2, 10, 5)), movers=specs, walkers=4, mover_seed=2)
     r = solve(problem, "dstar-lite")
     assert r.success and r.summary["sensing"] is None and r.agents.movers.shape == (r.steps + 1, 7, 3)
+    assert r.summary["movers"] == len(specs) + 4 == 7  # the arena's movers and the random walkers
     offsets = [s.offsets() for s in specs] + [np.zeros((1, 3), np.int64)] * 4
     for t in range(r.steps):
         fb, fa = _footprints(r.agents.movers, offsets, t), _footprints(r.agents.movers, offsets, t + 1)

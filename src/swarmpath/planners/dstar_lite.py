@@ -450,7 +450,7 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
         "known_fraction": belief.known_fraction,
         "repairs": len(repairs),
         "repair_time_s": {"total": float(sum(repairs)), "max": float(max(repairs, default=0.0))},
-        "movers": problem.walkers,
+        "movers": len(problem.movers) + problem.walkers,
     }
     stats = {"iterations": 1 + len(repairs) if search is not None else 0,  # as the 2D planner counts them
              "evaluations": int(search.scalars[0]["expanded"]) if search is not None else 0,

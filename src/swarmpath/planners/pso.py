@@ -376,7 +376,8 @@ def plan_sensing3(problem: Problem, options: PSOOptions, *, recording: Recording
                "sensor_model": problem.sensor.model,
                "first_arrival_step": None if run.arrival is None else run.arrival[0],
                "distance_travelled": {"first": first, "total": float(run.travelled.sum())},
-               "known_fraction": belief.known_fraction, "searches": run.searches, "movers": problem.walkers}
+               "known_fraction": belief.known_fraction, "searches": run.searches,
+               "movers": len(problem.movers) + problem.walkers}
     params = {"robots": o.robots, "rounds": o.rounds, "field": o.field, "followers": o.followers,
               "record": str(recording)}
     d = run.goal_distance
