@@ -127,6 +127,19 @@ _NONE = np.zeros(0, dtype=np.int64)
 _AXES = (MOVES3 != 0).sum(axis=1)
 
 
+
+def compute_in_chunks(compute, search, chunks: Chunks, stop) -> None:
+    """Make ``search`` consistent with ``compute(search, size)`` (a kernel that expands at most
+    ``size`` nodes and returns how many it expanded) in chunks of expansions sized by ``chunks``,
+    ``stop`` checked between two."""
+    while True:
+        size, t = chunks.size, time.perf_counter()
+        done = int(compute(search, size))
+        if done < size:
+            return
+        chunks.done(done, time.perf_counter() - t)
+        stop.check()
+
 class DStarLiteOptions(PlannerOptions):
     """Options of D* Lite: the heuristic, the tie-break of the robot's moves, a step budget."""
 
@@ -245,15 +258,8 @@ class DStarLitePlanner:
                           layers=layers, stats=stats, summary=summary)
 
     def _compute(self, search: kd.DStarArrays, chunks: Chunks) -> None:
-        """The search made consistent (:func:`swarmpath.kernels.dstar_lite.compute`) in chunks of
-        expansions, the run's stop checked between two."""
-        while True:
-            size, t = chunks.size, time.perf_counter()
-            done = int(kd.compute(search, size))
-            if done < size:
-                return
-            chunks.done(done, time.perf_counter() - t)
-            self.hooks.stop.check()
+        """The search made consistent (:func:`swarmpath.kernels.dstar_lite.compute`)."""
+        compute_in_chunks(kd.compute, search, chunks, self.hooks.stop)
 
     def _start(self, problem: Problem, world: LocalWorld, cell: np.ndarray) -> kd.DStarArrays:
         """The search over the believed map after the first sensing, the robot at ``cell``."""
@@ -383,13 +389,7 @@ def plan_dstar_lite3(problem: Problem, options: DStarLiteOptions, *, stop=NEVER,
     status = reason = None
 
     def compute():
-        while True:
-            size, t = chunks.size, time.perf_counter()
-            done = int(kd.compute3(search, size))
-            if done < size:
-                return
-            chunks.done(done, time.perf_counter() - t)
-            stop.check()
+        compute_in_chunks(kd.compute3, search, chunks, stop)
 
     while True:
         stop.check()
